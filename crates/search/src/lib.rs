@@ -1,0 +1,1 @@
+//! grasplab-search: filled by the region issue.

@@ -1,0 +1,76 @@
+//! Criterion benchmarks of the paper's two grasp simulations and of one pushing solve. Each asserts
+//! its result first, so a fast wrong answer cannot pass for a speed-up.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use grasplab_sim::geometry::{Pose, Twist, Vec2, cross};
+use grasplab_sim::grasp::{Object, Outcome, Scenario, simulate};
+use grasplab_sim::motion::{Chuck, Linear, LinearFinger, Motion};
+use grasplab_sim::pushing::{Constraint, Solver};
+use grasplab_sim::shape::{Polygon, Shape};
+use std::hint::black_box;
+
+fn fig4() -> Scenario {
+    let chuck = Chuck::new(3, 0.03, -1.875e-3, std::f64::consts::FRAC_PI_4, 0.015).unwrap();
+    Scenario::new(Object::new(Shape::disc(0.01).unwrap()), 0.005, Motion::Chuck(chuck), Pose::new(0.009, 0.01, 0.0))
+        .unwrap()
+}
+
+fn fig7() -> Scenario {
+    let f1 = LinearFinger { start: Vec2::new(0.03, -0.0225), velocity: Vec2::new(-0.004, 0.003) };
+    let f2 = LinearFinger { start: Vec2::new(0.0525, -0.0075), velocity: Vec2::new(-0.007, 0.001) };
+    let f3 = LinearFinger { start: -f1.start, velocity: -f1.velocity };
+    let f4 = LinearFinger { start: -f2.start, velocity: -f2.velocity };
+    let hand = Motion::Linear(Linear::new(vec![f1, f2, f3, f4], 2.5).unwrap());
+    let rect = Object::new(Shape::Polygon(Polygon::rectangle(0.06, 0.02).unwrap()));
+    let mut s = Scenario::new(rect, 0.005, hand, Pose::new(0.008, -0.002, -std::f64::consts::PI / 18.0)).unwrap();
+    s.dt = 2e-3;
+    s
+}
+
+/// Four contacts on the rectangle at the Fig. 5 grasp points, two pushing and two receding, with the
+/// object turned by 0.1 rad: a feasible problem whose optimum needs the full Newton path.
+fn four_contacts() -> (Vec<Constraint>, Shape, f64) {
+    let theta = 0.1;
+    let pose = Pose::new(0.001, -0.001, theta);
+    let points = [
+        (Vec2::new(0.02, -0.01), Vec2::new(0.0, 1.0)),
+        (Vec2::new(0.03, -0.005), Vec2::new(-1.0, 0.0)),
+        (Vec2::new(-0.02, 0.01), Vec2::new(0.0, -1.0)),
+        (Vec2::new(-0.03, 0.005), Vec2::new(1.0, 0.0)),
+    ];
+    let speeds = [1.0e-3, -1.0e-3, -1.5e-3, 0.3e-3];
+    let r = nalgebra::Rotation2::new(theta);
+    let cs = points
+        .iter()
+        .zip(speeds)
+        .map(|((p, n), s)| {
+            let (p, n) = (pose.transform_point(*p), r * n);
+            Constraint { a: Twist::new(n.x, n.y, cross(p - pose.translation(), n)), b: s }
+        })
+        .collect();
+    (cs, Shape::Polygon(Polygon::rectangle(0.06, 0.02).unwrap()), theta)
+}
+
+fn benches(c: &mut Criterion) {
+    let (s4, s7) = (fig4(), fig7());
+    assert_eq!(simulate(&s4).outcome, Outcome::Grasped);
+    assert_eq!(simulate(&s7).outcome, Outcome::Grasped);
+    c.bench_function("fig4_disc_grasp_dt_1e-3", |b| b.iter(|| simulate(black_box(&s4))));
+    c.bench_function("fig7_rectangle_grasp_dt_2e-3", |b| b.iter(|| simulate(black_box(&s7))));
+
+    let (cs, shape, theta) = four_contacts();
+    let support = grasplab_sim::friction::Support::uniform(&shape);
+    let solution = Solver::new().solve(&cs, &support, theta).expect("feasible");
+    assert!(solution.twist.z.abs() > 0.0 && solution.active.count_ones() >= 1);
+    c.bench_function("pushing_solve_polygon_4_contacts_cold", |b| {
+        b.iter(|| Solver::new().solve(black_box(&cs), &support, theta))
+    });
+    let mut warm = Solver::new();
+    warm.solve(&cs, &support, theta).unwrap();
+    c.bench_function("pushing_solve_polygon_4_contacts_warm", |b| {
+        b.iter(|| warm.solve(black_box(&cs), &support, theta))
+    });
+}
+
+criterion_group!(sim, benches);
+criterion_main!(sim);

@@ -1,0 +1,263 @@
+//! Contacts between circular fingers and the object: distances, contact points and the outward
+//! normals `n_Ci` of eq. (2) (the finger contour's outward normal, pointing into the object).
+
+use crate::geometry::{Pose, Vec2, cross};
+use crate::shape::{Polygon, Shape};
+
+/// Two contact points of one finger closer than this (m) are the same contact (a vertex reached from
+/// both of its edges).
+const SAME_POINT: f64 = 1e-12;
+
+/// A finger–object contact, or a near-contact within the query's reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Index of the finger (0-based).
+    pub finger: usize,
+    /// The closest point of the object's boundary (world frame, m).
+    pub point: Vec2,
+    /// Unit outward normal of the finger contour at the contact (world frame): the direction of the
+    /// force the finger applies to the object.
+    pub normal: Vec2,
+    /// Signed distance between the finger contour and the object (m); negative when they overlap.
+    pub gap: f64,
+}
+
+impl Contact {
+    /// The constraint row `a_i` of eq. (2) with the moment taken about `reference` (world frame).
+    pub fn wrench(&self, reference: Vec2) -> [f64; 3] {
+        [self.normal.x, self.normal.y, cross(self.point - reference, self.normal)]
+    }
+}
+
+/// Appends to `out` the contacts of the finger of radius `finger_radius` centred at `finger_world`
+/// whose gap is at most `reach`. A finger touching a convex object has one contact; one in a notch of
+/// a non-convex polygon may have two.
+///
+/// With `reach = None` the finger is taken to be in contact whatever its gap: its closest contact is
+/// returned, with any other within `slack` of it (the contact set of a finger held in contact
+/// during an integration step, whose gap drifts by the step's truncation error).
+pub fn finger_contacts(
+    shape: &Shape,
+    pose: &Pose,
+    finger: usize,
+    finger_world: Vec2,
+    finger_radius: f64,
+    reach: Reach,
+    out: &mut Vec<Contact>,
+) {
+    match shape {
+        Shape::Disc { radius } => {
+            let centre = pose.translation();
+            let d = centre - finger_world;
+            let dist = d.norm();
+            let gap = dist - radius - finger_radius;
+            if reach.admits(gap, gap) {
+                let normal = if dist > 0.0 { d / dist } else { Vec2::x() };
+                out.push(Contact { finger, point: centre - normal * *radius, normal, gap });
+            }
+        }
+        Shape::Polygon(polygon) => polygon_contacts(polygon, pose, finger, finger_world, finger_radius, reach, out),
+    }
+}
+
+/// Which contacts of a finger [`finger_contacts`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reach {
+    /// Every contact whose gap is at most this (m).
+    Within(f64),
+    /// The closest contact and any other whose gap exceeds the closest one's by at most this (m).
+    Closest(f64),
+}
+
+impl Reach {
+    fn admits(self, gap: f64, min_gap: f64) -> bool {
+        match self {
+            Reach::Within(r) => gap <= r,
+            Reach::Closest(slack) => gap <= min_gap + slack,
+        }
+    }
+}
+
+/// The smallest gap (m) between the finger and the object; negative when they overlap.
+pub fn finger_gap(shape: &Shape, pose: &Pose, finger_world: Vec2, finger_radius: f64) -> f64 {
+    match shape {
+        Shape::Disc { radius } => (pose.translation() - finger_world).norm() - radius - finger_radius,
+        Shape::Polygon(polygon) => {
+            let p = pose.inverse_transform_point(finger_world);
+            let dist = polygon
+                .edges()
+                .iter()
+                .map(|e| {
+                    let t = (p - e.start).dot(&e.tangent).clamp(0.0, e.length);
+                    (p - (e.start + e.tangent * t)).norm_squared()
+                })
+                .fold(f64::INFINITY, f64::min)
+                .sqrt();
+            let signed = if polygon.contains(p) { -dist } else { dist };
+            signed - finger_radius
+        }
+    }
+}
+
+/// Second-order conservative advancement for a finger passing a static object: the finger's current
+/// gap and a time `s` within which it cannot reach the object, for a finger centre at `finger_world`
+/// moving at `velocity` whose speed stays below `speed_bound` and acceleration below `accel_bound`.
+///
+/// Each boundary feature's gap `g(t)` (distance to the disc or to one polygon edge, minus r_F) has
+/// `g' = −n · v` and `g'' <= |v|²/dist + |a| <= speed²/r_F + accel` while the finger is outside, so
+/// `g(t + s) >= g + g' s − (A/2) s²` and the smallest positive root of that parabola is safe. Near a
+/// contact the step approaches `g/|g'|` (Newton) and the remaining gap shrinks quadratically.
+pub fn free_flight(
+    shape: &Shape,
+    pose: &Pose,
+    finger_world: Vec2,
+    velocity: Vec2,
+    speed_bound: f64,
+    accel_bound: f64,
+    finger_radius: f64,
+) -> (f64, f64) {
+    let a = speed_bound * speed_bound / finger_radius + accel_bound;
+    let safe = |g: f64, rate: f64| {
+        if g <= 0.0 {
+            0.0
+        } else if a > 0.0 {
+            (rate + (rate * rate + 2.0 * a * g).sqrt()) / a
+        } else if rate < 0.0 {
+            -g / rate
+        } else {
+            f64::INFINITY
+        }
+    };
+    match shape {
+        Shape::Disc { radius } => {
+            let d = finger_world - pose.translation();
+            let dist = d.norm();
+            let g = dist - radius - finger_radius;
+            (g, safe(g, d.dot(&velocity) / dist))
+        }
+        Shape::Polygon(polygon) => {
+            let p = pose.inverse_transform_point(finger_world);
+            let v = crate::geometry::rotation(pose.theta).transpose() * velocity;
+            let mut gap = f64::INFINITY;
+            let mut step = f64::INFINITY;
+            for e in polygon.edges() {
+                let t = (p - e.start).dot(&e.tangent).clamp(0.0, e.length);
+                let d = p - (e.start + e.tangent * t);
+                let dist = d.norm();
+                let g = dist - finger_radius;
+                gap = gap.min(g);
+                step = step.min(safe(g, d.dot(&v) / dist));
+            }
+            if polygon.contains(p) {
+                return (-gap - 2.0 * finger_radius, 0.0);
+            }
+            (gap, step)
+        }
+    }
+}
+
+fn polygon_contacts(
+    polygon: &Polygon,
+    pose: &Pose,
+    finger: usize,
+    finger_world: Vec2,
+    finger_radius: f64,
+    reach: Reach,
+    out: &mut Vec<Contact>,
+) {
+    let p = pose.inverse_transform_point(finger_world);
+    let first = out.len();
+    let mut inside: Option<bool> = None;
+    let min_dist = match reach {
+        Reach::Closest(_) => polygon
+            .edges()
+            .iter()
+            .map(|e| (p - (e.start + e.tangent * (p - e.start).dot(&e.tangent).clamp(0.0, e.length))).norm())
+            .fold(f64::INFINITY, f64::min),
+        Reach::Within(_) => 0.0,
+    };
+    for edge in polygon.edges() {
+        let t = (p - edge.start).dot(&edge.tangent).clamp(0.0, edge.length);
+        let closest = edge.start + edge.tangent * t;
+        let d = closest - p;
+        let dist = d.norm();
+        // Cheap rejection before the point-in-polygon test, which only matters for overlaps.
+        if !reach.admits(dist - finger_radius, min_dist - finger_radius) {
+            continue;
+        }
+        let is_inside = *inside.get_or_insert_with(|| polygon.contains(p));
+        let (gap, normal_body) = if is_inside {
+            (-dist - finger_radius, if dist > 0.0 { -d / dist } else { edge.normal })
+        } else {
+            (dist - finger_radius, if dist > 0.0 { d / dist } else { -edge.normal })
+        };
+        let min_gap = if is_inside { -min_dist - finger_radius } else { min_dist - finger_radius };
+        if !reach.admits(gap, min_gap) {
+            continue;
+        }
+        let point = pose.transform_point(closest);
+        if out[first..].iter().any(|c| (c.point - point).norm() < SAME_POINT) {
+            continue;
+        }
+        let normal = crate::geometry::rotation(pose.theta) * normal_body;
+        out.push(Contact { finger, point, normal, gap });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn a_finger_at_a_rectangle_corner_has_one_vertex_contact_with_a_radial_normal() {
+        let rect = Shape::Polygon(Polygon::rectangle(0.06, 0.02).unwrap());
+        let mut out = Vec::new();
+        let finger = Vec2::new(0.03 + 0.003, 0.01 + 0.004); // 5 mm from the corner (0.03, 0.01)
+        finger_contacts(&rect, &Pose::IDENTITY, 0, finger, 0.005, Reach::Within(1e-9), &mut out);
+        assert_eq!(out.len(), 1);
+        assert_relative_eq!(out[0].gap, 0.0, epsilon = 1e-15);
+        assert_relative_eq!(out[0].normal, Vec2::new(-0.6, -0.8), epsilon = 1e-12);
+        assert_relative_eq!(out[0].point, Vec2::new(0.03, 0.01), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn a_finger_in_a_notch_touches_both_of_its_edges() {
+        // A U shape whose slot is exactly one finger (diameter 2) wide; the finger rests on its floor.
+        let u = Polygon::new(
+            [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (3.0, 4.0), (3.0, 1.0), (1.0, 1.0), (1.0, 4.0), (0.0, 4.0)]
+                .map(|(x, y)| Vec2::new(x, y))
+                .to_vec(),
+        )
+        .unwrap();
+        let mut out = Vec::new();
+        finger_contacts(
+            &Shape::Polygon(u),
+            &Pose::IDENTITY,
+            2,
+            Vec2::new(2.0, 2.0),
+            1.0,
+            Reach::Within(1e-9),
+            &mut out,
+        );
+        assert_eq!(out.len(), 3, "{out:?}");
+        let normals: Vec<Vec2> = out.iter().map(|c| c.normal).collect();
+        assert!(normals.contains(&Vec2::new(1.0, 0.0)) && normals.contains(&Vec2::new(-1.0, 0.0)));
+        assert!(normals.contains(&Vec2::new(0.0, -1.0)));
+    }
+
+    #[test]
+    fn gaps_are_negative_for_overlap_and_agree_with_contacts() {
+        let rect = Shape::Polygon(Polygon::rectangle(0.06, 0.02).unwrap());
+        let pose = Pose::new(0.01, 0.0, 0.3);
+        for finger in [Vec2::new(0.05, 0.03), Vec2::new(0.045, 0.0), Vec2::new(0.0, -0.02)] {
+            let gap = finger_gap(&rect, &pose, finger, 0.005);
+            let mut out = Vec::new();
+            finger_contacts(&rect, &pose, 0, finger, 0.005, Reach::Within(1.0), &mut out);
+            let min = out.iter().map(|c| c.gap).fold(f64::INFINITY, f64::min);
+            assert_relative_eq!(gap, min, epsilon = 1e-15);
+        }
+        // A finger centred on the rectangle overlaps it by the half height plus its radius.
+        assert_relative_eq!(finger_gap(&rect, &pose, Vec2::new(0.01, 0.0), 0.005), -0.015, epsilon = 1e-15);
+    }
+}

@@ -1,0 +1,363 @@
+//! The supporting surface's friction under uniform pressure and Coulomb's law: the exact integrals of
+//! eqs. (5) and (8) over the footprint, in closed form (no ellipsoid approximation).
+//!
+//! Everything here is in the body frame with the reference point at the centre of friction (the
+//! centroid) and normalised to `mu N = 1`; multiply by `mu m g` for newtons.
+//!
+//! The key object is the dissipation rate `D(q) = ∫ mu p ||v_P|| dA` of a twist `q = [v, omega]`
+//! (Peshkin and Sanderson). It is convex and positively homogeneous of degree 1, and the floor's
+//! friction wrench of eqs. (5) and (8) is exactly `−∇D(q)`: the pushing problem is the convex
+//! programme "minimise D subject to the contact constraints" (see [`crate::pushing`]).
+//!
+//! Two regimes keep every formula free of cancellation:
+//! - rotation about an instantaneous centre `c = J v / omega` (`kappa = |omega| r / |v| >= KAPPA_SERIES`):
+//!   polygon integrals as sums over edges of closed-form fan-triangle integrals; disc integrals through
+//!   Carlson's elliptic integrals;
+//! - near-translation (`kappa < KAPPA_SERIES`, including `omega = 0`): the Taylor series of
+//!   `||v + omega J xi||` in `s = omega / |v|` through fourth order, whose terms are area moments.
+//!   At the switch both regimes agree to about 1e-13 relative (the truncation error ~ kappa^5 and
+//!   the closed form's rounding ~ 1e-16 / kappa).
+
+use crate::elliptic;
+use crate::geometry::{Twist, Vec2, cross, perp, rotation};
+use crate::shape::{Polygon, Shape, moment};
+use nalgebra::{Matrix2, Matrix3, Matrix3x2};
+
+/// Below this ratio `|omega| r / |v|` (r the footprint radius) the near-translation series is used.
+pub const KAPPA_SERIES: f64 = 1e-3;
+
+/// An edge whose line passes within this fraction of the footprint radius of the centre of rotation
+/// contributes nothing (its integrals carry a factor of that distance, times at most a logarithm).
+const EDGE_LINE_TOLERANCE: f64 = 1e-14;
+
+/// The dissipation rate of a twist with its gradient and Hessian (body frame, at the centroid,
+/// `mu N = 1`).
+#[derive(Debug, Clone, Copy)]
+pub struct Dissipation {
+    /// `D(q)` (W per newton of `mu N`, i.e. m/s).
+    pub value: f64,
+    /// `∇D(q)`: minus the friction force (x, y) and moment (z) of eqs. (5) and (8).
+    pub gradient: Twist,
+    /// `∇²D(q)`, positive semi-definite with `q` in its null space (homogeneity).
+    pub hessian: Matrix3<f64>,
+}
+
+/// The footprint's friction model: uniform Coulomb friction and uniform pressure.
+///
+/// Non-uniform pressure or a moved centre of friction, named by the paper as future work, would be
+/// further variants with the same three-quantity interface.
+#[derive(Debug, Clone)]
+pub enum Support {
+    /// A uniformly loaded disc.
+    Disc(DiscSupport),
+    /// A uniformly loaded simple polygon.
+    Polygon(PolygonSupport),
+}
+
+impl Support {
+    /// The uniform-pressure support of a footprint.
+    pub fn uniform(shape: &Shape) -> Self {
+        match shape {
+            Shape::Disc { radius } => Support::Disc(DiscSupport { radius: *radius }),
+            Shape::Polygon(p) => Support::Polygon(PolygonSupport::new(p)),
+        }
+    }
+
+    /// `D`, `∇D` and `∇²D` at the body twist `q` (at the centroid). `None` for `q = 0`, where `D` is
+    /// not differentiable (its subdifferential is the whole limit surface).
+    pub fn evaluate(&self, q: Twist) -> Option<Dissipation> {
+        if q.x == 0.0 && q.y == 0.0 && q.z == 0.0 {
+            return None;
+        }
+        Some(match self {
+            Support::Disc(d) => d.evaluate(q),
+            Support::Polygon(p) => p.evaluate(q),
+        })
+    }
+
+    /// `D(q)` alone (body frame, at the centroid).
+    pub fn dissipation(&self, q: Twist) -> f64 {
+        self.evaluate(q).map_or(0.0, |d| d.value)
+    }
+
+    /// [`Support::evaluate`] for a twist `q_world` given in the world frame (at the centroid) of a
+    /// body rotated by `theta`; the gradient and Hessian are returned in the world frame too.
+    pub fn evaluate_world(&self, theta: f64, q_world: Twist) -> Option<Dissipation> {
+        let r = rotation(theta);
+        let v_body = r.transpose() * Vec2::new(q_world.x, q_world.y);
+        let d = self.evaluate(Twist::new(v_body.x, v_body.y, q_world.z))?;
+        let g = r * Vec2::new(d.gradient.x, d.gradient.y);
+        let mut t = Matrix3::identity();
+        t.fixed_view_mut::<2, 2>(0, 0).copy_from(&r);
+        Some(Dissipation {
+            value: d.value,
+            gradient: Twist::new(g.x, g.y, d.gradient.z),
+            hessian: t * d.hessian * t.transpose(),
+        })
+    }
+
+    /// The footprint radius about the centroid (m).
+    pub fn radius(&self) -> f64 {
+        match self {
+            Support::Disc(d) => d.radius,
+            Support::Polygon(p) => p.radius,
+        }
+    }
+}
+
+/// Uniform support of a disc of radius `radius` centred on its centroid.
+#[derive(Debug, Clone, Copy)]
+pub struct DiscSupport {
+    /// Disc radius (m).
+    pub radius: f64,
+}
+
+impl DiscSupport {
+    fn evaluate(&self, q: Twist) -> Dissipation {
+        let r = self.radius;
+        let v = Vec2::new(q.x, q.y);
+        let speed = v.norm();
+        let omega = q.z;
+        if omega.abs() * r < KAPPA_SERIES * speed {
+            // Series coefficients of a disc: c2 = (1/2)∫u² = pi r^4 / 8, c3 = 0, c4 = pi r^6 / 192,
+            // all independent of the direction of v; divided by the area pi r².
+            let (c2, c4) = (r * r / 8.0, r.powi(4) / 192.0);
+            return series_dissipation(v, omega, [c2, 0.0, c4], [0.0; 3]);
+        }
+        // Rotation about c = J v / omega at distance a from the centre.
+        let c = perp(v) / omega;
+        let a = c.norm();
+        let (i0, j1) = disc_integrals(r, a);
+        let area = std::f64::consts::PI * r * r;
+        let c_hat = if a > 0.0 { c / a } else { Vec2::zeros() };
+        // I1 = ∫ (P − c)/|P − c| dA = r J1 ĉ.
+        let i1 = c_hat * (r * j1);
+        let sign = omega.signum();
+        let grad_v = perp(i1) * (sign / area);
+        let grad_w = sign * (i0 + i1.dot(&c)) / area;
+        let value = omega.abs() * i0 / area;
+        let gradient = Twist::new(grad_v.x, grad_v.y, grad_w);
+        Dissipation { value, gradient, hessian: self.hessian_by_differences(q) }
+    }
+
+    /// Central differences of the closed-form gradient. Only the Newton iterations of the general
+    /// pushing solver would use this (discs always take the rotation-free path, whose contact normals
+    /// pass through the centre), so its ~1e-8 relative error only affects their convergence rate.
+    fn hessian_by_differences(&self, q: Twist) -> Matrix3<f64> {
+        let scale = q.norm() * 1e-6;
+        let mut h = Matrix3::zeros();
+        for j in 0..3 {
+            let mut dq = Twist::zeros();
+            dq[j] = scale;
+            let gp = self.gradient_only(q + dq);
+            let gm = self.gradient_only(q - dq);
+            h.set_column(j, &((gp - gm) / (2.0 * scale)));
+        }
+        0.5 * (h + h.transpose())
+    }
+
+    fn gradient_only(&self, q: Twist) -> Twist {
+        let r = self.radius;
+        let v = Vec2::new(q.x, q.y);
+        let omega = q.z;
+        if omega.abs() * r < KAPPA_SERIES * v.norm() {
+            return series_dissipation(v, omega, [r * r / 8.0, 0.0, r.powi(4) / 192.0], [0.0; 3]).gradient;
+        }
+        let c = perp(v) / omega;
+        let a = c.norm();
+        let (i0, j1) = disc_integrals(r, a);
+        let area = std::f64::consts::PI * r * r;
+        let i1 = if a > 0.0 { c * (r * j1 / a) } else { Vec2::zeros() };
+        let sign = omega.signum();
+        let g = perp(i1) * (sign / area);
+        Twist::new(g.x, g.y, sign * (i0 + i1.dot(&c)) / area)
+    }
+}
+
+/// `(I0, J1)` of a disc of radius `r` about a point at distance `a` from its centre:
+/// `I0 = ∫ |P − c| dA` and `J1 = ∫_0^{2pi} |P(phi) − c| cos(phi) dphi` along the rim (c on the X axis),
+/// so that `∫ (P − c)/|P − c| dA = r J1 ĉ` (divergence theorem).
+fn disc_integrals(r: f64, a: f64) -> (f64, f64) {
+    // With rho(phi)² = r² + a² − 2 a r cos(phi) and m = 4 a r / (r + a)²:
+    //   J0 = ∫ rho dphi = 4 (r + a) E(m),  J1 = 4 (r + a) (2 S − E),
+    //   S = ∫_0^{pi/2} sin²(psi) sqrt(1 − m sin²(psi)) dpsi,  I0 = (r/3)(r J0 − a J1).
+    let sum = r + a;
+    let m = (4.0 * a * r / (sum * sum)).min(1.0);
+    let (e, s) = if 1.0 - m <= f64::EPSILON {
+        // The rim: K diverges but (1 − m) K -> 0.
+        (1.0, 1.0 / 3.0)
+    } else {
+        let (k, e, k_minus_e_over_m) = elliptic::complete(m);
+        let s = if m <= 0.5 {
+            k_minus_e_over_m / 3.0 - (k - 2.0 * e) / 3.0
+        } else {
+            ((1.0 - m) * k + (2.0 * m - 1.0) * e) / (3.0 * m)
+        };
+        (e, s)
+    };
+    let j0 = 4.0 * sum * e;
+    let j1 = 4.0 * sum * (2.0 * s - e);
+    ((r / 3.0) * (r * j0 - a * j1), j1)
+}
+
+/// Uniform support of a simple polygon, stored about its centroid.
+#[derive(Debug, Clone)]
+pub struct PolygonSupport {
+    /// Vertices relative to the centroid, counter-clockwise.
+    vertices: Vec<Vec2>,
+    area: f64,
+    radius: f64,
+    /// `∫ x^p y^q dA` about the centroid for p + q = 2, 3, 4, indexed by `p` within each order.
+    moments: [[f64; 5]; 3],
+}
+
+impl PolygonSupport {
+    /// The uniform support of `polygon`.
+    pub fn new(polygon: &Polygon) -> Self {
+        let c = polygon.centroid();
+        let vertices: Vec<Vec2> = polygon.vertices().iter().map(|v| v - c).collect();
+        let mut moments = [[0.0; 5]; 3];
+        for (order_index, row) in moments.iter_mut().enumerate() {
+            let order = order_index as u32 + 2;
+            for p in 0..=order {
+                row[p as usize] = moment(&vertices, p, order - p);
+            }
+        }
+        PolygonSupport { vertices, area: polygon.area(), radius: polygon.radius(), moments }
+    }
+
+    fn evaluate(&self, q: Twist) -> Dissipation {
+        let v = Vec2::new(q.x, q.y);
+        let speed = v.norm();
+        let omega = q.z;
+        if omega.abs() * self.radius < KAPPA_SERIES * speed {
+            let (c, dc) = self.series_coefficients(v / speed);
+            return series_dissipation(v, omega, c, dc);
+        }
+        let c = perp(v) / omega;
+        let (i0, i1, i2) = self.fan_integrals(c);
+        let sign = omega.signum();
+        let inv_area = 1.0 / self.area;
+        let grad_v = perp(i1) * (sign * inv_area);
+        let grad_w = sign * (i0 + i1.dot(&c)) * inv_area;
+        // H = (1 / (|omega| A)) M I2 Mᵀ with M = [I; (J c)ᵀ] (3 × 2): see the module docs.
+        let jc = perp(c);
+        let m = Matrix3x2::new(1.0, 0.0, 0.0, 1.0, jc.x, jc.y);
+        let hessian = m * i2 * m.transpose() * (inv_area / omega.abs());
+        Dissipation { value: omega.abs() * i0 * inv_area, gradient: Twist::new(grad_v.x, grad_v.y, grad_w), hessian }
+    }
+
+    /// `I0 = ∫|r| dA`, `I1 = ∫ r/|r| dA` and `I2 = ∫ r rᵀ/|r|³ dA` with `r = P − c`, as sums over the
+    /// fan triangles (c, V_k, V_k+1). On edge k (outward normal n, tangent e, signed distance
+    /// h = (V_k − c)·n, coordinate s along e, rho = sqrt(h² + s²)) the contributions are
+    /// `I0: (h/6)[s rho + h² asinh(s/|h|)]`, `I1: (h/2)[h asinh(s/|h|) n + rho e]` and
+    /// `I2: h[(s/rho) n nᵀ − (h/rho)(n eᵀ + e nᵀ) + (asinh(s/|h|) − s/rho) e eᵀ]`, each evaluated
+    /// between the edge's end points in a form free of cancellation.
+    fn fan_integrals(&self, c: Vec2) -> (f64, Vec2, Matrix2<f64>) {
+        let n_vertices = self.vertices.len();
+        let tiny = EDGE_LINE_TOLERANCE * self.radius;
+        let mut i0 = 0.0;
+        let mut i1 = Vec2::zeros();
+        let mut i2 = Matrix2::zeros();
+        for k in 0..n_vertices {
+            let a = self.vertices[k];
+            let b = self.vertices[(k + 1) % n_vertices];
+            let d = b - a;
+            let length = d.norm();
+            let e = d / length;
+            let n = Vec2::new(e.y, -e.x);
+            let h = (a - c).dot(&n);
+            if h.abs() <= tiny {
+                continue;
+            }
+            let h2 = h * h;
+            let sa = (a - c).dot(&e);
+            let sb = sa + length;
+            let ra = (h2 + sa * sa).sqrt();
+            let rb = (h2 + sb * sb).sqrt();
+            // N = sb ra − sa rb, written without cancellation when sa and sb share a sign.
+            let numerator =
+                if sa * sb > 0.0 { h2 * (sb - sa) * (sb + sa) / (sb * ra + sa * rb) } else { sb * ra - sa * rb };
+            let d_asinh = (numerator / h2).asinh(); // asinh(sb/|h|) − asinh(sa/|h|)
+            let d_s_over_rho = numerator / (ra * rb); // sb/rb − sa/ra
+            let d_rho = (sb - sa) * (sb + sa) / (ra + rb); // rb − ra
+            let d_inv_rho = -d_rho / (ra * rb); // 1/rb − 1/ra
+            let d_s_rho = (sb - sa) * rb + sa * d_rho; // sb rb − sa ra
+            i0 += h / 6.0 * (d_s_rho + h2 * d_asinh);
+            i1 += (n * (h * d_asinh) + e * d_rho) * (0.5 * h);
+            let nn = n * n.transpose();
+            let ne = n * e.transpose();
+            let ee = e * e.transpose();
+            i2 += (nn * d_s_over_rho - (ne + ne.transpose()) * (h * d_inv_rho) + ee * (d_asinh - d_s_over_rho)) * h;
+        }
+        (i0, i1, i2)
+    }
+
+    /// The series coefficients `[c2, c3, c4]` (divided by the area) and their derivatives with respect
+    /// to the direction angle of `v_hat`, from the area moments in the frame (v̂, J v̂):
+    /// `c2 = ∫u²/2`, `c3 = ∫u²w/2`, `c4 = (4∫u²w² − ∫u⁴)/8` with u = xi·v̂, w = xi·Jv̂.
+    fn series_coefficients(&self, v_hat: Vec2) -> ([f64; 3], [f64; 3]) {
+        let (cs, sn) = (v_hat.x, v_hat.y);
+        // u = x cs + y sn, w = −x sn + y cs; ∫ u^i w^j dA from the monomial moments.
+        let mom = |i: usize, j: usize| -> f64 {
+            let mut poly = vec![1.0]; // coefficients of x^(d−k) y^k
+            for _ in 0..i {
+                poly = multiply_linear(&poly, cs, sn);
+            }
+            for _ in 0..j {
+                poly = multiply_linear(&poly, -sn, cs);
+            }
+            let order = i + j;
+            poly.iter().enumerate().map(|(k, coef)| coef * self.moments[order - 2][order - k]).sum()
+        };
+        let inv_area = 1.0 / self.area;
+        let (u2, uw) = (mom(2, 0), mom(1, 1));
+        let (u2w, uw2, u3) = (mom(2, 1), mom(1, 2), mom(3, 0));
+        let (u2w2, u4, uw3, u3w) = (mom(2, 2), mom(4, 0), mom(1, 3), mom(3, 1));
+        let c = [0.5 * u2, 0.5 * u2w, 0.125 * (4.0 * u2w2 - u4)].map(|x| x * inv_area);
+        // d/dphi with du/dphi = w, dw/dphi = −u.
+        let dc = [uw, 0.5 * (2.0 * uw2 - u3), uw3 - 1.5 * u3w].map(|x| x * inv_area);
+        (c, dc)
+    }
+}
+
+/// Multiplies the homogeneous polynomial `poly` (coefficient k of x^(d−k) y^k) by `a x + b y`.
+fn multiply_linear(poly: &[f64], a: f64, b: f64) -> Vec<f64> {
+    let mut out = vec![0.0; poly.len() + 1];
+    for (k, p) in poly.iter().enumerate() {
+        out[k] += a * p;
+        out[k + 1] += b * p;
+    }
+    out
+}
+
+/// The near-translation series `D = |v| (1 + c2 s² + c3 s³ + c4 s⁴)` with `s = omega/|v|` and
+/// coefficients already divided by the area, with its gradient (exact for the truncated series) and a
+/// Hessian accurate to O(s) (it only steers Newton iterations).
+fn series_dissipation(v: Vec2, omega: f64, c: [f64; 3], dc: [f64; 3]) -> Dissipation {
+    let speed = v.norm();
+    let e = v / speed;
+    let e_perp = perp(e);
+    let s = omega / speed;
+    let (s2, s3) = (s * s, s * s * s);
+    let phi = 1.0 + c[0] * s2 + c[1] * s3 + c[2] * s2 * s2;
+    let phi_s = 2.0 * c[0] * s + 3.0 * c[1] * s2 + 4.0 * c[2] * s3;
+    let phi_angle = dc[0] * s2 + dc[1] * s3 + dc[2] * s2 * s2;
+    let grad_v = e * (phi - s * phi_s) + e_perp * phi_angle;
+    let mut hessian = Matrix3::zeros();
+    let transverse = (Matrix2::identity() - e * e.transpose()) / speed;
+    hessian.fixed_view_mut::<2, 2>(0, 0).copy_from(&transverse);
+    hessian[(2, 2)] = 2.0 * c[0] / speed;
+    Dissipation { value: speed * phi, gradient: Twist::new(grad_v.x, grad_v.y, phi_s), hessian }
+}
+
+/// The instantaneous centre of rotation `c = J v / omega` of a twist about its reference point, or
+/// `None` for a pure translation.
+pub fn centre_of_rotation(q: Twist) -> Option<Vec2> {
+    (q.z != 0.0).then(|| perp(Vec2::new(q.x, q.y)) / q.z)
+}
+
+/// The moment about the reference point of a force `f` applied at `point` (relative to it), eq. (7).
+pub fn moment_of(point: Vec2, f: Vec2) -> f64 {
+    cross(point, f)
+}

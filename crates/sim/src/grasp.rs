@@ -1,0 +1,828 @@
+//! The grasp simulation of section III-C: the hand follows its motion, the object moves by the
+//! quasi-static pushing solution, and the run ends in one of the outcomes of [`Outcome`].
+//!
+//! # Time stepping
+//!
+//! The object's pose obeys the ODE `d(x_cof, y_cof, theta)/dt = q(pose, t)`, with `q` the pushing
+//! solution ([`crate::pushing`]). Between contact events `q` is a smooth function of the pose and time,
+//! so the simulator integrates it with an error-controlled Dormand–Prince 5(4) method rather than the
+//! paper's fixed first-order step, and handles the non-smooth moments as events:
+//!
+//! - **free phases** (no finger touches): the object stands still, so the simulator jumps straight to
+//!   the next contact, located by conservative advancement on the analytic finger trajectories (a
+//!   finger cannot close a gap g faster than its speed bound allows) accelerated by Newton steps;
+//! - **contact onset** during a contact phase: after each step the gaps of the other fingers are
+//!   checked at the step's midpoint and end (cubic Hermite dense output); a crossing is located by
+//!   the Illinois method and the step is retaken up to it;
+//! - **separation**: the pushing solution lets a force fall to zero continuously; the error control
+//!   shortens steps around the kink and the finger leaves the contact set once its gap opens;
+//! - **squeezing**: when the contacts admit no motion the hand is blocked and stops.
+//!
+//! After every step the pose is projected back onto the active contacts (one Gauss–Newton step on the
+//! gaps), so penetration never accumulates. Steps are also capped so that no finger travels more than
+//! a quarter of the smaller of the finger and object radii in one step, which keeps the midpoint and
+//! end checks from stepping over a contact.
+//!
+//! The nominal time step `dt` of the scenario sets the accuracy: every step's local error estimate is
+//! at most `dt × LOCAL_ERROR_RATE` (1e-9 m at the default dt = 1e-3 s), and the contact tolerances
+//! scale with it, so results converge as `dt -> 0`.
+
+use crate::contact::{Contact, Reach, finger_contacts, finger_gap, free_flight};
+use crate::friction::Support;
+use crate::geometry::{Pose, Twist, Vec2, rotation};
+use crate::motion::Motion;
+use crate::pushing::{Constraint, MAX_CONTACTS, Solution, Solver, Squeezed};
+use crate::shape::Shape;
+use nalgebra::{Matrix3, Vector3};
+
+/// Local error allowed per step, per second of nominal time step (m/s): `dt = 1e-3 s` allows 1e-9 m.
+pub const LOCAL_ERROR_RATE: f64 = 1e-6;
+/// A finger whose gap is within this many local tolerances of the object is in contact.
+const CONTACT_REACH_FACTOR: f64 = 10.0;
+/// A finger overlapping the object by more than this at t = 0 (m) is interference.
+pub const INTERFERENCE_TOLERANCE: f64 = 1e-12;
+/// The largest fraction of min(r_F, r_O) a finger may travel relative to the object in one step.
+const TRAVEL_FRACTION: f64 = 0.25;
+/// Free-flight advancement steps before a grazing finger is handed to the integrator.
+const MAX_FREE_ITERATIONS: usize = 10_000;
+/// A step shorter than this fraction of the motion's duration means the hand cannot proceed.
+const MIN_STEP_FRACTION: f64 = 1e-13;
+
+/// The result of one grasp simulation (CONTRACT.md's outcomes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Outcome {
+    /// The object ends at the goal pose within tolerance, held by the fingers.
+    Grasped,
+    /// The hand finished its motion and the object is not at the goal.
+    Escaped,
+    /// A finger overlaps the object at t = 0.
+    Interference,
+    /// The fingers were blocked before the planned configuration, with the object away from the goal.
+    Jammed,
+    /// The simulation exceeded its step budget.
+    Timeout,
+}
+
+impl Outcome {
+    /// The one-letter code of RegionResult rows: G, E, I, J or T.
+    pub fn letter(self) -> char {
+        match self {
+            Outcome::Grasped => 'G',
+            Outcome::Escaped => 'E',
+            Outcome::Interference => 'I',
+            Outcome::Jammed => 'J',
+            Outcome::Timeout => 'T',
+        }
+    }
+
+    /// The outcome of a letter code.
+    pub fn from_letter(c: char) -> Option<Self> {
+        Some(match c {
+            'G' => Outcome::Grasped,
+            'E' => Outcome::Escaped,
+            'I' => Outcome::Interference,
+            'J' => Outcome::Jammed,
+            'T' => Outcome::Timeout,
+            _ => return None,
+        })
+    }
+
+    /// The lowercase name used in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Grasped => "grasped",
+            Outcome::Escaped => "escaped",
+            Outcome::Interference => "interference",
+            Outcome::Jammed => "jammed",
+            Outcome::Timeout => "timeout",
+        }
+    }
+}
+
+/// Why a scenario is invalid.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// The finger radius is not a finite number > 0.
+    #[error("must be a finite number > 0")]
+    FingerRadius,
+    /// The nominal time step is not a finite number > 0.
+    #[error("must be a finite number > 0")]
+    TimeStep,
+    /// A tolerance is not a finite number > 0.
+    #[error("must be a finite number > 0")]
+    Tolerance,
+    /// A pose component is not finite.
+    #[error("must be a finite number")]
+    Pose,
+}
+
+/// The planned-grasp tolerance: how close to the goal pose counts as success.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    /// Position tolerance (default: 1e-4 m).
+    pub position: f64,
+    /// Orientation tolerance, ignored for discs (default: 1e-3 rad).
+    pub angle: f64,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Tolerance { position: 1e-4, angle: 1e-3 }
+    }
+}
+
+/// An object: its footprint and the friction model of its support.
+#[derive(Debug, Clone)]
+pub struct Object {
+    shape: Shape,
+    support: Support,
+}
+
+impl Object {
+    /// A uniformly loaded object of the given footprint.
+    pub fn new(shape: Shape) -> Self {
+        let support = Support::uniform(&shape);
+        Object { shape, support }
+    }
+
+    /// The footprint.
+    pub fn shape(&self) -> &Shape {
+        &self.shape
+    }
+
+    /// The friction model.
+    pub fn support(&self) -> &Support {
+        &self.support
+    }
+}
+
+/// One grasp simulation's inputs.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The object.
+    pub object: Object,
+    /// Radius r_F of every finger (m).
+    pub finger_radius: f64,
+    /// The grasping strategy.
+    pub motion: Motion,
+    /// The object frame's pose at t = 0.
+    pub initial_pose: Pose,
+    /// The planned grasp configuration (default: the world origin, theta 0).
+    pub goal: Pose,
+    /// How close to the goal counts as success.
+    pub tolerance: Tolerance,
+    /// Nominal time step (default: 1e-3 s); sets the integration accuracy.
+    pub dt: f64,
+}
+
+impl Scenario {
+    /// A scenario with the default goal, tolerance and time step.
+    pub fn new(object: Object, finger_radius: f64, motion: Motion, initial_pose: Pose) -> Result<Self, ScenarioError> {
+        let s = Scenario {
+            object,
+            finger_radius,
+            motion,
+            initial_pose,
+            goal: Pose::IDENTITY,
+            tolerance: Tolerance::default(),
+            dt: 1e-3,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Checks every number the simulator relies on.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let pos = |x: f64| x.is_finite() && x > 0.0;
+        if !pos(self.finger_radius) {
+            return Err(ScenarioError::FingerRadius);
+        }
+        if !pos(self.dt) {
+            return Err(ScenarioError::TimeStep);
+        }
+        if !(pos(self.tolerance.position) && pos(self.tolerance.angle)) {
+            return Err(ScenarioError::Tolerance);
+        }
+        let finite = |p: &Pose| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite();
+        if !(finite(&self.initial_pose) && finite(&self.goal)) {
+            return Err(ScenarioError::Pose);
+        }
+        Ok(())
+    }
+
+    /// The same scenario from another initial pose.
+    pub fn with_initial_pose(&self, pose: Pose) -> Scenario {
+        Scenario { initial_pose: pose, ..self.clone() }
+    }
+}
+
+/// Limits of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// Accepted integration steps before the run is a timeout (default: 200 000).
+    pub max_steps: u64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params { max_steps: 200_000 }
+    }
+}
+
+/// What a grasp simulation returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimResult {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// When the hand reached its final configuration or stopped (s).
+    pub time: f64,
+    /// The object frame's pose at the end.
+    pub final_pose: Pose,
+    /// Accepted integration steps.
+    pub steps: u64,
+    /// Pushing problems solved (velocity evaluations).
+    pub evaluations: u64,
+}
+
+impl SimResult {
+    /// Whether the grasp succeeded.
+    pub fn success(&self) -> bool {
+        self.outcome == Outcome::Grasped
+    }
+}
+
+/// A contact with its force, as reported to an [`Observer`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactForce {
+    /// The geometric contact.
+    pub contact: Contact,
+    /// Force magnitude in units of `mu N` (multiply by `mu m g` for newtons).
+    pub force: f64,
+}
+
+/// Receives the state of a run as it progresses (for trajectories and animations).
+pub trait Observer {
+    /// Whether the observer records anything; `false` lets the simulator skip all reporting work.
+    fn enabled(&self) -> bool {
+        true
+    }
+    /// The longest time between two samples the observer wants; `None` records only steps and events.
+    fn sample_interval(&self) -> Option<f64> {
+        None
+    }
+    /// Called at t = 0, after every step, at events, and at `sample_interval` spacing.
+    fn record(&mut self, t: f64, pose: Pose, fingers: &[Vec2], contacts: &[ContactForce]);
+}
+
+/// An observer that records nothing (the fast path).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn enabled(&self) -> bool {
+        false
+    }
+    fn record(&mut self, _: f64, _: Pose, _: &[Vec2], _: &[ContactForce]) {}
+}
+
+/// Runs one grasp simulation.
+pub fn simulate(scenario: &Scenario) -> SimResult {
+    simulate_observed(scenario, &Params::default(), &mut NoObserver)
+}
+
+/// Runs one grasp simulation, reporting its progress to `observer`.
+pub fn simulate_observed(scenario: &Scenario, params: &Params, observer: &mut impl Observer) -> SimResult {
+    Integrator::new(scenario, params).run(observer)
+}
+
+/// Whether a finger overlaps the object at t = 0 (the pre-check that needs no simulation).
+pub fn interferes_at_start(scenario: &Scenario) -> bool {
+    let pose = scenario.initial_pose;
+    (0..scenario.motion.finger_count()).any(|j| {
+        let p = scenario.motion.finger(j, 0.0).0;
+        finger_gap(&scenario.object.shape, &pose, p, scenario.finger_radius) < -INTERFERENCE_TOLERANCE
+    })
+}
+
+/// The object state integrated: the centre of friction's world position and the orientation.
+type State = Vector3<f64>;
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum End {
+    Finished,
+    Blocked,
+    Timeout,
+}
+
+struct Integrator<'a> {
+    s: &'a Scenario,
+    params: &'a Params,
+    solver: Solver,
+    contacts: Vec<Contact>,
+    constraints: Vec<Constraint>,
+    /// Fingers in the contact set (bit j for finger j).
+    mode: u32,
+    /// Centroid in the object frame.
+    centroid: Vec2,
+    /// Characteristic length for angle errors: the object radius (m).
+    length: f64,
+    tol: f64,
+    reach: f64,
+    t_end: f64,
+    evaluations: u64,
+    steps: u64,
+    last: Option<Solution>,
+    /// Fingers whose force was positive in the last pushing solution.
+    pushing_fingers: u32,
+}
+
+impl<'a> Integrator<'a> {
+    fn new(s: &'a Scenario, params: &'a Params) -> Self {
+        let tol = s.dt * LOCAL_ERROR_RATE;
+        Integrator {
+            s,
+            params,
+            solver: Solver::new(),
+            contacts: Vec::with_capacity(MAX_CONTACTS),
+            constraints: Vec::with_capacity(MAX_CONTACTS),
+            mode: 0,
+            centroid: s.object.shape.centroid(),
+            length: s.object.shape.radius(),
+            tol,
+            reach: CONTACT_REACH_FACTOR * tol,
+            t_end: s.motion.end_time(),
+            evaluations: 0,
+            steps: 0,
+            last: None,
+            pushing_fingers: 0,
+        }
+    }
+
+    fn fingers(&self) -> usize {
+        self.s.motion.finger_count()
+    }
+
+    fn pose_of(&self, y: &State) -> Pose {
+        let c = rotation(y.z) * self.centroid;
+        Pose::new(y.x - c.x, y.y - c.y, y.z)
+    }
+
+    fn state_of(&self, pose: &Pose) -> State {
+        let c = pose.transform_point(self.centroid);
+        State::new(c.x, c.y, pose.theta)
+    }
+
+    fn gap(&self, j: usize, y: &State, t: f64) -> f64 {
+        let p = self.s.motion.finger(j, t).0;
+        finger_gap(&self.s.object.shape, &self.pose_of(y), p, self.s.finger_radius)
+    }
+
+    /// Fills `self.contacts` with the contacts of the fingers in `mode`.
+    fn collect_contacts(&mut self, y: &State, t: f64, mode: u32) {
+        self.contacts.clear();
+        let pose = self.pose_of(y);
+        for j in 0..self.fingers() {
+            if mode & (1 << j) != 0 {
+                let p = self.s.motion.finger(j, t).0;
+                finger_contacts(
+                    &self.s.object.shape,
+                    &pose,
+                    j,
+                    p,
+                    self.s.finger_radius,
+                    Reach::Closest(self.reach),
+                    &mut self.contacts,
+                );
+            }
+        }
+        self.contacts.truncate(MAX_CONTACTS);
+    }
+
+    /// The object's twist at the centre of friction (= dy/dt) with the current contact set.
+    fn velocity(&mut self, y: &State, t: f64) -> Result<Twist, Squeezed> {
+        self.collect_contacts(y, t, self.mode);
+        self.constraints.clear();
+        let cof = Vec2::new(y.x, y.y);
+        for c in &self.contacts {
+            let w = c.wrench(cof);
+            let v_f = self.s.motion.finger(c.finger, t).1;
+            self.constraints.push(Constraint { a: Twist::new(w[0], w[1], w[2]), b: c.normal.dot(&v_f) });
+        }
+        self.evaluations += 1;
+        let solution = self.solver.solve(&self.constraints, &self.s.object.support, y.z)?;
+        self.pushing_fingers = self
+            .contacts
+            .iter()
+            .zip(&solution.forces)
+            .fold(0, |m, (c, &f)| if f > 0.0 { m | (1 << c.finger) } else { m });
+        self.last = Some(solution);
+        Ok(solution.twist)
+    }
+
+    fn run(mut self, observer: &mut impl Observer) -> SimResult {
+        let mut y = self.state_of(&self.s.initial_pose);
+        let n = self.fingers();
+        let gaps: Vec<f64> = (0..n).map(|j| self.gap(j, &y, 0.0)).collect();
+        if gaps.iter().any(|&g| g < -INTERFERENCE_TOLERANCE) {
+            return self.result(Outcome::Interference, 0.0, &y);
+        }
+        self.mode = mode_from(&gaps, self.reach);
+        let mut t = 0.0;
+        self.observe(observer, t, &y);
+        let min_step = MIN_STEP_FRACTION * self.t_end.max(self.s.dt);
+        let mut h = self.s.dt;
+        let mut k1: Option<Twist> = None;
+        let interval = if observer.enabled() { observer.sample_interval() } else { None };
+        let end = loop {
+            if t >= self.t_end {
+                break End::Finished;
+            }
+            if self.steps >= self.params.max_steps {
+                break End::Timeout;
+            }
+            if self.mode == 0 {
+                let next = self.next_contact_static(&y, t);
+                if let Some(dt_sample) = interval {
+                    self.observe_static(observer, t, next.map_or(self.t_end, |(tc, _)| tc), dt_sample, &y);
+                }
+                match next {
+                    None => {
+                        t = self.t_end;
+                        break End::Finished;
+                    }
+                    Some((tc, j)) => {
+                        t = tc;
+                        let gaps: Vec<f64> = (0..n).map(|i| self.gap(i, &y, t)).collect();
+                        self.mode = mode_from(&gaps, self.reach) | (1 << j);
+                        k1 = None;
+                        self.steps += 1;
+                        self.observe(observer, t, &y);
+                        continue;
+                    }
+                }
+            }
+            let f1 = match k1 {
+                Some(k) => k,
+                None => match self.velocity(&y, t) {
+                    Ok(q) => q,
+                    Err(Squeezed) => break End::Blocked,
+                },
+            };
+            let cap = self.travel_cap(&y, t, &f1);
+            let mut h_try = h.min(cap).min(self.t_end - t);
+            let mut event: Option<usize> = None;
+            let step = loop {
+                if h_try < min_step {
+                    break None;
+                }
+                match self.dp5(&y, t, h_try, f1) {
+                    Err(Squeezed) => h_try *= 0.25,
+                    Ok((y5, err, f7)) => {
+                        if err > 1.0 {
+                            h_try *= (0.9 * err.powf(-0.2)).max(0.1);
+                            continue;
+                        }
+                        if event.is_none() {
+                            if let Some((tau, j)) = self.onset_within(&y, &f1, &y5, &f7, t, h_try) {
+                                h_try = tau;
+                                event = Some(j);
+                                continue;
+                            }
+                        }
+                        h = h_try * if err > 0.0 { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) } else { 5.0 };
+                        break Some((y5, f7));
+                    }
+                }
+            };
+            let Some((y5, f7)) = step else {
+                // The hand cannot advance even by a vanishing step: the contacts block it.
+                break End::Blocked;
+            };
+            let t_prev = t;
+            let y_prev = y;
+            t = if (self.t_end - (t + h_try)).abs() <= min_step { self.t_end } else { t + h_try };
+            y = y5;
+            self.steps += 1;
+            let projected = self.project(&mut y, t, event);
+            let gaps: Vec<f64> = (0..n).map(|j| self.gap(j, &y, t)).collect();
+            let mut mode = mode_from(&gaps, self.reach);
+            if let Some(j) = event {
+                mode |= 1 << j;
+            }
+            k1 = if projected || mode != self.mode { None } else { Some(f7) };
+            let previous_mode = self.mode;
+            self.mode = mode;
+            if let Some(dt_sample) = interval {
+                let new_mode = self.mode;
+                self.mode = previous_mode;
+                self.observe_dense(observer, (t_prev, &y_prev, &f1), t, dt_sample);
+                self.mode = new_mode;
+            }
+            self.observe(observer, t, &y);
+        };
+        let outcome = self.classify(&y, t, end);
+        self.result(outcome, t.min(self.t_end), &y)
+    }
+
+    fn result(&self, outcome: Outcome, time: f64, y: &State) -> SimResult {
+        SimResult { outcome, time, final_pose: self.pose_of(y), steps: self.steps, evaluations: self.evaluations }
+    }
+
+    fn classify(&self, y: &State, t: f64, end: End) -> Outcome {
+        if end == End::Timeout {
+            return Outcome::Timeout;
+        }
+        let pose = self.pose_of(y);
+        let goal = self.s.goal;
+        let tol = self.s.tolerance;
+        let position_ok = (pose.translation() - goal.translation()).norm() <= tol.position;
+        let angle_ok =
+            matches!(self.s.object.shape, Shape::Disc { .. }) || wrap_angle(pose.theta - goal.theta).abs() <= tol.angle;
+        let held = (0..self.fingers()).all(|j| self.gap(j, y, t.min(self.t_end)) <= tol.position);
+        if position_ok && angle_ok && held {
+            Outcome::Grasped
+        } else if end == End::Blocked {
+            Outcome::Jammed
+        } else {
+            Outcome::Escaped
+        }
+    }
+
+    /// One Dormand–Prince 5(4) step: the 5th-order solution, its error estimate relative to the local
+    /// tolerance, and the derivative at its end (first-same-as-last).
+    fn dp5(&mut self, y: &State, t: f64, h: f64, k1: Twist) -> Result<(State, f64, Twist), Squeezed> {
+        const C2: f64 = 1.0 / 5.0;
+        const C3: f64 = 3.0 / 10.0;
+        const C4: f64 = 4.0 / 5.0;
+        const C5: f64 = 8.0 / 9.0;
+        const A21: f64 = 1.0 / 5.0;
+        const A31: f64 = 3.0 / 40.0;
+        const A32: f64 = 9.0 / 40.0;
+        const A41: f64 = 44.0 / 45.0;
+        const A42: f64 = -56.0 / 15.0;
+        const A43: f64 = 32.0 / 9.0;
+        const A51: f64 = 19372.0 / 6561.0;
+        const A52: f64 = -25360.0 / 2187.0;
+        const A53: f64 = 64448.0 / 6561.0;
+        const A54: f64 = -212.0 / 729.0;
+        const A61: f64 = 9017.0 / 3168.0;
+        const A62: f64 = -355.0 / 33.0;
+        const A63: f64 = 46732.0 / 5247.0;
+        const A64: f64 = 49.0 / 176.0;
+        const A65: f64 = -5103.0 / 18656.0;
+        const B1: f64 = 35.0 / 384.0;
+        const B3: f64 = 500.0 / 1113.0;
+        const B4: f64 = 125.0 / 192.0;
+        const B5: f64 = -2187.0 / 6784.0;
+        const B6: f64 = 11.0 / 84.0;
+        const E1: f64 = 71.0 / 57600.0;
+        const E3: f64 = -71.0 / 16695.0;
+        const E4: f64 = 71.0 / 1920.0;
+        const E5: f64 = -17253.0 / 339200.0;
+        const E6: f64 = 22.0 / 525.0;
+        const E7: f64 = -1.0 / 40.0;
+        let k2 = self.velocity(&(y + k1 * (h * A21)), t + C2 * h)?;
+        let k3 = self.velocity(&(y + (k1 * A31 + k2 * A32) * h), t + C3 * h)?;
+        let k4 = self.velocity(&(y + (k1 * A41 + k2 * A42 + k3 * A43) * h), t + C4 * h)?;
+        let k5 = self.velocity(&(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h), t + C5 * h)?;
+        let k6 = self.velocity(&(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h), t + h)?;
+        let y5 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
+        let k7 = self.velocity(&y5, t + h)?;
+        let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+        let err = e.x.abs().max(e.y.abs()).max(e.z.abs() * self.length) / self.tol;
+        Ok((y5, err, k7))
+    }
+
+    /// The longest step that keeps the onset checks at the step's midpoint and end from missing a
+    /// contact: a finger outside the contact set may travel, relative to the object, at most its gap
+    /// plus a quarter of min(r_F, r_O).
+    fn travel_cap(&self, y: &State, t: f64, q: &Twist) -> f64 {
+        let relative_speed = self.s.motion.speed_bound() + q.xy().norm() + q.z.abs() * self.length;
+        let allowance = TRAVEL_FRACTION * self.s.finger_radius.min(self.length);
+        (0..self.fingers())
+            .filter(|j| self.mode & (1 << j) == 0)
+            .map(|j| (self.gap(j, y, t).max(0.0) + allowance) / relative_speed)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The earliest time within the step at which a finger outside the contact set reaches the object,
+    /// as `(tau, finger)` with `tau` measured from the step's start.
+    fn onset_within(&self, y0: &State, f0: &Twist, y1: &State, f1: &Twist, t: f64, h: f64) -> Option<(f64, usize)> {
+        let penetration = self.reach;
+        let mut earliest: Option<(f64, usize)> = None;
+        for j in 0..self.fingers() {
+            if self.mode & (1 << j) != 0 {
+                continue;
+            }
+            let gap_at = |tau: f64| {
+                let y = hermite(y0, f0, y1, f1, h, tau / h);
+                self.gap(j, &y, t + tau)
+            };
+            let g_end = self.gap(j, y1, t + h);
+            let hi = if gap_at(0.5 * h) < -penetration {
+                0.5 * h
+            } else if g_end < -penetration {
+                h
+            } else {
+                continue;
+            };
+            let (g0, g_hi) = (self.gap(j, y0, t), gap_at(hi));
+            let tau = illinois(gap_at, 0.0, g0, hi, g_hi, self.tol, h * 1e-12);
+            if earliest.is_none_or(|(e, _)| tau < e) {
+                earliest = Some((tau, j));
+            }
+        }
+        earliest
+    }
+
+    /// With the object at rest, the first time after `t0` (up to the end of the motion) at which a
+    /// finger comes within reach, and which finger ([`free_flight`] advancement: never overshoots).
+    fn next_contact_static(&self, y: &State, t0: f64) -> Option<(f64, usize)> {
+        let pose = self.pose_of(y);
+        let motion = &self.s.motion;
+        let (speed, accel) = (motion.speed_bound(), motion.acceleration_bound());
+        let mut t = t0;
+        for _ in 0..MAX_FREE_ITERATIONS {
+            let mut step = f64::INFINITY;
+            for j in 0..self.fingers() {
+                let (p, v) = motion.finger(j, t);
+                let (gap, safe) = free_flight(&self.s.object.shape, &pose, p, v, speed, accel, self.s.finger_radius);
+                if gap <= self.reach {
+                    return Some((t, j));
+                }
+                step = step.min(safe);
+            }
+            if t >= self.t_end {
+                return None;
+            }
+            t = (t + step).min(self.t_end);
+        }
+        // Creeping along a finger that grazes the object without touching: resume integrating there.
+        Some((t, (0..self.fingers()).min_by(|&a, &b| self.gap(a, y, t).total_cmp(&self.gap(b, y, t)))?))
+    }
+
+    /// Moves the pose the least distance that closes the gaps of the contacts that push (and of the
+    /// contact just made), so that penetration and separation drift cannot accumulate. Returns whether
+    /// the pose changed.
+    fn project(&mut self, y: &mut State, t: f64, event: Option<usize>) -> bool {
+        let mode = self.mode | event.map_or(0, |j| 1 << j);
+        self.collect_contacts(y, t, mode);
+        let pushing_fingers = self.pushing_fingers;
+        let cof = Vec2::new(y.x, y.y);
+        let mut rows: Vec<(Vector3<f64>, f64)> = Vec::new();
+        let mut worst: f64 = 0.0;
+        for c in &self.contacts {
+            let pushing = pushing_fingers & (1 << c.finger) != 0;
+            if c.gap < 0.0 || pushing || Some(c.finger) == event {
+                let w = c.wrench(cof);
+                let row = Vector3::new(w[0], w[1], w[2] / self.length);
+                if rows.len() < 3 && rows.iter().all(|(r, _)| r.normalize().dot(&row.normalize()).abs() < 1.0 - 1e-9) {
+                    rows.push((row, -c.gap));
+                    worst = worst.max(c.gap.abs());
+                }
+            }
+        }
+        if rows.is_empty() || worst <= self.tol {
+            return false;
+        }
+        let k = rows.len();
+        let mut g = Matrix3::identity();
+        for a in 0..k {
+            for b in 0..k {
+                g[(a, b)] = rows[a].0.dot(&rows[b].0);
+            }
+        }
+        let Some(inv) = g.fixed_view::<3, 3>(0, 0).into_owned().try_inverse() else { return false };
+        let rhs = Vector3::from_fn(|i, _| if i < k { rows[i].1 } else { 0.0 });
+        let lambda = inv * rhs;
+        let mut delta = Vector3::zeros();
+        for (i, (row, _)) in rows.iter().enumerate() {
+            delta += row * lambda[i];
+        }
+        y.x += delta.x;
+        y.y += delta.y;
+        y.z += delta.z / self.length;
+        true
+    }
+
+    fn finger_positions(&self, t: f64) -> Vec<Vec2> {
+        (0..self.fingers()).map(|j| self.s.motion.finger(j, t.min(self.t_end)).0).collect()
+    }
+
+    fn observe(&mut self, observer: &mut impl Observer, t: f64, y: &State) {
+        if !observer.enabled() {
+            return;
+        }
+        let fingers = self.finger_positions(t);
+        // Reporting must not disturb the run: keep its counters, warm start and last solution.
+        let (evaluations, last, pushing, solver) =
+            (self.evaluations, self.last, self.pushing_fingers, self.solver.clone());
+        let solved = self.velocity(y, t).ok().and(self.last);
+        self.evaluations = evaluations;
+        self.last = last;
+        self.pushing_fingers = pushing;
+        self.solver = solver;
+        let forces: Vec<ContactForce> = self
+            .contacts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| ContactForce { contact: *c, force: solved.map_or(0.0, |s| s.forces[i]) })
+            .collect();
+        observer.record(t, self.pose_of(y), &fingers, &forces);
+    }
+
+    fn observe_static(&mut self, observer: &mut impl Observer, t0: f64, t1: f64, interval: f64, y: &State) {
+        let mut t = t0 + interval;
+        while t < t1 {
+            observer.record(t, self.pose_of(y), &self.finger_positions(t), &[]);
+            t += interval;
+        }
+    }
+
+    /// Samples inside an accepted step, each by its own Dormand–Prince step from the step's start, so
+    /// that reported states carry the integrator's accuracy rather than an interpolant's.
+    fn observe_dense(
+        &mut self,
+        observer: &mut impl Observer,
+        (t0, y0, f0): (f64, &State, &Twist),
+        t1: f64,
+        interval: f64,
+    ) {
+        let (evaluations, last, pushing, mode, solver) =
+            (self.evaluations, self.last, self.pushing_fingers, self.mode, self.solver.clone());
+        let mut t = t0 + interval;
+        while t < t1 {
+            self.mode = mode;
+            if let Ok((y, _, _)) = self.dp5(y0, t0, t - t0, *f0) {
+                self.observe(observer, t, &y);
+            }
+            t += interval;
+        }
+        self.evaluations = evaluations;
+        self.last = last;
+        self.pushing_fingers = pushing;
+        self.solver = solver;
+    }
+}
+
+fn mode_from(gaps: &[f64], reach: f64) -> u32 {
+    gaps.iter().enumerate().fold(0, |m, (j, &g)| if g <= reach { m | (1 << j) } else { m })
+}
+
+/// Cubic Hermite interpolation of the state at fraction `s` of a step of length `h`.
+fn hermite(y0: &State, f0: &Twist, y1: &State, f1: &Twist, h: f64, s: f64) -> State {
+    let s2 = s * s;
+    let s3 = s2 * s;
+    y0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + f0 * (h * (s3 - 2.0 * s2 + s))
+        + y1 * (-2.0 * s3 + 3.0 * s2)
+        + f1 * (h * (s3 - s2))
+}
+
+/// The Illinois variant of regula falsi on a bracket `[a, b]` with `fa > 0 > fb`: returns a point where
+/// `|f| <= tol`, or the bracket's upper end once it is narrower than `x_tol`.
+fn illinois(
+    mut f: impl FnMut(f64) -> f64,
+    mut a: f64,
+    mut fa: f64,
+    mut b: f64,
+    mut fb: f64,
+    tol: f64,
+    x_tol: f64,
+) -> f64 {
+    let mut side = 0;
+    for _ in 0..100 {
+        if b - a <= x_tol {
+            break;
+        }
+        let c = (a * fb - b * fa) / (fb - fa);
+        let c = if c.is_finite() && c > a && c < b { c } else { 0.5 * (a + b) };
+        let fc = f(c);
+        if fc.abs() <= tol {
+            return c;
+        }
+        if fc > 0.0 {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        } else {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    b
+}
+
+/// An angle wrapped into (−pi, pi].
+pub fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let w = a - two_pi * (a / two_pi).round();
+    if w <= -std::f64::consts::PI { w + two_pi } else { w }
+}

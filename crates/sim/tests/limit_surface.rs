@@ -1,0 +1,235 @@
+//! The uniform-pressure limit surface (eqs. (5) and (8)) against known closed forms, an independent
+//! quadrature, and its own invariants. Everything is normalised to mu N = 1.
+
+use approx::assert_relative_eq;
+use grasplab_sim::friction::{KAPPA_SERIES, Support};
+use grasplab_sim::geometry::{Twist, Vec2, perp, rotation};
+use grasplab_sim::shape::{Polygon, Shape};
+use proptest::prelude::*;
+use std::f64::consts::PI;
+
+fn disc(r: f64) -> Support {
+    Support::uniform(&Shape::disc(r).unwrap())
+}
+
+fn rectangle(a: f64, b: f64) -> Support {
+    Support::uniform(&Shape::Polygon(Polygon::rectangle(a, b).unwrap()))
+}
+
+fn l_shape() -> (Polygon, Support) {
+    let p = Polygon::new(
+        [(0.0, 0.0), (0.02, 0.0), (0.02, 0.01), (0.01, 0.01), (0.01, 0.02), (0.0, 0.02)]
+            .map(|(x, y)| Vec2::new(x, y))
+            .to_vec(),
+    )
+    .unwrap();
+    let s = Support::uniform(&Shape::Polygon(p.clone()));
+    (p, s)
+}
+
+/// The twist (at the centroid) of a unit-rate rotation about `centre` (relative to the centroid).
+fn rotation_about(centre: Vec2, omega: f64) -> Twist {
+    // v = −omega J c, so that the velocity vanishes at c (eq. (6)).
+    let v = -perp(centre) * omega;
+    Twist::new(v.x, v.y, omega)
+}
+
+#[test]
+fn a_disc_spinning_about_its_centre_resists_with_moment_two_thirds_of_its_radius() {
+    // Eq. (8) with uniform pressure: m = (1/(pi R²)) ∫ |P| dA = 2R/3.
+    let r = 0.01;
+    let d = disc(r).evaluate(Twist::new(0.0, 0.0, 1.0)).unwrap();
+    assert_relative_eq!(d.gradient.z, 2.0 * r / 3.0, max_relative = 1e-14);
+    assert!(d.gradient.xy().norm() < 1e-16);
+}
+
+#[test]
+fn a_disc_rotating_about_a_point_on_its_rim_resists_with_force_eight_over_three_pi() {
+    // Eq. (5): |f| = 8/(3 pi) for rotation about a rim point (the classical value, mu N = 1).
+    let r = 0.01;
+    for angle in [0.0_f64, 1.0, 2.5] {
+        let rim = Vec2::new(angle.cos(), angle.sin()) * r;
+        let d = disc(r).evaluate(rotation_about(rim, 0.7)).unwrap();
+        assert_relative_eq!(d.gradient.xy().norm(), 8.0 / (3.0 * PI), max_relative = 1e-13);
+    }
+}
+
+#[test]
+fn a_rectangle_spinning_about_its_centre_matches_the_closed_form_moment() {
+    // m = [2d + (a²/b) ln((b + d)/a) + (b²/a) ln((a + d)/b)] / 12, d = sqrt(a² + b²).
+    for (a, b) in [(0.06, 0.02), (1.0, 1.0), (0.01, 0.3)] {
+        let d = f64::hypot(a, b);
+        let expected = (2.0 * d + (a * a / b) * ((b + d) / a).ln() + (b * b / a) * ((a + d) / b).ln()) / 12.0;
+        let got = rectangle(a, b).evaluate(Twist::new(0.0, 0.0, -2.0)).unwrap();
+        assert_relative_eq!(got.gradient.z, -expected, max_relative = 1e-13);
+        assert!(got.gradient.xy().norm() < 1e-15);
+    }
+}
+
+#[test]
+fn pure_translation_gives_unit_force_and_no_moment_about_the_centroid() {
+    let (_, l) = l_shape();
+    for support in [disc(0.01), rectangle(0.06, 0.02), l] {
+        for angle in [0.0_f64, 0.4, 2.0, -2.9] {
+            let v = Vec2::new(angle.cos(), angle.sin()) * 3e-3;
+            let d = support.evaluate(Twist::new(v.x, v.y, 0.0)).unwrap();
+            assert_relative_eq!(d.value, v.norm(), max_relative = 1e-15);
+            assert_relative_eq!(d.gradient.xy(), v.normalize(), epsilon = 1e-15);
+            assert!(d.gradient.z.abs() < 1e-18, "moment {}", d.gradient.z);
+        }
+    }
+}
+
+/// `(D, ∇D)` of a rectangular-cell decomposition of `polygon` by tensor Gauss–Legendre quadrature:
+/// an independent evaluation of eqs. (5), (6) and (8) straight from their integrands.
+fn quadrature(polygon: &Polygon, q: Twist, cells: usize) -> (f64, Twist) {
+    const X: [f64; 4] =
+        [-0.861_136_311_594_052_6, -0.339_981_043_584_856_3, 0.339_981_043_584_856_3, 0.861_136_311_594_052_6];
+    const W: [f64; 4] =
+        [0.347_854_845_137_453_9, 0.652_145_154_862_546_1, 0.652_145_154_862_546_1, 0.347_854_845_137_453_9];
+    let c = polygon.centroid();
+    let (lo, hi) =
+        polygon.vertices().iter().fold((Vec2::repeat(1e9), Vec2::repeat(-1e9)), |(a, b), v| (a.inf(v), b.sup(v)));
+    let (dx, dy) = ((hi.x - lo.x) / cells as f64, (hi.y - lo.y) / cells as f64);
+    let (mut d, mut g) = (0.0, Twist::zeros());
+    for i in 0..cells {
+        for k in 0..cells {
+            let centre = Vec2::new(lo.x + (i as f64 + 0.5) * dx, lo.y + (k as f64 + 0.5) * dy);
+            if !polygon.contains(centre) {
+                continue; // the test polygons are unions of whole cells
+            }
+            for (xi, wi) in X.iter().zip(W) {
+                for (yk, wk) in X.iter().zip(W) {
+                    let p = centre + Vec2::new(xi * dx / 2.0, yk * dy / 2.0) - c;
+                    let vp = Vec2::new(q.x, q.y) + perp(p) * q.z;
+                    let w = wi * wk * dx * dy / 4.0 / polygon.area();
+                    let speed = vp.norm();
+                    d += w * speed;
+                    let u = vp / speed;
+                    g += Twist::new(u.x, u.y, perp(p).dot(&u)) * w;
+                }
+            }
+        }
+    }
+    (d, g)
+}
+
+#[test]
+fn the_closed_form_friction_wrench_agrees_with_direct_quadrature_of_eqs_5_and_8() {
+    // The quadrature's own error, measured by halving its cells, is below 2e-7 for these twists (the
+    // centres of rotation sit on cell boundaries, where the integrand's kink costs no accuracy).
+    let rect = Polygon::rectangle(0.06, 0.02).unwrap();
+    let (l, l_support) = l_shape();
+    let cases = [
+        (&rect, rectangle(0.06, 0.02), rotation_about(Vec2::new(0.01, 0.005), 1.3)),
+        (&rect, rectangle(0.06, 0.02), rotation_about(Vec2::new(0.05, -0.02), -0.4)),
+        (&rect, rectangle(0.06, 0.02), rotation_about(Vec2::new(-0.03, 0.0), 2.0)),
+        (&l, l_support, rotation_about(Vec2::new(0.0025, -0.0025) - Vec2::new(0.0, 0.0), 0.9)),
+    ];
+    for (polygon, support, q) in cases {
+        let (dq, gq) = quadrature(polygon, q, 240);
+        let (dq2, gq2) = quadrature(polygon, q, 480);
+        let quad_error = ((dq - dq2).abs() / dq2).max((gq - gq2).norm() / gq2.norm());
+        assert!(quad_error < 2e-7, "quadrature error {quad_error:e}");
+        let exact = support.evaluate(q).unwrap();
+        assert_relative_eq!(exact.value, dq2, max_relative = 1e-6);
+        assert!((exact.gradient - gq2).norm() <= 1e-6 * gq2.norm(), "{:?} vs {:?}", exact.gradient, gq2);
+    }
+}
+
+#[test]
+fn the_disc_closed_form_agrees_with_a_fine_regular_polygon() {
+    // A regular 2000-gon's limit surface differs from the disc's by O(1/n²) ≈ 1e-6.
+    let r = 0.01;
+    let n = 2000;
+    let gon = Polygon::new(
+        (0..n)
+            .map(|k| Vec2::new(r * (2.0 * PI * k as f64 / n as f64).cos(), r * (2.0 * PI * k as f64 / n as f64).sin()))
+            .collect(),
+    )
+    .unwrap();
+    let gon = Support::uniform(&Shape::Polygon(gon));
+    for centre in
+        [Vec2::new(0.0, 0.0), Vec2::new(0.004, 0.0), Vec2::new(0.0, 0.01), Vec2::new(-0.02, 0.013), Vec2::new(0.5, 0.0)]
+    {
+        let q = rotation_about(centre, 1.0);
+        let (a, b) = (disc(r).evaluate(q).unwrap(), gon.evaluate(q).unwrap());
+        assert_relative_eq!(a.value, b.value, max_relative = 3e-6);
+        assert!((a.gradient - b.gradient).norm() <= 3e-6 * a.gradient.norm());
+    }
+}
+
+#[test]
+fn the_near_translation_series_and_the_closed_form_agree_at_their_switch() {
+    // Below kappa = |omega| r / |v| = 1e-3 the series is used; on both sides of the switch the two
+    // regimes must describe the same smooth function (truncation ~ kappa^5, rounding ~ 1e-16/kappa).
+    let (_, l) = l_shape();
+    for support in [rectangle(0.06, 0.02), disc(0.01), l] {
+        let r = support.radius();
+        for angle in [0.3_f64, 1.7, -2.2] {
+            let v = Vec2::new(angle.cos(), angle.sin()) * 2e-3;
+            let omega = KAPPA_SERIES * v.norm() / r;
+            let below = support.evaluate(Twist::new(v.x, v.y, omega * (1.0 - 1e-9))).unwrap();
+            let above = support.evaluate(Twist::new(v.x, v.y, omega * (1.0 + 1e-9))).unwrap();
+            assert_relative_eq!(below.value, above.value, max_relative = 1e-11);
+            assert!((below.gradient - above.gradient).norm() < 1e-11, "{:?} vs {:?}", below.gradient, above.gradient);
+        }
+    }
+}
+
+#[test]
+fn the_gradient_and_hessian_match_finite_differences() {
+    let (_, l) = l_shape();
+    for support in [rectangle(0.06, 0.02), l, disc(0.01)] {
+        for q in [Twist::new(1e-3, 5e-4, 0.02), Twist::new(-2e-3, 1e-3, -0.3), Twist::new(0.0, 1e-4, 0.5)] {
+            let d = support.evaluate(q).unwrap();
+            let h = 1e-6 * q.norm();
+            for j in 0..3 {
+                let mut dq = Twist::zeros();
+                dq[j] = h;
+                let fd = (support.dissipation(q + dq) - support.dissipation(q - dq)) / (2.0 * h);
+                assert!(
+                    (d.gradient[j] - fd).abs() < 1e-8 * d.gradient.norm().max(1.0) * 10.0,
+                    "grad {j}: {} vs {fd}",
+                    d.gradient[j]
+                );
+                let fdg = (support.evaluate(q + dq).unwrap().gradient - support.evaluate(q - dq).unwrap().gradient)
+                    / (2.0 * h);
+                assert!((d.hessian.column(j) - fdg).norm() < 1e-6 * d.hessian.norm(), "hessian {j}");
+            }
+        }
+    }
+}
+
+proptest! {
+    #[test]
+    fn dissipation_is_positively_homogeneous_and_yaw_invariant(
+        vx in -1e-2..1e-2f64, vy in -1e-2..1e-2f64, w in -1.0..1.0f64, scale in 0.01..100.0f64, yaw in -PI..PI,
+    ) {
+        prop_assume!(vx.abs() + vy.abs() + w.abs() > 1e-6);
+        let (_, l) = l_shape();
+        for support in [rectangle(0.06, 0.02), disc(0.01), l] {
+            let q = Twist::new(vx, vy, w);
+            let d = support.evaluate(q).unwrap();
+            let ds = support.evaluate(q * scale).unwrap();
+            // D(s q) = s D(q); ∇D(s q) = ∇D(q); ∇²D(q) q = 0.
+            prop_assert!((ds.value - scale * d.value).abs() <= 1e-12 * scale * d.value);
+            prop_assert!((ds.gradient - d.gradient).norm() <= 1e-10 * d.gradient.norm());
+            // The polygon Hessian is closed-form outside the near-translation series (where it is only
+            // steered to O(kappa)); the disc's is by differences of its exact gradient.
+            let kappa = w.abs() * support.radius() / vx.hypot(vy);
+            if matches!(support, Support::Polygon(_)) && kappa >= KAPPA_SERIES {
+                prop_assert!((d.hessian * q).norm() <= 1e-9 * d.hessian.norm() * q.norm());
+            }
+            // Euler: q · ∇D(q) = D(q) (power of the friction wrench).
+            prop_assert!((q.dot(&d.gradient) - d.value).abs() <= 1e-12 * d.value.max(1e-12));
+            // Yaw invariance: rotating the body rotates the world twist and wrench with it.
+            let v_world = rotation(yaw) * Vec2::new(vx, vy);
+            let dw = support.evaluate_world(yaw, Twist::new(v_world.x, v_world.y, w)).unwrap();
+            prop_assert!((dw.value - d.value).abs() <= 1e-12 * d.value, "{} vs {}", dw.value, d.value);
+            let g_world = rotation(yaw) * d.gradient.xy();
+            prop_assert!((dw.gradient.xy() - g_world).norm() <= 1e-12 * d.gradient.norm());
+            prop_assert!((dw.gradient.z - d.gradient.z).abs() <= 1e-12 * d.gradient.norm());
+        }
+    }
+}

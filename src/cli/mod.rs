@@ -1,0 +1,86 @@
+//! The `grasplab` command line (CONTRACT.md): `simulate`, `region`, `search`, `serve`.
+//!
+//! Every command reads its document from a file or standard input (`-`), prints its result as JSON on
+//! stdout and everything else on stderr. Exit status: 0 when the document was valid and the
+//! computation ran, 2 for an invalid document (one line naming the field by its JSON pointer), 1 for
+//! anything else.
+
+pub mod simulate;
+
+use crate::spec::Invalid;
+use clap::{Parser, Subcommand};
+use std::io::{Read, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Design robust grasping strategies under initial object pose errors.
+#[derive(Debug, Parser)]
+#[command(name = "grasplab", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate one grasp: reads a Scenario, prints a SimulationResult.
+    Simulate(simulate::Args),
+}
+
+/// How a command failed.
+#[derive(Debug, thiserror::Error)]
+pub enum Failure {
+    /// The document is invalid (exit status 2).
+    #[error("{0}")]
+    Invalid(#[from] Invalid),
+    /// Anything else (exit status 1).
+    #[error(transparent)]
+    Other(#[from] anyhow::Error),
+}
+
+/// Parses the arguments, runs the command and returns the exit status.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => simulate::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Invalid(e)) => {
+            report(&e.to_string());
+            ExitCode::from(2)
+        }
+        Err(Failure::Other(e)) => {
+            report(&format!("error: {e:#}"));
+            ExitCode::from(1)
+        }
+    }
+}
+
+#[allow(clippy::print_stderr)] // the binary's edge: the one-line diagnostic of CONTRACT.md
+fn report(line: &str) {
+    eprintln!("{line}");
+}
+
+/// Reads a document from `path`, or standard input for `-`.
+pub fn read_document(path: &PathBuf) -> anyhow::Result<Vec<u8>> {
+    use anyhow::Context;
+    if path.as_os_str() == "-" {
+        let mut buf = Vec::new();
+        std::io::stdin().read_to_end(&mut buf).context("reading standard input")?;
+        Ok(buf)
+    } else {
+        std::fs::read(path).with_context(|| format!("reading {}", path.display()))
+    }
+}
+
+/// Writes a JSON document (plain decimals) and a newline to standard output.
+pub fn print_json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(&crate::json::to_vec(value))?;
+    out.write_all(b"\n")?;
+    out.flush()?;
+    Ok(())
+}

@@ -1,0 +1,10 @@
+//! # grasplab
+//!
+//! The application around the pure crates `grasplab-sim` (physics) and `grasplab-search` (regions and
+//! strategy search): the JSON documents of `../shared/CONTRACT.md` with their validation ([`spec`]),
+//! JSON output with plain decimals ([`json`]), and the command line ([`cli`]). The HTTP service is
+//! built on the same layers.
+
+pub mod cli;
+pub mod json;
+pub mod spec;

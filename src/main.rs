@@ -1,0 +1,5 @@
+//! The `grasplab` binary: everything lives in the library.
+
+fn main() -> std::process::ExitCode {
+    grasplab::cli::main()
+}

@@ -1,0 +1,599 @@
+//! The Scenario document (one grasp simulation) and its parts, shared by RegionSpec and SearchSpec.
+
+use super::{Errors, FieldError, Invalid};
+use grasplab_sim::geometry::{Pose, Vec2};
+use grasplab_sim::grasp::{Object, Scenario, Tolerance};
+use grasplab_sim::motion::{Chuck, Linear, LinearFinger, MAX_FINGERS, Motion, MotionError};
+use grasplab_sim::shape::{Polygon, Shape, ShapeError};
+use serde::{Deserialize, Serialize};
+
+/// Most vertices a polygon document may have.
+pub const MAX_VERTICES: usize = 256;
+/// Smallest accepted nominal time step (s).
+pub const MIN_DT: f64 = 1e-7;
+/// Largest accepted nominal time step (s).
+pub const MAX_DT: f64 = 1.0;
+/// Largest accepted size (m): the tool is for hand-sized parts.
+pub const MAX_SIZE: f64 = 10.0;
+
+/// The object's footprint kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShapeKind {
+    /// `radius`.
+    Disc,
+    /// `width` (along X_O) and `height`, centred on the object frame.
+    Rectangle,
+    /// `vertices`, counter-clockwise in the object frame.
+    Polygon,
+}
+
+/// `{"shape": "disc", "radius": r}`, `{"shape": "rectangle", "width": w, "height": h}` or
+/// `{"shape": "polygon", "vertices": [[x, y], ...]}` (metres, object frame).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDoc {
+    /// The footprint kind.
+    pub shape: ShapeKind,
+    /// Disc radius r_O (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Rectangle width along X_O (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+    /// Rectangle height along Y_O (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<f64>,
+    /// Polygon vertices, counter-clockwise (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<Vec<[f64; 2]>>,
+}
+
+impl ObjectDoc {
+    /// Validates the footprint; errors are reported under `at` (the object's pointer).
+    pub fn to_shape(&self, at: &str, errors: &mut Errors) -> Option<Shape> {
+        let forbid = |errors: &mut Errors, name: &str, present: bool| {
+            if present {
+                errors.push(format!("{at}/{name}"), format!("is not a field of a {}", self.kind_name()));
+            }
+        };
+        match self.shape {
+            ShapeKind::Disc => {
+                forbid(errors, "width", self.width.is_some());
+                forbid(errors, "height", self.height.is_some());
+                forbid(errors, "vertices", self.vertices.is_some());
+                let pointer = format!("{at}/radius");
+                let r = errors.required(&pointer, self.radius, "for a disc")?;
+                Shape::disc(size(errors, &pointer, r)?).ok()
+            }
+            ShapeKind::Rectangle => {
+                forbid(errors, "radius", self.radius.is_some());
+                forbid(errors, "vertices", self.vertices.is_some());
+                let w = errors.required(&format!("{at}/width"), self.width, "for a rectangle");
+                let h = errors.required(&format!("{at}/height"), self.height, "for a rectangle");
+                let w = w.and_then(|w| size(errors, &format!("{at}/width"), w));
+                let h = h.and_then(|h| size(errors, &format!("{at}/height"), h));
+                Some(Shape::Polygon(Polygon::rectangle(w?, h?).ok()?))
+            }
+            ShapeKind::Polygon => {
+                forbid(errors, "radius", self.radius.is_some());
+                forbid(errors, "width", self.width.is_some());
+                forbid(errors, "height", self.height.is_some());
+                let Some(vertices) = &self.vertices else {
+                    errors.push(format!("{at}/vertices"), "is required for a polygon");
+                    return None;
+                };
+                if vertices.len() > MAX_VERTICES {
+                    errors.push(format!("{at}/vertices"), format!("at most {MAX_VERTICES} vertices are supported"));
+                    return None;
+                }
+                let mut ok = true;
+                for (i, v) in vertices.iter().enumerate() {
+                    for (k, c) in v.iter().enumerate() {
+                        if !(c.is_finite() && c.abs() <= MAX_SIZE) {
+                            errors.push(
+                                format!("{at}/vertices/{i}/{k}"),
+                                format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}]"),
+                            );
+                            ok = false;
+                        }
+                    }
+                }
+                if !ok {
+                    return None;
+                }
+                let points = vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect();
+                match Polygon::new(points) {
+                    Ok(p) => Some(Shape::Polygon(p)),
+                    Err(e) => {
+                        let pointer = match e {
+                            ShapeError::DegenerateEdge(_, j) => format!("{at}/vertices/{j}"),
+                            ShapeError::NonFiniteVertex(i) => format!("{at}/vertices/{i}"),
+                            _ => format!("{at}/vertices"),
+                        };
+                        errors.push(pointer, e.to_string());
+                        None
+                    }
+                }
+            }
+        }
+    }
+
+    fn kind_name(&self) -> &'static str {
+        match self.shape {
+            ShapeKind::Disc => "disc",
+            ShapeKind::Rectangle => "rectangle",
+            ShapeKind::Polygon => "polygon",
+        }
+    }
+}
+
+fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
+    if !(value.is_finite() && value > 0.0) {
+        errors.push(pointer, "must be a finite number > 0");
+        return None;
+    }
+    if value > MAX_SIZE {
+        errors.push(pointer, format!("must be at most {MAX_SIZE} m"));
+        return None;
+    }
+    Some(value)
+}
+
+/// `{"mu": .., "mass": .., "gravity": ..}`: under uniform pressure these scale the contact forces
+/// (reported in newtons), not the motion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupportDoc {
+    /// Coefficient of floor friction (default: 0.3).
+    #[serde(default = "default_mu")]
+    pub mu: f64,
+    /// Object mass (default: 0.0195 kg, the paper's POM cylinder).
+    #[serde(default = "default_mass")]
+    pub mass: f64,
+    /// Gravitational acceleration (default: 9.81 m/s²).
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+}
+
+impl Default for SupportDoc {
+    fn default() -> Self {
+        SupportDoc { mu: default_mu(), mass: default_mass(), gravity: default_gravity() }
+    }
+}
+
+fn default_mu() -> f64 {
+    0.3
+}
+fn default_mass() -> f64 {
+    0.0195
+}
+fn default_gravity() -> f64 {
+    9.81
+}
+
+impl SupportDoc {
+    /// `mu m g` (N): the force unit of the pushing solution.
+    pub fn friction_force(&self, at: &str, errors: &mut Errors) -> Option<f64> {
+        let mu = errors.positive(&format!("{at}/mu"), self.mu);
+        let m = errors.positive(&format!("{at}/mass"), self.mass);
+        let g = errors.positive(&format!("{at}/gravity"), self.gravity);
+        Some(mu? * m? * g?)
+    }
+}
+
+/// `{"radius": r_F}`: every finger is a disc of that radius in frictionless contact.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FingersDoc {
+    /// Finger radius r_F (m).
+    pub radius: f64,
+}
+
+/// The motion kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MotionKind {
+    /// The chuck: `fingers` (a count), `l0`, `l_dot`, `theta_dot`, optional `theta0` and `l_final`.
+    Chuck,
+    /// Straight lines: `fingers` (a list of `{start, velocity}`) and `duration`.
+    Linear,
+}
+
+/// One finger of a linear motion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearFingerDoc {
+    /// Centre at t = 0 (m).
+    pub start: [f64; 2],
+    /// Constant velocity (m/s).
+    pub velocity: [f64; 2],
+}
+
+/// The `fingers` field of a motion: a count for the chuck, a list for linear motions.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum FingerList {
+    /// The number of chuck fingers.
+    Count(u64),
+    /// Each linear finger.
+    List(Vec<LinearFingerDoc>),
+}
+
+impl<'de> Deserialize<'de> for FingerList {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = FingerList;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a finger count or a list of {start, velocity} fingers")
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<FingerList, E> {
+                Ok(FingerList::Count(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<FingerList, E> {
+                u64::try_from(v).map(FingerList::Count).map_err(|_| E::custom("the finger count must be >= 1"))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<FingerList, A::Error> {
+                let mut out = Vec::new();
+                while let Some(f) = seq.next_element::<LinearFingerDoc>()? {
+                    out.push(f);
+                }
+                Ok(FingerList::List(out))
+            }
+        }
+        deserializer.deserialize_any(Visit)
+    }
+}
+
+/// A grasping strategy (CONTRACT.md `motion`). For a SearchSpec the searched parameters may be absent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionDoc {
+    /// `chuck` or `linear`.
+    pub kind: MotionKind,
+    /// Chuck: number of fingers; linear: the fingers.
+    pub fingers: FingerList,
+    /// Chuck: initial finger distance from the origin (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub l0: Option<f64>,
+    /// Chuck: closing speed (m/s, negative).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub l_dot: Option<f64>,
+    /// Chuck: rotation speed (rad/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_dot: Option<f64>,
+    /// Chuck: initial finger angles (rad); default `(2j − 1) pi / n`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta0: Option<Vec<f64>>,
+    /// Chuck: final finger distance (m); default `r_O + r_F` for a disc, `r_F` for a polygon (close
+    /// until the object blocks the fingers).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub l_final: Option<f64>,
+    /// Linear: how long the fingers move (s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    /// Linear: every finger velocity is multiplied by this (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_scale: Option<f64>,
+}
+
+impl MotionDoc {
+    /// Validates the motion for an object of footprint `shape` and fingers of radius `finger_radius`.
+    pub fn to_motion(
+        &self,
+        at: &str,
+        shape: Option<&Shape>,
+        finger_radius: Option<f64>,
+        errors: &mut Errors,
+    ) -> Option<Motion> {
+        let p = |name: &str| format!("{at}/{name}");
+        let forbid = |errors: &mut Errors, name: &str, present: bool, kind: &str| {
+            if present {
+                errors.push(p(name), format!("is not a field of a {kind} motion"));
+            }
+        };
+        match self.kind {
+            MotionKind::Chuck => {
+                forbid(errors, "duration", self.duration.is_some(), "chuck");
+                forbid(errors, "speed_scale", self.speed_scale.is_some(), "chuck");
+                let n = match self.fingers {
+                    FingerList::Count(n) if (1..=MAX_FINGERS as u64).contains(&n) => Some(n as usize),
+                    FingerList::Count(_) => {
+                        errors.push(p("fingers"), format!("must be a whole number in [1, {MAX_FINGERS}]"));
+                        None
+                    }
+                    FingerList::List(_) => {
+                        errors.push(p("fingers"), "a chuck takes a finger count, not a list");
+                        None
+                    }
+                };
+                let l0 = errors.required(&p("l0"), self.l0, "for a chuck").and_then(|v| size(errors, &p("l0"), v));
+                let l_dot = errors.required(&p("l_dot"), self.l_dot, "for a chuck").and_then(|v| {
+                    if (-MAX_SIZE..0.0).contains(&v) {
+                        Some(v)
+                    } else {
+                        errors.push(p("l_dot"), "must be a finite number < 0 (the chuck closes)");
+                        None
+                    }
+                });
+                let theta_dot = errors
+                    .required(&p("theta_dot"), self.theta_dot, "for a chuck")
+                    .and_then(|v| errors.within(&p("theta_dot"), v, -1e3, 1e3));
+                let default_final = match (shape, finger_radius) {
+                    (Some(Shape::Disc { radius }), Some(rf)) => Some(radius + rf),
+                    (Some(Shape::Polygon(_)), Some(rf)) => Some(rf),
+                    _ => None,
+                };
+                let l_final = match self.l_final {
+                    Some(v) if v.is_finite() && v >= 0.0 => Some(v),
+                    Some(_) => {
+                        errors.push(p("l_final"), "must be a finite number >= 0");
+                        None
+                    }
+                    None => default_final,
+                };
+                let theta0 = match (&self.theta0, n) {
+                    (Some(t), Some(n)) if t.len() != n => {
+                        errors.push(p("theta0"), format!("needs one angle per finger ({n})"));
+                        None
+                    }
+                    (Some(t), _) => {
+                        let mut ok = true;
+                        for (i, a) in t.iter().enumerate() {
+                            ok &= errors.finite(&format!("{at}/theta0/{i}"), *a).is_some();
+                        }
+                        ok.then(|| t.clone())
+                    }
+                    (None, Some(n)) => Some(Chuck::default_angles(n)),
+                    (None, None) => None,
+                };
+                let (l0, l_final) = (l0?, l_final?);
+                if l0 <= l_final {
+                    errors.push(p("l0"), format!("must be greater than l_final ({l_final} m)"));
+                    return None;
+                }
+                match Chuck::with_angles(theta0?, l0, l_dot?, theta_dot?, l_final) {
+                    Ok(c) => Some(Motion::Chuck(c)),
+                    Err(e) => {
+                        errors.push(at, e.to_string());
+                        None
+                    }
+                }
+            }
+            MotionKind::Linear => {
+                for (name, present) in [
+                    ("l0", self.l0.is_some()),
+                    ("l_dot", self.l_dot.is_some()),
+                    ("theta_dot", self.theta_dot.is_some()),
+                    ("theta0", self.theta0.is_some()),
+                    ("l_final", self.l_final.is_some()),
+                ] {
+                    forbid(errors, name, present, "linear");
+                }
+                let scale = self.speed_scale.map_or(Some(1.0), |s| errors.positive(&p("speed_scale"), s));
+                let fingers = match &self.fingers {
+                    FingerList::List(list) if (1..=MAX_FINGERS).contains(&list.len()) => {
+                        let mut ok = true;
+                        let mut out = Vec::new();
+                        for (i, f) in list.iter().enumerate() {
+                            for (name, v) in [("start", f.start), ("velocity", f.velocity)] {
+                                for (k, c) in v.iter().enumerate() {
+                                    if !(c.is_finite() && c.abs() <= MAX_SIZE) {
+                                        errors.push(
+                                            format!("{at}/fingers/{i}/{name}/{k}"),
+                                            format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}]"),
+                                        );
+                                        ok = false;
+                                    }
+                                }
+                            }
+                            out.push((Vec2::new(f.start[0], f.start[1]), Vec2::new(f.velocity[0], f.velocity[1])));
+                        }
+                        ok.then_some(out)
+                    }
+                    FingerList::List(_) => {
+                        errors.push(p("fingers"), format!("needs 1 to {MAX_FINGERS} fingers"));
+                        None
+                    }
+                    FingerList::Count(_) => {
+                        errors.push(p("fingers"), "a linear motion takes a list of {start, velocity} fingers");
+                        None
+                    }
+                };
+                let duration = errors
+                    .required(&p("duration"), self.duration, "for a linear motion")
+                    .and_then(|d| errors.within(&p("duration"), d, 1e-6, 1e4).filter(|&d| d > 0.0));
+                let (scale, fingers, duration) = (scale?, fingers?, duration?);
+                let fingers =
+                    fingers.into_iter().map(|(start, v)| LinearFinger { start, velocity: v * scale }).collect();
+                match Linear::new(fingers, duration / scale) {
+                    Ok(l) => Some(Motion::Linear(l)),
+                    Err(MotionError::Duration) => {
+                        errors.push(p("duration"), "must be a finite number > 0");
+                        None
+                    }
+                    Err(e) => {
+                        errors.push(at, e.to_string());
+                        None
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A planar pose `{"x", "y", "theta"}` (m, m, rad).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseDoc {
+    /// X (m).
+    pub x: f64,
+    /// Y (m).
+    pub y: f64,
+    /// Orientation (rad, default 0).
+    #[serde(default)]
+    pub theta: f64,
+}
+
+impl PoseDoc {
+    /// Validates the pose.
+    pub fn to_pose(self, at: &str, errors: &mut Errors) -> Option<Pose> {
+        let x = errors.within(&format!("{at}/x"), self.x, -MAX_SIZE, MAX_SIZE);
+        let y = errors.within(&format!("{at}/y"), self.y, -MAX_SIZE, MAX_SIZE);
+        let t = errors.within(&format!("{at}/theta"), self.theta, -1e3, 1e3);
+        Some(Pose::new(x?, y?, t?))
+    }
+}
+
+impl From<Pose> for PoseDoc {
+    fn from(p: Pose) -> Self {
+        PoseDoc { x: p.x, y: p.y, theta: p.theta }
+    }
+}
+
+/// The success tolerance `{"position": m, "angle": rad}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToleranceDoc {
+    /// Position tolerance (default: 1e-4 m).
+    #[serde(default = "default_position_tolerance")]
+    pub position: f64,
+    /// Angle tolerance, ignored for discs (default: 1e-3 rad).
+    #[serde(default = "default_angle_tolerance")]
+    pub angle: f64,
+}
+
+fn default_position_tolerance() -> f64 {
+    Tolerance::default().position
+}
+fn default_angle_tolerance() -> f64 {
+    Tolerance::default().angle
+}
+
+/// The fields every document that describes a grasp shares, borrowed from it for validation.
+#[derive(Debug, Clone, Copy)]
+pub struct SetupRef<'a> {
+    /// The object.
+    pub object: &'a ObjectDoc,
+    /// Floor friction and load.
+    pub support: Option<&'a SupportDoc>,
+    /// The fingers.
+    pub fingers: &'a FingersDoc,
+    /// The grasping strategy.
+    pub motion: &'a MotionDoc,
+    /// The planned grasp pose.
+    pub goal_pose: Option<&'a PoseDoc>,
+    /// The success tolerance.
+    pub tolerance: Option<&'a ToleranceDoc>,
+    /// Nominal time step.
+    pub dt: Option<f64>,
+}
+
+/// A validated setup: a scenario whose initial pose is still to be chosen.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// The scenario, with the initial pose at the origin.
+    pub scenario: Scenario,
+    /// `mu m g` (N), the unit of the reported contact forces.
+    pub force_unit: f64,
+}
+
+impl SetupRef<'_> {
+    /// Validates the shared fields, with `motion` standing in for the document's own motion (a search
+    /// fills in its parameters); pointers are relative to the document root.
+    pub fn validate_with(&self, motion: &MotionDoc, errors: &mut Errors) -> Option<Setup> {
+        let shape = self.object.to_shape("/object", errors);
+        let force_unit = self.support.copied().unwrap_or_default().friction_force("/support", errors);
+        let rf = size(errors, "/fingers/radius", self.fingers.radius);
+        let motion = motion.to_motion("/motion", shape.as_ref(), rf, errors);
+        let goal = self.goal_pose.map_or(Some(Pose::IDENTITY), |g| g.to_pose("/goal_pose", errors));
+        let tolerance = self.tolerance.map_or(Some(Tolerance::default()), |t| {
+            let position = errors.positive("/tolerance/position", t.position);
+            let angle = errors.positive("/tolerance/angle", t.angle);
+            Some(Tolerance { position: position?, angle: angle? })
+        });
+        let dt = errors.within("/dt", self.dt.unwrap_or(1e-3), MIN_DT, MAX_DT);
+        let scenario = Scenario {
+            object: Object::new(shape?),
+            finger_radius: rf?,
+            motion: motion?,
+            initial_pose: Pose::IDENTITY,
+            goal: goal?,
+            tolerance: tolerance?,
+            dt: dt?,
+        };
+        scenario.validate().ok()?;
+        Some(Setup { scenario, force_unit: force_unit? })
+    }
+
+    /// Validates the shared fields with the document's own motion.
+    pub fn validate(&self, errors: &mut Errors) -> Option<Setup> {
+        self.validate_with(self.motion, errors)
+    }
+}
+
+/// A Scenario document: one grasp simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioDoc {
+    /// The object.
+    pub object: ObjectDoc,
+    /// Floor friction and load (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support: Option<SupportDoc>,
+    /// The fingers.
+    pub fingers: FingersDoc,
+    /// The grasping strategy.
+    pub motion: MotionDoc,
+    /// The object frame's pose at t = 0.
+    pub initial_pose: PoseDoc,
+    /// The planned grasp pose (default: the world origin, theta 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_pose: Option<PoseDoc>,
+    /// The success tolerance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<ToleranceDoc>,
+    /// Nominal time step (default: 1e-3 s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+}
+
+impl ScenarioDoc {
+    /// The shared fields.
+    pub fn setup(&self) -> SetupRef<'_> {
+        SetupRef {
+            object: &self.object,
+            support: self.support.as_ref(),
+            fingers: &self.fingers,
+            motion: &self.motion,
+            goal_pose: self.goal_pose.as_ref(),
+            tolerance: self.tolerance.as_ref(),
+            dt: self.dt,
+        }
+    }
+
+    /// Validates the document into a simulator scenario and the force unit (N).
+    pub fn validate(&self) -> Result<Setup, Invalid> {
+        let mut errors = Errors::default();
+        let setup = self.setup().validate(&mut errors);
+        let pose = self.initial_pose.to_pose("/initial_pose", &mut errors);
+        let setup = setup.zip(pose).map(|(mut s, p)| {
+            s.scenario.initial_pose = p;
+            s
+        });
+        errors.finish(setup)
+    }
+}
+
+/// Parses and validates a Scenario document.
+pub fn parse_scenario(text: &[u8]) -> Result<Setup, Invalid> {
+    let doc: ScenarioDoc = super::parse(text)?;
+    doc.validate()
+}
+
+impl From<FieldError> for Invalid {
+    fn from(e: FieldError) -> Self {
+        Invalid(vec![e])
+    }
+}

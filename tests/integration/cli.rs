@@ -1,0 +1,121 @@
+//! The command line as CONTRACT.md specifies it: documents in, JSON out, exit status 0 / 1 / 2, and a
+//! one-line diagnostic naming the offending field by its JSON pointer.
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+fn grasplab(args: &[&str], stdin: Option<&str>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the grasplab binary runs");
+    let mut input = child.stdin.take().unwrap();
+    input.write_all(stdin.unwrap_or("").as_bytes()).unwrap();
+    drop(input);
+    child.wait_with_output().unwrap()
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON document")
+}
+
+#[test]
+fn simulating_fig4_prints_a_grasp_at_the_origin_after_eight_seconds() {
+    let out = grasplab(&["simulate", "examples/fig4-disc.json"], None);
+    let r = json(&out);
+    assert_eq!(r["outcome"], "grasped");
+    assert_eq!(r["success"], true);
+    assert!((r["time"].as_f64().unwrap() - 8.0).abs() < 1e-9);
+    assert!(r["final_pose"]["x"].as_f64().unwrap().abs() < 1e-4);
+    assert!(out.stderr.is_empty(), "nothing but logs on stderr");
+}
+
+#[test]
+fn simulating_fig7_ends_in_the_form_closure_grasp_at_two_and_a_half_seconds() {
+    let r = json(&grasplab(&["simulate", "examples/fig7-rectangle.json"], None));
+    assert_eq!(r["outcome"], "grasped");
+    assert!((r["time"].as_f64().unwrap() - 2.5).abs() < 1e-12);
+    assert!(r["final_pose"]["theta"].as_f64().unwrap().abs() < 1e-3);
+}
+
+#[test]
+fn a_dash_reads_the_document_from_standard_input_and_numbers_are_plain_decimals() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/fig4-disc.json")).unwrap();
+    let out = grasplab(&["simulate", "-"], Some(&doc));
+    let text = String::from_utf8(out.stdout.clone()).unwrap();
+    assert!(!text.contains("e-") && !text.contains("E-"), "exponent notation in {text}");
+    assert_eq!(json(&out)["outcome"], "grasped");
+}
+
+#[test]
+fn the_trajectory_holds_poses_fingers_and_contact_forces() {
+    let r = json(&grasplab(&["simulate", "examples/fig4-disc.json", "--trajectory"], None));
+    let points = r["trajectory"].as_array().unwrap();
+    assert!(points.len() > 700, "samples every 10 ms over 8 s");
+    let last = points.last().unwrap();
+    assert!((last["t"].as_f64().unwrap() - 8.0).abs() < 1e-9);
+    assert_eq!(last["fingers"].as_array().unwrap().len(), 3);
+    let touching = points.iter().filter(|p| !p["contacts"].as_array().unwrap().is_empty()).count();
+    assert!(touching > 100);
+    // A pushing finger's force on a sliding object is mu m g = 0.3 × 0.0195 × 9.81 N when it pushes alone.
+    let forces: Vec<f64> = points
+        .iter()
+        .flat_map(|p| p["contacts"].as_array().unwrap().iter().map(|c| c["force"].as_f64().unwrap()))
+        .collect();
+    assert!(forces.iter().all(|&f| f >= 0.0));
+    assert!(forces.iter().any(|&f| (f - 0.3 * 0.0195 * 9.81).abs() < 1e-9));
+}
+
+/// Runs `simulate -` on `doc` and returns stderr, checking exit status 2 and a single line.
+fn invalid(doc: &str) -> String {
+    let out = grasplab(&["simulate", "-"], Some(doc));
+    assert_eq!(out.status.code(), Some(2), "stdout: {}", String::from_utf8_lossy(&out.stdout));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    err
+}
+
+const HAND: &str = r#""fingers":{"radius":0.005},"motion":{"kind":"chuck","fingers":3,"l0":0.03,"l_dot":-0.001875,"theta_dot":0},"initial_pose":{"x":0,"y":0}"#;
+
+#[test]
+fn invalid_documents_exit_with_status_2_naming_the_field_by_its_json_pointer() {
+    let cases = [
+        (format!(r#"{{"object":{{"shape":"disc","radius":-0.01}},{HAND}}}"#), "/object/radius: must be a finite number > 0"),
+        (format!(r#"{{"object":{{"shape":"disc","radius":0}},{HAND}}}"#), "/object/radius: must be a finite number > 0"),
+        (format!(r#"{{"object":{{"shape":"disc","radius":1e400}},{HAND}}}"#), "/object/radius: number out of range"),
+        (format!(r#"{{"object":{{"shape":"disc","radius":"NaN"}},{HAND}}}"#), "/object/radius: invalid type"),
+        (format!(r#"{{"object":{{"shape":"disc","radius":0.01,"colour":"red"}},{HAND}}}"#), "/object/colour: unknown field"),
+        (format!(r#"{{"object":{{"shape":"polygon","vertices":[[0,0],[0.01,0],[0.01,0],[0,0.01]]}},{HAND}}}"#), "/object/vertices/2: vertices 1 and 2 coincide"),
+        (format!(r#"{{"object":{{"shape":"polygon","vertices":[[0,0],[0.01,0.01],[0.01,0],[0,0.01]]}},{HAND}}}"#), "/object/vertices: edges 0 and 2 intersect"),
+        (format!(r#"{{"object":{{"shape":"polygon","vertices":[[0,0],[0,0.01],[0.01,0]]}},{HAND}}}"#), "/object/vertices: vertices must be given counter-clockwise"),
+        (format!(r#"{{"object":{{"shape":"rectangle","width":0.06}},{HAND}}}"#), "/object/height: is required for a rectangle"),
+        (
+            r#"{"object":{"shape":"disc","radius":0.01},"fingers":{"radius":0.005},"motion":{"kind":"chuck","fingers":3,"l0":0.03,"l_dot":0.001,"theta_dot":0},"initial_pose":{"x":0,"y":0}}"#.to_string(),
+            "/motion/l_dot: must be a finite number < 0",
+        ),
+        (
+            r#"{"object":{"shape":"disc","radius":0.01},"fingers":{"radius":0.005},"motion":{"kind":"chuck","fingers":300,"l0":0.03,"l_dot":-0.001,"theta_dot":0},"initial_pose":{"x":0,"y":0}}"#.to_string(),
+            "/motion/fingers: must be a whole number in [1, 16]",
+        ),
+        (format!(r#"{{"object":{{"shape":"disc","radius":0.01}},{HAND},"dt":-1}}"#), "/dt: must be a finite number in"),
+        ("{\"object\": ".to_string(), "/object: EOF while parsing"),
+        ("[1, 2]".to_string(), "/0: invalid type"),
+    ];
+    for (doc, expected) in cases {
+        let err = invalid(&doc);
+        assert!(err.starts_with(expected), "{doc}\n  expected {expected:?}\n  got      {err:?}");
+    }
+}
+
+#[test]
+fn a_missing_file_exits_with_status_1() {
+    let out = grasplab(&["simulate", "no/such/file.json"], None);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/file.json"));
+}
