@@ -30,7 +30,7 @@
 use crate::contact::{Contact, Reach, finger_contacts, finger_gap, free_flight};
 use crate::friction::Support;
 use crate::geometry::{Pose, Twist, Vec2, rotation};
-use crate::motion::Motion;
+use crate::motion::{MAX_FINGERS, Motion};
 use crate::pushing::{Constraint, MAX_CONTACTS, Solution, Solver, Squeezed};
 use crate::shape::Shape;
 use nalgebra::{Matrix3, Vector3};
@@ -319,6 +319,8 @@ struct Integrator<'a> {
     params: &'a Params,
     solver: Solver,
     contacts: Vec<Contact>,
+    /// The velocities of the fingers whose contacts `contacts` holds.
+    finger_velocities: Vec<(usize, Vec2)>,
     constraints: Vec<Constraint>,
     /// Fingers in the contact set (bit j for finger j).
     mode: u32,
@@ -344,6 +346,7 @@ impl<'a> Integrator<'a> {
             params,
             solver: Solver::new(),
             contacts: Vec::with_capacity(MAX_CONTACTS),
+            finger_velocities: Vec::with_capacity(MAX_FINGERS),
             constraints: Vec::with_capacity(MAX_CONTACTS),
             mode: 0,
             centroid: s.object.shape.centroid(),
@@ -380,10 +383,12 @@ impl<'a> Integrator<'a> {
     /// Fills `self.contacts` with the contacts of the fingers in `mode`.
     fn collect_contacts(&mut self, y: &State, t: f64, mode: u32) {
         self.contacts.clear();
+        self.finger_velocities.clear();
         let pose = self.pose_of(y);
         for j in 0..self.fingers() {
             if mode & (1 << j) != 0 {
-                let p = self.s.motion.finger(j, t).0;
+                let (p, v) = self.s.motion.finger(j, t);
+                self.finger_velocities.push((j, v));
                 finger_contacts(
                     &self.s.object.shape,
                     &pose,
@@ -405,7 +410,7 @@ impl<'a> Integrator<'a> {
         let cof = Vec2::new(y.x, y.y);
         for c in &self.contacts {
             let w = c.wrench(cof);
-            let v_f = self.s.motion.finger(c.finger, t).1;
+            let v_f = self.finger_velocities.iter().find(|(j, _)| *j == c.finger).map_or(Vec2::zeros(), |(_, v)| *v);
             self.constraints.push(Constraint { a: Twist::new(w[0], w[1], w[2]), b: c.normal.dot(&v_f) });
         }
         self.evaluations += 1;

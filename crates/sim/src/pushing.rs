@@ -247,6 +247,15 @@ fn indices(mask: u32) -> ([usize; 3], usize) {
     (idx, k)
 }
 
+/// `[f(idx[0]), f(idx[1]), ..]` padded with zeros to three entries.
+fn gather(idx: &[usize], f: impl Fn(usize) -> f64) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (o, &i) in out.iter_mut().zip(idx) {
+        *o = f(i);
+    }
+    out
+}
+
 /// Solves `G λ = rhs` for the k × k Gram matrix of rows `idx` of `rows`, returning `None` when they
 /// are linearly dependent.
 fn gram_solve(rows: &[Twist], idx: &[usize], rhs: &[f64]) -> Option<[f64; 3]> {
@@ -287,7 +296,7 @@ fn min_norm_point(p: &Scaled<'_>, hint: u32) -> Option<(Twist, u32, [f64; MAX_CO
             return None;
         }
         let idx = &idx[..k];
-        let rhs: Vec<f64> = idx.iter().map(|&i| p.b[i]).collect();
+        let rhs = gather(idx, |i| p.b[i]);
         let lambda = gram_solve(&p.rows, idx, &rhs)?;
         let lambda_scale = lambda[..k].iter().fold(1e-300_f64, |acc, l| acc.max(l.abs()));
         if lambda[..k].iter().any(|&l| l < -DUAL_TOLERANCE * lambda_scale) {
@@ -341,14 +350,14 @@ fn solve_reduced(p: &Scaled<'_>, mask: u32, start: Twist) -> Option<Candidate> {
         a.try_inverse()? * Twist::new(p.b[idx[0]], p.b[idx[1]], p.b[idx[2]])
     } else {
         // Project the start onto the affine set, then Newton in its null space.
-        let residual: Vec<f64> = idx.iter().map(|&i| p.b[i] - p.rows[i].dot(&start)).collect();
+        let residual = gather(idx, |i| p.b[i] - p.rows[i].dot(&start));
         let corr = gram_solve(&p.rows, idx, &residual)?;
         let q0 = idx.iter().zip(&corr).fold(start, |acc, (&i, &c)| acc + p.rows[i] * c);
         newton(p, idx, q0)?
     };
     let (value, g, _) = p.evaluate(q)?;
     // Multipliers: Aᵀ f = ∇D in the least-squares sense (exact at a stationary point).
-    let rhs: Vec<f64> = idx.iter().map(|&i| p.rows[i].dot(&g)).collect();
+    let rhs = gather(idx, |i| p.rows[i].dot(&g));
     let f = gram_solve(&p.rows, idx, &rhs)?;
     let mut forces = [0.0; MAX_CONTACTS];
     let f_scale = f[..k].iter().fold(1.0_f64, |acc, x| acc.max(x.abs()));

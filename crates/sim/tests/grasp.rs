@@ -173,9 +173,18 @@ proptest! {
     /// more than the contact tolerance (10 local tolerances, 1e-8 m at dt = 1e-3 s) at any sample.
     #[test]
     fn fingers_never_penetrate_the_object_beyond_the_contact_tolerance(
-        x in -0.012..0.012f64, y in -0.012..0.012f64, theta in -0.4..0.4f64, disc in any::<bool>(),
+        x in -0.012..0.012f64, y in -0.012..0.012f64, theta in -0.4..0.4f64, kind in 0..3u8,
     ) {
-        let base = if disc { fig4() } else { fig7() };
+        let base = match kind {
+            0 => fig4(),
+            1 => fig7(),
+            // A non-convex T-shaped part under the Fig. 7 hand: fingers meet its notches and corners.
+            _ => {
+                let t = Polygon::new([(-0.03, 0.0), (-0.01, 0.0), (-0.01, -0.012), (0.01, -0.012), (0.01, 0.0), (0.03, 0.0), (0.03, 0.01), (-0.03, 0.01)]
+                    .map(|(x, y)| Vec2::new(x, y)).to_vec()).unwrap();
+                Scenario { object: Object::new(Shape::Polygon(t)), ..fig7() }
+            }
+        };
         let s = base.with_initial_pose(Pose::new(x, y, theta));
         let mut obs = GapObserver { shape: s.object.shape().clone(), radius: s.finger_radius, min_gap: f64::INFINITY, samples: 0, negative_force: false };
         let r = simulate_observed(&s, &Params::default(), &mut obs);
