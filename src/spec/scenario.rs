@@ -4,11 +4,9 @@ use super::{Errors, FieldError, Invalid};
 use grasplab_sim::geometry::{Pose, Vec2};
 use grasplab_sim::grasp::{Object, Scenario, Tolerance};
 use grasplab_sim::motion::{Chuck, Linear, LinearFinger, MAX_FINGERS, Motion, MotionError};
-use grasplab_sim::shape::{Polygon, Shape, ShapeError};
+use grasplab_sim::shape::{MAX_VERTICES, Polygon, Shape, ShapeError};
 use serde::{Deserialize, Serialize};
 
-/// Most vertices a polygon document may have.
-pub const MAX_VERTICES: usize = 256;
 /// Smallest accepted nominal time step (s).
 pub const MIN_DT: f64 = 1e-7;
 /// Largest accepted nominal time step (s).

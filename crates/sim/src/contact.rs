@@ -2,7 +2,7 @@
 //! normals `n_Ci` of eq. (2) (the finger contour's outward normal, pointing into the object).
 
 use crate::geometry::{Pose, Vec2, cross};
-use crate::shape::{Polygon, Shape};
+use crate::shape::{MAX_VERTICES, Polygon, Shape};
 
 /// Two contact points of one finger closer than this (m) are the same contact (a vertex reached from
 /// both of its edges).
@@ -97,6 +97,67 @@ pub fn finger_gap(shape: &Shape, pose: &Pose, finger_world: Vec2, finger_radius:
             signed - finger_radius
         }
     }
+}
+
+/// A set of polygon edges (by index), for telling a finger's current contacts from new ones.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct EdgeSet([u64; MAX_VERTICES / 64]);
+
+impl EdgeSet {
+    /// Adds edge `i`.
+    pub fn insert(&mut self, i: usize) {
+        self.0[i / 64] |= 1 << (i % 64);
+    }
+    /// Whether edge `i` is in the set.
+    pub fn contains(&self, i: usize) -> bool {
+        self.0[i / 64] & (1 << (i % 64)) != 0
+    }
+}
+
+/// The polygon edges whose gap to the finger is within `slack` of its smallest gap (empty for a disc):
+/// the features a finger in contact currently touches.
+pub fn touched_edges(shape: &Shape, pose: &Pose, finger_world: Vec2, finger_radius: f64, slack: f64) -> EdgeSet {
+    let mut set = EdgeSet::default();
+    if let Shape::Polygon(polygon) = shape {
+        let p = pose.inverse_transform_point(finger_world);
+        let dists: Vec<f64> = polygon.edges().iter().map(|e| segment_distance(p, e)).collect();
+        let min = dists.iter().copied().fold(f64::INFINITY, f64::min);
+        for (i, d) in dists.iter().enumerate() {
+            if d - finger_radius <= (min - finger_radius).max(0.0) + slack {
+                set.insert(i);
+            }
+        }
+    }
+    set
+}
+
+/// The smallest gap between a finger outside the object and the polygon edges not in `touched`
+/// (infinite for a disc, whose one feature a finger in contact always touches).
+pub fn gap_to_other_edges(
+    shape: &Shape,
+    pose: &Pose,
+    finger_world: Vec2,
+    finger_radius: f64,
+    touched: &EdgeSet,
+) -> f64 {
+    match shape {
+        Shape::Disc { .. } => f64::INFINITY,
+        Shape::Polygon(polygon) => {
+            let p = pose.inverse_transform_point(finger_world);
+            polygon
+                .edges()
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| !touched.contains(*i))
+                .map(|(_, e)| segment_distance(p, e) - finger_radius)
+                .fold(f64::INFINITY, f64::min)
+        }
+    }
+}
+
+fn segment_distance(p: Vec2, e: &crate::shape::Edge) -> f64 {
+    let t = (p - e.start).dot(&e.tangent).clamp(0.0, e.length);
+    (p - (e.start + e.tangent * t)).norm()
 }
 
 /// Second-order conservative advancement for a finger passing a static object: the finger's current

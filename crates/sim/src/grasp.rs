@@ -27,7 +27,9 @@
 //! at most `dt × LOCAL_ERROR_RATE` (1e-9 m at the default dt = 1e-3 s), and the contact tolerances
 //! scale with it, so results converge as `dt -> 0`.
 
-use crate::contact::{Contact, Reach, finger_contacts, finger_gap, free_flight};
+use crate::contact::{
+    Contact, EdgeSet, Reach, finger_contacts, finger_gap, free_flight, gap_to_other_edges, touched_edges,
+};
 use crate::friction::Support;
 use crate::geometry::{Pose, Twist, Vec2, rotation};
 use crate::motion::{MAX_FINGERS, Motion};
@@ -43,6 +45,8 @@ const CONTACT_REACH_FACTOR: f64 = 10.0;
 pub const INTERFERENCE_TOLERANCE: f64 = 1e-12;
 /// The largest fraction of min(r_F, r_O) a finger may travel relative to the object in one step.
 const TRAVEL_FRACTION: f64 = 0.25;
+/// Points along a step at which fingers that could reach the object are checked for onset.
+const ONSET_SAMPLES: usize = 8;
 /// Free-flight advancement steps before a grazing finger is handed to the integrator.
 const MAX_FREE_ITERATIONS: usize = 10_000;
 /// A step shorter than this fraction of the motion's duration means the hand cannot proceed.
@@ -476,6 +480,7 @@ impl<'a> Integrator<'a> {
             let cap = self.travel_cap(&y, t, &f1);
             let mut h_try = h.min(cap).min(self.t_end - t);
             let mut event: Option<usize> = None;
+            let mut located = 0u32;
             let step = loop {
                 if h_try < min_step {
                     break None;
@@ -487,12 +492,13 @@ impl<'a> Integrator<'a> {
                             h_try *= (0.9 * err.powf(-0.2)).max(0.1);
                             continue;
                         }
-                        if event.is_none() {
-                            if let Some((tau, j)) = self.onset_within(&y, &f1, &y5, &f7, t, h_try) {
-                                h_try = tau;
-                                event = Some(j);
-                                continue;
-                            }
+                        // Retaking a step up to one finger's onset can reveal another finger's earlier
+                        // one: check again, leaving out the fingers already located.
+                        if let Some((tau, j)) = self.onset_within(&y, &f1, &y5, &f7, t, h_try, located) {
+                            h_try = tau;
+                            event = Some(j);
+                            located |= 1 << j;
+                            continue;
                         }
                         h = h_try * if err > 0.0 { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) } else { 5.0 };
                         break Some((y5, f7));
@@ -508,12 +514,13 @@ impl<'a> Integrator<'a> {
             t = if (self.t_end - (t + h_try)).abs() <= min_step { self.t_end } else { t + h_try };
             y = y5;
             self.steps += 1;
-            let projected = self.project(&mut y, t, event);
+            // Every finger now within reach (or just located) is in contact: close their gaps, then
+            // settle the contact set on the projected pose.
             let gaps: Vec<f64> = (0..n).map(|j| self.gap(j, &y, t)).collect();
-            let mut mode = mode_from(&gaps, self.reach);
-            if let Some(j) = event {
-                mode |= 1 << j;
-            }
+            let event_mask = event.map_or(0, |j| 1 << j);
+            let projected = self.project(&mut y, t, self.mode | mode_from(&gaps, self.reach) | event_mask, event);
+            let gaps: Vec<f64> = (0..n).map(|j| self.gap(j, &y, t)).collect();
+            let mode = mode_from(&gaps, self.reach) | event_mask;
             k1 = if projected || mode != self.mode { None } else { Some(f7) };
             let previous_mode = self.mode;
             self.mode = mode;
@@ -612,26 +619,64 @@ impl<'a> Integrator<'a> {
 
     /// The earliest time within the step at which a finger outside the contact set reaches the object,
     /// as `(tau, finger)` with `tau` measured from the step's start.
-    fn onset_within(&self, y0: &State, f0: &Twist, y1: &State, f1: &Twist, t: f64, h: f64) -> Option<(f64, usize)> {
+    /// For a finger in the contact set, only the polygon edges it did not touch at the step's start
+    /// count (a finger sliding into a notch meets a second edge).
+    #[allow(clippy::too_many_arguments)]
+    fn onset_within(
+        &self,
+        y0: &State,
+        f0: &Twist,
+        y1: &State,
+        f1: &Twist,
+        t: f64,
+        h: f64,
+        skip: u32,
+    ) -> Option<(f64, usize)> {
         let penetration = self.reach;
         let mut earliest: Option<(f64, usize)> = None;
+        let reach_speed =
+            self.s.motion.speed_bound() + f0.xy().norm().max(f1.xy().norm()) + f0.z.abs().max(f1.z.abs()) * self.length;
+        let convex = match &self.s.object.shape {
+            Shape::Polygon(p) => p.is_convex(),
+            Shape::Disc { .. } => true,
+        };
         for j in 0..self.fingers() {
-            if self.mode & (1 << j) != 0 {
+            let in_mode = self.mode & (1 << j) != 0;
+            if skip & (1 << j) != 0 || (in_mode && convex) {
+                // A finger on a convex object only ever touches it at its closest point.
                 continue;
             }
+            let touched = if in_mode {
+                let p = self.s.motion.finger(j, t).0;
+                touched_edges(&self.s.object.shape, &self.pose_of(y0), p, self.s.finger_radius, self.reach)
+            } else {
+                EdgeSet::default()
+            };
+            let gap = |y: &State, tt: f64| {
+                if in_mode {
+                    let p = self.s.motion.finger(j, tt).0;
+                    gap_to_other_edges(&self.s.object.shape, &self.pose_of(y), p, self.s.finger_radius, &touched)
+                } else {
+                    self.gap(j, y, tt)
+                }
+            };
             let gap_at = |tau: f64| {
                 let y = hermite(y0, f0, y1, f1, h, tau / h);
-                self.gap(j, &y, t + tau)
+                gap(&y, t + tau)
             };
-            let g_end = self.gap(j, y1, t + h);
-            let hi = if gap_at(0.5 * h) < -penetration {
-                0.5 * h
-            } else if g_end < -penetration {
-                h
-            } else {
+            let g0 = gap(y0, t);
+            // A finger that cannot cover its gap within the step needs no look; one that can is checked
+            // at ONSET_SAMPLES points along the step, so that a brief graze past a corner is seen.
+            if g0 > reach_speed * h {
+                continue;
+            }
+            let Some(hi) = (1..=ONSET_SAMPLES)
+                .map(|k| h * k as f64 / ONSET_SAMPLES as f64)
+                .find(|&tau| if tau == h { gap(y1, t + h) } else { gap_at(tau) } < -penetration)
+            else {
                 continue;
             };
-            let (g0, g_hi) = (self.gap(j, y0, t), gap_at(hi));
+            let g_hi = if hi == h { gap(y1, t + h) } else { gap_at(hi) };
             let tau = illinois(gap_at, 0.0, g0, hi, g_hi, self.tol, h * 1e-12);
             if earliest.is_none_or(|(e, _)| tau < e) {
                 earliest = Some((tau, j));
@@ -669,8 +714,7 @@ impl<'a> Integrator<'a> {
     /// Moves the pose the least distance that closes the gaps of the contacts that push (and of the
     /// contact just made), so that penetration and separation drift cannot accumulate. Returns whether
     /// the pose changed.
-    fn project(&mut self, y: &mut State, t: f64, event: Option<usize>) -> bool {
-        let mode = self.mode | event.map_or(0, |j| 1 << j);
+    fn project(&mut self, y: &mut State, t: f64, mode: u32, event: Option<usize>) -> bool {
         self.collect_contacts(y, t, mode);
         let pushing_fingers = self.pushing_fingers;
         let cof = Vec2::new(y.x, y.y);

@@ -3,6 +3,9 @@
 
 use crate::geometry::{Vec2, cross};
 
+/// Most vertices a polygon may have.
+pub const MAX_VERTICES: usize = 256;
+
 /// Two polygon vertices closer than this (m) make a degenerate edge.
 pub const MIN_EDGE_LENGTH: f64 = 1e-9;
 
@@ -18,6 +21,9 @@ pub enum ShapeError {
     /// The polygon has fewer than three vertices.
     #[error("a polygon needs at least 3 vertices")]
     TooFewVertices,
+    /// The polygon has more than [`MAX_VERTICES`] vertices.
+    #[error("a polygon may have at most {MAX_VERTICES} vertices")]
+    TooManyVertices,
     /// A vertex coordinate is not finite.
     #[error("vertex {0} is not a pair of finite numbers")]
     NonFiniteVertex(usize),
@@ -65,6 +71,9 @@ impl Polygon {
         let n = vertices.len();
         if n < 3 {
             return Err(ShapeError::TooFewVertices);
+        }
+        if n > MAX_VERTICES {
+            return Err(ShapeError::TooManyVertices);
         }
         if let Some(i) = vertices.iter().position(|v| !(v.x.is_finite() && v.y.is_finite())) {
             return Err(ShapeError::NonFiniteVertex(i));

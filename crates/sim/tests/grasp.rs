@@ -136,11 +136,26 @@ struct GapObserver {
     min_gap: f64,
     samples: usize,
     negative_force: bool,
+    /// Dense samples between steps, or only the steps and events.
+    dense: bool,
+}
+
+impl GapObserver {
+    fn new(s: &Scenario, dense: bool) -> Self {
+        GapObserver {
+            shape: s.object.shape().clone(),
+            radius: s.finger_radius,
+            min_gap: f64::INFINITY,
+            samples: 0,
+            negative_force: false,
+            dense,
+        }
+    }
 }
 
 impl Observer for GapObserver {
     fn sample_interval(&self) -> Option<f64> {
-        Some(0.01)
+        self.dense.then_some(0.01)
     }
     fn record(&mut self, _t: f64, pose: Pose, fingers: &[Vec2], contacts: &[ContactForce]) {
         self.samples += 1;
@@ -154,13 +169,7 @@ impl Observer for GapObserver {
 #[test]
 fn observing_a_run_does_not_change_its_result() {
     for s in [fig4(), fig7()] {
-        let mut obs = GapObserver {
-            shape: s.object.shape().clone(),
-            radius: s.finger_radius,
-            min_gap: f64::INFINITY,
-            samples: 0,
-            negative_force: false,
-        };
+        let mut obs = GapObserver::new(&s, true);
         assert_eq!(simulate_observed(&s, &Params::default(), &mut obs), simulate(&s));
         assert!(obs.samples > 100);
     }
@@ -170,7 +179,9 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
     /// No penetration accumulates: from random initial poses the fingers never overlap the object by
-    /// more than the contact tolerance (10 local tolerances, 1e-8 m at dt = 1e-3 s) at any sample.
+    /// more than the contact tolerance (10 local tolerances, 1e-8 m at dt = 1e-3 s) at any step or
+    /// event, and by more than 1e-6 m (1% of the grasp tolerance) at samples inside steps, where a
+    /// finger switching between the edges of a notch can cut a corner of the step's path.
     #[test]
     fn fingers_never_penetrate_the_object_beyond_the_contact_tolerance(
         x in -0.012..0.012f64, y in -0.012..0.012f64, theta in -0.4..0.4f64, kind in 0..3u8,
@@ -186,12 +197,14 @@ proptest! {
             }
         };
         let s = base.with_initial_pose(Pose::new(x, y, theta));
-        let mut obs = GapObserver { shape: s.object.shape().clone(), radius: s.finger_radius, min_gap: f64::INFINITY, samples: 0, negative_force: false };
-        let r = simulate_observed(&s, &Params::default(), &mut obs);
+        let (mut steps, mut dense) = (GapObserver::new(&s, false), GapObserver::new(&s, true));
+        let r = simulate_observed(&s, &Params::default(), &mut steps);
+        simulate_observed(&s, &Params::default(), &mut dense);
         if r.outcome != Outcome::Interference {
-            prop_assert!(obs.min_gap >= -1e-8 * s.dt / 1e-3 * 2.0, "min gap {:e} ({:?})", obs.min_gap, r);
-            prop_assert!(obs.samples > 10);
-            prop_assert!(!obs.negative_force);
+            prop_assert!(steps.min_gap >= -1e-8 * s.dt / 1e-3 * 2.0, "min gap {:e} at steps ({:?})", steps.min_gap, r);
+            prop_assert!(dense.min_gap >= -1e-6, "min gap {:e} between steps ({:?})", dense.min_gap, r);
+            prop_assert!(dense.samples > 10);
+            prop_assert!(!steps.negative_force && !dense.negative_force);
         }
     }
 }

@@ -139,9 +139,9 @@ fn the_closed_form_friction_wrench_agrees_with_direct_quadrature_of_eqs_5_and_8(
 
 #[test]
 fn the_disc_closed_form_agrees_with_a_fine_regular_polygon() {
-    // A regular 2000-gon's limit surface differs from the disc's by O(1/n²) ≈ 1e-6.
+    // A regular 256-gon's limit surface differs from the disc's by O(1/n²) ≈ 1e-4 (its area deficit).
     let r = 0.01;
-    let n = 2000;
+    let n = 256;
     let gon = Polygon::new(
         (0..n)
             .map(|k| Vec2::new(r * (2.0 * PI * k as f64 / n as f64).cos(), r * (2.0 * PI * k as f64 / n as f64).sin()))
@@ -154,8 +154,8 @@ fn the_disc_closed_form_agrees_with_a_fine_regular_polygon() {
     {
         let q = rotation_about(centre, 1.0);
         let (a, b) = (disc(r).evaluate(q).unwrap(), gon.evaluate(q).unwrap());
-        assert_relative_eq!(a.value, b.value, max_relative = 3e-6);
-        assert!((a.gradient - b.gradient).norm() <= 3e-6 * a.gradient.norm());
+        assert_relative_eq!(a.value, b.value, max_relative = 2e-4);
+        assert!((a.gradient - b.gradient).norm() <= 2e-4 * a.gradient.norm());
     }
 }
 
