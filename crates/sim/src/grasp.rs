@@ -670,13 +670,14 @@ impl<'a> Integrator<'a> {
             if g0 > reach_speed * h {
                 continue;
             }
-            let Some(hi) = (1..=ONSET_SAMPLES)
-                .map(|k| h * k as f64 / ONSET_SAMPLES as f64)
-                .find(|&tau| if tau == h { gap(y1, t + h) } else { gap_at(tau) } < -penetration)
-            else {
+            // The last sample is the step's end, taken from the step itself rather than the interpolant.
+            let sample = |k: usize| {
+                if k == ONSET_SAMPLES { gap(y1, t + h) } else { gap_at(h * k as f64 / ONSET_SAMPLES as f64) }
+            };
+            let Some(k) = (1..=ONSET_SAMPLES).find(|&k| sample(k) < -penetration) else {
                 continue;
             };
-            let g_hi = if hi == h { gap(y1, t + h) } else { gap_at(hi) };
+            let (hi, g_hi) = (h * k as f64 / ONSET_SAMPLES as f64, sample(k));
             let tau = illinois(gap_at, 0.0, g0, hi, g_hi, self.tol, h * 1e-12);
             if earliest.is_none_or(|(e, _)| tau < e) {
                 earliest = Some((tau, j));
