@@ -7,4 +7,5 @@
 
 pub mod cli;
 pub mod json;
+pub mod plot;
 pub mod spec;

@@ -5,6 +5,7 @@
 //! computation ran, 2 for an invalid document (one line naming the field by its JSON pointer), 1 for
 //! anything else.
 
+pub mod region;
 pub mod simulate;
 
 use crate::spec::Invalid;
@@ -27,6 +28,8 @@ pub struct Cli {
 pub enum Command {
     /// Simulate one grasp: reads a Scenario, prints a SimulationResult.
     Simulate(simulate::Args),
+    /// Map the permissible initial pose error region R_g: reads a RegionSpec, prints a RegionResult.
+    Region(region::Args),
 }
 
 /// How a command failed.
@@ -35,6 +38,9 @@ pub enum Failure {
     /// The document is invalid (exit status 2).
     #[error("{0}")]
     Invalid(#[from] Invalid),
+    /// Interrupted by Ctrl-C (exit status 130).
+    #[error("cancelled")]
+    Cancelled,
     /// Anything else (exit status 1).
     #[error(transparent)]
     Other(#[from] anyhow::Error),
@@ -45,12 +51,17 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Region(args) => region::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Invalid(e)) => {
             report(&e.to_string());
             ExitCode::from(2)
+        }
+        Err(Failure::Cancelled) => {
+            report("cancelled");
+            ExitCode::from(130)
         }
         Err(Failure::Other(e)) => {
             report(&format!("error: {e:#}"));
@@ -62,6 +73,62 @@ pub fn main() -> ExitCode {
 #[allow(clippy::print_stderr)] // the binary's edge: the one-line diagnostic of CONTRACT.md
 fn report(line: &str) {
     eprintln!("{line}");
+}
+
+/// A log line on stderr (stdout carries only the result document).
+pub fn log(line: &str) {
+    report(line);
+}
+
+/// A progress bar on stderr (drawn only on a terminal) and the Ctrl-C flag of a long computation.
+#[derive(Debug)]
+pub struct Progress {
+    bar: indicatif::ProgressBar,
+    cancel: &'static std::sync::atomic::AtomicBool,
+}
+
+static CANCEL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+impl Progress {
+    /// Starts a bar for `total` units and routes Ctrl-C to the cancellation flag.
+    pub fn new(what: &str, total: u64) -> anyhow::Result<Self> {
+        static HANDLER: std::sync::Once = std::sync::Once::new();
+        let mut installed = Ok(());
+        HANDLER.call_once(|| {
+            installed = ctrlc::set_handler(|| CANCEL.store(true, std::sync::atomic::Ordering::Relaxed));
+        });
+        installed.map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))?;
+        let bar = indicatif::ProgressBar::with_draw_target(Some(total), indicatif::ProgressDrawTarget::stderr());
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} {per_sec} eta {eta}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(what.to_string());
+        Ok(Progress { bar, cancel: &CANCEL })
+    }
+
+    /// The flag Ctrl-C sets.
+    pub fn cancel_flag(&self) -> &'static std::sync::atomic::AtomicBool {
+        self.cancel
+    }
+
+    /// Reports `done` of `total`.
+    pub fn update(&self, done: u64, total: u64) {
+        self.bar.set_length(total);
+        self.bar.set_position(done);
+    }
+
+    /// Clears the bar.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+
+    /// Clears the bar and reports the cancellation.
+    pub fn cancelled(&self) -> Failure {
+        self.bar.abandon();
+        Failure::Cancelled
+    }
 }
 
 /// Reads a document from `path`, or standard input for `-`.

@@ -4,9 +4,11 @@
 //! each problem is reported with the RFC 6901 JSON pointer of the offending field, so that the command
 //! line and the HTTP API can name it (`/object/radius: must be a finite number > 0`).
 
+mod region;
 mod scenario;
 mod simulation;
 
+pub use region::*;
 pub use scenario::*;
 pub use simulation::*;
 

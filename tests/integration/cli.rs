@@ -119,3 +119,61 @@ fn a_missing_file_exits_with_status_1() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/file.json"));
 }
+
+#[test]
+fn region_prints_the_lattice_rows_area_and_ra_coverage_of_table1_a() {
+    let r = json(&grasplab(&["region", "examples/table1-a.json"], None));
+    let rows = r["rows"].as_array().unwrap();
+    assert_eq!((rows.len(), r["grid"]["nx"].as_u64().unwrap()), (121, 121));
+    assert!(rows.iter().all(|row| row.as_str().unwrap().len() == 121));
+    let permissible: usize = rows.iter().map(|row| row.as_str().unwrap().matches('G').count()).sum();
+    assert_eq!(permissible as u64, r["permissible"].as_u64().unwrap());
+    assert!((r["area"].as_f64().unwrap() - permissible as f64 * 0.0005 * 0.0005).abs() < 1e-15);
+    assert_eq!(r["total"], 14641);
+    assert_eq!(r["ra_covered"], false);
+    assert!(!r["ra_failures"].as_array().unwrap().is_empty());
+    assert!(!r["boundary"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn region_draws_svg_and_png_plots() {
+    let dir = std::env::temp_dir().join(format!("grasplab-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["r.svg", "r.png"] {
+        let path = dir.join(name);
+        let out = grasplab(&["region", "examples/table1-b.json", "--plot", path.to_str().unwrap()], None);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let bytes = std::fs::read(&path).unwrap();
+        if name.ends_with("svg") {
+            assert!(String::from_utf8_lossy(&bytes).contains("<svg"));
+        } else {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn invalid_region_specs_name_the_grid_field() {
+    let spec = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/table1-a.json")).unwrap();
+    let with_grid = |grid: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(&spec).unwrap();
+        v["grid"] = serde_json::from_str(grid).unwrap();
+        v.to_string()
+    };
+    let cases = [
+        (with_grid(r#"{"x":[-0.03,0.03],"y":[-0.03,0.03],"step":0}"#), "/grid/step: must be a finite number in"),
+        (with_grid(r#"{"x":[0.03,-0.03],"y":[-0.03,0.03],"step":0.001}"#), "/grid/x: the range must be [min, max]"),
+        (
+            with_grid(r#"{"x":[-0.03,0.03],"y":[-0.03,0.03],"step":0.001,"theta":[0,1],"theta_step":0.1}"#),
+            "/grid/theta: a disc's orientation has no effect",
+        ),
+        (with_grid(r#"{"x":[-1,1],"y":[-1,1],"step":0.0001}"#), "/grid: has 400040001 lattice points"),
+    ];
+    for (doc, expected) in cases {
+        let out = grasplab(&["region", "-"], Some(&doc));
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.starts_with(expected), "expected {expected:?}, got {err:?}");
+    }
+}

@@ -1,1 +1,23 @@
-//! grasplab-search: filled by the region issue.
+//! # grasplab-search
+//!
+//! Planning on top of `grasplab-sim`, as in sections IV and V of the seed paper:
+//!
+//! - [`lattice`]: lattices of initial poses over (x, y) and (x, y, theta), aligned to the origin;
+//! - [`region`]: the permissible initial pose error region R_g — the outcome from every lattice point,
+//!   fully or by adaptive refinement, in parallel and deterministically;
+//! - [`ra`]: the error region R_a to absorb and its lattice points, likeliest failures first;
+//! - [`coverage`]: the constraint R_a ⊆ R_g, stopping at the first failure when only the verdict counts;
+//! - [`boundary`]: the boundary of R_g as polylines (marching squares).
+//!
+//! Like the simulator it is pure: no I/O, clock or global state; cancellation and progress come in
+//! through [`region::Control`].
+
+pub mod boundary;
+pub mod coverage;
+pub mod lattice;
+pub mod ra;
+pub mod region;
+
+pub use lattice::{Axis, Lattice};
+pub use ra::ErrorRegion;
+pub use region::{Cancelled, Control, Method, Region, RegionStats, evaluate, no_control};

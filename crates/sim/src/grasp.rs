@@ -294,14 +294,24 @@ pub fn simulate(scenario: &Scenario) -> SimResult {
     simulate_observed(scenario, &Params::default(), &mut NoObserver)
 }
 
+/// Runs one grasp simulation from `initial_pose` instead of the scenario's own (no copy of the
+/// scenario: the form used over lattices of initial poses).
+pub fn simulate_at(scenario: &Scenario, initial_pose: Pose) -> SimResult {
+    Integrator::new(scenario, &Params::default()).run_from(initial_pose, &mut NoObserver)
+}
+
 /// Runs one grasp simulation, reporting its progress to `observer`.
 pub fn simulate_observed(scenario: &Scenario, params: &Params, observer: &mut impl Observer) -> SimResult {
-    Integrator::new(scenario, params).run(observer)
+    Integrator::new(scenario, params).run_from(scenario.initial_pose, observer)
 }
 
 /// Whether a finger overlaps the object at t = 0 (the pre-check that needs no simulation).
 pub fn interferes_at_start(scenario: &Scenario) -> bool {
-    let pose = scenario.initial_pose;
+    interferes_at(scenario, scenario.initial_pose)
+}
+
+/// Whether a finger overlaps the object placed at `pose` at t = 0.
+pub fn interferes_at(scenario: &Scenario, pose: Pose) -> bool {
     (0..scenario.motion.finger_count()).any(|j| {
         let p = scenario.motion.finger(j, 0.0).0;
         finger_gap(&scenario.object.shape, &pose, p, scenario.finger_radius) < -INTERFERENCE_TOLERANCE
@@ -428,8 +438,8 @@ impl<'a> Integrator<'a> {
         Ok(solution.twist)
     }
 
-    fn run(mut self, observer: &mut impl Observer) -> SimResult {
-        let mut y = self.state_of(&self.s.initial_pose);
+    fn run_from(mut self, initial_pose: Pose, observer: &mut impl Observer) -> SimResult {
+        let mut y = self.state_of(&initial_pose);
         let n = self.fingers();
         let gaps: Vec<f64> = (0..n).map(|j| self.gap(j, &y, 0.0)).collect();
         if gaps.iter().any(|&g| g < -INTERFERENCE_TOLERANCE) {

@@ -39,4 +39,4 @@ pub mod pushing;
 pub mod shape;
 
 pub use geometry::{Pose, Twist, Vec2};
-pub use grasp::{Object, Outcome, Params, Scenario, SimResult, Tolerance, simulate};
+pub use grasp::{Object, Outcome, Params, Scenario, SimResult, Tolerance, simulate, simulate_at};

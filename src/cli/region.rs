@@ -1,0 +1,67 @@
+//! `grasplab region SPEC.json [--plot FILE.svg|FILE.png]`.
+
+use super::{Failure, Progress, print_json, read_document};
+use crate::plot::{Format, RegionFigure, region_figure};
+use crate::spec::{RegionResultDoc, parse_region_spec};
+use anyhow::Context;
+use grasplab_search::coverage::{self, Mode};
+use grasplab_search::{Control, evaluate};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `region`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The RegionSpec document (`-` for standard input).
+    pub spec: PathBuf,
+    /// Also draw the region, as Fig. 9 (2-D) or Fig. 11 (3-D); the extension picks SVG or PNG.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Runs `region`.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    let format = match &args.plot {
+        Some(p) => {
+            Some(Format::from_path(p).with_context(|| format!("{}: the plot must be .svg or .png", p.display()))?)
+        }
+        None => None,
+    };
+    let spec = parse_region_spec(&read_document(&args.spec)?)?;
+    let started = Instant::now();
+    let progress = Progress::new("region", spec.lattice.len() as u64)?;
+    let control = Control { cancel: progress.cancel_flag(), progress: &|done, total| progress.update(done, total) };
+    let region =
+        evaluate(&spec.setup.scenario, &spec.lattice, spec.method, &control).map_err(|_| progress.cancelled())?;
+    let points = spec.ra_points();
+    let coverage = if spec.ra.is_some() {
+        let c = coverage::check(&spec.setup.scenario, &points, Some(&region), Mode::AllFailures, 256, &control)
+            .map_err(|_| progress.cancelled())?;
+        Some(c)
+    } else {
+        None
+    };
+    progress.finish();
+    let doc = RegionResultDoc::new(&spec, &region, coverage.as_ref());
+    let seconds = started.elapsed().as_secs_f64();
+    super::log(&format!(
+        "region: {} points, {} simulated, {} pre-checked, {} inferred in {seconds:.3} s ({:.0} simulations/s)",
+        region.stats.total,
+        doc.stats.simulations,
+        region.stats.prechecked,
+        region.stats.inferred,
+        doc.stats.simulations as f64 / seconds.max(1e-9),
+    ));
+    if let (Some(path), Some(format)) = (&args.plot, format) {
+        let figure = RegionFigure {
+            region: &region,
+            scenario: &spec.setup.scenario,
+            ra: spec.ra.as_ref(),
+            title: "Permissible initial pose error region",
+        };
+        let bytes = region_figure(&figure, format).map_err(anyhow::Error::from)?;
+        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+    }
+    print_json(&doc)?;
+    Ok(())
+}

@@ -1,0 +1,487 @@
+//! RegionSpec and RegionResult (CONTRACT.md): the permissible initial pose error region R_g.
+
+use super::{
+    Errors, FingersDoc, Invalid, MAX_SIZE, MotionDoc, ObjectDoc, PoseDoc, Setup, SetupRef, SupportDoc, ToleranceDoc,
+};
+use grasplab_search::coverage::Coverage;
+use grasplab_search::{Axis, ErrorRegion, Lattice, Method, Region};
+use grasplab_sim::geometry::Vec2;
+use grasplab_sim::shape::Shape;
+use serde::{Deserialize, Serialize};
+
+/// Most lattice points one region may have.
+pub const MAX_LATTICE_POINTS: usize = 4_000_000;
+/// Smallest accepted lattice step (m).
+pub const MIN_STEP: f64 = 1e-6;
+/// Smallest accepted orientation step (rad).
+pub const MIN_THETA_STEP: f64 = 1e-5;
+
+/// The lattice of initial poses: `{"x": [min, max], "y": [min, max], "step": s}`, optionally with
+/// `"theta": [min, max]` and `"theta_step"`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridDoc {
+    /// X range (m).
+    pub x: [f64; 2],
+    /// Y range (m).
+    pub y: [f64; 2],
+    /// Lattice step (m).
+    pub step: f64,
+    /// Orientation range (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta: Option<[f64; 2]>,
+    /// Orientation step (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_step: Option<f64>,
+}
+
+impl GridDoc {
+    /// Validates the grid into a lattice; `object` says whether orientation means anything.
+    pub fn to_lattice(&self, at: &str, object: Option<&Shape>, errors: &mut Errors) -> Option<Lattice> {
+        let step = errors.within(&format!("{at}/step"), self.step, MIN_STEP, 1.0);
+        let axis = |errors: &mut Errors, name: &str, r: [f64; 2], s: f64| -> Option<Axis> {
+            match Axis::new(r[0], r[1], s) {
+                Ok(a) if r[0].abs() <= MAX_SIZE && r[1].abs() <= MAX_SIZE => Some(a),
+                Ok(_) => {
+                    errors.push(format!("{at}/{name}"), format!("must lie within [-{MAX_SIZE}, {MAX_SIZE}]"));
+                    None
+                }
+                Err(e) => {
+                    errors.push(format!("{at}/{name}"), e.to_string());
+                    None
+                }
+            }
+        };
+        let x = step.and_then(|s| axis(errors, "x", self.x, s));
+        let y = step.and_then(|s| axis(errors, "y", self.y, s));
+        let theta = match (self.theta, self.theta_step) {
+            (None, None) => Some(None),
+            (Some(_), None) => {
+                errors.push(format!("{at}/theta_step"), "is required with an orientation range");
+                None
+            }
+            (None, Some(_)) => {
+                errors.push(format!("{at}/theta"), "is required with an orientation step");
+                None
+            }
+            (Some(_), Some(_)) if matches!(object, Some(Shape::Disc { .. })) => {
+                errors.push(format!("{at}/theta"), "a disc's orientation has no effect: omit the orientation axis");
+                None
+            }
+            (Some(r), Some(ts)) => {
+                let ts = errors.within(&format!("{at}/theta_step"), ts, MIN_THETA_STEP, std::f64::consts::TAU);
+                let bounded = r.iter().all(|t| t.abs() <= 100.0);
+                if !bounded {
+                    errors.push(format!("{at}/theta"), "must lie within [-100, 100] rad");
+                }
+                match ts.filter(|_| bounded) {
+                    Some(ts) => axis(errors, "theta", r, ts).map(Some),
+                    None => None,
+                }
+            }
+        };
+        let lattice = Lattice { x: x?, y: y?, theta: theta? };
+        if lattice.len() > MAX_LATTICE_POINTS {
+            errors.push(at, format!("has {} lattice points; at most {MAX_LATTICE_POINTS} are allowed", lattice.len()));
+            return None;
+        }
+        Some(lattice)
+    }
+}
+
+/// The kind of an error region.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RegionKind {
+    /// `center` and `radius`.
+    Disc,
+    /// `vertices`, counter-clockwise.
+    Polygon,
+    /// `x`, `y` and optionally `theta` ranges.
+    Box,
+}
+
+/// R_a: `{"shape":"disc","center":[x,y],"radius":r}`, `{"shape":"polygon","vertices":[[x,y],..]}` or
+/// `{"shape":"box","x":[..],"y":[..],"theta":[..]}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErrorRegionDoc {
+    /// The region kind.
+    pub shape: RegionKind,
+    /// Disc centre (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 2]>,
+    /// Disc radius (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    /// Polygon vertices (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<Vec<[f64; 2]>>,
+    /// Box X range (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<[f64; 2]>,
+    /// Box Y range (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<[f64; 2]>,
+    /// Box orientation range (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta: Option<[f64; 2]>,
+}
+
+impl ErrorRegionDoc {
+    /// Validates R_a.
+    pub fn to_region(&self, at: &str, errors: &mut Errors) -> Option<ErrorRegion> {
+        let forbid = |errors: &mut Errors, name: &str, present: bool| {
+            if present {
+                errors.push(
+                    format!("{at}/{name}"),
+                    format!("is not a field of a {:?} region", self.shape).to_lowercase(),
+                );
+            }
+        };
+        let range = |errors: &mut Errors, name: &str, r: [f64; 2], bound: f64| -> Option<[f64; 2]> {
+            if r.iter().all(|v| v.is_finite() && v.abs() <= bound) && r[0] <= r[1] {
+                Some(r)
+            } else {
+                errors.push(
+                    format!("{at}/{name}"),
+                    format!("must be [min, max] with min <= max within [-{bound}, {bound}]"),
+                );
+                None
+            }
+        };
+        match self.shape {
+            RegionKind::Disc => {
+                for (n, p) in [
+                    ("vertices", self.vertices.is_some()),
+                    ("x", self.x.is_some()),
+                    ("y", self.y.is_some()),
+                    ("theta", self.theta.is_some()),
+                ] {
+                    forbid(errors, n, p);
+                }
+                let c = errors.required(&format!("{at}/center"), self.center, "for a disc region").and_then(|c| {
+                    let ok = c.iter().all(|v| v.is_finite() && v.abs() <= MAX_SIZE);
+                    if !ok {
+                        errors.push(format!("{at}/center"), "must be a pair of finite numbers");
+                    }
+                    ok.then_some(c)
+                });
+                let r = errors
+                    .required(&format!("{at}/radius"), self.radius, "for a disc region")
+                    .and_then(|r| errors.positive(&format!("{at}/radius"), r))
+                    .filter(|&r| r <= MAX_SIZE);
+                Some(ErrorRegion::Disc { center: Vec2::new(c?[0], c?[1]), radius: r? })
+            }
+            RegionKind::Polygon => {
+                for (n, p) in [
+                    ("center", self.center.is_some()),
+                    ("radius", self.radius.is_some()),
+                    ("x", self.x.is_some()),
+                    ("y", self.y.is_some()),
+                    ("theta", self.theta.is_some()),
+                ] {
+                    forbid(errors, n, p);
+                }
+                let doc = ObjectDoc {
+                    shape: super::ShapeKind::Polygon,
+                    radius: None,
+                    width: None,
+                    height: None,
+                    vertices: self.vertices.clone(),
+                };
+                match doc.to_shape(at, errors)? {
+                    Shape::Polygon(p) => Some(ErrorRegion::Polygon(p)),
+                    Shape::Disc { .. } => None,
+                }
+            }
+            RegionKind::Box => {
+                for (n, p) in [
+                    ("center", self.center.is_some()),
+                    ("radius", self.radius.is_some()),
+                    ("vertices", self.vertices.is_some()),
+                ] {
+                    forbid(errors, n, p);
+                }
+                let x = errors
+                    .required(&format!("{at}/x"), self.x, "for a box region")
+                    .and_then(|r| range(errors, "x", r, MAX_SIZE));
+                let y = errors
+                    .required(&format!("{at}/y"), self.y, "for a box region")
+                    .and_then(|r| range(errors, "y", r, MAX_SIZE));
+                let theta = match self.theta {
+                    Some(t) => Some(Some(range(errors, "theta", t, 100.0)?)),
+                    None => Some(None),
+                };
+                Some(ErrorRegion::Box { x: x?, y: y?, theta: theta? })
+            }
+        }
+    }
+}
+
+/// `{"method": "full"}` or `{"method": "adaptive", "block": 4, "margin": 0}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluationDoc {
+    /// `full` (default) or `adaptive`.
+    pub method: EvaluationMethod,
+    /// Adaptive block size in lattice cells (default 4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block: Option<usize>,
+    /// Adaptive margin in blocks (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<usize>,
+}
+
+/// How the region's lattice is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EvaluationMethod {
+    /// Every lattice point.
+    Full,
+    /// Coarse-to-fine refinement (see `grasplab_search::region`).
+    Adaptive,
+}
+
+impl EvaluationDoc {
+    fn to_method(self, at: &str, errors: &mut Errors) -> Option<Method> {
+        match self.method {
+            EvaluationMethod::Full => {
+                if self.block.is_some() || self.margin.is_some() {
+                    errors.push(at, "block and margin apply to adaptive evaluation only");
+                    return None;
+                }
+                Some(Method::Full)
+            }
+            EvaluationMethod::Adaptive => {
+                let block = self.block.unwrap_or(4);
+                let margin = self.margin.unwrap_or(0);
+                if !(1..=64).contains(&block) {
+                    errors.push(format!("{at}/block"), "must be a whole number in [1, 64]");
+                    return None;
+                }
+                if margin > 8 {
+                    errors.push(format!("{at}/margin"), "must be a whole number in [0, 8]");
+                    return None;
+                }
+                Some(Method::Adaptive { block, margin })
+            }
+        }
+    }
+}
+
+/// A RegionSpec: a Scenario without `initial_pose`, plus the lattice and optionally R_a.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionSpecDoc {
+    /// The object.
+    pub object: ObjectDoc,
+    /// Floor friction and load (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support: Option<SupportDoc>,
+    /// The fingers.
+    pub fingers: FingersDoc,
+    /// The grasping strategy.
+    pub motion: MotionDoc,
+    /// The planned grasp pose (default: the world origin, theta 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_pose: Option<PoseDoc>,
+    /// The success tolerance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<ToleranceDoc>,
+    /// Nominal time step (default: 1e-3 s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// The lattice of initial poses.
+    pub grid: GridDoc,
+    /// The error region to absorb (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ra: Option<ErrorRegionDoc>,
+    /// How to evaluate the lattice (default full).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluation: Option<EvaluationDoc>,
+}
+
+/// A validated RegionSpec.
+#[derive(Debug, Clone)]
+pub struct RegionSpec {
+    /// The scenario (its initial pose unused).
+    pub setup: Setup,
+    /// The lattice of initial poses.
+    pub lattice: Lattice,
+    /// R_a, if given.
+    pub ra: Option<ErrorRegion>,
+    /// How to evaluate the lattice.
+    pub method: Method,
+}
+
+impl RegionSpec {
+    /// The lattice points of R_a, likeliest failures first (empty without R_a).
+    pub fn ra_points(&self) -> Vec<([i64; 3], grasplab_sim::geometry::Pose)> {
+        let theta_step = self.lattice.theta.map(|t| t.step);
+        self.ra.as_ref().map_or_else(Vec::new, |ra| ra.lattice_points(self.lattice.x.step, theta_step))
+    }
+}
+
+impl RegionSpecDoc {
+    /// The fields shared with a Scenario.
+    pub fn setup(&self) -> SetupRef<'_> {
+        SetupRef {
+            object: &self.object,
+            support: self.support.as_ref(),
+            fingers: &self.fingers,
+            motion: &self.motion,
+            goal_pose: self.goal_pose.as_ref(),
+            tolerance: self.tolerance.as_ref(),
+            dt: self.dt,
+        }
+    }
+
+    /// Validates the document.
+    pub fn validate(&self) -> Result<RegionSpec, Invalid> {
+        let mut errors = Errors::default();
+        let setup = self.setup().validate(&mut errors);
+        let shape = self.object.to_shape("/object", &mut Errors::default());
+        let lattice = self.grid.to_lattice("/grid", shape.as_ref(), &mut errors);
+        let ra = match &self.ra {
+            Some(doc) => {
+                let ra = doc.to_region("/ra", &mut errors);
+                if let (Some(r), Some(l)) = (&ra, &lattice) {
+                    if r.has_orientation() && l.theta.is_none() {
+                        errors.push("/ra/theta", "an orientation range needs the grid's theta and theta_step");
+                    }
+                }
+                ra.map(Some)
+            }
+            None => Some(None),
+        };
+        let method = self.evaluation.map_or(Some(Method::Full), |e| e.to_method("/evaluation", &mut errors));
+        let spec = (|| Some(RegionSpec { setup: setup?, lattice: lattice?, ra: ra?, method: method? }))();
+        errors.finish(spec)
+    }
+}
+
+/// The lattice description of a RegionResult.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GridResultDoc {
+    /// First X value (m).
+    pub x0: f64,
+    /// First Y value (m).
+    pub y0: f64,
+    /// Step (m).
+    pub step: f64,
+    /// Points along X.
+    pub nx: usize,
+    /// Points along Y.
+    pub ny: usize,
+}
+
+/// How the result was computed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegionStatsDoc {
+    /// `full` or `adaptive`.
+    pub method: &'static str,
+    /// Grasp simulations run (including R_a points outside the lattice).
+    pub simulations: u64,
+    /// Points settled by the interference pre-check.
+    pub prechecked: u64,
+    /// Points inferred by adaptive evaluation.
+    pub inferred: u64,
+    /// Simulations avoided relative to simulating every lattice point.
+    pub saved: u64,
+}
+
+/// CONTRACT.md's RegionResult.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegionResultDoc {
+    /// The lattice.
+    pub grid: GridResultDoc,
+    /// Outcome letters per row (2-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rows: Option<Vec<String>>,
+    /// First orientation (rad, 3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theta0: Option<f64>,
+    /// Orientation step (rad, 3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theta_step: Option<f64>,
+    /// Orientation layers (3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ntheta: Option<usize>,
+    /// One rows array per orientation (3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layers: Option<Vec<Vec<String>>>,
+    /// Permissible points × step² (m², 2-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub area: Option<f64>,
+    /// Permissible points × step² × theta_step (m²·rad, 3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub volume: Option<f64>,
+    /// Permissible lattice points.
+    pub permissible: usize,
+    /// Lattice points.
+    pub total: usize,
+    /// Whether R_a ⊆ R_g on R_a's lattice points (null without R_a).
+    pub ra_covered: Option<bool>,
+    /// The failing R_a lattice points, `[x, y]` or `[x, y, theta]`.
+    pub ra_failures: Vec<Vec<f64>>,
+    /// The boundary of the permissible points as closed polylines (2-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub boundary: Option<Vec<Vec<[f64; 2]>>>,
+    /// The boundary of each orientation layer (3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub boundaries: Option<Vec<Vec<Vec<[f64; 2]>>>>,
+    /// How it was computed.
+    pub stats: RegionStatsDoc,
+}
+
+impl RegionResultDoc {
+    /// The document of an evaluated region and its R_a coverage.
+    pub fn new(spec: &RegionSpec, region: &Region, coverage: Option<&Coverage>) -> Self {
+        let l = &region.lattice;
+        let boundary = |m| grasplab_search::boundary::boundary(region, m);
+        let three_d = l.theta.is_some();
+        let with_theta = three_d || spec.ra.as_ref().is_some_and(ErrorRegion::has_orientation);
+        let ra_failures = coverage
+            .map(|c| {
+                c.failures
+                    .iter()
+                    .map(|(p, _)| if with_theta { vec![p.x, p.y, p.theta] } else { vec![p.x, p.y] })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let extra_simulations = coverage.map_or(0, |c| c.simulated);
+        RegionResultDoc {
+            grid: GridResultDoc { x0: l.x.start(), y0: l.y.start(), step: l.x.step, nx: l.x.count, ny: l.y.count },
+            rows: (!three_d).then(|| region.rows(0)),
+            theta0: l.theta.map(|t| t.start()),
+            theta_step: l.theta.map(|t| t.step),
+            ntheta: l.theta.map(|t| t.count),
+            layers: three_d.then(|| (0..l.layers()).map(|m| region.rows(m)).collect()),
+            area: (!three_d).then(|| region.measure()),
+            volume: three_d.then(|| region.measure()),
+            permissible: region.permissible(),
+            total: l.len(),
+            ra_covered: coverage.map(|c| c.covered),
+            ra_failures,
+            boundary: (!three_d).then(|| boundary(0)),
+            boundaries: three_d.then(|| (0..l.layers()).map(boundary).collect()),
+            stats: RegionStatsDoc {
+                method: match spec.method {
+                    Method::Full => "full",
+                    Method::Adaptive { .. } => "adaptive",
+                },
+                simulations: region.stats.simulated + extra_simulations,
+                prechecked: region.stats.prechecked,
+                inferred: region.stats.inferred,
+                saved: region.stats.saved(),
+            },
+        }
+    }
+}
+
+/// Parses and validates a RegionSpec document.
+pub fn parse_region_spec(text: &[u8]) -> Result<RegionSpec, Invalid> {
+    let doc: RegionSpecDoc = super::parse(text)?;
+    doc.validate()
+}
