@@ -446,7 +446,7 @@ impl RegionResultDoc {
             .map(|c| {
                 c.failures
                     .iter()
-                    .map(|(p, _)| if with_theta { vec![p.x, p.y, p.theta] } else { vec![p.x, p.y] })
+                    .map(|(_, p, _)| if with_theta { vec![p.x, p.y, p.theta] } else { vec![p.x, p.y] })
                     .collect()
             })
             .unwrap_or_default();

@@ -19,8 +19,9 @@ pub enum Mode {
 pub struct Coverage {
     /// Whether every checked point is permissible (only meaningful for a complete check).
     pub covered: bool,
-    /// Failing points with their outcomes, in check order (just the first one in [`Mode::Verdict`]).
-    pub failures: Vec<(Pose, Outcome)>,
+    /// Failing points — their position in the checked list, pose and outcome — in check order (just
+    /// the first one in [`Mode::Verdict`]).
+    pub failures: Vec<(usize, Pose, Outcome)>,
     /// Grasp simulations run.
     pub simulated: u64,
     /// Points settled without simulating (pre-check, or read from a region).
@@ -43,7 +44,7 @@ pub fn check(
     let mut result = Coverage { covered: true, failures: Vec::new(), simulated: 0, looked_up: 0 };
     let total = points.len() as u64;
     let mut done = 0u64;
-    for chunk in points.chunks(batch.max(1)) {
+    for (chunk_index, chunk) in points.chunks(batch.max(1)).enumerate() {
         if control.cancelled() {
             return Err(Cancelled);
         }
@@ -60,7 +61,7 @@ pub fn check(
                 }
             })
             .collect();
-        for ((_, pose), (outcome, simulated)) in chunk.iter().zip(outcomes) {
+        for (offset, ((_, pose), (outcome, simulated))) in chunk.iter().zip(outcomes).enumerate() {
             if simulated {
                 result.simulated += 1;
             } else {
@@ -69,7 +70,7 @@ pub fn check(
             if outcome != Outcome::Grasped {
                 result.covered = false;
                 if mode == Mode::AllFailures || result.failures.is_empty() {
-                    result.failures.push((*pose, outcome));
+                    result.failures.push((chunk_index * batch.max(1) + offset, *pose, outcome));
                 }
             }
         }

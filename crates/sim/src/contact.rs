@@ -226,7 +226,8 @@ fn polygon_contacts(
     reach: Reach,
     out: &mut Vec<Contact>,
 ) {
-    let p = pose.inverse_transform_point(finger_world);
+    let r = crate::geometry::rotation(pose.theta);
+    let p = r.transpose() * (finger_world - pose.translation());
     let first = out.len();
     let mut inside: Option<bool> = None;
     let min_dist = match reach {
@@ -256,11 +257,11 @@ fn polygon_contacts(
         if !reach.admits(gap, min_gap) {
             continue;
         }
-        let point = pose.transform_point(closest);
+        let point = r * closest + pose.translation();
         if out[first..].iter().any(|c| (c.point - point).norm() < SAME_POINT) {
             continue;
         }
-        let normal = crate::geometry::rotation(pose.theta) * normal_body;
+        let normal = r * normal_body;
         out.push(Contact { finger, point, normal, gap });
     }
 }

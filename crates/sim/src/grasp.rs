@@ -43,8 +43,13 @@ pub const LOCAL_ERROR_RATE: f64 = 1e-6;
 const CONTACT_REACH_FACTOR: f64 = 10.0;
 /// A finger overlapping the object by more than this at t = 0 (m) is interference.
 pub const INTERFERENCE_TOLERANCE: f64 = 1e-12;
-/// The largest fraction of min(r_F, r_O) a finger may travel relative to the object in one step.
+/// The largest fraction of min(r_F, r_O) a finger may travel relative to the object between two onset
+/// samples of a step.
 const TRAVEL_FRACTION: f64 = 0.25;
+/// The largest factor by which the step may grow after an accepted step.
+const MAX_GROWTH: f64 = 5.0;
+/// Secant corrections of a located onset on the integrated state.
+const MAX_ONSET_REFINEMENTS: usize = 3;
 /// Points along a step at which fingers that could reach the object are checked for onset.
 const ONSET_SAMPLES: usize = 8;
 /// Free-flight advancement steps before a grazing finger is handed to the integrator.
@@ -321,6 +326,9 @@ pub fn interferes_at(scenario: &Scenario, pose: Pose) -> bool {
 /// The object state integrated: the centre of friction's world position and the orientation.
 type State = Vector3<f64>;
 
+/// An instant of a step for onset checks: its time, the object's pose and the hand's phase.
+type Instant = (f64, Pose, (f64, f64));
+
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum End {
     Finished,
@@ -350,6 +358,10 @@ struct Integrator<'a> {
     last: Option<Solution>,
     /// Fingers whose force was positive in the last pushing solution.
     pushing_fingers: u32,
+    /// Whether the object is convex (a disc or a convex polygon).
+    convex: bool,
+    /// The hand's phase at the last instant asked for: `(t bits, sin, cos)` (many queries share a time).
+    phase: std::cell::Cell<(u64, f64, f64)>,
 }
 
 impl<'a> Integrator<'a> {
@@ -372,6 +384,11 @@ impl<'a> Integrator<'a> {
             steps: 0,
             last: None,
             pushing_fingers: 0,
+            phase: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
+            convex: match s.object.shape() {
+                Shape::Disc { .. } => true,
+                Shape::Polygon(p) => p.is_convex(),
+            },
         }
     }
 
@@ -379,7 +396,23 @@ impl<'a> Integrator<'a> {
         self.s.motion.finger_count()
     }
 
+    /// Centre and velocity of finger `j` at `t`, sharing the hand's phase between calls at one instant.
+    fn finger(&self, j: usize, t: f64) -> (Vec2, Vec2) {
+        let (bits, s, c) = self.phase.get();
+        let phase = if bits == t.to_bits() {
+            (s, c)
+        } else {
+            let p = self.s.motion.phase(t);
+            self.phase.set((t.to_bits(), p.0, p.1));
+            p
+        };
+        self.s.motion.finger_at_phase(j, t, phase)
+    }
+
     fn pose_of(&self, y: &State) -> Pose {
+        if self.centroid == Vec2::zeros() {
+            return Pose::new(y.x, y.y, y.z);
+        }
         let c = rotation(y.z) * self.centroid;
         Pose::new(y.x - c.x, y.y - c.y, y.z)
     }
@@ -390,8 +423,13 @@ impl<'a> Integrator<'a> {
     }
 
     fn gap(&self, j: usize, y: &State, t: f64) -> f64 {
-        let p = self.s.motion.finger(j, t).0;
+        let p = self.finger(j, t).0;
         finger_gap(&self.s.object.shape, &self.pose_of(y), p, self.s.finger_radius)
+    }
+
+    /// The fingers within reach of the object.
+    fn mode_at(&self, y: &State, t: f64) -> u32 {
+        (0..self.fingers()).fold(0, |m, j| if self.gap(j, y, t) <= self.reach { m | (1 << j) } else { m })
     }
 
     /// Fills `self.contacts` with the contacts of the fingers in `mode`.
@@ -401,7 +439,7 @@ impl<'a> Integrator<'a> {
         let pose = self.pose_of(y);
         for j in 0..self.fingers() {
             if mode & (1 << j) != 0 {
-                let (p, v) = self.s.motion.finger(j, t);
+                let (p, v) = self.finger(j, t);
                 self.finger_velocities.push((j, v));
                 finger_contacts(
                     &self.s.object.shape,
@@ -441,11 +479,10 @@ impl<'a> Integrator<'a> {
     fn run_from(mut self, initial_pose: Pose, observer: &mut impl Observer) -> SimResult {
         let mut y = self.state_of(&initial_pose);
         let n = self.fingers();
-        let gaps: Vec<f64> = (0..n).map(|j| self.gap(j, &y, 0.0)).collect();
-        if gaps.iter().any(|&g| g < -INTERFERENCE_TOLERANCE) {
+        if (0..n).any(|j| self.gap(j, &y, 0.0) < -INTERFERENCE_TOLERANCE) {
             return self.result(Outcome::Interference, 0.0, &y);
         }
-        self.mode = mode_from(&gaps, self.reach);
+        self.mode = self.mode_at(&y, 0.0);
         let mut t = 0.0;
         self.observe(observer, t, &y);
         let min_step = MIN_STEP_FRACTION * self.t_end.max(self.s.dt);
@@ -471,8 +508,7 @@ impl<'a> Integrator<'a> {
                     }
                     Some((tc, j)) => {
                         t = tc;
-                        let gaps: Vec<f64> = (0..n).map(|i| self.gap(i, &y, t)).collect();
-                        self.mode = mode_from(&gaps, self.reach) | (1 << j);
+                        self.mode = self.mode_at(&y, t) | (1 << j);
                         k1 = None;
                         self.steps += 1;
                         self.observe(observer, t, &y);
@@ -491,6 +527,8 @@ impl<'a> Integrator<'a> {
             let mut h_try = h.min(cap).min(self.t_end - t);
             let mut event: Option<usize> = None;
             let mut located = 0u32;
+            let mut refinements = 0;
+            let mut rejected = false;
             let step = loop {
                 if h_try < min_step {
                     break None;
@@ -499,6 +537,7 @@ impl<'a> Integrator<'a> {
                     Err(Squeezed) => h_try *= 0.25,
                     Ok((y5, err, f7)) => {
                         if err > 1.0 {
+                            rejected = true;
                             h_try *= (0.9 * err.powf(-0.2)).max(0.1);
                             continue;
                         }
@@ -508,9 +547,27 @@ impl<'a> Integrator<'a> {
                             h_try = tau;
                             event = Some(j);
                             located |= 1 << j;
+                            refinements = 0;
                             continue;
                         }
-                        h = h_try * if err > 0.0 { (0.9 * err.powf(-0.2)).clamp(0.2, 5.0) } else { 5.0 };
+                        // The onset was located on the step's interpolant: correct it on the integrated
+                        // state by secant steps until the finger's gap closes to the local tolerance.
+                        if let Some(j) = event.filter(|j| self.mode & (1 << j) == 0) {
+                            let g_end = self.gap(j, &y5, t + h_try);
+                            if g_end.abs() > self.tol && refinements < MAX_ONSET_REFINEMENTS {
+                                let g_start = self.gap(j, &y, t);
+                                let next = h_try * g_start / (g_start - g_end);
+                                if next.is_finite() && next > 0.0 && next < h_try * 1.5 {
+                                    h_try = next;
+                                    refinements += 1;
+                                    continue;
+                                }
+                            }
+                        }
+                        // Grow by at most MAX_GROWTH, and not at all right after a rejection (contact
+                        // switches make the error jump; growing fast past them costs rejected steps).
+                        let growth = if rejected { 1.0 } else { MAX_GROWTH };
+                        h = h_try * if err > 0.0 { (0.9 * err.powf(-0.2)).clamp(0.2, growth) } else { growth };
                         break Some((y5, f7));
                     }
                 }
@@ -526,11 +583,10 @@ impl<'a> Integrator<'a> {
             self.steps += 1;
             // Every finger now within reach (or just located) is in contact: close their gaps, then
             // settle the contact set on the projected pose.
-            let gaps: Vec<f64> = (0..n).map(|j| self.gap(j, &y, t)).collect();
             let event_mask = event.map_or(0, |j| 1 << j);
-            let projected = self.project(&mut y, t, self.mode | mode_from(&gaps, self.reach) | event_mask, event);
-            let gaps: Vec<f64> = (0..n).map(|j| self.gap(j, &y, t)).collect();
-            let mode = mode_from(&gaps, self.reach) | event_mask;
+            let within = self.mode | self.mode_at(&y, t) | event_mask;
+            let projected = self.project(&mut y, t, within, event);
+            let mode = self.mode_at(&y, t) | event_mask;
             k1 = if projected || mode != self.mode { None } else { Some(f7) };
             let previous_mode = self.mode;
             self.mode = mode;
@@ -620,7 +676,11 @@ impl<'a> Integrator<'a> {
     /// plus a quarter of min(r_F, r_O).
     fn travel_cap(&self, y: &State, t: f64, q: &Twist) -> f64 {
         let relative_speed = self.s.motion.speed_bound() + q.xy().norm() + q.z.abs() * self.length;
-        let allowance = TRAVEL_FRACTION * self.s.finger_radius.min(self.length);
+        // Onset is checked at ONSET_SAMPLES points along the step: between two of them a finger may
+        // travel a quarter of the smaller radius. On a non-convex part a finger already in contact can
+        // also slide into a notch, which the step's own error control does not see: keep its steps short.
+        let samples = if self.convex { ONSET_SAMPLES as f64 } else { 1.0 };
+        let allowance = samples * TRAVEL_FRACTION * self.s.finger_radius.min(self.length);
         (0..self.fingers())
             .filter(|j| self.mode & (1 << j) == 0)
             .map(|j| (self.gap(j, y, t).max(0.0) + allowance) / relative_speed)
@@ -646,48 +706,51 @@ impl<'a> Integrator<'a> {
         let mut earliest: Option<(f64, usize)> = None;
         let reach_speed =
             self.s.motion.speed_bound() + f0.xy().norm().max(f1.xy().norm()) + f0.z.abs().max(f1.z.abs()) * self.length;
-        let convex = match &self.s.object.shape {
-            Shape::Polygon(p) => p.is_convex(),
-            Shape::Disc { .. } => true,
-        };
+        let convex = self.convex;
+        // The sample instants along the step, shared by every finger: time, pose and hand phase. The last
+        // is the step's end, taken from the step itself rather than the interpolant.
+        let mut samples: Option<Vec<Instant>> = None;
+        let at = |tau: f64, y: &State| (t + tau, self.pose_of(y), self.s.motion.phase(t + tau));
         for j in 0..self.fingers() {
             let in_mode = self.mode & (1 << j) != 0;
             if skip & (1 << j) != 0 || (in_mode && convex) {
                 // A finger on a convex object only ever touches it at its closest point.
                 continue;
             }
+            let shape = &self.s.object.shape;
+            let r_f = self.s.finger_radius;
             let touched = if in_mode {
-                let p = self.s.motion.finger(j, t).0;
-                touched_edges(&self.s.object.shape, &self.pose_of(y0), p, self.s.finger_radius, self.reach)
+                touched_edges(shape, &self.pose_of(y0), self.finger(j, t).0, r_f, self.reach)
             } else {
                 EdgeSet::default()
             };
-            let gap = |y: &State, tt: f64| {
+            let gap = |(tt, pose, phase): &Instant| {
+                let p = self.s.motion.finger_at_phase(j, *tt, *phase).0;
                 if in_mode {
-                    let p = self.s.motion.finger(j, tt).0;
-                    gap_to_other_edges(&self.s.object.shape, &self.pose_of(y), p, self.s.finger_radius, &touched)
+                    gap_to_other_edges(shape, pose, p, r_f, &touched)
                 } else {
-                    self.gap(j, y, tt)
+                    finger_gap(shape, pose, p, r_f)
                 }
             };
-            let gap_at = |tau: f64| {
-                let y = hermite(y0, f0, y1, f1, h, tau / h);
-                gap(&y, t + tau)
-            };
-            let g0 = gap(y0, t);
+            let g0 = gap(&at(0.0, y0));
             // A finger that cannot cover its gap within the step needs no look; one that can is checked
             // at ONSET_SAMPLES points along the step, so that a brief graze past a corner is seen.
             if g0 > reach_speed * h {
                 continue;
             }
-            // The last sample is the step's end, taken from the step itself rather than the interpolant.
-            let sample = |k: usize| {
-                if k == ONSET_SAMPLES { gap(y1, t + h) } else { gap_at(h * k as f64 / ONSET_SAMPLES as f64) }
-            };
-            let Some(k) = (1..=ONSET_SAMPLES).find(|&k| sample(k) < -penetration) else {
+            let samples = samples.get_or_insert_with(|| {
+                (1..=ONSET_SAMPLES)
+                    .map(|k| {
+                        let s = k as f64 / ONSET_SAMPLES as f64;
+                        if k == ONSET_SAMPLES { at(h, y1) } else { at(h * s, &hermite(y0, f0, y1, f1, h, s)) }
+                    })
+                    .collect()
+            });
+            let Some(k) = samples.iter().position(|s| gap(s) < -penetration) else {
                 continue;
             };
-            let (hi, g_hi) = (h * k as f64 / ONSET_SAMPLES as f64, sample(k));
+            let (hi, g_hi) = (h * (k + 1) as f64 / ONSET_SAMPLES as f64, gap(&samples[k]));
+            let gap_at = |tau: f64| gap(&at(tau, &hermite(y0, f0, y1, f1, h, tau / h)));
             let tau = illinois(gap_at, 0.0, g0, hi, g_hi, self.tol, h * 1e-12);
             if earliest.is_none_or(|(e, _)| tau < e) {
                 earliest = Some((tau, j));
@@ -706,7 +769,7 @@ impl<'a> Integrator<'a> {
         for _ in 0..MAX_FREE_ITERATIONS {
             let mut step = f64::INFINITY;
             for j in 0..self.fingers() {
-                let (p, v) = motion.finger(j, t);
+                let (p, v) = self.finger(j, t);
                 let (gap, safe) = free_flight(&self.s.object.shape, &pose, p, v, speed, accel, self.s.finger_radius);
                 if gap <= self.reach {
                     return Some((t, j));
@@ -766,7 +829,7 @@ impl<'a> Integrator<'a> {
     }
 
     fn finger_positions(&self, t: f64) -> Vec<Vec2> {
-        (0..self.fingers()).map(|j| self.s.motion.finger(j, t.min(self.t_end)).0).collect()
+        (0..self.fingers()).map(|j| self.finger(j, t.min(self.t_end)).0).collect()
     }
 
     fn observe(&mut self, observer: &mut impl Observer, t: f64, y: &State) {
@@ -799,8 +862,9 @@ impl<'a> Integrator<'a> {
         }
     }
 
-    /// Samples inside an accepted step, each by its own Dormand–Prince step from the step's start, so
-    /// that reported states carry the integrator's accuracy rather than an interpolant's.
+    /// Samples inside an accepted step, each by its own Dormand–Prince step from the step's start: more
+    /// faithful than an interpolant, but not error-controlled themselves, so where a contact switches
+    /// inside the step a sample may overlap the object by up to ~1e-6 m that the step's end does not.
     fn observe_dense(
         &mut self,
         observer: &mut impl Observer,
@@ -823,10 +887,6 @@ impl<'a> Integrator<'a> {
         self.pushing_fingers = pushing;
         self.solver = solver;
     }
-}
-
-fn mode_from(gaps: &[f64], reach: f64) -> u32 {
-    gaps.iter().enumerate().fold(0, |m, (j, &g)| if g <= reach { m | (1 << j) } else { m })
 }
 
 /// Cubic Hermite interpolation of the state at fraction `s` of a step of length `h`.

@@ -41,6 +41,8 @@ pub const MAX_FINGERS: usize = 16;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chuck {
     theta0: Vec<f64>,
+    /// `(cos theta0_j, sin theta0_j)`, so that all fingers share one sine and cosine per instant.
+    unit0: Vec<Vec2>,
     l0: f64,
     l_dot: f64,
     theta_dot: f64,
@@ -84,7 +86,8 @@ impl Chuck {
         if l0 <= l_final {
             return Err(MotionError::StartInsideFinal);
         }
-        Ok(Chuck { theta0, l0, l_dot, theta_dot, l_final })
+        let unit0 = theta0.iter().map(|t| Vec2::new(t.cos(), t.sin())).collect();
+        Ok(Chuck { theta0, unit0, l0, l_dot, theta_dot, l_final })
     }
 
     /// Initial distance of the finger centres from the origin (m).
@@ -185,11 +188,27 @@ impl Motion {
     /// Centre and velocity of finger `j` at time `t` in `[0, end_time]` (world frame).
     #[inline]
     pub fn finger(&self, j: usize, t: f64) -> (Vec2, Vec2) {
+        self.finger_at_phase(j, t, self.phase(t))
+    }
+
+    /// The hand's phase at time `t`: `(sin, cos)` of the chuck's rotation `theta_dot t` (shared by every
+    /// finger; `(0, 1)` for a linear hand).
+    #[inline]
+    pub fn phase(&self, t: f64) -> (f64, f64) {
+        match self {
+            Motion::Chuck(c) => (c.theta_dot * t).sin_cos(),
+            Motion::Linear(_) => (0.0, 1.0),
+        }
+    }
+
+    /// [`Motion::finger`] with the phase at `t` already computed by [`Motion::phase`].
+    #[inline]
+    pub fn finger_at_phase(&self, j: usize, t: f64, (s, co): (f64, f64)) -> (Vec2, Vec2) {
         match self {
             Motion::Chuck(c) => {
                 let l = c.l0 + c.l_dot * t;
-                let (s, co) = (c.theta0[j] + c.theta_dot * t).sin_cos();
-                let u = Vec2::new(co, s);
+                let u0 = c.unit0[j];
+                let u = Vec2::new(co * u0.x - s * u0.y, s * u0.x + co * u0.y);
                 (u * l, u * c.l_dot + perp(u) * (l * c.theta_dot))
             }
             Motion::Linear(lin) => {

@@ -86,6 +86,63 @@ pub struct Solver {
     pub dissipation_evaluations: u64,
 }
 
+impl Solver {
+    /// [`Solver::solve`] for one or two rotation-free constraints: `argmin |v|` subject to
+    /// `n_i · v >= b_i`, trying the warm active set first.
+    fn planar_small(&mut self, cs: &[Constraint], mut solution: Solution) -> Result<Solution, Squeezed> {
+        let normal = |c: &Constraint| Vector2::new(c.a.x, c.a.y);
+        let n = [normal(&cs[0]), cs.get(1).map_or(Vector2::zeros(), normal)];
+        let tol = PRIMAL_TOLERANCE * cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
+        let feasible =
+            |v: &Vector2<f64>, skip: u32| (0..cs.len()).all(|j| skip & (1 << j) != 0 || n[j].dot(v) >= cs[j].b - tol);
+        // A candidate active set's point and multipliers (v = Σ λ_i n_i), if it satisfies the KKT conditions.
+        let candidate = |mask: u32| -> Option<(Vector2<f64>, [f64; 2])> {
+            match mask {
+                1 | 2 => {
+                    let i = (mask >> 1) as usize;
+                    let g = n[i].norm_squared();
+                    if cs[i].b <= 0.0 || g == 0.0 {
+                        return None;
+                    }
+                    let lambda = cs[i].b / g;
+                    let v = n[i] * lambda;
+                    let mut l = [0.0; 2];
+                    l[i] = lambda;
+                    feasible(&v, mask).then_some((v, l))
+                }
+                3 if cs.len() == 2 => {
+                    let g = Matrix2::new(n[0].dot(&n[0]), n[0].dot(&n[1]), n[0].dot(&n[1]), n[1].dot(&n[1]));
+                    if g.determinant() <= INDEPENDENCE_TOLERANCE * g[(0, 0)] * g[(1, 1)] {
+                        return None;
+                    }
+                    let l = g.try_inverse()? * Vector2::new(cs[0].b, cs[1].b);
+                    let scale = l.abs().max().max(1e-300);
+                    if l.iter().any(|&x| x < -DUAL_TOLERANCE * scale) {
+                        return None;
+                    }
+                    Some((n[0] * l[0] + n[1] * l[1], [l[0].max(0.0), l[1].max(0.0)]))
+                }
+                _ => None,
+            }
+        };
+        let masks: &[u32] = if cs.len() == 1 { &[1] } else { &[1, 2, 3] };
+        let warm = [self.warm_mask].into_iter().filter(|w| masks.contains(w));
+        let (mask, (v, lambda)) =
+            warm.chain(masks.iter().copied()).find_map(|mask| candidate(mask).map(|c| (mask, c))).ok_or(Squeezed)?;
+        let speed = v.norm();
+        solution.forces[0] = lambda[0] / speed;
+        if cs.len() == 2 {
+            solution.forces[1] = lambda[1] / speed;
+        }
+        solution.twist = Twist::new(v.x, v.y, 0.0);
+        solution.active = mask;
+        solution.dissipation = speed;
+        self.warm_mask = mask;
+        self.warm_twist = Some(solution.twist);
+        Ok(solution)
+    }
+}
+
 /// The problem in scaled coordinates `q~ = [v, omega L]`, `a~ = [n, arm / L]` (L the footprint radius),
 /// where every quantity is O(1) relative to the speeds involved.
 struct Scaled<'a> {
@@ -148,6 +205,11 @@ impl Solver {
         }
         let length = support.radius();
         let rotation_free = constraints.iter().all(|c| c.a.z.abs() <= ROTATION_FREE_TOLERANCE * length);
+        if rotation_free && m <= 2 {
+            // The common case of a disc pushed by one or two fingers: the planar minimum-norm point in
+            // closed form, without the general machinery.
+            return self.planar_small(constraints, solution);
+        }
         let mut scaled = Scaled {
             rows: [Twist::zeros(); MAX_CONTACTS],
             b: [0.0; MAX_CONTACTS],
