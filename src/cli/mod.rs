@@ -5,7 +5,9 @@
 //! computation ran, 2 for an invalid document (one line naming the field by its JSON pointer), 1 for
 //! anything else.
 
+pub mod benchmark;
 pub mod region;
+pub mod search;
 pub mod simulate;
 
 use crate::spec::Invalid;
@@ -30,6 +32,10 @@ pub enum Command {
     Simulate(simulate::Args),
     /// Map the permissible initial pose error region R_g: reads a RegionSpec, prints a RegionResult.
     Region(region::Args),
+    /// Find the fastest strategy whose R_g contains R_a: reads a SearchSpec, prints a SearchResult.
+    Search(search::Args),
+    /// Solve SearchSpecs with every method and print a comparison table (a benchmark, not a test).
+    SearchBenchmark(benchmark::Args),
 }
 
 /// How a command failed.
@@ -52,6 +58,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
         Command::Region(args) => region::run(&args),
+        Command::Search(args) => search::run(&args),
+        Command::SearchBenchmark(args) => benchmark::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -3,8 +3,10 @@
 //! both render through this module.
 
 mod region;
+mod search;
 
 pub use region::{RegionFigure, region_figure};
+pub use search::search_figure;
 
 use plotters::prelude::*;
 use std::sync::Once;

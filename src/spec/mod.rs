@@ -6,10 +6,12 @@
 
 mod region;
 mod scenario;
+mod search;
 mod simulation;
 
 pub use region::*;
 pub use scenario::*;
+pub use search::*;
 pub use simulation::*;
 
 use serde::de::DeserializeOwned;

@@ -274,6 +274,10 @@ pub struct MotionDoc {
     /// Linear: every finger velocity is multiplied by this (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed_scale: Option<f64>,
+    /// Linear: the fingers start this long (s, at nominal speed) further back along their lines and
+    /// still reach the same final places (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach: Option<f64>,
 }
 
 impl MotionDoc {
@@ -295,6 +299,7 @@ impl MotionDoc {
             MotionKind::Chuck => {
                 forbid(errors, "duration", self.duration.is_some(), "chuck");
                 forbid(errors, "speed_scale", self.speed_scale.is_some(), "chuck");
+                forbid(errors, "approach", self.approach.is_some(), "chuck");
                 let n = match self.fingers {
                     FingerList::Count(n) if (1..=MAX_FINGERS as u64).contains(&n) => Some(n as usize),
                     FingerList::Count(_) => {
@@ -370,6 +375,7 @@ impl MotionDoc {
                     forbid(errors, name, present, "linear");
                 }
                 let scale = self.speed_scale.map_or(Some(1.0), |s| errors.positive(&p("speed_scale"), s));
+                let lead = self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, 1e4));
                 let fingers = match &self.fingers {
                     FingerList::List(list) if (1..=MAX_FINGERS).contains(&list.len()) => {
                         let mut ok = true;
@@ -402,10 +408,12 @@ impl MotionDoc {
                 let duration = errors
                     .required(&p("duration"), self.duration, "for a linear motion")
                     .and_then(|d| errors.within(&p("duration"), d, 1e-6, 1e4).filter(|&d| d > 0.0));
-                let (scale, fingers, duration) = (scale?, fingers?, duration?);
-                let fingers =
-                    fingers.into_iter().map(|(start, v)| LinearFinger { start, velocity: v * scale }).collect();
-                match Linear::new(fingers, duration / scale) {
+                let (scale, lead, fingers, duration) = (scale?, lead?, fingers?, duration?);
+                let fingers = fingers
+                    .into_iter()
+                    .map(|(start, v)| LinearFinger { start: start - v * lead, velocity: v * scale })
+                    .collect();
+                match Linear::new(fingers, (duration + lead) / scale) {
                     Ok(l) => Some(Motion::Linear(l)),
                     Err(MotionError::Duration) => {
                         errors.push(p("duration"), "must be a finite number > 0");
@@ -528,6 +536,31 @@ impl SetupRef<'_> {
     /// Validates the shared fields with the document's own motion.
     pub fn validate(&self, errors: &mut Errors) -> Option<Setup> {
         self.validate_with(self.motion, errors)
+    }
+
+    /// Validates the shared fields around an already built `motion` (a search's stand-in strategy).
+    pub fn validate_motion(&self, motion: grasplab_sim::motion::Motion, errors: &mut Errors) -> Option<Setup> {
+        let shape = self.object.to_shape("/object", errors);
+        let force_unit = self.support.copied().unwrap_or_default().friction_force("/support", errors);
+        let rf = size(errors, "/fingers/radius", self.fingers.radius);
+        let goal = self.goal_pose.map_or(Some(Pose::IDENTITY), |g| g.to_pose("/goal_pose", errors));
+        let tolerance = self.tolerance.map_or(Some(Tolerance::default()), |t| {
+            let position = errors.positive("/tolerance/position", t.position);
+            let angle = errors.positive("/tolerance/angle", t.angle);
+            Some(Tolerance { position: position?, angle: angle? })
+        });
+        let dt = errors.within("/dt", self.dt.unwrap_or(1e-3), MIN_DT, MAX_DT);
+        let scenario = Scenario {
+            object: Object::new(shape?),
+            finger_radius: rf?,
+            motion,
+            initial_pose: Pose::IDENTITY,
+            goal: goal?,
+            tolerance: tolerance?,
+            dt: dt?,
+        };
+        scenario.validate().ok()?;
+        Some(Setup { scenario, force_unit: force_unit? })
     }
 }
 

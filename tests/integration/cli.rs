@@ -177,3 +177,54 @@ fn invalid_region_specs_name_the_grid_field() {
         assert!(err.starts_with(expected), "expected {expected:?}, got {err:?}");
     }
 }
+
+#[test]
+#[allow(clippy::approx_constant)] // the space's own value for theta_dot, as the document writes it
+fn search_reproduces_the_papers_optimal_strategy_of_section_v_c() {
+    let r = json(&grasplab(&["search", "examples/fig16-search.json"], None));
+    let o = &r["optimum"];
+    assert_eq!(o["params"]["l_dot"], -0.003);
+    assert_eq!(o["params"]["theta_dot"], 1.5707963268);
+    assert_eq!(o["params"]["l0"], 0.026);
+    assert!((o["time"].as_f64().unwrap() - 3.67).abs() < 0.005);
+    assert_eq!(r["certified"], true);
+    assert_eq!(r["method"], "active");
+    let trials = r["trials"].as_array().unwrap();
+    assert!(trials.len() <= 10);
+    let k = r["trials_to_optimum"].as_u64().unwrap() as usize;
+    assert_eq!(trials[k - 1]["params"], o["params"]);
+    assert!(r["ties"].as_array().unwrap().iter().any(|t| *t == o["params"]));
+    let simulations: u64 = trials.iter().map(|t| t["simulations"].as_u64().unwrap()).sum();
+    assert!(r["evaluations"].as_u64().unwrap() >= simulations);
+}
+
+#[test]
+fn invalid_search_specs_name_the_space_and_motion_fields() {
+    let spec = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/fig16-search.json")).unwrap();
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v: serde_json::Value = serde_json::from_str(&spec).unwrap();
+        f(&mut v);
+        v.to_string()
+    };
+    let cases = [
+        (
+            edit(&|v| v["space"]["spin"] = serde_json::json!({"min": 0, "max": 1, "step": 0.1})),
+            "/space/spin: is not a searchable parameter",
+        ),
+        (edit(&|v| v["motion"]["l0"] = serde_json::json!(0.03)), "/motion/l0: is searched in /space/l0"),
+        (
+            edit(&|v| {
+                v["space"].as_object_mut().unwrap().remove("l_dot");
+            }),
+            "/motion/l_dot: is required",
+        ),
+        (edit(&|v| v["space"]["l0"]["step"] = serde_json::json!(0)), "/space/l0: needs min <= max and step > 0"),
+        (edit(&|v| v["method"] = serde_json::json!("magic")), "/method: unknown variant"),
+    ];
+    for (doc, expected) in cases {
+        let out = grasplab(&["search", "-"], Some(&doc));
+        assert_eq!(out.status.code(), Some(2), "{doc}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.starts_with(expected), "expected {expected:?}, got {err:?}");
+    }
+}

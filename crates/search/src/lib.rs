@@ -7,7 +7,10 @@
 //!   fully or by adaptive refinement, in parallel and deterministically;
 //! - [`ra`]: the error region R_a to absorb and its lattice points, likeliest failures first;
 //! - [`coverage`]: the constraint R_a ⊆ R_g, stopping at the first failure when only the verdict counts;
-//! - [`boundary`]: the boundary of R_g as polylines (marching squares).
+//! - [`boundary`]: the boundary of R_g as polylines (marching squares);
+//! - [`strategy`]: strategy spaces and the motion templates they fill in;
+//! - [`search`]: the optimal robust strategy by ask/tell search (exhaustive, random, eq. (10), active);
+//! - [`noda`]: the estimation models behind eq. (10).
 //!
 //! Like the simulator it is pure: no I/O, clock or global state; cancellation and progress come in
 //! through [`region::Control`].
@@ -15,8 +18,11 @@
 pub mod boundary;
 pub mod coverage;
 pub mod lattice;
+pub mod noda;
 pub mod ra;
 pub mod region;
+pub mod search;
+pub mod strategy;
 
 pub use lattice::{Axis, Lattice};
 pub use ra::ErrorRegion;

@@ -1,0 +1,534 @@
+//! The optimal robust grasping strategy (section V): over a lattice of strategies, maximise the
+//! objective 1/T subject to R_a ⊆ R_g, by trials.
+//!
+//! The search is an ask/tell state machine: [`Search::ask`] proposes the next trial (a strategy and the
+//! order in which to try R_a's lattice points), [`Search::tell_trial`] takes its outcome, from the
+//! simulator ([`run`]) or from a bench. Given the same tells it asks the same questions, so a search is
+//! resumed by replaying its stored trials, and simulated and physical trials can be mixed.
+//!
+//! Every method uses what is exact and free: the objective is known before any trial (analytically or
+//! from one simulation at the goal, [`strategy_time`]); a strategy whose fingers overlap the object at
+//! some R_a point at t = 0 is infeasible without a trial (the pre-check, counted apart); and a trial stops
+//! at its first failing R_a point. They differ in the order of trials and in when they stop:
+//!
+//! - `exhaustive` tries every strategy in lattice order (the reference);
+//! - `random` tries them in a seeded random order,
+//! - `noda` in the order of eq. (10) ([`crate::noda`]),
+//! - `active` in the order of the objective, best first;
+//!
+//! the last three stop as soon as the optimum is certified: a feasible strategy is known and every
+//! strategy with a better or equal objective has been tried (or pre-checked). Ties in the objective are
+//! then broken by robustness, the measure of the strategy's whole R_g (see [`robustness_lattice`]),
+//! which is asked for as [`Ask::Robustness`]. `active` additionally tries first the R_a points that
+//! failed most recently, which a neighbouring strategy usually fails too, and settles without a trial
+//! every strategy that moves the fingers along the same paths as one that failed (only at another
+//! rate: the same ratio theta_dot/l_dot for a chuck, any speed scale for a linear hand).
+
+use crate::coverage::{self, Mode};
+use crate::lattice::{Axis, Lattice};
+use crate::noda::NodaModel;
+use crate::region::{Cancelled, Control, Method};
+use crate::strategy::{MotionTemplate, Param, Space, TIME_TIE_TOLERANCE, path_key, reach_radius, strategy_time};
+use grasplab_sim::geometry::Pose;
+use grasplab_sim::grasp::{Scenario, interferes_at};
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+
+/// Failing R_a points remembered to be tried first in later trials.
+const FAILURE_MEMORY: usize = 32;
+/// R_a points checked per parallel batch in a trial: small, so that a trial stops soon after a failure.
+pub const TRIAL_BATCH: usize = 16;
+
+/// The search methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MethodKind {
+    /// Every strategy, in lattice order.
+    Exhaustive,
+    /// A seeded random order, until certified.
+    Random,
+    /// Eq. (10) of the paper, until certified.
+    Noda,
+    /// Best objective first, until certified.
+    Active,
+}
+
+impl MethodKind {
+    /// The JSON name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodKind::Exhaustive => "exhaustive",
+            MethodKind::Random => "random",
+            MethodKind::Noda => "noda",
+            MethodKind::Active => "active",
+        }
+    }
+}
+
+/// The problem: a scenario whose motion the strategy replaces, the space, and R_a's lattice points.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Object, fingers, goal, tolerance and dt (its motion is replaced by each strategy's).
+    pub scenario: Scenario,
+    /// The motion with the searched parameters left open.
+    pub template: MotionTemplate,
+    /// The strategy lattice.
+    pub space: Space,
+    /// R_a's lattice points, likeliest failures first.
+    pub ra_points: Vec<([i64; 3], Pose)>,
+    /// The lattice step of R_a's points (m).
+    pub step: f64,
+    /// The orientation step of R_a's points (rad), for a 3-D R_a.
+    pub theta_step: Option<f64>,
+    /// R_a's orientation range, for a 3-D R_a.
+    pub ra_theta: Option<[f64; 2]>,
+}
+
+/// Why a strategy needed no trial.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Precheck {
+    /// It must be tried.
+    Passed,
+    /// A finger overlaps the object at this R_a point (index into `ra_points`) at t = 0.
+    Interference(usize),
+    /// Its parameters make no valid motion.
+    Invalid(String),
+}
+
+/// A strategy of the space.
+#[derive(Debug, Clone)]
+pub struct Strategy {
+    /// Its parameter values.
+    pub params: Vec<(Param, f64)>,
+    /// Its scenario, if the parameters make a valid motion.
+    pub scenario: Option<Scenario>,
+    /// The time T to reach the planned grasp (s); infinite for invalid strategies.
+    pub time: f64,
+    /// The hand's path ([`path_key`]); strategies that share it share every outcome.
+    pub path: Vec<i64>,
+    /// Whether T is analytic (else from a simulation at the goal).
+    pub analytic_time: bool,
+    /// The pre-check's verdict.
+    pub precheck: Precheck,
+}
+
+impl Strategy {
+    /// The objective 1/T.
+    pub fn objective(&self) -> f64 {
+        1.0 / self.time
+    }
+}
+
+/// Where a trial's outcome came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Oracle {
+    /// The grasp simulator.
+    Simulation,
+    /// Physical trials on a bench.
+    Bench,
+}
+
+/// The outcome of one trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialOutcome {
+    /// Whether every R_a point tried was grasped (and all were tried).
+    pub feasible: bool,
+    /// The failing R_a points found (indices into `ra_points`); a trial may stop at the first.
+    pub failed_points: Vec<usize>,
+    /// Grasp simulations (or physical grasps) the trial took.
+    pub simulations: u64,
+    /// Wall time of the trial (s), measured by the caller.
+    pub seconds: f64,
+    /// Who answered it.
+    pub oracle: Oracle,
+}
+
+/// A trial: which strategy, and what came of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trial {
+    /// 1-based trial number.
+    pub index: usize,
+    /// The strategy tried (index in the space).
+    pub strategy: usize,
+    /// Its outcome.
+    pub outcome: TrialOutcome,
+}
+
+/// The next thing a search needs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ask {
+    /// Try a strategy: check R_a's points in this order (indices into `ra_points`).
+    Trial {
+        /// The strategy.
+        strategy: usize,
+        /// The R_a points, in the order to try them.
+        points: Vec<usize>,
+    },
+    /// Measure a tied feasible strategy's whole R_g ([`robustness_lattice`]) to break the tie.
+    Robustness {
+        /// The strategy.
+        strategy: usize,
+    },
+    /// Nothing more: the search is over.
+    Done,
+}
+
+/// The state of a strategy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Not tried yet.
+    Untested,
+    /// Infeasible by the pre-check.
+    Prechecked,
+    /// Tried: R_a ⊆ R_g.
+    Feasible,
+    /// Tried: some R_a point fails.
+    Infeasible,
+    /// Infeasible without a trial: a strategy along the same hand path (only faster or slower) failed
+    /// (active search only).
+    Inferred,
+}
+
+/// What a search found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchOutcome {
+    /// The optimum strategy, if a feasible one was found.
+    pub optimum: Option<usize>,
+    /// Every feasible strategy tied with the optimum's objective (including it).
+    pub ties: Vec<usize>,
+    /// Whether no untried strategy can beat the optimum (false when stopped by `max_trials`).
+    pub certified: bool,
+    /// 1-based index of the trial that evaluated the optimum.
+    pub trials_to_optimum: Option<usize>,
+    /// Grasp simulations in all (trials and robustness regions).
+    pub evaluations: u64,
+    /// Strategies settled by the pre-check.
+    pub prechecked: usize,
+    /// Strategies settled as infeasible by a failed strategy along the same hand path.
+    pub inferred: usize,
+}
+
+/// An ask/tell search over a strategy lattice.
+#[derive(Debug)]
+pub struct Search {
+    problem: Problem,
+    method: MethodKind,
+    strategies: Vec<Strategy>,
+    status: Vec<Status>,
+    trials: Vec<Trial>,
+    robustness: BTreeMap<usize, (f64, u64)>,
+    /// The order of trials for the methods that have one.
+    order: Vec<usize>,
+    memory: Vec<usize>,
+    noda: Option<NodaModel>,
+    max_trials: usize,
+}
+
+impl Search {
+    /// Prepares a search: builds every strategy, its time and its pre-check (in parallel).
+    pub fn new(problem: Problem, method: MethodKind, seed: u64, max_trials: usize) -> Self {
+        let strategies: Vec<Strategy> = (0..problem.space.len()).into_par_iter().map(|i| build(&problem, i)).collect();
+        let status = strategies
+            .iter()
+            .map(|s| if s.precheck == Precheck::Passed { Status::Untested } else { Status::Prechecked })
+            .collect();
+        let mut order: Vec<usize> = (0..strategies.len()).collect();
+        match method {
+            MethodKind::Exhaustive | MethodKind::Noda => {}
+            MethodKind::Random => order.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed)),
+            MethodKind::Active => {
+                order.sort_by(|&a, &b| strategies[a].time.total_cmp(&strategies[b].time).then(a.cmp(&b)))
+            }
+        }
+        let noda = (method == MethodKind::Noda).then(|| NodaModel::new(&problem.space));
+        Search {
+            problem,
+            method,
+            strategies,
+            status,
+            trials: Vec::new(),
+            robustness: BTreeMap::new(),
+            order,
+            memory: Vec::new(),
+            noda,
+            max_trials,
+        }
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// The method.
+    pub fn method(&self) -> MethodKind {
+        self.method
+    }
+
+    /// Every strategy of the space.
+    pub fn strategies(&self) -> &[Strategy] {
+        &self.strategies
+    }
+
+    /// The state of every strategy.
+    pub fn status(&self) -> &[Status] {
+        &self.status
+    }
+
+    /// The trials so far.
+    pub fn trials(&self) -> &[Trial] {
+        &self.trials
+    }
+
+    /// The robustness measures (and their simulations) so far.
+    pub fn robustness(&self) -> &BTreeMap<usize, (f64, u64)> {
+        &self.robustness
+    }
+
+    /// The best feasible time found so far.
+    pub fn best_time(&self) -> Option<f64> {
+        (0..self.strategies.len())
+            .filter(|&i| self.status[i] == Status::Feasible)
+            .map(|i| self.strategies[i].time)
+            .min_by(f64::total_cmp)
+    }
+
+    fn tied(&self, a: f64, b: f64) -> bool {
+        (a - b).abs() <= TIME_TIE_TOLERANCE * a.abs().max(b.abs())
+    }
+
+    /// Whether the best feasible strategy is proved optimal (every strategy at least as good has been
+    /// decided); with no feasible strategy, whether every strategy has been decided.
+    pub fn certified(&self) -> bool {
+        let untested = |i: usize| self.status[i] == Status::Untested;
+        match (self.method, self.best_time()) {
+            (MethodKind::Exhaustive, _) | (_, None) => !(0..self.strategies.len()).any(untested),
+            (_, Some(best)) => !(0..self.strategies.len())
+                .any(|i| untested(i) && (self.strategies[i].time < best || self.tied(self.strategies[i].time, best))),
+        }
+    }
+
+    /// The feasible strategies tied with the best time, in index order.
+    pub fn ties(&self) -> Vec<usize> {
+        let Some(best) = self.best_time() else { return Vec::new() };
+        (0..self.strategies.len())
+            .filter(|&i| self.status[i] == Status::Feasible && self.tied(self.strategies[i].time, best))
+            .collect()
+    }
+
+    /// The next thing the search needs.
+    pub fn ask(&self) -> Ask {
+        let done_or_ties = || {
+            let ties = self.ties();
+            if ties.len() > 1 {
+                if let Some(&s) = ties.iter().find(|s| !self.robustness.contains_key(s)) {
+                    return Ask::Robustness { strategy: s };
+                }
+            }
+            Ask::Done
+        };
+        if self.certified() {
+            return done_or_ties();
+        }
+        if self.trials.len() >= self.max_trials {
+            return Ask::Done;
+        }
+        let next = match self.method {
+            MethodKind::Exhaustive | MethodKind::Random | MethodKind::Active => {
+                self.order.iter().copied().find(|&i| self.status[i] == Status::Untested)
+            }
+            MethodKind::Noda => self.noda_next(),
+        };
+        match next {
+            Some(strategy) => Ask::Trial { strategy, points: self.point_order() },
+            None => done_or_ties(),
+        }
+    }
+
+    fn noda_next(&self) -> Option<usize> {
+        let model = self.noda.as_ref()?;
+        let labelled: Vec<(usize, f64)> = (0..self.strategies.len())
+            .filter_map(|i| match self.status[i] {
+                Status::Feasible => Some((i, 1.0)),
+                Status::Infeasible | Status::Prechecked | Status::Inferred => Some((i, -1.0)),
+                Status::Untested => None,
+            })
+            .collect();
+        let candidates: Vec<usize> =
+            (0..self.strategies.len()).filter(|&i| self.status[i] == Status::Untested).collect();
+        model.choose(&labelled, &candidates, &|i| self.strategies[i].objective())
+    }
+
+    /// R_a's points in trial order: recently failing points first (active search), then outermost first.
+    fn point_order(&self) -> Vec<usize> {
+        let n = self.problem.ra_points.len();
+        if self.method != MethodKind::Active {
+            return (0..n).collect();
+        }
+        let mut seen = vec![false; n];
+        let mut out = Vec::with_capacity(n);
+        for &p in &self.memory {
+            if !seen[p] {
+                seen[p] = true;
+                out.push(p);
+            }
+        }
+        out.extend((0..n).filter(|&p| !seen[p]));
+        out
+    }
+
+    /// Records a trial's outcome. In the active search an infeasible strategy settles every untried
+    /// strategy along the same hand path as infeasible too (rate independence of quasi-static
+    /// pushing, tested in `tests/search.rs`); a feasible one is still tried itself, so that an optimum is
+    /// always a strategy that was simulated.
+    pub fn tell_trial(&mut self, strategy: usize, outcome: TrialOutcome) {
+        self.status[strategy] = if outcome.feasible { Status::Feasible } else { Status::Infeasible };
+        if self.method == MethodKind::Active && !outcome.feasible {
+            let path = &self.strategies[strategy].path;
+            for i in 0..self.strategies.len() {
+                if self.status[i] == Status::Untested && self.strategies[i].path == *path {
+                    self.status[i] = Status::Inferred;
+                }
+            }
+        }
+        for &p in outcome.failed_points.iter().rev() {
+            self.memory.retain(|&q| q != p);
+            self.memory.insert(0, p);
+        }
+        self.memory.truncate(FAILURE_MEMORY);
+        self.trials.push(Trial { index: self.trials.len() + 1, strategy, outcome });
+    }
+
+    /// Records a tied strategy's robustness: the measure of its whole R_g and the simulations it took.
+    pub fn tell_robustness(&mut self, strategy: usize, measure: f64, simulations: u64) {
+        self.robustness.insert(strategy, (measure, simulations));
+    }
+
+    /// What the search has found so far.
+    pub fn outcome(&self) -> SearchOutcome {
+        let ties = self.ties();
+        let optimum = if ties.len() > 1 {
+            ties.iter().copied().max_by(|a, b| {
+                let ra = self.robustness.get(a).map_or(f64::NEG_INFINITY, |r| r.0);
+                let rb = self.robustness.get(b).map_or(f64::NEG_INFINITY, |r| r.0);
+                ra.total_cmp(&rb).then(b.cmp(a))
+            })
+        } else {
+            ties.first().copied()
+        };
+        let trials_to_optimum = optimum.and_then(|o| self.trials.iter().find(|t| t.strategy == o).map(|t| t.index));
+        let evaluations = self.trials.iter().map(|t| t.outcome.simulations).sum::<u64>()
+            + self.robustness.values().map(|r| r.1).sum::<u64>();
+        SearchOutcome {
+            optimum,
+            ties,
+            certified: self.certified() && !matches!(self.ask(), Ask::Robustness { .. }),
+            trials_to_optimum,
+            evaluations,
+            prechecked: self.status.iter().filter(|s| **s == Status::Prechecked).count(),
+            inferred: self.status.iter().filter(|s| **s == Status::Inferred).count(),
+        }
+    }
+}
+
+fn build(problem: &Problem, index: usize) -> Strategy {
+    let params = problem.space.params(index);
+    let motion = match problem.template.instantiate(&params) {
+        Ok(m) => m,
+        Err(e) => {
+            return Strategy {
+                params,
+                scenario: None,
+                time: f64::INFINITY,
+                path: Vec::new(),
+                analytic_time: true,
+                precheck: Precheck::Invalid(e.to_string()),
+            };
+        }
+    };
+    let path = path_key(&motion);
+    let scenario = Scenario { motion, ..problem.scenario.clone() };
+    let (time, analytic_time) = strategy_time(&scenario);
+    let precheck = match problem.ra_points.iter().position(|(_, pose)| interferes_at(&scenario, *pose)) {
+        Some(p) => Precheck::Interference(p),
+        None => Precheck::Passed,
+    };
+    Strategy { params, scenario: Some(scenario), time, path, analytic_time, precheck }
+}
+
+/// The lattice on which a strategy's robustness (the measure of its whole R_g) is counted: R_a's step
+/// over the square of half-size [`reach_radius`] about the goal (the object cannot be touched from
+/// farther), and for a 3-D R_a its orientation step over R_a's orientation range widened by its own
+/// width on each side (at least five steps).
+pub fn robustness_lattice(problem: &Problem, scenario: &Scenario) -> Lattice {
+    let r = reach_radius(scenario);
+    let g = scenario.goal;
+    let axis = |c: f64| Axis::new(c - r, c + r, problem.step).expect("a finite range");
+    let theta = match (problem.ra_theta, problem.theta_step) {
+        (Some([a, b]), Some(ts)) => {
+            let widen = (b - a).max(5.0 * ts);
+            Some(Axis::new(a - widen, b + widen, ts).expect("a finite range"))
+        }
+        _ => None,
+    };
+    Lattice { x: axis(g.x), y: axis(g.y), theta }
+}
+
+/// Answers a trial by simulation: R_a's points in the asked order, stopping at the first failure.
+pub fn simulate_trial(
+    problem: &Problem,
+    strategy: &Strategy,
+    points: &[usize],
+    control: &Control<'_>,
+) -> Result<TrialOutcome, Cancelled> {
+    let scenario = strategy.scenario.as_ref().expect("only valid strategies are tried");
+    let ordered: Vec<([i64; 3], Pose)> = points.iter().map(|&p| problem.ra_points[p]).collect();
+    let c = coverage::check(scenario, &ordered, None, Mode::Verdict, TRIAL_BATCH, control)?;
+    Ok(TrialOutcome {
+        feasible: c.covered,
+        failed_points: c.failures.iter().map(|(position, _, _)| points[*position]).collect(),
+        simulations: c.simulated,
+        seconds: 0.0,
+        oracle: Oracle::Simulation,
+    })
+}
+
+/// Answers a robustness question by simulation: `(measure, simulations)`.
+pub fn simulate_robustness(
+    problem: &Problem,
+    strategy: &Strategy,
+    control: &Control<'_>,
+) -> Result<(f64, u64), Cancelled> {
+    let scenario = strategy.scenario.as_ref().expect("only feasible strategies are measured");
+    let lattice = robustness_lattice(problem, scenario);
+    let region = crate::region::evaluate(scenario, &lattice, Method::Full, control)?;
+    Ok((region.measure(), region.stats.simulated))
+}
+
+/// Runs a search to its end with the simulator as oracle. `clock()` returns seconds (the pure crate has
+/// no clock of its own); `observe` sees the search after every trial.
+pub fn run(
+    search: &mut Search,
+    control: &Control<'_>,
+    clock: &dyn Fn() -> f64,
+    observe: &mut dyn FnMut(&Search),
+) -> Result<(), Cancelled> {
+    loop {
+        match search.ask() {
+            Ask::Trial { strategy, points } => {
+                let started = clock();
+                let mut outcome = simulate_trial(&search.problem, &search.strategies[strategy], &points, control)?;
+                outcome.seconds = clock() - started;
+                search.tell_trial(strategy, outcome);
+            }
+            Ask::Robustness { strategy } => {
+                let (measure, simulations) =
+                    simulate_robustness(&search.problem, &search.strategies[strategy], control)?;
+                search.tell_robustness(strategy, measure, simulations);
+            }
+            Ask::Done => return Ok(()),
+        }
+        observe(search);
+    }
+}

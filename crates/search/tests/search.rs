@@ -1,0 +1,175 @@
+//! The optimal robust grasping strategy (section V): the paper's optimum, agreement of every method,
+//! the structure the active search relies on, and ask/tell replay.
+
+// The space is written as in section V-C, with pi/2 and pi/12 to ten decimals.
+#![allow(clippy::approx_constant)]
+
+use grasplab_search::ErrorRegion;
+use grasplab_search::no_control;
+use grasplab_search::search::{Ask, MethodKind, Oracle, Problem, Search, Status, TrialOutcome, run, simulate_trial};
+use grasplab_search::strategy::{Dimension, MotionTemplate, Param, Space};
+use grasplab_sim::geometry::{Pose, Vec2};
+use grasplab_sim::grasp::{Object, Scenario, simulate_at};
+use grasplab_sim::motion::{Chuck, Motion};
+use grasplab_sim::shape::Shape;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Section V-C: r_O = 0.01 m, r_F = 0.005 m, R_a the disc of radius `ra` about the origin, the space of
+/// `dims`.
+fn problem(ra: f64, dims: Vec<Dimension>) -> Problem {
+    let chuck = Chuck::new(3, 0.03, -0.002, 0.0, 0.015).unwrap();
+    let scenario =
+        Scenario::new(Object::new(Shape::disc(0.01).unwrap()), 0.005, Motion::Chuck(chuck), Pose::IDENTITY).unwrap();
+    let template = MotionTemplate::Chuck {
+        theta0: Chuck::default_angles(3),
+        l0: None,
+        l_dot: None,
+        theta_dot: None,
+        l_final: 0.015,
+    };
+    let region = ErrorRegion::Disc { center: Vec2::zeros(), radius: ra };
+    Problem {
+        scenario,
+        template,
+        space: Space { dims },
+        ra_points: region.lattice_points(0.0005, None),
+        step: 0.0005,
+        theta_step: None,
+        ra_theta: None,
+    }
+}
+
+fn paper_space() -> Vec<Dimension> {
+    vec![
+        Dimension::new(Param::LDot, -0.003, -0.001, 0.0002).unwrap(),
+        Dimension::new(Param::ThetaDot, 0.0, 1.5707963268, 0.2617993878).unwrap(),
+        Dimension::new(Param::L0, 0.02, 0.04, 0.002).unwrap(),
+    ]
+}
+
+fn solve(p: &Problem, method: MethodKind, seed: u64) -> Search {
+    let mut s = Search::new(p.clone(), method, seed, p.space.len());
+    run(&mut s, &no_control(), &|| 0.0, &mut |_| {}).unwrap();
+    s
+}
+
+fn params(s: &Search, i: usize) -> Vec<(Param, f64)> {
+    s.strategies()[i].params.clone()
+}
+
+#[test]
+fn the_active_search_finds_the_papers_optimum_within_ten_trials_and_certifies_it() {
+    // Section V-C: l_dot = −0.003 m/s, theta_dot = pi/2 rad/s, l0 = 0.026 m, T = 3.67 s (the paper's
+    // search needed 21 trials). Every faster strategy overlaps R_a at t = 0 and is pre-checked.
+    let p = problem(0.01, paper_space());
+    let s = solve(&p, MethodKind::Active, 1);
+    let o = s.outcome();
+    let best = o.optimum.expect("a feasible strategy");
+    assert_eq!(params(&s, best), vec![(Param::LDot, -0.003), (Param::ThetaDot, 1.5707963268), (Param::L0, 0.026)]);
+    assert!((s.strategies()[best].time - 11.0 / 3.0).abs() < 1e-12);
+    assert!(o.certified);
+    assert!(s.trials().len() <= 10, "{} trials", s.trials().len());
+    assert_eq!(o.trials_to_optimum, Some(s.trials().iter().find(|t| t.strategy == best).unwrap().index));
+    // The tie over theta_dot at T = 3.67 s goes to the most robust strategy: the largest whole R_g.
+    assert!(o.ties.len() > 1 && o.ties.contains(&best));
+    let measure = |i: usize| s.robustness()[&i].0;
+    assert!(o.ties.iter().all(|&t| measure(t) <= measure(best)));
+    assert!(
+        s.strategies()
+            .iter()
+            .filter(|st| st.params[2].1 < 0.025)
+            .all(|st| st.precheck != grasplab_search::search::Precheck::Passed)
+    );
+}
+
+#[test]
+fn every_method_returns_the_exhaustive_optimum() {
+    let dims = vec![
+        Dimension::new(Param::LDot, -0.003, -0.001, 0.001).unwrap(),
+        Dimension::new(Param::ThetaDot, 0.0, FRAC_PI_2, PI / 8.0).unwrap(),
+        Dimension::new(Param::L0, 0.024, 0.03, 0.002).unwrap(),
+    ];
+    let p = problem(0.006, dims);
+    let reference = solve(&p, MethodKind::Exhaustive, 1).outcome();
+    assert!(reference.optimum.is_some());
+    for (method, seed) in [(MethodKind::Random, 7), (MethodKind::Noda, 1), (MethodKind::Active, 1)] {
+        let s = solve(&p, method, seed);
+        let o = s.outcome();
+        assert_eq!(o.optimum, reference.optimum, "{method:?}");
+        assert_eq!(o.ties, reference.ties, "{method:?}");
+        assert!(o.certified);
+    }
+}
+
+#[test]
+fn strategies_along_the_same_hand_path_have_the_same_outcome_from_every_pose() {
+    // Rate independence, which the active search relies on: doubling l_dot and theta_dot traces the same
+    // spiral twice as fast, so every initial pose ends the same way (and in the same place).
+    let s = |l_dot: f64, theta_dot: f64| {
+        let chuck = Chuck::new(3, 0.03, l_dot, theta_dot, 0.015).unwrap();
+        Scenario::new(Object::new(Shape::disc(0.01).unwrap()), 0.005, Motion::Chuck(chuck), Pose::IDENTITY).unwrap()
+    };
+    let (slow, fast) = (s(-0.0015, PI / 8.0), s(-0.003, PI / 4.0));
+    assert_eq!(grasplab_search::strategy::path_key(&slow.motion), grasplab_search::strategy::path_key(&fast.motion));
+    let mut agree = 0;
+    for i in -12..=12 {
+        for k in -12..=12 {
+            let pose = Pose::new(i as f64 * 0.001, k as f64 * 0.001, 0.0);
+            let (a, b) = (simulate_at(&slow, pose), simulate_at(&fast, pose));
+            assert_eq!(a.outcome, b.outcome, "from {pose:?}");
+            assert!((a.final_pose.translation() - b.final_pose.translation()).norm() < 1e-6);
+            agree += 1;
+        }
+    }
+    assert_eq!(agree, 625);
+}
+
+#[test]
+fn replaying_a_searchs_trials_asks_the_same_questions() {
+    // Ask/tell: a search resumed from its stored trials continues exactly where it stopped, and the
+    // trials may come from different oracles.
+    let p = problem(0.01, paper_space());
+    let mut original = Search::new(p.clone(), MethodKind::Noda, 1, 40);
+    let mut asks = Vec::new();
+    for _ in 0..12 {
+        let ask = original.ask();
+        let Ask::Trial { strategy, points } = ask.clone() else { panic!("unexpected {ask:?}") };
+        let mut outcome = simulate_trial(&p, &original.strategies()[strategy], &points, &no_control()).unwrap();
+        outcome.oracle = if strategy % 2 == 0 { Oracle::Bench } else { Oracle::Simulation };
+        original.tell_trial(strategy, outcome);
+        asks.push(ask);
+    }
+    let mut resumed = Search::new(p, MethodKind::Noda, 1, 40);
+    for (t, ask) in original.trials().iter().zip(&asks) {
+        assert_eq!(resumed.ask(), *ask);
+        resumed.tell_trial(t.strategy, t.outcome.clone());
+    }
+    assert_eq!(resumed.ask(), original.ask());
+}
+
+#[test]
+fn a_seeded_random_search_is_deterministic() {
+    let dims = vec![
+        Dimension::new(Param::LDot, -0.003, -0.001, 0.001).unwrap(),
+        Dimension::new(Param::ThetaDot, 0.0, FRAC_PI_2, PI / 4.0).unwrap(),
+        Dimension::new(Param::L0, 0.026, 0.03, 0.002).unwrap(),
+    ];
+    let p = problem(0.006, dims);
+    let order = |seed| solve(&p, MethodKind::Random, seed).trials().iter().map(|t| t.strategy).collect::<Vec<_>>();
+    assert_eq!(order(3), order(3));
+    assert_ne!(order(3), order(4));
+}
+
+#[test]
+fn a_bench_trial_can_settle_a_strategy_the_simulator_would_not_have_tried_yet() {
+    // Telling an outcome the search did not ask for (a bench result) is recorded and respected.
+    let p = problem(0.01, paper_space());
+    let mut s = Search::new(p, MethodKind::Active, 1, 847);
+    let Ask::Trial { strategy, .. } = s.ask() else { panic!("a trial first") };
+    s.tell_trial(
+        strategy,
+        TrialOutcome { feasible: false, failed_points: vec![0], simulations: 1, seconds: 0.0, oracle: Oracle::Bench },
+    );
+    assert_eq!(s.status()[strategy], Status::Infeasible);
+    assert!(!matches!(s.ask(), Ask::Trial { strategy: again, .. } if again == strategy));
+}

@@ -1,0 +1,90 @@
+//! `grasplab search SPEC.json [--plot-progress FILE] [--plot-strategy FILE]`.
+
+use super::{Failure, Progress, print_json, read_document};
+use crate::plot::{Format, RegionFigure, region_figure, search_figure};
+use crate::spec::{SearchResultDoc, parse_search_spec};
+use anyhow::Context;
+use grasplab_search::search::{self, robustness_lattice};
+use grasplab_search::{Control, Method, evaluate};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `search`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The SearchSpec document (`-` for standard input).
+    pub spec: PathBuf,
+    /// Draw the search's progress, as Fig. 16 (`.svg` or `.png`).
+    #[arg(long, value_name = "FILE")]
+    pub plot_progress: Option<PathBuf>,
+    /// Draw the optimal strategy's finger paths with R_a and its R_g, as Fig. 17 (`.svg` or `.png`).
+    #[arg(long, value_name = "FILE")]
+    pub plot_strategy: Option<PathBuf>,
+}
+
+fn format_of(path: &Option<PathBuf>) -> anyhow::Result<Option<Format>> {
+    path.as_ref()
+        .map(|p| Format::from_path(p).with_context(|| format!("{}: a plot must be .svg or .png", p.display())))
+        .transpose()
+}
+
+/// Runs `search`.
+pub fn run(args: &Args) -> Result<(), Failure> {
+    let (progress_format, strategy_format) = (format_of(&args.plot_progress)?, format_of(&args.plot_strategy)?);
+    let spec = parse_search_spec(&read_document(&args.spec)?)?;
+    let started = Instant::now();
+    let mut search = spec.search();
+    super::log(&format!(
+        "search: {} strategies, {} pre-checked infeasible, {} R_a points, method {} (prepared in {:.3} s)",
+        search.strategies().len(),
+        search.outcome().prechecked,
+        spec.problem.ra_points.len(),
+        search.method().name(),
+        started.elapsed().as_secs_f64()
+    ));
+    let progress = Progress::new("search", spec.max_trials as u64)?;
+    let control = Control { cancel: progress.cancel_flag(), progress: &|_, _| {} };
+    let clock = || started.elapsed().as_secs_f64();
+    search::run(&mut search, &control, &clock, &mut |s| {
+        progress.update(s.trials().len() as u64, spec.max_trials as u64)
+    })
+    .map_err(|_| progress.cancelled())?;
+    progress.finish();
+    let doc = SearchResultDoc::new(&search);
+    super::log(&format!(
+        "search: {} trials, {} simulations in {:.3} s; optimum {}",
+        doc.trials.len(),
+        doc.evaluations,
+        started.elapsed().as_secs_f64(),
+        match &doc.optimum {
+            Some(o) => format!(
+                "T = {:.4} s at trial {}{}",
+                o.time,
+                doc.trials_to_optimum.unwrap_or(0),
+                if doc.certified { ", certified" } else { "" }
+            ),
+            None => "none".into(),
+        }
+    ));
+    if let (Some(path), Some(format)) = (&args.plot_progress, progress_format) {
+        let title = format!("Search by the {} method", doc.method);
+        let bytes = search_figure(&doc, &title, format).map_err(anyhow::Error::from)?;
+        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+    }
+    if let (Some(path), Some(format)) = (&args.plot_strategy, strategy_format) {
+        let optimum = search.outcome().optimum.context("no feasible strategy to draw")?;
+        let scenario = search.strategies()[optimum].scenario.clone().context("the optimum has a scenario")?;
+        let lattice = robustness_lattice(search.problem(), &scenario);
+        let region = evaluate(&scenario, &lattice, Method::Full, &control).map_err(|_| progress.cancelled())?;
+        let figure = RegionFigure {
+            region: &region,
+            scenario: &scenario,
+            ra: Some(&spec.ra),
+            title: "Optimal robust grasping strategy",
+        };
+        let bytes = region_figure(&figure, format).map_err(anyhow::Error::from)?;
+        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+    }
+    print_json(&doc)?;
+    Ok(())
+}

@@ -1,0 +1,550 @@
+//! SearchSpec and SearchResult (CONTRACT.md): the optimal robust grasping strategy.
+
+use super::{
+    ErrorRegionDoc, Errors, FingerList, FingersDoc, Invalid, MotionDoc, MotionKind, ObjectDoc, PoseDoc, Setup,
+    SetupRef, SupportDoc, ToleranceDoc,
+};
+use grasplab_search::ErrorRegion;
+use grasplab_search::search::{MethodKind, Oracle, Problem, Search, SearchOutcome};
+use grasplab_search::strategy::{Dimension, MotionTemplate, Param, Space};
+use grasplab_sim::geometry::Vec2;
+use grasplab_sim::motion::{Chuck, LinearFinger, MAX_FINGERS};
+use grasplab_sim::shape::Shape;
+use serde::{Deserialize, Serialize};
+
+/// Most strategies one search space may hold.
+pub const MAX_STRATEGIES: usize = 100_000;
+/// Most R_a lattice points one search may check per trial.
+pub const MAX_RA_POINTS: usize = 200_000;
+
+/// One searched parameter: `{"min": .., "max": .., "step": ..}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeDoc {
+    /// First value.
+    pub min: f64,
+    /// Last value (inclusive when on the lattice).
+    pub max: f64,
+    /// Spacing.
+    pub step: f64,
+}
+
+/// The strategy space: parameter name to range, in the document's order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SpaceDoc(pub Vec<(String, RangeDoc)>);
+
+impl Serialize for SpaceDoc {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for SpaceDoc {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = SpaceDoc;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an object of parameter ranges")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<SpaceDoc, A::Error> {
+                let mut out = Vec::new();
+                while let Some((k, v)) = map.next_entry::<String, RangeDoc>()? {
+                    if out.iter().any(|(name, _): &(String, RangeDoc)| *name == k) {
+                        return Err(serde::de::Error::custom(format!("duplicate parameter `{k}`")));
+                    }
+                    out.push((k, v));
+                }
+                Ok(SpaceDoc(out))
+            }
+        }
+        deserializer.deserialize_map(Visit)
+    }
+}
+
+/// The search method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum MethodDoc {
+    /// The project's active search (default).
+    #[default]
+    Active,
+    /// Eq. (10) of the seed paper.
+    Noda,
+    /// Every strategy.
+    Exhaustive,
+    /// A seeded random order.
+    Random,
+}
+
+impl From<MethodDoc> for MethodKind {
+    fn from(m: MethodDoc) -> Self {
+        match m {
+            MethodDoc::Active => MethodKind::Active,
+            MethodDoc::Noda => MethodKind::Noda,
+            MethodDoc::Exhaustive => MethodKind::Exhaustive,
+            MethodDoc::Random => MethodKind::Random,
+        }
+    }
+}
+
+/// A SearchSpec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchSpecDoc {
+    /// The object.
+    pub object: ObjectDoc,
+    /// Floor friction and load (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support: Option<SupportDoc>,
+    /// The fingers.
+    pub fingers: FingersDoc,
+    /// The motion, with the searched parameters left out.
+    pub motion: MotionDoc,
+    /// The planned grasp pose (default: the world origin, theta 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_pose: Option<PoseDoc>,
+    /// The success tolerance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<ToleranceDoc>,
+    /// Nominal time step (default: 1e-3 s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// The error region to absorb.
+    pub ra: ErrorRegionDoc,
+    /// The lattice step on which R_a ⊆ R_g is checked (m).
+    pub grid_step: f64,
+    /// The orientation step for an R_a with an orientation range (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta_step: Option<f64>,
+    /// The strategy space.
+    pub space: SpaceDoc,
+    /// The search method (default `active`).
+    #[serde(default)]
+    pub method: MethodDoc,
+    /// Seed of the random method (default 1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Most trials to run (default: the size of the space).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_trials: Option<usize>,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// A validated SearchSpec.
+#[derive(Debug, Clone)]
+pub struct SearchSpec {
+    /// The problem for the search crate.
+    pub problem: Problem,
+    /// R_a.
+    pub ra: ErrorRegion,
+    /// The method.
+    pub method: MethodKind,
+    /// The random seed.
+    pub seed: u64,
+    /// The trial budget.
+    pub max_trials: usize,
+    /// `mu m g` (N).
+    pub force_unit: f64,
+}
+
+impl SearchSpec {
+    /// A fresh search over this spec.
+    pub fn search(&self) -> Search {
+        Search::new(self.problem.clone(), self.method, self.seed, self.max_trials)
+    }
+}
+
+impl SearchSpecDoc {
+    fn setup(&self) -> SetupRef<'_> {
+        SetupRef {
+            object: &self.object,
+            support: self.support.as_ref(),
+            fingers: &self.fingers,
+            motion: &self.motion,
+            goal_pose: self.goal_pose.as_ref(),
+            tolerance: self.tolerance.as_ref(),
+            dt: self.dt,
+        }
+    }
+
+    /// Validates the document.
+    pub fn validate(&self) -> Result<SearchSpec, Invalid> {
+        let mut errors = Errors::default();
+        let shape = self.object.to_shape("/object", &mut Errors::default());
+        let finger_radius = Some(self.fingers.radius).filter(|r| r.is_finite() && *r > 0.0);
+        let space = self.space(&mut errors);
+        let template = self.template(shape.as_ref(), finger_radius, space.as_ref(), &mut errors);
+        // The shared fields are validated with the first valid strategy's motion standing in.
+        let stand_in = match (&template, &space) {
+            (Some(t), Some(s)) => {
+                let motion = (0..s.len()).find_map(|i| t.instantiate(&s.params(i)).ok());
+                if motion.is_none() {
+                    errors.push("/space", "no strategy of the space makes a valid motion");
+                }
+                motion
+            }
+            _ => None,
+        };
+        let setup = stand_in.and_then(|m| self.setup().validate_motion(m, &mut errors));
+        let ra = self.ra.to_region("/ra", &mut errors);
+        let step = errors.within("/grid_step", self.grid_step, super::MIN_STEP, 0.1);
+        let theta_step = match (ra.as_ref().is_some_and(ErrorRegion::has_orientation), self.theta_step) {
+            (true, None) => {
+                errors.push("/theta_step", "is required for an R_a with an orientation range");
+                None
+            }
+            (false, Some(_)) => {
+                errors.push("/theta_step", "applies only to an R_a with an orientation range");
+                None
+            }
+            (_, ts) => Some(ts.and_then(|ts| errors.within("/theta_step", ts, super::MIN_THETA_STEP, 1.0))),
+        };
+        let max_trials = match self.max_trials {
+            Some(0) => {
+                errors.push("/max_trials", "must be at least 1");
+                None
+            }
+            Some(n) => Some(n),
+            None => space.as_ref().map(Space::len),
+        };
+        let result = (|| {
+            let (setup, ra, step, theta_step) = (setup?, ra?, step?, theta_step?);
+            let ra_theta = match &ra {
+                ErrorRegion::Box { theta, .. } => *theta,
+                _ => None,
+            };
+            let ra_points = ra.lattice_points(step, theta_step);
+            Some((setup, ra, step, theta_step, ra_theta, ra_points))
+        })();
+        if let Some((_, _, _, _, _, points)) = &result {
+            if points.is_empty() {
+                errors.push("/ra", "holds no lattice point at grid_step");
+            } else if points.len() > MAX_RA_POINTS {
+                errors.push(
+                    "/grid_step",
+                    format!("R_a holds {} lattice points; at most {MAX_RA_POINTS} are allowed", points.len()),
+                );
+            }
+        }
+        let spec = (|| {
+            let (setup, ra, step, theta_step, ra_theta, ra_points): (Setup, _, _, _, _, _) = result?;
+            Some(SearchSpec {
+                problem: Problem {
+                    scenario: setup.scenario,
+                    template: template?,
+                    space: space?,
+                    ra_points,
+                    step,
+                    theta_step,
+                    ra_theta,
+                },
+                ra,
+                method: self.method.into(),
+                seed: self.seed,
+                max_trials: max_trials?,
+                force_unit: setup.force_unit,
+            })
+        })();
+        errors.finish(spec)
+    }
+
+    fn space(&self, errors: &mut Errors) -> Option<Space> {
+        if self.space.0.is_empty() {
+            errors.push("/space", "needs at least one parameter");
+            return None;
+        }
+        let mut dims = Vec::new();
+        let mut ok = true;
+        for (name, r) in &self.space.0 {
+            let at = format!("/space/{}", name.replace('~', "~0").replace('/', "~1"));
+            let Some(param) = Param::from_name(name) else {
+                errors.push(at, "is not a searchable parameter (l0, l_dot, theta_dot, l_final, speed_scale, approach)");
+                ok = false;
+                continue;
+            };
+            let fits = match self.motion.kind {
+                MotionKind::Chuck => param.is_chuck(),
+                MotionKind::Linear => !param.is_chuck(),
+            };
+            if !fits {
+                errors.push(
+                    at,
+                    format!("is not a parameter of a {} motion", if param.is_chuck() { "linear" } else { "chuck" }),
+                );
+                ok = false;
+                continue;
+            }
+            let finite = [r.min, r.max, r.step].iter().all(|v| v.is_finite() && v.abs() <= 1e3);
+            if !finite {
+                errors.push(at, "min, max and step must be finite numbers within [-1000, 1000]");
+                ok = false;
+                continue;
+            }
+            match Dimension::new(param, r.min, r.max, r.step) {
+                Some(d) if d.count <= 10_000 => dims.push(d),
+                Some(_) => {
+                    errors.push(format!("{at}/step"), "makes more than 10000 values");
+                    ok = false;
+                }
+                None => {
+                    errors.push(at, "needs min <= max and step > 0");
+                    ok = false;
+                }
+            }
+        }
+        let space = Space { dims };
+        if ok
+            && space.dims.iter().try_fold(1usize, |acc, d| acc.checked_mul(d.count)).is_none_or(|n| n > MAX_STRATEGIES)
+        {
+            errors.push("/space", format!("holds more than {MAX_STRATEGIES} strategies"));
+            return None;
+        }
+        ok.then_some(space)
+    }
+
+    fn template(
+        &self,
+        shape: Option<&Shape>,
+        finger_radius: Option<f64>,
+        space: Option<&Space>,
+        errors: &mut Errors,
+    ) -> Option<MotionTemplate> {
+        let m = &self.motion;
+        let searched = |p: Param| space.is_some_and(|s| s.dims.iter().any(|d| d.param == p));
+        let fixed = |name: &str, p: Param, value: Option<f64>, errors: &mut Errors| -> Option<Option<f64>> {
+            match value {
+                Some(_) if searched(p) => {
+                    errors
+                        .push(format!("/motion/{name}"), format!("is searched in /space/{name}: give it in one place"));
+                    None
+                }
+                Some(v) if !v.is_finite() => {
+                    errors.push(format!("/motion/{name}"), "must be a finite number");
+                    None
+                }
+                Some(v) => Some(Some(v)),
+                None if searched(p) => Some(None),
+                None => Some(None),
+            }
+        };
+        match m.kind {
+            MotionKind::Chuck => {
+                let n = match m.fingers {
+                    FingerList::Count(n) if (1..=MAX_FINGERS as u64).contains(&n) => Some(n as usize),
+                    _ => {
+                        errors.push("/motion/fingers", format!("must be a whole number in [1, {MAX_FINGERS}]"));
+                        None
+                    }
+                };
+                let l0 = fixed("l0", Param::L0, m.l0, errors);
+                let l_dot = fixed("l_dot", Param::LDot, m.l_dot, errors);
+                let theta_dot = fixed("theta_dot", Param::ThetaDot, m.theta_dot, errors);
+                let l_final = fixed("l_final", Param::LFinal, m.l_final, errors);
+                for (name, p, v) in
+                    [("l0", Param::L0, &l0), ("l_dot", Param::LDot, &l_dot), ("theta_dot", Param::ThetaDot, &theta_dot)]
+                {
+                    if matches!(v, Some(None)) && !searched(p) {
+                        errors.push(format!("/motion/{name}"), "is required: fix it here or search it in /space");
+                    }
+                }
+                let default_final = match (shape, finger_radius) {
+                    (Some(Shape::Disc { radius }), Some(rf)) => Some(radius + rf),
+                    (Some(Shape::Polygon(_)), Some(rf)) => Some(rf),
+                    _ => None,
+                };
+                let theta0 = match (&m.theta0, n) {
+                    (Some(t), Some(n)) if t.len() == n && t.iter().all(|a| a.is_finite()) => Some(t.clone()),
+                    (Some(_), Some(n)) => {
+                        errors.push("/motion/theta0", format!("needs {n} finite angles"));
+                        None
+                    }
+                    (None, Some(n)) => Some(Chuck::default_angles(n)),
+                    _ => None,
+                };
+                Some(MotionTemplate::Chuck {
+                    theta0: theta0?,
+                    l0: l0?,
+                    l_dot: l_dot?,
+                    theta_dot: theta_dot?,
+                    l_final: l_final?.or(default_final)?,
+                })
+            }
+            MotionKind::Linear => {
+                let fingers = match &m.fingers {
+                    FingerList::List(list) if (1..=MAX_FINGERS).contains(&list.len()) => {
+                        let ok = list.iter().all(|f| f.start.iter().chain(&f.velocity).all(|v| v.is_finite()));
+                        if !ok {
+                            errors.push("/motion/fingers", "every start and velocity must be finite");
+                        }
+                        ok.then(|| {
+                            list.iter()
+                                .map(|f| LinearFinger {
+                                    start: Vec2::new(f.start[0], f.start[1]),
+                                    velocity: Vec2::new(f.velocity[0], f.velocity[1]),
+                                })
+                                .collect::<Vec<_>>()
+                        })
+                    }
+                    _ => {
+                        errors.push("/motion/fingers", format!("needs 1 to {MAX_FINGERS} fingers"));
+                        None
+                    }
+                };
+                let duration = errors
+                    .required("/motion/duration", m.duration, "for a linear motion")
+                    .and_then(|d| errors.within("/motion/duration", d, 1e-6, 1e4));
+                let speed_scale = fixed("speed_scale", Param::SpeedScale, m.speed_scale, errors);
+                let approach = fixed("approach", Param::Approach, m.approach, errors);
+                Some(MotionTemplate::Linear {
+                    fingers: fingers?,
+                    duration: duration?,
+                    speed_scale: speed_scale?,
+                    approach: approach?,
+                })
+            }
+        }
+    }
+}
+
+/// Parses and validates a SearchSpec document.
+pub fn parse_search_spec(text: &[u8]) -> Result<SearchSpec, Invalid> {
+    let doc: SearchSpecDoc = super::parse(text)?;
+    doc.validate()
+}
+
+/// Parameter values as a JSON object in the space's order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamsDoc(pub Vec<(&'static str, f64)>);
+
+impl Serialize for ParamsDoc {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+impl ParamsDoc {
+    fn of(search: &Search, strategy: usize) -> Self {
+        ParamsDoc(search.strategies()[strategy].params.iter().map(|(p, v)| (p.name(), *v)).collect())
+    }
+}
+
+/// One trial of a SearchResult.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialDoc {
+    /// 1-based trial number.
+    pub index: usize,
+    /// The strategy's parameters.
+    pub params: ParamsDoc,
+    /// Whether R_a ⊆ R_g.
+    pub feasible: bool,
+    /// The strategy's time T (s).
+    pub time: f64,
+    /// Failing R_a points found (a trial stops at the first).
+    pub failed_points: usize,
+    /// The failing points, `[x, y]` or `[x, y, theta]`.
+    pub failures: Vec<Vec<f64>>,
+    /// Grasp simulations (or physical grasps) of the trial.
+    pub simulations: u64,
+    /// Wall time (s).
+    pub seconds: f64,
+    /// `simulation` or `bench`.
+    pub oracle: &'static str,
+}
+
+/// The optimum of a SearchResult.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OptimumDoc {
+    /// Its parameters.
+    pub params: ParamsDoc,
+    /// Its time T (s).
+    pub time: f64,
+    /// The measure of its whole R_g (m², or m²·rad), when ties were broken by it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robustness: Option<f64>,
+}
+
+/// CONTRACT.md's SearchResult.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SearchResultDoc {
+    /// The method.
+    pub method: &'static str,
+    /// The optimum, or null when no feasible strategy was found.
+    pub optimum: Option<OptimumDoc>,
+    /// Every trial, in order.
+    pub trials: Vec<TrialDoc>,
+    /// The parameters of every feasible strategy tied with the optimum's time.
+    pub ties: Vec<ParamsDoc>,
+    /// 1-based index of the trial that evaluated the optimum.
+    pub trials_to_optimum: Option<usize>,
+    /// Grasp simulations in all (trials and tie-breaking regions).
+    pub evaluations: u64,
+    /// Strategies the geometric pre-check found infeasible without a trial.
+    pub prechecked: usize,
+    /// Strategies settled infeasible without a trial by a failed strategy along the same hand path.
+    pub inferred: usize,
+    /// Whether no untried strategy can beat the optimum.
+    pub certified: bool,
+    /// Strategies in the space.
+    pub space_size: usize,
+}
+
+impl SearchResultDoc {
+    /// The document of a search's state.
+    pub fn new(search: &Search) -> Self {
+        let outcome: SearchOutcome = search.outcome();
+        let problem = search.problem();
+        let with_theta = problem.theta_step.is_some();
+        let point = |p: usize| {
+            let pose = problem.ra_points[p].1;
+            if with_theta { vec![pose.x, pose.y, pose.theta] } else { vec![pose.x, pose.y] }
+        };
+        let trials = search
+            .trials()
+            .iter()
+            .map(|t| TrialDoc {
+                index: t.index,
+                params: ParamsDoc::of(search, t.strategy),
+                feasible: t.outcome.feasible,
+                time: search.strategies()[t.strategy].time,
+                failed_points: t.outcome.failed_points.len(),
+                failures: t.outcome.failed_points.iter().map(|&p| point(p)).collect(),
+                simulations: t.outcome.simulations,
+                seconds: t.outcome.seconds,
+                oracle: match t.outcome.oracle {
+                    Oracle::Simulation => "simulation",
+                    Oracle::Bench => "bench",
+                },
+            })
+            .collect();
+        SearchResultDoc {
+            method: search.method().name(),
+            optimum: outcome.optimum.map(|o| OptimumDoc {
+                params: ParamsDoc::of(search, o),
+                time: search.strategies()[o].time,
+                robustness: search.robustness().get(&o).map(|r| r.0),
+            }),
+            trials,
+            ties: outcome.ties.iter().map(|&s| ParamsDoc::of(search, s)).collect(),
+            trials_to_optimum: outcome.trials_to_optimum,
+            evaluations: outcome.evaluations,
+            prechecked: outcome.prechecked,
+            inferred: outcome.inferred,
+            certified: outcome.certified,
+            space_size: search.strategies().len(),
+        }
+    }
+}
