@@ -165,9 +165,11 @@ fn segment_distance(p: Vec2, e: &crate::shape::Edge) -> f64 {
 /// moving at `velocity` whose speed stays below `speed_bound` and acceleration below `accel_bound`.
 ///
 /// Each boundary feature's gap `g(t)` (distance to the disc or to one polygon edge, minus r_F) has
-/// `g' = −n · v` and `g'' <= |v|²/dist + |a| <= speed²/r_F + accel` while the finger is outside, so
-/// `g(t + s) >= g + g' s − (A/2) s²` and the smallest positive root of that parabola is safe. Near a
-/// contact the step approaches `g/|g'|` (Newton) and the remaining gap shrinks quadratically.
+/// `g' = −n · v` and `g'' <= |v|²/dist + |a|` while the finger is outside, where the distance `dist`
+/// from the finger centre to the feature is at least `r_O + r_F` for a disc and `r_F` for an edge; so
+/// `g(t + s) >= g + g' s − (A/2) s²` with `A = speed²/dist_min + accel`, and the smallest positive root
+/// of that parabola is safe. Near a contact the step approaches `g/|g'|` (Newton) and the remaining gap
+/// shrinks quadratically.
 pub fn free_flight(
     shape: &Shape,
     pose: &Pose,
@@ -177,7 +179,11 @@ pub fn free_flight(
     accel_bound: f64,
     finger_radius: f64,
 ) -> (f64, f64) {
-    let a = speed_bound * speed_bound / finger_radius + accel_bound;
+    let dist_min = match shape {
+        Shape::Disc { radius } => radius + finger_radius,
+        Shape::Polygon(_) => finger_radius,
+    };
+    let a = speed_bound * speed_bound / dist_min + accel_bound;
     let safe = |g: f64, rate: f64| {
         if g <= 0.0 {
             0.0

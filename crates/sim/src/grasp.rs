@@ -33,7 +33,7 @@ use crate::contact::{
 use crate::friction::Support;
 use crate::geometry::{Pose, Twist, Vec2, rotation};
 use crate::motion::{MAX_FINGERS, Motion};
-use crate::pushing::{Constraint, MAX_CONTACTS, Solution, Solver, Squeezed};
+use crate::pushing::{Constraint, MAX_CONTACTS, ROTATION_FREE_TOLERANCE, Solution, Solver, Squeezed};
 use crate::shape::Shape;
 use nalgebra::{Matrix3, Vector3};
 
@@ -48,6 +48,9 @@ pub const INTERFERENCE_TOLERANCE: f64 = 1e-12;
 const TRAVEL_FRACTION: f64 = 0.25;
 /// The largest factor by which the step may grow after an accepted step.
 const MAX_GROWTH: f64 = 5.0;
+/// Angles (rad) up to which the hand's phase is rotated from its anchor by a series instead of computed
+/// in full; the series below is exact to rounding there.
+const SMALL_PHASE: f64 = 0.5;
 /// Secant corrections of a located onset on the integrated state.
 const MAX_ONSET_REFINEMENTS: usize = 3;
 /// Points along a step at which fingers that could reach the object are checked for onset.
@@ -360,8 +363,12 @@ struct Integrator<'a> {
     pushing_fingers: u32,
     /// Whether the object is convex (a disc or a convex polygon).
     convex: bool,
-    /// The hand's phase at the last instant asked for: `(t bits, sin, cos)` (many queries share a time).
+    /// Whether to keep each pushing solution (its forces are reported to an observer).
+    keep_solution: bool,
+    /// The phase anchor `(t bits, sin, cos)`: the last instant whose phase was computed in full.
     phase: std::cell::Cell<(u64, f64, f64)>,
+    /// The phase at the last instant asked for (many queries share an instant).
+    last_phase: std::cell::Cell<(u64, f64, f64)>,
 }
 
 impl<'a> Integrator<'a> {
@@ -384,7 +391,9 @@ impl<'a> Integrator<'a> {
             steps: 0,
             last: None,
             pushing_fingers: 0,
-            phase: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
+            phase: std::cell::Cell::new((0.0f64.to_bits(), 0.0, 1.0)),
+            last_phase: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
+            keep_solution: false,
             convex: match s.object.shape() {
                 Shape::Disc { .. } => true,
                 Shape::Polygon(p) => p.is_convex(),
@@ -398,15 +407,37 @@ impl<'a> Integrator<'a> {
 
     /// Centre and velocity of finger `j` at `t`, sharing the hand's phase between calls at one instant.
     fn finger(&self, j: usize, t: f64) -> (Vec2, Vec2) {
+        self.s.motion.finger_at_phase(j, t, self.phase_at(t))
+    }
+
+    /// The hand's phase at `t`: rotated from the anchor (the last instant computed in full) by the small
+    /// angle between them, so that the many instants of one step cost one sine and cosine in all.
+    fn phase_at(&self, t: f64) -> (f64, f64) {
+        let (last_bits, ls, lc) = self.last_phase.get();
+        if last_bits == t.to_bits() {
+            return (ls, lc);
+        }
         let (bits, s, c) = self.phase.get();
-        let phase = if bits == t.to_bits() {
+        let delta = self.s.motion.angular_rate() * (t - f64::from_bits(bits));
+        let p = if bits == t.to_bits() {
             (s, c)
+        } else if delta.abs() <= SMALL_PHASE {
+            let (sd, cd) = small_sin_cos(delta);
+            (s * cd + c * sd, c * cd - s * sd)
         } else {
             let p = self.s.motion.phase(t);
             self.phase.set((t.to_bits(), p.0, p.1));
             p
         };
-        self.s.motion.finger_at_phase(j, t, phase)
+        self.last_phase.set((t.to_bits(), p.0, p.1));
+        p
+    }
+
+    /// Computes the phase at `t` in full and makes it the anchor (once per step).
+    fn anchor_phase(&self, t: f64) {
+        let p = self.s.motion.phase(t);
+        self.phase.set((t.to_bits(), p.0, p.1));
+        self.last_phase.set((t.to_bits(), p.0, p.1));
     }
 
     fn pose_of(&self, y: &State) -> Pose {
@@ -472,11 +503,14 @@ impl<'a> Integrator<'a> {
             .iter()
             .zip(&solution.forces)
             .fold(0, |m, (c, &f)| if f > 0.0 { m | (1 << c.finger) } else { m });
-        self.last = Some(solution);
+        if self.keep_solution {
+            self.last = Some(solution);
+        }
         Ok(solution.twist)
     }
 
     fn run_from(mut self, initial_pose: Pose, observer: &mut impl Observer) -> SimResult {
+        self.keep_solution = observer.enabled();
         let mut y = self.state_of(&initial_pose);
         let n = self.fingers();
         if (0..n).any(|j| self.gap(j, &y, 0.0) < -INTERFERENCE_TOLERANCE) {
@@ -516,6 +550,7 @@ impl<'a> Integrator<'a> {
                     }
                 }
             }
+            self.anchor_phase(t);
             let f1 = match k1 {
                 Some(k) => k,
                 None => match self.velocity(&y, t) {
@@ -709,8 +744,8 @@ impl<'a> Integrator<'a> {
         let convex = self.convex;
         // The sample instants along the step, shared by every finger: time, pose and hand phase. The last
         // is the step's end, taken from the step itself rather than the interpolant.
-        let mut samples: Option<Vec<Instant>> = None;
-        let at = |tau: f64, y: &State| (t + tau, self.pose_of(y), self.s.motion.phase(t + tau));
+        let mut samples: Option<[Instant; ONSET_SAMPLES]> = None;
+        let at = |tau: f64, y: &State| (t + tau, self.pose_of(y), self.phase_at(t + tau));
         for j in 0..self.fingers() {
             let in_mode = self.mode & (1 << j) != 0;
             if skip & (1 << j) != 0 || (in_mode && convex) {
@@ -739,12 +774,11 @@ impl<'a> Integrator<'a> {
                 continue;
             }
             let samples = samples.get_or_insert_with(|| {
-                (1..=ONSET_SAMPLES)
-                    .map(|k| {
-                        let s = k as f64 / ONSET_SAMPLES as f64;
-                        if k == ONSET_SAMPLES { at(h, y1) } else { at(h * s, &hermite(y0, f0, y1, f1, h, s)) }
-                    })
-                    .collect()
+                std::array::from_fn(|i| {
+                    let k = i + 1;
+                    let s = k as f64 / ONSET_SAMPLES as f64;
+                    if k == ONSET_SAMPLES { at(h, y1) } else { at(h * s, &hermite(y0, f0, y1, f1, h, s)) }
+                })
             });
             let Some(k) = samples.iter().position(|s| gap(s) < -penetration) else {
                 continue;
@@ -764,9 +798,9 @@ impl<'a> Integrator<'a> {
     fn next_contact_static(&self, y: &State, t0: f64) -> Option<(f64, usize)> {
         let pose = self.pose_of(y);
         let motion = &self.s.motion;
-        let (speed, accel) = (motion.speed_bound(), motion.acceleration_bound());
         let mut t = t0;
         for _ in 0..MAX_FREE_ITERATIONS {
+            let (speed, accel) = (motion.speed_bound_after(t), motion.acceleration_bound_after(t));
             let mut step = f64::INFINITY;
             for j in 0..self.fingers() {
                 let (p, v) = self.finger(j, t);
@@ -798,7 +832,9 @@ impl<'a> Integrator<'a> {
             let pushing = pushing_fingers & (1 << c.finger) != 0;
             if c.gap < 0.0 || pushing || Some(c.finger) == event {
                 let w = c.wrench(cof);
-                let row = Vector3::new(w[0], w[1], w[2] / self.length);
+                // A normal through the centre of friction cannot turn the object (see `pushing`).
+                let arm = if w[2].abs() <= ROTATION_FREE_TOLERANCE * self.length { 0.0 } else { w[2] };
+                let row = Vector3::new(w[0], w[1], arm / self.length);
                 if rows.len() < 3 && rows.iter().all(|(r, _)| r.normalize().dot(&row.normalize()).abs() < 1.0 - 1e-9) {
                     rows.push((row, -c.gap));
                     worst = worst.max(c.gap.abs());
@@ -938,6 +974,24 @@ fn illinois(
         }
     }
     b
+}
+
+/// `(sin d, cos d)` for `|d| <= SMALL_PHASE` by their Taylor series to order 17 and 16 (truncation
+/// below 1e-19).
+fn small_sin_cos(d: f64) -> (f64, f64) {
+    // 1/((2k)(2k+1)) and 1/((2k−1)(2k)) for k = 1..=8: the nested (Horner) forms of the two series.
+    const SIN: [f64; 8] =
+        [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0, 1.0 / 156.0, 1.0 / 210.0, 1.0 / 272.0];
+    const COS: [f64; 8] =
+        [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0, 1.0 / 182.0, 1.0 / 240.0];
+    let d2 = d * d;
+    let mut s = 1.0;
+    let mut c = 1.0;
+    for k in (0..8).rev() {
+        s = 1.0 - d2 * SIN[k] * s;
+        c = 1.0 - d2 * COS[k] * c;
+    }
+    (d * s, c)
 }
 
 /// An angle wrapped into (−pi, pi].

@@ -191,6 +191,14 @@ impl Motion {
         self.finger_at_phase(j, t, self.phase(t))
     }
 
+    /// The chuck's rotation speed (rad/s; 0 for a linear hand).
+    pub fn angular_rate(&self) -> f64 {
+        match self {
+            Motion::Chuck(c) => c.theta_dot,
+            Motion::Linear(_) => 0.0,
+        }
+    }
+
     /// The hand's phase at time `t`: `(sin, cos)` of the chuck's rotation `theta_dot t` (shared by every
     /// finger; `(0, 1)` for a linear hand).
     #[inline]
@@ -220,17 +228,33 @@ impl Motion {
 
     /// An upper bound on every finger's acceleration over the whole motion (m/s²).
     pub fn acceleration_bound(&self) -> f64 {
+        self.acceleration_bound_after(0.0)
+    }
+
+    /// An upper bound on every finger's acceleration from time `t` to the end of the motion (m/s²).
+    pub fn acceleration_bound_after(&self, t: f64) -> f64 {
         match self {
-            // p'' = 2 l' theta' u_perp − l theta'² u.
-            Motion::Chuck(c) => 2.0 * (c.l_dot * c.theta_dot).abs() + c.l0.max(c.l_final) * c.theta_dot * c.theta_dot,
+            // p'' = 2 l' theta' u_perp − l theta'² u, with l shrinking.
+            Motion::Chuck(c) => {
+                let l = (c.l0 + c.l_dot * t.max(0.0)).max(c.l_final);
+                2.0 * (c.l_dot * c.theta_dot).abs() + l * c.theta_dot * c.theta_dot
+            }
             Motion::Linear(_) => 0.0,
         }
     }
 
     /// An upper bound on every finger's speed over the whole motion (m/s).
     pub fn speed_bound(&self) -> f64 {
+        self.speed_bound_after(0.0)
+    }
+
+    /// An upper bound on every finger's speed from time `t` to the end of the motion (m/s).
+    pub fn speed_bound_after(&self, t: f64) -> f64 {
         match self {
-            Motion::Chuck(c) => c.l_dot.hypot(c.l0.max(c.l_final) * c.theta_dot.abs()),
+            Motion::Chuck(c) => {
+                let l = (c.l0 + c.l_dot * t.max(0.0)).max(c.l_final);
+                c.l_dot.hypot(l * c.theta_dot.abs())
+            }
             Motion::Linear(l) => l.fingers.iter().map(|f| f.velocity.norm()).fold(0.0, f64::max),
         }
     }
