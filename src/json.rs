@@ -49,3 +49,21 @@ mod tests {
         assert_eq!(back[1], Some(1.5e-11));
     }
 }
+
+/// A lattice coordinate as text without the binary noise of `i · step` (`0.0295`, not
+/// `0.029500000000000002`): rounded to 1e-12, far below any lattice step.
+pub fn coordinate(v: f64) -> String {
+    let r = (v * 1e12).round() / 1e12;
+    // -0 prints as "-0"; a coordinate of zero has no sign.
+    if r == 0.0 { "0".to_string() } else { r.to_string() }
+}
+
+#[cfg(test)]
+mod coordinate_tests {
+    #[test]
+    fn lattice_coordinates_print_without_binary_noise() {
+        assert_eq!(super::coordinate(59.0 * 0.0005), "0.0295");
+        assert_eq!(super::coordinate(-9.0 * 0.002), "-0.018");
+        assert_eq!(super::coordinate(-0.0), "0");
+    }
+}

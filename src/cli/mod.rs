@@ -8,6 +8,7 @@
 pub mod benchmark;
 pub mod region;
 pub mod search;
+pub mod serve;
 pub mod simulate;
 
 use crate::spec::Invalid;
@@ -34,6 +35,10 @@ pub enum Command {
     Region(region::Args),
     /// Find the fastest strategy whose R_g contains R_a: reads a SearchSpec, prints a SearchResult.
     Search(search::Args),
+    /// Run the experiment service: REST API, job workers and storage (embedded SQLite by default).
+    Serve(serve::Args),
+    /// Print the service's OpenAPI document (what `api/openapi.json` holds).
+    Openapi(serve::OpenApiArgs),
     /// Solve SearchSpecs with every method and print a comparison table (a benchmark, not a test).
     SearchBenchmark(benchmark::Args),
 }
@@ -59,6 +64,8 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Region(args) => region::run(&args),
         Command::Search(args) => search::run(&args),
+        Command::Serve(args) => serve::run(args),
+        Command::Openapi(args) => serve::openapi(&args),
         Command::SearchBenchmark(args) => benchmark::run(&args),
     };
     match result {

@@ -4,9 +4,11 @@
 
 mod region;
 mod search;
+mod verification;
 
 pub use region::{RegionFigure, region_figure};
 pub use search::search_figure;
+pub use verification::{BenchPoint, VerificationFigure, verification_figure};
 
 use plotters::prelude::*;
 use std::sync::Once;

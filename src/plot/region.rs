@@ -10,7 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// Metres to millimetres: figures are labelled in mm.
-const MM: f64 = 1000.0;
+pub(super) const MM: f64 = 1000.0;
 /// Most orientation slices drawn for a 3-D region.
 const MAX_SLICES: usize = 12;
 
@@ -105,8 +105,34 @@ fn draw_layer<DB: DrawingBackend>(
         .label_style(("sans-serif", if hand { 15 } else { 10 }))
         .draw()
         .map_err(err)?;
-    // Cells, run-length merged along each row.
-    let rows = fig.region.rows(m);
+    draw_cells(&mut chart, fig.region, m, 1.0)?;
+    if hand {
+        draw_hand(&mut chart, fig.scenario)?;
+    }
+    draw_boundary(&mut chart, fig.region, m)?;
+    if let Some(ra) = fig.ra {
+        let theta = l.theta.map_or(0.0, |t| t.value(m));
+        if let Some(outline) = ra_outline(ra, theta) {
+            chart.draw_series(DashedLineSeries::new(outline, 8, 5, BLUE.stroke_width(2))).map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+/// A chart in millimetres.
+pub(super) type MmChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// The cells of layer `m` coloured by outcome (run-length merged along each row), at `opacity`.
+pub(super) fn draw_cells<DB: DrawingBackend>(
+    chart: &mut MmChart<'_, DB>,
+    region: &Region,
+    m: usize,
+    opacity: f64,
+) -> Result<(), PlotError> {
+    let l = &region.lattice;
+    let half = 0.5 * l.x.step;
+    let rows = region.rows(m);
     let mut rects = Vec::new();
     for (k, row) in rows.iter().enumerate() {
         let chars: Vec<char> = row.chars().collect();
@@ -120,39 +146,32 @@ fn draw_layer<DB: DrawingBackend>(
             if let Some(colour) = outcome_colour(c) {
                 let (xa, xb) = ((l.x.value(i) - half) * MM, (l.x.value(j) + half) * MM);
                 let (ya, yb) = ((l.y.value(k) - half) * MM, (l.y.value(k) + half) * MM);
-                rects.push(Rectangle::new([(xa, ya), (xb, yb)], colour.filled()));
+                rects.push(Rectangle::new([(xa, ya), (xb, yb)], colour.mix(opacity).filled()));
             }
             i = j + 1;
         }
     }
     chart.draw_series(rects).map_err(err)?;
-    if hand {
-        draw_hand(&mut chart, fig.scenario)?;
-    }
-    for ring in grasplab_search::boundary::boundary(fig.region, m) {
+    Ok(())
+}
+
+/// The boundary of R_g in layer `m` (marching squares).
+pub(super) fn draw_boundary<DB: DrawingBackend>(
+    chart: &mut MmChart<'_, DB>,
+    region: &Region,
+    m: usize,
+) -> Result<(), PlotError> {
+    for ring in grasplab_search::boundary::boundary(region, m) {
         chart
             .draw_series(LineSeries::new(ring.iter().map(|p| (p[0] * MM, p[1] * MM)), BLACK.stroke_width(2)))
             .map_err(err)?;
-    }
-    if let Some(ra) = fig.ra {
-        let theta = l.theta.map_or(0.0, |t| t.value(m));
-        if let Some(outline) = ra_outline(ra, theta) {
-            chart.draw_series(DashedLineSeries::new(outline, 8, 5, BLUE.stroke_width(2))).map_err(err)?;
-        }
     }
     Ok(())
 }
 
 /// The object at its goal pose (grey), the fingers at the start (solid centres, dash-dotted contours)
 /// and at the end (open centres), and the finger paths (dashed), as in Fig. 9 (a).
-fn draw_hand<DB: DrawingBackend>(
-    chart: &mut ChartContext<
-        '_,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    s: &Scenario,
-) -> Result<(), PlotError> {
+fn draw_hand<DB: DrawingBackend>(chart: &mut MmChart<'_, DB>, s: &Scenario) -> Result<(), PlotError> {
     let grey = RGBColor(120, 120, 120);
     let outline = shape_outline(s.object.shape(), &s.goal);
     chart.draw_series(std::iter::once(Polygon::new(outline.clone(), grey.mix(0.25).filled()))).map_err(err)?;
@@ -205,7 +224,7 @@ fn shape_outline(shape: &Shape, pose: &Pose) -> Vec<(f64, f64)> {
 }
 
 /// R_a's outline in a layer of orientation `theta` (none when the layer is outside its range).
-fn ra_outline(ra: &ErrorRegion, theta: f64) -> Option<Vec<(f64, f64)>> {
+pub(super) fn ra_outline(ra: &ErrorRegion, theta: f64) -> Option<Vec<(f64, f64)>> {
     let tol = grasplab_search::ra::BOUNDARY_TOLERANCE;
     match ra {
         ErrorRegion::Disc { center, radius } => (theta.abs() <= tol).then(|| circle((center.x, center.y), *radius)),

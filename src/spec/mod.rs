@@ -4,11 +4,13 @@
 //! each problem is reported with the RFC 6901 JSON pointer of the offending field, so that the command
 //! line and the HTTP API can name it (`/object/radius: must be a finite number > 0`).
 
+mod bench;
 mod region;
 mod scenario;
 mod search;
 mod simulation;
 
+pub use bench::*;
 pub use region::*;
 pub use scenario::*;
 pub use search::*;
@@ -93,6 +95,11 @@ impl Errors {
         value
     }
 
+    /// How many errors were recorded.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
     /// Whether no error was recorded.
     pub fn is_empty(&self) -> bool {
         self.0.is_empty()
@@ -137,7 +144,7 @@ fn describe(e: &serde_json::Error) -> String {
 }
 
 /// The RFC 6901 pointer of a serde path (`object.vertices[3]` -> `/object/vertices/3`).
-fn pointer_of(path: &serde_path_to_error::Path) -> String {
+pub fn pointer_of(path: &serde_path_to_error::Path) -> String {
     use serde_path_to_error::Segment;
     let mut out = String::new();
     for segment in path.iter() {

@@ -18,7 +18,7 @@ pub const MIN_THETA_STEP: f64 = 1e-5;
 
 /// The lattice of initial poses: `{"x": [min, max], "y": [min, max], "step": s}`, optionally with
 /// `"theta": [min, max]` and `"theta_step"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GridDoc {
     /// X range (m).
@@ -90,7 +90,7 @@ impl GridDoc {
 }
 
 /// The kind of an error region.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum RegionKind {
     /// `center` and `radius`.
@@ -103,7 +103,7 @@ pub enum RegionKind {
 
 /// R_a: `{"shape":"disc","center":[x,y],"radius":r}`, `{"shape":"polygon","vertices":[[x,y],..]}` or
 /// `{"shape":"box","x":[..],"y":[..],"theta":[..]}`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ErrorRegionDoc {
     /// The region kind.
@@ -220,7 +220,7 @@ impl ErrorRegionDoc {
 }
 
 /// `{"method": "full"}` or `{"method": "adaptive", "block": 4, "margin": 0}`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EvaluationDoc {
     /// `full` (default) or `adaptive`.
@@ -234,7 +234,7 @@ pub struct EvaluationDoc {
 }
 
 /// How the region's lattice is evaluated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum EvaluationMethod {
     /// Every lattice point.
@@ -271,7 +271,7 @@ impl EvaluationDoc {
 }
 
 /// A RegionSpec: a Scenario without `initial_pose`, plus the lattice and optionally R_a.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RegionSpecDoc {
     /// The object.
@@ -362,7 +362,7 @@ impl RegionSpecDoc {
 }
 
 /// The lattice description of a RegionResult.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct GridResultDoc {
     /// First X value (m).
     pub x0: f64,
@@ -377,7 +377,7 @@ pub struct GridResultDoc {
 }
 
 /// How the result was computed.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct RegionStatsDoc {
     /// `full` or `adaptive`.
     pub method: &'static str,
@@ -392,7 +392,7 @@ pub struct RegionStatsDoc {
 }
 
 /// CONTRACT.md's RegionResult.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct RegionResultDoc {
     /// The lattice.
     pub grid: GridResultDoc,

@@ -15,7 +15,7 @@ pub const MAX_DT: f64 = 1.0;
 pub const MAX_SIZE: f64 = 10.0;
 
 /// The object's footprint kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ShapeKind {
     /// `radius`.
@@ -28,7 +28,7 @@ pub enum ShapeKind {
 
 /// `{"shape": "disc", "radius": r}`, `{"shape": "rectangle", "width": w, "height": h}` or
 /// `{"shape": "polygon", "vertices": [[x, y], ...]}` (metres, object frame).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectDoc {
     /// The footprint kind.
@@ -140,7 +140,7 @@ fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
 
 /// `{"mu": .., "mass": .., "gravity": ..}`: under uniform pressure these scale the contact forces
 /// (reported in newtons), not the motion.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SupportDoc {
     /// Coefficient of floor friction (default: 0.3).
@@ -181,7 +181,7 @@ impl SupportDoc {
 }
 
 /// `{"radius": r_F}`: every finger is a disc of that radius in frictionless contact.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FingersDoc {
     /// Finger radius r_F (m).
@@ -189,7 +189,7 @@ pub struct FingersDoc {
 }
 
 /// The motion kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum MotionKind {
     /// The chuck: `fingers` (a count), `l0`, `l_dot`, `theta_dot`, optional `theta0` and `l_final`.
@@ -199,7 +199,7 @@ pub enum MotionKind {
 }
 
 /// One finger of a linear motion.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LinearFingerDoc {
     /// Centre at t = 0 (m).
@@ -209,7 +209,7 @@ pub struct LinearFingerDoc {
 }
 
 /// The `fingers` field of a motion: a count for the chuck, a list for linear motions.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 #[serde(untagged)]
 pub enum FingerList {
     /// The number of chuck fingers.
@@ -245,7 +245,7 @@ impl<'de> Deserialize<'de> for FingerList {
 }
 
 /// A grasping strategy (CONTRACT.md `motion`). For a SearchSpec the searched parameters may be absent.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MotionDoc {
     /// `chuck` or `linear`.
@@ -430,7 +430,7 @@ impl MotionDoc {
 }
 
 /// A planar pose `{"x", "y", "theta"}` (m, m, rad).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PoseDoc {
     /// X (m).
@@ -459,7 +459,7 @@ impl From<Pose> for PoseDoc {
 }
 
 /// The success tolerance `{"position": m, "angle": rad}`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ToleranceDoc {
     /// Position tolerance (default: 1e-4 m).
@@ -565,7 +565,7 @@ impl SetupRef<'_> {
 }
 
 /// A Scenario document: one grasp simulation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioDoc {
     /// The object.

@@ -18,7 +18,7 @@ pub const MAX_STRATEGIES: usize = 100_000;
 pub const MAX_RA_POINTS: usize = 200_000;
 
 /// One searched parameter: `{"min": .., "max": .., "step": ..}`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RangeDoc {
     /// First value.
@@ -68,7 +68,7 @@ impl<'de> Deserialize<'de> for SpaceDoc {
 }
 
 /// The search method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum MethodDoc {
     /// The project's active search (default).
@@ -94,7 +94,7 @@ impl From<MethodDoc> for MethodKind {
 }
 
 /// A SearchSpec.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SearchSpecDoc {
     /// The object.
@@ -122,7 +122,8 @@ pub struct SearchSpecDoc {
     /// The orientation step for an R_a with an orientation range (rad).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub theta_step: Option<f64>,
-    /// The strategy space.
+    /// The strategy space: parameter name to `{min, max, step}`, in the document's order.
+    #[schema(value_type = std::collections::BTreeMap<String, RangeDoc>)]
     pub space: SpaceDoc,
     /// The search method (default `active`).
     #[serde(default)]
@@ -443,11 +444,12 @@ impl ParamsDoc {
 }
 
 /// One trial of a SearchResult.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct TrialDoc {
     /// 1-based trial number.
     pub index: usize,
     /// The strategy's parameters.
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
     pub params: ParamsDoc,
     /// Whether R_a ⊆ R_g.
     pub feasible: bool,
@@ -466,9 +468,10 @@ pub struct TrialDoc {
 }
 
 /// The optimum of a SearchResult.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct OptimumDoc {
     /// Its parameters.
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
     pub params: ParamsDoc,
     /// Its time T (s).
     pub time: f64,
@@ -478,7 +481,7 @@ pub struct OptimumDoc {
 }
 
 /// CONTRACT.md's SearchResult.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SearchResultDoc {
     /// The method.
     pub method: &'static str,
@@ -487,6 +490,7 @@ pub struct SearchResultDoc {
     /// Every trial, in order.
     pub trials: Vec<TrialDoc>,
     /// The parameters of every feasible strategy tied with the optimum's time.
+    #[schema(value_type = Vec<std::collections::BTreeMap<String, f64>>)]
     pub ties: Vec<ParamsDoc>,
     /// 1-based index of the trial that evaluated the optimum.
     pub trials_to_optimum: Option<usize>,

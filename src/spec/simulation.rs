@@ -9,7 +9,7 @@ use serde::Serialize;
 pub const DEFAULT_SAMPLE_INTERVAL: f64 = 0.01;
 
 /// One contact in a trajectory sample.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ContactDoc {
     /// Finger index (0-based).
     pub finger: usize,
@@ -22,7 +22,7 @@ pub struct ContactDoc {
 }
 
 /// One trajectory sample.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct TrajectoryPoint {
     /// Time (s).
     pub t: f64,
@@ -35,7 +35,7 @@ pub struct TrajectoryPoint {
 }
 
 /// CONTRACT.md's SimulationResult.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SimulationResultDoc {
     /// `grasped`, `escaped`, `interference`, `jammed` or `timeout`.
     pub outcome: &'static str,

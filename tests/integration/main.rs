@@ -1,4 +1,6 @@
-//! grasplab's integration tests: one binary, driving the real `grasplab` executable (and, in later
-//! modules, a real server on an ephemeral port with a fresh database per test).
+//! grasplab's integration tests: one binary, driving the real `grasplab` executable and real servers
+//! on ephemeral ports, each with a fresh database file.
 
+mod api;
 mod cli;
+mod server;

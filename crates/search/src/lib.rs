@@ -2,6 +2,7 @@
 //!
 //! Planning on top of `grasplab-sim`, as in sections IV and V of the seed paper:
 //!
+//! - [`agreement`]: confusion matrices between two verdicts on the same poses (Fig. 14);
 //! - [`lattice`]: lattices of initial poses over (x, y) and (x, y, theta), aligned to the origin;
 //! - [`region`]: the permissible initial pose error region R_g — the outcome from every lattice point,
 //!   fully or by adaptive refinement, in parallel and deterministically;
@@ -15,6 +16,7 @@
 //! Like the simulator it is pure: no I/O, clock or global state; cancellation and progress come in
 //! through [`region::Control`].
 
+pub mod agreement;
 pub mod boundary;
 pub mod coverage;
 pub mod lattice;

@@ -99,6 +99,13 @@ impl Outcome {
         })
     }
 
+    /// The outcome of a lowercase JSON name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Outcome::Grasped, Outcome::Escaped, Outcome::Interference, Outcome::Jammed, Outcome::Timeout]
+            .into_iter()
+            .find(|o| o.name() == name)
+    }
+
     /// The lowercase name used in JSON.
     pub fn name(self) -> &'static str {
         match self {

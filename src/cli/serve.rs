@@ -1,0 +1,81 @@
+//! `grasplab serve`: the experiment service, and `grasplab openapi`: its OpenAPI document.
+
+use super::{Failure, log};
+use crate::config::ServeConfig;
+use crate::http::Application;
+use anyhow::Context;
+use std::io::Write;
+
+/// Arguments of `serve`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The service's configuration.
+    #[command(flatten)]
+    pub config: ServeConfig,
+    /// Log lines as `text` or `json` (filter with `RUST_LOG`, default `info`).
+    #[arg(long, env = "GRASPLAB_LOG_FORMAT", default_value = "text", value_parser = ["text", "json"])]
+    pub log_format: String,
+}
+
+/// Starts the tracing subscriber on stderr.
+pub fn init_logging(format: &str) {
+    use tracing_subscriber::EnvFilter;
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info,sqlx=warn,tower_http=warn"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .with_target(false);
+    // A second initialisation (tests calling in twice) keeps the first subscriber.
+    let _ = if format == "json" { builder.json().try_init() } else { builder.try_init() };
+}
+
+/// Completes on SIGINT (Ctrl-C) or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        if tokio::signal::ctrl_c().await.is_err() {
+            std::future::pending::<()>().await;
+        }
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {}
+        _ = terminate => {}
+    }
+    tracing::info!("shutting down: no new requests; running jobs go back to the queue");
+}
+
+/// Runs `serve` until SIGINT or SIGTERM.
+pub fn run(args: Args) -> Result<(), Failure> {
+    init_logging(&args.log_format);
+    let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().context("starting the runtime")?;
+    runtime.block_on(async move {
+        let app = Application::build(args.config).await?;
+        log(&format!("listening on http://{}", app.local_addr()));
+        app.run_until_stopped(shutdown_signal()).await
+    })?;
+    Ok(())
+}
+
+/// Arguments of `openapi`.
+#[derive(Debug, clap::Args)]
+pub struct OpenApiArgs {}
+
+/// Prints the OpenAPI document (what `api/openapi.json` holds).
+pub fn openapi(_args: &OpenApiArgs) -> Result<(), Failure> {
+    let text = crate::http::docs::openapi_text(&crate::http::openapi());
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes()).context("writing the document")?;
+    out.flush().context("writing the document")?;
+    Ok(())
+}

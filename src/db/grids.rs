@@ -1,0 +1,129 @@
+//! R_g grids: outcome letters, deflate-compressed when large.
+
+use super::{Db, DbError, now};
+use flate2::Compression;
+use flate2::read::DeflateDecoder;
+use flate2::write::DeflateEncoder;
+use sqlx::Row;
+use std::io::{Read, Write};
+
+/// Grids with more cells than this are stored compressed.
+pub const COMPRESS_ABOVE: usize = 4096;
+
+/// A stored grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridRow {
+    /// Its id.
+    pub id: String,
+    /// The job it belongs to.
+    pub job_id: String,
+    /// The strategy of a search's tie-breaking region, or −1 for a region job's grid.
+    pub strategy: i64,
+    /// The lattice (JSON).
+    pub lattice: String,
+    /// One outcome letter per lattice point (decoded).
+    pub cells: String,
+    /// Permissible points.
+    pub permissible: i64,
+    /// Their area or volume.
+    pub measure: f64,
+    /// Simulations it took.
+    pub simulations: i64,
+}
+
+fn encode(cells: &str) -> (&'static str, Vec<u8>) {
+    if cells.len() <= COMPRESS_ABOVE {
+        return ("letters", cells.as_bytes().to_vec());
+    }
+    let mut e = DeflateEncoder::new(Vec::new(), Compression::default());
+    e.write_all(cells.as_bytes()).expect("writing to memory cannot fail");
+    ("deflate", e.finish().expect("writing to memory cannot fail"))
+}
+
+fn decode(encoding: &str, bytes: &[u8]) -> String {
+    match encoding {
+        "deflate" => {
+            let mut s = String::new();
+            // Grids are written by `encode` only; a corrupt one reads as empty rather than panicking.
+            let _ = DeflateDecoder::new(bytes).read_to_string(&mut s);
+            s
+        }
+        _ => String::from_utf8_lossy(bytes).into_owned(),
+    }
+}
+
+/// Stores a grid once per (job, strategy), if `owner` holds the job.
+pub async fn insert(db: &Db, owner: &str, g: &GridRow) -> Result<bool, DbError> {
+    let (encoding, bytes) = encode(&g.cells);
+    let r = sqlx::query(
+        "INSERT INTO grids (id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations, created_at) \
+         SELECT $1, $2, $3, $4, $5, $6, $7, $8, $9, $10 WHERE EXISTS (SELECT 1 FROM jobs WHERE id = $2 AND lease_owner = $11) \
+         ON CONFLICT DO NOTHING",
+    )
+    .bind(&g.id)
+    .bind(&g.job_id)
+    .bind(g.strategy)
+    .bind(&g.lattice)
+    .bind(encoding)
+    .bind(bytes)
+    .bind(g.permissible)
+    .bind(g.measure)
+    .bind(g.simulations)
+    .bind(now())
+    .bind(owner)
+    .execute(db.pool())
+    .await?;
+    Ok(r.rows_affected() > 0)
+}
+
+fn from_row(r: &sqlx::any::AnyRow) -> GridRow {
+    let encoding: String = r.get("encoding");
+    let bytes: Vec<u8> = r.get("cells");
+    GridRow {
+        id: r.get("id"),
+        job_id: r.get("job_id"),
+        strategy: r.get("strategy"),
+        lattice: r.get("lattice"),
+        cells: decode(&encoding, &bytes),
+        permissible: r.get("permissible"),
+        measure: r.get("measure"),
+        simulations: r.get("simulations"),
+    }
+}
+
+/// The grid of a job and strategy (−1 for a region job's own).
+pub async fn get(db: &Db, job_id: &str, strategy: i64) -> Result<Option<GridRow>, DbError> {
+    let row = sqlx::query(
+        "SELECT id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations FROM grids \
+         WHERE job_id = $1 AND strategy = $2",
+    )
+    .bind(job_id)
+    .bind(strategy)
+    .fetch_optional(db.pool())
+    .await?;
+    Ok(row.as_ref().map(from_row))
+}
+
+/// Every grid of a job.
+pub async fn for_job(db: &Db, job_id: &str) -> Result<Vec<GridRow>, DbError> {
+    let rows = sqlx::query(
+        "SELECT id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations FROM grids \
+         WHERE job_id = $1 ORDER BY strategy",
+    )
+    .bind(job_id)
+    .fetch_all(db.pool())
+    .await?;
+    Ok(rows.iter().map(from_row).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn large_grids_round_trip_through_deflate_and_shrink() {
+        let cells: String = (0..20_000).map(|i| if i % 97 < 40 { 'G' } else { 'E' }).collect();
+        let (encoding, bytes) = super::encode(&cells);
+        assert_eq!(encoding, "deflate");
+        assert!(bytes.len() * 10 < cells.len());
+        assert_eq!(super::decode(encoding, &bytes), cells);
+    }
+}

@@ -1,0 +1,79 @@
+//! Stored specifications (objects, hands, error regions, scenarios, strategy spaces).
+
+use super::{Db, DbError, Page};
+use sqlx::Row;
+
+/// A stored specification.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoredSpec {
+    /// Its id.
+    pub id: String,
+    /// Its kind (`object`, `hand`, `error_region`, `scenario`, `space`).
+    pub kind: String,
+    /// Its name.
+    pub name: String,
+    /// The validated JSON document.
+    pub spec: String,
+    /// When it was stored (RFC 3339).
+    pub created_at: String,
+}
+
+fn from_row(r: &sqlx::any::AnyRow) -> StoredSpec {
+    StoredSpec {
+        id: r.get("id"),
+        kind: r.get("kind"),
+        name: r.get("name"),
+        spec: r.get("spec"),
+        created_at: r.get("created_at"),
+    }
+}
+
+/// Stores a specification.
+pub async fn insert(db: &Db, s: &StoredSpec) -> Result<(), DbError> {
+    sqlx::query("INSERT INTO specs (id, kind, name, spec, created_at) VALUES ($1, $2, $3, $4, $5)")
+        .bind(&s.id)
+        .bind(&s.kind)
+        .bind(&s.name)
+        .bind(&s.spec)
+        .bind(&s.created_at)
+        .execute(db.pool())
+        .await?;
+    Ok(())
+}
+
+/// The specification of `kind` with `id`.
+pub async fn get(db: &Db, kind: &str, id: &str) -> Result<Option<StoredSpec>, DbError> {
+    let row = sqlx::query("SELECT id, kind, name, spec, created_at FROM specs WHERE id = $1 AND kind = $2")
+        .bind(id)
+        .bind(kind)
+        .fetch_optional(db.pool())
+        .await?;
+    Ok(row.as_ref().map(from_row))
+}
+
+/// Specifications of `kind` whose name contains `name` (if given), newest first, and how many match.
+pub async fn list(db: &Db, kind: &str, name: Option<&str>, page: Page) -> Result<(Vec<StoredSpec>, i64), DbError> {
+    let pattern = format!("%{}%", name.unwrap_or(""));
+    let rows = sqlx::query(
+        "SELECT id, kind, name, spec, created_at FROM specs WHERE kind = $1 AND name LIKE $2 \
+         ORDER BY created_at DESC, id LIMIT $3 OFFSET $4",
+    )
+    .bind(kind)
+    .bind(&pattern)
+    .bind(page.limit)
+    .bind(page.offset)
+    .fetch_all(db.pool())
+    .await?;
+    let total: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM specs WHERE kind = $1 AND name LIKE $2")
+        .bind(kind)
+        .bind(&pattern)
+        .fetch_one(db.pool())
+        .await?;
+    Ok((rows.iter().map(from_row).collect(), total))
+}
+
+/// Deletes a specification; returns whether it existed.
+pub async fn delete(db: &Db, kind: &str, id: &str) -> Result<bool, DbError> {
+    let r = sqlx::query("DELETE FROM specs WHERE id = $1 AND kind = $2").bind(id).bind(kind).execute(db.pool()).await?;
+    Ok(r.rows_affected() > 0)
+}

@@ -1,0 +1,109 @@
+//! Search trials: stored once each, fenced by the job's lease.
+
+use super::{Db, DbError, Page, now};
+use sqlx::Row;
+
+/// A stored trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialRow {
+    /// 1-based trial number.
+    pub trial_index: i64,
+    /// The strategy's index in the space.
+    pub strategy: i64,
+    /// Its parameters (JSON object).
+    pub params: String,
+    /// Whether R_a ⊆ R_g.
+    pub feasible: bool,
+    /// The strategy's time T (s).
+    pub time: f64,
+    /// Failing R_a point indices (JSON array).
+    pub failed_points: String,
+    /// Simulations (or physical grasps).
+    pub simulations: i64,
+    /// Wall time (s).
+    pub seconds: f64,
+    /// `simulation` or `bench`.
+    pub oracle: String,
+}
+
+fn from_row(r: &sqlx::any::AnyRow) -> TrialRow {
+    TrialRow {
+        trial_index: r.get("trial_index"),
+        strategy: r.get("strategy"),
+        params: r.get("params"),
+        feasible: r.get::<i64, _>("feasible") != 0,
+        time: r.get("time"),
+        failed_points: r.get("failed_points"),
+        simulations: r.get("simulations"),
+        seconds: r.get("seconds"),
+        oracle: r.get("oracle"),
+    }
+}
+
+/// Stores a trial of job `job_id` if `owner` holds the job (or, for `owner = None`, if the job is
+/// waiting for bench outcomes), and if that trial is not stored yet. Returns whether it was stored.
+pub async fn insert(db: &Db, job_id: &str, owner: Option<&str>, t: &TrialRow) -> Result<bool, DbError> {
+    let fence = match owner {
+        Some(_) => "lease_owner = $12",
+        None => "awaiting IS NOT NULL AND $12 = ''",
+    };
+    let r = sqlx::query(sqlx::AssertSqlSafe(format!(
+        "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
+             seconds, oracle, created_at) \
+         SELECT $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11 WHERE EXISTS (SELECT 1 FROM jobs WHERE id = $1 AND {fence}) \
+         ON CONFLICT DO NOTHING"
+    )))
+    .bind(job_id)
+    .bind(t.trial_index)
+    .bind(t.strategy)
+    .bind(&t.params)
+    .bind(i64::from(t.feasible))
+    .bind(t.time)
+    .bind(&t.failed_points)
+    .bind(t.simulations)
+    .bind(t.seconds)
+    .bind(&t.oracle)
+    .bind(now())
+    .bind(owner.unwrap_or(""))
+    .execute(db.pool())
+    .await?;
+    Ok(r.rows_affected() > 0)
+}
+
+/// Every trial of a job, in order.
+pub async fn all(db: &Db, job_id: &str) -> Result<Vec<TrialRow>, DbError> {
+    let rows = sqlx::query(
+        "SELECT trial_index, strategy, params, feasible, time, failed_points, simulations, seconds, oracle \
+         FROM trials WHERE job_id = $1 ORDER BY trial_index",
+    )
+    .bind(job_id)
+    .fetch_all(db.pool())
+    .await?;
+    Ok(rows.iter().map(from_row).collect())
+}
+
+/// A page of a job's trials, optionally only feasible or infeasible ones, and how many match.
+pub async fn page(db: &Db, job_id: &str, feasible: Option<bool>, page: Page) -> Result<(Vec<TrialRow>, i64), DbError> {
+    let (lo, hi) = match feasible {
+        None => (0, 1),
+        Some(f) => (i64::from(f), i64::from(f)),
+    };
+    let rows = sqlx::query(
+        "SELECT trial_index, strategy, params, feasible, time, failed_points, simulations, seconds, oracle \
+         FROM trials WHERE job_id = $1 AND feasible BETWEEN $2 AND $3 ORDER BY trial_index LIMIT $4 OFFSET $5",
+    )
+    .bind(job_id)
+    .bind(lo)
+    .bind(hi)
+    .bind(page.limit)
+    .bind(page.offset)
+    .fetch_all(db.pool())
+    .await?;
+    let total: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM trials WHERE job_id = $1 AND feasible BETWEEN $2 AND $3")
+        .bind(job_id)
+        .bind(lo)
+        .bind(hi)
+        .fetch_one(db.pool())
+        .await?;
+    Ok((rows.iter().map(from_row).collect(), total))
+}

@@ -1,0 +1,148 @@
+//! The one error shape of the API: `application/problem+json` (RFC 9457) with `status`, `title`,
+//! `detail` and, for invalid input, `errors` — one `{pointer, message}` per offending field.
+
+use crate::spec::{FieldError, Invalid};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+/// A problem document.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Problem {
+    /// A URI naming the problem type (`about:blank`: the title says it all).
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// A short summary of the problem type.
+    pub title: String,
+    /// The HTTP status code.
+    pub status: u16,
+    /// What went wrong in this request.
+    pub detail: String,
+    /// The invalid fields, each named by its JSON pointer.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<FieldErrorDoc>,
+}
+
+/// One invalid field.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct FieldErrorDoc {
+    /// RFC 6901 JSON pointer to the field (`""` for the whole document).
+    pub pointer: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+/// Why a request failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ApiError {
+    /// The body or query is invalid (422), with every problem found.
+    #[error("the request is invalid")]
+    Invalid(Vec<FieldError>),
+    /// The body is not JSON of the expected media type (415).
+    #[error("{0}")]
+    UnsupportedMediaType(String),
+    /// Nothing exists at this path (404).
+    #[error("{0}")]
+    NotFound(String),
+    /// The request conflicts with the resource's state (409).
+    #[error("{0}")]
+    Conflict(String),
+    /// The request cannot be served as asked (400).
+    #[error("{0}")]
+    BadRequest(String),
+    /// The service cannot take the request now (503).
+    #[error("{0}")]
+    Unavailable(String),
+    /// A failure inside the service (500): logged, and reported without detail.
+    #[error(transparent)]
+    Internal(#[from] anyhow::Error),
+}
+
+impl From<sqlx::Error> for ApiError {
+    fn from(e: sqlx::Error) -> Self {
+        ApiError::Internal(anyhow::Error::new(e).context("database"))
+    }
+}
+
+impl From<Invalid> for ApiError {
+    fn from(e: Invalid) -> Self {
+        ApiError::Invalid(e.0)
+    }
+}
+
+impl ApiError {
+    /// A 404 for a missing resource of a kind.
+    pub fn not_found(what: &str, id: &str) -> Self {
+        ApiError::NotFound(format!("no {what} with id {id}"))
+    }
+
+    /// A 422 for one field.
+    pub fn field(pointer: impl Into<String>, message: impl Into<String>) -> Self {
+        ApiError::Invalid(vec![FieldError { pointer: pointer.into(), message: message.into() }])
+    }
+
+    /// The status code.
+    pub fn status_code(&self) -> StatusCode {
+        match self {
+            ApiError::Invalid(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::UnsupportedMediaType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            ApiError::NotFound(_) => StatusCode::NOT_FOUND,
+            ApiError::Conflict(_) => StatusCode::CONFLICT,
+            ApiError::BadRequest(_) => StatusCode::BAD_REQUEST,
+            ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
+        }
+    }
+
+    /// The problem document.
+    pub fn problem(&self) -> Problem {
+        let status = self.status_code();
+        let (detail, errors) = match self {
+            ApiError::Invalid(errors) => (
+                errors
+                    .iter()
+                    .map(|e| format!("{}: {}", if e.pointer.is_empty() { "document" } else { &e.pointer }, e.message))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+                errors
+                    .iter()
+                    .map(|e| FieldErrorDoc { pointer: e.pointer.clone(), message: e.message.clone() })
+                    .collect(),
+            ),
+            ApiError::Internal(_) => ("an internal error occurred; it has been logged".to_string(), Vec::new()),
+            other => (other.to_string(), Vec::new()),
+        };
+        Problem {
+            kind: "about:blank".into(),
+            title: status.canonical_reason().unwrap_or("Error").to_string(),
+            status: status.as_u16(),
+            detail,
+            errors,
+        }
+    }
+}
+
+/// A problem document response with an arbitrary status (for layers outside the handlers).
+pub fn problem_response(status: StatusCode, detail: &str) -> Response {
+    let p = Problem {
+        kind: "about:blank".into(),
+        title: status.canonical_reason().unwrap_or("Error").to_string(),
+        status: status.as_u16(),
+        detail: detail.to_string(),
+        errors: Vec::new(),
+    };
+    (status, [(header::CONTENT_TYPE, HeaderValue::from_static("application/problem+json"))], crate::json::to_vec(&p))
+        .into_response()
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        if let ApiError::Internal(e) = &self {
+            tracing::error!(error = %format!("{e:#}"), "internal error");
+        }
+        let status = self.status_code();
+        let body = crate::json::to_vec(&self.problem());
+        (status, [(header::CONTENT_TYPE, HeaderValue::from_static("application/problem+json"))], body).into_response()
+    }
+}

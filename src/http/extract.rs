@@ -1,0 +1,156 @@
+//! Request extractors that report every failure in the API's one error shape.
+
+use super::error::ApiError;
+use crate::db::Page;
+use crate::spec::{FieldError, Invalid};
+use axum::body::Bytes;
+use axum::extract::{FromRequest, FromRequestParts, Request};
+use axum::http::header::CONTENT_TYPE;
+use axum::http::request::Parts;
+use serde::de::DeserializeOwned;
+
+/// Default page size of every list.
+pub const DEFAULT_LIMIT: i64 = 50;
+/// Largest page size.
+pub const MAX_LIMIT: i64 = 500;
+
+/// A JSON request body as a `serde_json::Value`, with syntax errors reported at their JSON pointer.
+#[derive(Debug)]
+pub struct JsonBody(pub serde_json::Value);
+
+fn is_json(content_type: &str) -> bool {
+    let essence = content_type.split(';').next().unwrap_or("").trim().to_ascii_lowercase();
+    essence == "application/json" || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+impl<S: Send + Sync> FromRequest<S> for JsonBody {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
+        let content_type = req.headers().get(CONTENT_TYPE).and_then(|v| v.to_str().ok()).unwrap_or("").to_string();
+        if !is_json(&content_type) {
+            return Err(ApiError::UnsupportedMediaType("the body must be application/json".into()));
+        }
+        let bytes = Bytes::from_request(req, state).await.map_err(body_error)?;
+        let value: serde_json::Value = crate::spec::parse(&bytes)?;
+        Ok(JsonBody(value))
+    }
+}
+
+/// The raw body with its media type (for endpoints that take JSON or CSV).
+#[derive(Debug)]
+pub struct RawBody {
+    /// The media type's essence (`application/json`, `text/csv`, …), lowercase.
+    pub content_type: String,
+    /// The bytes.
+    pub bytes: Bytes,
+}
+
+impl<S: Send + Sync> FromRequest<S> for RawBody {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
+        let content_type = req
+            .headers()
+            .get(CONTENT_TYPE)
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("")
+            .split(';')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_ascii_lowercase();
+        let bytes = Bytes::from_request(req, state).await.map_err(body_error)?;
+        Ok(RawBody { content_type, bytes })
+    }
+}
+
+impl RawBody {
+    /// Whether the body is JSON.
+    pub fn is_json(&self) -> bool {
+        is_json(&self.content_type)
+    }
+}
+
+fn body_error(e: axum::extract::rejection::BytesRejection) -> ApiError {
+    let text = e.body_text();
+    if e.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
+        ApiError::BadRequest(format!("payload too large: {text}"))
+    } else {
+        ApiError::BadRequest(text)
+    }
+}
+
+/// Deserialises a JSON value strictly, naming a failing field by its pointer.
+pub fn from_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, ApiError> {
+    serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
+        let pointer = crate::spec::pointer_of(e.path());
+        ApiError::Invalid(vec![FieldError { pointer, message: e.inner().to_string() }])
+    })
+}
+
+/// Query parameters, with each invalid parameter reported at `/name`.
+#[derive(Debug)]
+pub struct Query<T>(pub T);
+
+impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for Query<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<Self, Self::Rejection> {
+        let query = parts.uri.query().unwrap_or("");
+        let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(query.as_bytes()));
+        serde_path_to_error::deserialize::<_, T>(de).map(Query).map_err(|e| {
+            let pointer = crate::spec::pointer_of(e.path());
+            ApiError::Invalid(vec![FieldError { pointer, message: e.inner().to_string() }])
+        })
+    }
+}
+
+/// `?offset=&limit=` of every list.
+#[derive(Debug, Clone, Copy, Default, serde::Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct PageQuery {
+    /// Items to skip (default 0).
+    #[param(minimum = 0)]
+    pub offset: Option<i64>,
+    /// Most items to return (default 50, at most 500).
+    #[param(minimum = 1, maximum = 500)]
+    pub limit: Option<i64>,
+}
+
+impl PageQuery {
+    /// The validated page.
+    pub fn page(&self) -> Result<Page, ApiError> {
+        let mut errors = Vec::new();
+        let offset = self.offset.unwrap_or(0);
+        let limit = self.limit.unwrap_or(DEFAULT_LIMIT);
+        if offset < 0 {
+            errors.push(FieldError { pointer: "/offset".into(), message: "must be a whole number >= 0".into() });
+        }
+        if !(1..=MAX_LIMIT).contains(&limit) {
+            errors.push(FieldError {
+                pointer: "/limit".into(),
+                message: format!("must be a whole number in [1, {MAX_LIMIT}]"),
+            });
+        }
+        if errors.is_empty() { Ok(Page { offset, limit }) } else { Err(Invalid(errors).into()) }
+    }
+}
+
+/// A resource id from the path; an id that is not a UUID names no resource (404).
+#[derive(Debug, Clone)]
+pub struct Id(pub String);
+
+impl<S: Send + Sync> FromRequestParts<S> for Id {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Self::Rejection> {
+        let axum::extract::Path(raw) = axum::extract::Path::<String>::from_request_parts(parts, state)
+            .await
+            .map_err(|e| ApiError::BadRequest(e.body_text()))?;
+        match uuid::Uuid::parse_str(&raw) {
+            Ok(u) => Ok(Id(u.hyphenated().to_string())),
+            Err(_) => Err(ApiError::NotFound(format!("no resource with id {raw}"))),
+        }
+    }
+}

@@ -1,0 +1,905 @@
+//! Region and search jobs: queued on POST (202 and a Location), run by the worker pool, with their
+//! progress, results, trials, exports, plots, cancellation, and a search's bench proposals.
+
+use super::AppState;
+use super::error::{ApiError, Problem};
+use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::response::{Created, Csv, Image, Json};
+use crate::db::jobs::{self as jobs_db, Job, JobKind, NewJob};
+use crate::db::{grids, trials};
+use crate::jobs::region_from_grid;
+use crate::json::coordinate;
+use crate::plot::{Format, RegionFigure, region_figure, search_figure};
+use crate::spec::{
+    RegionResultDoc, RegionSpecDoc, SearchResultDoc, SearchSpecDoc, TrialDoc, parse_region_spec, parse_search_spec,
+};
+use axum::extract::State;
+use axum::http::{HeaderMap, StatusCode};
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+/// Longest accepted `Idempotency-Key` header.
+const MAX_IDEMPOTENCY_KEY: usize = 200;
+
+/// A job was accepted.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobAccepted {
+    /// Its id.
+    pub id: String,
+    /// `queued` (or its current status, for a repeated idempotency key).
+    pub status: String,
+}
+
+/// A job's progress.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ProgressDoc {
+    /// Units done: trials for a search, lattice points for a region.
+    pub done: i64,
+    /// Units in all (a search's trial budget, capped by its space).
+    pub total: i64,
+    /// Grasp simulations run so far.
+    pub simulations: i64,
+    /// A search's best strategy so far: `{params, time}`.
+    #[schema(value_type = Option<Object>)]
+    pub best: Option<serde_json::Value>,
+}
+
+/// A region job.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RegionJobDoc {
+    /// Its id.
+    pub id: String,
+    /// Its name.
+    pub name: String,
+    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
+    pub status: String,
+    /// Progress.
+    pub progress: ProgressDoc,
+    /// The RegionResult once completed.
+    #[schema(value_type = Option<RegionResultDoc>)]
+    pub result: Option<serde_json::Value>,
+    /// The RegionSpec.
+    #[schema(value_type = Object)]
+    pub spec: serde_json::Value,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// Times claimed by a worker.
+    pub attempts: i64,
+    /// Created (RFC 3339).
+    pub created_at: String,
+    /// Last changed.
+    pub updated_at: String,
+    /// First started.
+    pub started_at: Option<String>,
+    /// Ended.
+    pub finished_at: Option<String>,
+}
+
+/// A search job.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SearchJobDoc {
+    /// Its id.
+    pub id: String,
+    /// Its name.
+    pub name: String,
+    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
+    pub status: String,
+    /// `simulation` or `bench`: who answers its trials.
+    pub oracle: String,
+    /// Progress.
+    pub progress: ProgressDoc,
+    /// The proposal waiting for bench outcomes, if any.
+    #[schema(value_type = Option<Object>)]
+    pub awaiting_bench: Option<serde_json::Value>,
+    /// The SearchResult once completed.
+    #[schema(value_type = Option<SearchResultDoc>)]
+    pub result: Option<serde_json::Value>,
+    /// The SearchSpec.
+    #[schema(value_type = Object)]
+    pub spec: serde_json::Value,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// Times claimed by a worker.
+    pub attempts: i64,
+    /// Created (RFC 3339).
+    pub created_at: String,
+    /// Last changed.
+    pub updated_at: String,
+    /// First started.
+    pub started_at: Option<String>,
+    /// Ended.
+    pub finished_at: Option<String>,
+}
+
+/// A page of region jobs.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RegionJobList {
+    /// This page, newest first.
+    pub items: Vec<RegionJobDoc>,
+    /// How many match.
+    pub total: i64,
+    /// Items skipped.
+    pub offset: i64,
+    /// Page size.
+    pub limit: i64,
+}
+
+/// A page of search jobs.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SearchJobList {
+    /// This page, newest first.
+    pub items: Vec<SearchJobDoc>,
+    /// How many match.
+    pub total: i64,
+    /// Items skipped.
+    pub offset: i64,
+    /// Page size.
+    pub limit: i64,
+}
+
+/// A page of trials.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TrialList {
+    /// This page, in trial order.
+    pub items: Vec<TrialDoc>,
+    /// How many match.
+    pub total: i64,
+    /// Items skipped.
+    pub offset: i64,
+    /// Page size.
+    pub limit: i64,
+}
+
+/// `?status=` filter and page of job lists.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct JobFilter {
+    /// Only jobs with this status.
+    pub status: Option<JobStatus>,
+    /// Items to skip (default 0).
+    #[param(minimum = 0)]
+    pub offset: Option<i64>,
+    /// Most items to return (default 50, at most 500).
+    #[param(minimum = 1, maximum = 500)]
+    pub limit: Option<i64>,
+}
+
+/// A job status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum JobStatus {
+    /// Waiting for a worker.
+    Queued,
+    /// Claimed by a worker (or waiting for bench outcomes).
+    Running,
+    /// Ended with a result.
+    Completed,
+    /// Ended with an error.
+    Failed,
+    /// Cancelled.
+    Cancelled,
+}
+
+impl JobStatus {
+    fn as_str(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Completed => "completed",
+            JobStatus::Failed => "failed",
+            JobStatus::Cancelled => "cancelled",
+        }
+    }
+}
+
+/// `?offset=&limit=&feasible=` of a search's trials.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct TrialFilter {
+    /// Only feasible (true) or infeasible (false) trials.
+    pub feasible: Option<bool>,
+    /// Items to skip (default 0).
+    #[param(minimum = 0)]
+    pub offset: Option<i64>,
+    /// Most items to return (default 50, at most 500).
+    #[param(minimum = 1, maximum = 500)]
+    pub limit: Option<i64>,
+}
+
+/// `?format=` of plots.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct PlotQuery {
+    /// `svg` (default) or `png`.
+    pub format: Option<PlotFormat>,
+}
+
+/// A plot format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum PlotFormat {
+    /// Scalable vector graphics.
+    Svg,
+    /// Portable network graphics.
+    Png,
+}
+
+impl PlotQuery {
+    pub(super) fn format(&self) -> Format {
+        match self.format {
+            Some(PlotFormat::Png) => Format::Png,
+            _ => Format::Svg,
+        }
+    }
+}
+
+pub(super) fn parse_json(text: &Option<String>) -> Option<serde_json::Value> {
+    text.as_deref().and_then(|t| serde_json::from_str(t).ok())
+}
+
+fn progress(j: &Job) -> ProgressDoc {
+    ProgressDoc {
+        done: j.progress_done,
+        total: j.progress_total,
+        simulations: j.simulations,
+        best: parse_json(&j.best),
+    }
+}
+
+fn region_doc(j: Job) -> RegionJobDoc {
+    RegionJobDoc {
+        progress: progress(&j),
+        result: parse_json(&j.result),
+        spec: serde_json::from_str(&j.spec).unwrap_or_default(),
+        id: j.id,
+        name: j.name,
+        status: j.status,
+        error: j.error,
+        attempts: j.attempts,
+        created_at: j.created_at,
+        updated_at: j.updated_at,
+        started_at: j.started_at,
+        finished_at: j.finished_at,
+    }
+}
+
+fn search_doc(j: Job) -> SearchJobDoc {
+    SearchJobDoc {
+        progress: progress(&j),
+        awaiting_bench: parse_json(&j.awaiting),
+        result: parse_json(&j.result),
+        spec: serde_json::from_str(&j.spec).unwrap_or_default(),
+        id: j.id,
+        name: j.name,
+        status: j.status,
+        oracle: j.oracle,
+        error: j.error,
+        attempts: j.attempts,
+        created_at: j.created_at,
+        updated_at: j.updated_at,
+        started_at: j.started_at,
+        finished_at: j.finished_at,
+    }
+}
+
+/// Takes the job-level fields (`name`, and `oracle` for searches) out of a body.
+fn take_string(body: &mut serde_json::Value, field: &str, max: usize) -> Result<Option<String>, ApiError> {
+    let Some(map) = body.as_object_mut() else { return Ok(None) };
+    match map.remove(field) {
+        None | Some(serde_json::Value::Null) => Ok(None),
+        Some(serde_json::Value::String(s)) if s.len() <= max => Ok(Some(s)),
+        Some(_) => Err(ApiError::field(format!("/{field}"), format!("must be a string of at most {max} characters"))),
+    }
+}
+
+fn idempotency_key(headers: &HeaderMap, kind: JobKind) -> Result<Option<String>, ApiError> {
+    match headers.get("idempotency-key") {
+        None => Ok(None),
+        Some(v) => match v.to_str() {
+            Ok(s) if !s.is_empty() && s.len() <= MAX_IDEMPOTENCY_KEY => Ok(Some(format!("{}:{s}", kind.as_str()))),
+            _ => Err(ApiError::BadRequest(format!(
+                "Idempotency-Key must be 1 to {MAX_IDEMPOTENCY_KEY} visible characters"
+            ))),
+        },
+    }
+}
+
+async fn enqueue(
+    state: &AppState,
+    kind: JobKind,
+    name: &str,
+    spec: &str,
+    oracle: &str,
+    total: i64,
+    key: Option<String>,
+) -> Result<Created<JobAccepted>, ApiError> {
+    let id = uuid::Uuid::new_v4().to_string();
+    let stored = jobs_db::insert(
+        &state.db,
+        &NewJob { id: &id, kind, name, spec, oracle, total, idempotency_key: key.as_deref() },
+    )
+    .await?;
+    state.jobs.notify();
+    let status = jobs_db::get(&state.db, kind, &stored).await?.map_or_else(|| "queued".into(), |j| j.status);
+    let collection = match kind {
+        JobKind::Region => "regions",
+        JobKind::Search => "searches",
+    };
+    Ok(Created {
+        status: StatusCode::ACCEPTED,
+        location: format!("/api/{collection}/{stored}"),
+        body: JobAccepted { id: stored, status },
+    })
+}
+
+/// Queues a region job (a RegionSpec, optionally with `name`, whose object, hand and R_a may be given
+/// by id). Send an `Idempotency-Key` header to make retries safe: the same key makes one job.
+#[utoipa::path(post, path = "/api/regions", tag = "regions", request_body = RegionSpecDoc,
+    params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job")),
+    responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
+        (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid RegionSpec", body = Problem, content_type = "application/problem+json")))]
+pub async fn create_region(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    JsonBody(mut body): JsonBody,
+) -> Result<Created<JobAccepted>, ApiError> {
+    let key = idempotency_key(&headers, JobKind::Region)?;
+    let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
+    super::refs::resolve(&state.db, &mut body).await?;
+    let doc: RegionSpecDoc = from_value(body)?;
+    let spec = doc.validate()?;
+    let text = crate::json::to_string(&doc);
+    enqueue(&state, JobKind::Region, &name, &text, "simulation", spec.lattice.len() as i64, key).await
+}
+
+/// Lists region jobs, newest first.
+#[utoipa::path(get, path = "/api/regions", tag = "regions", params(JobFilter),
+    responses((status = 200, description = "A page", body = RegionJobList),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn list_regions(
+    State(state): State<AppState>,
+    Query(f): Query<JobFilter>,
+) -> Result<Json<RegionJobList>, ApiError> {
+    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    let (rows, total) = jobs_db::list(&state.db, JobKind::Region, f.status.map(JobStatus::as_str), page).await?;
+    Ok(Json(RegionJobList {
+        items: rows.into_iter().map(region_doc).collect(),
+        total,
+        offset: page.offset,
+        limit: page.limit,
+    }))
+}
+
+pub(super) async fn load(state: &AppState, kind: JobKind, id: &str) -> Result<Job, ApiError> {
+    let what = match kind {
+        JobKind::Region => "region job",
+        JobKind::Search => "search job",
+    };
+    jobs_db::get(&state.db, kind, id).await?.ok_or_else(|| ApiError::not_found(what, id))
+}
+
+/// One region job: status, progress and, once completed, its RegionResult.
+#[utoipa::path(get, path = "/api/regions/{id}", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "Found", body = RegionJobDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Json<RegionJobDoc>, ApiError> {
+    Ok(Json(region_doc(load(&state, JobKind::Region, &id).await?)))
+}
+
+async fn cancel(state: &AppState, kind: JobKind, id: &str) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
+    load(state, kind, id).await?;
+    let status = jobs_db::request_cancel(&state.db, kind, id).await?.unwrap_or_else(|| "cancelled".into());
+    state.jobs.cancel_local(id);
+    Ok((StatusCode::ACCEPTED, Json(JobAccepted { id: id.to_string(), status })))
+}
+
+/// Cancels a region job: a queued one at once, a running one within one batch of simulations.
+#[utoipa::path(post, path = "/api/regions/{id}/cancel", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 202, description = "Cancellation requested", body = JobAccepted),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn cancel_region(
+    State(state): State<AppState>,
+    Id(id): Id,
+) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
+    cancel(&state, JobKind::Region, &id).await
+}
+
+pub(super) async fn region_grid(state: &AppState, id: &str) -> Result<(Job, grasplab_search::Region), ApiError> {
+    let job = load(state, JobKind::Region, id).await?;
+    let grid = grids::get(&state.db, id, -1)
+        .await?
+        .ok_or_else(|| ApiError::Conflict(format!("region job {id} has no grid yet (status {})", job.status)))?;
+    let region = region_from_grid(&grid)
+        .ok_or_else(|| ApiError::Internal(anyhow::anyhow!("the stored grid of {id} is unreadable")))?;
+    Ok((job, region))
+}
+
+/// The region's cells as CSV: `x,y,theta,outcome` (one row per lattice point).
+#[utoipa::path(get, path = "/api/regions/{id}/cells.csv", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not computed yet", body = Problem, content_type = "application/problem+json")))]
+pub async fn region_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
+    let (_, region) = region_grid(&state, &id).await?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["x", "y", "theta", "outcome"]).map_err(|e| ApiError::Internal(e.into()))?;
+    for (i, c) in region.cells.iter().enumerate() {
+        let p = region.lattice.pose(i);
+        w.write_record([coordinate(p.x), coordinate(p.y), coordinate(p.theta), c.name().to_string()])
+            .map_err(|e| ApiError::Internal(e.into()))?;
+    }
+    let text = String::from_utf8(w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?)
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Csv { filename: format!("region-{id}.csv"), text })
+}
+
+/// The region drawn as Fig. 9 (2-D) or Fig. 11 (3-D).
+#[utoipa::path(get, path = "/api/regions/{id}/plot", tag = "regions", params(("id" = String, Path, description = "The job's id"), PlotQuery),
+    responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not computed yet", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn region_plot(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(q): Query<PlotQuery>,
+) -> Result<Image, ApiError> {
+    let (job, region) = region_grid(&state, &id).await?;
+    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let format = q.format();
+    let title =
+        if job.name.is_empty() { "Permissible initial pose error region".to_string() } else { job.name.clone() };
+    let bytes = state
+        .jobs
+        .compute(move || {
+            let figure =
+                RegionFigure { region: &region, scenario: &spec.setup.scenario, ra: spec.ra.as_ref(), title: &title };
+            region_figure(&figure, format)
+        })
+        .await?
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Image { content_type: format.content_type(), bytes })
+}
+
+/// Queues a search job (a SearchSpec, optionally with `name` and `oracle`: `simulation`, the default, or
+/// `bench` to answer each trial with physical grasps).
+#[utoipa::path(post, path = "/api/searches", tag = "searches", request_body = SearchSpecDoc,
+    params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job")),
+    responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
+        (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid SearchSpec", body = Problem, content_type = "application/problem+json")))]
+pub async fn create_search(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    JsonBody(mut body): JsonBody,
+) -> Result<Created<JobAccepted>, ApiError> {
+    let key = idempotency_key(&headers, JobKind::Search)?;
+    let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
+    let oracle = take_string(&mut body, "oracle", 20)?.unwrap_or_else(|| "simulation".into());
+    if oracle != "simulation" && oracle != "bench" {
+        return Err(ApiError::field("/oracle", "must be simulation or bench"));
+    }
+    super::refs::resolve(&state.db, &mut body).await?;
+    let doc: SearchSpecDoc = from_value(body)?;
+    let spec = doc.validate()?;
+    let total = spec.max_trials.min(spec.problem.space.len()) as i64;
+    let text = crate::json::to_string(&doc);
+    enqueue(&state, JobKind::Search, &name, &text, &oracle, total, key).await
+}
+
+/// Lists search jobs, newest first.
+#[utoipa::path(get, path = "/api/searches", tag = "searches", params(JobFilter),
+    responses((status = 200, description = "A page", body = SearchJobList),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn list_searches(
+    State(state): State<AppState>,
+    Query(f): Query<JobFilter>,
+) -> Result<Json<SearchJobList>, ApiError> {
+    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    let (rows, total) = jobs_db::list(&state.db, JobKind::Search, f.status.map(JobStatus::as_str), page).await?;
+    Ok(Json(SearchJobList {
+        items: rows.into_iter().map(search_doc).collect(),
+        total,
+        offset: page.offset,
+        limit: page.limit,
+    }))
+}
+
+/// One search job: status, progress with the best strategy so far, and once completed its SearchResult.
+#[utoipa::path(get, path = "/api/searches/{id}", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "Found", body = SearchJobDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Json<SearchJobDoc>, ApiError> {
+    Ok(Json(search_doc(load(&state, JobKind::Search, &id).await?)))
+}
+
+/// Cancels a search job (its stored trials stay).
+#[utoipa::path(post, path = "/api/searches/{id}/cancel", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 202, description = "Cancellation requested", body = JobAccepted),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn cancel_search(
+    State(state): State<AppState>,
+    Id(id): Id,
+) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
+    cancel(&state, JobKind::Search, &id).await
+}
+
+fn trial_doc(t: &trials::TrialRow, spec: &crate::spec::SearchSpec) -> TrialDoc {
+    let failed: Vec<usize> = serde_json::from_str(&t.failed_points).unwrap_or_default();
+    let with_theta = spec.problem.theta_step.is_some();
+    let stored: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&t.params).unwrap_or_default();
+    // In the space's order, as the command line prints them.
+    let params: Vec<(String, f64)> = spec
+        .problem
+        .space
+        .dims
+        .iter()
+        .filter_map(|d| {
+            stored.get(d.param.name()).map(|v| (d.param.name().to_string(), v.as_f64().unwrap_or(f64::NAN)))
+        })
+        .collect();
+    TrialDoc {
+        index: t.trial_index as usize,
+        params: crate::spec::ParamsDoc(
+            params
+                .into_iter()
+                .filter_map(|(k, v)| grasplab_search::strategy::Param::from_name(&k).map(|p| (p.name(), v)))
+                .collect(),
+        ),
+        feasible: t.feasible,
+        time: t.time,
+        failed_points: failed.len(),
+        failures: failed
+            .iter()
+            .filter_map(|&p| spec.problem.ra_points.get(p))
+            .map(|(_, pose)| if with_theta { vec![pose.x, pose.y, pose.theta] } else { vec![pose.x, pose.y] })
+            .collect(),
+        simulations: t.simulations as u64,
+        seconds: t.seconds,
+        oracle: if t.oracle == "bench" { "bench" } else { "simulation" },
+    }
+}
+
+/// A page of a search's trials, in order.
+#[utoipa::path(get, path = "/api/searches/{id}/trials", tag = "searches", params(("id" = String, Path, description = "The job's id"), TrialFilter),
+    responses((status = 200, description = "A page", body = TrialList),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn search_trials(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(f): Query<TrialFilter>,
+) -> Result<Json<TrialList>, ApiError> {
+    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    let job = load(&state, JobKind::Search, &id).await?;
+    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let (rows, total) = trials::page(&state.db, &id, f.feasible, page).await?;
+    Ok(Json(TrialList {
+        items: rows.iter().map(|t| trial_doc(t, &spec)).collect(),
+        total,
+        offset: page.offset,
+        limit: page.limit,
+    }))
+}
+
+/// Every trial of a search as CSV.
+#[utoipa::path(get, path = "/api/searches/{id}/trials.csv", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn search_trials_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let rows = trials::all(&state.db, &id).await?;
+    let names: Vec<&str> = spec.problem.space.dims.iter().map(|d| d.param.name()).collect();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["index"];
+    header.extend(&names);
+    header.extend(["feasible", "time", "failed_points", "simulations", "seconds", "oracle"]);
+    w.write_record(&header).map_err(|e| ApiError::Internal(e.into()))?;
+    for t in &rows {
+        let d = trial_doc(t, &spec);
+        let mut record = vec![d.index.to_string()];
+        for n in &names {
+            record.push(d.params.0.iter().find(|(k, _)| k == n).map_or(String::new(), |(_, v)| v.to_string()));
+        }
+        record.extend([
+            d.feasible.to_string(),
+            d.time.to_string(),
+            d.failed_points.to_string(),
+            d.simulations.to_string(),
+            d.seconds.to_string(),
+            d.oracle.to_string(),
+        ]);
+        w.write_record(&record).map_err(|e| ApiError::Internal(e.into()))?;
+    }
+    let text = String::from_utf8(w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?)
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Csv { filename: format!("search-{id}-trials.csv"), text })
+}
+
+/// Rebuilds a search from its stored trials and tie-breaking regions (for documents and plots of
+/// running searches), on the compute pool.
+async fn replay(
+    state: &AppState,
+    job: &Job,
+) -> Result<(grasplab_search::search::Search, crate::spec::SearchSpec), ApiError> {
+    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let stored = trials::all(&state.db, &job.id).await?;
+    let ties = grids::for_job(&state.db, &job.id).await?;
+    state
+        .jobs
+        .compute(move || {
+            let mut search = spec.search();
+            for t in &stored {
+                search.tell_trial(t.strategy as usize, crate::jobs::outcome_of(t));
+            }
+            for g in ties.iter().filter(|g| g.strategy >= 0) {
+                search.tell_robustness(g.strategy as usize, g.measure, g.simulations as u64);
+            }
+            (search, spec)
+        })
+        .await
+        .map_err(ApiError::Internal)
+}
+
+/// The search's progress drawn as Fig. 16 (objective of the best strategy and simulations per trial).
+#[utoipa::path(get, path = "/api/searches/{id}/plot", tag = "searches", params(("id" = String, Path, description = "The job's id"), PlotQuery),
+    responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn search_plot(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(q): Query<PlotQuery>,
+) -> Result<Image, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let (search, _) = replay(&state, &job).await?;
+    let format = q.format();
+    let title = format!("Search by the {} method", search.method().name());
+    let bytes = state
+        .jobs
+        .compute(move || search_figure(&SearchResultDoc::new(&search), &title, format))
+        .await?
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Image { content_type: format.content_type(), bytes })
+}
+
+/// The best strategy's finger paths with R_a and its R_g, as Fig. 17.
+#[utoipa::path(get, path = "/api/searches/{id}/strategy-plot", tag = "searches", params(("id" = String, Path, description = "The job's id"), PlotQuery),
+    responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "No feasible strategy yet", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn strategy_plot(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(q): Query<PlotQuery>,
+) -> Result<Image, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let (search, spec) = replay(&state, &job).await?;
+    let best =
+        search.outcome().optimum.ok_or_else(|| ApiError::Conflict("no feasible strategy has been found yet".into()))?;
+    let stored = grids::get(&state.db, &id, best as i64).await?.and_then(|g| region_from_grid(&g));
+    let format = q.format();
+    let bytes = state
+        .jobs
+        .compute(move || {
+            let scenario = search.strategies()[best].scenario.clone().expect("a feasible strategy has a scenario");
+            let region = stored.unwrap_or_else(|| {
+                let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
+                grasplab_search::evaluate(
+                    &scenario,
+                    &lattice,
+                    grasplab_search::Method::Full,
+                    &grasplab_search::no_control(),
+                )
+                .expect("an uncancellable evaluation")
+            });
+            let figure = RegionFigure {
+                region: &region,
+                scenario: &scenario,
+                ra: Some(&spec.ra),
+                title: "Optimal robust grasping strategy",
+            };
+            region_figure(&figure, format)
+        })
+        .await?
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Image { content_type: format.content_type(), bytes })
+}
+
+/// The trial a bench search waits for: the strategy and the R_a points to try, in order.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ProposalDoc {
+    /// The trial's number.
+    pub trial_index: i64,
+    /// The strategy's index in the space.
+    pub strategy: i64,
+    /// Its parameters.
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
+    pub params: serde_json::Value,
+    /// Its time T (s).
+    pub time: f64,
+    /// The R_a points to try, in order: `[x, y]` or `[x, y, theta]`. Stop at the first failure.
+    pub points: Vec<Vec<f64>>,
+}
+
+/// The proposal a bench search waits for.
+#[utoipa::path(get, path = "/api/searches/{id}/proposal", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "The proposal", body = ProposalDoc),
+        (status = 404, description = "No such job, or it waits for no bench outcomes", body = Problem, content_type = "application/problem+json")))]
+pub async fn proposal(State(state): State<AppState>, Id(id): Id) -> Result<Json<serde_json::Value>, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let p = parse_json(&job.awaiting)
+        .ok_or_else(|| ApiError::NotFound(format!("search job {id} waits for no bench outcomes")))?;
+    let mut p = p;
+    if let Some(m) = p.as_object_mut() {
+        m.remove("point_indices");
+    }
+    Ok(Json(p))
+}
+
+/// Physical outcomes for the proposed trial.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BenchTrialDoc {
+    /// The proposal's trial number (guards against answering a stale proposal).
+    pub trial_index: i64,
+    /// One outcome per point tried, in any order.
+    pub outcomes: Vec<BenchOutcome>,
+}
+
+/// One physical grasp.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BenchOutcome {
+    /// X of the initial position (m).
+    pub x: f64,
+    /// Y of the initial position (m).
+    pub y: f64,
+    /// Initial orientation (rad), for a 3-D R_a.
+    pub theta: Option<f64>,
+    /// Whether the planned grasp was reached.
+    pub success: bool,
+}
+
+/// Records bench outcomes for the proposed trial; the search then continues (it proposes the next).
+#[utoipa::path(post, path = "/api/searches/{id}/bench-trials", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    request_body = BenchTrialDoc,
+    responses((status = 201, description = "Stored", body = TrialDoc),
+        (status = 404, description = "No such job, or no proposal", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not the proposal's trial", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid outcomes", body = Problem, content_type = "application/problem+json")))]
+pub async fn bench_trial(
+    State(state): State<AppState>,
+    Id(id): Id,
+    JsonBody(body): JsonBody,
+) -> Result<Created<TrialDoc>, ApiError> {
+    let doc: BenchTrialDoc = from_value(body)?;
+    let job = load(&state, JobKind::Search, &id).await?;
+    let p = parse_json(&job.awaiting)
+        .ok_or_else(|| ApiError::NotFound(format!("search job {id} waits for no bench outcomes")))?;
+    if p["trial_index"].as_i64() != Some(doc.trial_index) {
+        return Err(ApiError::Conflict(format!("the proposal is for trial {}", p["trial_index"])));
+    }
+    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let indices: Vec<usize> = serde_json::from_value(p["point_indices"].clone()).unwrap_or_default();
+    let tol = 1e-9;
+    for (k, o) in doc.outcomes.iter().enumerate() {
+        if !(o.x.is_finite() && o.y.is_finite() && o.theta.is_none_or(f64::is_finite)) {
+            return Err(ApiError::field(format!("/outcomes/{k}"), "coordinates must be finite numbers"));
+        }
+    }
+    let outcome_at = |pose: grasplab_sim::geometry::Pose| {
+        doc.outcomes.iter().find(|o| {
+            (o.x - pose.x).abs() <= tol
+                && (o.y - pose.y).abs() <= tol
+                && (o.theta.unwrap_or(0.0) - pose.theta).abs() <= tol
+        })
+    };
+    let mut failed = Vec::new();
+    let mut missing = None;
+    for &i in &indices {
+        let pose = spec.problem.ra_points[i].1;
+        match outcome_at(pose) {
+            Some(o) if !o.success => failed.push(i),
+            Some(_) => {}
+            None => {
+                missing.get_or_insert(pose);
+            }
+        }
+    }
+    if failed.is_empty() {
+        if let Some(pose) = missing {
+            return Err(ApiError::field(
+                "/outcomes",
+                format!("every proposed point must be tried unless one fails; ({}, {}) is missing", pose.x, pose.y),
+            ));
+        }
+    }
+    let row = trials::TrialRow {
+        trial_index: doc.trial_index,
+        strategy: p["strategy"].as_i64().unwrap_or(-1),
+        params: crate::json::to_string(&p["params"]),
+        feasible: failed.is_empty(),
+        time: p["time"].as_f64().unwrap_or(f64::NAN),
+        failed_points: crate::json::to_string(&failed),
+        simulations: doc.outcomes.len() as i64,
+        seconds: 0.0,
+        oracle: "bench".into(),
+    };
+    if !trials::insert(&state.db, &id, None, &row).await? {
+        return Err(ApiError::Conflict(format!("trial {} is already stored", doc.trial_index)));
+    }
+    jobs_db::resume_after_bench(&state.db, &id).await?;
+    state.jobs.notify();
+    Ok(Created {
+        status: StatusCode::CREATED,
+        location: format!("/api/searches/{id}/trials"),
+        body: trial_doc(&row, &spec),
+    })
+}
+
+/// Who answers a search's trials.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OracleDoc {
+    /// `simulation` or `bench`.
+    pub oracle: String,
+}
+
+/// Switches a search between simulated and bench trials; it continues from its stored trials.
+#[utoipa::path(post, path = "/api/searches/{id}/oracle", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    request_body = OracleDoc,
+    responses((status = 202, description = "Switched", body = JobAccepted),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid oracle", body = Problem, content_type = "application/problem+json")))]
+pub async fn set_oracle(
+    State(state): State<AppState>,
+    Id(id): Id,
+    JsonBody(body): JsonBody,
+) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
+    let doc: OracleDoc = from_value(body)?;
+    if doc.oracle != "simulation" && doc.oracle != "bench" {
+        return Err(ApiError::field("/oracle", "must be simulation or bench"));
+    }
+    let job = load(&state, JobKind::Search, &id).await?;
+    jobs_db::set_oracle(&state.db, &id, &doc.oracle).await?;
+    if doc.oracle == "bench" && job.status == "running" {
+        // The running worker stops after its current batch; the next claim stops at a proposal.
+        jobs_db::request_interrupt(&state.db, &id).await?;
+    }
+    state.jobs.notify();
+    let status = load(&state, JobKind::Search, &id).await?.status;
+    Ok((StatusCode::ACCEPTED, Json(JobAccepted { id, status })))
+}
+
+/// The routes.
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(create_region, list_regions))
+        .routes(routes!(get_region))
+        .routes(routes!(cancel_region))
+        .routes(routes!(region_csv))
+        .routes(routes!(region_plot))
+        .routes(routes!(create_search, list_searches))
+        .routes(routes!(get_search))
+        .routes(routes!(cancel_search))
+        .routes(routes!(search_trials))
+        .routes(routes!(search_trials_csv))
+        .routes(routes!(search_plot))
+        .routes(routes!(strategy_plot))
+        .routes(routes!(proposal))
+        .routes(routes!(bench_trial))
+        .routes(routes!(set_oracle))
+}

@@ -1,0 +1,102 @@
+//! Prometheus metrics (OpenMetrics text at `/metrics`): requests by route and status with their
+//! latency, jobs by kind and status, and the grasp simulations this process ran.
+
+use axum::extract::{MatchedPath, Request, State};
+use axum::middleware::Next;
+use axum::response::Response;
+use prometheus_client::encoding::EncodeLabelSet;
+use prometheus_client::metrics::counter::Counter;
+use prometheus_client::metrics::family::Family;
+use prometheus_client::metrics::gauge::Gauge;
+use prometheus_client::metrics::histogram::{Histogram, exponential_buckets};
+use prometheus_client::registry::Registry;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Labels of a request.
+#[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
+pub struct RequestLabels {
+    /// The HTTP method.
+    pub method: String,
+    /// The matched route (`/api/regions/{id}`), or `unmatched`: never the raw path, so that ids do not
+    /// make new series.
+    pub route: String,
+    /// The status code.
+    pub status: u16,
+}
+
+/// Labels of a job count.
+#[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
+pub struct JobLabels {
+    /// `region` or `search`.
+    pub kind: String,
+    /// The job status.
+    pub status: String,
+}
+
+/// The registry and its metrics.
+#[derive(Debug)]
+pub struct Metrics {
+    registry: Registry,
+    requests: Family<RequestLabels, Counter>,
+    latency: Family<RequestLabels, Histogram, fn() -> Histogram>,
+    jobs: Family<JobLabels, Gauge>,
+    running: Gauge,
+}
+
+fn latency_histogram() -> Histogram {
+    // 1 ms to about 16 s: a synchronous simulation of a rectangle can take a second.
+    Histogram::new(exponential_buckets(0.001, 2.0, 15))
+}
+
+/// Job statuses, so that a status with no jobs reads 0 rather than keeping its last value.
+const STATUSES: [&str; 5] = ["queued", "running", "completed", "failed", "cancelled"];
+
+impl Metrics {
+    /// A registry with every metric, counting simulations from `simulations`.
+    pub fn new(simulations: Counter) -> Arc<Self> {
+        let mut registry = Registry::with_prefix("grasplab");
+        let requests = Family::<RequestLabels, Counter>::default();
+        let latency = Family::<RequestLabels, Histogram, fn() -> Histogram>::new_with_constructor(latency_histogram);
+        let jobs = Family::<JobLabels, Gauge>::default();
+        let running = Gauge::default();
+        registry.register("http_requests", "HTTP requests answered", requests.clone());
+        registry.register("http_request_duration_seconds", "Time to answer HTTP requests", latency.clone());
+        registry.register("jobs", "Jobs in the database by kind and status", jobs.clone());
+        registry.register("jobs_running_here", "Jobs this process is running", running.clone());
+        registry.register("simulations", "Grasp simulations run by this process's jobs", simulations);
+        Arc::new(Metrics { registry, requests, latency, jobs, running })
+    }
+
+    /// Records the job counts read from the database and the jobs running here.
+    pub fn set_jobs(&self, counts: &[(String, String, i64)], running_here: usize) {
+        for kind in ["region", "search"] {
+            for status in STATUSES {
+                let n = counts.iter().find(|(k, s, _)| k == kind && s == status).map_or(0, |c| c.2);
+                self.jobs.get_or_create(&JobLabels { kind: kind.into(), status: status.into() }).set(n);
+            }
+        }
+        self.running.set(running_here as i64);
+    }
+
+    /// The text exposition.
+    pub fn encode(&self) -> String {
+        let mut text = String::new();
+        // Writing to a String cannot fail.
+        let _ = prometheus_client::encoding::text::encode(&mut text, &self.registry);
+        text
+    }
+}
+
+/// Counts and times every request.
+pub async fn track(State(metrics): State<Arc<Metrics>>, request: Request, next: Next) -> Response {
+    let started = Instant::now();
+    let method = request.method().to_string();
+    let route =
+        request.extensions().get::<MatchedPath>().map_or_else(|| "unmatched".to_string(), |p| p.as_str().to_string());
+    let response = next.run(request).await;
+    let labels = RequestLabels { method, route, status: response.status().as_u16() };
+    metrics.requests.get_or_create(&labels).inc();
+    metrics.latency.get_or_create(&labels).observe(started.elapsed().as_secs_f64());
+    response
+}

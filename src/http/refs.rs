@@ -1,0 +1,39 @@
+//! References to stored specifications inside documents: `object_id`, `hand_id` (fingers and motion),
+//! `ra_id` and `space_id` stand for the stored document, which is inserted in their place before the
+//! document is validated.
+
+use super::error::ApiError;
+use crate::db::{Db, specs};
+
+/// The references a document may hold: (field, stored kind, the fields it stands for).
+const REFERENCES: [(&str, &str, &[&str]); 4] = [
+    ("object_id", "object", &["object"]),
+    ("hand_id", "hand", &["fingers", "motion"]),
+    ("ra_id", "error_region", &["ra"]),
+    ("space_id", "space", &["space"]),
+];
+
+/// Replaces every reference in `doc` by the stored document it names; a field given both inline and
+/// by reference, or an unknown id, is an error at the reference's pointer.
+pub async fn resolve(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiError> {
+    let Some(map) = doc.as_object_mut() else { return Ok(()) };
+    for (field, kind, fields) in REFERENCES {
+        let Some(reference) = map.remove(field) else { continue };
+        let pointer = format!("/{field}");
+        let Some(id) = reference.as_str().and_then(|s| uuid::Uuid::parse_str(s).ok()) else {
+            return Err(ApiError::field(pointer, "must be the id (a UUID) of a stored specification"));
+        };
+        let Some(stored) = specs::get(db, kind, &id.hyphenated().to_string()).await? else {
+            return Err(ApiError::field(pointer, format!("no stored {} with this id", kind.replace('_', " "))));
+        };
+        let value: serde_json::Value = serde_json::from_str(&stored.spec).map_err(|e| ApiError::Internal(e.into()))?;
+        for f in fields {
+            if map.contains_key(*f) {
+                return Err(ApiError::field(format!("/{f}"), format!("is given both here and by /{field}")));
+            }
+            let part = if fields.len() == 1 { value.clone() } else { value.get(*f).cloned().unwrap_or_default() };
+            map.insert((*f).to_string(), part);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,78 @@
+//! Responses: JSON with plain decimals (CONTRACT.md), CSV and images.
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+
+/// A JSON response whose numbers are plain decimals.
+#[derive(Debug)]
+pub struct Json<T>(pub T);
+
+impl<T: Serialize> IntoResponse for Json<T> {
+    fn into_response(self) -> Response {
+        ([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], crate::json::to_vec(&self.0))
+            .into_response()
+    }
+}
+
+/// A JSON response with a status and a `Location` header (created or accepted resources).
+#[derive(Debug)]
+pub struct Created<T> {
+    /// 201 or 202.
+    pub status: StatusCode,
+    /// The new resource's URL path.
+    pub location: String,
+    /// The body.
+    pub body: T,
+}
+
+impl<T: Serialize> IntoResponse for Created<T> {
+    fn into_response(self) -> Response {
+        let location = HeaderValue::from_str(&self.location).unwrap_or_else(|_| HeaderValue::from_static("/"));
+        (
+            self.status,
+            [(header::CONTENT_TYPE, HeaderValue::from_static("application/json")), (header::LOCATION, location)],
+            crate::json::to_vec(&self.body),
+        )
+            .into_response()
+    }
+}
+
+/// A CSV download.
+#[derive(Debug)]
+pub struct Csv {
+    /// The suggested file name.
+    pub filename: String,
+    /// The text.
+    pub text: String,
+}
+
+impl IntoResponse for Csv {
+    fn into_response(self) -> Response {
+        let disposition = HeaderValue::from_str(&format!("attachment; filename=\"{}\"", self.filename))
+            .unwrap_or_else(|_| HeaderValue::from_static("attachment"));
+        (
+            [
+                (header::CONTENT_TYPE, HeaderValue::from_static("text/csv; charset=utf-8")),
+                (header::CONTENT_DISPOSITION, disposition),
+            ],
+            self.text,
+        )
+            .into_response()
+    }
+}
+
+/// An image (SVG or PNG).
+#[derive(Debug)]
+pub struct Image {
+    /// Its media type.
+    pub content_type: &'static str,
+    /// Its bytes.
+    pub bytes: Vec<u8>,
+}
+
+impl IntoResponse for Image {
+    fn into_response(self) -> Response {
+        ([(header::CONTENT_TYPE, HeaderValue::from_static(self.content_type))], self.bytes).into_response()
+    }
+}

@@ -1,0 +1,153 @@
+//! Single grasp simulations, answered synchronously and kept for comparison.
+
+use super::AppState;
+use super::error::{ApiError, Problem};
+use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::response::Json;
+use crate::db::simulations::{self as db, SimulationRecord};
+use crate::spec::{DEFAULT_SAMPLE_INTERVAL, ScenarioDoc, SimulationResultDoc, run_simulation};
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+/// `?trajectory=&sample_interval=` of a simulation.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct SimulateQuery {
+    /// Include the trajectory (default false).
+    pub trajectory: Option<bool>,
+    /// Spacing of trajectory samples (s, default 0.01).
+    #[param(minimum = 0.001, maximum = 10.0)]
+    pub sample_interval: Option<f64>,
+}
+
+/// A SimulationResult with the id under which it is stored.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct StoredSimulation {
+    /// The stored simulation's id.
+    pub id: String,
+    /// When it ran (RFC 3339).
+    pub created_at: String,
+    /// The result.
+    #[serde(flatten)]
+    pub result: SimulationResultDoc,
+}
+
+/// A past simulation.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SimulationRecordDoc {
+    /// Its id.
+    pub id: String,
+    /// When it ran.
+    pub created_at: String,
+    /// The outcome.
+    pub outcome: String,
+    /// The Scenario document.
+    #[schema(value_type = Object)]
+    pub scenario: serde_json::Value,
+    /// The SimulationResult document.
+    #[schema(value_type = Object)]
+    pub result: serde_json::Value,
+}
+
+/// A page of past simulations.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SimulationList {
+    /// This page, newest first.
+    pub items: Vec<SimulationRecordDoc>,
+    /// How many match.
+    pub total: i64,
+    /// Items skipped.
+    pub offset: i64,
+    /// Page size.
+    pub limit: i64,
+}
+
+/// `?outcome=` filter and page.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct SimulationFilter {
+    /// Only this outcome (`grasped`, `escaped`, `interference`, `jammed`, `timeout`).
+    pub outcome: Option<String>,
+    /// Items to skip (default 0).
+    #[param(minimum = 0)]
+    pub offset: Option<i64>,
+    /// Most items to return (default 50, at most 500).
+    #[param(minimum = 1, maximum = 500)]
+    pub limit: Option<i64>,
+}
+
+/// Simulates one grasp (a Scenario, whose object, hand and R_a may be given by id).
+#[utoipa::path(post, path = "/api/simulations", tag = "simulations", params(SimulateQuery), request_body = ScenarioDoc,
+    responses((status = 200, description = "The SimulationResult", body = StoredSimulation),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid scenario", body = Problem, content_type = "application/problem+json")))]
+pub async fn simulate(
+    State(state): State<AppState>,
+    Query(q): Query<SimulateQuery>,
+    JsonBody(mut body): JsonBody,
+) -> Result<Json<StoredSimulation>, ApiError> {
+    let interval = match q.sample_interval {
+        Some(s) if !(0.001..=10.0).contains(&s) => {
+            return Err(ApiError::field("/sample_interval", "must be in [0.001, 10] s"));
+        }
+        Some(s) => s,
+        None => DEFAULT_SAMPLE_INTERVAL,
+    };
+    super::refs::resolve(&state.db, &mut body).await?;
+    let doc: ScenarioDoc = from_value(body)?;
+    let setup = doc.validate()?;
+    let trajectory = q.trajectory.unwrap_or(false).then_some(interval);
+    let result = state.jobs.compute(move || run_simulation(&setup, trajectory)).await?;
+    let record = SimulationRecord {
+        id: uuid::Uuid::new_v4().to_string(),
+        spec: crate::json::to_string(&doc),
+        result: crate::json::to_string(&SimulationResultDoc { trajectory: None, ..result.clone() }),
+        outcome: result.outcome.to_string(),
+        created_at: crate::db::now(),
+    };
+    db::insert(&state.db, &record).await?;
+    Ok(Json(StoredSimulation { id: record.id, created_at: record.created_at, result }))
+}
+
+fn shape(r: SimulationRecord) -> Result<SimulationRecordDoc, ApiError> {
+    Ok(SimulationRecordDoc {
+        scenario: serde_json::from_str(&r.spec).map_err(|e| ApiError::Internal(e.into()))?,
+        result: serde_json::from_str(&r.result).map_err(|e| ApiError::Internal(e.into()))?,
+        id: r.id,
+        created_at: r.created_at,
+        outcome: r.outcome,
+    })
+}
+
+/// Lists past simulations, newest first.
+#[utoipa::path(get, path = "/api/simulations", tag = "simulations", params(SimulationFilter),
+    responses((status = 200, description = "A page", body = SimulationList),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn list(
+    State(state): State<AppState>,
+    Query(f): Query<SimulationFilter>,
+) -> Result<Json<SimulationList>, ApiError> {
+    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    let (rows, total) = db::list(&state.db, f.outcome.as_deref(), page).await?;
+    let items = rows.into_iter().map(shape).collect::<Result<Vec<_>, _>>()?;
+    Ok(Json(SimulationList { items, total, offset: page.offset, limit: page.limit }))
+}
+
+/// One past simulation.
+#[utoipa::path(get, path = "/api/simulations/{id}", tag = "simulations", params(("id" = String, Path, description = "Its id")),
+    responses((status = 200, description = "Found", body = SimulationRecordDoc),
+        (status = 404, description = "No such simulation", body = Problem, content_type = "application/problem+json")))]
+pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Json<SimulationRecordDoc>, ApiError> {
+    let r = db::get(&state.db, &id).await?.ok_or_else(|| ApiError::not_found("simulation", &id))?;
+    Ok(Json(shape(r)?))
+}
+
+/// The routes.
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new().routes(routes!(simulate, list)).routes(routes!(get))
+}

@@ -1,0 +1,289 @@
+//! Stored specifications: objects, hands, error regions R_a, scenarios and strategy spaces. Each is
+//! validated like the documents that use it, then stored; documents may reference them by id
+//! (`object_id`, `hand_id`, `ra_id`, `space_id`).
+
+use super::AppState;
+use super::error::ApiError;
+use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::response::{Created, Json};
+use crate::db::specs::{self, StoredSpec};
+use crate::spec::{ErrorRegionDoc, Errors, FingersDoc, Invalid, MotionDoc, ObjectDoc, ScenarioDoc, SpaceDoc};
+use axum::http::StatusCode;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+/// A hand: its fingers and their motion (the searched parameters of a motion may be left out).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HandDoc {
+    /// The fingers.
+    pub fingers: FingersDoc,
+    /// The motion.
+    pub motion: MotionDoc,
+}
+
+/// `?name=` filter of the specification lists.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct SpecFilter {
+    /// Only specifications whose name contains this.
+    pub name: Option<String>,
+    /// Items to skip (default 0).
+    #[param(minimum = 0)]
+    pub offset: Option<i64>,
+    /// Most items to return (default 50, at most 500).
+    #[param(minimum = 1, maximum = 500)]
+    pub limit: Option<i64>,
+}
+
+fn validate_object(doc: &ObjectDoc) -> Result<(), Invalid> {
+    let mut errors = Errors::default();
+    let shape = doc.to_shape("/spec", &mut errors);
+    errors.finish(shape).map(|_| ())
+}
+
+fn validate_hand(doc: &HandDoc) -> Result<(), Invalid> {
+    let mut errors = Errors::default();
+    let r = errors.positive("/spec/fingers/radius", doc.fingers.radius);
+    errors.finish(r).map(|_| ())
+}
+
+fn validate_region(doc: &ErrorRegionDoc) -> Result<(), Invalid> {
+    let mut errors = Errors::default();
+    let r = doc.to_region("/spec", &mut errors);
+    errors.finish(r).map(|_| ())
+}
+
+fn validate_scenario(doc: &ScenarioDoc) -> Result<(), Invalid> {
+    doc.validate().map(|_| ()).map_err(|e| {
+        Invalid(
+            e.0.into_iter()
+                .map(|mut f| {
+                    f.pointer = format!("/spec{}", f.pointer);
+                    f
+                })
+                .collect(),
+        )
+    })
+}
+
+fn validate_space(doc: &SpaceDoc) -> Result<(), Invalid> {
+    let mut errors = Errors::default();
+    if doc.0.is_empty() {
+        errors.push("/spec", "needs at least one parameter");
+    }
+    for (name, r) in &doc.0 {
+        let at = format!("/spec/{name}");
+        if grasplab_search::strategy::Param::from_name(name).is_none() {
+            errors.push(at, "is not a searchable parameter (l0, l_dot, theta_dot, l_final, speed_scale, approach)");
+        } else if grasplab_search::strategy::Dimension::new(grasplab_search::strategy::Param::L0, r.min, r.max, r.step)
+            .is_none()
+        {
+            errors.push(at, "needs finite min <= max and step > 0");
+        }
+    }
+    errors.finish(Some(()))
+}
+
+async fn create_spec<T: Serialize>(
+    state: &AppState,
+    kind: &str,
+    path: &str,
+    name: Option<String>,
+    spec: &T,
+) -> Result<(StoredSpec, String), ApiError> {
+    let name = name.unwrap_or_default();
+    if name.len() > 200 {
+        return Err(ApiError::field("/name", "must be at most 200 characters"));
+    }
+    let stored = StoredSpec {
+        id: uuid::Uuid::new_v4().to_string(),
+        kind: kind.to_string(),
+        name,
+        spec: crate::json::to_string(spec),
+        created_at: crate::db::now(),
+    };
+    specs::insert(&state.db, &stored).await?;
+    let location = format!("{path}/{}", stored.id);
+    Ok((stored, location))
+}
+
+macro_rules! stored_spec_resource {
+    (
+        $module:ident, kind = $kind:literal, what = $what:literal, collection = $collection:literal,
+        item = $item:literal, doc = $doc:ty, validate = $validate:path,
+        new = $new:ident, stored = $stored:ident, list = $list:ident
+    ) => {
+        pub mod $module {
+            use super::*;
+
+            #[doc = concat!("A new ", $what, ".")]
+            #[derive(Debug, Clone, Deserialize, ToSchema)]
+            #[serde(deny_unknown_fields)]
+            pub struct $new {
+                /// A name for people (default empty).
+                pub name: Option<String>,
+                /// The specification.
+                pub spec: $doc,
+            }
+
+            #[doc = concat!("A stored ", $what, ".")]
+            #[derive(Debug, Clone, Serialize, ToSchema)]
+            pub struct $stored {
+                /// Its id.
+                pub id: String,
+                /// Its name.
+                pub name: String,
+                /// The specification.
+                pub spec: $doc,
+                /// When it was stored (RFC 3339).
+                pub created_at: String,
+            }
+
+            #[doc = concat!("A page of ", $what, "s.")]
+            #[derive(Debug, Clone, Serialize, ToSchema)]
+            pub struct $list {
+                /// The items of this page, newest first.
+                pub items: Vec<$stored>,
+                /// How many match in all.
+                pub total: i64,
+                /// Items skipped.
+                pub offset: i64,
+                /// Page size.
+                pub limit: i64,
+            }
+
+            fn shape(s: StoredSpec) -> Result<$stored, ApiError> {
+                let spec = serde_json::from_str(&s.spec).map_err(|e| ApiError::Internal(e.into()))?;
+                Ok($stored { id: s.id, name: s.name, spec, created_at: s.created_at })
+            }
+
+            #[doc = concat!("Stores a ", $what, ".")]
+            #[utoipa::path(post, path = $collection, tag = "specifications", request_body = $new,
+                responses((status = 201, description = "Stored", body = $stored),
+                    (status = 415, description = "Not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
+                    (status = 422, description = "Invalid", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+            pub async fn create(axum::extract::State(state): axum::extract::State<AppState>, JsonBody(body): JsonBody) -> Result<Created<$stored>, ApiError> {
+                let new: $new = from_value(body)?;
+                $validate(&new.spec)?;
+                let (stored, location) = create_spec(&state, $kind, $collection, new.name, &new.spec).await?;
+                Ok(Created { status: StatusCode::CREATED, location, body: shape(stored)? })
+            }
+
+            #[doc = concat!("Lists the stored ", $what, "s, newest first.")]
+            #[utoipa::path(get, path = $collection, tag = "specifications", params(SpecFilter),
+                responses((status = 200, description = "A page", body = $list),
+                    (status = 422, description = "Invalid query", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+            pub async fn list(axum::extract::State(state): axum::extract::State<AppState>, Query(filter): Query<SpecFilter>) -> Result<Json<$list>, ApiError> {
+                let page = PageQuery { offset: filter.offset, limit: filter.limit }.page()?;
+                let (rows, total) = specs::list(&state.db, $kind, filter.name.as_deref(), page).await?;
+                let items = rows.into_iter().map(shape).collect::<Result<Vec<_>, _>>()?;
+                Ok(Json($list { items, total, offset: page.offset, limit: page.limit }))
+            }
+
+            #[doc = concat!("One stored ", $what, ".")]
+            #[utoipa::path(get, path = $item, tag = "specifications", params(("id" = String, Path, description = "Its id")),
+                responses((status = 200, description = "Found", body = $stored),
+                    (status = 404, description = "No such item", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+            pub async fn get(axum::extract::State(state): axum::extract::State<AppState>, Id(id): Id) -> Result<Json<$stored>, ApiError> {
+                let s = specs::get(&state.db, $kind, &id).await?.ok_or_else(|| ApiError::not_found($what, &id))?;
+                Ok(Json(shape(s)?))
+            }
+
+            #[doc = concat!("Deletes a stored ", $what, " (documents that used it keep their copy).")]
+            #[utoipa::path(delete, path = $item, tag = "specifications", params(("id" = String, Path, description = "Its id")),
+                responses((status = 204, description = "Deleted"),
+                    (status = 404, description = "No such item", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+            pub async fn delete(axum::extract::State(state): axum::extract::State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
+                if specs::delete(&state.db, $kind, &id).await? { Ok(StatusCode::NO_CONTENT) } else { Err(ApiError::not_found($what, &id)) }
+            }
+
+            pub fn router() -> OpenApiRouter<AppState> {
+                OpenApiRouter::new().routes(routes!(create, list)).routes(routes!(get, delete))
+            }
+        }
+    };
+}
+
+stored_spec_resource!(
+    objects,
+    kind = "object",
+    what = "object",
+    collection = "/api/objects",
+    item = "/api/objects/{id}",
+    doc = ObjectDoc,
+    validate = validate_object,
+    new = NewObject,
+    stored = StoredObject,
+    list = ObjectList
+);
+stored_spec_resource!(
+    hands,
+    kind = "hand",
+    what = "hand",
+    collection = "/api/hands",
+    item = "/api/hands/{id}",
+    doc = HandDoc,
+    validate = validate_hand,
+    new = NewHand,
+    stored = StoredHand,
+    list = HandList
+);
+stored_spec_resource!(
+    error_regions,
+    kind = "error_region",
+    what = "error region",
+    collection = "/api/error-regions",
+    item = "/api/error-regions/{id}",
+    doc = ErrorRegionDoc,
+    validate = validate_region,
+    new = NewErrorRegion,
+    stored = StoredErrorRegion,
+    list = ErrorRegionList
+);
+stored_spec_resource!(
+    scenarios,
+    kind = "scenario",
+    what = "scenario",
+    collection = "/api/scenarios",
+    item = "/api/scenarios/{id}",
+    doc = ScenarioDoc,
+    validate = validate_scenario,
+    new = NewScenario,
+    stored = StoredScenario,
+    list = ScenarioList
+);
+stored_spec_resource!(
+    spaces,
+    kind = "space",
+    what = "strategy space",
+    collection = "/api/spaces",
+    item = "/api/spaces/{id}",
+    doc = SpaceSchema,
+    validate = validate_space_schema,
+    new = NewSpace,
+    stored = StoredSpace,
+    list = SpaceList
+);
+
+/// A strategy space as a stored document: parameter name to `{min, max, step}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(transparent)]
+#[schema(value_type = std::collections::BTreeMap<String, crate::spec::RangeDoc>)]
+pub struct SpaceSchema(pub SpaceDoc);
+
+fn validate_space_schema(doc: &SpaceSchema) -> Result<(), Invalid> {
+    validate_space(&doc.0)
+}
+
+/// The routes of every stored specification.
+pub fn router() -> OpenApiRouter<AppState> {
+    objects::router()
+        .merge(hands::router())
+        .merge(error_regions::router())
+        .merge(scenarios::router())
+        .merge(spaces::router())
+}

@@ -1,0 +1,287 @@
+//! Bench verifications (Fig. 14): physical outcomes uploaded as JSON or CSV for a completed region job,
+//! checked against its simulated R_g and stored with their agreement; exports and the Fig. 14 plot.
+
+use super::AppState;
+use super::error::{ApiError, Problem};
+use super::extract::{Id, PageQuery, Query, RawBody, from_value};
+use super::jobs::{PlotQuery, region_grid};
+use super::response::{Created, Csv, Image, Json};
+use crate::bench::{AgreementDoc, CheckedOutcome, agreement, check, lattice_point};
+use crate::db::verifications::{self as db, VerificationRow};
+use crate::plot::{BenchPoint, VerificationFigure, verification_figure};
+use crate::spec::{BenchOutcomeDoc, parse_outcomes_csv, parse_region_spec, validate_outcomes};
+use axum::extract::State;
+use axum::http::StatusCode;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+/// Longest verification name.
+const MAX_NAME: usize = 200;
+
+/// A JSON upload.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct VerificationUpload {
+    /// The completed region job whose R_g the bench checks.
+    pub region_id: String,
+    /// A name for people.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The physical grasps.
+    pub outcomes: Vec<BenchOutcomeDoc>,
+}
+
+/// `?region_id=&name=` of a CSV upload.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct UploadQuery {
+    /// The region job (required for CSV uploads).
+    pub region_id: Option<String>,
+    /// A name for people.
+    pub name: Option<String>,
+}
+
+/// A stored verification.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct VerificationDoc {
+    /// Its id.
+    pub id: String,
+    /// The region job it checks.
+    pub region_id: String,
+    /// Its name.
+    pub name: String,
+    /// When it was uploaded (RFC 3339).
+    pub created_at: String,
+    /// How bench and simulation agree.
+    pub agreement: AgreementDoc,
+    /// Every outcome with its simulated counterpart (only in the single-verification answer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub outcomes: Option<Vec<CheckedOutcome>>,
+}
+
+/// A page of verifications.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct VerificationList {
+    /// This page, newest first.
+    pub items: Vec<VerificationDoc>,
+    /// How many match.
+    pub total: i64,
+    /// Items skipped.
+    pub offset: i64,
+    /// Page size.
+    pub limit: i64,
+}
+
+/// `?region_id=` filter and page.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct VerificationFilter {
+    /// Only verifications of this region job.
+    pub region_id: Option<String>,
+    /// Items to skip (default 0).
+    #[param(minimum = 0)]
+    pub offset: Option<i64>,
+    /// Most items to return (default 50, at most 500).
+    #[param(minimum = 1, maximum = 500)]
+    pub limit: Option<i64>,
+}
+
+fn doc(row: VerificationRow, with_outcomes: bool) -> Result<VerificationDoc, ApiError> {
+    let agreement: AgreementDoc = serde_json::from_str(&row.agreement).map_err(|e| ApiError::Internal(e.into()))?;
+    let outcomes = if with_outcomes {
+        Some(serde_json::from_str::<Vec<CheckedOutcome>>(&row.outcomes).map_err(|e| ApiError::Internal(e.into()))?)
+    } else {
+        None
+    };
+    Ok(VerificationDoc {
+        id: row.id,
+        region_id: row.region_id,
+        name: row.name,
+        created_at: row.created_at,
+        agreement,
+        outcomes,
+    })
+}
+
+fn region_uuid(raw: &str, pointer: &str) -> Result<String, ApiError> {
+    uuid::Uuid::parse_str(raw)
+        .map(|u| u.hyphenated().to_string())
+        .map_err(|_| ApiError::field(pointer, "must be the id (a UUID) of a region job"))
+}
+
+/// Uploads physical grasp outcomes for a completed region job and answers with their agreement.
+///
+/// JSON: `{"region_id", "name"?, "outcomes": [{"x", "y", "theta"?, "success", "fingertip"?, "notes"?}]}`.
+/// CSV (`text/csv`, with `?region_id=`): a header naming `x`, `y`, `success` and optionally `theta`,
+/// `fingertip`, `notes`. Poses off the region's lattice are simulated on their own.
+#[utoipa::path(post, path = "/api/verifications", tag = "verifications", params(UploadQuery),
+    request_body(description = "The physical outcomes",
+        content((VerificationUpload = "application/json"), (String = "text/csv"))),
+    responses((status = 201, description = "Stored; Location names it", body = VerificationDoc),
+        (status = 404, description = "No such region job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The region is not computed yet", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Neither JSON nor CSV", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid outcomes", body = Problem, content_type = "application/problem+json")))]
+pub async fn create(
+    State(state): State<AppState>,
+    Query(q): Query<UploadQuery>,
+    body: RawBody,
+) -> Result<Created<VerificationDoc>, ApiError> {
+    let (region_id, name, docs) = if body.is_json() {
+        if q.region_id.is_some() || q.name.is_some() {
+            return Err(ApiError::field("/region_id", "a JSON upload names its region and name in the body"));
+        }
+        let value: serde_json::Value = crate::spec::parse(&body.bytes)?;
+        let upload: VerificationUpload = from_value(value)?;
+        (region_uuid(&upload.region_id, "/region_id")?, upload.name, upload.outcomes)
+    } else if body.content_type == "text/csv" {
+        let raw = q.region_id.ok_or_else(|| ApiError::field("/region_id", "a CSV upload needs ?region_id="))?;
+        (region_uuid(&raw, "/region_id")?, q.name, parse_outcomes_csv(&body.bytes)?)
+    } else {
+        return Err(ApiError::UnsupportedMediaType("the body must be application/json or text/csv".into()));
+    };
+    let name = name.unwrap_or_default();
+    if name.chars().count() > MAX_NAME {
+        return Err(ApiError::field("/name", format!("must be at most {MAX_NAME} characters")));
+    }
+    let outcomes = validate_outcomes(&docs, "/outcomes")?;
+    let (job, region) = region_grid(&state, &region_id).await?;
+    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let with_theta = region.lattice.theta.is_some();
+    if !with_theta {
+        if let Some(k) = outcomes.iter().position(|o| o.pose.theta != 0.0) {
+            return Err(ApiError::field(format!("/outcomes/{k}/theta"), "the region is 2-D: orientations must be 0"));
+        }
+    }
+    let (checked, agreement) = state
+        .jobs
+        .compute(move || {
+            let checked = check(&region, &spec.setup.scenario, &outcomes);
+            let agreement = agreement(&checked, with_theta);
+            (checked, agreement)
+        })
+        .await?;
+    let row = VerificationRow {
+        id: uuid::Uuid::new_v4().to_string(),
+        region_id,
+        name,
+        outcomes: crate::json::to_string(&checked),
+        agreement: crate::json::to_string(&agreement),
+        created_at: crate::db::now(),
+    };
+    db::insert(&state.db, &row).await?;
+    let id = row.id.clone();
+    Ok(Created { status: StatusCode::CREATED, location: format!("/api/verifications/{id}"), body: doc(row, false)? })
+}
+
+/// Lists verifications, newest first.
+#[utoipa::path(get, path = "/api/verifications", tag = "verifications", params(VerificationFilter),
+    responses((status = 200, description = "A page", body = VerificationList),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn list(
+    State(state): State<AppState>,
+    Query(f): Query<VerificationFilter>,
+) -> Result<Json<VerificationList>, ApiError> {
+    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    let region = f.region_id.as_deref().map(|r| region_uuid(r, "/region_id")).transpose()?;
+    let (rows, total) = db::list(&state.db, region.as_deref(), page).await?;
+    let items = rows.into_iter().map(|r| doc(r, false)).collect::<Result<_, _>>()?;
+    Ok(Json(VerificationList { items, total, offset: page.offset, limit: page.limit }))
+}
+
+async fn load(state: &AppState, id: &str) -> Result<VerificationRow, ApiError> {
+    db::get(&state.db, id).await?.ok_or_else(|| ApiError::not_found("verification", id))
+}
+
+/// One verification with every outcome and its simulated counterpart.
+#[utoipa::path(get, path = "/api/verifications/{id}", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
+    responses((status = 200, description = "Found", body = VerificationDoc),
+        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json")))]
+pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Json<VerificationDoc>, ApiError> {
+    Ok(Json(doc(load(&state, &id).await?, true)?))
+}
+
+/// Every outcome as CSV: `x,y,theta,success,fingertip,notes,simulated,on_lattice,agrees`.
+#[utoipa::path(get, path = "/api/verifications/{id}/outcomes.csv", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
+    responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
+        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json")))]
+pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
+    let d = doc(load(&state, &id).await?, true)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let internal = |e: csv::Error| ApiError::Internal(e.into());
+    w.write_record(["x", "y", "theta", "success", "fingertip", "notes", "simulated", "on_lattice", "agrees"])
+        .map_err(internal)?;
+    for o in d.outcomes.unwrap_or_default() {
+        w.write_record([
+            crate::json::coordinate(o.x),
+            crate::json::coordinate(o.y),
+            crate::json::coordinate(o.theta),
+            o.success.to_string(),
+            o.fingertip,
+            o.notes,
+            o.simulated,
+            o.on_lattice.to_string(),
+            o.agrees.map_or(String::new(), |a| a.to_string()),
+        ])
+        .map_err(internal)?;
+    }
+    let bytes = w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?;
+    Ok(Csv {
+        filename: format!("verification-{id}.csv"),
+        text: String::from_utf8(bytes).map_err(|e| ApiError::Internal(e.into()))?,
+    })
+}
+
+/// The verification drawn as Fig. 14: successes and failures over the simulated region's boundary,
+/// one panel per fingertip.
+#[utoipa::path(get, path = "/api/verifications/{id}/plot", tag = "verifications", params(("id" = String, Path, description = "The verification's id"), PlotQuery),
+    responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<PlotQuery>) -> Result<Image, ApiError> {
+    let d = doc(load(&state, &id).await?, true)?;
+    let (_, region) = region_grid(&state, &d.region_id).await?;
+    let format = q.format();
+    let title = if d.name.is_empty() { "Bench verification".to_string() } else { d.name.clone() };
+    let outcomes = d.outcomes.unwrap_or_default();
+    let bytes = state
+        .jobs
+        .compute(move || {
+            let layer_of = |o: &CheckedOutcome| {
+                let pose = grasplab_sim::geometry::Pose::new(o.x, o.y, o.theta);
+                let m = region.lattice.theta.map_or(0, |t| {
+                    let a = (o.theta / t.step).round() as i64 - t.first;
+                    a.clamp(0, t.count as i64 - 1) as usize
+                });
+                lattice_point(&region.lattice, &pose).map_or(m, |i| region.lattice.coordinates(i).2)
+            };
+            let points: Vec<BenchPoint<'_>> = outcomes
+                .iter()
+                .map(|o| BenchPoint {
+                    x: o.x,
+                    y: o.y,
+                    layer: layer_of(o),
+                    success: o.success,
+                    excluded: o.agrees.is_none(),
+                    fingertip: &o.fingertip,
+                })
+                .collect();
+            verification_figure(&VerificationFigure { region: &region, points: &points, title: &title }, format)
+        })
+        .await?
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Image { content_type: format.content_type(), bytes })
+}
+
+/// The routes.
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(create, list))
+        .routes(routes!(get))
+        .routes(routes!(outcomes_csv))
+        .routes(routes!(plot))
+}

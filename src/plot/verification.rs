@@ -1,0 +1,145 @@
+//! The bench verification figure of Fig. 14: each physical grasp as a dot (success) or a cross
+//! (failure) over the simulated region and its boundary, one panel per fingertip (and per orientation
+//! layer for a 3-D region). Poses where the simulation finds interference are left out, as in the paper.
+
+use super::region::{MM, MmChart, draw_boundary, draw_cells};
+use super::{Figure, Format, PlotError, err, render};
+use grasplab_search::Region;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Most panels drawn.
+const MAX_PANELS: usize = 6;
+
+/// One physical grasp as drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchPoint<'a> {
+    /// Initial x (m).
+    pub x: f64,
+    /// Initial y (m).
+    pub y: f64,
+    /// The region layer it belongs to (0 for a 2-D region).
+    pub layer: usize,
+    /// Whether it succeeded.
+    pub success: bool,
+    /// Whether the simulation excludes it (interference at t = 0).
+    pub excluded: bool,
+    /// Its fingertip label.
+    pub fingertip: &'a str,
+}
+
+/// What a verification figure shows.
+#[derive(Debug, Clone, Copy)]
+pub struct VerificationFigure<'a> {
+    /// The simulated region.
+    pub region: &'a Region,
+    /// The physical grasps.
+    pub points: &'a [BenchPoint<'a>],
+    /// A title.
+    pub title: &'a str,
+}
+
+/// Draws a bench verification as the paper's Fig. 14.
+pub fn verification_figure(figure: &VerificationFigure<'_>, format: Format) -> Result<Vec<u8>, PlotError> {
+    render(figure, format)
+}
+
+impl VerificationFigure<'_> {
+    /// The panels: (fingertip, layer), in first-seen order.
+    fn panels(&self) -> Vec<(&str, usize)> {
+        let mut panels: Vec<(&str, usize)> = Vec::new();
+        for p in self.points {
+            if !panels.contains(&(p.fingertip, p.layer)) {
+                panels.push((p.fingertip, p.layer));
+            }
+        }
+        if panels.is_empty() {
+            panels.push(("", 0));
+        }
+        panels.truncate(MAX_PANELS);
+        panels
+    }
+}
+
+impl Figure for VerificationFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        let n = self.panels().len() as u32;
+        let cols = n.min(3);
+        (720 * cols, 760 * n.div_ceil(cols))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let panels = self.panels();
+        let cols = panels.len().min(3);
+        let areas = root.split_evenly((panels.len().div_ceil(cols), cols));
+        for (area, &(tip, layer)) in areas.iter().zip(&panels) {
+            let mut caption = self.title.to_string();
+            if !tip.is_empty() {
+                caption = format!("{caption} — {tip} fingertip");
+            }
+            if let Some(theta) = self.region.lattice.theta {
+                caption = format!("{caption}, theta = {:.1} deg", theta.value(layer).to_degrees());
+            }
+            let points: Vec<&BenchPoint<'_>> =
+                self.points.iter().filter(|p| p.fingertip == tip && p.layer == layer && !p.excluded).collect();
+            draw_panel(area, self.region, layer, &caption, &points)?;
+        }
+        Ok(())
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    region: &Region,
+    layer: usize,
+    caption: &str,
+    points: &[&BenchPoint<'_>],
+) -> Result<(), PlotError> {
+    let l = &region.lattice;
+    let half = 0.5 * l.x.step;
+    let (x0, x1) = ((l.x.start() - half) * MM, (l.x.value(l.x.count - 1) + half) * MM);
+    let (y0, y1) = ((l.y.start() - half) * MM, (l.y.value(l.y.count - 1) + half) * MM);
+    let mut chart: MmChart<'_, DB> = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x [mm]")
+        .y_desc("y [mm]")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    // The simulated cells faintly, so that the marks and the boundary stand out.
+    draw_cells(&mut chart, region, layer, 0.25)?;
+    draw_boundary(&mut chart, region, layer)?;
+    let blue = RGBColor(21, 101, 192);
+    let red = RGBColor(198, 40, 40);
+    chart
+        .draw_series(points.iter().filter(|p| p.success).map(|p| Circle::new((p.x * MM, p.y * MM), 4, blue.filled())))
+        .map_err(err)?
+        .label("success")
+        .legend(move |(x, y)| Circle::new((x, y), 4, blue.filled()));
+    chart
+        .draw_series(
+            points.iter().filter(|p| !p.success).map(|p| Cross::new((p.x * MM, p.y * MM), 5, red.stroke_width(2))),
+        )
+        .map_err(err)?
+        .label("failure")
+        .legend(move |(x, y)| Cross::new((x, y), 5, red.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    Ok(())
+}

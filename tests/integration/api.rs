@@ -1,0 +1,647 @@
+//! The HTTP service against a real server on an ephemeral port with a fresh database file per test:
+//! specifications, region and search jobs to completion, trials and their pages, bench verification,
+//! restarts, SIGKILL mid-job, the bench oracle, errors, OpenAPI and metrics.
+
+use super::server::{ChildServer, Database, Server, example, wait_done};
+use serde_json::{Value, json};
+use std::collections::{BTreeSet, HashMap};
+use std::time::Duration;
+
+const JOB_TIMEOUT: Duration = Duration::from_secs(120);
+
+/// Table I (a) on a coarser lattice, for tests that need a region but not its detail.
+fn small_region() -> Value {
+    let mut spec = example("table1-a.json");
+    spec["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001});
+    spec
+}
+
+/// The Fig. 16 problem cut to l_dot in [-0.003, -0.002] and l0 in [0.026, 0.032]: 168 strategies, all
+/// simulated (none fails the geometric pre-check), a few seconds of exhaustive search.
+fn small_exhaustive_search() -> Value {
+    let mut spec = example("fig16-search.json");
+    spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.002, "step": 0.0002});
+    spec["space"]["l0"] = json!({"min": 0.026, "max": 0.032, "step": 0.002});
+    spec["method"] = json!("exhaustive");
+    spec
+}
+
+fn close(a: &Value, b: f64) -> bool {
+    a.as_f64().is_some_and(|a| (a - b).abs() <= 1e-9 * b.abs().max(1.0))
+}
+
+fn assert_paper_optimum(result: &Value) {
+    let p = &result["optimum"]["params"];
+    // theta_dot = pi/2 as the space writes it: its largest value.
+    let theta_dot_max = example("fig16-search.json")["space"]["theta_dot"]["max"].as_f64().unwrap();
+    assert!(close(&p["l_dot"], -0.003) && close(&p["theta_dot"], theta_dot_max) && close(&p["l0"], 0.026), "{result}");
+    assert!((result["optimum"]["time"].as_f64().unwrap() - 11.0 / 3.0).abs() < 1e-9);
+}
+
+async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
+    let r = server.post(&format!("/api/{collection}"), spec).await;
+    assert_eq!(r.status().as_u16(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let body: Value = r.json().await.unwrap();
+    let id = body["id"].as_str().unwrap().to_string();
+    assert_eq!(location, format!("/api/{collection}/{id}"));
+    assert!(["queued", "running"].contains(&body["status"].as_str().unwrap()));
+    id
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn stored_specifications_are_listed_paged_filtered_and_referenced_by_id() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let object = json!({"name": "disc 10 mm", "spec": {"shape": "disc", "radius": 0.01}});
+    let (status, stored) = server.post_json("/api/objects", &object).await;
+    assert_eq!(status, 201, "{stored}");
+    for i in 0..3 {
+        let (s, _) = server
+            .post_json(
+                "/api/objects",
+                &json!({"name": format!("rectangle {i}"),
+            "spec": {"shape": "rectangle", "width": 0.02, "height": 0.01}}),
+            )
+            .await;
+        assert_eq!(s, 201);
+    }
+    let page = server.get_json("/api/objects?limit=2&offset=1").await;
+    assert_eq!((page["total"].as_i64(), page["items"].as_array().unwrap().len()), (Some(4), 2));
+    let filtered = server.get_json("/api/objects?name=rectangle").await;
+    assert_eq!(filtered["total"], 3);
+    let one = server.get_json(&format!("/api/objects/{}", stored["id"].as_str().unwrap())).await;
+    assert_eq!(one["spec"]["radius"], 0.01);
+
+    let (_, hand) = server
+        .post_json(
+            "/api/hands",
+            &json!({"name": "chuck, 3 fingers",
+        "spec": {"fingers": {"radius": 0.005}, "motion": {"kind": "chuck", "fingers": 3, "l0": 0.03,
+        "l_dot": -0.001875, "theta_dot": 0.0}}}),
+        )
+        .await;
+    let (_, ra) = server
+        .post_json(
+            "/api/error-regions",
+            &json!({"name": "R_a",
+        "spec": {"shape": "disc", "center": [0.0, 0.0], "radius": 0.01}}),
+        )
+        .await;
+    // Table I (a) by reference gives the same region as Table I (a) written out.
+    let by_reference = json!({"object_id": stored["id"], "hand_id": hand["id"], "ra_id": ra["id"],
+        "grid": {"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001}});
+    let a = submit(&server, "regions", &by_reference).await;
+    let b = submit(&server, "regions", &small_region()).await;
+    let ja = server.wait_done(&format!("/api/regions/{a}"), JOB_TIMEOUT).await;
+    let jb = server.wait_done(&format!("/api/regions/{b}"), JOB_TIMEOUT).await;
+    assert_eq!(ja["status"], "completed", "{ja}");
+    assert_eq!(ja["result"]["rows"], jb["result"]["rows"]);
+    assert_eq!(ja["result"]["ra_failures"], jb["result"]["ra_failures"]);
+
+    let missing = uuid::Uuid::new_v4();
+    let (status, problem) = server.post_json("/api/regions", &json!({"object_id": missing.to_string()})).await;
+    assert_eq!(status, 422);
+    assert_eq!(problem["errors"][0]["pointer"], "/object_id");
+    let r = server
+        .client
+        .delete(server.url(&format!("/api/objects/{}", stored["id"].as_str().unwrap())))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 204);
+    assert_eq!(server.get(&format!("/api/objects/{}", stored["id"].as_str().unwrap())).await.status().as_u16(), 404);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_500() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let mut scenario = example("fig4-disc.json");
+    scenario["object"]["radius"] = json!(-0.01);
+    let r = server.post("/api/simulations", &scenario).await;
+    assert_eq!(r.status().as_u16(), 422);
+    assert_eq!(r.headers()["content-type"], "application/problem+json");
+    let p: Value = r.json().await.unwrap();
+    assert_eq!((p["status"].as_u64(), p["title"].as_str()), (Some(422), Some("Unprocessable Entity")));
+    assert_eq!(p["errors"][0]["pointer"], "/object/radius");
+
+    let mut unknown = example("table1-a.json");
+    unknown["grid"]["stpe"] = json!(0.001);
+    let (status, p) = server.post_json("/api/regions", &unknown).await;
+    assert_eq!(status, 422);
+    assert!(p["errors"][0]["pointer"].as_str().unwrap().starts_with("/grid"), "{p}");
+
+    let r = server
+        .client
+        .post(server.url("/api/regions"))
+        .header("content-type", "text/plain")
+        .body("{}")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 415);
+    let r = server
+        .client
+        .post(server.url("/api/simulations"))
+        .header("content-type", "application/json")
+        .body("{\"object\":")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 422);
+    assert_eq!(server.get("/api/regions/not-a-uuid").await.status().as_u16(), 404);
+    assert_eq!(server.get(&format!("/api/searches/{}", uuid::Uuid::new_v4())).await.status().as_u16(), 404);
+    let r = server.get("/api/regions?limit=0&offset=-1").await;
+    assert_eq!(r.status().as_u16(), 422);
+    let p: Value = r.json().await.unwrap();
+    let pointers: BTreeSet<&str> =
+        p["errors"].as_array().unwrap().iter().map(|e| e["pointer"].as_str().unwrap()).collect();
+    assert_eq!(pointers, BTreeSet::from(["/limit", "/offset"]));
+    let r = server.get("/api/no-such-route").await;
+    assert_eq!((r.status().as_u16(), r.headers()["content-type"].to_str().unwrap()), (404, "application/problem+json"));
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let id = submit(&server, "regions", &example("table1-a.json")).await;
+    let job = server.wait_done(&format!("/api/regions/{id}"), JOB_TIMEOUT).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    let result = &job["result"];
+    // Table I (a): the same 1736 permissible points as the command line finds.
+    assert_eq!((result["permissible"].as_u64(), result["total"].as_u64()), (Some(1736), Some(14641)));
+    assert!(close(&result["area"], 1736.0 * 0.0005 * 0.0005));
+    // Table I: (a) does not absorb the 10 mm R_a; only (d) does.
+    assert_eq!(result["ra_covered"], false);
+    assert!(!result["ra_failures"].as_array().unwrap().is_empty());
+    assert_eq!((job["progress"]["done"].as_i64(), job["progress"]["total"].as_i64()), (Some(14641), Some(14641)));
+
+    let csv = server.get(&format!("/api/regions/{id}/cells.csv")).await.text().await.unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "x,y,theta,outcome");
+    assert_eq!(lines.len(), 14642);
+    assert_eq!(lines.iter().filter(|l| l.ends_with(",grasped")).count(), 1736);
+    assert_eq!(lines[1], "-0.03,-0.03,0,escaped");
+
+    let r = server.get(&format!("/api/regions/{id}/plot")).await;
+    assert_eq!(r.headers()["content-type"], "image/svg+xml");
+    assert!(r.text().await.unwrap().contains("<svg"));
+    let png = server.get(&format!("/api/regions/{id}/plot?format=png")).await.bytes().await.unwrap();
+    assert_eq!(&png[..4], b"\x89PNG");
+    assert_eq!(server.get(&format!("/api/regions/{id}/plot?format=gif")).await.status().as_u16(), 422);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let id = submit(&server, "searches", &example("fig16-search.json")).await;
+    let job = server.wait_done(&format!("/api/searches/{id}"), JOB_TIMEOUT).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    let result = &job["result"];
+    assert_paper_optimum(result);
+    let n = result["trials"].as_array().unwrap().len();
+    assert!(n <= 10, "active search in at most 10 trials, took {n}");
+    assert_eq!(job["progress"]["done"].as_u64(), Some(n as u64));
+    assert_eq!(job["progress"]["simulations"], result["evaluations"]);
+    assert_eq!(job["progress"]["best"]["params"], result["optimum"]["params"]);
+
+    // Pages of stored trials add up to the result's trials, in order.
+    let mut paged = Vec::new();
+    for offset in (0..n).step_by(3) {
+        let page = server.get_json(&format!("/api/searches/{id}/trials?offset={offset}&limit=3")).await;
+        assert_eq!(page["total"].as_u64(), Some(n as u64));
+        paged.extend(page["items"].as_array().unwrap().iter().cloned());
+    }
+    assert_eq!(paged.len(), n);
+    for (stored, reported) in paged.iter().zip(result["trials"].as_array().unwrap()) {
+        assert_eq!(stored["index"], reported["index"]);
+        assert_eq!(stored["params"], reported["params"]);
+        assert_eq!(stored["feasible"], reported["feasible"]);
+        assert_eq!(stored["oracle"], "simulation");
+    }
+    let feasible = server.get_json(&format!("/api/searches/{id}/trials?feasible=true")).await;
+    assert!(feasible["items"].as_array().unwrap().iter().all(|t| t["feasible"] == true));
+    let csv = server.get(&format!("/api/searches/{id}/trials.csv")).await.text().await.unwrap();
+    assert_eq!(csv.lines().count(), n + 1);
+    assert!(csv.starts_with("index,l_dot,theta_dot,l0,feasible,time"));
+    for plot in ["plot", "strategy-plot"] {
+        let r = server.get(&format!("/api/searches/{id}/{plot}")).await;
+        assert_eq!(r.status().as_u16(), 200);
+        assert!(r.text().await.unwrap().contains("<svg"));
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_same_idempotency_key_makes_one_job() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let post = || {
+        server.client.post(server.url("/api/regions")).header("idempotency-key", "run-42").json(&small_region()).send()
+    };
+    let a: Value = post().await.unwrap().json().await.unwrap();
+    let b: Value = post().await.unwrap().json().await.unwrap();
+    assert_eq!(a["id"], b["id"]);
+    assert_eq!(server.get_json("/api/regions").await["total"], 1);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_cancelled_search_stops_within_a_trial_and_keeps_its_trials() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let mut spec = example("fig16-search.json");
+    spec["method"] = json!("exhaustive");
+    let id = submit(&server, "searches", &spec).await;
+    loop {
+        let job = server.get_json(&format!("/api/searches/{id}")).await;
+        if job["progress"]["done"].as_i64().unwrap_or(0) >= 2 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let r = server.client.post(server.url(&format!("/api/searches/{id}/cancel"))).send().await.unwrap();
+    assert_eq!(r.status().as_u16(), 202);
+    let job = server.wait_done(&format!("/api/searches/{id}"), Duration::from_secs(20)).await;
+    assert_eq!(job["status"], "cancelled");
+    let kept = server.get_json(&format!("/api/searches/{id}/trials")).await["total"].as_i64().unwrap();
+    assert!((2..847).contains(&kept), "{kept} trials kept");
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    assert_eq!(server.get_json(&format!("/api/searches/{id}/trials")).await["total"].as_i64(), Some(kept));
+}
+
+/// Bench outcomes from the region's own cells on the paper's 2 mm test lattice, with every seventh
+/// compared pose flipped, and one pose off the lattice; returns them with the confusion matrix they
+/// must give.
+fn bench_outcomes(cells_csv: &str) -> (Vec<Value>, [u64; 5]) {
+    let mut outcomes = Vec::new();
+    let [mut tp, mut fp, mut tn, mut fn_, mut excluded] = [0u64; 5];
+    let mut compared = 0;
+    for line in cells_csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (x, y): (f64, f64) = (f[0].parse().unwrap(), f[1].parse().unwrap());
+        let on_test_lattice = |v: f64| ((v / 0.002).round() * 0.002 - v).abs() < 1e-9 && v.abs() <= 0.02 + 1e-9;
+        if !(on_test_lattice(x) && on_test_lattice(y)) {
+            continue;
+        }
+        let simulated = f[3] == "grasped";
+        let mut success = simulated;
+        if f[3] == "interference" {
+            excluded += 1;
+        } else {
+            compared += 1;
+            if compared % 7 == 0 {
+                success = !success;
+            }
+            match (simulated, success) {
+                (true, true) => tp += 1,
+                (true, false) => fp += 1,
+                (false, false) => tn += 1,
+                (false, true) => fn_ += 1,
+            }
+        }
+        outcomes.push(json!({"x": x, "y": y, "success": success, "fingertip": "frictionless"}));
+    }
+    // Off the lattice and well inside R_g: simulated on its own, and grasped.
+    outcomes.push(json!({"x": 0.0011, "y": 0.0003, "success": true, "fingertip": "normal", "notes": "off-lattice"}));
+    tp += 1;
+    (outcomes, [tp, fp, tn, fn_, excluded])
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_bench_verification_reports_its_agreement_with_the_simulated_region_as_fig_14() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let region = submit(&server, "regions", &example("table1-a.json")).await;
+    server.wait_done(&format!("/api/regions/{region}"), JOB_TIMEOUT).await;
+    let cells = server.get(&format!("/api/regions/{region}/cells.csv")).await.text().await.unwrap();
+    let (outcomes, [tp, fp, tn, fn_, excluded]) = bench_outcomes(&cells);
+    let r = server
+        .post("/api/verifications", &json!({"region_id": region, "name": "Fig. 14 (a)", "outcomes": outcomes}))
+        .await;
+    assert_eq!(r.status().as_u16(), 201);
+    let v: Value = r.json().await.unwrap();
+    let a = &v["agreement"];
+    assert_eq!(
+        [&a["true_positive"], &a["false_positive"], &a["true_negative"], &a["false_negative"], &a["excluded"]],
+        [tp, fp, tn, fn_, excluded].map(Value::from).each_ref()
+    );
+    assert!(close(&a["accuracy"], (tp + tn) as f64 / (tp + fp + tn + fn_) as f64));
+    assert!(close(&a["iou"], tp as f64 / (tp + fp + fn_) as f64));
+    assert_eq!(a["simulated_off_lattice"], 1);
+    assert_eq!(a["by_fingertip"]["normal"]["true_positive"], 1);
+    assert_eq!(a["disagreements"].as_array().unwrap().len() as u64, fp + fn_);
+
+    // The same outcomes as CSV agree in the same way.
+    let mut csv = String::from("x,y,success,fingertip,notes\n");
+    for o in &outcomes {
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            o["x"],
+            o["y"],
+            o["success"],
+            o["fingertip"].as_str().unwrap(),
+            o["notes"].as_str().unwrap_or("")
+        ));
+    }
+    let r = server
+        .client
+        .post(server.url(&format!("/api/verifications?region_id={region}&name=csv")))
+        .header("content-type", "text/csv")
+        .body(csv)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 201);
+    let w: Value = r.json().await.unwrap();
+    assert_eq!(w["agreement"], v["agreement"]);
+
+    let id = v["id"].as_str().unwrap();
+    let full = server.get_json(&format!("/api/verifications/{id}")).await;
+    assert_eq!(full["outcomes"].as_array().unwrap().len(), outcomes.len());
+    let exported = server.get(&format!("/api/verifications/{id}/outcomes.csv")).await.text().await.unwrap();
+    assert_eq!(exported.lines().count(), outcomes.len() + 1);
+    let plot = server.get(&format!("/api/verifications/{id}/plot")).await.text().await.unwrap();
+    assert!(plot.contains("<svg") && plot.contains("normal fingertip"));
+    let listed = server.get_json(&format!("/api/verifications?region_id={region}")).await;
+    assert_eq!(listed["total"], 2);
+
+    // The region against its verification: the comparison counts the same matrix on the shared poses
+    // (all but the off-lattice one).
+    let cmp = server.get_json(&format!("/api/compare?a={region}&b={id}")).await;
+    assert_eq!(cmp["a"]["kind"], "region");
+    assert_eq!(cmp["b"]["kind"], "verification");
+    assert_eq!(cmp["comparison"]["shared"].as_u64(), Some(outcomes.len() as u64 - 1));
+    assert_eq!(cmp["comparison"]["agreement"]["true_positive"].as_u64(), Some(tp - 1));
+    assert_eq!(cmp["comparison"]["only_a"].as_array().unwrap().len() as u64, fp);
+
+    let (status, p) = server
+        .post_json(
+            "/api/verifications",
+            &json!({"region_id": region, "outcomes": [{"x": "a", "y": 0, "success": true}]}),
+        )
+        .await;
+    assert_eq!((status, p["errors"][0]["pointer"].as_str()), (422, Some("/outcomes/0/x")));
+    let r = server
+        .client
+        .post(server.url(&format!("/api/verifications?region_id={region}")))
+        .header("content-type", "text/csv")
+        .body("x,y,success\n0,0,perhaps\n")
+        .send()
+        .await
+        .unwrap();
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["errors"][0]["pointer"], "/outcomes/0/success");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_regions_compare_cell_by_cell_and_table_one_b_is_table_one_a_less_its_interference() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let a = submit(&server, "regions", &example("table1-a.json")).await;
+    let b = submit(&server, "regions", &example("table1-b.json")).await;
+    let ja = server.wait_done(&format!("/api/regions/{a}"), JOB_TIMEOUT).await;
+    let jb = server.wait_done(&format!("/api/regions/{b}"), JOB_TIMEOUT).await;
+    let cmp = server.get_json(&format!("/api/compare?a={a}&b={b}")).await;
+    let c = &cmp["comparison"];
+    assert_eq!(c["shared"], 14641);
+    let g = &c["agreement"];
+    let (tp, fp, fn_) = (
+        g["true_positive"].as_u64().unwrap(),
+        g["false_positive"].as_u64().unwrap(),
+        g["false_negative"].as_u64().unwrap(),
+    );
+    assert_eq!(cmp["a"]["permissible"], ja["result"]["permissible"]);
+    assert_eq!(cmp["b"]["permissible"], jb["result"]["permissible"]);
+    // (b) is smaller than (a) (Table I), yet with theta_dot = 0 its fingers run along the same radial
+    // lines as (a)'s, only starting closer: wherever neither interferes at the start the outcome is the
+    // same, and the permissible poses (b) loses are all poses where its fingers overlap the object.
+    assert!(cmp["b"]["permissible"].as_u64() < cmp["a"]["permissible"].as_u64());
+    assert_eq!((fp, fn_), (0, 0), "{cmp}");
+    assert_eq!(tp, cmp["b"]["permissible"].as_u64().unwrap());
+    assert!(c["only_a"].as_array().unwrap().is_empty() && c["only_b"].as_array().unwrap().is_empty());
+    let (status, _) = server.post_json("/api/regions", &json!({})).await;
+    assert_eq!(status, 422);
+    assert_eq!(server.get(&format!("/api/compare?a={a}&b={}", uuid::Uuid::new_v4())).await.status().as_u16(), 422);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn everything_stored_is_found_again_after_a_restart() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let (_, object) =
+        server.post_json("/api/objects", &json!({"name": "disc", "spec": {"shape": "disc", "radius": 0.01}})).await;
+    let (_, simulation) = server.post_json("/api/simulations", &example("fig4-disc.json")).await;
+    let region = submit(&server, "regions", &small_region()).await;
+    let search = submit(&server, "searches", &example("fig16-search.json")).await;
+    let region_job = server.wait_done(&format!("/api/regions/{region}"), JOB_TIMEOUT).await;
+    let search_job = server.wait_done(&format!("/api/searches/{search}"), JOB_TIMEOUT).await;
+    let (_, verification) = server
+        .post_json(
+            "/api/verifications",
+            &json!({"region_id": region,
+        "outcomes": [{"x": 0.0, "y": 0.0, "success": true}, {"x": 0.015, "y": 0.0, "success": false}]}),
+        )
+        .await;
+    let trials = server.get_json(&format!("/api/searches/{search}/trials")).await;
+    server.stop().await;
+
+    let server = Server::start(&db).await;
+    let paths = [
+        format!("/api/objects/{}", object["id"].as_str().unwrap()),
+        format!("/api/simulations/{}", simulation["id"].as_str().unwrap()),
+        format!("/api/verifications/{}", verification["id"].as_str().unwrap()),
+    ];
+    for path in &paths {
+        server.get_json(path).await;
+    }
+    assert_eq!(server.get_json(&format!("/api/regions/{region}")).await, region_job);
+    assert_eq!(server.get_json(&format!("/api/searches/{search}")).await, search_job);
+    assert_eq!(server.get_json(&format!("/api/searches/{search}/trials")).await, trials);
+    let v = server.get_json(&format!("/api/verifications/{}", verification["id"].as_str().unwrap())).await;
+    assert_eq!(v["agreement"], verification["agreement"]);
+    assert_eq!(v["agreement"]["true_positive"], 1);
+    assert_eq!(v["agreement"]["true_negative"], 1);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_stored_twice() {
+    let db = Database::new();
+    let client = reqwest::Client::new();
+    let server = ChildServer::start(&db);
+    let spec = small_exhaustive_search();
+    let r = client.post(server.url("/api/searches")).json(&spec).send().await.unwrap();
+    let id = r.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string();
+    let trials_url = |s: &ChildServer| s.url(&format!("/api/searches/{id}/trials?limit=500"));
+    let before = loop {
+        let page: Value = client.get(trials_url(&server)).send().await.unwrap().json().await.unwrap();
+        let total = page["total"].as_i64().unwrap();
+        assert!(total < 168, "the search ended before it could be killed");
+        if total >= 20 {
+            break page;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    server.kill();
+
+    let server = ChildServer::start(&db);
+    let job = wait_done(&client, &server.url(&format!("/api/searches/{id}")), JOB_TIMEOUT).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    assert!(job["attempts"].as_i64().unwrap() >= 2, "the job was claimed again: {job}");
+    let after: Value = client.get(trials_url(&server)).send().await.unwrap().json().await.unwrap();
+    let items = after["items"].as_array().unwrap();
+    // Every strategy once, numbered 1..=168 without gaps, and the trials stored before the kill unchanged.
+    assert_eq!(after["total"], 168);
+    let indices: Vec<u64> = items.iter().map(|t| t["index"].as_u64().unwrap()).collect();
+    assert_eq!(indices, (1..=168).collect::<Vec<u64>>());
+    let distinct: BTreeSet<String> = items.iter().map(|t| t["params"].to_string()).collect();
+    assert_eq!(distinct.len(), 168);
+    for old in before["items"].as_array().unwrap() {
+        assert_eq!(&items[old["index"].as_u64().unwrap() as usize - 1], old);
+    }
+    // The resumed search ends as an uninterrupted one does: the command line's answer.
+    let cli = tokio::task::spawn_blocking(move || {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_grasplab"))
+            .args(["search", "-"])
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::io::Write::write_all(&mut child.stdin.take().unwrap(), spec.to_string().as_bytes()).unwrap();
+        serde_json::from_slice::<Value>(&child.wait_with_output().unwrap().stdout).unwrap()
+    })
+    .await
+    .unwrap();
+    let result = &job["result"];
+    assert_eq!(result["optimum"], cli["optimum"]);
+    assert_eq!(result["trials_to_optimum"], cli["trials_to_optimum"]);
+    assert_eq!(result["evaluations"], cli["evaluations"]);
+    let feasible = |r: &Value| {
+        r["trials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t["params"].to_string(), t["feasible"].clone()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(feasible(result), feasible(&cli));
+    assert!(server.terminate().success(), "SIGTERM stops the server cleanly");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mixes_oracles() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let mut spec = example("fig16-search.json");
+    spec["oracle"] = json!("bench");
+    let id = submit(&server, "searches", &spec).await;
+    let proposal = loop {
+        let r = server.get(&format!("/api/searches/{id}/proposal")).await;
+        if r.status().is_success() {
+            break r.json::<Value>().await.unwrap();
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert_eq!(proposal["trial_index"], 1);
+    let points = proposal["points"].as_array().unwrap();
+    assert_eq!(points.len(), 1257, "the paper's R_a lattice");
+    let job = server.get_json(&format!("/api/searches/{id}")).await;
+    assert_eq!((job["status"].as_str(), job["oracle"].as_str()), (Some("running"), Some("bench")));
+
+    // A stale trial number and an incomplete answer are refused.
+    let (status, _) =
+        server.post_json(&format!("/api/searches/{id}/bench-trials"), &json!({"trial_index": 2, "outcomes": []})).await;
+    assert_eq!(status, 409);
+    let ok = json!({"x": points[0][0], "y": points[0][1], "success": true});
+    let (status, p) = server
+        .post_json(&format!("/api/searches/{id}/bench-trials"), &json!({"trial_index": 1, "outcomes": [ok]}))
+        .await;
+    assert_eq!((status, p["errors"][0]["pointer"].as_str()), (422, Some("/outcomes")));
+
+    // The bench: the first point fails.
+    let fail = json!({"x": points[0][0], "y": points[0][1], "success": false});
+    let (status, trial) = server
+        .post_json(&format!("/api/searches/{id}/bench-trials"), &json!({"trial_index": 1, "outcomes": [fail]}))
+        .await;
+    assert_eq!(status, 201, "{trial}");
+    assert_eq!((trial["feasible"].as_bool(), trial["oracle"].as_str()), (Some(false), Some("bench")));
+    let next = loop {
+        let r = server.get(&format!("/api/searches/{id}/proposal")).await;
+        if r.status().is_success() {
+            let p: Value = r.json().await.unwrap();
+            if p["trial_index"] == 2 {
+                break p;
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert_ne!(next["params"], proposal["params"]);
+
+    // The simulator takes over and finishes the search from the bench's trial.
+    let (status, _) = server.post_json(&format!("/api/searches/{id}/oracle"), &json!({"oracle": "simulation"})).await;
+    assert_eq!(status, 202);
+    let job = server.wait_done(&format!("/api/searches/{id}"), JOB_TIMEOUT).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    assert_paper_optimum(&job["result"]);
+    let trials = server.get_json(&format!("/api/searches/{id}/trials")).await;
+    let oracles: Vec<&str> =
+        trials["items"].as_array().unwrap().iter().map(|t| t["oracle"].as_str().unwrap()).collect();
+    assert_eq!(oracles[0], "bench");
+    assert!(oracles.len() > 1 && oracles[1..].iter().all(|o| *o == "simulation"), "{oracles:?}");
+    assert_eq!(server.get(&format!("/api/searches/{id}/proposal")).await.status().as_u16(), 404);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_openapi_document_served_and_generated_matches_the_committed_file() {
+    let committed = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/api/openapi.json")).unwrap();
+    let generated = grasplab::http::docs::openapi_text(&grasplab::http::openapi());
+    assert!(
+        generated == committed,
+        "api/openapi.json is stale: run `cargo run -- openapi > api/openapi.json` and commit it"
+    );
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    assert_eq!(server.get("/api/openapi.json").await.text().await.unwrap(), committed);
+    let page = server.get("/api/docs").await.text().await.unwrap();
+    assert!(page.contains("rapi-doc") && page.contains("/api/openapi.json"));
+    let script = server.get("/api/docs/rapidoc-min.js").await;
+    assert_eq!(script.status().as_u16(), 200);
+    let doc: Value = serde_json::from_str(&committed).unwrap();
+    for path in [
+        "/api/simulations",
+        "/api/regions",
+        "/api/regions/{id}",
+        "/api/searches",
+        "/api/searches/{id}",
+        "/api/searches/{id}/trials",
+        "/api/searches/{id}/cancel",
+        "/api/verifications",
+        "/livez",
+        "/readyz",
+        "/metrics",
+    ] {
+        assert!(doc["paths"].get(path).is_some(), "{path} is documented");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_and_metrics_report_the_database_the_jobs_and_the_requests() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    assert_eq!(server.get_json("/livez").await["status"], "ok");
+    assert_eq!(server.get_json("/readyz").await["status"], "ok");
+    let id = submit(&server, "regions", &small_region()).await;
+    server.wait_done(&format!("/api/regions/{id}"), JOB_TIMEOUT).await;
+    let text = server.get("/metrics").await.text().await.unwrap();
+    let lines: HashMap<&str, &str> = text.lines().filter_map(|l| l.rsplit_once(' ')).collect();
+    assert_eq!(lines.get("grasplab_jobs{kind=\"region\",status=\"completed\"}"), Some(&"1"));
+    assert_eq!(lines.get("grasplab_jobs{kind=\"search\",status=\"queued\"}"), Some(&"0"));
+    assert_eq!(
+        lines.get("grasplab_http_requests_total{method=\"POST\",route=\"/api/regions\",status=\"202\"}"),
+        Some(&"1")
+    );
+    let simulations: u64 = lines["grasplab_simulations_total"].parse().unwrap();
+    assert!(simulations > 0);
+}

@@ -1,0 +1,197 @@
+//! A real grasplab server for tests: in this process on an ephemeral port, or as a child process that
+//! can be killed with SIGKILL; each with a fresh database file that outlives restarts.
+
+use grasplab::config::ServeConfig;
+use grasplab::http::Application;
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use tokio::sync::oneshot;
+
+/// A fresh database directory, kept until the test ends.
+pub(crate) struct Database {
+    dir: tempfile::TempDir,
+}
+
+impl Database {
+    pub(crate) fn new() -> Self {
+        Database { dir: tempfile::tempdir().expect("a temporary directory") }
+    }
+
+    pub(crate) fn path(&self) -> PathBuf {
+        self.dir.path().join("grasplab.db")
+    }
+
+    pub(crate) fn url(&self) -> String {
+        format!("sqlite://{}", self.path().display())
+    }
+}
+
+/// A server running in this process.
+pub(crate) struct Server {
+    pub(crate) base: String,
+    pub(crate) client: reqwest::Client,
+    stop: Option<oneshot::Sender<()>>,
+    task: Option<tokio::task::JoinHandle<anyhow::Result<()>>>,
+}
+
+pub(crate) fn config(url: &str) -> ServeConfig {
+    ServeConfig {
+        listen: "127.0.0.1:0".parse().unwrap(),
+        database_url: url.to_string(),
+        workers: 2,
+        threads: 2,
+        lease_seconds: 30,
+        max_body_bytes: 4 * 1024 * 1024,
+        db_connections: 4,
+    }
+}
+
+impl Server {
+    /// Starts a server on `db`.
+    pub(crate) async fn start(db: &Database) -> Server {
+        Server::start_with(config(&db.url())).await
+    }
+
+    pub(crate) async fn start_with(config: ServeConfig) -> Server {
+        let app = Application::build(config).await.expect("the server starts");
+        let base = format!("http://{}", app.local_addr());
+        let (tx, rx) = oneshot::channel::<()>();
+        let task = tokio::spawn(app.run_until_stopped(async move {
+            let _ = rx.await;
+        }));
+        Server { base, client: reqwest::Client::new(), stop: Some(tx), task: Some(task) }
+    }
+
+    /// Stops the server as SIGTERM would, and waits until it has.
+    pub(crate) async fn stop(mut self) {
+        if let Some(tx) = self.stop.take() {
+            let _ = tx.send(());
+        }
+        if let Some(task) = self.task.take() {
+            task.await.expect("the server task").expect("the server stops cleanly");
+        }
+    }
+
+    pub(crate) fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+
+    pub(crate) async fn get(&self, path: &str) -> reqwest::Response {
+        self.client.get(self.url(path)).send().await.expect("the server answers")
+    }
+
+    pub(crate) async fn get_json(&self, path: &str) -> Value {
+        let r = self.get(path).await;
+        let status = r.status();
+        let body: Value = r.json().await.expect("a JSON body");
+        assert!(status.is_success(), "GET {path}: {status} {body}");
+        body
+    }
+
+    pub(crate) async fn post(&self, path: &str, body: &Value) -> reqwest::Response {
+        self.client.post(self.url(path)).json(body).send().await.expect("the server answers")
+    }
+
+    /// POSTs and returns (status, JSON body).
+    pub(crate) async fn post_json(&self, path: &str, body: &Value) -> (u16, Value) {
+        let r = self.post(path, body).await;
+        let status = r.status().as_u16();
+        (status, r.json().await.expect("a JSON body"))
+    }
+
+    /// Waits until the job at `path` has ended, and returns it.
+    pub(crate) async fn wait_done(&self, path: &str, timeout: Duration) -> Value {
+        wait_done(&self.client, &self.url(path), timeout).await
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        if let Some(tx) = self.stop.take() {
+            let _ = tx.send(());
+        }
+    }
+}
+
+/// Polls a job until its status is terminal.
+pub(crate) async fn wait_done(client: &reqwest::Client, url: &str, timeout: Duration) -> Value {
+    let started = Instant::now();
+    loop {
+        let job: Value = client.get(url).send().await.expect("the server answers").json().await.expect("JSON");
+        let status = job["status"].as_str().unwrap_or("").to_string();
+        if ["completed", "failed", "cancelled"].contains(&status.as_str()) {
+            return job;
+        }
+        assert!(started.elapsed() < timeout, "{url} still {status} after {timeout:?}: {job}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// A server running as a child process of the `grasplab` binary.
+pub(crate) struct ChildServer {
+    pub(crate) base: String,
+    child: Child,
+}
+
+impl ChildServer {
+    /// Starts `grasplab serve` on `db` and waits for its `listening on` line.
+    pub(crate) fn start(db: &Database) -> ChildServer {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+            .args(["serve", "--listen", "127.0.0.1:0", "--database-url", &db.url(), "--workers", "1", "--threads", "2"])
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the grasplab binary runs");
+        let stderr = child.stderr.take().expect("piped stderr");
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut sent = false;
+            for line in BufReader::new(stderr).lines() {
+                let Ok(line) = line else { break };
+                if !sent {
+                    if let Some(addr) = line.strip_prefix("listening on ") {
+                        let _ = tx.send(addr.to_string());
+                        sent = true;
+                    }
+                }
+                // Keep draining so that the child never blocks on a full pipe.
+            }
+        });
+        let base = rx.recv_timeout(Duration::from_secs(30)).expect("the server prints its address");
+        ChildServer { base, child }
+    }
+
+    pub(crate) fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+
+    /// SIGKILL: no chance to clean up.
+    pub(crate) fn kill(mut self) {
+        self.child.kill().expect("the child can be killed");
+        let _ = self.child.wait();
+    }
+
+    /// SIGTERM, then waits for the exit status.
+    pub(crate) fn terminate(mut self) -> std::process::ExitStatus {
+        let pid = self.child.id().to_string();
+        Command::new("kill").args(["-TERM", &pid]).status().expect("kill runs");
+        self.child.wait().expect("the child exits")
+    }
+}
+
+impl Drop for ChildServer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// An example document from `examples/`.
+pub(crate) fn example(name: &str) -> Value {
+    let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_str(&std::fs::read_to_string(&path).expect("the example exists")).expect("the example is JSON")
+}
