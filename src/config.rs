@@ -28,11 +28,74 @@ pub struct ServeConfig {
     /// Database connections in the pool.
     #[arg(long, env = "GRASPLAB_DB_CONNECTIONS", default_value_t = 8)]
     pub db_connections: u32,
+    /// Which requests need an API token (`grasplab token create`): `writes` (every POST, PUT,
+    /// PATCH and DELETE), `all` (reads too) or `off` (a trusted loopback setup only).
+    #[arg(long, env = "GRASPLAB_AUTH", value_enum, default_value_t = AuthMode::Writes)]
+    pub auth: AuthMode,
+    /// Seconds a request may take before it is answered with 408 (jobs run in the background and
+    /// are not bound by it).
+    #[arg(long, env = "GRASPLAB_REQUEST_TIMEOUT_SECONDS", default_value_t = 30.0, value_parser = positive_seconds)]
+    pub request_timeout_seconds: f64,
+    /// Largest job accepted, in grasp simulations: lattice points for a region, trials times R_a
+    /// points for a search. Larger jobs get 422 before anything is queued.
+    #[arg(long, env = "GRASPLAB_MAX_JOB_COST", default_value_t = 20_000_000)]
+    pub max_job_cost: u64,
+    /// Requests per second allowed to each client address and to each token (0: no limit).
+    #[arg(long, env = "GRASPLAB_RATE_LIMIT", default_value_t = 50)]
+    pub rate_limit: u32,
+    /// Requests a client may send at once above its rate before it gets 429.
+    #[arg(long, env = "GRASPLAB_RATE_BURST", default_value_t = 200)]
+    pub rate_burst: u32,
+    /// Browser origins allowed to call the API from other sites (comma-separated, exact match;
+    /// none by default: the dashboard is served from the same origin and needs none).
+    #[arg(long, env = "GRASPLAB_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
+    /// Seconds a shutdown waits for running jobs to checkpoint before the process exits anyway.
+    #[arg(long, env = "GRASPLAB_SHUTDOWN_GRACE_SECONDS", default_value_t = 20)]
+    pub shutdown_grace_seconds: u64,
+}
+
+/// A finite, positive number of seconds of at most a day.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s <= 86_400.0 => Ok(s),
+        _ => Err(format!("{text:?} is not a number of seconds in (0, 86400]")),
+    }
+}
+
+/// Which requests need an API token.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AuthMode {
+    /// No token is needed.
+    Off,
+    /// Writes need a token with the `write` scope.
+    Writes,
+    /// Reads need a token too (any scope); writes need `write`.
+    All,
 }
 
 impl ServeConfig {
+    /// The request time limit as a duration.
+    pub fn request_timeout(&self) -> Duration {
+        Duration::try_from_secs_f64(self.request_timeout_seconds).unwrap_or(Duration::from_secs(30))
+    }
+
     /// The lease as a duration.
     pub fn lease(&self) -> Duration {
         Duration::from_secs(self.lease_seconds.max(1))
+    }
+
+    /// A configuration with every default, on `database_url`, listening on a free loopback port.
+    pub fn local(database_url: &str) -> Self {
+        use clap::Parser;
+        #[derive(clap::Parser)]
+        struct Wrapper {
+            #[command(flatten)]
+            config: ServeConfig,
+        }
+        let mut config = Wrapper::parse_from(["grasplab"]).config;
+        config.listen = SocketAddr::from(([127, 0, 0, 1], 0));
+        config.database_url = database_url.to_string();
+        config
     }
 }

@@ -10,6 +10,7 @@ pub mod region;
 pub mod search;
 pub mod serve;
 pub mod simulate;
+pub mod token;
 
 use crate::spec::Invalid;
 use clap::{Parser, Subcommand};
@@ -39,6 +40,8 @@ pub enum Command {
     Serve(serve::Args),
     /// Print the service's OpenAPI document (what `api/openapi.json` holds).
     Openapi(serve::OpenApiArgs),
+    /// Manage the service's API tokens: create, list, revoke.
+    Token(token::Args),
     /// Solve SearchSpecs with every method and print a comparison table (a benchmark, not a test).
     SearchBenchmark(benchmark::Args),
 }
@@ -67,6 +70,7 @@ pub fn main() -> ExitCode {
         Command::Serve(args) => serve::run(args),
         Command::Openapi(args) => serve::openapi(&args),
         Command::SearchBenchmark(args) => benchmark::run(&args),
+        Command::Token(args) => token::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

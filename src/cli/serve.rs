@@ -61,6 +61,13 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().context("starting the runtime")?;
     runtime.block_on(async move {
         let app = Application::build(args.config).await?;
+        if let Some(token) = app.first_token() {
+            log(&format!(
+                "the database had no API token, so one was created; it is shown only now:\n\n    {token}\n\n\
+                 send it as `Authorization: Bearer <token>` (the dashboard asks for it once); manage tokens \
+                 with `grasplab token create | list | revoke`"
+            ));
+        }
         log(&format!("listening on http://{}", app.local_addr()));
         app.run_until_stopped(shutdown_signal()).await
     })?;

@@ -7,6 +7,7 @@ pub mod grids;
 pub mod jobs;
 pub mod simulations;
 pub mod specs;
+pub mod tokens;
 pub mod trials;
 pub mod verifications;
 

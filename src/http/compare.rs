@@ -20,8 +20,10 @@ use utoipa_axum::routes;
 #[into_params(parameter_in = Query)]
 pub struct CompareQuery {
     /// The first side (read as the prediction).
+    #[param(value_type = uuid::Uuid)]
     pub a: String,
     /// The second side (read as the observation).
+    #[param(value_type = uuid::Uuid)]
     pub b: String,
 }
 

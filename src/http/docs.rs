@@ -25,22 +25,6 @@ const PAGE: &str = r##"<!doctype html>
 </html>
 "##;
 
-const HOME: &str = r#"<!doctype html>
-<html lang="en">
-<head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1"><title>grasplab</title></head>
-<body>
-  <h1>grasplab</h1>
-  <p>The experiment service is running. The API is described at <a href="/api/docs">/api/docs</a>
-     (<a href="/api/openapi.json">OpenAPI document</a>).</p>
-</body>
-</html>
-"#;
-
-/// The page at `/`.
-pub async fn home() -> Html<&'static str> {
-    Html(HOME)
-}
-
 /// The document text, as committed at `api/openapi.json` (pretty-printed, with a final newline).
 pub fn openapi_text(openapi: &utoipa::openapi::OpenApi) -> String {
     let mut text = openapi.to_pretty_json().expect("an OpenAPI document serialises");

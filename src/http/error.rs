@@ -54,6 +54,22 @@ pub enum ApiError {
     /// The service cannot take the request now (503).
     #[error("{0}")]
     Unavailable(String),
+    /// No valid API token was sent (401).
+    #[error("{0}")]
+    Unauthorized(String),
+    /// The token may not do this (403).
+    #[error("{0}")]
+    Forbidden(String),
+    /// The body is larger than the configured limit (413).
+    #[error("{0}")]
+    PayloadTooLarge(String),
+    /// The client sent too many requests; it may retry after this many seconds (429).
+    #[error("too many requests: retry after {0} s")]
+    TooManyRequests(u64),
+    /// The request took longer than the configured limit (408).
+    #[error("{0}")]
+    Timeout(String),
+
     /// A failure inside the service (500): logged, and reported without detail.
     #[error(transparent)]
     Internal(#[from] anyhow::Error),
@@ -91,6 +107,11 @@ impl ApiError {
             ApiError::Conflict(_) => StatusCode::CONFLICT,
             ApiError::BadRequest(_) => StatusCode::BAD_REQUEST,
             ApiError::Unavailable(_) => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::Unauthorized(_) => StatusCode::UNAUTHORIZED,
+            ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
+            ApiError::PayloadTooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
+            ApiError::TooManyRequests(_) => StatusCode::TOO_MANY_REQUESTS,
+            ApiError::Timeout(_) => StatusCode::REQUEST_TIMEOUT,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
@@ -143,6 +164,18 @@ impl IntoResponse for ApiError {
         }
         let status = self.status_code();
         let body = crate::json::to_vec(&self.problem());
-        (status, [(header::CONTENT_TYPE, HeaderValue::from_static("application/problem+json"))], body).into_response()
+        let mut response =
+            (status, [(header::CONTENT_TYPE, HeaderValue::from_static("application/problem+json"))], body)
+                .into_response();
+        match &self {
+            ApiError::TooManyRequests(seconds) => {
+                response.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from(*seconds));
+            }
+            ApiError::Unauthorized(_) => {
+                response.headers_mut().insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+            }
+            _ => {}
+        }
+        response
     }
 }

@@ -75,7 +75,7 @@ impl RawBody {
 fn body_error(e: axum::extract::rejection::BytesRejection) -> ApiError {
     let text = e.body_text();
     if e.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
-        ApiError::BadRequest(format!("payload too large: {text}"))
+        ApiError::PayloadTooLarge(format!("the body is larger than the limit: {text}"))
     } else {
         ApiError::BadRequest(text)
     }

@@ -10,11 +10,14 @@ use crate::db::{grids, trials};
 use crate::jobs::region_from_grid;
 use crate::json::coordinate;
 use crate::plot::{Format, RegionFigure, region_figure, search_figure};
+use crate::spec::geometry::GeometryDoc;
 use crate::spec::{
-    RegionResultDoc, RegionSpecDoc, SearchResultDoc, SearchSpecDoc, TrialDoc, parse_region_spec, parse_search_spec,
+    DEFAULT_SAMPLE_INTERVAL, RegionResultDoc, RegionSpecDoc, SearchResultDoc, SearchSpecDoc, SimulationResultDoc,
+    TrialDoc, parse_region_spec, parse_search_spec, run_simulation,
 };
 use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
+use grasplab_sim::geometry::Pose;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
@@ -309,6 +312,18 @@ fn idempotency_key(headers: &HeaderMap, kind: JobKind) -> Result<Option<String>,
     }
 }
 
+/// Refuses a job that would run more simulations than `--max-job-cost`, before anything is stored.
+fn within_budget(state: &AppState, pointer: &str, cost: u64, what: &str) -> Result<(), ApiError> {
+    let budget = state.config.max_job_cost;
+    if cost > budget {
+        return Err(ApiError::field(
+            pointer,
+            format!("the job would run up to {cost} simulations ({what}); the budget is {budget} (--max-job-cost)"),
+        ));
+    }
+    Ok(())
+}
+
 async fn enqueue(
     state: &AppState,
     kind: JobKind,
@@ -355,6 +370,7 @@ pub async fn create_region(
     super::refs::resolve(&state.db, &mut body).await?;
     let doc: RegionSpecDoc = from_value(body)?;
     let spec = doc.validate()?;
+    within_budget(&state, "/lattice", spec.lattice.len() as u64, "lattice points")?;
     let text = crate::json::to_string(&doc);
     enqueue(&state, JobKind::Region, &name, &text, "simulation", spec.lattice.len() as i64, key).await
 }
@@ -491,6 +507,8 @@ pub async fn create_search(
     let doc: SearchSpecDoc = from_value(body)?;
     let spec = doc.validate()?;
     let total = spec.max_trials.min(spec.problem.space.len()) as i64;
+    let cost = (total as u64).saturating_mul(spec.problem.ra_points.len().max(1) as u64);
+    within_budget(&state, "/space", cost, "trials times R_a points")?;
     let text = crate::json::to_string(&doc);
     enqueue(&state, JobKind::Search, &name, &text, &oracle, total, key).await
 }
@@ -692,17 +710,7 @@ pub async fn strategy_plot(
     let bytes = state
         .jobs
         .compute(move || {
-            let scenario = search.strategies()[best].scenario.clone().expect("a feasible strategy has a scenario");
-            let region = stored.unwrap_or_else(|| {
-                let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
-                grasplab_search::evaluate(
-                    &scenario,
-                    &lattice,
-                    grasplab_search::Method::Full,
-                    &grasplab_search::no_control(),
-                )
-                .expect("an uncancellable evaluation")
-            });
+            let (scenario, region) = optimum_region(&search, best, stored);
             let figure = RegionFigure {
                 region: &region,
                 scenario: &scenario,
@@ -714,6 +722,122 @@ pub async fn strategy_plot(
         .await?
         .map_err(|e| ApiError::Internal(e.into()))?;
     Ok(Image { content_type: format.content_type(), bytes })
+}
+
+/// What the dashboard draws around a region: the object's outline, the finger paths and R_a.
+#[utoipa::path(get, path = "/api/regions/{id}/geometry", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "The geometry", body = GeometryDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn region_geometry(State(state): State<AppState>, Id(id): Id) -> Result<Json<GeometryDoc>, ApiError> {
+    let job = load(&state, JobKind::Region, &id).await?;
+    let spec = parse_region_spec(job.spec.as_bytes())?;
+    Ok(Json(GeometryDoc::new(&spec.setup.scenario, spec.ra.as_ref())))
+}
+
+/// `?x=&y=&theta=&sample_interval=`: the initial pose of a replayed grasp.
+#[derive(Debug, Clone, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct ReplayQuery {
+    /// Initial x (m).
+    pub x: f64,
+    /// Initial y (m).
+    pub y: f64,
+    /// Initial theta (rad, default 0).
+    pub theta: Option<f64>,
+    /// Spacing of trajectory samples (s, default 0.01).
+    #[param(minimum = 0.001, maximum = 10.0)]
+    pub sample_interval: Option<f64>,
+}
+
+/// Replays the grasp of a region's scenario from one initial pose, with its trajectory (not stored).
+#[utoipa::path(get, path = "/api/regions/{id}/replay", tag = "regions", params(("id" = String, Path, description = "The job's id"), ReplayQuery),
+    responses((status = 200, description = "The SimulationResult with its trajectory", body = SimulationResultDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid pose", body = Problem, content_type = "application/problem+json")))]
+pub async fn region_replay(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(q): Query<ReplayQuery>,
+) -> Result<Json<SimulationResultDoc>, ApiError> {
+    let job = load(&state, JobKind::Region, &id).await?;
+    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let mut errors = crate::spec::Errors::default();
+    // A replay starts near the lattice: a pose farther than a metre from the goal is a typo.
+    let x = errors.within("/x", q.x, -1.0, 1.0);
+    let y = errors.within("/y", q.y, -1.0, 1.0);
+    let theta = errors.within("/theta", q.theta.unwrap_or(0.0), -std::f64::consts::TAU, std::f64::consts::TAU);
+    let interval = errors.within("/sample_interval", q.sample_interval.unwrap_or(DEFAULT_SAMPLE_INTERVAL), 0.001, 10.0);
+    let pose = match (x, y, theta, interval) {
+        (Some(x), Some(y), Some(t), Some(_)) if errors.is_empty() => Pose::new(x, y, t),
+        _ => return Err(crate::spec::Invalid(errors.into_vec()).into()),
+    };
+    let interval = interval.unwrap_or(DEFAULT_SAMPLE_INTERVAL);
+    let mut setup = spec.setup;
+    setup.scenario.initial_pose = pose;
+    Ok(Json(state.jobs.compute(move || run_simulation(&setup, Some(interval))).await?))
+}
+
+/// A search's best strategy: its parameters, time, R_g and geometry (for Fig. 17).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct OptimumDoc {
+    /// The strategy's index in the space.
+    pub strategy: i64,
+    /// Its parameters.
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
+    pub params: serde_json::Value,
+    /// Its time T (s).
+    pub time: f64,
+    /// Whether no untried strategy can beat it.
+    pub certified: bool,
+    /// Its R_g over the robustness lattice.
+    pub region: RegionResultDoc,
+    /// The object's outline, the finger paths and R_a.
+    pub geometry: GeometryDoc,
+}
+
+/// The best strategy found so far, with its R_g (from the stored grid, or computed once).
+#[utoipa::path(get, path = "/api/searches/{id}/optimum", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "The best strategy", body = OptimumDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "No feasible strategy yet", body = Problem, content_type = "application/problem+json")))]
+pub async fn optimum(State(state): State<AppState>, Id(id): Id) -> Result<Json<OptimumDoc>, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let (search, spec) = replay(&state, &job).await?;
+    let outcome = search.outcome();
+    let best = outcome.optimum.ok_or_else(|| ApiError::Conflict("no feasible strategy has been found yet".into()))?;
+    let stored = grids::get(&state.db, &id, best as i64).await?.and_then(|g| region_from_grid(&g));
+    let doc = state
+        .jobs
+        .compute(move || {
+            let (scenario, region) = optimum_region(&search, best, stored);
+            let params = serde_json::to_value(crate::spec::ParamsDoc::of(&search, best)).unwrap_or_default();
+            OptimumDoc {
+                strategy: best as i64,
+                params,
+                time: search.strategies()[best].time,
+                certified: outcome.certified,
+                region: RegionResultDoc::of(&region, grasplab_search::Method::Full, Some(&spec.ra), None),
+                geometry: GeometryDoc::new(&scenario, Some(&spec.ra)),
+            }
+        })
+        .await?;
+    Ok(Json(doc))
+}
+
+/// The scenario of strategy `best` and its R_g: the stored grid, else evaluated on the robustness lattice.
+fn optimum_region(
+    search: &grasplab_search::search::Search,
+    best: usize,
+    stored: Option<grasplab_search::Region>,
+) -> (grasplab_sim::grasp::Scenario, grasplab_search::Region) {
+    let scenario = search.strategies()[best].scenario.clone().expect("a feasible strategy has a scenario");
+    let region = stored.unwrap_or_else(|| {
+        let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
+        grasplab_search::evaluate(&scenario, &lattice, grasplab_search::Method::Full, &grasplab_search::no_control())
+            .expect("an uncancellable evaluation")
+    });
+    (scenario, region)
 }
 
 /// The trial a bench search waits for: the strategy and the R_a points to try, in order.
@@ -892,6 +1016,8 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(cancel_region))
         .routes(routes!(region_csv))
         .routes(routes!(region_plot))
+        .routes(routes!(region_geometry))
+        .routes(routes!(region_replay))
         .routes(routes!(create_search, list_searches))
         .routes(routes!(get_search))
         .routes(routes!(cancel_search))
@@ -899,6 +1025,7 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(search_trials_csv))
         .routes(routes!(search_plot))
         .routes(routes!(strategy_plot))
+        .routes(routes!(optimum))
         .routes(routes!(proposal))
         .routes(routes!(bench_trial))
         .routes(routes!(set_oracle))

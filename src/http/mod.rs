@@ -7,6 +7,7 @@
 
 pub mod error;
 pub mod extract;
+pub mod guard;
 pub mod metrics;
 pub mod response;
 
@@ -18,9 +19,11 @@ pub mod refs;
 pub mod simulations;
 pub mod specs;
 pub mod verifications;
+pub mod web;
 
-use crate::config::ServeConfig;
+use crate::config::{AuthMode, ServeConfig};
 use crate::db::Db;
+use crate::db::tokens::Scope;
 use crate::jobs::{JobConfig, Jobs};
 use axum::Router;
 use std::future::Future;
@@ -29,6 +32,9 @@ use std::sync::Arc;
 use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
+use tower_http::cors::CorsLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, RequestId, SetRequestIdLayer};
+use tower_http::trace::TraceLayer;
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
 
@@ -43,6 +49,8 @@ pub struct AppState {
     pub config: Arc<ServeConfig>,
     /// The metrics registry.
     pub metrics: Arc<metrics::Metrics>,
+    /// The rate limiters.
+    pub guard: Arc<guard::Guard>,
 }
 
 #[derive(OpenApi)]
@@ -53,6 +61,7 @@ pub struct AppState {
             map permissible initial pose error regions R_g, search the fastest strategy whose R_g contains an error \
             region R_a, and compare simulation with bench trials. All quantities are SI (m, s, rad)."
     ),
+    components(schemas(jobs::JobStatus, jobs::PlotFormat)),
     tags(
         (name = "specifications", description = "Stored objects, hands, error regions, scenarios and strategy spaces"),
         (name = "simulations", description = "Single grasp simulations"),
@@ -66,14 +75,65 @@ struct ApiDoc;
 
 /// The API router and its OpenAPI document.
 pub fn api_router() -> (Router<AppState>, utoipa::openapi::OpenApi) {
-    OpenApiRouter::with_openapi(ApiDoc::openapi())
+    let (router, api) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(specs::router())
         .merge(simulations::router())
         .merge(jobs::router())
         .merge(verifications::router())
         .merge(compare::router())
         .merge(health::router())
-        .split_for_parts()
+        .split_for_parts();
+    (router, document_guards(api))
+}
+
+/// Adds what the guards of every request can answer to the document: the bearer token scheme (on
+/// every write; optional on reads, which need it only with `--auth all`), 401, 403, 408, 413 and 429.
+fn document_guards(api: utoipa::openapi::OpenApi) -> utoipa::openapi::OpenApi {
+    use serde_json::json;
+    let mut doc = serde_json::to_value(&api).expect("an OpenAPI document is JSON");
+    doc["components"]["securitySchemes"]["token"] = json!({
+        "type": "http",
+        "scheme": "bearer",
+        "description": "An API token from `grasplab token create`: needed for every write, and for reads when \
+            the server runs with `--auth all`."
+    });
+    let problem = |description: &str| {
+        json!({"description": description, "content": {"application/problem+json": {
+            "schema": {"$ref": "#/components/schemas/Problem"}}}})
+    };
+    let public = ["/livez", "/readyz", "/api/openapi.json", "/api/docs"];
+    if let Some(paths) = doc["paths"].as_object_mut() {
+        for (path, item) in paths.iter_mut() {
+            let Some(item) = item.as_object_mut() else { continue };
+            for (method, op) in item.iter_mut() {
+                if !["get", "post", "put", "patch", "delete"].contains(&method.as_str()) {
+                    continue;
+                }
+                let write = method != "get";
+                let has_body = op.get("requestBody").is_some();
+                let guarded = !public.contains(&path.as_str());
+                if guarded {
+                    op["security"] = if write { json!([{"token": []}]) } else { json!([{}, {"token": []}]) };
+                }
+                let Some(responses) = op["responses"].as_object_mut() else { continue };
+                let mut add = |code: &str, description: &str| {
+                    responses.entry(code.to_string()).or_insert_with(|| problem(description));
+                };
+                add("408", "The request took longer than the time limit");
+                add("429", "Too many requests from this client or token; see Retry-After");
+                if guarded {
+                    add("401", "No valid API token was sent");
+                }
+                if write {
+                    add("403", "The token may only read");
+                }
+                if has_body {
+                    add("413", "The body is larger than the limit");
+                }
+            }
+        }
+    }
+    serde_json::from_value(doc).expect("the document stays an OpenAPI document")
 }
 
 /// The OpenAPI document of the API (what `api/openapi.json` holds).
@@ -85,12 +145,35 @@ async fn not_found(uri: axum::http::Uri) -> error::ApiError {
     error::ApiError::NotFound(format!("no route {}", uri.path()))
 }
 
+/// The log span of a request, with its id (`x-request-id`, sent back in the response).
+fn request_span(request: &axum::http::Request<axum::body::Body>) -> tracing::Span {
+    let id = request.extensions().get::<RequestId>().and_then(|r| r.header_value().to_str().ok()).unwrap_or("-");
+    tracing::info_span!("request", method = %request.method(), path = %request.uri().path(), request_id = %id)
+}
+
+/// Cross-origin access for exactly the configured origins (none: same-origin only).
+fn cors_layer(origins: &[String]) -> anyhow::Result<CorsLayer> {
+    use axum::http::{HeaderName, HeaderValue, Method, header};
+    let origins = origins
+        .iter()
+        .filter(|o| !o.trim().is_empty())
+        .map(|o| HeaderValue::from_str(o.trim()).map_err(|_| anyhow::anyhow!("--cors-origins: {o:?} is not an origin")))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(CorsLayer::new()
+        .allow_origin(origins)
+        .allow_methods([Method::GET, Method::POST, Method::DELETE])
+        .allow_headers([header::AUTHORIZATION, header::CONTENT_TYPE, HeaderName::from_static("idempotency-key")])
+        .expose_headers([header::LOCATION, header::RETRY_AFTER, HeaderName::from_static("x-request-id")])
+        .max_age(Duration::from_secs(3600)))
+}
+
 /// A built service: bound to its port, with its workers not yet started.
 #[derive(Debug)]
 pub struct Application {
     listener: TcpListener,
     state: AppState,
     router: Router,
+    first_token: Option<String>,
 }
 
 impl Application {
@@ -108,18 +191,34 @@ impl Application {
         }
         let jobs = Jobs::new(config.threads)?;
         let listener = TcpListener::bind(config.listen).await.with_context(|| format!("binding {}", config.listen))?;
+        let first_token = match config.auth {
+            AuthMode::Off => None,
+            _ if crate::db::tokens::active_count(&db).await? > 0 => None,
+            _ => Some(crate::db::tokens::create(&db, "first token", Scope::Write).await?.secret),
+        };
         let metrics = metrics::Metrics::new(jobs.simulation_counter());
-        let state = AppState { db, jobs, config: Arc::new(config), metrics: metrics.clone() };
+        let guard = Arc::new(guard::Guard::new(config.rate_limit, config.rate_burst));
+        let cors = cors_layer(&config.cors_origins)?;
+        let state = AppState { db, jobs, config: Arc::new(config), metrics: metrics.clone(), guard };
         let (api, openapi) = api_router();
         let router = api
             .merge(docs::router(openapi))
-            .route("/", axum::routing::get(docs::home))
-            .fallback(not_found)
+            // The dashboard at `/` and every other non-API path; unknown `/api/...` paths stay `not_found`.
+            .merge(web::router())
             .layer(axum::extract::DefaultBodyLimit::max(state.config.max_body_bytes))
+            .layer(axum::middleware::from_fn_with_state(state.clone(), guard::guard))
             .layer(axum::middleware::from_fn_with_state(metrics, metrics::track))
-            .layer(tower_http::trace::TraceLayer::new_for_http())
+            .layer(TraceLayer::new_for_http().make_span_with(request_span))
+            .layer(PropagateRequestIdLayer::x_request_id())
+            .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+            .layer(cors)
             .with_state(state.clone());
-        Ok(Application { listener, state, router })
+        Ok(Application { listener, state, router, first_token })
+    }
+
+    /// The write token created because the database had none (shown once, to the operator).
+    pub fn first_token(&self) -> Option<&str> {
+        self.first_token.as_deref()
     }
 
     /// The bound address.
@@ -140,17 +239,44 @@ impl Application {
         let job_config = JobConfig { workers: config.workers, lease: config.lease(), poll: Duration::from_millis(500) };
         let workers = self.state.jobs.start(self.state.db.clone(), job_config, stop_rx.clone());
         let mut server_stop = stop_rx.clone();
-        let server = axum::serve(self.listener, self.router).with_graceful_shutdown(async move {
+        let grace = Duration::from_secs(config.shutdown_grace_seconds);
+        let guard = self.state.guard.clone();
+        let forget = tokio::spawn(async move {
+            loop {
+                tokio::time::sleep(Duration::from_secs(60)).await;
+                guard.forget_idle();
+            }
+        });
+        let service = self.router.into_make_service_with_connect_info::<SocketAddr>();
+        let server = axum::serve(self.listener, service).with_graceful_shutdown(async move {
             let _ = server_stop.wait_for(|s| *s).await;
         });
         tokio::spawn(async move {
             shutdown.await;
             let _ = stop_tx.send(true);
         });
-        server.await?;
-        for w in workers {
-            let _ = w.await;
-        }
-        Ok(())
+        let mut deadline_stop = stop_rx.clone();
+        let finish = async move {
+            server.await?;
+            for w in workers {
+                let _ = w.await;
+            }
+            anyhow::Ok(())
+        };
+        // A request or a job that will not finish must not hold the process past its grace period:
+        // whatever is unfinished then is taken over at the next start, from its stored trials.
+        let deadline = async move {
+            let _ = deadline_stop.wait_for(|s| *s).await;
+            tokio::time::sleep(grace).await;
+        };
+        let result = tokio::select! {
+            r = finish => r,
+            () = deadline => {
+                tracing::warn!(seconds = grace.as_secs(), "stopping without waiting longer for running work");
+                Ok(())
+            }
+        };
+        forget.abort();
+        result
     }
 }

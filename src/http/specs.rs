@@ -45,10 +45,50 @@ fn validate_object(doc: &ObjectDoc) -> Result<(), Invalid> {
     errors.finish(shape).map(|_| ())
 }
 
+/// Largest magnitude of any number in a stored hand's motion (SI units: a kilometre, a thousand
+/// seconds or radians per second are already absurd for a gripper).
+const MAX_MOTION_MAGNITUDE: f64 = 1e3;
+
 fn validate_hand(doc: &HandDoc) -> Result<(), Invalid> {
     let mut errors = Errors::default();
     let r = errors.positive("/spec/fingers/radius", doc.fingers.radius);
+    if r.is_some_and(|r| r > crate::spec::MAX_SIZE) {
+        errors.push("/spec/fingers/radius", format!("must be at most {} m", crate::spec::MAX_SIZE));
+    }
+    // A hand may leave out the parameters a search fills in, so its motion cannot be built yet:
+    // check what is there field by field.
+    let motion = serde_json::to_value(&doc.motion).unwrap_or_default();
+    check_numbers(&motion, "/spec/motion", &mut errors);
+    if let Some(n) = motion.get("fingers").and_then(serde_json::Value::as_f64) {
+        let max = grasplab_sim::motion::MAX_FINGERS;
+        if !(1.0..=max as f64).contains(&n) {
+            errors.push("/spec/motion/fingers", format!("must be a whole number in [1, {max}]"));
+        }
+    }
     errors.finish(r).map(|_| ())
+}
+
+fn check_numbers(value: &serde_json::Value, at: &str, errors: &mut Errors) {
+    match value {
+        serde_json::Value::Number(n)
+            if !n.as_f64().is_some_and(|v| v.is_finite() && v.abs() <= MAX_MOTION_MAGNITUDE) =>
+        {
+            errors.push(at, format!("must be a finite number of magnitude at most {MAX_MOTION_MAGNITUDE}"));
+        }
+        serde_json::Value::Array(items) => {
+            for (i, v) in items.iter().enumerate() {
+                check_numbers(v, &format!("{at}/{i}"), errors);
+            }
+        }
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                if k != "fingers" || !v.is_number() {
+                    check_numbers(v, &format!("{at}/{k}"), errors);
+                }
+            }
+        }
+        _ => {}
+    }
 }
 
 fn validate_region(doc: &ErrorRegionDoc) -> Result<(), Invalid> {

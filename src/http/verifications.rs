@@ -39,6 +39,7 @@ pub struct VerificationUpload {
 #[into_params(parameter_in = Query)]
 pub struct UploadQuery {
     /// The region job (required for CSV uploads).
+    #[param(value_type = Option<uuid::Uuid>)]
     pub region_id: Option<String>,
     /// A name for people.
     pub name: Option<String>,
@@ -81,6 +82,7 @@ pub struct VerificationList {
 #[into_params(parameter_in = Query)]
 pub struct VerificationFilter {
     /// Only verifications of this region job.
+    #[param(value_type = Option<uuid::Uuid>)]
     pub region_id: Option<String>,
     /// Items to skip (default 0).
     #[param(minimum = 0)]

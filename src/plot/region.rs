@@ -2,6 +2,7 @@
 //! orientation slices).
 
 use super::{Figure, Format, PlotError, err, outcome_colour, render};
+use crate::spec::geometry;
 use grasplab_search::{ErrorRegion, Region};
 use grasplab_sim::geometry::Pose;
 use grasplab_sim::grasp::{Outcome, Scenario};
@@ -176,18 +177,10 @@ fn draw_hand<DB: DrawingBackend>(chart: &mut MmChart<'_, DB>, s: &Scenario) -> R
     let outline = shape_outline(s.object.shape(), &s.goal);
     chart.draw_series(std::iter::once(Polygon::new(outline.clone(), grey.mix(0.25).filled()))).map_err(err)?;
     chart.draw_series(LineSeries::new(outline, grey)).map_err(err)?;
-    let t_end = s.motion.end_time();
-    let n = s.motion.finger_count();
-    for j in 0..n {
-        let samples = 200;
-        let path: Vec<(f64, f64)> = (0..=samples)
-            .map(|k| {
-                let p = s.motion.finger(j, t_end * k as f64 / samples as f64).0;
-                (p.x * MM, p.y * MM)
-            })
-            .collect();
+    for path in geometry::finger_paths(s) {
+        let path = mm(path);
         chart.draw_series(DashedLineSeries::new(path.clone(), 6, 4, BLACK.into())).map_err(err)?;
-        let (start, end) = (path[0], path[samples]);
+        let (start, end) = (path[0], path[path.len() - 1]);
         let contour = circle((start.0 / MM, start.1 / MM), s.finger_radius);
         chart.draw_series(DashedLineSeries::new(contour, 10, 3, grey.into())).map_err(err)?;
         chart.draw_series(std::iter::once(Circle::new(start, 4, BLACK.filled()))).map_err(err)?;
@@ -196,51 +189,21 @@ fn draw_hand<DB: DrawingBackend>(chart: &mut MmChart<'_, DB>, s: &Scenario) -> R
     Ok(())
 }
 
+fn mm(points: Vec<[f64; 2]>) -> Vec<(f64, f64)> {
+    points.into_iter().map(|[x, y]| (x * MM, y * MM)).collect()
+}
+
 fn circle(centre: (f64, f64), radius: f64) -> Vec<(f64, f64)> {
-    (0..=96)
-        .map(|k| {
-            let a = std::f64::consts::TAU * k as f64 / 96.0;
-            ((centre.0 + radius * a.cos()) * MM, (centre.1 + radius * a.sin()) * MM)
-        })
-        .collect()
+    mm(geometry::circle([centre.0, centre.1], radius))
 }
 
 fn shape_outline(shape: &Shape, pose: &Pose) -> Vec<(f64, f64)> {
-    match shape {
-        Shape::Disc { radius } => circle((pose.x, pose.y), *radius),
-        Shape::Polygon(p) => {
-            let mut pts: Vec<(f64, f64)> = p
-                .vertices()
-                .iter()
-                .map(|v| {
-                    let w = pose.transform_point(*v);
-                    (w.x * MM, w.y * MM)
-                })
-                .collect();
-            pts.push(pts[0]);
-            pts
-        }
-    }
+    mm(geometry::shape_outline(shape, pose))
 }
 
 /// R_a's outline in a layer of orientation `theta` (none when the layer is outside its range).
 pub(super) fn ra_outline(ra: &ErrorRegion, theta: f64) -> Option<Vec<(f64, f64)>> {
-    let tol = grasplab_search::ra::BOUNDARY_TOLERANCE;
-    match ra {
-        ErrorRegion::Disc { center, radius } => (theta.abs() <= tol).then(|| circle((center.x, center.y), *radius)),
-        ErrorRegion::Polygon(p) => {
-            (theta.abs() <= tol).then(|| shape_outline(&Shape::Polygon(p.clone()), &Pose::IDENTITY))
-        }
-        ErrorRegion::Box { x, y, theta: range } => {
-            let inside = range.map_or(theta.abs() <= tol, |r| theta >= r[0] - tol && theta <= r[1] + tol);
-            inside.then(|| {
-                [(x[0], y[0]), (x[1], y[0]), (x[1], y[1]), (x[0], y[1]), (x[0], y[0])]
-                    .iter()
-                    .map(|(a, b)| (a * MM, b * MM))
-                    .collect()
-            })
-        }
-    }
+    geometry::ra_outline(ra, theta).map(mm)
 }
 
 /// The permissible points of a 3-D region in (x, theta, y), theta up, as Fig. 11.

@@ -5,6 +5,7 @@
 //! line and the HTTP API can name it (`/object/radius: must be a finite number > 0`).
 
 mod bench;
+pub mod geometry;
 mod region;
 mod scenario;
 mod search;
@@ -159,3 +160,6 @@ pub fn pointer_of(path: &serde_path_to_error::Path) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod fuzz;

@@ -438,10 +438,15 @@ pub struct RegionResultDoc {
 impl RegionResultDoc {
     /// The document of an evaluated region and its R_a coverage.
     pub fn new(spec: &RegionSpec, region: &Region, coverage: Option<&Coverage>) -> Self {
+        Self::of(region, spec.method, spec.ra.as_ref(), coverage)
+    }
+
+    /// The document of a region evaluated by `method`, with the coverage of `ra` if checked.
+    pub fn of(region: &Region, method: Method, ra: Option<&ErrorRegion>, coverage: Option<&Coverage>) -> Self {
         let l = &region.lattice;
         let boundary = |m| grasplab_search::boundary::boundary(region, m);
         let three_d = l.theta.is_some();
-        let with_theta = three_d || spec.ra.as_ref().is_some_and(ErrorRegion::has_orientation);
+        let with_theta = three_d || ra.is_some_and(ErrorRegion::has_orientation);
         let ra_failures = coverage
             .map(|c| {
                 c.failures
@@ -467,7 +472,7 @@ impl RegionResultDoc {
             boundary: (!three_d).then(|| boundary(0)),
             boundaries: three_d.then(|| (0..l.layers()).map(boundary).collect()),
             stats: RegionStatsDoc {
-                method: match spec.method {
+                method: match method {
                     Method::Full => "full",
                     Method::Adaptive { .. } => "adaptive",
                 },

@@ -438,7 +438,8 @@ impl Serialize for ParamsDoc {
 }
 
 impl ParamsDoc {
-    fn of(search: &Search, strategy: usize) -> Self {
+    /// The parameters of `strategy` in the space's order.
+    pub fn of(search: &Search, strategy: usize) -> Self {
         ParamsDoc(search.strategies()[strategy].params.iter().map(|(p, v)| (p.name(), *v)).collect())
     }
 }

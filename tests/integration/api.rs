@@ -468,7 +468,7 @@ async fn everything_stored_is_found_again_after_a_restart() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_stored_twice() {
     let db = Database::new();
-    let client = reqwest::Client::new();
+    let client = db.client().await;
     let server = ChildServer::start(&db);
     let spec = small_exhaustive_search();
     let r = client.post(server.url("/api/searches")).json(&spec).send().await.unwrap();

@@ -3,4 +3,7 @@
 
 mod api;
 mod cli;
+mod crash;
+mod figures;
+mod security;
 mod server;

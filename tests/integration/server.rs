@@ -27,6 +27,11 @@ impl Database {
     pub(crate) fn url(&self) -> String {
         format!("sqlite://{}", self.path().display())
     }
+
+    /// A client with a new write token of this database.
+    pub(crate) async fn client(&self) -> reqwest::Client {
+        authorized_client(&self.url()).await
+    }
 }
 
 /// A server running in this process.
@@ -38,15 +43,25 @@ pub(crate) struct Server {
 }
 
 pub(crate) fn config(url: &str) -> ServeConfig {
-    ServeConfig {
-        listen: "127.0.0.1:0".parse().unwrap(),
-        database_url: url.to_string(),
-        workers: 2,
-        threads: 2,
-        lease_seconds: 30,
-        max_body_bytes: 4 * 1024 * 1024,
-        db_connections: 4,
-    }
+    let mut c = ServeConfig::local(url);
+    c.workers = 2;
+    c.threads = 2;
+    c.db_connections = 4;
+    // The suite sends requests faster than any person would.
+    c.rate_limit = 0;
+    c
+}
+
+/// A client that sends a new write token of the database at `url` with every request.
+pub(crate) async fn authorized_client(url: &str) -> reqwest::Client {
+    let db = grasplab::db::Db::connect(url, 1).await.expect("the database opens");
+    let token = grasplab::db::tokens::create(&db, "tests", grasplab::db::tokens::Scope::Write)
+        .await
+        .expect("a token is created");
+    let mut headers = reqwest::header::HeaderMap::new();
+    let value = format!("Bearer {}", token.secret);
+    headers.insert(reqwest::header::AUTHORIZATION, value.parse().expect("a valid header"));
+    reqwest::Client::builder().default_headers(headers).build().expect("a client")
 }
 
 impl Server {
@@ -56,13 +71,14 @@ impl Server {
     }
 
     pub(crate) async fn start_with(config: ServeConfig) -> Server {
+        let client = authorized_client(&config.database_url).await;
         let app = Application::build(config).await.expect("the server starts");
         let base = format!("http://{}", app.local_addr());
         let (tx, rx) = oneshot::channel::<()>();
         let task = tokio::spawn(app.run_until_stopped(async move {
             let _ = rx.await;
         }));
-        Server { base, client: reqwest::Client::new(), stop: Some(tx), task: Some(task) }
+        Server { base, client, stop: Some(tx), task: Some(task) }
     }
 
     /// Stops the server as SIGTERM would, and waits until it has.

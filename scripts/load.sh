@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# The load benchmark (not a test): GET latency at 64 connections while two search jobs run.
+#
+#   scripts/load.sh [DURATION_SECONDS]      (default 20; needs `oha`: `cargo install oha --locked`)
+#
+# Starts a release server on a fresh database on loopback, queues two exhaustive searches of the
+# Fig. 16 problem, then drives GET /api/searches/{id} and GET /api/objects with 64 connections for the
+# duration and prints oha's latency summary (p50, p90, p99). Rate limiting is off for the run: one
+# address sending 64 connections' worth of requests would otherwise be limited, which is the point of
+# the limiter but not of this measurement.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+duration=${1:-20}
+command -v oha >/dev/null || { echo "oha is missing: cargo install oha --locked" >&2; exit 1; }
+cargo build --release --locked --bin grasplab >&2
+bin=${CARGO_TARGET_DIR:-target}/release/grasplab
+tmp=$(mktemp -d)
+server_pid=
+cleanup() { [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null; wait 2>/dev/null; rm -rf "$tmp"; }
+trap cleanup EXIT
+db="sqlite://$tmp/grasplab.db"
+token=$("$bin" token --database-url "$db" create --name load 2>/dev/null)
+RUST_LOG=warn "$bin" serve --listen 127.0.0.1:0 --database-url "$db" --workers 2 --rate-limit 0 \
+    2> "$tmp/server.log" &
+server_pid=$!
+for _ in $(seq 100); do
+    base=$(sed -n 's/^listening on //p' "$tmp/server.log" | head -1)
+    [ -n "$base" ] && break
+    sleep 0.1
+done
+[ -n "$base" ] || { cat "$tmp/server.log" >&2; exit 1; }
+auth="Authorization: Bearer $token"
+spec=$(sed 's/"method": "active"/"method": "exhaustive"/' examples/fig16-search.json)
+ids=()
+for _ in 1 2; do
+    ids+=("$(curl -fsS -H "$auth" -H 'content-type: application/json' -d "$spec" "$base/api/searches" \
+        | sed 's/.*"id":"\([^"]*\)".*/\1/')")
+done
+curl -fsS -H "$auth" -H 'content-type: application/json' \
+    -d '{"name":"disc","spec":{"shape":"disc","radius":0.01}}' "$base/api/objects" >/dev/null
+sleep 2
+echo "== GET /api/searches/{id} (a running search), 64 connections, ${duration} s" >&2
+oha --no-tui -z "${duration}s" -c 64 "$base/api/searches/${ids[0]}"
+echo "== GET /api/objects, 64 connections, ${duration} s" >&2
+oha --no-tui -z "${duration}s" -c 64 "$base/api/objects"
+echo "== the searches meanwhile" >&2
+for id in "${ids[@]}"; do
+    curl -fsS "$base/api/searches/$id" | sed 's/.*"status":"\([a-z]*\)".*"progress":{\([^}]*\)}.*/status \1, \2/' >&2
+done

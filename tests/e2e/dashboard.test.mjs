@@ -1,0 +1,476 @@
+// End-to-end tests of the dashboard: a real `grasplab serve` on a free port with a fresh database, and
+// Debian's headless Chromium driven by playwright-core (which never downloads a browser).
+//
+//   node --test tests/e2e/dashboard.test.mjs            # the binary from GRASPLAB_BIN or target/debug/grasplab
+//
+// Screenshots at phone (390 px) and laptop (1280 px) widths go to target/e2e-screenshots/.
+
+import assert from 'node:assert/strict';
+import { spawn, spawnSync } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { after, before, test } from 'node:test';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const BIN = path.resolve(ROOT, process.env.GRASPLAB_BIN ?? 'target/debug/grasplab');
+const CHROMIUM = process.env.CHROMIUM_PATH ?? '/usr/bin/chromium';
+const SHOTS = path.join(ROOT, 'target/e2e-screenshots');
+const LAPTOP = { width: 1280, height: 900 };
+const PHONE = { width: 390, height: 844 };
+
+let tmp;
+let server;
+let base;
+let token = '';
+let browser;
+let laptop;
+let phone;
+const serverLog = [];
+
+/** Objects created along the way, by name. */
+const ids = {};
+
+function log(msg) {
+  process.stderr.write(`[e2e] ${msg}\n`);
+}
+
+async function startServer(dbUrl) {
+  server = spawn(BIN, ['serve', '--listen', '127.0.0.1:0', '--database-url', dbUrl, '--workers', '2'], {
+    stdio: ['ignore', 'ignore', 'pipe'],
+    env: { ...process.env, RUST_LOG: process.env.RUST_LOG ?? 'warn' },
+  });
+  let stderr = '';
+  return new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error(`the server did not start in 30 s:\n${stderr}`)), 30_000);
+    server.stderr.on('data', (chunk) => {
+      const text = chunk.toString();
+      serverLog.push(text);
+      stderr += text;
+      // Without a stored token the server creates one and shows it once.
+      const first = stderr.match(/shown only now:\s+(\S+)/);
+      if (first && !token) token = first[1];
+      const m = stderr.match(/listening on (http:\/\/[^\s]+)/);
+      if (m) {
+        clearTimeout(timer);
+        // Give the token line (printed after the address, if at all) a moment.
+        setTimeout(() => {
+          const late = stderr.match(/shown only now:\s+(\S+)/);
+          if (late && !token) token = late[1];
+          resolve(m[1]);
+        }, 300);
+      }
+    });
+    server.on('exit', (code) => {
+      clearTimeout(timer);
+      reject(new Error(`the server exited with ${code}:\n${stderr}`));
+    });
+  });
+}
+
+/** The API, for setting up what a test does not exercise through the page. */
+async function api(method, p, body) {
+  const res = await fetch(base + p, {
+    method,
+    headers: {
+      ...(body !== undefined ? { 'content-type': 'application/json' } : {}),
+      ...(token ? { authorization: `Bearer ${token}` } : {}),
+    },
+    body: body !== undefined ? JSON.stringify(body) : undefined,
+  });
+  const text = await res.text();
+  if (!res.ok) throw new Error(`${method} ${p}: ${res.status} ${text}`);
+  return text ? JSON.parse(text) : null;
+}
+
+async function waitForJob(kind, id, timeoutMs = 60_000) {
+  const start = Date.now();
+  for (;;) {
+    const job = await api('GET', `/api/${kind}/${id}`);
+    if (!['queued', 'running'].includes(job.status)) return job;
+    if (Date.now() - start > timeoutMs) throw new Error(`${kind} ${id} still ${job.status}`);
+    await new Promise((r) => setTimeout(r, 250));
+  }
+}
+
+async function shot(page, name) {
+  const file = path.join(SHOTS, `${name}.png`);
+  await page.screenshot({ path: file, fullPage: true });
+  return file;
+}
+
+/** The same page at phone width, in a context that holds the same token. */
+async function phoneShot(url, name, ready) {
+  const page = await phone.newPage();
+  await page.goto(base + url);
+  if (ready) await ready(page);
+  await page.waitForTimeout(300);
+  await shot(page, `${name}-390`);
+  await page.close();
+}
+
+before(async () => {
+  fs.mkdirSync(SHOTS, { recursive: true });
+  assert.ok(fs.existsSync(BIN), `no server binary at ${BIN} (cargo build first, or set GRASPLAB_BIN)`);
+  tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'grasplab-e2e-'));
+  const dbUrl = `sqlite://${tmp}/grasplab.db`;
+  const created = spawnSync(BIN, ['token', 'create', '--database-url', dbUrl, '--name', 'e2e'], { encoding: 'utf8' });
+  if (created.status === 0 && created.stdout.trim()) {
+    token = created.stdout.trim().split('\n').pop().trim();
+    log('created an API token with `grasplab token create`');
+  } else {
+    log(`no token from \`grasplab token create\` (status ${created.status}): ${created.stderr.trim().split('\n')[0] ?? ''}`);
+  }
+  base = await startServer(dbUrl);
+  log(`server at ${base}${token ? ' (with a token)' : ' (no token)'}`);
+  browser = await chromium.launch({
+    executablePath: CHROMIUM,
+    headless: true,
+    args: ['--no-sandbox', '--disable-gpu', '--disable-background-networking'],
+  });
+  laptop = await browser.newContext({ viewport: LAPTOP });
+  phone = await browser.newContext({ viewport: PHONE, deviceScaleFactor: 1, hasTouch: true });
+  if (token) {
+    await phone.addInitScript((t) => localStorage.setItem('grasplab.token', t), token);
+  }
+});
+
+after(async () => {
+  await browser?.close();
+  if (server && server.exitCode === null) {
+    server.removeAllListeners('exit');
+    const exited = new Promise((r) => server.once('exit', r));
+    server.kill('SIGTERM');
+    await Promise.race([exited, new Promise((r) => setTimeout(r, 5000))]);
+    if (server.exitCode === null) server.kill('SIGKILL');
+  }
+  if (tmp) fs.rmSync(tmp, { recursive: true, force: true });
+});
+
+test('the dashboard is served at / and unknown API paths stay problem+json 404s', async () => {
+  const home = await fetch(base + '/');
+  assert.equal(home.status, 200);
+  assert.match(home.headers.get('content-type'), /text\/html/);
+  const html = await home.text();
+  const asset = html.match(/src="(\/assets\/[^"]+\.js)"/);
+  assert.ok(asset, 'index.html names its hashed script');
+  const js = await fetch(base + asset[1]);
+  assert.equal(js.status, 200);
+  assert.match(js.headers.get('content-type'), /javascript/);
+  assert.match(js.headers.get('cache-control'), /immutable/);
+  const route = await fetch(base + '/regions/some-id');
+  assert.equal(route.status, 200, 'a dashboard route gets index.html');
+  const missing = await fetch(base + '/api/no-such-thing');
+  assert.equal(missing.status, 404);
+  assert.match(missing.headers.get('content-type'), /application\/problem\+json/);
+});
+
+test('specifications are created through the forms, and a server field error shows beside its field', async () => {
+  const page = await laptop.newPage();
+  await page.goto(base + '/specs');
+  if (token) {
+    await page.getByText('Settings').click();
+    await page.getByRole('textbox', { name: 'API token' }).fill(token);
+    await page.getByRole('button', { name: 'Save token' }).click();
+    await page.getByText('token set').waitFor();
+  }
+  // Invalid input: the server's 422 names /spec/radius, shown beside the radius field.
+  await page.getByLabel('Name', { exact: true }).fill('e2e disc');
+  await page.getByLabel('Radius [m]').fill('-0.01');
+  await page.getByRole('button', { name: 'Store object' }).click();
+  const radiusField = page.locator('.field', { has: page.getByLabel('Radius [m]') });
+  await radiusField.locator('.field-error').waitFor();
+  assert.match(await radiusField.locator('.field-error').innerText(), /finite number > 0|must be/);
+  assert.equal(await page.getByLabel('Radius [m]').getAttribute('aria-invalid'), 'true');
+  await shot(page, 'specs-field-error-1280');
+  await page.getByLabel('Radius [m]').fill('0.01');
+  await page.getByRole('button', { name: 'Store object' }).click();
+  await page.getByText('Object stored.').waitFor();
+  await page.locator('.list td', { hasText: 'e2e disc' }).first().waitFor();
+  assert.equal(await page.locator('.field-error').count(), 0);
+
+  // A polygon drawn by clicking on the drawing plot.
+  await page.getByLabel('Shape', { exact: true }).selectOption('polygon');
+  await page.getByRole('button', { name: 'Clear vertices' }).click();
+  await page.getByLabel(/^Vertices/).and(page.locator('textarea')).filter({ hasText: '' }).waitFor();
+  for (const [fx, fy] of [
+    [0.35, 0.65],
+    [0.7, 0.65],
+    [0.55, 0.3],
+  ]) {
+    // The plot is drawn anew after each vertex: measure it each time.
+    await page.waitForTimeout(100);
+    const box = await page.locator('.draw-plot svg').first().boundingBox();
+    assert.ok(box, 'the drawing plot is shown');
+    await page.mouse.click(box.x + box.width * fx, box.y + box.height * fy);
+  }
+  const vertices = await page.getByLabel(/^Vertices/).inputValue();
+  assert.equal(vertices.split('\n').length, 3, `three vertices drawn: ${vertices}`);
+  await page.getByLabel('Name', { exact: true }).fill('e2e triangle');
+  await page.getByRole('button', { name: 'Store object' }).click();
+  await page.locator('.list td', { hasText: 'e2e triangle' }).first().waitFor();
+  await shot(page, 'specs-objects-1280');
+
+  // A hand whose chuck parameters are left to the search.
+  await page.getByRole('tab', { name: 'Hands' }).click();
+  await page.getByLabel('Name', { exact: true }).fill('e2e chuck (searched)');
+  await page.getByLabel('l0 [m]').fill('');
+  await page.getByLabel('l_dot [m/s]').fill('');
+  await page.getByLabel('theta_dot [rad/s]').fill('');
+  await page.getByRole('button', { name: 'Store hand' }).click();
+  await page.getByText('Hand stored.').waitFor();
+
+  // R_a: the disc of radius 10 mm of section V-C.
+  await page.getByRole('tab', { name: 'Error regions R_a' }).click();
+  await page.getByLabel('Name', { exact: true }).fill('e2e R_a');
+  await page.getByRole('button', { name: 'Store R_a' }).click();
+  await page.getByText('Error region stored.').waitFor();
+
+  // A strategy space: Fig. 16's, cut down to a few strategies.
+  await page.getByRole('tab', { name: 'Strategy spaces' }).click();
+  await page.getByLabel('Name', { exact: true }).fill('e2e space');
+  const rows = page.locator('fieldset.space-row');
+  const fill = async (i, min, max, step) => {
+    await rows.nth(i).getByLabel('min').fill(min);
+    await rows.nth(i).getByLabel('max').fill(max);
+    await rows.nth(i).getByLabel('step').fill(step);
+  };
+  await fill(0, '-0.003', '-0.002', '0.0005');
+  await fill(1, '0', '1.5707963268', '0.3926990817');
+  await fill(2, '0.024', '0.028', '0.002');
+  await page.getByRole('button', { name: 'Store space' }).click();
+  await page.getByText('Strategy space stored.').waitFor();
+  await page.locator('.list td', { hasText: 'e2e space' }).first().waitFor();
+  await shot(page, 'specs-spaces-1280');
+  await page.close();
+  await phoneShot('/specs?tab=objects', 'specs-objects', (p) => p.locator('.list td').first().waitFor());
+
+  for (const [kind, name] of [
+    ['objects', 'e2e disc'],
+    ['hands', 'e2e chuck (searched)'],
+    ['error-regions', 'e2e R_a'],
+    ['spaces', 'e2e space'],
+  ]) {
+    const list = await api('GET', `/api/${kind}?name=${encodeURIComponent(name)}`);
+    assert.equal(list.total, 1, `${name} is stored`);
+    ids[name] = list.items[0].id;
+  }
+});
+
+test('a small search runs to completion and shows its plots', { timeout: 120_000 }, async () => {
+  const page = await laptop.newPage();
+  await page.goto(base + '/searches');
+  await page.getByLabel('Name', { exact: true }).fill('e2e search');
+  await page.getByLabel('Object', { exact: true }).selectOption(ids['e2e disc']);
+  await page.getByLabel(/^Hand/).selectOption(ids['e2e chuck (searched)']);
+  await page.getByLabel('Error region R_a').selectOption(ids['e2e R_a']);
+  await page.getByLabel('Strategy space').selectOption(ids['e2e space']);
+  await page.getByLabel('R_a lattice step [m]').fill('0.001');
+  const started = Date.now();
+  await page.getByRole('button', { name: 'Launch search' }).click();
+  await page.waitForURL(/\/searches\/[0-9a-f-]{36}$/);
+  const id = page.url().split('/').pop();
+  await page.locator('.badge.status-completed').first().waitFor({ timeout: 90_000 });
+  log(`search completed in ${((Date.now() - started) / 1000).toFixed(1)} s`);
+  const job = await api('GET', `/api/searches/${id}`);
+  assert.ok(job.result.optimum, 'the search found an optimum');
+  // Fig. 16: one dot per trial in the objective plot.
+  await page.locator('.objective-plot svg').first().waitFor();
+  const trials = job.result.trials.length;
+  assert.ok(trials >= 1);
+  const dots = await page.locator('.objective-plot svg g[aria-label="dot"] path, .objective-plot svg g[aria-label="dot"] circle').count();
+  assert.equal(dots, trials, 'a dot per trial');
+  assert.equal(await page.locator('.simulations-plot svg').count() > 0, true);
+  assert.ok((await page.locator('.param-plot svg g[aria-label="dot"] > *').count()) >= trials);
+  // Fig. 17: the optimum's R_g with its finger paths.
+  await page.locator('.optimum-params').waitFor({ timeout: 30_000 });
+  const optText = await page.locator('.optimum-params').innerText();
+  for (const [k, v] of Object.entries(job.result.optimum.params)) {
+    assert.ok(optText.includes(k), `the optimum shows ${k} (${v})`);
+  }
+  await page.locator('.region-plot svg g[aria-label="rect"] rect').first().waitFor();
+  assert.match(await page.locator('.progress-text').first().innerText(), new RegExp(`^${job.progress.done} / `));
+  await page.waitForTimeout(300);
+  await shot(page, 'search-1280');
+  await page.close();
+  await phoneShot(`/searches/${id}`, 'search', (p) => p.locator('.region-plot svg').first().waitFor({ timeout: 30_000 }));
+});
+
+test('a bench-oracle search proposes a trial and records the outcomes told', { timeout: 90_000 }, async () => {
+  const job = await api('POST', '/api/searches', {
+    name: 'e2e bench search',
+    object_id: ids['e2e disc'],
+    hand_id: ids['e2e chuck (searched)'],
+    ra_id: ids['e2e R_a'],
+    space_id: ids['e2e space'],
+    grid_step: 0.004,
+    method: 'active',
+    oracle: 'bench',
+  });
+  const page = await laptop.newPage();
+  await page.goto(base + `/searches/${job.id}`);
+  const proposal = page.locator('.proposal');
+  await proposal.waitFor({ timeout: 60_000 });
+  const first = Number((await proposal.innerText()).match(/trial (\d+)/)[1]);
+  const points = await page.locator('.bench-points li').count();
+  assert.ok(points > 0, 'the proposal lists R_a points to try');
+  await shot(page, 'search-bench-1280');
+  // Tell a failure at the first point: the trial is infeasible and the next one is proposed.
+  await page.locator('.bench-points input[type=checkbox]').first().check();
+  await page.getByRole('button', { name: `Record trial ${first}` }).click();
+  await page.getByText(`Trial ${first} recorded.`).waitFor();
+  const trials = await api('GET', `/api/searches/${job.id}/trials`);
+  const told = trials.items.find((t) => t.index === first);
+  assert.ok(told, 'the trial is stored');
+  assert.equal(told.feasible, false);
+  assert.equal(told.oracle, 'bench');
+  await page.getByRole('button', { name: `Record trial ${first + 1}` }).or(page.locator('.badge.status-completed')).first().waitFor({ timeout: 30_000 });
+  await api('POST', `/api/searches/${job.id}/cancel`);
+  await page.close();
+});
+
+/** A completed region job (Table I (a) or (d) on a 2 mm lattice). */
+async function regionJob(name, thetaDot) {
+  const hand = await api('POST', '/api/hands', {
+    name: `${name} hand`,
+    spec: { fingers: { radius: 0.005 }, motion: { kind: 'chuck', fingers: 3, l0: 0.03, l_dot: -0.001875, theta_dot: thetaDot } },
+  });
+  const job = await api('POST', '/api/regions', {
+    name,
+    object_id: ids['e2e disc'],
+    hand_id: hand.id,
+    ra_id: ids['e2e R_a'],
+    grid: { x: [-0.03, 0.03], y: [-0.03, 0.03], step: 0.002 },
+  });
+  const done = await waitForJob('regions', job.id);
+  assert.equal(done.status, 'completed');
+  return done;
+}
+
+let regionA;
+let regionD;
+
+test('a region view shows cells by outcome; hover tells a cell, a click replays its grasp', { timeout: 120_000 }, async () => {
+  regionA = await regionJob('e2e Table I (a)', 0);
+  const page = await laptop.newPage();
+  await page.goto(base + `/regions/${regionA.id}`);
+  const cells = page.locator('.region-plot svg g[aria-label="rect"] rect');
+  await cells.first().waitFor();
+  assert.equal(await cells.count(), regionA.result.total, 'a rect per lattice point');
+  assert.match(await page.locator('.permissible').innerText(), new RegExp(`^${regionA.result.permissible} of ${regionA.result.total}`));
+  // Hover a grasped (green) cell: the read-out names its outcome.
+  const green = page.locator('.region-plot svg g[aria-label="rect"] rect[fill="#66bb6a"]');
+  const n = await green.count();
+  assert.equal(n, regionA.result.permissible);
+  await green.nth(Math.floor(n / 2)).hover();
+  await page.locator('.hover-readout strong', { hasText: 'grasped' }).waitFor();
+  // An interference (grey) cell reads as such.
+  await page.locator('.region-plot svg g[aria-label="rect"] rect[fill="#9e9e9e"]').first().hover();
+  await page.locator('.hover-readout strong', { hasText: 'interference' }).waitFor();
+  // Click a grasped cell: the replay simulates it and animates.
+  await green.nth(Math.floor(n / 2)).hover();
+  await page.locator('.hover-readout strong', { hasText: 'grasped' }).waitFor();
+  const hovered = (await page.locator('.hover-readout').innerText()).match(/x = (\S+) mm, y = (\S+) mm/);
+  assert.ok(hovered, 'the read-out names the cell');
+  await page.mouse.down();
+  await page.mouse.up();
+  // The replay is of the cell under the pointer.
+  await page.getByRole('heading', { name: `Replay from x = ${hovered[1]} mm, y = ${hovered[2]} mm` }).waitFor();
+  await page.locator('.replay-outcome strong', { hasText: 'grasped' }).waitFor({ timeout: 30_000 });
+  await page.locator('.replay-plot svg').first().waitFor();
+  const t0 = await page.locator('#replay-time').inputValue();
+  await page.waitForTimeout(700);
+  const t1 = await page.locator('#replay-time').inputValue();
+  assert.ok(Number(t1) > Number(t0), `the animation advances (${t0} -> ${t1})`);
+  await page.getByRole('button', { name: 'Pause' }).click();
+  const paused = await page.locator('#replay-time').inputValue();
+  await page.waitForTimeout(400);
+  assert.equal(await page.locator('#replay-time').inputValue(), paused, 'paused');
+  await shot(page, 'region-replay-1280');
+  // The keyboard way: type a pose and replay it.
+  await page.getByLabel('x [mm]').fill('25');
+  await page.getByLabel('y [mm]').fill('25');
+  await page.getByRole('button', { name: 'Replay grasp' }).click();
+  await page.getByRole('heading', { name: /Replay from x = 25 mm, y = 25 mm/ }).waitFor();
+  await page.locator('.replay-outcome strong').waitFor({ timeout: 30_000 });
+  await page.close();
+  await phoneShot(`/regions/${regionA.id}`, 'region', (p) => p.locator('.region-plot svg rect').first().waitFor());
+});
+
+/** A bench CSV over grasped and escaped cells of a region, with one disagreement. */
+function benchCsv(result) {
+  const { x0, y0, step } = result.grid;
+  const good = [];
+  const bad = [];
+  result.rows.forEach((row, k) => {
+    for (let i = 0; i < row.length; i++) {
+      const p = [(x0 + i * step).toFixed(4), (y0 + k * step).toFixed(4)];
+      if (row[i] === 'G' && good.length < 6 && i % 3 === 0) good.push(p);
+      if (row[i] === 'E' && bad.length < 6 && i % 5 === 0) bad.push(p);
+    }
+  });
+  const lines = ['x,y,success'];
+  good.forEach(([x, y], j) => lines.push(`${x},${y},${j === 0 ? 'false' : 'true'}`));
+  bad.forEach(([x, y]) => lines.push(`${x},${y},false`));
+  const n = good.length + bad.length;
+  return { csv: lines.join('\n') + '\n', n, accuracy: (n - 1) / n };
+}
+
+test('a bench CSV uploads by file picker and by drag and drop, and its agreement numbers show', { timeout: 60_000 }, async () => {
+  const { csv, n, accuracy } = benchCsv(regionA.result);
+  const page = await laptop.newPage();
+  await page.goto(base + `/verifications?region_id=${regionA.id}`);
+  await page.getByLabel('Region job', { exact: true }).selectOption(regionA.id);
+  await page.getByLabel('CSV file', { exact: true }).setInputFiles({ name: 'bench-picker.csv', mimeType: 'text/csv', buffer: Buffer.from(csv) });
+  await page.waitForURL(/\/verifications\/[0-9a-f-]{36}$/);
+  await page.locator('.accuracy').waitFor();
+  assert.equal(await page.locator('.accuracy').first().innerText(), `${(accuracy * 100).toFixed(1)} %`);
+  assert.equal(await page.locator('.compared').first().innerText(), String(n));
+  assert.equal(await page.locator('.confusion .fp').first().innerText(), '1', 'one predicted-permissible failure');
+  await page.locator('.bench-plot svg g[aria-label="dot"]').first().waitFor();
+  await shot(page, 'bench-1280');
+  const pickerId = page.url().split('/').pop();
+
+  await page.goto(base + `/verifications?region_id=${regionA.id}`);
+  await page.getByLabel('Region job', { exact: true }).selectOption(regionA.id);
+  await page.getByLabel('Name', { exact: true }).fill('e2e dropped');
+  await page.evaluate((text) => {
+    const dt = new DataTransfer();
+    dt.items.add(new File([text], 'bench-dropped.csv', { type: 'text/csv' }));
+    const zone = document.querySelector('.dropzone');
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      zone.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
+    }
+  }, csv.replace('false\n', 'true\n'));
+  await page.waitForURL((u) => /\/verifications\/[0-9a-f-]{36}$/.test(u.pathname) && !u.pathname.endsWith(pickerId));
+  await page.getByRole('heading', { name: 'Verification e2e dropped' }).waitFor();
+  assert.equal(await page.locator('.accuracy').first().innerText(), '100.0 %', 'the dropped file agrees everywhere');
+  await page.close();
+  await phoneShot(`/verifications/${pickerId}`, 'bench', (p) => p.locator('.bench-plot svg').first().waitFor());
+});
+
+test('two regions compare side by side', { timeout: 90_000 }, async () => {
+  regionD = await regionJob('e2e Table I (d)', Math.PI / 4);
+  const page = await laptop.newPage();
+  await page.goto(base + '/compare');
+  await page.getByLabel(/^First/).selectOption(regionA.id);
+  await page.getByLabel(/^Second/).selectOption(regionD.id);
+  await page.waitForURL(/a=.*&b=|b=.*&a=/);
+  await page.locator('.side').nth(1).waitFor();
+  await page.locator('.side .region-plot svg').nth(1).waitFor();
+  assert.equal(await page.locator('.side').count(), 2);
+  const cmp = await api('GET', `/api/compare?a=${regionA.id}&b=${regionD.id}`);
+  assert.match(await page.locator('.comparison').innerText(), new RegExp(`${cmp.comparison.shared} shared poses`));
+  assert.equal(await page.locator('.comparison .only-b').innerText(), String(cmp.comparison.only_b.length));
+  assert.ok(cmp.comparison.only_b.length > 0, '(d) permits poses (a) does not');
+  const summaries = await page.locator('.side-summary').allInnerTexts();
+  assert.match(summaries[0], new RegExp(`^${regionA.result.permissible} / `));
+  assert.match(summaries[1], new RegExp(`^${regionD.result.permissible} / `));
+  await page.waitForTimeout(300);
+  await shot(page, 'compare-1280');
+  await page.close();
+  await phoneShot(`/compare?a=${regionA.id}&b=${regionD.id}`, 'compare', (p) => p.locator('.side .region-plot svg').nth(1).waitFor());
+  await phoneShot('/', 'home', (p) => p.locator('.count .n').first().waitFor());
+});

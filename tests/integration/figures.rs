@@ -1,0 +1,71 @@
+//! The endpoints the dashboard draws its figures from: a region's geometry (Fig. 9's object, finger
+//! paths and R_a), the replay of one cell's grasp, and a search's optimum with its R_g (Fig. 17).
+
+use super::server::{Database, Server, example};
+use serde_json::{Value, json};
+use std::time::Duration;
+
+async fn completed(server: &Server, collection: &str, spec: &Value) -> (String, Value) {
+    let (status, body) = server.post_json(&format!("/api/{collection}"), spec).await;
+    assert_eq!(status, 202, "{body}");
+    let id = body["id"].as_str().unwrap().to_string();
+    let job = server.wait_done(&format!("/api/{collection}/{id}"), Duration::from_secs(120)).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    (id, job)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_region_gives_its_figure_geometry_and_replays_the_grasp_of_any_cell() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let mut spec = example("table1-a.json");
+    spec["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.002});
+    let (id, _) = completed(&server, "regions", &spec).await;
+
+    let g = server.get_json(&format!("/api/regions/{id}/geometry")).await;
+    let paths = g["finger_paths"].as_array().unwrap();
+    assert_eq!(paths.len(), 3, "Table I (a) has three fingers");
+    let radius = g["finger_radius"].as_f64().unwrap();
+    assert!((radius - 0.005).abs() < 1e-12);
+    // The chuck closes: each finger ends nearer the centre than it starts, touching the goal disc.
+    for p in paths {
+        let p = p.as_array().unwrap();
+        let norm = |q: &Value| q[0].as_f64().unwrap().hypot(q[1].as_f64().unwrap());
+        let (start, end) = (norm(&p[0]), norm(p.last().unwrap()));
+        assert!(end < start, "start {start}, end {end}");
+        assert!((end - (0.01 + radius)).abs() < 1e-6, "a finger ends at r_O + r_F, not {end}");
+    }
+    let object = g["object"].as_array().unwrap();
+    assert_eq!(object.first(), object.last(), "a closed outline");
+
+    // The centre cell grasps; the replay's trajectory ends at the goal.
+    let replay = server.get_json(&format!("/api/regions/{id}/replay?x=0.002&y=-0.004")).await;
+    assert_eq!(replay["outcome"], "grasped", "{replay}");
+    let trajectory = replay["trajectory"].as_array().unwrap();
+    assert!(trajectory.len() > 10);
+    let first = &trajectory[0]["pose"];
+    assert!(
+        (first["x"].as_f64().unwrap() - 0.002).abs() < 1e-12 && (first["y"].as_f64().unwrap() + 0.004).abs() < 1e-12
+    );
+    let r = server.get(&format!("/api/regions/{id}/replay?x=nan&y=0")).await;
+    assert_eq!(r.status().as_u16(), 422);
+    let r = server.get(&format!("/api/regions/{id}/replay?x=5&y=0")).await;
+    assert_eq!(r.status().as_u16(), 422);
+    let body: Value = r.json().await.unwrap();
+    assert_eq!(body["errors"][0]["pointer"], "/x");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_search_gives_its_optimum_with_its_rg_and_the_optimal_finger_paths() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let (id, job) = completed(&server, "searches", &example("fig16-search.json")).await;
+    let o = server.get_json(&format!("/api/searches/{id}/optimum")).await;
+    assert_eq!(o["params"], job["result"]["optimum"]["params"]);
+    assert!((o["time"].as_f64().unwrap() - 11.0 / 3.0).abs() < 1e-9);
+    assert_eq!(o["certified"], true);
+    assert!(o["region"]["rows"].as_array().is_some_and(|r| !r.is_empty()), "{}", o["region"]);
+    assert!(o["region"]["area"].as_f64().unwrap() > 7e-4, "the optimum's R_g of Fig. 17 is about 7.4e-4 m²");
+    assert_eq!(o["geometry"]["finger_paths"].as_array().unwrap().len(), 3);
+    assert!(o["geometry"]["ra"].is_array(), "R_a's outline");
+}

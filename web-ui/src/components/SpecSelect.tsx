@@ -1,0 +1,41 @@
+import { useGet } from '../hooks';
+import type { Page } from '../types';
+import { shortId } from './common';
+
+/** A select over a stored collection (newest first, up to 200), by id. */
+export function SpecSelect({
+  path,
+  value,
+  onChange,
+  aria,
+  optional,
+  describe,
+  refresh = 0,
+  query,
+}: {
+  path: string;
+  value: string;
+  onChange: (id: string) => void;
+  aria: Record<string, string>;
+  optional?: string;
+  describe?: (item: { id: string; name: string; [k: string]: unknown }) => string;
+  refresh?: number;
+  query?: Record<string, string>;
+}) {
+  const { data, error } = useGet<Page<{ id: string; name: string; [k: string]: unknown }>>(
+    path,
+    { limit: 200, ...query },
+    refresh,
+  );
+  const items = data?.items ?? [];
+  return (
+    <select {...aria} value={value} onChange={(e) => onChange(e.currentTarget.value)}>
+      <option value="">{optional ?? (error ? 'could not load the list' : items.length ? 'choose…' : 'none stored yet')}</option>
+      {items.map((i) => (
+        <option key={i.id} value={i.id}>
+          {describe ? describe(i) : `${i.name || 'unnamed'} (${shortId(i.id)})`}
+        </option>
+      ))}
+    </select>
+  );
+}

@@ -1,0 +1,116 @@
+// Two regions, two verifications, or one of each side by side, with GET /api/compare's agreement on
+// the poses they share.
+
+import { useLocation } from 'preact-iso';
+import { ErrorNote, Loading, pct, shortId } from '../components/common';
+import { useGet } from '../hooks';
+import type { Comparison, Geometry, Page, RegionJob, Verification } from '../types';
+import { RegionFigure, goalOf, regionSummary } from './Regions';
+import { AgreementTable, BenchFigure } from './Verifications';
+
+function Picker({ id, label, value, onChange }: { id: string; label: string; value: string; onChange: (v: string) => void }) {
+  const regions = useGet<Page<RegionJob>>('/api/regions', { status: 'completed', limit: 200 });
+  const verifications = useGet<Page<Verification>>('/api/verifications', { limit: 200 });
+  return (
+    <div class="field">
+      <label for={id}>{label}</label>
+      <select id={id} value={value} onChange={(e) => onChange(e.currentTarget.value)}>
+        <option value="">choose…</option>
+        <optgroup label="Region jobs">
+          {regions.data?.items.map((r) => (
+            <option key={r.id} value={r.id}>
+              {r.name || shortId(r.id)} — {regionSummary(r.result)}
+            </option>
+          ))}
+        </optgroup>
+        <optgroup label="Verifications">
+          {verifications.data?.items.map((v) => (
+            <option key={v.id} value={v.id}>
+              {v.name || shortId(v.id)} — {v.agreement.points} poses
+            </option>
+          ))}
+        </optgroup>
+      </select>
+    </div>
+  );
+}
+
+function SidePanel({ id, kind, label }: { id: string; kind: 'region' | 'verification'; label: string }) {
+  const region = useGet<RegionJob>(kind === 'region' ? `/api/regions/${id}` : null);
+  const geometry = useGet<Geometry>(kind === 'region' ? `/api/regions/${id}/geometry` : null);
+  const verification = useGet<Verification>(kind === 'verification' ? `/api/verifications/${id}` : null);
+  if (kind === 'region') {
+    const r = region.data;
+    if (!r) return region.error ? <ErrorNote error={region.error} /> : <Loading what="the region" />;
+    return (
+      <section class="card side" aria-label={label}>
+        <h2>
+          {label}: <a href={`/regions/${r.id}`}>{r.name || shortId(r.id)}</a>
+        </h2>
+        <p class="side-summary">{regionSummary(r.result)}</p>
+        {r.result && (
+          <RegionFigure id={`cmp-${label}`} result={r.result} geometry={geometry.data} goal={goalOf(r.spec)} replay={false} />
+        )}
+      </section>
+    );
+  }
+  const v = verification.data;
+  if (!v) return verification.error ? <ErrorNote error={verification.error} /> : <Loading what="the verification" />;
+  return (
+    <section class="card side" aria-label={label}>
+      <h2>
+        {label}: <a href={`/verifications/${v.id}`}>{v.name || shortId(v.id)}</a>
+      </h2>
+      <p class="side-summary">
+        {v.agreement.points} poses; accuracy {pct(v.agreement.accuracy)}, IoU {pct(v.agreement.iou)} against its region
+      </p>
+      <BenchFigure v={v} />
+    </section>
+  );
+}
+
+export function ComparePage() {
+  const { query, route } = useLocation();
+  const a = query.a ?? '';
+  const b = query.b ?? '';
+  const set = (k: 'a' | 'b', v: string) => {
+    const q = new URLSearchParams({ ...(a ? { a } : {}), ...(b ? { b } : {}) });
+    if (v) q.set(k, v);
+    else q.delete(k);
+    route(`/compare?${q.toString()}`, true);
+  };
+  const cmp = useGet<Comparison>(a && b ? '/api/compare' : null, { a, b });
+  const c = cmp.data;
+  return (
+    <>
+      <h1>Compare</h1>
+      <section class="card" aria-label="Choose what to compare">
+        <div class="row">
+          <Picker id="cmp-a" label="First (read as the prediction)" value={a} onChange={(v) => set('a', v)} />
+          <Picker id="cmp-b" label="Second (read as the observation)" value={b} onChange={(v) => set('b', v)} />
+        </div>
+        <ErrorNote error={cmp.error} />
+        {c && (
+          <div class="comparison">
+            <p>
+              {c.comparison.shared} shared poses ({c.comparison.a_points} in the first, {c.comparison.b_points} in the second);
+              permissible in the first only: <strong class="only-a">{c.comparison.only_a.length}</strong>, in the second
+              only: <strong class="only-b">{c.comparison.only_b.length}</strong>.
+            </p>
+            <AgreementTable a={c.comparison.agreement} caption="On the shared poses" />
+            <p class="hint">
+              First: {c.a.kind} with {c.a.permissible} of {c.a.points} poses permissible ({pct(c.a.points ? c.a.permissible / c.a.points : NaN)});
+              second: {c.b.kind} with {c.b.permissible} of {c.b.points} ({pct(c.b.points ? c.b.permissible / c.b.points : NaN)}).
+            </p>
+          </div>
+        )}
+      </section>
+      {c && (
+        <div class="side-by-side">
+          <SidePanel id={c.a.id} kind={c.a.kind} label="First" />
+          <SidePanel id={c.b.id} kind={c.b.kind} label="Second" />
+        </div>
+      )}
+    </>
+  );
+}

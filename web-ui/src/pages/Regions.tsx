@@ -1,0 +1,360 @@
+// Region jobs: the launch form and list, and the region view of Figs. 9 and 11 with hover, click to
+// replay, a theta-slice selector, exports and the job's live progress.
+
+import { useLocation } from 'preact-iso';
+import { useMemo, useState } from 'preact/hooks';
+import { post } from '../api';
+import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, shortId, when } from '../components/common';
+import { Field, Form, num } from '../components/form';
+import { JobProgress } from '../components/JobProgress';
+import { ListView } from '../components/ListView';
+import { Replay, type ReplayPose } from '../components/Replay';
+import { SpecSelect } from '../components/SpecSelect';
+import { useGet, usePolledJob } from '../hooks';
+import type * as Plot from '@observablehq/plot';
+import { MM, type Cell, dataPoint, layerCount, layerTheta, nearestCell, regionPlot } from '../plots';
+import type { Geometry, Pose, RegionJob, RegionResult } from '../types';
+
+export const STATUS_OPTIONS = ['queued', 'running', 'completed', 'failed', 'cancelled'].map((s) => ({ value: s, label: s }));
+
+function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
+  const [name, setName] = useState('');
+  const [objectId, setObjectId] = useState('');
+  const [handId, setHandId] = useState('');
+  const [raId, setRaId] = useState('');
+  const [x, setX] = useState(['-0.03', '0.03']);
+  const [y, setY] = useState(['-0.03', '0.03']);
+  const [step, setStep] = useState('0.001');
+  const [theta, setTheta] = useState(['', '']);
+  const [thetaStep, setThetaStep] = useState('');
+  const [dt, setDt] = useState('0.001');
+  const [method, setMethod] = useState<'full' | 'adaptive'>('full');
+  const submit = async () => {
+    const grid: Record<string, unknown> = { x: x.map(num), y: y.map(num), step: num(step) };
+    if (theta[0].trim() || theta[1].trim() || thetaStep.trim()) {
+      grid.theta = theta.map(num);
+      grid.theta_step = num(thetaStep);
+    }
+    const body: Record<string, unknown> = {
+      name: name || undefined,
+      object_id: objectId || null,
+      hand_id: handId || null,
+      grid,
+      dt: num(dt),
+    };
+    if (raId) body.ra_id = raId;
+    if (method === 'adaptive') body.evaluation = { method: 'adaptive' };
+    const res = await post<{ id: string }>('/api/regions', body);
+    onCreated(res.id);
+  };
+  return (
+    <Form label="New region job" submitLabel="Launch region job" onSubmit={submit}>
+      <h3>Map a permissible region R_g</h3>
+      <Field label="Name" pointer="/name">
+        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
+      </Field>
+      <Field label="Object" pointer={['/object_id', '/object']} deep>
+        {(a) => <SpecSelect path="/api/objects" value={objectId} onChange={setObjectId} aria={a} />}
+      </Field>
+      <Field label="Hand (fingers and motion)" pointer={['/hand_id', '/fingers', '/motion']} deep>
+        {(a) => <SpecSelect path="/api/hands" value={handId} onChange={setHandId} aria={a} />}
+      </Field>
+      <Field label="Error region R_a (optional)" pointer={['/ra_id', '/ra']} deep>
+        {(a) => <SpecSelect path="/api/error-regions" value={raId} onChange={setRaId} aria={a} optional="none" />}
+      </Field>
+      <fieldset>
+        <legend>Lattice of initial poses [m]</legend>
+        <div class="row">
+          <Field label="x min" pointer={['/grid/x', '/grid/x/0']}>
+            {(a) => <input {...a} inputMode="decimal" value={x[0]} onInput={(e) => setX([e.currentTarget.value, x[1]])} />}
+          </Field>
+          <Field label="x max" pointer="/grid/x/1">
+            {(a) => <input {...a} inputMode="decimal" value={x[1]} onInput={(e) => setX([x[0], e.currentTarget.value])} />}
+          </Field>
+          <Field label="y min" pointer={['/grid/y', '/grid/y/0']}>
+            {(a) => <input {...a} inputMode="decimal" value={y[0]} onInput={(e) => setY([e.currentTarget.value, y[1]])} />}
+          </Field>
+          <Field label="y max" pointer="/grid/y/1">
+            {(a) => <input {...a} inputMode="decimal" value={y[1]} onInput={(e) => setY([y[0], e.currentTarget.value])} />}
+          </Field>
+        </div>
+        <div class="row">
+          <Field label="step [m]" pointer="/grid/step">
+            {(a) => <input {...a} inputMode="decimal" value={step} onInput={(e) => setStep(e.currentTarget.value)} />}
+          </Field>
+          <Field label="dt [s]" pointer="/dt">
+            {(a) => <input {...a} inputMode="decimal" value={dt} onInput={(e) => setDt(e.currentTarget.value)} />}
+          </Field>
+          <Field label="Evaluation" pointer="/evaluation" deep>
+            {(a) => (
+              <select {...a} value={method} onChange={(e) => setMethod(e.currentTarget.value as typeof method)}>
+                <option value="full">full lattice</option>
+                <option value="adaptive">adaptive (refine where outcomes differ)</option>
+              </select>
+            )}
+          </Field>
+        </div>
+        <div class="row">
+          <Field label="θ min [rad] (3-D, optional)" pointer={['/grid/theta', '/grid/theta/0']}>
+            {(a) => <input {...a} inputMode="decimal" value={theta[0]} onInput={(e) => setTheta([e.currentTarget.value, theta[1]])} />}
+          </Field>
+          <Field label="θ max [rad]" pointer="/grid/theta/1">
+            {(a) => <input {...a} inputMode="decimal" value={theta[1]} onInput={(e) => setTheta([theta[0], e.currentTarget.value])} />}
+          </Field>
+          <Field label="θ step [rad]" pointer="/grid/theta_step">
+            {(a) => <input {...a} inputMode="decimal" value={thetaStep} onInput={(e) => setThetaStep(e.currentTarget.value)} />}
+          </Field>
+        </div>
+      </fieldset>
+    </Form>
+  );
+}
+
+export function regionSummary(r: RegionResult | null): string {
+  if (!r) return '—';
+  const measure = r.volume !== undefined ? `${fmt(r.volume)} m²·rad` : `${fmt(r.area)} m²`;
+  return `${r.permissible} / ${r.total} permissible, ${measure}`;
+}
+
+export function RegionsPage() {
+  const { route } = useLocation();
+  const [refresh] = useState(0);
+  return (
+    <>
+      <h1>Permissible regions R_g</h1>
+      <div class="two-col">
+        <section class="card">
+          <RegionForm onCreated={(id) => route(`/regions/${id}`)} />
+        </section>
+        <ListView<RegionJob>
+          title="Region jobs"
+          path="/api/regions"
+          refresh={refresh}
+          filters={[{ param: 'status', label: 'Status', options: STATUS_OPTIONS }]}
+          columns={[
+            { label: 'Job', cell: (j) => <a href={`/regions/${j.id}`}>{j.name || shortId(j.id)}</a> },
+            { label: 'Status', cell: (j) => <StatusBadge status={j.status} /> },
+            { label: 'Progress', cell: (j) => `${j.progress.done} / ${j.progress.total}` },
+            { label: 'Result', cell: (j) => regionSummary(j.result) },
+            { label: 'Created', cell: (j) => when(j.created_at) },
+          ]}
+        />
+      </div>
+    </>
+  );
+}
+
+/** The goal pose of a job's spec (default the origin). */
+export function goalOf(spec: Record<string, unknown>): Pose {
+  const g = spec.goal_pose as Partial<Pose> | undefined;
+  return { x: g?.x ?? 0, y: g?.y ?? 0, theta: g?.theta ?? 0 };
+}
+
+/** The region figure with hover and click-to-replay (and a keyboard form for the same). */
+export function RegionFigure({
+  id,
+  result,
+  geometry,
+  goal,
+  title,
+  replay = true,
+}: {
+  id: string;
+  result: RegionResult;
+  geometry: Geometry | null;
+  goal: Pose;
+  title?: string;
+  replay?: boolean;
+}) {
+  const layers = layerCount(result);
+  const [layer, setLayer] = useState(() => {
+    // Start at theta = 0 where there is one.
+    if (!result.layers || !result.theta_step) return 0;
+    return Math.max(0, Math.min(layers - 1, Math.round(-(result.theta0 ?? 0) / result.theta_step)));
+  });
+  const [hover, setHover] = useState<Cell | null>(null);
+  const [pose, setPose] = useState<ReplayPose | null>(null);
+  const [kx, setKx] = useState('');
+  const [ky, setKy] = useState('');
+  const theta = layerTheta(result, layer);
+  const onPlot = (el: Element) => {
+    const plot = el as Element & Plot.Plot & { value: Cell | null };
+    el.addEventListener('input', () => setHover(plot.value ?? null));
+    if (replay) {
+      // The cell under the click (not the tip's value: a click also toggles the tip's stickiness).
+      el.addEventListener('click', (ev) => {
+        const p = dataPoint(plot, ev as MouseEvent);
+        const c = p && nearestCell(result, layer, p.x, p.y);
+        if (c) {
+          setHover(c);
+          setPose({ x: c.xm, y: c.ym, theta });
+        }
+      });
+    }
+  };
+  const counts = useMemo(() => {
+    const rows = result.layers ? result.layers[layer] : result.rows ?? [];
+    const n: Record<string, number> = {};
+    for (const r of rows) for (const ch of r) n[ch] = (n[ch] ?? 0) + 1;
+    return n;
+  }, [result, layer]);
+  return (
+    <div class="region-figure">
+      {layers > 1 && (
+        <div class="field inline theta-slice">
+          <label for={`theta-${id}`}>θ slice</label>
+          <input
+            id={`theta-${id}`}
+            type="range"
+            min={0}
+            max={layers - 1}
+            step={1}
+            value={layer}
+            onInput={(e) => setLayer(Number(e.currentTarget.value))}
+            aria-valuetext={`θ = ${fmt((theta * 180) / Math.PI)} degrees`}
+          />
+          <output for={`theta-${id}`}>
+            θ = {fmt((theta * 180) / Math.PI)}° (layer {layer + 1} of {layers})
+          </output>
+        </div>
+      )}
+      <PlotBox
+        label={title ?? 'Permissible region'}
+        class={`region-plot ${replay ? 'clickable' : ''}`}
+        deps={[result, geometry, layer]}
+        onPlot={onPlot}
+        render={(width) => regionPlot({ result, geometry, layer, width: Math.min(width, 720), interactive: true, title })}
+      />
+      <p class="hover-readout" aria-live="polite">
+        {hover ? (
+          <>
+            Cell at x = {fmt(hover.x)} mm, y = {fmt(hover.y)} mm: <strong class={`outcome-${hover.outcome}`}>{hover.outcome}</strong>
+            {replay && ' — click to replay this grasp'}
+          </>
+        ) : (
+          <>
+            {Object.entries(counts)
+              .map(([k, v]) => `${k}: ${v}`)
+              .join(' · ')}
+            {replay && ' — hover a cell for its outcome, click it to replay the grasp'}
+          </>
+        )}
+      </p>
+      {replay && (
+        <form
+          class="replay-form row"
+          aria-label="Replay a grasp from a pose"
+          onSubmit={(e) => {
+            e.preventDefault();
+            const x = Number(kx) / MM;
+            const y = Number(ky) / MM;
+            if (Number.isFinite(x) && Number.isFinite(y) && kx !== '' && ky !== '') setPose({ x, y, theta });
+          }}
+        >
+          <div class="field inline">
+            <label for={`rx-${id}`}>x [mm]</label>
+            <input id={`rx-${id}`} inputMode="decimal" value={kx} onInput={(e) => setKx(e.currentTarget.value)} />
+          </div>
+          <div class="field inline">
+            <label for={`ry-${id}`}>y [mm]</label>
+            <input id={`ry-${id}`} inputMode="decimal" value={ky} onInput={(e) => setKy(e.currentTarget.value)} />
+          </div>
+          <button type="submit" class="secondary">
+            Replay grasp
+          </button>
+        </form>
+      )}
+      {replay && pose && geometry && <Replay regionId={id} pose={pose} geometry={geometry} goal={goal} result={result} />}
+    </div>
+  );
+}
+
+export function RegionPage({ id }: { id: string }) {
+  const job = usePolledJob<RegionJob>(`/api/regions/${id}`);
+  const geometry = useGet<Geometry>(`/api/regions/${id}/geometry`);
+  const j = job.data;
+  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the region job" />;
+  const r = j.result;
+  return (
+    <>
+      <h1>Region {j.name || shortId(j.id)}</h1>
+      <div class="two-col wide-left">
+        <section class="card" aria-labelledby="rg-h">
+          <h2 id="rg-h">R_g {r?.layers ? '(x, y, θ)' : '(x, y)'}</h2>
+          {r ? (
+            <RegionFigure id={j.id} result={r} geometry={geometry.data} goal={goalOf(j.spec)} />
+          ) : (
+            <p>The cells appear when the job completes.</p>
+          )}
+        </section>
+        <div class="stack">
+          <section class="card" aria-labelledby="job-h">
+            <h2 id="job-h">Job</h2>
+            <JobProgress
+              kind="regions"
+              id={j.id}
+              status={j.status}
+              progress={j.progress}
+              perSecond={job.perSecond}
+              error={j.error}
+              onChanged={job.reload}
+              startedAt={j.started_at}
+              finishedAt={j.finished_at}
+              unit="lattice points"
+            />
+            {r && (
+              <dl class="facts">
+                <div>
+                  <dt>Permissible points</dt>
+                  <dd class="permissible">
+                    {r.permissible} of {r.total}
+                  </dd>
+                </div>
+                <div>
+                  <dt>{r.volume !== undefined ? 'Volume' : 'Area'}</dt>
+                  <dd>{r.volume !== undefined ? `${fmt(r.volume)} m²·rad` : `${fmt(r.area)} m²`}</dd>
+                </div>
+                <div>
+                  <dt>R_a ⊆ R_g</dt>
+                  <dd>{r.ra_covered === null ? 'no R_a' : r.ra_covered ? 'yes' : `no (${r.ra_failures.length} points fail)`}</dd>
+                </div>
+                <div>
+                  <dt>Lattice</dt>
+                  <dd>
+                    {r.grid.nx} × {r.grid.ny}
+                    {r.layers ? ` × ${r.layers.length}` : ''} at {fmt(r.grid.step * MM)} mm
+                  </dd>
+                </div>
+              </dl>
+            )}
+            <Exports
+              links={[
+                ...(r
+                  ? [
+                      { href: `/api/regions/${j.id}/cells.csv`, label: 'Cells CSV' },
+                      { href: `/api/regions/${j.id}/plot`, label: 'Plot SVG' },
+                      { href: `/api/regions/${j.id}/plot?format=png`, label: 'Plot PNG' },
+                    ]
+                  : []),
+              ]}
+            />
+            {r && (
+              <p>
+                <a href={`/verifications?region_id=${j.id}`}>Verify on the bench →</a> ·{' '}
+                <a href={`/compare?a=${j.id}`}>Compare with… →</a>
+              </p>
+            )}
+          </section>
+          <section class="card">
+            <h2>Specification</h2>
+            <details>
+              <summary>RegionSpec JSON</summary>
+              <pre class="json">{JSON.stringify(j.spec, null, 2)}</pre>
+            </details>
+            <p class="hint">Created {when(j.created_at)}; finished {when(j.finished_at)}.</p>
+          </section>
+        </div>
+      </div>
+    </>
+  );
+}

@@ -1,0 +1,296 @@
+// Bench verifications (Fig. 14): CSV upload by file picker or drag and drop for a completed region job,
+// the list, and the view of one: successes and failures over the simulated boundary and the agreement.
+
+import { useLocation } from 'preact-iso';
+import { useState } from 'preact/hooks';
+import { ApiError, messageOf, post } from '../api';
+import { ErrorNote, Exports, Loading, PlotBox, fmt, pct, shortId, when } from '../components/common';
+import { ListView } from '../components/ListView';
+import { SpecSelect } from '../components/SpecSelect';
+import { useGet } from '../hooks';
+import { benchPlot } from '../plots';
+import type { AgreementCounts, Geometry, RegionJob, Verification } from '../types';
+
+function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUploaded: (v: Verification) => void }) {
+  const [regionId, setRegionId] = useState(initialRegion);
+  const [name, setName] = useState('');
+  const [file, setFile] = useState<File | null>(null);
+  const [over, setOver] = useState(false);
+  const [busy, setBusy] = useState(false);
+  const [error, setError] = useState<ApiError | string | null>(null);
+  const send = async (f: File) => {
+    setFile(f);
+    if (!regionId) {
+      setError('Choose the region job the bench outcomes check first.');
+      return;
+    }
+    setBusy(true);
+    try {
+      const text = await f.text();
+      const v = await post<Verification>('/api/verifications', undefined, {
+        query: { region_id: regionId, name: name || f.name },
+        raw: { data: text, contentType: 'text/csv' },
+      });
+      setError(null);
+      onUploaded(v);
+    } catch (e) {
+      setError(e instanceof ApiError ? e : messageOf(e));
+    } finally {
+      setBusy(false);
+    }
+  };
+  return (
+    <section class="card" aria-labelledby="up-h">
+      <h2 id="up-h">Upload bench outcomes</h2>
+      <div class="field">
+        <label for="up-region">Region job</label>
+        <SpecSelect
+          path="/api/regions"
+          query={{ status: 'completed' }}
+          value={regionId}
+          onChange={setRegionId}
+          aria={{ id: 'up-region' }}
+        />
+      </div>
+      <div class="field">
+        <label for="up-name">Name</label>
+        <input id="up-name" value={name} onInput={(e) => setName(e.currentTarget.value)} placeholder="the file's name" />
+      </div>
+      <div class="field">
+        <label for="up-file">CSV file</label>
+        <input
+          id="up-file"
+          type="file"
+          accept=".csv,text/csv"
+          aria-describedby="up-hint"
+          onChange={(e) => {
+            const f = e.currentTarget.files?.[0];
+            if (f) send(f);
+          }}
+        />
+      </div>
+      <div
+        class={`dropzone ${over ? 'over' : ''}`}
+        role="region"
+        aria-label="Drop a CSV file here"
+        tabIndex={0}
+        onDragEnter={(e) => {
+          e.preventDefault();
+          setOver(true);
+        }}
+        onDragOver={(e) => {
+          e.preventDefault();
+          if (e.dataTransfer) e.dataTransfer.dropEffect = 'copy';
+        }}
+        onDragLeave={() => setOver(false)}
+        onDrop={(e) => {
+          e.preventDefault();
+          setOver(false);
+          const f = e.dataTransfer?.files?.[0];
+          if (f) send(f);
+        }}
+        onKeyDown={(e) => {
+          if (e.key === 'Enter' || e.key === ' ') {
+            e.preventDefault();
+            document.getElementById('up-file')?.click();
+          }
+        }}
+      >
+        {busy ? 'Uploading…' : file ? `Last file: ${file.name}. Drop another CSV here.` : 'Drop a CSV file here'}
+      </div>
+      <small id="up-hint" class="hint">
+        Columns <code>x,y[,theta],success[,fingertip][,notes]</code> in metres and radians; success as true/false, 1/0 or
+        yes/no. Poses off the region's lattice are simulated on their own.
+      </small>
+      {error && (
+        <div class="form-error" role="alert">
+          {typeof error === 'string' ? (
+            <p>{error}</p>
+          ) : (
+            <>
+              <strong>
+                {error.title} ({error.status})
+              </strong>
+              <p>{messageOf(error)}</p>
+              {error.errors.length > 0 && (
+                <ul>
+                  {error.errors.map((e) => (
+                    <li key={e.pointer + e.message}>
+                      <code>{e.pointer || '/'}</code>: {e.message}
+                    </li>
+                  ))}
+                </ul>
+              )}
+            </>
+          )}
+        </div>
+      )}
+    </section>
+  );
+}
+
+export function VerificationsPage() {
+  const { route, query } = useLocation();
+  const [regionFilter] = useState(query.region_id ?? '');
+  return (
+    <>
+      <h1>Bench verification</h1>
+      <div class="two-col">
+        <Upload initialRegion={regionFilter} onUploaded={(v) => route(`/verifications/${v.id}`)} />
+        <ListView<Verification>
+          title="Verifications"
+          path="/api/verifications"
+          filters={[{ param: 'region_id', label: 'Region job id', placeholder: 'uuid' }]}
+          columns={[
+            { label: 'Verification', cell: (v) => <a href={`/verifications/${v.id}`}>{v.name || shortId(v.id)}</a> },
+            { label: 'Region', cell: (v) => <a href={`/regions/${v.region_id}`}>{shortId(v.region_id)}</a> },
+            { label: 'Points', cell: (v) => v.agreement.points },
+            { label: 'Accuracy', cell: (v) => pct(v.agreement.accuracy) },
+            { label: 'IoU', cell: (v) => pct(v.agreement.iou) },
+            { label: 'Uploaded', cell: (v) => when(v.created_at) },
+          ]}
+        />
+      </div>
+    </>
+  );
+}
+
+/** The confusion matrix and rates (simulation as the prediction, the bench as the observation). */
+export function AgreementTable({ a, caption }: { a: AgreementCounts; caption: string }) {
+  return (
+    <div class="agreement">
+      <table class="confusion">
+        <caption>{caption}</caption>
+        <thead>
+          <tr>
+            <td />
+            <th scope="col">observed success</th>
+            <th scope="col">observed failure</th>
+          </tr>
+        </thead>
+        <tbody>
+          <tr>
+            <th scope="row">predicted permissible</th>
+            <td class="tp">{a.true_positive}</td>
+            <td class="fp">{a.false_positive}</td>
+          </tr>
+          <tr>
+            <th scope="row">predicted not permissible</th>
+            <td class="fn">{a.false_negative}</td>
+            <td class="tn">{a.true_negative}</td>
+          </tr>
+        </tbody>
+      </table>
+      <dl class="facts rates">
+        <div>
+          <dt>Accuracy</dt>
+          <dd class="accuracy">{pct(a.accuracy)}</dd>
+        </div>
+        <div>
+          <dt>IoU</dt>
+          <dd class="iou">{pct(a.iou)}</dd>
+        </div>
+        <div>
+          <dt>Precision</dt>
+          <dd>{pct(a.precision)}</dd>
+        </div>
+        <div>
+          <dt>Recall</dt>
+          <dd>{pct(a.recall)}</dd>
+        </div>
+        <div>
+          <dt>Compared</dt>
+          <dd class="compared">{a.compared}</dd>
+        </div>
+        <div>
+          <dt>Excluded</dt>
+          <dd>{a.excluded}</dd>
+        </div>
+      </dl>
+    </div>
+  );
+}
+
+/** Fig. 14 for one verification: its outcomes over the boundary of its region job. */
+export function BenchFigure({ v, title }: { v: Verification; title?: string }) {
+  const region = useGet<RegionJob>(`/api/regions/${v.region_id}`);
+  const geometry = useGet<Geometry>(`/api/regions/${v.region_id}/geometry`);
+  const outcomes = v.outcomes ?? [];
+  const tips = [...new Set(outcomes.map((o) => o.fingertip))];
+  const boundary = region.data?.result?.boundary ?? region.data?.result?.boundaries?.[0] ?? [];
+  return (
+    <div class={`bench-panels ${tips.length > 1 ? 'multi' : ''}`}>
+      {tips.map((tip) => (
+        <PlotBox
+          key={tip}
+          label={`Bench outcomes${tip ? ` with the ${tip} fingertip` : ''} over the simulated boundary`}
+          class="bench-plot"
+          deps={[v, boundary, geometry.data, tip]}
+          render={(w) =>
+            benchPlot({
+              outcomes: outcomes.filter((o) => o.fingertip === tip),
+              boundary,
+              ra: geometry.data?.ra,
+              width: Math.min(w, 560),
+              title: tip ? `${title ?? ''} fingertip: ${tip}` : title,
+            })
+          }
+        />
+      ))}
+    </div>
+  );
+}
+
+export function VerificationPage({ id }: { id: string }) {
+  const { data: v, error } = useGet<Verification>(`/api/verifications/${id}`);
+  if (!v) return error ? <ErrorNote error={error} /> : <Loading what="the verification" />;
+  const a = v.agreement;
+  return (
+    <>
+      <h1>Verification {v.name || shortId(v.id)}</h1>
+      <div class="two-col wide-left">
+        <section class="card" aria-labelledby="bf-h">
+          <h2 id="bf-h">Bench outcomes over the simulated boundary (Fig. 14)</h2>
+          <BenchFigure v={v} />
+          <p class="hint">
+            Dots: bench successes; crosses: failures. Green where the simulation agrees, red where it does not, grey where
+            the simulation excludes the pose (interference at t = 0). The black line is the simulated boundary of R_g, the dashed
+            pink line R_a.
+          </p>
+        </section>
+        <div class="stack">
+          <section class="card" aria-labelledby="ag-h">
+            <h2 id="ag-h">Agreement</h2>
+            <p>
+              {a.points} poses uploaded ({a.simulated_off_lattice} off the region's lattice, simulated on their own), for region{' '}
+              <a href={`/regions/${v.region_id}`}>{shortId(v.region_id)}</a>.
+            </p>
+            <AgreementTable a={a} caption="All fingertips" />
+            {Object.entries(a.by_fingertip).map(([tip, c]) => (
+              <AgreementTable key={tip} a={c} caption={`Fingertip: ${tip}`} />
+            ))}
+            {a.disagreements.length > 0 && (
+              <details>
+                <summary>{a.disagreements.length} poses where they disagree</summary>
+                <ul class="points">
+                  {a.disagreements.map((p, i) => (
+                    <li key={i}>({p.map((c) => fmt(c)).join(', ')})</li>
+                  ))}
+                </ul>
+              </details>
+            )}
+            <Exports
+              links={[
+                { href: `/api/verifications/${v.id}/outcomes.csv`, label: 'Outcomes CSV' },
+                { href: `/api/verifications/${v.id}/plot`, label: 'Fig. 14 SVG' },
+              ]}
+            />
+            <p>
+              <a href={`/compare?a=${v.region_id}&b=${v.id}`}>Compare with its region →</a>
+            </p>
+          </section>
+        </div>
+      </div>
+    </>
+  );
+}

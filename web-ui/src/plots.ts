@@ -1,0 +1,458 @@
+// The figures, drawn by Observable Plot in millimetres like the paper: region cells by outcome with the
+// boundary, R_a and finger paths (Figs. 9, 11, 17), a replay frame, search progress (Fig. 16), the
+// parameter-space scatter, and bench outcomes over the simulated boundary (Fig. 14).
+
+import * as Plot from '@observablehq/plot';
+import type { CheckedOutcome, Geometry, Point, RegionResult, Trial } from './types';
+
+export const MM = 1000;
+
+export const OUTCOMES = [
+  { letter: 'G', name: 'grasped', color: '#66bb6a' },
+  { letter: 'E', name: 'escaped', color: '#eceff1' },
+  { letter: 'I', name: 'interference', color: '#9e9e9e' },
+  { letter: 'J', name: 'jammed', color: '#ffa726' },
+  { letter: 'T', name: 'timeout', color: '#ab47bc' },
+] as const;
+
+const OUTCOME_BY_LETTER: Record<string, string> = Object.fromEntries(OUTCOMES.map((o) => [o.letter, o.name]));
+
+export const outcomeName = (letter: string) => OUTCOME_BY_LETTER[letter] ?? letter;
+
+export interface Cell {
+  /** Centre in mm. */
+  x: number;
+  y: number;
+  /** Centre in m (what the API takes). */
+  xm: number;
+  ym: number;
+  letter: string;
+  outcome: string;
+}
+
+/** The cells of one orientation layer (2-D regions have one). */
+export function cellsOf(result: RegionResult, layer = 0): Cell[] {
+  const rows = result.layers ? result.layers[layer] ?? [] : result.rows ?? [];
+  const { x0, y0, step } = result.grid;
+  const cells: Cell[] = [];
+  rows.forEach((row, k) => {
+    for (let i = 0; i < row.length; i++) {
+      const xm = x0 + i * step;
+      const ym = y0 + k * step;
+      cells.push({ x: xm * MM, y: ym * MM, xm, ym, letter: row[i], outcome: outcomeName(row[i]) });
+    }
+  });
+  return cells;
+}
+
+export function layerCount(result: RegionResult): number {
+  return result.layers?.length ?? 1;
+}
+
+export function layerTheta(result: RegionResult, layer: number): number {
+  return (result.theta0 ?? 0) + layer * (result.theta_step ?? 0);
+}
+
+/** Polylines as rows {x, y, z} in mm for a line mark (z separates the lines). */
+function polylines(lines: Point[][], tag = ''): { x: number; y: number; z: string }[] {
+  return lines.flatMap((line, j) => line.map(([x, y]) => ({ x: x * MM, y: y * MM, z: `${tag}${j}` })));
+}
+
+function circle(cx: number, cy: number, r: number, n = 48): Point[] {
+  return Array.from({ length: n + 1 }, (_, k) => {
+    const a = (2 * Math.PI * k) / n;
+    return [cx + r * Math.cos(a), cy + r * Math.sin(a)] as Point;
+  });
+}
+
+/** The marks of a hand and object: finger paths (dashed), start (solid) and end (open) finger discs. */
+export function handMarks(geometry: Geometry, opts: { object?: boolean } = {}): Plot.Markish[] {
+  const paths = geometry.finger_paths;
+  const starts = paths.map((p) => p[0]);
+  const ends = paths.map((p) => p[p.length - 1]);
+  const r = geometry.finger_radius;
+  return [
+    opts.object !== false
+      ? Plot.line(polylines([geometry.object], 'o'), { x: 'x', y: 'y', z: 'z', stroke: '#37474f', strokeWidth: 1 })
+      : null,
+    Plot.line(polylines(paths, 'p'), {
+      x: 'x',
+      y: 'y',
+      z: 'z',
+      stroke: '#1565c0',
+      strokeOpacity: 0.7,
+      strokeDasharray: '3,3',
+    }),
+    Plot.line(polylines(starts.map(([x, y]) => circle(x, y, r)), 's'), {
+      x: 'x',
+      y: 'y',
+      z: 'z',
+      stroke: '#0d47a1',
+      fill: '#0d47a1',
+      fillOpacity: 0.35,
+    }),
+    Plot.line(polylines(ends.map(([x, y]) => circle(x, y, r)), 'e'), {
+      x: 'x',
+      y: 'y',
+      z: 'z',
+      stroke: '#0d47a1',
+      strokeWidth: 1.2,
+    }),
+    Plot.dot(starts, { x: (p: Point) => p[0] * MM, y: (p: Point) => p[1] * MM, r: 2.5, fill: '#0d47a1' }),
+    Plot.dot(ends, { x: (p: Point) => p[0] * MM, y: (p: Point) => p[1] * MM, r: 2.5, stroke: '#0d47a1', fill: 'white' }),
+  ];
+}
+
+export function raMark(ra: Point[] | null | undefined): Plot.Markish {
+  if (!ra) return null;
+  return Plot.line(polylines([ra], 'ra'), {
+    x: 'x',
+    y: 'y',
+    z: 'z',
+    stroke: '#d81b60',
+    strokeWidth: 2,
+    strokeDasharray: '6,4',
+  });
+}
+
+export interface RegionPlotOptions {
+  result: RegionResult;
+  geometry?: Geometry | null;
+  layer?: number;
+  width: number;
+  /** Show the hand (finger paths, start and end). */
+  hand?: boolean;
+  title?: string;
+  /** Failing R_a points in mm are marked with crosses. */
+  failures?: boolean;
+  extra?: Plot.Markish[];
+  /** Interactive: a pointer tip over the cells, whose value the plot reports on input. */
+  interactive?: boolean;
+}
+
+/** The region figure (Fig. 9 / 11 / 17): an SVG figure whose `value` is the hovered cell. */
+export function regionPlot(o: RegionPlotOptions): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  const layer = o.layer ?? 0;
+  const cells = cellsOf(o.result, layer);
+  const h = (o.result.grid.step * MM) / 2;
+  const boundary = o.result.boundaries ? o.result.boundaries[layer] ?? [] : o.result.boundary ?? [];
+  const theta = layerTheta(o.result, layer);
+  const failures = (o.result.ra_failures ?? []).filter(
+    (p) => p.length < 3 || Math.abs(p[2] - theta) < 1e-9,
+  );
+  const g = o.geometry;
+  const marks: Plot.Markish[] = [
+    Plot.rect(cells, {
+      x1: (d: Cell) => d.x - h,
+      x2: (d: Cell) => d.x + h,
+      y1: (d: Cell) => d.y - h,
+      y2: (d: Cell) => d.y + h,
+      fill: 'outcome',
+      inset: 0,
+    }),
+    Plot.line(polylines(boundary, 'b'), { x: 'x', y: 'y', z: 'z', stroke: 'black', strokeWidth: 1.5 }),
+    g && layer === layerIndexOfZero(o.result) ? raMark(g.ra) : null,
+    g && o.hand !== false ? handMarks(g) : null,
+    o.failures !== false && failures.length
+      ? Plot.dot(failures, {
+          x: (p: number[]) => p[0] * MM,
+          y: (p: number[]) => p[1] * MM,
+          symbol: 'times',
+          stroke: '#c62828',
+          r: 3,
+        })
+      : null,
+    ...(o.extra ?? []),
+  ];
+  if (o.interactive) {
+    marks.push(
+      Plot.tip(
+        cells,
+        Plot.pointer({
+          x: 'x',
+          y: 'y',
+          maxRadius: 20,
+          title: (d: Cell) => `${d.outcome}\nx = ${d.x.toFixed(2)} mm\ny = ${d.y.toFixed(2)} mm`,
+        }),
+      ),
+    );
+  }
+  return Plot.plot({
+    width: o.width,
+    aspectRatio: 1,
+    title: o.title,
+    marginLeft: 44,
+    marginBottom: 36,
+    x: { label: 'x [mm]', nice: false },
+    y: { label: 'y [mm]', nice: false },
+    color: {
+      type: 'ordinal',
+      domain: OUTCOMES.map((x) => x.name),
+      range: OUTCOMES.map((x) => x.color),
+      legend: true,
+    },
+    marks,
+  });
+}
+
+/** The layer whose theta is closest to 0 (where R_a's outline is drawn). */
+export function layerIndexOfZero(result: RegionResult): number {
+  if (!result.layers || !result.theta_step) return 0;
+  const k = Math.round(-(result.theta0 ?? 0) / result.theta_step);
+  return Math.max(0, Math.min(result.layers.length - 1, k));
+}
+
+/** The domain in mm that holds the region, the hand and the object, for a stable replay frame. */
+export function extentOf(result: RegionResult | null, geometry: Geometry): { x: Point; y: Point } {
+  const xs: number[] = [];
+  const ys: number[] = [];
+  const add = (p: Point) => {
+    xs.push(p[0] * MM);
+    ys.push(p[1] * MM);
+  };
+  geometry.finger_paths.flat().forEach(add);
+  geometry.object.forEach(add);
+  if (result) {
+    const { x0, y0, step, nx, ny } = result.grid;
+    add([x0, y0]);
+    add([x0 + (nx - 1) * step, y0 + (ny - 1) * step]);
+  }
+  const r = geometry.finger_radius * MM;
+  return {
+    x: [Math.min(...xs) - r, Math.max(...xs) + r],
+    y: [Math.min(...ys) - r, Math.max(...ys) + r],
+  };
+}
+
+export interface FrameOptions {
+  geometry: Geometry;
+  /** Object outline at this instant (m). */
+  object: Point[];
+  fingers: Point[];
+  /** The path the object's centre has taken so far (m). */
+  trace: Point[];
+  domain: { x: Point; y: Point };
+  width: number;
+  t: number;
+}
+
+/** One frame of a replayed grasp. */
+export function replayFrame(o: FrameOptions): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  const r = o.geometry.finger_radius;
+  return Plot.plot({
+    width: o.width,
+    aspectRatio: 1,
+    marginLeft: 44,
+    marginBottom: 36,
+    x: { label: 'x [mm]', domain: o.domain.x },
+    y: { label: 'y [mm]', domain: o.domain.y },
+    marks: [
+      Plot.frame({ stroke: '#cfd8dc' }),
+      Plot.line(polylines(o.geometry.finger_paths, 'p'), {
+        x: 'x',
+        y: 'y',
+        z: 'z',
+        stroke: '#90caf9',
+        strokeDasharray: '3,3',
+      }),
+      Plot.line(polylines([o.geometry.object], 'goal'), {
+        x: 'x',
+        y: 'y',
+        z: 'z',
+        stroke: '#2e7d32',
+        strokeDasharray: '2,3',
+      }),
+      Plot.line(polylines([o.trace], 't'), { x: 'x', y: 'y', z: 'z', stroke: '#ef6c00', strokeWidth: 1 }),
+      Plot.line(polylines([o.object], 'obj'), {
+        x: 'x',
+        y: 'y',
+        z: 'z',
+        stroke: '#37474f',
+        fill: '#ffcc80',
+        fillOpacity: 0.8,
+      }),
+      Plot.line(polylines(o.fingers.map(([x, y]) => circle(x, y, r)), 'f'), {
+        x: 'x',
+        y: 'y',
+        z: 'z',
+        stroke: '#0d47a1',
+        fill: '#1565c0',
+        fillOpacity: 0.6,
+      }),
+      Plot.text([`t = ${o.t.toFixed(2)} s`], { frameAnchor: 'top-left', dx: 6, dy: 6, fontSize: 12 }),
+    ],
+  });
+}
+
+/** Fig. 16: the best objective 1/T so far and each trial's, against the trial number. */
+/** Whole-number ticks for a trial axis (Plot would pick 1.5 for a handful of trials). */
+function trialTicks(trials: Trial[]): number[] | undefined {
+  const n = trials.length ? trials[trials.length - 1].index : 0;
+  if (n > 12) return undefined;
+  return Array.from({ length: n }, (_, i) => i + 1);
+}
+
+export function objectivePlot(trials: Trial[], width: number): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  let best = 0;
+  const rows = trials.map((t) => {
+    const obj = t.time > 0 ? 1 / t.time : 0;
+    if (t.feasible && obj > best) best = obj;
+    return { trial: t.index, objective: obj, best: best || null, feasible: t.feasible ? 'feasible' : 'infeasible' };
+  });
+  return Plot.plot({
+    width,
+    height: Math.max(200, Math.min(320, width * 0.5)),
+    marginLeft: 50,
+    x: { label: 'trial', grid: true, ticks: trialTicks(trials), tickFormat: 'd' },
+    y: { label: 'objective 1/T [1/s]', grid: true, zero: true },
+    color: { domain: ['feasible', 'infeasible'], range: ['#2e7d32', '#c62828'], legend: true },
+    marks: [
+      Plot.line(
+        rows.filter((r) => r.best !== null),
+        { x: 'trial', y: 'best', stroke: '#1565c0', curve: 'step-after', strokeWidth: 2 },
+      ),
+      Plot.dot(rows, { x: 'trial', y: 'objective', stroke: 'feasible', symbol: 'feasible', tip: true }),
+    ],
+  });
+}
+
+/** Fig. 16: simulations per trial (bars) and in all (line), against the trial number. */
+export function simulationsPlot(trials: Trial[], width: number): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  let sum = 0;
+  const rows = trials.map((t) => {
+    sum += t.simulations;
+    return { trial: t.index, simulations: t.simulations, total: sum };
+  });
+  return Plot.plot({
+    width,
+    height: Math.max(200, Math.min(320, width * 0.5)),
+    marginLeft: 60,
+    x: { label: 'trial', grid: true, ticks: trialTicks(trials), tickFormat: 'd' },
+    y: { label: 'simulations: per trial (bars), in all (line)', grid: true, zero: true },
+    marks: [
+      Plot.rectY(rows, { x1: (d) => d.trial - 0.4, x2: (d) => d.trial + 0.4, y: 'simulations', fill: '#b0bec5' }),
+      Plot.line(rows, { x: 'trial', y: 'total', stroke: '#6a1b9a', strokeWidth: 2 }),
+      Plot.dot(rows, { x: 'trial', y: 'total', fill: '#6a1b9a', r: 2.5, tip: true }),
+    ],
+  });
+}
+
+/** Feasible and infeasible trials over two parameters. */
+export function paramPlot(
+  trials: Trial[],
+  px: string,
+  py: string,
+  width: number,
+  optimum?: Record<string, number> | null,
+): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  const rows = trials.map((t) => ({
+    x: t.params[px],
+    y: t.params[py],
+    trial: t.index,
+    T: t.time,
+    status: t.feasible ? 'feasible' : 'infeasible',
+  }));
+  return Plot.plot({
+    width,
+    height: Math.max(220, Math.min(380, width * 0.7)),
+    marginLeft: 60,
+    x: { label: px, grid: true },
+    y: { label: py, grid: true },
+    color: { domain: ['feasible', 'infeasible'], range: ['#2e7d32', '#c62828'], legend: true },
+    symbol: { domain: ['feasible', 'infeasible'], range: ['circle', 'times'] },
+    marks: [
+      Plot.dot(rows, {
+        x: 'x',
+        y: 'y',
+        stroke: 'status',
+        symbol: 'status',
+        r: 4,
+        channels: { trial: 'trial', T: 'T' },
+        tip: true,
+      }),
+      optimum && optimum[px] !== undefined && optimum[py] !== undefined
+        ? Plot.dot([optimum], { x: px, y: py, r: 9, stroke: '#f9a825', strokeWidth: 2.5 })
+        : null,
+    ],
+  });
+}
+
+/** Fig. 14: bench successes (dots) and failures (crosses) over the simulated boundary. */
+export function benchPlot(o: {
+  outcomes: CheckedOutcome[];
+  boundary: Point[][];
+  ra?: Point[] | null;
+  width: number;
+  title?: string;
+}): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  const rows = o.outcomes.map((c) => ({
+    x: c.x * MM,
+    y: c.y * MM,
+    bench: c.success ? 'success' : 'failure',
+    simulated: c.simulated,
+    agrees: c.agrees === null ? 'excluded' : c.agrees ? 'agrees' : 'disagrees',
+    fingertip: c.fingertip,
+  }));
+  return Plot.plot({
+    width: o.width,
+    aspectRatio: 1,
+    title: o.title,
+    marginLeft: 44,
+    marginBottom: 36,
+    x: { label: 'x [mm]' },
+    y: { label: 'y [mm]' },
+    symbol: { domain: ['success', 'failure'], range: ['circle', 'times'], legend: true },
+    color: {
+      domain: ['agrees', 'disagrees', 'excluded'],
+      range: ['#2e7d32', '#c62828', '#9e9e9e'],
+      legend: true,
+    },
+    marks: [
+      Plot.line(polylines(o.boundary, 'b'), { x: 'x', y: 'y', z: 'z', stroke: 'black', strokeWidth: 1.5 }),
+      raMark(o.ra),
+      Plot.dot(rows, {
+        x: 'x',
+        y: 'y',
+        symbol: 'bench',
+        stroke: 'agrees',
+        fill: 'agrees',
+        r: 3.5,
+        channels: { simulated: 'simulated', fingertip: 'fingertip' },
+        tip: true,
+      }),
+    ],
+  });
+}
+
+/** The data coordinates (in the plot's units) under a mouse event, or null outside the scales. */
+export function dataPoint(plot: Element & Plot.Plot, ev: MouseEvent): { x: number; y: number } | null {
+  // A figure with a legend holds swatch svgs too: the plot's own svg is the figure's child.
+  const svg =
+    plot.tagName.toLowerCase() === 'svg'
+      ? (plot as unknown as SVGSVGElement)
+      : plot.querySelector<SVGSVGElement>(':scope > svg');
+  if (!svg) return null;
+  const rect = svg.getBoundingClientRect();
+  if (!rect.width || !rect.height) return null;
+  const px = ((ev.clientX - rect.left) * svg.width.baseVal.value) / rect.width;
+  const py = ((ev.clientY - rect.top) * svg.height.baseVal.value) / rect.height;
+  const xs = plot.scale('x');
+  const ys = plot.scale('y');
+  if (!xs?.invert || !ys?.invert) return null;
+  const x = Number(xs.invert(px));
+  const y = Number(ys.invert(py));
+  return Number.isFinite(x) && Number.isFinite(y) ? { x, y } : null;
+}
+
+/** The lattice point of a region nearest to (x, y) in mm, or null off the lattice. */
+export function nearestCell(result: RegionResult, layer: number, xmm: number, ymm: number): Cell | null {
+  const { x0, y0, step, nx, ny } = result.grid;
+  const i = Math.round((xmm / MM - x0) / step);
+  const k = Math.round((ymm / MM - y0) / step);
+  if (i < 0 || i >= nx || k < 0 || k >= ny) return null;
+  const rows = result.layers ? result.layers[layer] ?? [] : result.rows ?? [];
+  const letter = rows[k]?.[i] ?? '?';
+  const xm = x0 + i * step;
+  const ym = y0 + k * step;
+  return { x: xm * MM, y: ym * MM, xm, ym, letter, outcome: outcomeName(letter) };
+}

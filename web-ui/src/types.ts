@@ -1,0 +1,253 @@
+// The documents of the grasplab API (api/openapi.json, ../shared/CONTRACT.md). All quantities SI.
+
+export type Point = [number, number];
+
+export type JobStatus = 'queued' | 'running' | 'completed' | 'failed' | 'cancelled';
+
+export interface Page<T> {
+  items: T[];
+  total: number;
+  offset: number;
+  limit: number;
+}
+
+export interface FieldError {
+  pointer: string;
+  message: string;
+}
+
+export interface Problem {
+  type?: string;
+  title: string;
+  status: number;
+  detail: string;
+  errors?: FieldError[];
+}
+
+export type ObjectSpec =
+  | { shape: 'disc'; radius: number }
+  | { shape: 'rectangle'; width: number; height: number }
+  | { shape: 'polygon'; vertices: Point[] };
+
+export type MotionSpec =
+  | {
+      kind: 'chuck';
+      fingers: number;
+      l0?: number;
+      l_dot?: number;
+      theta_dot?: number;
+      l_final?: number;
+      theta0?: number[];
+    }
+  | { kind: 'linear'; fingers: { start: Point; velocity: Point }[]; duration?: number; speed_scale?: number };
+
+export interface HandSpec {
+  fingers: { radius: number };
+  motion: MotionSpec;
+}
+
+export type ErrorRegionSpec =
+  | { shape: 'disc'; center: Point; radius: number }
+  | { shape: 'polygon'; vertices: Point[] }
+  | { shape: 'box'; x: Point; y: Point; theta?: Point };
+
+export interface Range {
+  min: number;
+  max: number;
+  step: number;
+}
+
+export type SpaceSpec = Record<string, Range>;
+
+export interface Stored<S> {
+  id: string;
+  name: string;
+  spec: S;
+  created_at: string;
+}
+
+export interface Progress {
+  done: number;
+  total: number;
+  simulations: number;
+  best?: { params: Record<string, number>; time: number } | null;
+}
+
+export interface GridResult {
+  x0: number;
+  y0: number;
+  step: number;
+  nx: number;
+  ny: number;
+}
+
+export interface RegionResult {
+  grid: GridResult;
+  rows?: string[];
+  theta0?: number;
+  theta_step?: number;
+  ntheta?: number;
+  layers?: string[][];
+  area?: number;
+  volume?: number;
+  permissible: number;
+  total: number;
+  ra_covered: boolean | null;
+  ra_failures: number[][];
+  boundary?: Point[][];
+  boundaries?: Point[][][];
+  stats?: Record<string, unknown>;
+}
+
+export interface RegionJob {
+  id: string;
+  name: string;
+  status: JobStatus;
+  progress: Progress;
+  result: RegionResult | null;
+  spec: Record<string, unknown>;
+  error: string | null;
+  attempts: number;
+  created_at: string;
+  updated_at: string;
+  started_at: string | null;
+  finished_at: string | null;
+}
+
+export interface Trial {
+  index: number;
+  params: Record<string, number>;
+  feasible: boolean;
+  time: number;
+  failed_points: number;
+  failures: number[][];
+  simulations: number;
+  seconds: number;
+  oracle: string;
+}
+
+export interface SearchResult {
+  method: string;
+  optimum: { params: Record<string, number>; time: number; robustness?: number | null } | null;
+  trials: Trial[];
+  ties: Record<string, number>[];
+  trials_to_optimum: number | null;
+  evaluations: number;
+}
+
+export interface Proposal {
+  trial_index: number;
+  strategy: number;
+  params: Record<string, number>;
+  time: number;
+  points: number[][];
+}
+
+export interface SearchJob extends Omit<RegionJob, 'result'> {
+  oracle: string;
+  awaiting_bench: Proposal | null;
+  result: SearchResult | null;
+}
+
+export interface Geometry {
+  object: Point[];
+  finger_radius: number;
+  finger_paths: Point[][];
+  duration: number;
+  ra: Point[] | null;
+}
+
+export interface Optimum {
+  strategy: number;
+  params: Record<string, number>;
+  time: number;
+  certified: boolean;
+  region: RegionResult;
+  geometry: Geometry;
+}
+
+export interface Pose {
+  x: number;
+  y: number;
+  theta: number;
+}
+
+export interface TrajectoryPoint {
+  t: number;
+  pose: Pose;
+  fingers: Point[];
+  contacts?: unknown[];
+}
+
+export interface SimulationResult {
+  outcome: string;
+  success: boolean;
+  time: number;
+  final_pose: Pose;
+  steps: number;
+  evaluations: number;
+  trajectory?: TrajectoryPoint[];
+}
+
+export interface AgreementCounts {
+  compared: number;
+  excluded: number;
+  true_positive: number;
+  false_positive: number;
+  true_negative: number;
+  false_negative: number;
+  accuracy: number;
+  iou: number;
+  precision: number;
+  recall: number;
+}
+
+export interface Agreement extends AgreementCounts {
+  points: number;
+  simulated_off_lattice: number;
+  by_fingertip: Record<string, AgreementCounts>;
+  disagreements: number[][];
+}
+
+export interface CheckedOutcome {
+  x: number;
+  y: number;
+  theta: number;
+  success: boolean;
+  fingertip: string;
+  notes: string;
+  simulated: string;
+  on_lattice: boolean;
+  agrees: boolean | null;
+}
+
+export interface Verification {
+  id: string;
+  region_id: string;
+  name: string;
+  created_at: string;
+  agreement: Agreement;
+  outcomes?: CheckedOutcome[];
+}
+
+export interface Side {
+  kind: 'region' | 'verification';
+  id: string;
+  name: string;
+  points: number;
+  permissible: number;
+  region_id: string;
+}
+
+export interface Comparison {
+  a: Side;
+  b: Side;
+  comparison: {
+    a_points: number;
+    b_points: number;
+    shared: number;
+    agreement: AgreementCounts;
+    only_a: number[][];
+    only_b: number[][];
+  };
+}
