@@ -12,14 +12,15 @@ pub struct ServeConfig {
     /// Database URL: `sqlite://PATH` (the embedded default, created if missing) or `postgres://…`.
     #[arg(long, env = "GRASPLAB_DATABASE_URL", default_value = "sqlite://grasplab.db")]
     pub database_url: String,
-    /// Jobs this process runs at once.
+    /// Units of jobs (trials, ranges of lattice points) this process runs at once; 0 runs none, for
+    /// a server whose work is done by `grasplab worker` processes.
     #[arg(long, env = "GRASPLAB_WORKERS", default_value_t = 2)]
     pub workers: usize,
     /// Compute threads shared by all jobs and simulations (0: one per core).
     #[arg(long, env = "GRASPLAB_THREADS", default_value_t = 0)]
     pub threads: usize,
-    /// Seconds a worker's claim on a job lasts without a heartbeat; a killed worker's jobs are taken
-    /// over after this.
+    /// Seconds a worker's claim on a unit lasts without a heartbeat; a killed worker's units are
+    /// redone by another worker after this.
     #[arg(long, env = "GRASPLAB_LEASE_SECONDS", default_value_t = 30)]
     pub lease_seconds: u64,
     /// Largest request body accepted (bytes).
@@ -97,5 +98,39 @@ impl ServeConfig {
         config.listen = SocketAddr::from(([127, 0, 0, 1], 0));
         config.database_url = database_url.to_string();
         config
+    }
+}
+
+/// `grasplab worker` options: a process that runs jobs without serving HTTP, beside `grasplab serve`
+/// and any number of other workers, on any machines, sharing one database.
+#[derive(Debug, Clone, clap::Args)]
+pub struct WorkerConfig {
+    /// Database URL: `postgres://…` (shared by every process), or `sqlite://PATH` for a worker on the
+    /// one machine of an embedded database.
+    #[arg(long, env = "GRASPLAB_DATABASE_URL", default_value = "sqlite://grasplab.db")]
+    pub database_url: String,
+    /// Units (trials, ranges of lattice points) this process runs at once.
+    #[arg(long, env = "GRASPLAB_WORKERS", default_value_t = 2)]
+    pub workers: usize,
+    /// Compute threads shared by this process's units (0: one per core).
+    #[arg(long, env = "GRASPLAB_THREADS", default_value_t = 0)]
+    pub threads: usize,
+    /// Seconds a claim on a unit lasts without a heartbeat; a killed worker's units are redone by
+    /// another worker after this.
+    #[arg(long, env = "GRASPLAB_LEASE_SECONDS", default_value_t = 30)]
+    pub lease_seconds: u64,
+    /// Database connections in the pool (about one per unit at once, plus two).
+    #[arg(long, env = "GRASPLAB_DB_CONNECTIONS", default_value_t = 4)]
+    pub db_connections: u32,
+    /// Milliseconds between two looks for work when no wake-up comes (PostgreSQL wakes idle workers
+    /// with NOTIFY; this is the fallback).
+    #[arg(long, env = "GRASPLAB_POLL_MS", default_value_t = 1000)]
+    pub poll_ms: u64,
+}
+
+impl WorkerConfig {
+    /// The lease as a duration.
+    pub fn lease(&self) -> Duration {
+        Duration::from_secs(self.lease_seconds.max(1))
     }
 }

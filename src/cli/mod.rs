@@ -1,4 +1,4 @@
-//! The `grasplab` command line (CONTRACT.md): `simulate`, `region`, `search`, `serve`.
+//! The `grasplab` command line (CONTRACT.md): `simulate`, `region`, `search`, `serve`, `worker`.
 //!
 //! Every command reads its document from a file or standard input (`-`), prints its result as JSON on
 //! stdout and everything else on stderr. Exit status: 0 when the document was valid and the
@@ -11,6 +11,7 @@ pub mod search;
 pub mod serve;
 pub mod simulate;
 pub mod token;
+pub mod worker;
 
 use crate::spec::Invalid;
 use clap::{Parser, Subcommand};
@@ -38,6 +39,8 @@ pub enum Command {
     Search(search::Args),
     /// Run the experiment service: REST API, job workers and storage (embedded SQLite by default).
     Serve(serve::Args),
+    /// Run jobs without serving HTTP, beside `serve` and other workers sharing one database.
+    Worker(worker::Args),
     /// Print the service's OpenAPI document (what `api/openapi.json` holds).
     Openapi(serve::OpenApiArgs),
     /// Manage the service's API tokens: create, list, revoke.
@@ -68,6 +71,7 @@ pub fn main() -> ExitCode {
         Command::Region(args) => region::run(&args),
         Command::Search(args) => search::run(&args),
         Command::Serve(args) => serve::run(args),
+        Command::Worker(args) => worker::run(args),
         Command::Openapi(args) => serve::openapi(&args),
         Command::SearchBenchmark(args) => benchmark::run(&args),
         Command::Token(args) => token::run(&args),

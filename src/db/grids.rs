@@ -1,6 +1,6 @@
 //! R_g grids: outcome letters, deflate-compressed when large.
 
-use super::{Db, DbError, now};
+use super::{Db, DbError, Tx, now};
 use flate2::Compression;
 use flate2::read::DeflateDecoder;
 use flate2::write::DeflateEncoder;
@@ -52,13 +52,12 @@ fn decode(encoding: &str, bytes: &[u8]) -> String {
     }
 }
 
-/// Stores a grid once per (job, strategy), if `owner` holds the job.
-pub async fn insert(db: &Db, owner: &str, g: &GridRow) -> Result<bool, DbError> {
+/// Stores a grid once per (job, strategy), inside the transaction that stores its unit's result.
+pub async fn insert(tx: &mut Tx, g: &GridRow) -> Result<bool, DbError> {
     let (encoding, bytes) = encode(&g.cells);
     let r = sqlx::query(
         "INSERT INTO grids (id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations, created_at) \
-         SELECT $1, $2, $3, $4, $5, $6, $7, $8, $9, $10 WHERE EXISTS (SELECT 1 FROM jobs WHERE id = $2 AND lease_owner = $11) \
-         ON CONFLICT DO NOTHING",
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) ON CONFLICT DO NOTHING",
     )
     .bind(&g.id)
     .bind(&g.job_id)
@@ -70,10 +69,20 @@ pub async fn insert(db: &Db, owner: &str, g: &GridRow) -> Result<bool, DbError> 
     .bind(g.measure)
     .bind(g.simulations)
     .bind(now())
-    .bind(owner)
-    .execute(db.pool())
+    .execute(&mut **tx)
     .await?;
     Ok(r.rows_affected() > 0)
+}
+
+/// The robustness measures of a search's tied strategies: `(strategy, measure, simulations)`.
+pub async fn measures(tx: &mut Tx, job_id: &str) -> Result<Vec<(i64, f64, i64)>, DbError> {
+    let rows = sqlx::query(
+        "SELECT strategy, measure, simulations FROM grids WHERE job_id = $1 AND strategy >= 0 ORDER BY strategy",
+    )
+    .bind(job_id)
+    .fetch_all(&mut **tx)
+    .await?;
+    Ok(rows.iter().map(|r| (r.get("strategy"), r.get("measure"), r.get("simulations"))).collect())
 }
 
 fn from_row(r: &sqlx::any::AnyRow) -> GridRow {

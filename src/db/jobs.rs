@@ -1,6 +1,8 @@
-//! The job queue: region and search jobs, their leases, progress and results.
+//! The job queue: region and search jobs, their status, progress and results. Workers do not hold
+//! whole jobs: they claim the job's units ([`super::units`]), and lock the job's row only while they
+//! plan a unit or store a result.
 
-use super::{Backend, Db, DbError, Page, now, now_ms};
+use super::{Backend, Db, DbError, Page, Tx, notify_work, now};
 use sqlx::Row;
 
 /// A job's kind.
@@ -133,7 +135,10 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<String, DbError> {
     .fetch_optional(db.pool())
     .await?;
     match inserted {
-        Some(row) => Ok(row.get("id")),
+        Some(row) => {
+            wake(db).await?;
+            Ok(row.get("id"))
+        }
         None => {
             let existing: String = sqlx::query_scalar("SELECT id FROM jobs WHERE idempotency_key = $1")
                 .bind(j.idempotency_key)
@@ -174,52 +179,87 @@ pub async fn list(db: &Db, kind: JobKind, status: Option<&str>, page: Page) -> R
     Ok((rows.iter().map(from_row).collect(), total))
 }
 
-/// Claims the oldest claimable job for `owner` for `lease_ms`: a queued job, or a running one whose
-/// lease has expired (its worker died), that is neither cancelled nor waiting for bench outcomes.
-/// On PostgreSQL concurrent claimers skip each other's locked rows.
-pub async fn claim(db: &Db, owner: &str, lease_ms: i64) -> Result<Option<Job>, DbError> {
-    let lock = match db.backend() {
-        Backend::Postgres => "FOR UPDATE SKIP LOCKED",
-        Backend::Sqlite => "",
+/// What a worker needs of a job it has locked.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Locked {
+    /// Its kind.
+    pub kind: JobKind,
+    /// Its status.
+    pub status: String,
+    /// Whether a cancellation was asked for.
+    pub cancel_requested: bool,
+    /// Whether it waits for bench outcomes.
+    pub awaiting: bool,
+    /// `simulation` or `bench`.
+    pub oracle: String,
+}
+
+/// Locks a job's row until the transaction ends: `SELECT … FOR UPDATE` on PostgreSQL; on SQLite a
+/// write to the row, which takes the database's single write lock. Planning a search's next
+/// question and storing a result both hold it, so that no two workers propose the same strategy and
+/// trial numbers never collide.
+pub async fn lock(tx: &mut Tx, backend: Backend, id: &str) -> Result<Option<Locked>, DbError> {
+    let sql = match backend {
+        Backend::Postgres => {
+            "SELECT kind, status, cancel_requested, awaiting, oracle FROM jobs WHERE id = $1 FOR UPDATE"
+        }
+        Backend::Sqlite => {
+            "UPDATE jobs SET status = status WHERE id = $1 RETURNING kind, status, cancel_requested, awaiting, oracle"
+        }
     };
-    let now_ms = now_ms();
-    let row = sqlx::query(sqlx::AssertSqlSafe(format!(
-        "UPDATE jobs SET status = 'running', lease_owner = $1, lease_expires = $2, attempts = attempts + 1, \
-             interrupt = 0, started_at = COALESCE(started_at, $3), updated_at = $3 \
-         WHERE id = (SELECT id FROM jobs WHERE awaiting IS NULL AND cancel_requested = 0 \
-             AND (status = 'queued' OR (status = 'running' AND lease_expires < $4)) \
-             ORDER BY created_at, id LIMIT 1 {lock}) \
-         RETURNING {COLUMNS}"
+    let row = sqlx::query(sql).bind(id).fetch_optional(&mut **tx).await?;
+    Ok(row.map(|r| Locked {
+        kind: JobKind::parse(&r.get::<String, _>("kind")),
+        status: r.get("status"),
+        cancel_requested: r.get::<i64, _>("cancel_requested") != 0,
+        awaiting: r.get::<Option<String>, _>("awaiting").is_some(),
+        oracle: r.get("oracle"),
+    }))
+}
+
+impl Locked {
+    /// Whether a worker may plan it: it runs (or waits to), and needs no bench outcome.
+    pub fn plannable(&self) -> bool {
+        !self.cancel_requested && !self.awaiting && (self.status == "queued" || self.status == "running")
+    }
+}
+
+/// Most jobs a worker looks at when it has nothing to claim.
+const PLANNABLE_LIMIT: i64 = 32;
+
+/// Jobs that may need a worker to plan units, oldest first: searches that run or wait to run (they
+/// hand out one unit per question), and regions not cut into units yet.
+pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
+    let rows = sqlx::query(sqlx::AssertSqlSafe(format!(
+        "SELECT {COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
+             AND status IN ('queued', 'running') \
+             AND (kind = 'search' OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
+         ORDER BY created_at, id LIMIT $1"
     )))
-    .bind(owner)
-    .bind(now_ms + lease_ms)
-    .bind(now())
-    .bind(now_ms)
-    .fetch_optional(db.pool())
+    .bind(PLANNABLE_LIMIT)
+    .fetch_all(db.pool())
     .await?;
-    Ok(row.as_ref().map(from_row))
+    Ok(rows.iter().map(from_row).collect())
 }
 
-/// Extends `owner`'s lease on a job. Returns whether the owner still holds it, and whether a
-/// cancellation or an interruption was asked for.
-pub async fn heartbeat(db: &Db, id: &str, owner: &str, lease_ms: i64) -> Result<Option<(bool, bool)>, DbError> {
-    let row = sqlx::query(
-        "UPDATE jobs SET lease_expires = $1 WHERE id = $2 AND lease_owner = $3 AND status = 'running' \
-         RETURNING cancel_requested, interrupt",
+/// Marks a locked queued job running (its first start, or a resumption, counted in `attempts`).
+pub async fn start(tx: &mut Tx, id: &str) -> Result<(), DbError> {
+    let t = now();
+    sqlx::query(
+        "UPDATE jobs SET status = 'running', attempts = attempts + 1, started_at = COALESCE(started_at, $1), \
+         updated_at = $1 WHERE id = $2 AND status = 'queued'",
     )
-    .bind(now_ms() + lease_ms)
+    .bind(&t)
     .bind(id)
-    .bind(owner)
-    .fetch_optional(db.pool())
+    .execute(&mut **tx)
     .await?;
-    Ok(row.map(|r| (r.get::<i64, _>("cancel_requested") != 0, r.get::<i64, _>("interrupt") != 0)))
+    Ok(())
 }
 
-/// Progress of a running job, written only while `owner` holds it.
-pub async fn progress(
-    db: &Db,
+/// Writes a locked job's progress.
+pub async fn set_progress(
+    tx: &mut Tx,
     id: &str,
-    owner: &str,
     done: i64,
     total: i64,
     simulations: i64,
@@ -227,7 +267,7 @@ pub async fn progress(
 ) -> Result<(), DbError> {
     sqlx::query(
         "UPDATE jobs SET progress_done = $1, progress_total = $2, simulations = $3, best = COALESCE($4, best), \
-         updated_at = $5 WHERE id = $6 AND lease_owner = $7",
+         updated_at = $5 WHERE id = $6",
     )
     .bind(done)
     .bind(total)
@@ -235,76 +275,80 @@ pub async fn progress(
     .bind(best)
     .bind(now())
     .bind(id)
-    .bind(owner)
-    .execute(db.pool())
+    .execute(&mut **tx)
     .await?;
     Ok(())
 }
 
-/// Ends a job held by `owner` as `completed` (with its result), `failed` (with an error) or
-/// `cancelled`. Returns whether the owner still held it.
-pub async fn finish(
-    db: &Db,
-    id: &str,
-    owner: &str,
-    status: &str,
-    result: Option<&str>,
-    error: Option<&str>,
-) -> Result<bool, DbError> {
+/// Completes a locked job with its result.
+pub async fn complete(tx: &mut Tx, id: &str, result: &str) -> Result<(), DbError> {
+    end(tx, id, "completed", Some(result), None).await
+}
+
+/// Fails a locked job.
+pub async fn fail(tx: &mut Tx, id: &str, error: &str) -> Result<(), DbError> {
+    end(tx, id, "failed", None, Some(error)).await
+}
+
+async fn end(tx: &mut Tx, id: &str, status: &str, result: Option<&str>, error: Option<&str>) -> Result<(), DbError> {
     let t = now();
-    let r = sqlx::query(
+    sqlx::query(
         "UPDATE jobs SET status = $1, result = $2, error = $3, finished_at = $4, updated_at = $4, \
-         lease_owner = NULL, lease_expires = NULL WHERE id = $5 AND lease_owner = $6",
+         lease_owner = NULL, lease_expires = NULL WHERE id = $5",
     )
     .bind(status)
     .bind(result)
     .bind(error)
     .bind(&t)
     .bind(id)
-    .bind(owner)
-    .execute(db.pool())
+    .execute(&mut **tx)
     .await?;
-    Ok(r.rows_affected() > 0)
+    Ok(())
 }
 
-/// Gives a job back to the queue (interrupted, or waiting for bench outcomes with `awaiting` set).
-pub async fn release(db: &Db, id: &str, owner: &str, awaiting: Option<&str>) -> Result<bool, DbError> {
-    let status = if awaiting.is_some() { "running" } else { "queued" };
-    let r = sqlx::query(
-        "UPDATE jobs SET status = $1, awaiting = $2, lease_owner = NULL, lease_expires = NULL, interrupt = 0, \
-         updated_at = $3 WHERE id = $4 AND lease_owner = $5",
-    )
-    .bind(status)
-    .bind(awaiting)
-    .bind(now())
-    .bind(id)
-    .bind(owner)
-    .execute(db.pool())
-    .await?;
-    Ok(r.rows_affected() > 0)
+/// Fails a job that cannot be planned (its stored spec is invalid).
+pub async fn fail_unplannable(db: &Db, id: &str, error: &str) -> Result<(), DbError> {
+    let mut tx = db.begin().await?;
+    if lock(&mut tx, db.backend(), id).await?.is_some_and(|j| j.plannable()) {
+        fail(&mut tx, id, error).await?;
+        super::units::cancel_open(&mut tx, id).await?;
+    }
+    tx.commit().await
 }
 
-/// Asks for a job's cancellation: a queued (or bench-waiting) job is cancelled at once, a running one
-/// when its worker sees the flag. Returns the status after the request, or `None` for no such job.
+/// Makes a locked search wait for bench outcomes on `proposal` (JSON).
+pub async fn await_bench(tx: &mut Tx, id: &str, proposal: &str) -> Result<(), DbError> {
+    sqlx::query("UPDATE jobs SET status = 'running', awaiting = $1, updated_at = $2 WHERE id = $3")
+        .bind(proposal)
+        .bind(now())
+        .bind(id)
+        .execute(&mut **tx)
+        .await?;
+    Ok(())
+}
+
+/// Cancels a job: a queued, running or bench-waiting one at once. Its queued units are never
+/// claimed, and its running units stop within one batch (at their next heartbeat, or at once in
+/// this process through [`crate::jobs::Jobs::cancel_local`]) and store nothing. Returns the status
+/// after the request, or `None` for no such job.
 pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<String>, DbError> {
     let t = now();
-    sqlx::query(
-        "UPDATE jobs SET status = 'cancelled', cancel_requested = 1, awaiting = NULL, finished_at = $1, updated_at = $1 \
-         WHERE id = $2 AND kind = $3 AND (status = 'queued' OR (status = 'running' AND lease_owner IS NULL))",
-    )
-    .bind(&t)
-    .bind(id)
-    .bind(kind.as_str())
-    .execute(db.pool())
-    .await?;
-    sqlx::query(
-        "UPDATE jobs SET cancel_requested = 1, updated_at = $1 WHERE id = $2 AND kind = $3 AND status = 'running'",
-    )
-    .bind(&t)
-    .bind(id)
-    .bind(kind.as_str())
-    .execute(db.pool())
-    .await?;
+    let mut tx = db.begin().await?;
+    if lock(&mut tx, db.backend(), id)
+        .await?
+        .is_some_and(|j| j.kind == kind && (j.status == "queued" || j.status == "running"))
+    {
+        sqlx::query(
+            "UPDATE jobs SET status = 'cancelled', cancel_requested = 1, awaiting = NULL, finished_at = $1, \
+             updated_at = $1, lease_owner = NULL, lease_expires = NULL WHERE id = $2",
+        )
+        .bind(&t)
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
+        super::units::cancel_open(&mut tx, id).await?;
+    }
+    tx.commit().await?;
     let status: Option<String> = sqlx::query_scalar("SELECT status FROM jobs WHERE id = $1 AND kind = $2")
         .bind(id)
         .bind(kind.as_str())
@@ -313,13 +357,10 @@ pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<S
     Ok(status)
 }
 
-/// Asks the worker running a job to stop and queue it again (it resumes from its stored trials).
+/// Asks the workers running a search's trials to stop after their current batch and drop them (it
+/// switched to bench trials: the next question becomes a proposal); the trials stored stay.
 pub async fn request_interrupt(db: &Db, id: &str) -> Result<(), DbError> {
-    sqlx::query("UPDATE jobs SET interrupt = 1 WHERE id = $1 AND status = 'running' AND lease_owner IS NOT NULL")
-        .bind(id)
-        .execute(db.pool())
-        .await?;
-    Ok(())
+    super::units::interrupt_trials(db, id).await
 }
 
 /// Sets a search's oracle and, if it was waiting for bench outcomes, queues it again.
@@ -340,7 +381,13 @@ pub async fn set_oracle(db: &Db, id: &str, oracle: &str) -> Result<(), DbError> 
     .bind(oracle)
     .execute(db.pool())
     .await?;
-    Ok(())
+    wake(db).await
+}
+
+/// Wakes the idle workers of every process (a job became claimable).
+async fn wake(db: &Db) -> Result<(), DbError> {
+    let mut conn = db.pool().acquire().await?;
+    notify_work(&mut conn, db.backend()).await
 }
 
 /// Clears a search's bench proposal once its outcomes are stored, and queues it again.
@@ -352,14 +399,16 @@ pub async fn resume_after_bench(db: &Db, id: &str) -> Result<(), DbError> {
     .bind(id)
     .execute(db.pool())
     .await?;
-    Ok(())
+    wake(db).await
 }
 
-/// With an embedded database no other process can be running its jobs: at start-up every job left
-/// `running` by a killed server is queued again at once (rather than after its lease expires).
+/// With an embedded database no other process can be running its jobs: at start-up every unit left
+/// running by a killed server is queued again at once (rather than after its lease expires), and
+/// every job it left running counts another attempt. Returns how many jobs.
 pub async fn requeue_orphans(db: &Db) -> Result<u64, DbError> {
+    super::units::requeue_all(db).await?;
     let r = sqlx::query(
-        "UPDATE jobs SET status = 'queued', lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
+        "UPDATE jobs SET attempts = attempts + 1, lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
          WHERE status = 'running' AND awaiting IS NULL",
     )
     .bind(now())

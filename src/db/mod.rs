@@ -1,7 +1,9 @@
 //! Storage: one SQLx pool over SQLite (the embedded default) or PostgreSQL, chosen by the URL, with
 //! the same schema on both (`migrations/sqlite`, `migrations/postgres`). Queries are small named
 //! functions in the submodules, written in the SQL both databases share (`$n` parameters, `RETURNING`,
-//! `ON CONFLICT`); the few that differ branch on [`Backend`].
+//! `ON CONFLICT`); the few that differ branch on [`Backend`]: row locks (`FOR UPDATE`, `SKIP LOCKED`)
+//! on PostgreSQL, where many worker processes share the database, and the single writer's lock on
+//! SQLite, where one process does.
 
 pub mod grids;
 pub mod jobs;
@@ -9,6 +11,7 @@ pub mod simulations;
 pub mod specs;
 pub mod tokens;
 pub mod trials;
+pub mod units;
 pub mod verifications;
 
 use sqlx::AnyPool;
@@ -32,7 +35,15 @@ pub enum Backend {
 pub struct Db {
     pool: AnyPool,
     backend: Backend,
+    url: String,
 }
+
+/// A transaction on the pool.
+pub type Tx = sqlx::Transaction<'static, sqlx::Any>;
+
+/// The PostgreSQL channel on which work is announced (`NOTIFY`): a job queued, a unit returned to
+/// the queue or a result stored that may let a search propose its next trial.
+pub const WORK_CHANNEL: &str = "grasplab_work";
 
 /// A database error.
 pub type DbError = sqlx::Error;
@@ -66,7 +77,7 @@ impl Db {
             })
             .connect(&url)
             .await?;
-        let db = Db { pool, backend };
+        let db = Db { pool, backend, url };
         db.migrate().await?;
         Ok(db)
     }
@@ -87,6 +98,17 @@ impl Db {
     /// The backend.
     pub fn backend(&self) -> Backend {
         self.backend
+    }
+
+    /// The URL it was opened with (for the PostgreSQL `LISTEN` connection, which the pool cannot
+    /// lend).
+    pub fn url(&self) -> &str {
+        &self.url
+    }
+
+    /// Starts a transaction.
+    pub async fn begin(&self) -> Result<Tx, DbError> {
+        self.pool.begin().await
     }
 
     /// Whether the database answers.
@@ -113,4 +135,13 @@ pub struct Page {
     pub offset: i64,
     /// Most items returned.
     pub limit: i64,
+}
+
+/// Wakes the idle workers of every process: on PostgreSQL a `NOTIFY` on [`WORK_CHANNEL`] (delivered
+/// when the surrounding transaction commits); on SQLite nothing, its one process wakes its own.
+pub async fn notify_work(conn: &mut sqlx::AnyConnection, backend: Backend) -> Result<(), DbError> {
+    if backend == Backend::Postgres {
+        sqlx::raw_sql(sqlx::AssertSqlSafe(format!("NOTIFY {WORK_CHANNEL}"))).execute(conn).await?;
+    }
+    Ok(())
 }

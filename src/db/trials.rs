@@ -1,6 +1,7 @@
-//! Search trials: stored once each, fenced by the job's lease.
+//! Search trials: stored once each, numbered in the order they are stored, fenced by their unit's
+//! claim ([`super::units::store_trial`]).
 
-use super::{Db, DbError, Page, now};
+use super::{Db, DbError, Page, Tx, now};
 use sqlx::Row;
 
 /// A stored trial.
@@ -40,19 +41,16 @@ fn from_row(r: &sqlx::any::AnyRow) -> TrialRow {
     }
 }
 
-/// Stores a trial of job `job_id` if `owner` holds the job (or, for `owner = None`, if the job is
-/// waiting for bench outcomes), and if that trial is not stored yet. Returns whether it was stored.
-pub async fn insert(db: &Db, job_id: &str, owner: Option<&str>, t: &TrialRow) -> Result<bool, DbError> {
-    let fence = match owner {
-        Some(_) => "lease_owner = $12",
-        None => "awaiting IS NOT NULL AND $12 = ''",
-    };
-    let r = sqlx::query(sqlx::AssertSqlSafe(format!(
+/// Stores a bench trial of job `job_id` under the index of its proposal, if the job is waiting for
+/// bench outcomes and that trial is not stored yet. Returns whether it was stored.
+pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
+    let r = sqlx::query(
         "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
              seconds, oracle, created_at) \
-         SELECT $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11 WHERE EXISTS (SELECT 1 FROM jobs WHERE id = $1 AND {fence}) \
-         ON CONFLICT DO NOTHING"
-    )))
+         SELECT $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11 \
+         WHERE EXISTS (SELECT 1 FROM jobs WHERE id = $1 AND awaiting IS NOT NULL) \
+         ON CONFLICT DO NOTHING",
+    )
     .bind(job_id)
     .bind(t.trial_index)
     .bind(t.strategy)
@@ -64,10 +62,48 @@ pub async fn insert(db: &Db, job_id: &str, owner: Option<&str>, t: &TrialRow) ->
     .bind(t.seconds)
     .bind(&t.oracle)
     .bind(now())
-    .bind(owner.unwrap_or(""))
     .execute(db.pool())
     .await?;
     Ok(r.rows_affected() > 0)
+}
+
+/// Stores a trial as the job's next one (numbered after the last stored, whatever `t.trial_index`
+/// says), unless its strategy is stored already; inside the transaction that holds the job's lock,
+/// so that numbers never collide. Returns whether it was stored.
+pub async fn insert_next(tx: &mut Tx, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
+    let r = sqlx::query(
+        "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
+             seconds, oracle, created_at) \
+         SELECT $1, COALESCE(MAX(trial_index), 0) + 1, $2, $3, $4, $5, $6, $7, $8, $9, $10 \
+         FROM trials WHERE job_id = $1 \
+         ON CONFLICT DO NOTHING",
+    )
+    .bind(job_id)
+    .bind(t.strategy)
+    .bind(&t.params)
+    .bind(i64::from(t.feasible))
+    .bind(t.time)
+    .bind(&t.failed_points)
+    .bind(t.simulations)
+    .bind(t.seconds)
+    .bind(&t.oracle)
+    .bind(now())
+    .execute(&mut **tx)
+    .await?;
+    Ok(r.rows_affected() > 0)
+}
+
+/// The trials of a job numbered after `index`, in order.
+pub async fn after(tx: &mut Tx, job_id: &str, index: i64) -> Result<Vec<TrialRow>, DbError> {
+    let rows = sqlx::query(
+        "SELECT trial_index, strategy, params, feasible, time, failed_points, simulations, seconds, oracle \
+         FROM trials WHERE job_id = $1 AND trial_index > $2 ORDER BY trial_index",
+    )
+    .bind(job_id)
+    .bind(index)
+    .fetch_all(&mut **tx)
+    .await?;
+    Ok(rows.iter().map(from_row).collect())
 }
 
 /// Every trial of a job, in order.

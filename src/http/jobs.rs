@@ -961,7 +961,7 @@ pub async fn bench_trial(
         seconds: 0.0,
         oracle: "bench".into(),
     };
-    if !trials::insert(&state.db, &id, None, &row).await? {
+    if !trials::insert_bench(&state.db, &id, &row).await? {
         return Err(ApiError::Conflict(format!("trial {} is already stored", doc.trial_index)));
     }
     jobs_db::resume_after_bench(&state.db, &id).await?;

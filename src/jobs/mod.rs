@@ -1,12 +1,18 @@
-//! The worker pool: claims queued jobs under a lease, runs them on the rayon pool (never on tokio's
-//! threads), stores every trial and grid as it comes, and gives the job back or finishes it.
+//! The worker pool: any number of workers, in this process and in others on any machine, share the
+//! jobs of one database by claiming their units ([`crate::db::units`]) under a lease.
 //!
-//! A job's computation runs on a rayon thread and talks to its worker over a channel: progress,
-//! trials and grids flow to the worker, which writes them (fenced by the lease, so a worker that lost
-//! its lease writes nothing); a cancellation flag flows the other way and is checked between batches.
-//! A heartbeat extends the lease and notices cancellation and interruption requests made by any
-//! process. A job killed mid-run is claimed again once its lease expires (at once on an embedded
-//! database) and resumes from its stored trials: searches replay them, regions start over.
+//! A worker with nothing to do first claims a queued unit; failing that it plans one: it cuts a
+//! queued region into ranges of lattice points (`region.rs`), or asks a running search for its next
+//! question under the job's row lock, with every question already handed out as pending
+//! (`search.rs`), and claims the answer itself. A unit runs on the rayon pool (never on tokio's
+//! threads) with a cancellation flag checked between batches; a heartbeat renews its lease and
+//! notices cancellations and interruptions asked by any process; its result is stored fenced by its
+//! claim. Idle workers wait for a wake-up — `NOTIFY` on PostgreSQL through a dedicated `LISTEN`
+//! connection, this process's own notifications on SQLite — or poll. A reaper returns the units of
+//! dead workers (expired leases) to the queue, where another worker redoes just those units.
+//!
+//! On shutdown the workers stop claiming, their running units stop at the next batch and go back to
+//! the queue, and [`Jobs::start`]'s tasks end.
 
 mod region;
 mod search;
@@ -14,27 +20,40 @@ mod search;
 pub(crate) use region::region_from_grid;
 pub(crate) use search::outcome_of;
 
-use crate::db::jobs::{Job, JobKind};
-use crate::db::{Db, jobs as jobs_db};
+use crate::db::grids::GridRow;
+use crate::db::jobs::JobKind;
+use crate::db::trials::TrialRow;
+use crate::db::units::{self, Stored, Unit, UnitKind};
+use crate::db::{Backend, Db, jobs as jobs_db};
 use prometheus_client::metrics::counter::Counter;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use tokio::sync::{Notify, mpsc, oneshot, watch};
+use tokio::sync::{Notify, oneshot, watch};
+
+/// Longest wait between two heartbeats of a unit, whatever the lease: cancellations asked through
+/// another process are seen this soon.
+const HEARTBEAT_MAX: Duration = Duration::from_secs(1);
 
 /// How the worker pool runs.
 #[derive(Debug, Clone, Copy)]
 pub struct JobConfig {
-    /// Jobs run at once by this process.
+    /// Units this process runs at once (0: none, another process does the work).
     pub workers: usize,
     /// How long a claim lasts without a heartbeat.
     pub lease: Duration,
-    /// How often idle workers look for jobs when not woken.
+    /// How often idle workers look for work when not woken.
     pub poll: Duration,
 }
 
-/// The shared compute pool and the registry of jobs running in this process.
+impl JobConfig {
+    fn lease_ms(&self) -> i64 {
+        self.lease.as_millis() as i64
+    }
+}
+
+/// The shared compute pool and the registry of units running in this process.
 #[derive(Clone)]
 pub struct Jobs {
     inner: Arc<Inner>,
@@ -43,11 +62,14 @@ pub struct Jobs {
 struct Inner {
     pool: rayon::ThreadPool,
     notify: Notify,
-    /// Cancellation flags of the jobs this process runs, by job id (a std mutex: never held across
-    /// an await).
-    running: Mutex<HashMap<String, Arc<AtomicBool>>>,
-    /// Grasp simulations run by jobs of this process, for metrics.
+    /// The units this process runs, by unit id: their job and cancellation flag (a std mutex: never
+    /// held across an await).
+    running: Mutex<HashMap<String, (String, Arc<AtomicBool>)>>,
+    /// Grasp simulations run by this process's units, for metrics.
     simulations: Counter,
+    /// Each active search's planner, by job id, behind an async lock so that this process's
+    /// workers plan one search one at a time.
+    planners: search::Planners,
 }
 
 impl std::fmt::Debug for Jobs {
@@ -56,7 +78,7 @@ impl std::fmt::Debug for Jobs {
     }
 }
 
-/// Why a computation stopped before its end.
+/// Why a unit's computation stopped before its end.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Stop {
     Cancel,
@@ -65,30 +87,60 @@ enum Stop {
     Shutdown,
 }
 
-/// Why a computation's reports ended without a final event.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Drained {
-    /// A trial or grid could not be stored even after retries; the computation is abandoned.
-    StoreFailed,
-    /// The computation ended without a word: it panicked.
-    Vanished,
+/// What a worker does next after looking for work.
+#[derive(Debug)]
+enum Plan {
+    /// Run this unit (claimed).
+    Unit(Unit),
+    /// Units were queued: claim one.
+    Queued,
+    /// Nothing here.
+    Nothing,
 }
 
-/// What a computation reports to its worker.
+/// A unit's result, to store.
 #[derive(Debug)]
-pub(crate) enum Event {
-    /// Units done of all, simulations so far, best strategy so far (JSON).
-    Progress { done: i64, total: i64, simulations: i64, best: Option<String> },
-    /// A trial to store.
-    Trial(crate::db::trials::TrialRow),
-    /// A grid to store.
-    Grid(crate::db::grids::GridRow),
-    /// A search waits for bench outcomes on this proposal (JSON).
-    Awaiting(String),
-    /// The result document (JSON), or why it failed.
-    Done(Result<String, String>),
-    /// The cancellation flag stopped it.
+enum Output {
+    /// A range of lattice points: the JSON result, its points and simulations.
+    Points { result: String, points: i64, simulations: i64 },
+    /// A whole region: its grid, its RegionResult, lattice points and simulations in all.
+    Region { grid: GridRow, result: String, total: i64, simulations: i64 },
+    /// A trial.
+    Trial(TrialRow),
+    /// A tied strategy's robustness grid.
+    Robustness(GridRow),
+}
+
+impl Output {
+    async fn store(&self, db: &Db, unit: &Unit) -> Result<Stored, crate::db::DbError> {
+        match self {
+            Output::Points { result, points, simulations } => {
+                units::store_points(db, unit, result, *points, *simulations).await
+            }
+            Output::Region { grid, result, total, simulations } => {
+                units::store_region(db, unit, grid, result, *total, *simulations).await
+            }
+            Output::Trial(t) => units::store_trial(db, unit, t).await,
+            Output::Robustness(g) => units::store_grid(db, unit, g).await,
+        }
+    }
+}
+
+/// Why a unit produced no result.
+#[derive(Debug)]
+enum Failure {
+    /// Its cancellation flag stopped it.
     Stopped,
+    /// Its job cannot succeed (an invalid stored spec, a panic): the job fails.
+    Job(String),
+    /// A passing trouble (the database): the unit goes back to the queue.
+    Transient(anyhow::Error),
+}
+
+impl From<crate::db::DbError> for Failure {
+    fn from(e: crate::db::DbError) -> Self {
+        Failure::Transient(e.into())
+    }
 }
 
 impl Jobs {
@@ -107,6 +159,7 @@ impl Jobs {
                 notify: Notify::new(),
                 running: Mutex::new(HashMap::new()),
                 simulations: Counter::default(),
+                planners: search::Planners::default(),
             }),
         })
     }
@@ -116,17 +169,22 @@ impl Jobs {
         self.inner.pool.current_num_threads()
     }
 
-    /// Wakes an idle worker: a job was queued.
+    /// Wakes this process's idle workers: work may be waiting.
     pub fn notify(&self) {
-        self.inner.notify.notify_one();
+        self.inner.notify.notify_waiters();
     }
 
-    /// Jobs running in this process.
+    /// Jobs with a unit running in this process.
     pub fn running(&self) -> usize {
-        self.inner.running.lock().map_or(0, |m| m.len())
+        self.inner.running.lock().map_or(0, |m| {
+            let mut jobs: Vec<&String> = m.values().map(|(job, _)| job).collect();
+            jobs.sort();
+            jobs.dedup();
+            jobs.len()
+        })
     }
 
-    /// Simulations run by this process's jobs.
+    /// Simulations run by this process's units.
     pub fn simulations(&self) -> u64 {
         self.inner.simulations.get()
     }
@@ -136,10 +194,14 @@ impl Jobs {
         self.inner.simulations.clone()
     }
 
-    /// Stops a job this process runs (its worker then records the cancellation).
+    /// Stops the units of a job that this process runs (they then store nothing).
     pub fn cancel_local(&self, id: &str) {
-        if let Some(flag) = self.inner.running.lock().ok().and_then(|m| m.get(id).cloned()) {
-            flag.store(true, Ordering::Relaxed);
+        if let Ok(m) = self.inner.running.lock() {
+            for (job, flag) in m.values() {
+                if job == id {
+                    flag.store(true, Ordering::Relaxed);
+                }
+            }
         }
     }
 
@@ -152,56 +214,106 @@ impl Jobs {
         rx.await.map_err(|_| anyhow::anyhow!("the computation panicked"))
     }
 
-    /// Starts `config.workers` workers; they stop when `shutdown` turns true, giving running jobs back.
+    /// Starts `config.workers` workers, with a reaper and (on PostgreSQL) a `LISTEN` connection;
+    /// they all stop when `shutdown` turns true, giving running units back to the queue.
     pub fn start(
         &self,
         db: Db,
         config: JobConfig,
         shutdown: watch::Receiver<bool>,
     ) -> Vec<tokio::task::JoinHandle<()>> {
-        (0..config.workers)
+        if config.workers == 0 {
+            return Vec::new();
+        }
+        let tag = uuid::Uuid::new_v4().simple().to_string();
+        let mut tasks: Vec<_> = (0..config.workers)
             .map(|i| {
-                let jobs = self.clone();
-                let db = db.clone();
-                let mut shutdown = shutdown.clone();
-                let owner = format!("{}-{}-w{i}", std::process::id(), uuid::Uuid::new_v4().simple());
-                tokio::spawn(async move {
-                    loop {
-                        if *shutdown.borrow() {
-                            return;
-                        }
-                        match jobs_db::claim(&db, &owner, config.lease.as_millis() as i64).await {
-                            Ok(Some(job)) => jobs.run(&db, job, &owner, config, shutdown.clone()).await,
-                            Ok(None) => {
-                                tokio::select! {
-                                    _ = jobs.inner.notify.notified() => {}
-                                    _ = tokio::time::sleep(config.poll) => {}
-                                    _ = shutdown.changed() => {}
-                                }
-                            }
-                            Err(e) => {
-                                tracing::warn!(error = %e, "claiming a job failed");
-                                tokio::time::sleep(config.poll).await;
-                            }
-                        }
-                    }
-                })
+                let owner = format!("{}-{}-w{i}", std::process::id(), &tag[..12]);
+                tokio::spawn(self.clone().work(db.clone(), owner, config, shutdown.clone()))
             })
-            .collect()
+            .collect();
+        tasks.push(tokio::spawn(self.clone().reap(db.clone(), config, shutdown.clone())));
+        if db.backend() == Backend::Postgres {
+            tasks.push(tokio::spawn(self.clone().listen(db.url().to_string(), shutdown)));
+        }
+        tasks
     }
 
-    async fn run(&self, db: &Db, job: Job, owner: &str, config: JobConfig, mut shutdown: watch::Receiver<bool>) {
-        let id = job.id.clone();
-        tracing::info!(job = %id, kind = job.kind.as_str(), attempt = job.attempts, "job claimed");
+    /// One worker: claim or plan a unit, run it, store its result; wait when there is nothing.
+    async fn work(self, db: Db, owner: String, config: JobConfig, mut shutdown: watch::Receiver<bool>) {
+        loop {
+            if *shutdown.borrow() {
+                return;
+            }
+            // Registered before looking, so that a wake-up sent while looking is not lost.
+            let notified = self.inner.notify.notified();
+            tokio::pin!(notified);
+            notified.as_mut().enable();
+            let wait = match self.next_unit(&db, &owner, config).await {
+                Ok(Some(unit)) => {
+                    self.run(&db, unit, config, shutdown.clone()).await;
+                    continue;
+                }
+                Ok(None) => true,
+                Err(e) => {
+                    tracing::warn!(error = format!("{e:#}"), "looking for work failed");
+                    false
+                }
+            };
+            tokio::select! {
+                _ = &mut notified, if wait => {}
+                _ = tokio::time::sleep(config.poll) => {}
+                r = shutdown.changed() => if r.is_err() { return },
+            }
+        }
+    }
+
+    /// Claims a queued unit, or plans one.
+    async fn next_unit(&self, db: &Db, owner: &str, config: JobConfig) -> anyhow::Result<Option<Unit>> {
+        // A region cut into units on the first pass is claimed on the second.
+        for _ in 0..2 {
+            if let Some(unit) = units::claim(db, owner, config.lease_ms()).await? {
+                return Ok(Some(unit));
+            }
+            let mut queued = false;
+            for job in jobs_db::plannable(db).await? {
+                let plan = match job.kind {
+                    JobKind::Region => region::plan(db, &job).await?,
+                    JobKind::Search => search::plan(self, db, &job, owner, config.lease_ms()).await?,
+                };
+                match plan {
+                    Plan::Unit(unit) => return Ok(Some(unit)),
+                    Plan::Queued => {
+                        self.notify();
+                        queued = true;
+                        break;
+                    }
+                    Plan::Nothing => {}
+                }
+            }
+            if !queued {
+                break;
+            }
+        }
+        Ok(None)
+    }
+
+    /// Runs a claimed unit under its heartbeat and stores its result.
+    async fn run(&self, db: &Db, unit: Unit, config: JobConfig, mut shutdown: watch::Receiver<bool>) {
+        tracing::debug!(job = %unit.job_id, unit = unit.kind.as_str(), seq = unit.seq, attempt = unit.attempt, "unit claimed");
         let flag = Arc::new(AtomicBool::new(false));
         if let Ok(mut m) = self.inner.running.lock() {
-            m.insert(id.clone(), flag.clone());
+            m.insert(unit.id.clone(), (unit.job_id.clone(), flag.clone()));
         }
         let stop = Arc::new(Mutex::new(None::<Stop>));
+        if *shutdown.borrow() {
+            set_stop(&stop, Stop::Shutdown);
+            flag.store(true, Ordering::Relaxed);
+        }
         let heartbeat = {
-            let (db, id, owner, flag, stop) = (db.clone(), id.clone(), owner.to_string(), flag.clone(), stop.clone());
+            let (db, unit, flag, stop) = (db.clone(), unit.clone(), flag.clone(), stop.clone());
             tokio::spawn(async move {
-                let every = config.lease / 3;
+                let every = (config.lease / 3).min(HEARTBEAT_MAX);
                 loop {
                     tokio::select! {
                         _ = tokio::time::sleep(every) => {}
@@ -211,10 +323,10 @@ impl Jobs {
                             return;
                         }
                     }
-                    match jobs_db::heartbeat(&db, &id, &owner, config.lease.as_millis() as i64).await {
-                        Ok(Some((cancel, interrupt))) => {
-                            if cancel || interrupt {
-                                set_stop(&stop, if cancel { Stop::Cancel } else { Stop::Interrupt });
+                    match units::heartbeat(&db, &unit, config.lease_ms()).await {
+                        Ok(Some(signals)) => {
+                            if signals.cancel || signals.interrupt {
+                                set_stop(&stop, if signals.cancel { Stop::Cancel } else { Stop::Interrupt });
                                 flag.store(true, Ordering::Relaxed);
                             }
                         }
@@ -223,112 +335,127 @@ impl Jobs {
                             flag.store(true, Ordering::Relaxed);
                             return;
                         }
-                        Err(e) => tracing::warn!(job = %id, error = %e, "heartbeat failed"),
+                        Err(e) => tracing::warn!(job = %unit.job_id, error = %e, "heartbeat failed"),
                     }
                 }
             })
         };
-        let (tx, rx) = mpsc::channel(256);
-        let spawned = match job.kind {
-            JobKind::Region => region::spawn(self, job.clone(), flag.clone(), tx),
-            JobKind::Search => search::spawn(self, db, job.clone(), flag.clone(), tx).await,
-        };
-        let outcome = match spawned {
-            Ok(()) => match self.drain(db, &id, owner, rx).await {
-                Ok(end) => Some(end),
-                Err(Drained::StoreFailed) => {
-                    // Stop, and let the next claim replay from what was stored, so that trial
-                    // numbers never skip.
-                    set_stop(&stop, Stop::Interrupt);
-                    flag.store(true, Ordering::Relaxed);
-                    None
-                }
-                Err(Drained::Vanished) => Some(Event::Done(Err("the computation panicked".into()))),
-            },
-            Err(e) => Some(Event::Done(Err(format!("{e:#}")))),
+        let outcome = match unit.kind {
+            UnitKind::Points => region::points(self, db, &unit, flag.clone()).await,
+            UnitKind::Finish => region::finish(self, db, &unit, flag.clone()).await,
+            UnitKind::Region => region::whole(self, db, &unit, flag.clone()).await,
+            UnitKind::Trial => search::trial(self, db, &unit, flag.clone()).await,
+            UnitKind::Robustness => search::robustness(self, db, &unit, flag.clone()).await,
         };
         heartbeat.abort();
         if let Ok(mut m) = self.inner.running.lock() {
-            m.remove(&id);
+            m.remove(&unit.id);
         }
-        // A cancellation asked through this process's API sets the flag directly.
         let reason = *stop.lock().expect("stop lock");
-        let written = match outcome {
-            Some(Event::Done(Ok(result))) => jobs_db::finish(db, &id, owner, "completed", Some(&result), None).await,
-            Some(Event::Done(Err(error))) => {
-                tracing::warn!(job = %id, %error, "job failed");
-                jobs_db::finish(db, &id, owner, "failed", None, Some(&error)).await
+        let job = &unit.job_id;
+        match outcome {
+            Ok((output, ran)) => {
+                self.inner.simulations.inc_by(ran);
+                match with_retries(|| output.store(db, &unit)).await {
+                    Ok(Stored::Yes) => {}
+                    Ok(Stored::LostLease) => {
+                        tracing::warn!(job = %job, "the unit's lease was lost; another worker redoes it")
+                    }
+                    Ok(Stored::JobEnded) => tracing::debug!(job = %job, "the job ended before the unit's result"),
+                    Err(e) => {
+                        tracing::error!(job = %job, error = %e, "storing a result failed; the unit is redone when its lease expires")
+                    }
+                }
             }
-            Some(Event::Awaiting(proposal)) => jobs_db::release(db, &id, owner, Some(&proposal)).await,
-            Some(Event::Stopped) | None => match reason {
-                Some(Stop::LostLease) => Ok(false),
-                Some(Stop::Interrupt) | Some(Stop::Shutdown) => jobs_db::release(db, &id, owner, None).await,
-                Some(Stop::Cancel) | None => jobs_db::finish(db, &id, owner, "cancelled", None, None).await,
-            },
-            Some(_) => Ok(false),
-        };
-        match written {
-            Ok(true) => tracing::info!(job = %id, "job left the worker"),
-            Ok(false) => tracing::warn!(job = %id, "the job's lease was lost; another worker owns it now"),
-            Err(e) => tracing::error!(job = %id, error = %e, "recording the job's end failed"),
-        }
-    }
-
-    /// Stores what the computation reports until it ends; returns its final event.
-    async fn drain(&self, db: &Db, id: &str, owner: &str, mut rx: mpsc::Receiver<Event>) -> Result<Event, Drained> {
-        let mut last_progress = std::time::Instant::now() - Duration::from_secs(1);
-        let mut pending: Option<Event> = None;
-        while let Some(event) = rx.recv().await {
-            match event {
-                Event::Progress { .. } => {
-                    // Progress is frequent: write it at most five times a second.
-                    if last_progress.elapsed() >= Duration::from_millis(200) {
-                        self.write_progress(db, id, owner, &event).await;
-                        last_progress = std::time::Instant::now();
-                        pending = None;
-                    } else {
-                        pending = Some(event);
-                    }
+            Err(Failure::Stopped) => {
+                let done = match reason {
+                    Some(Stop::LostLease) => Ok(false),
+                    Some(Stop::Shutdown) => units::give_back(db, &unit).await,
+                    Some(Stop::Cancel) | Some(Stop::Interrupt) | None => units::abandon(db, &unit).await,
+                };
+                if let Err(e) = done {
+                    tracing::warn!(job = %job, error = %e, "recording a stopped unit failed; its lease will expire");
                 }
-                Event::Trial(t) => {
-                    self.inner.simulations.inc_by(t.simulations.max(0) as u64);
-                    if let Err(e) = with_retries(|| crate::db::trials::insert(db, id, Some(owner), &t)).await {
-                        tracing::error!(job = %id, error = %e, "storing a trial failed; the job goes back to the queue");
-                        return Err(Drained::StoreFailed);
-                    }
+            }
+            Err(Failure::Job(error)) => {
+                tracing::warn!(job = %job, %error, "job failed");
+                if let Err(e) = units::fail(db, &unit, &error).await {
+                    tracing::error!(job = %job, error = %e, "recording the failure failed");
                 }
-                Event::Grid(g) => {
-                    self.inner.simulations.inc_by(g.simulations.max(0) as u64);
-                    if let Err(e) = with_retries(|| crate::db::grids::insert(db, owner, &g)).await {
-                        tracing::error!(job = %id, error = %e, "storing a grid failed; the job goes back to the queue");
-                        return Err(Drained::StoreFailed);
-                    }
-                }
-                end @ (Event::Done(_) | Event::Stopped | Event::Awaiting(_)) => {
-                    if let Some(p) = pending.take() {
-                        self.write_progress(db, id, owner, &p).await;
-                    }
-                    return Ok(end);
+            }
+            Err(Failure::Transient(e)) => {
+                tracing::warn!(job = %job, error = format!("{e:#}"), "a unit could not run; it goes back to the queue");
+                if let Err(e) = units::give_back(db, &unit).await {
+                    tracing::warn!(job = %job, error = %e, "giving the unit back failed; its lease will expire");
                 }
             }
         }
-        Err(Drained::Vanished)
+        // A stored result may let a search propose more: wake this process's idle workers (other
+        // processes hear the NOTIFY).
+        self.notify();
     }
 
-    async fn write_progress(&self, db: &Db, id: &str, owner: &str, event: &Event) {
-        if let Event::Progress { done, total, simulations, best } = event {
-            if let Err(e) = jobs_db::progress(db, id, owner, *done, *total, *simulations, best.as_deref()).await {
-                tracing::warn!(job = %id, error = %e, "storing progress failed");
+    /// The reaper: returns units whose lease expired to the queue, every quarter lease.
+    async fn reap(self, db: Db, config: JobConfig, mut shutdown: watch::Receiver<bool>) {
+        let every = (config.lease / 4).clamp(Duration::from_millis(250), Duration::from_secs(5));
+        loop {
+            tokio::select! {
+                _ = tokio::time::sleep(every) => {}
+                _ = shutdown.changed() => return,
+            }
+            match units::reap(&db).await {
+                Ok(0) => {}
+                Ok(n) => {
+                    tracing::info!(units = n, "returned units whose lease expired to the queue");
+                    self.notify();
+                }
+                Err(e) => tracing::warn!(error = %e, "reaping expired leases failed"),
             }
         }
     }
 
-    pub(crate) fn spawn_compute(&self, work: impl FnOnce() + Send + 'static) {
-        self.inner.pool.spawn(work);
+    /// Wakes this process's workers on every `NOTIFY` of the work channel, on a connection of its
+    /// own (a pooled `AnyPool` connection cannot listen); reconnects after a failure. Polling goes
+    /// on meanwhile, so a lost notification only costs a poll interval.
+    async fn listen(self, url: String, mut shutdown: watch::Receiver<bool>) {
+        use sqlx::postgres::PgListener;
+        const RETRY: Duration = Duration::from_secs(5);
+        loop {
+            let listener = async {
+                let mut l = PgListener::connect(&url).await?;
+                l.listen(crate::db::WORK_CHANNEL).await?;
+                Ok::<_, sqlx::Error>(l)
+            };
+            let mut listener = tokio::select! {
+                l = listener => match l {
+                    Ok(l) => l,
+                    Err(e) => {
+                        tracing::warn!(error = %e, "LISTEN failed; polling until it works");
+                        tokio::select! {
+                            _ = tokio::time::sleep(RETRY) => continue,
+                            _ = shutdown.changed() => return,
+                        }
+                    }
+                },
+                _ = shutdown.changed() => return,
+            };
+            loop {
+                tokio::select! {
+                    n = listener.recv() => match n {
+                        Ok(_) => self.notify(),
+                        Err(e) => {
+                            tracing::warn!(error = %e, "the LISTEN connection failed; reconnecting");
+                            break;
+                        }
+                    },
+                    _ = shutdown.changed() => return,
+                }
+            }
+        }
     }
 }
 
-/// Attempts at a write before a job gives up on it.
+/// Attempts at a write before a worker gives up on it.
 const WRITE_ATTEMPTS: u32 = 5;
 
 /// Runs a write, retrying with backoff (0.1 s, 0.2 s, …) over a busy or briefly unreachable database.

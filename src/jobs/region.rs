@@ -1,55 +1,181 @@
-//! Running a region job: evaluate R_g, check R_a, store the grid and the RegionResult.
+//! Region jobs as units: a full evaluation is cut into ranges of [`POINTS_PER_UNIT`] lattice points,
+//! which any workers evaluate in parallel, and a `finish` unit (queued when the last range is stored)
+//! puts the grid together, checks R_a and stores the grid and the RegionResult. Adaptive evaluation
+//! refines sequentially, so an adaptive region is one unit.
 
-use super::{Event, Jobs};
+use super::{Failure, Jobs, Output, Plan};
+use crate::db::Db;
 use crate::db::grids::GridRow;
-use crate::db::jobs::Job;
-use crate::spec::{RegionResultDoc, parse_region_spec};
+use crate::db::jobs::{self as jobs_db, Job, JobKind};
+use crate::db::units::{self, NewUnit, Unit, UnitKind};
+use crate::spec::{RegionResultDoc, RegionSpec, parse_region_spec};
 use grasplab_search::coverage::{self, Mode};
-use grasplab_search::{Control, Lattice, Region, evaluate};
+use grasplab_search::{Control, Lattice, Method, Region, RegionStats, evaluate, evaluate_range};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use tokio::sync::mpsc;
 
-/// Starts the job's computation on the compute pool.
-pub(super) fn spawn(jobs: &Jobs, job: Job, cancel: Arc<AtomicBool>, tx: mpsc::Sender<Event>) -> anyhow::Result<()> {
-    let spec =
-        parse_region_spec(job.spec.as_bytes()).map_err(|e| anyhow::anyhow!("the stored spec is invalid: {e}"))?;
-    jobs.spawn_compute(move || {
-        let total = spec.lattice.len() as i64;
-        let progress = |done: u64, _total: u64| {
-            let _ = tx.try_send(Event::Progress { done: done as i64, total, simulations: done as i64, best: None });
-        };
-        let control = Control { cancel: &cancel, progress: &progress };
-        let end = match evaluate(&spec.setup.scenario, &spec.lattice, spec.method, &control) {
-            Err(_) => Event::Stopped,
-            Ok(region) => {
-                let points = spec.ra_points();
-                let covered = match &spec.ra {
-                    Some(_) => {
-                        coverage::check(&spec.setup.scenario, &points, Some(&region), Mode::AllFailures, 256, &control)
-                            .map(Some)
-                    }
-                    None => Ok(None),
-                };
-                match covered {
-                    Err(_) => Event::Stopped,
-                    Ok(c) => {
-                        let doc = RegionResultDoc::new(&spec, &region, c.as_ref());
-                        let _ = tx.blocking_send(Event::Grid(grid_row(&job.id, -1, &region)));
-                        let _ = tx.blocking_send(Event::Progress {
-                            done: total,
-                            total,
-                            simulations: doc.stats.simulations as i64,
-                            best: None,
-                        });
-                        Event::Done(Ok(crate::json::to_string(&doc)))
-                    }
+/// Lattice points per unit of a full region: Table I's 14,641 points make 8 units of a few tens of
+/// milliseconds each, Fig. 11's 65,025 make 32 of about a second of one core.
+pub(crate) const POINTS_PER_UNIT: usize = 2048;
+
+/// A range unit's result as stored.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct PointsResult {
+    cells: String,
+    simulated: u64,
+    prechecked: u64,
+}
+
+/// Cuts a queued region into units.
+pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
+    let spec = match parse_region_spec(job.spec.as_bytes()) {
+        Ok(s) => s,
+        Err(e) => {
+            jobs_db::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+            return Ok(Plan::Nothing);
+        }
+    };
+    let n = spec.lattice.len();
+    let new: Vec<NewUnit> = match spec.method {
+        Method::Full if n > 0 => (0..n.div_ceil(POINTS_PER_UNIT))
+            .map(|k| {
+                let range = k * POINTS_PER_UNIT..((k + 1) * POINTS_PER_UNIT).min(n);
+                NewUnit {
+                    kind: UnitKind::Points,
+                    seq: k as i64,
+                    payload: serde_json::json!({"start": range.start, "end": range.end}).to_string(),
                 }
-            }
-        };
-        let _ = tx.blocking_send(end);
-    });
-    Ok(())
+            })
+            .collect(),
+        Method::Full => vec![NewUnit { kind: UnitKind::Finish, seq: 0, payload: "{}".into() }],
+        Method::Adaptive { .. } => vec![NewUnit { kind: UnitKind::Region, seq: 0, payload: "{}".into() }],
+    };
+    let mut tx = db.begin().await?;
+    let plannable = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.is_some_and(|j| j.plannable());
+    if !plannable || units::count(&mut tx, &job.id).await? > 0 {
+        tx.rollback().await?;
+        return Ok(Plan::Nothing);
+    }
+    jobs_db::start(&mut tx, &job.id).await?;
+    units::insert_queued(&mut tx, &job.id, &new).await?;
+    crate::db::notify_work(&mut tx, db.backend()).await?;
+    tx.commit().await?;
+    tracing::info!(job = %job.id, units = new.len(), "region cut into units");
+    Ok(Plan::Queued)
+}
+
+async fn spec_of(db: &Db, unit: &Unit) -> Result<RegionSpec, Failure> {
+    let job = jobs_db::get(db, JobKind::Region, &unit.job_id).await?.ok_or(Failure::Job("the job vanished".into()))?;
+    parse_region_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
+}
+
+fn panicked(e: anyhow::Error) -> Failure {
+    Failure::Job(format!("{e:#}"))
+}
+
+/// Evaluates a range of lattice points.
+pub(super) async fn points(
+    jobs: &Jobs,
+    db: &Db,
+    unit: &Unit,
+    cancel: Arc<AtomicBool>,
+) -> Result<(Output, u64), Failure> {
+    let spec = spec_of(db, unit).await?;
+    let range: serde_json::Value =
+        serde_json::from_str(&unit.payload).map_err(|e| Failure::Job(format!("a corrupt unit: {e}")))?;
+    let (start, end) = (range["start"].as_u64().unwrap_or(0) as usize, range["end"].as_u64().unwrap_or(0) as usize);
+    let evaluated = jobs
+        .compute(move || {
+            let control = Control { cancel: &cancel, progress: &|_, _| {} };
+            evaluate_range(&spec.setup.scenario, &spec.lattice, start..end, &control)
+        })
+        .await
+        .map_err(panicked)?;
+    let Ok((cells, stats)) = evaluated else { return Err(Failure::Stopped) };
+    let result = PointsResult {
+        cells: cells.iter().map(|c| c.letter()).collect(),
+        simulated: stats.simulated,
+        prechecked: stats.prechecked,
+    };
+    let output = Output::Points {
+        result: crate::json::to_string(&result),
+        points: cells.len() as i64,
+        simulations: stats.simulated as i64,
+    };
+    Ok((output, stats.simulated))
+}
+
+/// Puts a full region together from its ranges and finishes it.
+pub(super) async fn finish(
+    jobs: &Jobs,
+    db: &Db,
+    unit: &Unit,
+    cancel: Arc<AtomicBool>,
+) -> Result<(Output, u64), Failure> {
+    let spec = spec_of(db, unit).await?;
+    let parts = units::results(db, &unit.job_id, UnitKind::Points).await?;
+    let mut cells = Vec::with_capacity(spec.lattice.len());
+    let mut stats = RegionStats { total: spec.lattice.len() as u64, ..RegionStats::default() };
+    for (_, text) in &parts {
+        let part: PointsResult =
+            serde_json::from_str(text).map_err(|e| Failure::Job(format!("a corrupt range result: {e}")))?;
+        for c in part.cells.chars() {
+            cells.push(grasplab_sim::Outcome::from_letter(c).ok_or(Failure::Job("a corrupt range result".into()))?);
+        }
+        stats.simulated += part.simulated;
+        stats.prechecked += part.prechecked;
+    }
+    if cells.len() != spec.lattice.len() {
+        return Err(Failure::Job(format!("the ranges hold {} of {} points", cells.len(), spec.lattice.len())));
+    }
+    stats.inferred = stats.total - stats.simulated - stats.prechecked;
+    let region = Region { lattice: spec.lattice, cells, stats };
+    let job_id = unit.job_id.clone();
+    jobs.compute(move || complete(&job_id, &spec, region, &cancel)).await.map_err(panicked)?
+}
+
+/// Evaluates a whole (adaptive) region and finishes it.
+pub(super) async fn whole(
+    jobs: &Jobs,
+    db: &Db,
+    unit: &Unit,
+    cancel: Arc<AtomicBool>,
+) -> Result<(Output, u64), Failure> {
+    let spec = spec_of(db, unit).await?;
+    let job_id = unit.job_id.clone();
+    jobs.compute(move || {
+        let control = Control { cancel: &cancel, progress: &|_, _| {} };
+        let region =
+            evaluate(&spec.setup.scenario, &spec.lattice, spec.method, &control).map_err(|_| Failure::Stopped)?;
+        let ran = region.stats.simulated;
+        let (output, more) = complete(&job_id, &spec, region, &cancel)?;
+        Ok((output, ran + more))
+    })
+    .await
+    .map_err(panicked)?
+}
+
+/// Checks R_a against a region and makes the job's result; returns it with the simulations the
+/// check ran (R_a points off the lattice).
+fn complete(job_id: &str, spec: &RegionSpec, region: Region, cancel: &AtomicBool) -> Result<(Output, u64), Failure> {
+    let control = Control { cancel, progress: &|_, _| {} };
+    let points = spec.ra_points();
+    let covered = match &spec.ra {
+        Some(_) => Some(
+            coverage::check(&spec.setup.scenario, &points, Some(&region), Mode::AllFailures, 256, &control)
+                .map_err(|_| Failure::Stopped)?,
+        ),
+        None => None,
+    };
+    let doc = RegionResultDoc::new(spec, &region, covered.as_ref());
+    let ran = covered.as_ref().map_or(0, |c| c.simulated);
+    let output = Output::Region {
+        grid: grid_row(job_id, -1, &region),
+        result: crate::json::to_string(&doc),
+        total: spec.lattice.len() as i64,
+        simulations: doc.stats.simulations as i64,
+    };
+    Ok((output, ran))
 }
 
 /// The stored form of a region's grid.

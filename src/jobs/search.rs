@@ -1,86 +1,313 @@
-//! Running a search job: replay the stored trials and tie-breaking regions, then ask and tell until
-//! the search ends, storing each trial as it comes; with a bench oracle, stop at the next proposal.
+//! Search jobs as units: one unit per question the search asks (a trial, or a tied strategy's
+//! robustness R_g), handed out one at a time so that any number of workers can share one search.
+//!
+//! A worker plans the next question under the job's row lock: it brings its [`Planner`] (the search,
+//! kept between plans in this process) up to date with the trials and grids stored since, collects
+//! the questions other workers hold (open units) as pending, and asks with
+//! [`Search::ask_excluding`], so that no two workers ever get the same strategy; it then claims the
+//! new unit in the same transaction. Trials are numbered in the order they are stored. With one
+//! worker this asks exactly the command line's questions; with several, trials run speculatively
+//! in parallel and a search may run a few more of them, but it certifies the same optimum. With a
+//! bench oracle the question becomes a proposal (once no simulated question is out) and the job
+//! waits for its outcomes.
 
 use super::region::grid_row;
-use super::{Event, Jobs};
-use crate::db::jobs::Job;
+use super::{Failure, Jobs, Output, Plan};
+use crate::db::jobs::{self as jobs_db, Job, JobKind};
 use crate::db::trials::TrialRow;
+use crate::db::units::{self, NewUnit, Unit, UnitKind};
 use crate::db::{Db, grids, trials};
-use crate::spec::{SearchResultDoc, parse_search_spec};
-use grasplab_search::search::{Ask, Oracle, Search, TrialOutcome, robustness_lattice, simulate_trial};
+use crate::spec::{SearchResultDoc, SearchSpec, parse_search_spec};
+use grasplab_search::search::{
+    Ask, Oracle, Pending, Search, TrialOutcome, build_strategy, robustness_lattice, simulate_trial,
+};
 use grasplab_search::{Control, Method, evaluate};
-use std::sync::Arc;
+use std::collections::HashMap;
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
-use tokio::sync::mpsc;
 
-/// Loads the job's history and starts its computation on the compute pool.
-pub(super) async fn spawn(
+/// Searches whose planner this process keeps between plans (the least recently used beyond are
+/// dropped, and rebuilt from the database when needed).
+const PLANNERS_KEPT: usize = 16;
+
+/// A search's planner, kept between plans, behind an async lock held while it plans.
+type Slot = Arc<tokio::sync::Mutex<Option<Planner>>>;
+
+/// The planners of this process, by job id, with when each was last used.
+#[derive(Default)]
+pub(super) struct Planners {
+    slots: Mutex<HashMap<String, (Slot, Instant)>>,
+}
+
+impl Planners {
+    fn slot(&self, id: &str) -> Slot {
+        let mut slots = self.slots.lock().expect("planner slots");
+        let now = Instant::now();
+        let slot = slots.entry(id.to_string()).or_insert_with(|| (Arc::default(), now));
+        slot.1 = now;
+        let found = slot.0.clone();
+        while slots.len() > PLANNERS_KEPT {
+            let oldest = slots
+                .iter()
+                .filter(|(k, (s, _))| k.as_str() != id && Arc::strong_count(s) == 1)
+                .min_by_key(|(_, (_, used))| *used)
+                .map(|(k, _)| k.clone());
+            match oldest {
+                Some(k) => slots.remove(&k),
+                None => break,
+            };
+        }
+        found
+    }
+
+    fn forget(&self, id: &str) {
+        self.slots.lock().expect("planner slots").remove(id);
+    }
+}
+
+/// Progress as stored: trials done, of, simulations, best strategy (JSON).
+type Progress = (i64, i64, i64, Option<String>);
+
+/// A search kept up to date with the database.
+pub(super) struct Planner {
+    search: Search,
+    /// The last trial number told.
+    applied: i64,
+    /// The trial budget, for progress.
+    total: i64,
+    /// The progress last written.
+    reported: Option<Progress>,
+}
+
+/// What a plan decided.
+enum Decision {
+    /// Every useful question is out: wait for an answer.
+    Wait,
+    /// The search is over: its SearchResult (JSON).
+    Done(String),
+    /// A bench proposal (JSON).
+    Propose(String),
+    /// A question to hand out.
+    Unit(NewUnit),
+}
+
+impl Planner {
+    fn new(spec: &SearchSpec) -> Planner {
+        let search = spec.search();
+        let total = spec.max_trials.min(search.strategies().len()) as i64;
+        Planner { search, applied: 0, total, reported: None }
+    }
+
+    fn tell(&mut self, new: &[TrialRow], measures: &[(i64, f64, i64)]) {
+        for t in new {
+            self.search.tell_trial(t.strategy as usize, outcome_of(t));
+            self.applied = t.trial_index;
+        }
+        for &(strategy, measure, simulations) in measures {
+            self.search.tell_robustness(strategy as usize, measure, simulations as u64);
+        }
+    }
+
+    fn decide(&self, pending: &Pending, bench: bool) -> Decision {
+        let s = &self.search;
+        match s.ask_excluding(pending) {
+            None => Decision::Wait,
+            Some(Ask::Done) => Decision::Done(crate::json::to_string(&SearchResultDoc::new(s))),
+            Some(Ask::Trial { strategy, points }) if bench => {
+                if pending.trials.is_empty() && pending.robustness.is_empty() {
+                    Decision::Propose(proposal(s, strategy, &points))
+                } else {
+                    Decision::Wait
+                }
+            }
+            Some(Ask::Trial { strategy, points }) => Decision::Unit(NewUnit {
+                kind: UnitKind::Trial,
+                seq: strategy as i64,
+                payload: crate::json::to_string(
+                    &serde_json::json!({"strategy": strategy, "params": params(s, strategy), "points": points}),
+                ),
+            }),
+            Some(Ask::Robustness { strategy }) => Decision::Unit(NewUnit {
+                kind: UnitKind::Robustness,
+                seq: strategy as i64,
+                payload: serde_json::json!({"strategy": strategy}).to_string(),
+            }),
+        }
+    }
+
+    fn progress(&self) -> Progress {
+        let s = &self.search;
+        let o = s.outcome();
+        let best = o.optimum.map(|i| {
+            crate::json::to_string(&serde_json::json!({"params": params(s, i), "time": s.strategies()[i].time}))
+        });
+        (s.trials().len() as i64, self.total, o.evaluations as i64, best)
+    }
+}
+
+/// Plans a search's next question; claims it for `owner` if it is a unit.
+pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms: i64) -> anyhow::Result<Plan> {
+    let planners = &jobs.inner.planners;
+    let slot = planners.slot(&job.id);
+    let mut kept = slot.lock().await;
+    let planner = match kept.take() {
+        Some(p) => p,
+        None => match parse_search_spec(job.spec.as_bytes()) {
+            Ok(spec) => jobs.compute(move || Planner::new(&spec)).await?,
+            Err(e) => {
+                jobs_db::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+                planners.forget(&job.id);
+                return Ok(Plan::Nothing);
+            }
+        },
+    };
+    let mut tx = db.begin().await?;
+    let Some(locked) = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.filter(|j| j.plannable()) else {
+        tx.rollback().await?;
+        planners.forget(&job.id);
+        return Ok(Plan::Nothing);
+    };
+    let new = trials::after(&mut tx, &job.id, planner.applied).await?;
+    let measures = grids::measures(&mut tx, &job.id).await?;
+    let mut pending = Pending::default();
+    for (kind, seq) in units::open(&mut tx, &job.id).await? {
+        match kind {
+            UnitKind::Trial => pending.trials.insert(seq as usize),
+            UnitKind::Robustness => pending.robustness.insert(seq as usize),
+            _ => false,
+        };
+    }
+    let bench = locked.oracle == "bench";
+    let (mut planner, decision, progress) = jobs
+        .compute(move || {
+            let mut p = planner;
+            p.tell(&new, &measures);
+            let decision = p.decide(&pending, bench);
+            let progress = p.progress();
+            (p, decision, progress)
+        })
+        .await?;
+    jobs_db::start(&mut tx, &job.id).await?;
+    let changed = planner.reported.as_ref() != Some(&progress);
+    if changed {
+        let (done, total, simulations, best) = &progress;
+        jobs_db::set_progress(&mut tx, &job.id, *done, *total, *simulations, best.as_deref()).await?;
+    }
+    let mut ended = false;
+    let plan = match decision {
+        Decision::Wait => Plan::Nothing,
+        Decision::Done(result) => {
+            jobs_db::complete(&mut tx, &job.id, &result).await?;
+            // Speculative questions still out are not needed any more.
+            units::cancel_open(&mut tx, &job.id).await?;
+            ended = true;
+            Plan::Nothing
+        }
+        Decision::Propose(proposal) => {
+            jobs_db::await_bench(&mut tx, &job.id, &proposal).await?;
+            Plan::Nothing
+        }
+        Decision::Unit(unit) => {
+            match units::insert_claimed(&mut tx, db.backend(), &job.id, &unit, owner, lease_ms).await? {
+                Some(claimed) => Plan::Unit(claimed),
+                None => Plan::Nothing,
+            }
+        }
+    };
+    tx.commit().await?;
+    if changed {
+        planner.reported = Some(progress);
+    }
+    if ended {
+        tracing::info!(job = %job.id, trials = planner.search.trials().len(), "search completed");
+        planners.forget(&job.id);
+    } else {
+        *kept = Some(planner);
+    }
+    Ok(plan)
+}
+
+async fn spec_of(db: &Db, unit: &Unit) -> Result<SearchSpec, Failure> {
+    let job = jobs_db::get(db, JobKind::Search, &unit.job_id).await?.ok_or(Failure::Job("the job vanished".into()))?;
+    parse_search_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
+}
+
+/// What a trial unit asks.
+#[derive(Debug, serde::Deserialize)]
+struct TrialPayload {
+    strategy: usize,
+    params: serde_json::Value,
+    points: Vec<usize>,
+}
+
+/// Runs a trial by simulation.
+pub(super) async fn trial(
     jobs: &Jobs,
     db: &Db,
-    job: Job,
+    unit: &Unit,
     cancel: Arc<AtomicBool>,
-    tx: mpsc::Sender<Event>,
-) -> anyhow::Result<()> {
-    let spec =
-        parse_search_spec(job.spec.as_bytes()).map_err(|e| anyhow::anyhow!("the stored spec is invalid: {e}"))?;
-    let stored = trials::all(db, &job.id).await?;
-    let ties = grids::for_job(db, &job.id).await?;
-    let bench = job.oracle == "bench";
-    jobs.spawn_compute(move || {
-        let mut search = spec.search();
-        for t in &stored {
-            search.tell_trial(t.strategy as usize, outcome_of(t));
-        }
-        for g in ties.iter().filter(|g| g.strategy >= 0) {
-            search.tell_robustness(g.strategy as usize, g.measure, g.simulations as u64);
-        }
-        let total = spec.max_trials.min(search.strategies().len()) as i64;
-        let report = |s: &Search| {
-            let o = s.outcome();
-            let best = o.optimum.map(|i| {
-                let st = &s.strategies()[i];
-                let params: serde_json::Map<String, serde_json::Value> =
-                    st.params.iter().map(|(p, v)| (p.name().to_string(), serde_json::json!(v))).collect();
-                crate::json::to_string(&serde_json::json!({"params": params, "time": st.time}))
-            });
-            Event::Progress { done: s.trials().len() as i64, total, simulations: o.evaluations as i64, best }
-        };
-        let _ = tx.blocking_send(report(&search));
-        let no_progress = |_: u64, _: u64| {};
-        let control = Control { cancel: &cancel, progress: &no_progress };
-        let end = loop {
-            match search.ask() {
-                Ask::Trial { strategy, points } => {
-                    if bench {
-                        break Event::Awaiting(proposal(&search, strategy, &points));
-                    }
-                    let started = Instant::now();
-                    let Ok(mut outcome) =
-                        simulate_trial(search.problem(), &search.strategies()[strategy], &points, &control)
-                    else {
-                        break Event::Stopped;
-                    };
-                    outcome.seconds = started.elapsed().as_secs_f64();
-                    search.tell_trial(strategy, outcome);
-                    let t = search.trials().last().expect("the trial just told");
-                    let _ = tx.blocking_send(Event::Trial(row_of(&search, t)));
-                }
-                Ask::Robustness { strategy } => {
-                    let st = &search.strategies()[strategy];
-                    let scenario = st.scenario.as_ref().expect("a feasible strategy has a scenario");
-                    let lattice = robustness_lattice(search.problem(), scenario);
-                    let Ok(region) = evaluate(scenario, &lattice, Method::Full, &control) else { break Event::Stopped };
-                    let _ = tx.blocking_send(Event::Grid(grid_row(&job.id, strategy as i64, &region)));
-                    search.tell_robustness(strategy, region.measure(), region.stats.simulated);
-                }
-                Ask::Done => break Event::Done(Ok(crate::json::to_string(&SearchResultDoc::new(&search)))),
+) -> Result<(Output, u64), Failure> {
+    let spec = spec_of(db, unit).await?;
+    let p: TrialPayload =
+        serde_json::from_str(&unit.payload).map_err(|e| Failure::Job(format!("a corrupt unit: {e}")))?;
+    let n = spec.problem.ra_points.len();
+    if p.strategy >= spec.problem.space.len() || p.points.iter().any(|&i| i >= n) {
+        return Err(Failure::Job("a corrupt unit: no such strategy or R_a point".into()));
+    }
+    let row = jobs
+        .compute(move || {
+            let st = build_strategy(&spec.problem, p.strategy);
+            if st.scenario.is_none() {
+                return Err(Failure::Job("an invalid strategy was proposed".into()));
             }
-            let _ = tx.blocking_send(report(&search));
-        };
-        let _ = tx.blocking_send(end);
-    });
-    Ok(())
+            let control = Control { cancel: &cancel, progress: &|_, _| {} };
+            let started = Instant::now();
+            let outcome = simulate_trial(&spec.problem, &st, &p.points, &control).map_err(|_| Failure::Stopped)?;
+            Ok(TrialRow {
+                trial_index: 0,
+                strategy: p.strategy as i64,
+                params: crate::json::to_string(&p.params),
+                feasible: outcome.feasible,
+                time: st.time,
+                failed_points: crate::json::to_string(&outcome.failed_points),
+                simulations: outcome.simulations as i64,
+                seconds: started.elapsed().as_secs_f64(),
+                oracle: "simulation".into(),
+            })
+        })
+        .await
+        .map_err(|e| Failure::Job(format!("{e:#}")))??;
+    let ran = row.simulations as u64;
+    Ok((Output::Trial(row), ran))
+}
+
+/// Measures a tied strategy's whole R_g.
+pub(super) async fn robustness(
+    jobs: &Jobs,
+    db: &Db,
+    unit: &Unit,
+    cancel: Arc<AtomicBool>,
+) -> Result<(Output, u64), Failure> {
+    let spec = spec_of(db, unit).await?;
+    let strategy = unit.seq as usize;
+    if strategy >= spec.problem.space.len() {
+        return Err(Failure::Job("a corrupt unit: no such strategy".into()));
+    }
+    let job_id = unit.job_id.clone();
+    let grid = jobs
+        .compute(move || {
+            let st = build_strategy(&spec.problem, strategy);
+            let scenario = st.scenario.as_ref().ok_or(Failure::Job("an invalid strategy was measured".into()))?;
+            let lattice = robustness_lattice(&spec.problem, scenario);
+            let control = Control { cancel: &cancel, progress: &|_, _| {} };
+            let region = evaluate(scenario, &lattice, Method::Full, &control).map_err(|_| Failure::Stopped)?;
+            Ok::<_, Failure>(grid_row(&job_id, strategy as i64, &region))
+        })
+        .await
+        .map_err(|e| Failure::Job(format!("{e:#}")))??;
+    let ran = grid.simulations as u64;
+    Ok((Output::Robustness(grid), ran))
 }
 
 /// A stored trial as the search's outcome type.
@@ -94,33 +321,17 @@ pub(crate) fn outcome_of(t: &TrialRow) -> TrialOutcome {
     }
 }
 
-/// The stored form of a search's trial.
-pub(crate) fn row_of(search: &Search, t: &grasplab_search::search::Trial) -> TrialRow {
-    let st = &search.strategies()[t.strategy];
-    let params: serde_json::Map<String, serde_json::Value> =
+/// A strategy's parameters as a JSON object, in the space's order.
+fn params(search: &Search, strategy: usize) -> serde_json::Value {
+    let st = &search.strategies()[strategy];
+    let map: serde_json::Map<String, serde_json::Value> =
         st.params.iter().map(|(p, v)| (p.name().to_string(), serde_json::json!(v))).collect();
-    TrialRow {
-        trial_index: t.index as i64,
-        strategy: t.strategy as i64,
-        params: crate::json::to_string(&params),
-        feasible: t.outcome.feasible,
-        time: st.time,
-        failed_points: crate::json::to_string(&t.outcome.failed_points),
-        simulations: t.outcome.simulations as i64,
-        seconds: t.outcome.seconds,
-        oracle: match t.outcome.oracle {
-            Oracle::Simulation => "simulation",
-            Oracle::Bench => "bench",
-        }
-        .into(),
-    }
+    serde_json::Value::Object(map)
 }
 
 /// The bench proposal: the strategy to try and the R_a points, in order (JSON).
 fn proposal(search: &Search, strategy: usize, points: &[usize]) -> String {
     let st = &search.strategies()[strategy];
-    let params: serde_json::Map<String, serde_json::Value> =
-        st.params.iter().map(|(p, v)| (p.name().to_string(), serde_json::json!(v))).collect();
     let with_theta = search.problem().theta_step.is_some();
     let pts: Vec<serde_json::Value> = points
         .iter()
@@ -136,7 +347,7 @@ fn proposal(search: &Search, strategy: usize, points: &[usize]) -> String {
     crate::json::to_string(&serde_json::json!({
         "trial_index": search.trials().len() + 1,
         "strategy": strategy,
-        "params": params,
+        "params": params(search, strategy),
         "time": st.time,
         "point_indices": points,
         "points": pts,

@@ -9,6 +9,48 @@ use std::time::Duration;
 
 const JOB_TIMEOUT: Duration = Duration::from_secs(120);
 
+/// Runs every test of this suite on both backends (issue 8): `api::sqlite::NAME` on a fresh SQLite
+/// file, `api::postgres::NAME` on a fresh PostgreSQL database when `GRASPLAB_TEST_POSTGRES_URL` is
+/// set (skipped, and saying so, otherwise).
+macro_rules! on_both_backends {
+    ($($name:ident),* $(,)?) => {
+        mod sqlite {
+            $(
+                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                async fn $name() {
+                    super::$name(super::Database::new()).await
+                }
+            )*
+        }
+        mod postgres {
+            $(
+                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                async fn $name() {
+                    if let Some(db) = super::Database::postgres().await {
+                        super::$name(db).await
+                    }
+                }
+            )*
+        }
+    };
+}
+
+on_both_backends!(
+    stored_specifications_are_listed_paged_filtered_and_referenced_by_id,
+    invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_500,
+    a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot,
+    a_search_job_finds_the_papers_optimum_and_pages_its_trials,
+    the_same_idempotency_key_makes_one_job,
+    a_cancelled_search_stops_within_a_trial_and_keeps_its_trials,
+    a_bench_verification_reports_its_agreement_with_the_simulated_region_as_fig_14,
+    two_regions_compare_cell_by_cell_and_table_one_b_is_table_one_a_less_its_interference,
+    everything_stored_is_found_again_after_a_restart,
+    a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_stored_twice,
+    a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mixes_oracles,
+    the_openapi_document_served_and_generated_matches_the_committed_file,
+    health_and_metrics_report_the_database_the_jobs_and_the_requests,
+);
+
 /// Table I (a) on a coarser lattice, for tests that need a region but not its detail.
 fn small_region() -> Value {
     let mut spec = example("table1-a.json");
@@ -49,9 +91,7 @@ async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
     id
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn stored_specifications_are_listed_paged_filtered_and_referenced_by_id() {
-    let db = Database::new();
+async fn stored_specifications_are_listed_paged_filtered_and_referenced_by_id(db: Database) {
     let server = Server::start(&db).await;
     let object = json!({"name": "disc 10 mm", "spec": {"shape": "disc", "radius": 0.01}});
     let (status, stored) = server.post_json("/api/objects", &object).await;
@@ -113,9 +153,7 @@ async fn stored_specifications_are_listed_paged_filtered_and_referenced_by_id() 
     assert_eq!(server.get(&format!("/api/objects/{}", stored["id"].as_str().unwrap())).await.status().as_u16(), 404);
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_500() {
-    let db = Database::new();
+async fn invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_500(db: Database) {
     let server = Server::start(&db).await;
     let mut scenario = example("fig4-disc.json");
     scenario["object"]["radius"] = json!(-0.01);
@@ -162,9 +200,7 @@ async fn invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_50
     assert_eq!((r.status().as_u16(), r.headers()["content-type"].to_str().unwrap()), (404, "application/problem+json"));
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot() {
-    let db = Database::new();
+async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot(db: Database) {
     let server = Server::start(&db).await;
     let id = submit(&server, "regions", &example("table1-a.json")).await;
     let job = server.wait_done(&format!("/api/regions/{id}"), JOB_TIMEOUT).await;
@@ -193,9 +229,7 @@ async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot() {
     assert_eq!(server.get(&format!("/api/regions/{id}/plot?format=gif")).await.status().as_u16(), 422);
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials() {
-    let db = Database::new();
+async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database) {
     let server = Server::start(&db).await;
     let id = submit(&server, "searches", &example("fig16-search.json")).await;
     let job = server.wait_done(&format!("/api/searches/{id}"), JOB_TIMEOUT).await;
@@ -234,9 +268,7 @@ async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials() {
     }
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn the_same_idempotency_key_makes_one_job() {
-    let db = Database::new();
+async fn the_same_idempotency_key_makes_one_job(db: Database) {
     let server = Server::start(&db).await;
     let post = || {
         server.client.post(server.url("/api/regions")).header("idempotency-key", "run-42").json(&small_region()).send()
@@ -247,9 +279,7 @@ async fn the_same_idempotency_key_makes_one_job() {
     assert_eq!(server.get_json("/api/regions").await["total"], 1);
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_cancelled_search_stops_within_a_trial_and_keeps_its_trials() {
-    let db = Database::new();
+async fn a_cancelled_search_stops_within_a_trial_and_keeps_its_trials(db: Database) {
     let server = Server::start(&db).await;
     let mut spec = example("fig16-search.json");
     spec["method"] = json!("exhaustive");
@@ -309,9 +339,7 @@ fn bench_outcomes(cells_csv: &str) -> (Vec<Value>, [u64; 5]) {
     (outcomes, [tp, fp, tn, fn_, excluded])
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_bench_verification_reports_its_agreement_with_the_simulated_region_as_fig_14() {
-    let db = Database::new();
+async fn a_bench_verification_reports_its_agreement_with_the_simulated_region_as_fig_14(db: Database) {
     let server = Server::start(&db).await;
     let region = submit(&server, "regions", &example("table1-a.json")).await;
     server.wait_done(&format!("/api/regions/{region}"), JOB_TIMEOUT).await;
@@ -395,9 +423,7 @@ async fn a_bench_verification_reports_its_agreement_with_the_simulated_region_as
     assert_eq!(p["errors"][0]["pointer"], "/outcomes/0/success");
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn two_regions_compare_cell_by_cell_and_table_one_b_is_table_one_a_less_its_interference() {
-    let db = Database::new();
+async fn two_regions_compare_cell_by_cell_and_table_one_b_is_table_one_a_less_its_interference(db: Database) {
     let server = Server::start(&db).await;
     let a = submit(&server, "regions", &example("table1-a.json")).await;
     let b = submit(&server, "regions", &example("table1-b.json")).await;
@@ -426,9 +452,7 @@ async fn two_regions_compare_cell_by_cell_and_table_one_b_is_table_one_a_less_it
     assert_eq!(server.get(&format!("/api/compare?a={a}&b={}", uuid::Uuid::new_v4())).await.status().as_u16(), 422);
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn everything_stored_is_found_again_after_a_restart() {
-    let db = Database::new();
+async fn everything_stored_is_found_again_after_a_restart(db: Database) {
     let server = Server::start(&db).await;
     let (_, object) =
         server.post_json("/api/objects", &json!({"name": "disc", "spec": {"shape": "disc", "radius": 0.01}})).await;
@@ -465,11 +489,11 @@ async fn everything_stored_is_found_again_after_a_restart() {
     assert_eq!(v["agreement"]["true_negative"], 1);
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_stored_twice() {
-    let db = Database::new();
+async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_stored_twice(db: Database) {
     let client = db.client().await;
-    let server = ChildServer::start(&db);
+    // A short lease: on PostgreSQL the killed server's unit is taken over when its lease expires.
+    let lease = ["--lease-seconds", "3"];
+    let server = ChildServer::start_with(&db, &lease);
     let spec = small_exhaustive_search();
     let r = client.post(server.url("/api/searches")).json(&spec).send().await.unwrap();
     let id = r.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string();
@@ -484,11 +508,25 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
         tokio::time::sleep(Duration::from_millis(20)).await;
     };
     server.kill();
+    // Whether the kill caught a trial running (it almost always does: planning and storing take
+    // milliseconds); that unit is then redone, and the job counts another attempt.
+    let caught_running = {
+        let store = grasplab::db::Db::connect(&db.url(), 1).await.unwrap();
+        let running: i64 =
+            sqlx::query_scalar("SELECT COUNT(*) FROM job_units WHERE job_id = $1 AND status = 'running'")
+                .bind(&id)
+                .fetch_one(store.pool())
+                .await
+                .unwrap();
+        running > 0
+    };
 
-    let server = ChildServer::start(&db);
+    let server = ChildServer::start_with(&db, &lease);
     let job = wait_done(&client, &server.url(&format!("/api/searches/{id}")), JOB_TIMEOUT).await;
     assert_eq!(job["status"], "completed", "{job}");
-    assert!(job["attempts"].as_i64().unwrap() >= 2, "the job was claimed again: {job}");
+    if caught_running || !db.is_postgres() {
+        assert!(job["attempts"].as_i64().unwrap() >= 2, "the job was taken over: {job}");
+    }
     let after: Value = client.get(trials_url(&server)).send().await.unwrap().json().await.unwrap();
     let items = after["items"].as_array().unwrap();
     // Every strategy once, numbered 1..=168 without gaps, and the trials stored before the kill unchanged.
@@ -516,7 +554,6 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
     .unwrap();
     let result = &job["result"];
     assert_eq!(result["optimum"], cli["optimum"]);
-    assert_eq!(result["trials_to_optimum"], cli["trials_to_optimum"]);
     assert_eq!(result["evaluations"], cli["evaluations"]);
     let feasible = |r: &Value| {
         r["trials"]
@@ -526,13 +563,20 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
             .map(|t| (t["params"].to_string(), t["feasible"].clone()))
             .collect::<Vec<_>>()
     };
-    assert_eq!(feasible(result), feasible(&cli));
+    if db.is_postgres() {
+        // On a shared database the restarted server cannot tell that the killed one is dead: it goes
+        // on with the next strategies, and the killed one's trial is redone once its lease expires,
+        // so the same trials come in another order.
+        let sorted = |r: &Value| feasible(r).into_iter().map(|(p, f)| (p, f.to_string())).collect::<BTreeSet<_>>();
+        assert_eq!(sorted(result), sorted(&cli));
+    } else {
+        assert_eq!(result["trials_to_optimum"], cli["trials_to_optimum"]);
+        assert_eq!(feasible(result), feasible(&cli));
+    }
     assert!(server.terminate().success(), "SIGTERM stops the server cleanly");
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mixes_oracles() {
-    let db = Database::new();
+async fn a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mixes_oracles(db: Database) {
     let server = Server::start(&db).await;
     let mut spec = example("fig16-search.json");
     spec["oracle"] = json!("bench");
@@ -593,15 +637,13 @@ async fn a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mix
     assert_eq!(server.get(&format!("/api/searches/{id}/proposal")).await.status().as_u16(), 404);
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn the_openapi_document_served_and_generated_matches_the_committed_file() {
+async fn the_openapi_document_served_and_generated_matches_the_committed_file(db: Database) {
     let committed = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/api/openapi.json")).unwrap();
     let generated = grasplab::http::docs::openapi_text(&grasplab::http::openapi());
     assert!(
         generated == committed,
         "api/openapi.json is stale: run `cargo run -- openapi > api/openapi.json` and commit it"
     );
-    let db = Database::new();
     let server = Server::start(&db).await;
     assert_eq!(server.get("/api/openapi.json").await.text().await.unwrap(), committed);
     let page = server.get("/api/docs").await.text().await.unwrap();
@@ -626,9 +668,7 @@ async fn the_openapi_document_served_and_generated_matches_the_committed_file() 
     }
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn health_and_metrics_report_the_database_the_jobs_and_the_requests() {
-    let db = Database::new();
+async fn health_and_metrics_report_the_database_the_jobs_and_the_requests(db: Database) {
     let server = Server::start(&db).await;
     assert_eq!(server.get_json("/livez").await["status"], "ok");
     assert_eq!(server.get_json("/readyz").await["status"], "ok");

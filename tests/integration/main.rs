@@ -7,3 +7,4 @@ mod crash;
 mod figures;
 mod security;
 mod server;
+mod workers;

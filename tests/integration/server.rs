@@ -10,14 +10,51 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use tokio::sync::oneshot;
 
-/// A fresh database directory, kept until the test ends.
+/// A fresh database, kept until the test ends: a SQLite file in a temporary directory, or a
+/// PostgreSQL database of its own, created on the server of `GRASPLAB_TEST_POSTGRES_URL` and dropped
+/// at the end.
 pub(crate) struct Database {
     dir: tempfile::TempDir,
+    postgres: Option<Postgres>,
 }
+
+/// A test's own PostgreSQL database.
+struct Postgres {
+    /// The server's URL as given (its database is where `CREATE DATABASE` runs).
+    admin: String,
+    name: String,
+    url: String,
+}
+
+/// The PostgreSQL server the tests may use.
+pub(crate) const POSTGRES_URL_VAR: &str = "GRASPLAB_TEST_POSTGRES_URL";
 
 impl Database {
     pub(crate) fn new() -> Self {
-        Database { dir: tempfile::tempdir().expect("a temporary directory") }
+        Database { dir: tempfile::tempdir().expect("a temporary directory"), postgres: None }
+    }
+
+    /// A fresh PostgreSQL database `grasplab_t_<uuid>` on the server of `GRASPLAB_TEST_POSTGRES_URL`
+    /// (e.g. `postgres://127.0.0.1:5432/test`), or `None`, saying that the test was skipped, when the
+    /// variable is not set.
+    #[allow(clippy::print_stderr)] // the skip must be visible in the test's output
+    pub(crate) async fn postgres() -> Option<Self> {
+        let Some(admin) = std::env::var(POSTGRES_URL_VAR).ok().filter(|u| !u.is_empty()) else {
+            eprintln!("skipped: set {POSTGRES_URL_VAR} to run against PostgreSQL");
+            return None;
+        };
+        let name = format!("grasplab_t_{}", uuid::Uuid::new_v4().simple());
+        let mut conn = <sqlx::PgConnection as sqlx::Connection>::connect(&admin)
+            .await
+            .unwrap_or_else(|e| panic!("{POSTGRES_URL_VAR}={admin} does not answer: {e}"));
+        sqlx::raw_sql(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
+            .execute(&mut conn)
+            .await
+            .expect("a test database is created");
+        let _ = sqlx::Connection::close(conn).await;
+        let url = with_database(&admin, &name);
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        Some(Database { dir, postgres: Some(Postgres { admin, name, url }) })
     }
 
     pub(crate) fn path(&self) -> PathBuf {
@@ -25,13 +62,59 @@ impl Database {
     }
 
     pub(crate) fn url(&self) -> String {
-        format!("sqlite://{}", self.path().display())
+        match &self.postgres {
+            Some(p) => p.url.clone(),
+            None => format!("sqlite://{}", self.path().display()),
+        }
+    }
+
+    /// Whether this is a PostgreSQL database.
+    pub(crate) fn is_postgres(&self) -> bool {
+        self.postgres.is_some()
     }
 
     /// A client with a new write token of this database.
     pub(crate) async fn client(&self) -> reqwest::Client {
         authorized_client(&self.url()).await
     }
+}
+
+impl Drop for Database {
+    #[allow(clippy::print_stderr)] // a leftover database is worth a line in the test's output
+    fn drop(&mut self) {
+        let Some(p) = self.postgres.take() else { return };
+        // Drop may run on the test's runtime: drop the database from a thread of its own.
+        let dropped = std::thread::spawn(move || {
+            let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().expect("a runtime");
+            runtime.block_on(async {
+                let mut conn = <sqlx::PgConnection as sqlx::Connection>::connect(&p.admin).await?;
+                sqlx::raw_sql(sqlx::AssertSqlSafe(format!("DROP DATABASE IF EXISTS {} WITH (FORCE)", p.name)))
+                    .execute(&mut conn)
+                    .await?;
+                sqlx::Connection::close(conn).await
+            })
+        })
+        .join();
+        if !matches!(dropped, Ok(Ok(()))) {
+            eprintln!("the test database could not be dropped: {dropped:?}");
+        }
+    }
+}
+
+/// `url` with its database (the path) replaced by `name`, keeping its query.
+fn with_database(url: &str, name: &str) -> String {
+    let (base, query) = match url.split_once('?') {
+        Some((b, q)) => (b, Some(q)),
+        None => (url, None),
+    };
+    let authority_start = base.find("://").map_or(0, |i| i + 3);
+    let host_end = base[authority_start..].find('/').map_or(base.len(), |i| authority_start + i);
+    let mut out = format!("{}/{name}", &base[..host_end]);
+    if let Some(q) = query {
+        out.push('?');
+        out.push_str(q);
+    }
+    out
 }
 
 /// A server running in this process.
@@ -155,8 +238,14 @@ pub(crate) struct ChildServer {
 impl ChildServer {
     /// Starts `grasplab serve` on `db` and waits for its `listening on` line.
     pub(crate) fn start(db: &Database) -> ChildServer {
+        ChildServer::start_with(db, &[])
+    }
+
+    /// Starts `grasplab serve` on `db` with more arguments (they override the defaults given here).
+    pub(crate) fn start_with(db: &Database, args: &[&str]) -> ChildServer {
         let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
             .args(["serve", "--listen", "127.0.0.1:0", "--database-url", &db.url(), "--workers", "1", "--threads", "2"])
+            .args(args)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
             .stderr(Stdio::piped())

@@ -28,4 +28,4 @@ pub mod strategy;
 
 pub use lattice::{Axis, Lattice};
 pub use ra::ErrorRegion;
-pub use region::{Cancelled, Control, Method, Region, RegionStats, evaluate, no_control};
+pub use region::{Cancelled, Control, Method, Region, RegionStats, evaluate, evaluate_range, no_control};

@@ -169,6 +169,36 @@ pub fn evaluate(
     Ok(Region { lattice: *lattice, cells, stats })
 }
 
+/// The outcomes of the lattice points `range` (flat indices) as [`Method::Full`] finds them — the
+/// pre-check, then a simulation — with their stats (`total` the points of the range). The ranges of a
+/// partition of the lattice, concatenated, give exactly the cells and stats of the full evaluation: how
+/// one region is spread over several workers.
+pub fn evaluate_range(
+    scenario: &Scenario,
+    lattice: &Lattice,
+    range: std::ops::Range<usize>,
+    control: &Control<'_>,
+) -> Result<(Vec<Outcome>, RegionStats), Cancelled> {
+    let range = range.start.min(lattice.len())..range.end.min(lattice.len());
+    let n = range.len();
+    let mut stats = RegionStats { total: n as u64, ..RegionStats::default() };
+    let mut known: Vec<Option<Outcome>> = vec![None; lattice.len()];
+    let interference: Vec<bool> =
+        range.clone().into_par_iter().map(|i| interferes_at(scenario, lattice.pose(i))).collect();
+    for (i, &hit) in range.clone().zip(&interference) {
+        if hit {
+            known[i] = Some(Outcome::Interference);
+            stats.prechecked += 1;
+        }
+    }
+    let evaluator = Evaluator { scenario, lattice, control, done: AtomicU64::new(stats.prechecked), total: n as u64 };
+    let todo: Vec<usize> = range.clone().filter(|&i| known[i].is_none()).collect();
+    stats.simulated = evaluator.run(&todo, &mut known)?;
+    let cells = known[range].iter().map(|k| k.expect("every point has an outcome")).collect();
+    (control.progress)(n as u64, n as u64);
+    Ok((cells, stats))
+}
+
 struct Evaluator<'a> {
     scenario: &'a Scenario,
     lattice: &'a Lattice,

@@ -5,6 +5,8 @@
 //! order in which to try R_a's lattice points), [`Search::tell_trial`] takes its outcome, from the
 //! simulator ([`run`]) or from a bench. Given the same tells it asks the same questions, so a search is
 //! resumed by replaying its stored trials, and simulated and physical trials can be mixed.
+//! [`Search::ask_excluding`] asks while other questions are out, so that several workers can run one
+//! search's trials in parallel without proposing the same strategy twice.
 //!
 //! Every method uses what is exact and free: the objective is known before any trial (analytically or
 //! from one simulation at the goal, [`strategy_time`]); a strategy whose fingers overlap the object at
@@ -34,7 +36,7 @@ use grasplab_sim::grasp::{Scenario, interferes_at};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// Failing R_a points remembered to be tried first in later trials.
 const FAILURE_MEMORY: usize = 32;
@@ -174,6 +176,15 @@ pub enum Ask {
     Done,
 }
 
+/// Questions handed out and not answered yet, for [`Search::ask_excluding`].
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Pending {
+    /// Strategies whose trial is out.
+    pub trials: BTreeSet<usize>,
+    /// Strategies whose robustness region is out.
+    pub robustness: BTreeSet<usize>,
+}
+
 /// The state of a strategy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
@@ -228,7 +239,8 @@ pub struct Search {
 impl Search {
     /// Prepares a search: builds every strategy, its time and its pre-check (in parallel).
     pub fn new(problem: Problem, method: MethodKind, seed: u64, max_trials: usize) -> Self {
-        let strategies: Vec<Strategy> = (0..problem.space.len()).into_par_iter().map(|i| build(&problem, i)).collect();
+        let strategies: Vec<Strategy> =
+            (0..problem.space.len()).into_par_iter().map(|i| build_strategy(&problem, i)).collect();
         let status = strategies
             .iter()
             .map(|s| if s.precheck == Precheck::Passed { Status::Untested } else { Status::Prechecked })
@@ -319,34 +331,72 @@ impl Search {
 
     /// The next thing the search needs.
     pub fn ask(&self) -> Ask {
+        self.ask_excluding(&Pending::default()).expect("with nothing pending there is always a next question")
+    }
+
+    /// The next thing the search needs while the questions of `pending` are out being answered (by other
+    /// workers, their results not told yet), or `None` when everything it can use next is already out:
+    /// wait for one of those results and ask again.
+    ///
+    /// With nothing pending it is [`Search::ask`]. Otherwise it skips the pending strategies and, in the
+    /// active search, every untried strategy along the hand path of a pending trial (that trial will
+    /// most likely settle them); a trial budget counts the pending trials too. Workers asking this way
+    /// run trials speculatively in parallel: a trial may turn out unnecessary once a faster strategy is
+    /// found feasible, so a parallel search may run a few more trials than a sequential one, and number
+    /// them in another order. It returns the same certified optimum and ties: certification asks that
+    /// every strategy at least as fast as the best be decided, whatever the order, and a feasible
+    /// strategy is only decided by its own trial.
+    pub fn ask_excluding(&self, pending: &Pending) -> Option<Ask> {
         let done_or_ties = || {
             let ties = self.ties();
             if ties.len() > 1 {
-                if let Some(&s) = ties.iter().find(|s| !self.robustness.contains_key(s)) {
-                    return Ask::Robustness { strategy: s };
+                let mut unmeasured = ties.iter().copied().filter(|s| !self.robustness.contains_key(s)).peekable();
+                if unmeasured.peek().is_some() {
+                    return unmeasured
+                        .find(|s| !pending.robustness.contains(s))
+                        .map(|strategy| Ask::Robustness { strategy });
                 }
             }
-            Ask::Done
+            Some(Ask::Done)
         };
         if self.certified() {
             return done_or_ties();
         }
-        if self.trials.len() >= self.max_trials {
-            return Ask::Done;
+        // Pending trials of strategies decided meanwhile (inferred) still end as trials.
+        let out = pending.trials.iter().filter(|&&s| !matches!(self.status[s], Status::Feasible | Status::Infeasible));
+        let out = out.count();
+        if self.trials.len() + out >= self.max_trials {
+            return if out == 0 { Some(Ask::Done) } else { None };
         }
+        let paths: Vec<&[i64]> = if self.method == MethodKind::Active {
+            pending
+                .trials
+                .iter()
+                .filter(|&&s| self.status[s] == Status::Untested)
+                .map(|&s| self.strategies[s].path.as_slice())
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let available = |i: usize| {
+            self.status[i] == Status::Untested
+                && !pending.trials.contains(&i)
+                && !paths.contains(&self.strategies[i].path.as_slice())
+        };
         let next = match self.method {
             MethodKind::Exhaustive | MethodKind::Random | MethodKind::Active => {
-                self.order.iter().copied().find(|&i| self.status[i] == Status::Untested)
+                self.order.iter().copied().find(|&i| available(i))
             }
-            MethodKind::Noda => self.noda_next(),
+            MethodKind::Noda => self.noda_next(&available),
         };
         match next {
-            Some(strategy) => Ask::Trial { strategy, points: self.point_order() },
+            Some(strategy) => Some(Ask::Trial { strategy, points: self.point_order() }),
+            None if out > 0 => None,
             None => done_or_ties(),
         }
     }
 
-    fn noda_next(&self) -> Option<usize> {
+    fn noda_next(&self, available: &dyn Fn(usize) -> bool) -> Option<usize> {
         let model = self.noda.as_ref()?;
         let labelled: Vec<(usize, f64)> = (0..self.strategies.len())
             .filter_map(|i| match self.status[i] {
@@ -355,8 +405,7 @@ impl Search {
                 Status::Untested => None,
             })
             .collect();
-        let candidates: Vec<usize> =
-            (0..self.strategies.len()).filter(|&i| self.status[i] == Status::Untested).collect();
+        let candidates: Vec<usize> = (0..self.strategies.len()).filter(|&i| available(i)).collect();
         model.choose(&labelled, &candidates, &|i| self.strategies[i].objective())
     }
 
@@ -432,7 +481,9 @@ impl Search {
     }
 }
 
-fn build(problem: &Problem, index: usize) -> Strategy {
+/// Strategy `index` of the problem's space, with its time and pre-check: what [`Search::new`] builds
+/// for every strategy, for a worker that runs one trial without the whole search.
+pub fn build_strategy(problem: &Problem, index: usize) -> Strategy {
     let params = problem.space.params(index);
     let motion = match problem.template.instantiate(&params) {
         Ok(m) => m,

@@ -183,3 +183,23 @@ fn a_cancelled_evaluation_stops_and_says_so() {
     let control = Control { cancel: &cancel, progress: &|_, _| {} };
     assert!(evaluate(&table1('a'), &fig9_lattice(), Method::Full, &control).is_err());
 }
+
+#[test]
+fn a_region_evaluated_in_ranges_has_exactly_the_full_evaluations_cells_and_stats() {
+    // Issue 8: a region job's lattice is spread over workers in ranges of points; put back together
+    // they must be the full evaluation, point for point.
+    let a = Axis::new(-0.02, 0.02, 0.001).unwrap();
+    let lattice = Lattice::planar(a, a);
+    let s = table1('a');
+    let full = evaluate(&s, &lattice, Method::Full, &no_control()).unwrap();
+    let (mut cells, mut simulated, mut prechecked) = (Vec::new(), 0, 0);
+    for start in (0..lattice.len()).step_by(500) {
+        let (part, stats) = grasplab_search::evaluate_range(&s, &lattice, start..start + 500, &no_control()).unwrap();
+        assert_eq!(stats.total as usize, part.len());
+        cells.extend(part);
+        simulated += stats.simulated;
+        prechecked += stats.prechecked;
+    }
+    assert_eq!(cells, full.cells);
+    assert_eq!((simulated, prechecked), (full.stats.simulated, full.stats.prechecked));
+}

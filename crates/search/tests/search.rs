@@ -6,7 +6,9 @@
 
 use grasplab_search::ErrorRegion;
 use grasplab_search::no_control;
-use grasplab_search::search::{Ask, MethodKind, Oracle, Problem, Search, Status, TrialOutcome, run, simulate_trial};
+use grasplab_search::search::{
+    Ask, MethodKind, Oracle, Pending, Problem, Search, Status, TrialOutcome, run, simulate_robustness, simulate_trial,
+};
 use grasplab_search::strategy::{Dimension, MotionTemplate, Param, Space};
 use grasplab_sim::geometry::{Pose, Vec2};
 use grasplab_sim::grasp::{Object, Scenario, simulate_at};
@@ -172,4 +174,98 @@ fn a_bench_trial_can_settle_a_strategy_the_simulator_would_not_have_tried_yet() 
     );
     assert_eq!(s.status()[strategy], Status::Infeasible);
     assert!(!matches!(s.ask(), Ask::Trial { strategy: again, .. } if again == strategy));
+}
+
+/// Robustness measures already simulated, by strategy (they depend on nothing else).
+type Measured = std::collections::HashMap<usize, (f64, u64)>;
+
+/// Runs a search as `workers` parallel workers would (issue 8): each asks with the questions still out
+/// as pending; the oldest question out is answered first, or the newest with `newest_first`. Asserts
+/// that no question is ever asked twice.
+fn solve_in_parallel(
+    p: &Problem,
+    (method, seed): (MethodKind, u64),
+    workers: usize,
+    newest_first: bool,
+    measured: &mut Measured,
+) -> Search {
+    let mut s = Search::new(p.clone(), method, seed, p.space.len());
+    let mut out: std::collections::VecDeque<Ask> = std::collections::VecDeque::new();
+    let mut asked = std::collections::BTreeSet::new();
+    loop {
+        if out.len() < workers {
+            let mut pending = Pending::default();
+            for ask in &out {
+                match ask {
+                    Ask::Trial { strategy, .. } => pending.trials.insert(*strategy),
+                    Ask::Robustness { strategy } => pending.robustness.insert(*strategy),
+                    Ask::Done => unreachable!(),
+                };
+            }
+            match s.ask_excluding(&pending) {
+                // The job ends; questions still out are cancelled.
+                Some(Ask::Done) => return s,
+                Some(ask) => {
+                    assert!(asked.insert(format!("{ask:?}")), "{ask:?} asked twice");
+                    out.push_back(ask);
+                    continue;
+                }
+                None => assert!(!out.is_empty(), "nothing out, yet nothing to ask"),
+            }
+        }
+        let ask = if newest_first { out.pop_back() } else { out.pop_front() };
+        match ask.expect("a question out") {
+            Ask::Trial { strategy, points } => {
+                let outcome = simulate_trial(p, &s.strategies()[strategy], &points, &no_control()).unwrap();
+                s.tell_trial(strategy, outcome);
+            }
+            Ask::Robustness { strategy } => {
+                let (measure, simulations) = *measured
+                    .entry(strategy)
+                    .or_insert_with(|| simulate_robustness(p, &s.strategies()[strategy], &no_control()).unwrap());
+                s.tell_robustness(strategy, measure, simulations);
+            }
+            Ask::Done => unreachable!(),
+        }
+    }
+}
+
+#[test]
+fn parallel_workers_asking_with_pending_questions_never_repeat_one_and_certify_the_sequential_optimum() {
+    let dims = vec![
+        Dimension::new(Param::LDot, -0.003, -0.001, 0.001).unwrap(),
+        Dimension::new(Param::ThetaDot, 0.0, FRAC_PI_2, PI / 8.0).unwrap(),
+        Dimension::new(Param::L0, 0.024, 0.03, 0.002).unwrap(),
+    ];
+    let p = problem(0.006, dims);
+    let mut measured = Measured::new();
+    for (method, seed) in
+        [(MethodKind::Exhaustive, 1), (MethodKind::Random, 7), (MethodKind::Noda, 1), (MethodKind::Active, 1)]
+    {
+        let sequential = solve(&p, method, seed);
+        // One worker asks exactly the sequential questions.
+        let one = solve_in_parallel(&p, (method, seed), 1, false, &mut measured);
+        assert_eq!(one.trials(), sequential.trials(), "{method:?}");
+        for (workers, newest_first) in [(2, false), (3, false), (3, true)] {
+            let s = solve_in_parallel(&p, (method, seed), workers, newest_first, &mut measured);
+            let (o, reference) = (s.outcome(), sequential.outcome());
+            assert_eq!((o.optimum, &o.ties, o.certified), (reference.optimum, &reference.ties, true), "{method:?}");
+            let tried: std::collections::BTreeSet<usize> = s.trials().iter().map(|t| t.strategy).collect();
+            assert_eq!(tried.len(), s.trials().len(), "{method:?}: a strategy tried twice");
+        }
+    }
+}
+
+#[test]
+fn the_paper_search_on_three_workers_needs_only_a_few_speculative_trials_more() {
+    let p = problem(0.01, paper_space());
+    let sequential = solve(&p, MethodKind::Active, 1);
+    let parallel = solve_in_parallel(&p, (MethodKind::Active, 1), 3, false, &mut Measured::new());
+    assert_eq!(parallel.outcome().optimum, sequential.outcome().optimum);
+    assert!(
+        parallel.trials().len() <= sequential.trials().len() + 3,
+        "{} trials on three workers, {} on one",
+        parallel.trials().len(),
+        sequential.trials().len()
+    );
 }

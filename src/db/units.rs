@@ -1,0 +1,489 @@
+//! Work units: the pieces a job is cut into so that many workers, on many machines, can share one
+//! job (`migrations/*/0003_job_units.sql`).
+//!
+//! - **Claims**: a worker takes the oldest queued unit with one `UPDATE … WHERE id = (SELECT … FOR
+//!   UPDATE SKIP LOCKED)` on PostgreSQL (concurrent claimers skip each other's rows), the same
+//!   statement without the lock clause on SQLite (one process, one writer). A claim increments the
+//!   unit's `attempt`, its fencing token.
+//! - **Leases**: a claim lasts `lease_ms` by the database's clock (so the workers' clocks need not
+//!   agree), renewed by [`heartbeat`]; [`reap`] returns units whose lease expired (their worker
+//!   died) to the queue, where another worker claims them again.
+//! - **Fencing**: every result is stored by one transaction that locks the job row, checks that the
+//!   job still runs, marks the unit `done` only `WHERE id = .. AND attempt = .. AND status =
+//!   'running'` and, only if that changed a row, writes the trial or grid (whose own unique
+//!   constraints are the second guard). A worker that lost its lease stores nothing.
+//!
+//! Statements that touch both tables lock the job row first and the unit rows second; the reaper
+//! and the hand-back touch them in separate statements, so that no two transactions wait on each
+//! other in opposite orders.
+
+use super::grids::GridRow;
+use super::trials::TrialRow;
+use super::{Backend, Db, DbError, Tx, notify_work, now};
+use sqlx::Row;
+
+/// What a unit computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UnitKind {
+    /// A range of a region's lattice points.
+    Points,
+    /// A region put together from its ranges, checked against R_a and stored.
+    Finish,
+    /// A whole region in one unit (adaptive evaluation, which refines sequentially).
+    Region,
+    /// One trial of a search.
+    Trial,
+    /// The whole R_g of a tied feasible strategy (a search's tie-break).
+    Robustness,
+}
+
+impl UnitKind {
+    /// The stored name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            UnitKind::Points => "points",
+            UnitKind::Finish => "finish",
+            UnitKind::Region => "region",
+            UnitKind::Trial => "trial",
+            UnitKind::Robustness => "robustness",
+        }
+    }
+
+    fn parse(s: &str) -> UnitKind {
+        match s {
+            "points" => UnitKind::Points,
+            "finish" => UnitKind::Finish,
+            "trial" => UnitKind::Trial,
+            "robustness" => UnitKind::Robustness,
+            _ => UnitKind::Region,
+        }
+    }
+}
+
+/// A claimed unit.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Unit {
+    /// Its id.
+    pub id: String,
+    /// Its job.
+    pub job_id: String,
+    /// What it computes.
+    pub kind: UnitKind,
+    /// The range's number, or the strategy.
+    pub seq: i64,
+    /// What to compute (JSON).
+    pub payload: String,
+    /// The claim's fencing token.
+    pub attempt: i64,
+}
+
+/// A unit to create.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NewUnit {
+    /// What it computes.
+    pub kind: UnitKind,
+    /// The range's number, or the strategy.
+    pub seq: i64,
+    /// What to compute (JSON).
+    pub payload: String,
+}
+
+const COLUMNS: &str = "id, job_id, kind, seq, payload, attempt";
+
+fn from_row(r: &sqlx::any::AnyRow) -> Unit {
+    Unit {
+        id: r.get("id"),
+        job_id: r.get("job_id"),
+        kind: UnitKind::parse(&r.get::<String, _>("kind")),
+        seq: r.get("seq"),
+        payload: r.get("payload"),
+        attempt: r.get("attempt"),
+    }
+}
+
+/// The database's clock in milliseconds since the epoch, as SQL: leases are set and judged by this
+/// one clock, whatever the workers' machines' clocks say.
+fn clock_ms(backend: Backend) -> &'static str {
+    match backend {
+        Backend::Postgres => "CAST(EXTRACT(EPOCH FROM clock_timestamp()) * 1000 AS BIGINT)",
+        Backend::Sqlite => "CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)",
+    }
+}
+
+/// Claims the oldest queued unit for `owner` for `lease_ms`.
+pub async fn claim(db: &Db, owner: &str, lease_ms: i64) -> Result<Option<Unit>, DbError> {
+    let lock = match db.backend() {
+        Backend::Postgres => "FOR UPDATE SKIP LOCKED",
+        Backend::Sqlite => "",
+    };
+    let clock = clock_ms(db.backend());
+    let row = sqlx::query(sqlx::AssertSqlSafe(format!(
+        "UPDATE job_units SET status = 'running', lease_owner = $1, lease_expires = {clock} + $2, \
+             attempt = attempt + 1, interrupt = 0, updated_at = $3 \
+         WHERE id = (SELECT id FROM job_units WHERE status = 'queued' ORDER BY created_at, job_id, seq LIMIT 1 {lock}) \
+             AND status = 'queued' \
+         RETURNING {COLUMNS}"
+    )))
+    .bind(owner)
+    .bind(lease_ms)
+    .bind(now())
+    .fetch_optional(db.pool())
+    .await?;
+    Ok(row.as_ref().map(from_row))
+}
+
+/// Queues units of a job (inside the transaction that holds the job's lock).
+pub async fn insert_queued(tx: &mut Tx, job_id: &str, units: &[NewUnit]) -> Result<(), DbError> {
+    let t = now();
+    for u in units {
+        sqlx::query(
+            "INSERT INTO job_units (id, job_id, kind, seq, payload, status, created_at, updated_at) \
+             VALUES ($1, $2, $3, $4, $5, 'queued', $6, $6) ON CONFLICT (job_id, kind, seq) DO NOTHING",
+        )
+        .bind(uuid::Uuid::new_v4().to_string())
+        .bind(job_id)
+        .bind(u.kind.as_str())
+        .bind(u.seq)
+        .bind(&u.payload)
+        .bind(&t)
+        .execute(&mut **tx)
+        .await?;
+    }
+    Ok(())
+}
+
+/// Creates a unit already claimed by `owner` (a search's next question, asked under the job's lock),
+/// or claims again a cancelled one of the same kind and number. `None` if such a unit is still open
+/// or done.
+pub async fn insert_claimed(
+    tx: &mut Tx,
+    backend: Backend,
+    job_id: &str,
+    unit: &NewUnit,
+    owner: &str,
+    lease_ms: i64,
+) -> Result<Option<Unit>, DbError> {
+    let t = now();
+    let clock = clock_ms(backend);
+    let row = sqlx::query(sqlx::AssertSqlSafe(format!(
+        "INSERT INTO job_units (id, job_id, kind, seq, payload, status, attempt, lease_owner, lease_expires, \
+             created_at, updated_at) \
+         VALUES ($1, $2, $3, $4, $5, 'running', 1, $6, {clock} + $7, $8, $8) \
+         ON CONFLICT (job_id, kind, seq) DO UPDATE SET status = 'running', attempt = job_units.attempt + 1, \
+             payload = excluded.payload, lease_owner = excluded.lease_owner, \
+             lease_expires = excluded.lease_expires, interrupt = 0, updated_at = excluded.updated_at \
+             WHERE job_units.status = 'cancelled' \
+         RETURNING {COLUMNS}"
+    )))
+    .bind(uuid::Uuid::new_v4().to_string())
+    .bind(job_id)
+    .bind(unit.kind.as_str())
+    .bind(unit.seq)
+    .bind(&unit.payload)
+    .bind(owner)
+    .bind(lease_ms)
+    .bind(&t)
+    .fetch_optional(&mut **tx)
+    .await?;
+    Ok(row.as_ref().map(from_row))
+}
+
+/// What a heartbeat learns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Signals {
+    /// The unit should stop and be dropped (its search switched to bench trials).
+    pub interrupt: bool,
+    /// Its job was cancelled, or ended without it.
+    pub cancel: bool,
+}
+
+/// Extends the lease of a claim. `None` when the claim no longer holds the unit (it expired and was
+/// taken over, or the unit was cancelled).
+pub async fn heartbeat(db: &Db, unit: &Unit, lease_ms: i64) -> Result<Option<Signals>, DbError> {
+    let row = sqlx::query(sqlx::AssertSqlSafe(format!(
+        "UPDATE job_units SET lease_expires = {} + $1 WHERE id = $2 AND attempt = $3 AND status = 'running' \
+         RETURNING interrupt",
+        clock_ms(db.backend())
+    )))
+    .bind(lease_ms)
+    .bind(&unit.id)
+    .bind(unit.attempt)
+    .fetch_optional(db.pool())
+    .await?;
+    let Some(row) = row else { return Ok(None) };
+    let job = sqlx::query("SELECT status, cancel_requested FROM jobs WHERE id = $1")
+        .bind(&unit.job_id)
+        .fetch_optional(db.pool())
+        .await?;
+    let cancel =
+        job.is_none_or(|j| j.get::<String, _>("status") != "running" || j.get::<i64, _>("cancel_requested") != 0);
+    Ok(Some(Signals { interrupt: row.get::<i64, _>("interrupt") != 0, cancel }))
+}
+
+/// Gives a claimed unit back to the queue (its worker is stopping); it counts as another attempt
+/// of its job. Returns whether the claim still held it.
+pub async fn give_back(db: &Db, unit: &Unit) -> Result<bool, DbError> {
+    let released = release(db, unit, "queued").await?;
+    if released {
+        count_attempt(db, &unit.job_id).await?;
+    }
+    Ok(released)
+}
+
+/// Drops a claimed unit that stopped for a cancellation or an interruption: it is not run again
+/// (a search asks its question anew). Returns whether the claim still held it.
+pub async fn abandon(db: &Db, unit: &Unit) -> Result<bool, DbError> {
+    release(db, unit, "cancelled").await
+}
+
+/// Ends a claim, leaving the unit `status`, and wakes the workers; whether the claim still held it.
+async fn release(db: &Db, unit: &Unit, status: &str) -> Result<bool, DbError> {
+    let r = sqlx::query(
+        "UPDATE job_units SET status = $1, lease_owner = NULL, lease_expires = NULL, updated_at = $2 \
+         WHERE id = $3 AND attempt = $4 AND status = 'running'",
+    )
+    .bind(status)
+    .bind(now())
+    .bind(&unit.id)
+    .bind(unit.attempt)
+    .execute(db.pool())
+    .await?;
+    if r.rows_affected() == 0 {
+        return Ok(false);
+    }
+    let mut conn = db.pool().acquire().await?;
+    notify_work(&mut conn, db.backend()).await?;
+    Ok(true)
+}
+
+async fn count_attempt(db: &Db, job_id: &str) -> Result<(), DbError> {
+    sqlx::query("UPDATE jobs SET attempts = attempts + 1 WHERE id = $1 AND status = 'running'")
+        .bind(job_id)
+        .execute(db.pool())
+        .await?;
+    Ok(())
+}
+
+/// The reaper: returns every unit whose lease expired to the queue (each counts as another attempt
+/// of its job) and wakes the workers. Returns how many.
+pub async fn reap(db: &Db) -> Result<u64, DbError> {
+    let rows = sqlx::query(sqlx::AssertSqlSafe(format!(
+        "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
+         WHERE status = 'running' AND lease_expires < {} RETURNING job_id",
+        clock_ms(db.backend())
+    )))
+    .bind(now())
+    .fetch_all(db.pool())
+    .await?;
+    let mut jobs: Vec<String> = rows.iter().map(|r| r.get("job_id")).collect();
+    jobs.sort();
+    jobs.dedup();
+    for job in &jobs {
+        count_attempt(db, job).await?;
+    }
+    if !rows.is_empty() {
+        let mut conn = db.pool().acquire().await?;
+        notify_work(&mut conn, db.backend()).await?;
+    }
+    Ok(rows.len() as u64)
+}
+
+/// Returns every running unit to the queue: at the start of the one process of an embedded
+/// database, whatever a killed run left running is orphaned. Returns how many.
+pub async fn requeue_all(db: &Db) -> Result<u64, DbError> {
+    let r = sqlx::query(
+        "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
+         WHERE status = 'running'",
+    )
+    .bind(now())
+    .execute(db.pool())
+    .await?;
+    Ok(r.rows_affected())
+}
+
+/// The open (queued or running) units of a job: `(kind, seq)`.
+pub async fn open(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64)>, DbError> {
+    let rows = sqlx::query("SELECT kind, seq FROM job_units WHERE job_id = $1 AND status IN ('queued', 'running')")
+        .bind(job_id)
+        .fetch_all(&mut **tx)
+        .await?;
+    Ok(rows.iter().map(|r| (UnitKind::parse(&r.get::<String, _>("kind")), r.get("seq"))).collect())
+}
+
+/// How many units a job has, in any state.
+pub async fn count(tx: &mut Tx, job_id: &str) -> Result<i64, DbError> {
+    sqlx::query_scalar("SELECT COUNT(*) FROM job_units WHERE job_id = $1").bind(job_id).fetch_one(&mut **tx).await
+}
+
+/// Cancels a job's open units (the job ended, or was cancelled): queued ones are never claimed,
+/// running ones stop at their next heartbeat and store nothing.
+pub async fn cancel_open(tx: &mut Tx, job_id: &str) -> Result<(), DbError> {
+    sqlx::query(
+        "UPDATE job_units SET status = 'cancelled', updated_at = $1 WHERE job_id = $2 AND status IN ('queued', 'running')",
+    )
+    .bind(now())
+    .bind(job_id)
+    .execute(&mut **tx)
+    .await?;
+    Ok(())
+}
+
+/// Asks a search's trial units to stop and be dropped (it switched to bench trials): queued ones at
+/// once, running ones at their next heartbeat.
+pub async fn interrupt_trials(db: &Db, job_id: &str) -> Result<(), DbError> {
+    let mut tx = db.begin().await?;
+    sqlx::query(
+        "UPDATE job_units SET status = 'cancelled', updated_at = $1 WHERE job_id = $2 AND kind = 'trial' AND status = 'queued'",
+    )
+    .bind(now())
+    .bind(job_id)
+    .execute(&mut *tx)
+    .await?;
+    sqlx::query("UPDATE job_units SET interrupt = 1 WHERE job_id = $1 AND kind = 'trial' AND status = 'running'")
+        .bind(job_id)
+        .execute(&mut *tx)
+        .await?;
+    notify_work(&mut tx, db.backend()).await?;
+    tx.commit().await
+}
+
+/// The results of a job's done units of a kind, by number.
+pub async fn results(db: &Db, job_id: &str, kind: UnitKind) -> Result<Vec<(i64, String)>, DbError> {
+    let rows = sqlx::query(
+        "SELECT seq, result FROM job_units WHERE job_id = $1 AND kind = $2 AND status = 'done' ORDER BY seq",
+    )
+    .bind(job_id)
+    .bind(kind.as_str())
+    .fetch_all(db.pool())
+    .await?;
+    Ok(rows.iter().map(|r| (r.get("seq"), r.get::<Option<String>, _>("result").unwrap_or_default())).collect())
+}
+
+/// Whether a result was stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stored {
+    /// Stored.
+    Yes,
+    /// The claim no longer holds the unit (it expired and another worker took it over): nothing stored.
+    LostLease,
+    /// The job was cancelled, failed or completed meanwhile: nothing stored.
+    JobEnded,
+}
+
+/// Starts a result's transaction: locks the job, checks that it runs, and marks the unit done if
+/// the claim still holds it.
+async fn fence(db: &Db, unit: &Unit, result: Option<&str>, simulations: i64) -> Result<Result<Tx, Stored>, DbError> {
+    let mut tx = db.begin().await?;
+    let job = super::jobs::lock(&mut tx, db.backend(), &unit.job_id).await?;
+    if job.is_none_or(|j| j.status != "running") {
+        tx.rollback().await?;
+        return Ok(Err(Stored::JobEnded));
+    }
+    let r = sqlx::query(
+        "UPDATE job_units SET status = 'done', result = $1, simulations = $2, lease_owner = NULL, lease_expires = NULL, \
+         updated_at = $3 WHERE id = $4 AND attempt = $5 AND status = 'running'",
+    )
+    .bind(result)
+    .bind(simulations)
+    .bind(now())
+    .bind(&unit.id)
+    .bind(unit.attempt)
+    .execute(&mut *tx)
+    .await?;
+    if r.rows_affected() == 0 {
+        tx.rollback().await?;
+        return Ok(Err(Stored::LostLease));
+    }
+    Ok(Ok(tx))
+}
+
+async fn commit(db: &Db, mut tx: Tx) -> Result<Stored, DbError> {
+    notify_work(&mut tx, db.backend()).await?;
+    tx.commit().await?;
+    Ok(Stored::Yes)
+}
+
+/// Stores a trial unit's trial as the job's next trial.
+pub async fn store_trial(db: &Db, unit: &Unit, trial: &TrialRow) -> Result<Stored, DbError> {
+    let mut tx = match fence(db, unit, None, trial.simulations).await? {
+        Ok(tx) => tx,
+        Err(not) => return Ok(not),
+    };
+    super::trials::insert_next(&mut tx, &unit.job_id, trial).await?;
+    commit(db, tx).await
+}
+
+/// Stores a robustness unit's grid.
+pub async fn store_grid(db: &Db, unit: &Unit, grid: &GridRow) -> Result<Stored, DbError> {
+    let mut tx = match fence(db, unit, None, grid.simulations).await? {
+        Ok(tx) => tx,
+        Err(not) => return Ok(not),
+    };
+    super::grids::insert(&mut tx, grid).await?;
+    commit(db, tx).await
+}
+
+/// Stores a range of a region's points (`result`: JSON), adds them to the job's progress and, once
+/// every range is done, queues the unit that puts the region together.
+pub async fn store_points(
+    db: &Db,
+    unit: &Unit,
+    result: &str,
+    points: i64,
+    simulations: i64,
+) -> Result<Stored, DbError> {
+    let mut tx = match fence(db, unit, Some(result), simulations).await? {
+        Ok(tx) => tx,
+        Err(not) => return Ok(not),
+    };
+    sqlx::query(
+        "UPDATE jobs SET progress_done = progress_done + $1, simulations = simulations + $2, updated_at = $3 WHERE id = $4",
+    )
+    .bind(points)
+    .bind(simulations)
+    .bind(now())
+    .bind(&unit.job_id)
+    .execute(&mut *tx)
+    .await?;
+    let left: i64 =
+        sqlx::query_scalar("SELECT COUNT(*) FROM job_units WHERE job_id = $1 AND kind = 'points' AND status <> 'done'")
+            .bind(&unit.job_id)
+            .fetch_one(&mut *tx)
+            .await?;
+    if left == 0 {
+        let finish = NewUnit { kind: UnitKind::Finish, seq: 0, payload: "{}".into() };
+        insert_queued(&mut tx, &unit.job_id, &[finish]).await?;
+    }
+    commit(db, tx).await
+}
+
+/// Stores a region's grid and result and completes its job.
+pub async fn store_region(
+    db: &Db,
+    unit: &Unit,
+    grid: &GridRow,
+    result: &str,
+    total: i64,
+    simulations: i64,
+) -> Result<Stored, DbError> {
+    let mut tx = match fence(db, unit, None, 0).await? {
+        Ok(tx) => tx,
+        Err(not) => return Ok(not),
+    };
+    super::grids::insert(&mut tx, grid).await?;
+    super::jobs::set_progress(&mut tx, &unit.job_id, total, total, simulations, None).await?;
+    super::jobs::complete(&mut tx, &unit.job_id, result).await?;
+    cancel_open(&mut tx, &unit.job_id).await?;
+    commit(db, tx).await
+}
+
+/// Fails a unit's job with `error` (its computation panicked, or its stored spec is invalid).
+pub async fn fail(db: &Db, unit: &Unit, error: &str) -> Result<Stored, DbError> {
+    let mut tx = match fence(db, unit, None, 0).await? {
+        Ok(tx) => tx,
+        Err(not) => return Ok(not),
+    };
+    super::jobs::fail(&mut tx, &unit.job_id, error).await?;
+    cancel_open(&mut tx, &unit.job_id).await?;
+    commit(db, tx).await
+}
