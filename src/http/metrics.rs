@@ -1,5 +1,6 @@
 //! Prometheus metrics (OpenMetrics text at `/metrics`): requests by route and status with their
-//! latency, jobs by kind and status, and the grasp simulations this process ran.
+//! latency, jobs by kind and status, the grasp simulations this process ran and how long its units
+//! (trials, lattice ranges) took.
 
 use axum::extract::{MatchedPath, Request, State};
 use axum::middleware::Next;
@@ -54,7 +55,7 @@ const STATUSES: [&str; 5] = ["queued", "running", "completed", "failed", "cancel
 
 impl Metrics {
     /// A registry with every metric, counting simulations from `simulations`.
-    pub fn new(simulations: Counter) -> Arc<Self> {
+    pub fn new(simulations: Counter, units: crate::jobs::UnitDurations) -> Arc<Self> {
         let mut registry = Registry::with_prefix("grasplab");
         let requests = Family::<RequestLabels, Counter>::default();
         let latency = Family::<RequestLabels, Histogram, fn() -> Histogram>::new_with_constructor(latency_histogram);
@@ -65,6 +66,11 @@ impl Metrics {
         registry.register("jobs", "Jobs in the database by kind and status", jobs.clone());
         registry.register("jobs_running_here", "Jobs this process is running", running.clone());
         registry.register("simulations", "Grasp simulations run by this process's jobs", simulations);
+        registry.register(
+            "unit_duration_seconds",
+            "Time to compute a unit of a job, by kind (kind=\"trial\": a search trial)",
+            units,
+        );
         Arc::new(Metrics { registry, requests, latency, jobs, running })
     }
 

@@ -25,7 +25,10 @@ use crate::db::jobs::JobKind;
 use crate::db::trials::TrialRow;
 use crate::db::units::{self, Stored, Unit, UnitKind};
 use crate::db::{Backend, Db, jobs as jobs_db};
+use prometheus_client::encoding::EncodeLabelSet;
 use prometheus_client::metrics::counter::Counter;
+use prometheus_client::metrics::family::Family;
+use prometheus_client::metrics::histogram::{Histogram, exponential_buckets};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -35,6 +38,22 @@ use tokio::sync::{Notify, oneshot, watch};
 /// Longest wait between two heartbeats of a unit, whatever the lease: cancellations asked through
 /// another process are seen this soon.
 const HEARTBEAT_MAX: Duration = Duration::from_secs(1);
+
+/// The label of a unit duration: its kind (`trial`, `points`, `finish`, `region`, `robustness`).
+#[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
+pub struct UnitLabels {
+    /// The unit's kind.
+    pub kind: String,
+}
+
+/// Unit durations by kind.
+pub type UnitDurations = Family<UnitLabels, Histogram, fn() -> Histogram>;
+
+fn unit_histogram() -> Histogram {
+    // 1 ms to about 33 min: a trial of the paper's problem takes milliseconds, a 2048-point range of a
+    // polygon region seconds.
+    Histogram::new(exponential_buckets(0.001, 2.0, 22))
+}
 
 /// How the worker pool runs.
 #[derive(Debug, Clone, Copy)]
@@ -67,6 +86,8 @@ struct Inner {
     running: Mutex<HashMap<String, (String, Arc<AtomicBool>)>>,
     /// Grasp simulations run by this process's units, for metrics.
     simulations: Counter,
+    /// How long this process's units took to compute, by kind (a trial's is a trial's duration).
+    unit_seconds: UnitDurations,
     /// Each active search's planner, by job id, behind an async lock so that this process's
     /// workers plan one search one at a time.
     planners: search::Planners,
@@ -159,6 +180,7 @@ impl Jobs {
                 notify: Notify::new(),
                 running: Mutex::new(HashMap::new()),
                 simulations: Counter::default(),
+                unit_seconds: UnitDurations::new_with_constructor(unit_histogram),
                 planners: search::Planners::default(),
             }),
         })
@@ -187,6 +209,11 @@ impl Jobs {
     /// Simulations run by this process's units.
     pub fn simulations(&self) -> u64 {
         self.inner.simulations.get()
+    }
+
+    /// The unit durations, for the metrics registry.
+    pub fn unit_durations(&self) -> UnitDurations {
+        self.inner.unit_seconds.clone()
     }
 
     /// The counter behind [`Jobs::simulations`], for the metrics registry.
@@ -340,6 +367,7 @@ impl Jobs {
                 }
             })
         };
+        let computing = std::time::Instant::now();
         let outcome = match unit.kind {
             UnitKind::Points => region::points(self, db, &unit, flag.clone()).await,
             UnitKind::Finish => region::finish(self, db, &unit, flag.clone()).await,
@@ -356,6 +384,8 @@ impl Jobs {
         match outcome {
             Ok((output, ran)) => {
                 self.inner.simulations.inc_by(ran);
+                let labels = UnitLabels { kind: unit.kind.as_str().to_string() };
+                self.inner.unit_seconds.get_or_create(&labels).observe(computing.elapsed().as_secs_f64());
                 match with_retries(|| output.store(db, &unit)).await {
                     Ok(Stored::Yes) => {}
                     Ok(Stored::LostLease) => {

@@ -684,4 +684,8 @@ async fn health_and_metrics_report_the_database_the_jobs_and_the_requests(db: Da
     );
     let simulations: u64 = lines["grasplab_simulations_total"].parse().unwrap();
     assert!(simulations > 0);
+    // The region's lattice ranges and its finishing unit were timed.
+    let ranges: u64 = lines["grasplab_unit_duration_seconds_count{kind=\"points\"}"].parse().unwrap();
+    assert!(ranges >= 1, "{text}");
+    assert_eq!(lines.get("grasplab_unit_duration_seconds_count{kind=\"finish\"}"), Some(&"1"));
 }
