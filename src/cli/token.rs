@@ -63,11 +63,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             }
             Action::List => {
                 for t in tokens::list(&db).await.context("listing tokens")? {
-                    let line = serde_json::json!({
-                        "id": t.id, "name": t.name, "prefix": t.prefix, "scope": t.scope.as_str(),
-                        "created_at": t.created_at, "last_used_at": t.last_used_at, "revoked_at": t.revoked_at,
-                    });
-                    writeln!(out, "{line}").context("writing")?;
+                    writeln!(out, "{}", crate::json::to_string(&t)).context("writing")?;
                 }
             }
             Action::Revoke { key } => {

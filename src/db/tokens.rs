@@ -15,7 +15,8 @@ const LOOKUP_LEN: usize = 8;
 const SECRET_BYTES: usize = 32;
 
 /// What a token may do.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Scope {
     /// Read only.
     Read,
@@ -38,7 +39,7 @@ impl Scope {
 }
 
 /// A stored token (never its secret).
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct TokenInfo {
     /// Its id.
     pub id: String,

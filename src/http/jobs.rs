@@ -768,11 +768,11 @@ pub async fn region_replay(
     let y = errors.within("/y", q.y, -1.0, 1.0);
     let theta = errors.within("/theta", q.theta.unwrap_or(0.0), -std::f64::consts::TAU, std::f64::consts::TAU);
     let interval = errors.within("/sample_interval", q.sample_interval.unwrap_or(DEFAULT_SAMPLE_INTERVAL), 0.001, 10.0);
-    let pose = match (x, y, theta, interval) {
-        (Some(x), Some(y), Some(t), Some(_)) if errors.is_empty() => Pose::new(x, y, t),
-        _ => return Err(crate::spec::Invalid(errors.into_vec()).into()),
+    let valid = match (x, y, theta, interval) {
+        (Some(x), Some(y), Some(t), Some(i)) => Some((Pose::new(x, y, t), i)),
+        _ => None,
     };
-    let interval = interval.unwrap_or(DEFAULT_SAMPLE_INTERVAL);
+    let (pose, interval) = errors.finish(valid)?;
     let mut setup = spec.setup;
     setup.scenario.initial_pose = pose;
     Ok(Json(state.jobs.compute(move || run_simulation(&setup, Some(interval))).await?))
