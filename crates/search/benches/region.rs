@@ -4,7 +4,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use grasplab_search::{Axis, Lattice, Method, evaluate, no_control};
 use grasplab_sim::geometry::Pose;
-use grasplab_sim::grasp::{Object, Scenario};
+use grasplab_sim::grasp::{FingerFriction, Object, Scenario};
 use grasplab_sim::motion::{Chuck, Motion};
 use grasplab_sim::shape::Shape;
 use std::hint::black_box;
@@ -23,6 +23,12 @@ fn benches(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("full", |b| b.iter(|| evaluate(black_box(&s), &l, Method::Full, &no_control())));
     group.bench_function("adaptive", |b| b.iter(|| evaluate(black_box(&s), &l, Method::ADAPTIVE, &no_control())));
+    // Fingertip friction mu_c = 0.3 (every grasp through the frictional mode enumeration): R_g shrinks.
+    let mut sf = s.clone();
+    sf.finger_friction = FingerFriction::uniform(0.3);
+    let frictional = evaluate(&sf, &l, Method::Full, &no_control()).unwrap();
+    assert!(frictional.permissible() > 0 && frictional.permissible() < full.permissible());
+    group.bench_function("full_mu_0.3", |b| b.iter(|| evaluate(black_box(&sf), &l, Method::Full, &no_control())));
     group.finish();
 }
 

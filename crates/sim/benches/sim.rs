@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use grasplab_sim::geometry::{Pose, Twist, Vec2, cross};
-use grasplab_sim::grasp::{Object, Outcome, Scenario, simulate};
+use grasplab_sim::grasp::{FingerFriction, Object, Outcome, Scenario, simulate};
 use grasplab_sim::motion::{Chuck, Linear, LinearFinger, Motion};
 use grasplab_sim::pushing::{Constraint, Solver};
 use grasplab_sim::shape::{Polygon, Shape};
@@ -57,6 +57,21 @@ fn benches(c: &mut Criterion) {
     assert_eq!(simulate(&s7).outcome, Outcome::Grasped);
     c.bench_function("fig4_disc_grasp_dt_1e-3", |b| b.iter(|| simulate(black_box(&s4))));
     c.bench_function("fig7_rectangle_grasp_dt_2e-3", |b| b.iter(|| simulate(black_box(&s7))));
+
+    // Fingertip friction: mu_c = 0.1 still grasps (the disc turns); at 0.3 two fingers wedge it.
+    for (mu, outcome) in [(0.1, Outcome::Grasped), (0.3, Outcome::Jammed)] {
+        let mut s = fig4();
+        s.finger_friction = FingerFriction::uniform(mu);
+        let r = simulate(&s);
+        assert_eq!(r.outcome, outcome, "mu {mu}");
+        assert_eq!(r.wedged, outcome == Outcome::Jammed);
+        c.bench_function(&format!("fig4_disc_grasp_dt_1e-3_mu_{mu}"), |b| b.iter(|| simulate(black_box(&s))));
+    }
+    let mut s7f = fig7();
+    s7f.finger_friction = FingerFriction::uniform(0.1);
+    let r7 = simulate(&s7f);
+    assert!(matches!(r7.outcome, Outcome::Grasped | Outcome::Jammed), "{:?}", r7.outcome);
+    c.bench_function("fig7_rectangle_grasp_dt_2e-3_mu_0.1", |b| b.iter(|| simulate(black_box(&s7f))));
 
     let (cs, shape, theta) = four_contacts();
     let support = grasplab_sim::friction::Support::uniform(&shape);

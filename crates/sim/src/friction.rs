@@ -42,17 +42,46 @@ pub struct Dissipation {
     pub hessian: Matrix3<f64>,
 }
 
-/// The footprint's friction model: uniform Coulomb friction and uniform pressure.
+/// The footprint's friction model: uniform Coulomb friction under uniform or point-concentrated
+/// pressure.
 ///
-/// Non-uniform pressure or a moved centre of friction, named by the paper as future work, would be
-/// further variants with the same three-quantity interface.
+/// Uniform pressure puts the centre of friction at the footprint's centroid; a part standing on feet
+/// ([`Support::Points`], the non-uniform support the paper names as future work) has it at the
+/// weighted mean of its feet, so the normals through the centroid of a disc no longer pass through
+/// it and the disc can turn.
 #[derive(Debug, Clone)]
 pub enum Support {
     /// A uniformly loaded disc.
     Disc(DiscSupport),
     /// A uniformly loaded simple polygon.
     Polygon(PolygonSupport),
+    /// The normal force concentrated on support points (feet).
+    Points(PointSupport),
 }
+
+/// Why a support is invalid.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SupportError {
+    /// No support point was given.
+    #[error("at least one support point is needed")]
+    NoPoints,
+    /// A point's coordinates are not finite.
+    #[error("must be finite numbers")]
+    NotFinite,
+    /// A weight is not a finite number > 0.
+    #[error("weights must be finite numbers > 0")]
+    Weight,
+    /// More points than [`MAX_SUPPORT_POINTS`].
+    #[error("at most {MAX_SUPPORT_POINTS} support points are supported")]
+    TooMany,
+}
+
+/// The most support points a [`PointSupport`] takes (each adds one norm to every evaluation).
+pub const MAX_SUPPORT_POINTS: usize = 64;
+
+/// A foot whose velocity is below this fraction of the twist's scale is at the kink of its norm (its
+/// friction force is then set by the pivot mode of the frictional solver, not by its velocity).
+pub const PIVOT_TOLERANCE: f64 = 1e-12;
 
 impl Support {
     /// The uniform-pressure support of a footprint.
@@ -63,15 +92,61 @@ impl Support {
         }
     }
 
-    /// `D`, `∇D` and `∇²D` at the body twist `q` (at the centroid). `None` for `q = 0`, where `D` is
-    /// not differentiable (its subdifferential is the whole limit surface).
+    /// Support points `(x, y, w)` in the object frame with weights `w > 0` (normalised here).
+    pub fn points(shape: &Shape, points: &[(Vec2, f64)]) -> Result<Self, SupportError> {
+        PointSupport::new(shape, points).map(Support::Points)
+    }
+
+    /// The centre of friction in the object frame: the reference point of every twist and wrench here.
+    pub fn centre_of_friction(&self) -> Vec2 {
+        match self {
+            Support::Disc(_) => Vec2::zeros(),
+            Support::Polygon(p) => p.centroid,
+            Support::Points(p) => p.centre,
+        }
+    }
+
+    /// Whether the dissipation is smooth away from `q = 0` (uniform pressure); point supports have
+    /// kinks where a foot stands still.
+    pub fn is_smooth(&self) -> bool {
+        !matches!(self, Support::Points(_))
+    }
+
+    /// The feet of a point support relative to the centre of friction (object frame) with their
+    /// normalised weights; empty for uniform pressure.
+    pub fn feet(&self) -> &[(Vec2, f64)] {
+        match self {
+            Support::Points(p) => &p.points,
+            _ => &[],
+        }
+    }
+
+    /// `D`, `∇D` and `∇²D` at the body twist `q` (at the centre of friction). `None` for `q = 0`, where
+    /// `D` is not differentiable (its subdifferential is the whole limit surface).
     pub fn evaluate(&self, q: Twist) -> Option<Dissipation> {
+        self.evaluate_without(q, None)
+    }
+
+    /// [`Support::evaluate`] leaving out foot `skip` of a point support (the pivot whose force the
+    /// frictional solver treats as a free multiplier).
+    pub fn evaluate_without(&self, q: Twist, skip: Option<usize>) -> Option<Dissipation> {
+        self.evaluate_inner(q, skip, true)
+    }
+
+    /// `D` and `∇D` leaving out foot `skip`; the Hessian is left zero where it costs extra (discs).
+    pub fn gradient_without(&self, q: Twist, skip: Option<usize>) -> Option<Dissipation> {
+        self.evaluate_inner(q, skip, false)
+    }
+
+    fn evaluate_inner(&self, q: Twist, skip: Option<usize>, hessian: bool) -> Option<Dissipation> {
         if q.x == 0.0 && q.y == 0.0 && q.z == 0.0 {
             return None;
         }
         Some(match self {
+            Support::Disc(d) if !hessian => d.evaluate_gradient(q),
             Support::Disc(d) => d.evaluate(q),
             Support::Polygon(p) => p.evaluate(q),
+            Support::Points(p) => p.evaluate(q, skip),
         })
     }
 
@@ -83,9 +158,23 @@ impl Support {
     /// [`Support::evaluate`] for a twist `q_world` given in the world frame (at the centroid) of a
     /// body rotated by `theta`; the gradient and Hessian are returned in the world frame too.
     pub fn evaluate_world(&self, theta: f64, q_world: Twist) -> Option<Dissipation> {
+        self.evaluate_world_without(theta, q_world, None)
+    }
+
+    /// [`Support::evaluate_world`] leaving out foot `skip` (see [`Support::evaluate_without`]).
+    pub fn evaluate_world_without(&self, theta: f64, q_world: Twist, skip: Option<usize>) -> Option<Dissipation> {
+        self.world_inner(theta, q_world, skip, true)
+    }
+
+    /// [`Support::gradient_without`] for a twist in the world frame.
+    pub fn gradient_world_without(&self, theta: f64, q_world: Twist, skip: Option<usize>) -> Option<Dissipation> {
+        self.world_inner(theta, q_world, skip, false)
+    }
+
+    fn world_inner(&self, theta: f64, q_world: Twist, skip: Option<usize>, hessian: bool) -> Option<Dissipation> {
         let r = rotation(theta);
         let v_body = r.transpose() * Vec2::new(q_world.x, q_world.y);
-        let d = self.evaluate(Twist::new(v_body.x, v_body.y, q_world.z))?;
+        let d = self.evaluate_inner(Twist::new(v_body.x, v_body.y, q_world.z), skip, hessian)?;
         let g = r * Vec2::new(d.gradient.x, d.gradient.y);
         let mut t = Matrix3::identity();
         t.fixed_view_mut::<2, 2>(0, 0).copy_from(&r);
@@ -96,12 +185,77 @@ impl Support {
         })
     }
 
-    /// The footprint radius about the centroid (m).
+    /// The footprint radius about the centre of friction (m): the length that scales rotations.
     pub fn radius(&self) -> f64 {
         match self {
             Support::Disc(d) => d.radius,
             Support::Polygon(p) => p.radius,
+            Support::Points(p) => p.radius,
         }
+    }
+}
+
+/// Pressure concentrated on support points: `D(q) = Σ w_k |v + omega J d_k|` with `d_k` the feet
+/// relative to the centre of friction `Σ w_k p_k` (weights normalised to 1). Exact, and smooth except
+/// where a foot stands still.
+#[derive(Debug, Clone)]
+pub struct PointSupport {
+    /// The feet relative to the centre of friction (object frame) and their weights, summing to 1.
+    points: Vec<(Vec2, f64)>,
+    /// The centre of friction in the object frame.
+    centre: Vec2,
+    /// The footprint radius about the centre of friction (m).
+    radius: f64,
+}
+
+impl PointSupport {
+    fn new(shape: &Shape, points: &[(Vec2, f64)]) -> Result<Self, SupportError> {
+        if points.is_empty() {
+            return Err(SupportError::NoPoints);
+        }
+        if points.len() > MAX_SUPPORT_POINTS {
+            return Err(SupportError::TooMany);
+        }
+        if points.iter().any(|(p, _)| !(p.x.is_finite() && p.y.is_finite())) {
+            return Err(SupportError::NotFinite);
+        }
+        if points.iter().any(|&(_, w)| !(w.is_finite() && w > 0.0)) {
+            return Err(SupportError::Weight);
+        }
+        let total: f64 = points.iter().map(|(_, w)| w).sum();
+        let centre = points.iter().fold(Vec2::zeros(), |acc, (p, w)| acc + p * (w / total));
+        let relative: Vec<(Vec2, f64)> = points.iter().map(|(p, w)| (p - centre, w / total)).collect();
+        // Rotations are scaled by the farthest point of the footprint or of the feet from the centre.
+        let reach = relative.iter().map(|(d, _)| d.norm()).fold(0.0, f64::max);
+        let radius = (shape.radius() + (centre - shape.centroid()).norm()).max(reach);
+        Ok(PointSupport { points: relative, centre, radius })
+    }
+
+    fn evaluate(&self, q: Twist, skip: Option<usize>) -> Dissipation {
+        let scale = q.xy().norm() + q.z.abs() * self.radius;
+        let mut value = 0.0;
+        let mut gradient = Twist::zeros();
+        let mut hessian = Matrix3::zeros();
+        for (k, &(d, w)) in self.points.iter().enumerate() {
+            if skip == Some(k) {
+                continue;
+            }
+            let jd = perp(d);
+            let u = Vec2::new(q.x, q.y) + jd * q.z;
+            let speed = u.norm();
+            value += w * speed;
+            if speed <= PIVOT_TOLERANCE * scale {
+                // The kink: the foot's force is anywhere in its disc of radius w; take its centre.
+                continue;
+            }
+            let u_hat = u / speed;
+            gradient += Twist::new(u_hat.x, u_hat.y, u_hat.dot(&jd)) * w;
+            // w Bᵀ (I − û ûᵀ) B / |u| with B = [I | J d].
+            let p = (Matrix2::identity() - u_hat * u_hat.transpose()) * (w / speed);
+            let b = Matrix3x2::new(1.0, 0.0, 0.0, 1.0, jd.x, jd.y);
+            hessian += b * p * b.transpose();
+        }
+        Dissipation { value, gradient, hessian }
     }
 }
 
@@ -140,10 +294,47 @@ impl DiscSupport {
         Dissipation { value, gradient, hessian: self.hessian_by_differences(q) }
     }
 
-    /// Central differences of the closed-form gradient. Only the Newton iterations of the general
-    /// pushing solver would use this (discs always take the rotation-free path, whose contact normals
-    /// pass through the centre), so its ~1e-8 relative error only affects their convergence rate.
+    /// `D` and `∇D` with a zero Hessian (for callers that do not need it).
+    fn evaluate_gradient(&self, q: Twist) -> Dissipation {
+        let g = self.gradient_only(q);
+        // D is homogeneous of degree 1: D(q) = q · ∇D(q) (Euler).
+        Dissipation { value: q.dot(&g), gradient: g, hessian: Matrix3::zeros() }
+    }
+
+    /// The Hessian from the disc's symmetry: `D(v, omega) = |v| F(s)` with `s = omega/|v|` (rotation
+    /// invariance and homogeneity), so that with `v̂ = v/|v|` and `P = I − v̂ v̂ᵀ`
+    /// `∇²D = [P (F − s F') + s² F'' v̂ v̂ᵀ, −s F'' v̂; −s F'' v̂ᵀ, F''] / |v|`, where `F' = ∂D/∂omega` is
+    /// closed-form and `F''` a central difference of it (two gradient evaluations instead of six).
+    /// Its ~1e-9 relative error only affects the convergence rate of the frictional solver's Newton
+    /// iterations (the frictionless solver never needs a disc Hessian: its contact normals pass
+    /// through the centre).
     fn hessian_by_differences(&self, q: Twist) -> Matrix3<f64> {
+        let v = Vec2::new(q.x, q.y);
+        let speed = v.norm();
+        if speed > 0.0 {
+            let s = q.z / speed;
+            let h = 1e-5 * (s.abs() + 1.0 / self.radius);
+            let f1 = |s: f64| self.gradient_only(Twist::new(1.0, 0.0, s)).z;
+            let f2 = (f1(s + h) - f1(s - h)) / (2.0 * h);
+            let g = self.gradient_only(Twist::new(1.0, 0.0, s));
+            let along = g.x; // F − s F'
+            let e = v / speed;
+            let p = Matrix2::identity() - e * e.transpose();
+            let mut m = Matrix3::zeros();
+            m.fixed_view_mut::<2, 2>(0, 0).copy_from(&((p * along + e * e.transpose() * (s * s * f2)) / speed));
+            let cross_term = e * (-s * f2 / speed);
+            m[(0, 2)] = cross_term.x;
+            m[(1, 2)] = cross_term.y;
+            m[(2, 0)] = cross_term.x;
+            m[(2, 1)] = cross_term.y;
+            m[(2, 2)] = f2 / speed;
+            return m;
+        }
+        self.hessian_by_full_differences(q)
+    }
+
+    /// Central differences of the closed-form gradient in all three directions (a pure spin).
+    fn hessian_by_full_differences(&self, q: Twist) -> Matrix3<f64> {
         let scale = q.norm() * 1e-6;
         let mut h = Matrix3::zeros();
         for j in 0..3 {
@@ -205,6 +396,8 @@ fn disc_integrals(r: f64, a: f64) -> (f64, f64) {
 pub struct PolygonSupport {
     /// Vertices relative to the centroid, counter-clockwise.
     vertices: Vec<Vec2>,
+    /// The centroid in the object frame (the centre of friction).
+    centroid: Vec2,
     area: f64,
     radius: f64,
     /// `∫ x^p y^q dA` about the centroid for p + q = 2, 3, 4, indexed by `p` within each order.
@@ -223,7 +416,7 @@ impl PolygonSupport {
                 row[p as usize] = moment(&vertices, p, order - p);
             }
         }
-        PolygonSupport { vertices, area: polygon.area(), radius: polygon.radius(), moments }
+        PolygonSupport { vertices, centroid: c, area: polygon.area(), radius: polygon.radius(), moments }
     }
 
     fn evaluate(&self, q: Twist) -> Dissipation {

@@ -31,7 +31,8 @@ use crate::contact::{
     Contact, EdgeSet, Reach, finger_contacts, finger_gap, free_flight, gap_to_other_edges, touched_edges,
 };
 use crate::friction::Support;
-use crate::geometry::{Pose, Twist, Vec2, rotation};
+use crate::frictional::{Blocked, ContactMode, FingerContact, FrictionalSolution, FrictionalSolver};
+use crate::geometry::{Pose, Twist, Vec2, perp, rotation};
 use crate::motion::{MAX_FINGERS, Motion};
 use crate::pushing::{Constraint, MAX_CONTACTS, ROTATION_FREE_TOLERANCE, Solution, Solver, Squeezed};
 use crate::shape::Shape;
@@ -133,6 +134,46 @@ pub enum ScenarioError {
     /// A pose component is not finite.
     #[error("must be a finite number")]
     Pose,
+    /// A fingertip friction coefficient is not a finite number >= 0.
+    #[error("must be a finite number >= 0")]
+    Friction,
+}
+
+/// The Coulomb friction coefficient `mu_c` between each fingertip and the object (default: 0 for
+/// every finger, the paper's frictionless fingertips).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FingerFriction([f64; MAX_FINGERS]);
+
+impl Default for FingerFriction {
+    fn default() -> Self {
+        FingerFriction([0.0; MAX_FINGERS])
+    }
+}
+
+impl FingerFriction {
+    /// The same coefficient for every finger.
+    pub fn uniform(mu: f64) -> Self {
+        FingerFriction([mu; MAX_FINGERS])
+    }
+
+    /// One coefficient per finger (fingers past the list are frictionless).
+    pub fn per_finger(mu: &[f64]) -> Self {
+        let mut f = FingerFriction::default();
+        for (slot, m) in f.0.iter_mut().zip(mu) {
+            *slot = *m;
+        }
+        f
+    }
+
+    /// Finger `j`'s coefficient.
+    pub fn of(&self, j: usize) -> f64 {
+        self.0.get(j).copied().unwrap_or(0.0)
+    }
+
+    /// Whether every fingertip is frictionless.
+    pub fn is_frictionless(&self) -> bool {
+        self.0.iter().all(|&m| m == 0.0)
+    }
 }
 
 /// The planned-grasp tolerance: how close to the goal pose counts as success.
@@ -164,6 +205,11 @@ impl Object {
         Object { shape, support }
     }
 
+    /// An object of the given footprint standing on `support` (e.g. [`Support::points`]).
+    pub fn with_support(shape: Shape, support: Support) -> Self {
+        Object { shape, support }
+    }
+
     /// The footprint.
     pub fn shape(&self) -> &Shape {
         &self.shape
@@ -182,6 +228,8 @@ pub struct Scenario {
     pub object: Object,
     /// Radius r_F of every finger (m).
     pub finger_radius: f64,
+    /// Coulomb friction between each fingertip and the object (default: none).
+    pub finger_friction: FingerFriction,
     /// The grasping strategy.
     pub motion: Motion,
     /// The object frame's pose at t = 0.
@@ -200,6 +248,7 @@ impl Scenario {
         let s = Scenario {
             object,
             finger_radius,
+            finger_friction: FingerFriction::default(),
             motion,
             initial_pose,
             goal: Pose::IDENTITY,
@@ -215,6 +264,9 @@ impl Scenario {
         let pos = |x: f64| x.is_finite() && x > 0.0;
         if !pos(self.finger_radius) {
             return Err(ScenarioError::FingerRadius);
+        }
+        if self.finger_friction.0.iter().any(|m| !(m.is_finite() && *m >= 0.0)) {
+            return Err(ScenarioError::Friction);
         }
         if !pos(self.dt) {
             return Err(ScenarioError::TimeStep);
@@ -261,6 +313,10 @@ pub struct SimResult {
     pub steps: u64,
     /// Pushing problems solved (velocity evaluations).
     pub evaluations: u64,
+    /// Frictional pushing problems that had several consistent solutions (resolved by least power).
+    pub ambiguous: u64,
+    /// Whether the hand was blocked by friction locking the object (wedging) rather than by a squeeze.
+    pub wedged: bool,
 }
 
 impl SimResult {
@@ -275,8 +331,12 @@ impl SimResult {
 pub struct ContactForce {
     /// The geometric contact.
     pub contact: Contact,
-    /// Force magnitude in units of `mu N` (multiply by `mu m g` for newtons).
+    /// Normal force magnitude in units of `mu N` (multiply by `mu m g` for newtons).
     pub force: f64,
+    /// Tangential (friction) force along `J n` in units of `mu N`; 0 for frictionless fingertips.
+    pub tangent_force: f64,
+    /// Whether the contact separates, sticks or slides.
+    pub mode: ContactMode,
 }
 
 /// Receives the state of a run as it progresses (for trajectories and animations).
@@ -350,13 +410,21 @@ struct Integrator<'a> {
     s: &'a Scenario,
     params: &'a Params,
     solver: Solver,
+    /// The solver for frictional fingertips or point supports.
+    frictional_solver: FrictionalSolver,
+    /// Whether the frictional solver is needed (friction at some fingertip, or a point support).
+    frictional: bool,
+    frictional_contacts: Vec<FingerContact>,
+    last_frictional: Option<FrictionalSolution>,
+    /// Why the last failed pushing solve failed.
+    last_block: Option<Blocked>,
     contacts: Vec<Contact>,
     /// The velocities of the fingers whose contacts `contacts` holds.
     finger_velocities: Vec<(usize, Vec2)>,
     constraints: Vec<Constraint>,
     /// Fingers in the contact set (bit j for finger j).
     mode: u32,
-    /// Centroid in the object frame.
+    /// Centre of friction in the object frame (the centroid under uniform pressure).
     centroid: Vec2,
     /// Characteristic length for angle errors: the object radius (m).
     length: f64,
@@ -385,12 +453,20 @@ impl<'a> Integrator<'a> {
             s,
             params,
             solver: Solver::new(),
+            frictional_solver: FrictionalSolver::new(),
+            frictional: !s.finger_friction.is_frictionless() || !s.object.support.is_smooth(),
+            // Allocated on first use: frictionless runs never touch it.
+            frictional_contacts: Vec::new(),
+            last_frictional: None,
+            last_block: None,
             contacts: Vec::with_capacity(MAX_CONTACTS),
             finger_velocities: Vec::with_capacity(MAX_FINGERS),
             constraints: Vec::with_capacity(MAX_CONTACTS),
             mode: 0,
-            centroid: s.object.shape.centroid(),
-            length: s.object.shape.radius(),
+            centroid: s.object.support.centre_of_friction(),
+            // The farthest point of the footprint from the centre of friction is at most this far.
+            length: s.object.shape.radius()
+                + (s.object.support.centre_of_friction() - s.object.shape.centroid()).norm(),
             tol,
             reach: CONTACT_REACH_FACTOR * tol,
             t_end: s.motion.end_time(),
@@ -495,6 +571,9 @@ impl<'a> Integrator<'a> {
 
     /// The object's twist at the centre of friction (= dy/dt) with the current contact set.
     fn velocity(&mut self, y: &State, t: f64) -> Result<Twist, Squeezed> {
+        if self.frictional {
+            return self.frictional_velocity(y, t);
+        }
         self.collect_contacts(y, t, self.mode);
         self.constraints.clear();
         let cof = Vec2::new(y.x, y.y);
@@ -512,6 +591,53 @@ impl<'a> Integrator<'a> {
             .fold(0, |m, (c, &f)| if f > 0.0 { m | (1 << c.finger) } else { m });
         if self.keep_solution {
             self.last = Some(solution);
+        }
+        Ok(solution.twist)
+    }
+
+    /// [`Integrator::velocity`] with fingertip friction or a point support.
+    fn frictional_velocity(&mut self, y: &State, t: f64) -> Result<Twist, Squeezed> {
+        self.collect_contacts(y, t, self.mode);
+        self.frictional_contacts.clear();
+        let cof = Vec2::new(y.x, y.y);
+        // Chuck fingers are fixed to the hand: their surfaces also turn at the hand's rate.
+        let finger_spin = self.s.motion.angular_rate();
+        let mut per_finger = [0usize; MAX_FINGERS];
+        for c in &self.contacts {
+            let (centre, v_f) = self
+                .finger_velocities
+                .iter()
+                .find(|(j, _)| *j == c.finger)
+                .map_or((Vec2::zeros(), Vec2::zeros()), |(j, v)| (self.finger(*j, t).0, *v));
+            let surface = v_f + perp(c.point - centre) * finger_spin;
+            let tangent = perp(c.normal);
+            let arm = c.point - cof;
+            let order = per_finger[c.finger];
+            per_finger[c.finger] += 1;
+            self.frictional_contacts.push(FingerContact {
+                id: c.finger * MAX_CONTACTS + order,
+                normal: Twist::new(c.normal.x, c.normal.y, crate::geometry::cross(arm, c.normal)),
+                tangent: Twist::new(tangent.x, tangent.y, crate::geometry::cross(arm, tangent)),
+                normal_speed: c.normal.dot(&surface),
+                tangent_speed: tangent.dot(&surface),
+                mu: self.s.finger_friction.of(c.finger),
+            });
+        }
+        self.evaluations += 1;
+        let solution = match self.frictional_solver.solve(&self.frictional_contacts, &self.s.object.support, y.z) {
+            Ok(s) => s,
+            Err(blocked) => {
+                self.last_block = Some(blocked);
+                return Err(Squeezed);
+            }
+        };
+        self.pushing_fingers = self
+            .contacts
+            .iter()
+            .zip(&solution.normal_forces)
+            .fold(0, |m, (c, &f)| if f > 0.0 { m | (1 << c.finger) } else { m });
+        if self.keep_solution {
+            self.last_frictional = Some(solution);
         }
         Ok(solution.twist)
     }
@@ -645,7 +771,15 @@ impl<'a> Integrator<'a> {
     }
 
     fn result(&self, outcome: Outcome, time: f64, y: &State) -> SimResult {
-        SimResult { outcome, time, final_pose: self.pose_of(y), steps: self.steps, evaluations: self.evaluations }
+        SimResult {
+            outcome,
+            time,
+            final_pose: self.pose_of(y),
+            steps: self.steps,
+            evaluations: self.evaluations,
+            ambiguous: self.frictional_solver.ambiguous,
+            wedged: outcome == Outcome::Jammed && self.last_block == Some(Blocked::Wedged),
+        }
     }
 
     fn classify(&self, y: &State, t: f64, end: End) -> Outcome {
@@ -881,18 +1015,44 @@ impl<'a> Integrator<'a> {
         }
         let fingers = self.finger_positions(t);
         // Reporting must not disturb the run: keep its counters, warm start and last solution.
-        let (evaluations, last, pushing, solver) =
-            (self.evaluations, self.last, self.pushing_fingers, self.solver.clone());
-        let solved = self.velocity(y, t).ok().and(self.last);
+        let (evaluations, last, last_frictional, pushing, solver, frictional_solver, block) = (
+            self.evaluations,
+            self.last,
+            self.last_frictional,
+            self.pushing_fingers,
+            self.solver.clone(),
+            self.frictional_solver.clone(),
+            self.last_block,
+        );
+        let ok = self.velocity(y, t).is_ok();
+        let (solved, solved_frictional) = (self.last.filter(|_| ok), self.last_frictional.filter(|_| ok));
         self.evaluations = evaluations;
         self.last = last;
+        self.last_frictional = last_frictional;
         self.pushing_fingers = pushing;
         self.solver = solver;
+        self.frictional_solver = frictional_solver;
+        self.last_block = block;
+        let frictional = self.frictional;
         let forces: Vec<ContactForce> = self
             .contacts
             .iter()
             .enumerate()
-            .map(|(i, c)| ContactForce { contact: *c, force: solved.map_or(0.0, |s| s.forces[i]) })
+            .map(|(i, c)| {
+                if frictional {
+                    let s = solved_frictional;
+                    ContactForce {
+                        contact: *c,
+                        force: s.map_or(0.0, |s| s.normal_forces[i]),
+                        tangent_force: s.map_or(0.0, |s| s.tangent_forces[i]),
+                        mode: s.map_or(ContactMode::Separating, |s| s.modes[i]),
+                    }
+                } else {
+                    let force = solved.map_or(0.0, |s| s.forces[i]);
+                    let mode = if force > 0.0 { ContactMode::SlidingPositive } else { ContactMode::Separating };
+                    ContactForce { contact: *c, force, tangent_force: 0.0, mode }
+                }
+            })
             .collect();
         observer.record(t, self.pose_of(y), &fingers, &forces);
     }
@@ -915,8 +1075,14 @@ impl<'a> Integrator<'a> {
         t1: f64,
         interval: f64,
     ) {
-        let (evaluations, last, pushing, mode, solver) =
-            (self.evaluations, self.last, self.pushing_fingers, self.mode, self.solver.clone());
+        let (evaluations, last, pushing, mode, solver, frictional_solver) = (
+            self.evaluations,
+            self.last,
+            self.pushing_fingers,
+            self.mode,
+            self.solver.clone(),
+            self.frictional_solver.clone(),
+        );
         let mut t = t0 + interval;
         while t < t1 {
             self.mode = mode;
@@ -929,6 +1095,7 @@ impl<'a> Integrator<'a> {
         self.last = last;
         self.pushing_fingers = pushing;
         self.solver = solver;
+        self.frictional_solver = frictional_solver;
     }
 }
 

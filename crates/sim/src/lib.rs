@@ -11,6 +11,8 @@
 //!   dissipation rate, in closed form;
 //! - [`contact`]: finger–object contacts, edge and vertex, with the normals of eq. (2);
 //! - [`pushing`]: the pushing operation problem, eqs. (1) and (9) with complementarity;
+//! - [`frictional`]: the same problem with Coulomb friction at the fingertips and point supports, by
+//!   mode enumeration;
 //! - [`motion`]: the chuck and straight-line finger motions;
 //! - [`grasp`]: the event-driven, error-controlled grasp simulation and its outcomes.
 //!
@@ -32,6 +34,7 @@
 pub mod contact;
 mod elliptic;
 pub mod friction;
+pub mod frictional;
 pub mod geometry;
 pub mod grasp;
 pub mod motion;

@@ -439,19 +439,37 @@ fn solve_reduced(p: &Scaled<'_>, mask: u32, start: Twist) -> Option<Candidate> {
 
 /// Damped Newton on `D(q0 + Z y)` where the columns of Z span the null space of the rows `idx`.
 fn newton(p: &Scaled<'_>, idx: &[usize], q0: Twist) -> Option<Twist> {
-    let z: [Twist; 2] = match idx.len() {
+    let rows = gather_rows(&p.rows, idx);
+    newton_on_affine(|q| p.evaluate(q), &rows[..idx.len()], q0)
+}
+
+fn gather_rows(rows: &[Twist], idx: &[usize]) -> [Twist; 3] {
+    let mut out = [Twist::zeros(); 3];
+    for (o, &i) in out.iter_mut().zip(idx) {
+        *o = rows[i];
+    }
+    out
+}
+
+/// A dissipation evaluation `(D, ∇D, ∇²D)` in scaled coordinates, `None` at `q = 0`.
+pub(crate) type Evaluation = Option<(f64, Twist, Matrix3<f64>)>;
+
+/// Damped Newton on `D(q0 + Z y)`, where the columns of Z span the null space of `rows` (one or two)
+/// and `q0` lies on the affine set: the minimiser of a convex `D` on it.
+pub(crate) fn newton_on_affine(evaluate: impl Fn(Twist) -> Evaluation, rows: &[Twist], q0: Twist) -> Option<Twist> {
+    let z: [Twist; 2] = match rows.len() {
         1 => {
-            let a = p.rows[idx[0]].normalize();
+            let a = rows[0].normalize();
             let pick = if a.x.abs() < 0.6 { Twist::x() } else { Twist::y() };
             let z1 = a.cross(&pick).normalize();
             [z1, a.cross(&z1)]
         }
-        2 => [p.rows[idx[0]].cross(&p.rows[idx[1]]).normalize(), Twist::zeros()],
+        2 => [rows[0].cross(&rows[1]).normalize(), Twist::zeros()],
         _ => return None,
     };
-    let dims = 3 - idx.len();
+    let dims = 3 - rows.len();
     let mut q = q0;
-    let (mut value, mut g, mut h) = p.evaluate(q)?;
+    let (mut value, mut g, mut h) = evaluate(q)?;
     for _ in 0..MAX_NEWTON_ITERATIONS {
         let gz = Vector2::new(z[0].dot(&g), z[1].dot(&g));
         if gz.norm() <= STATIONARITY_TOLERANCE * g.norm().max(1e-300) {
@@ -474,7 +492,7 @@ fn newton(p: &Scaled<'_>, idx: &[usize], q0: Twist) -> Option<Twist> {
             // The predicted decrease is below the rounding of D itself, so no line search can verify
             // it; this close to the minimiser the full Newton step converges quadratically.
             let trial = q + step;
-            let Some((v, gt, ht)) = p.evaluate(trial) else { return Some(q) };
+            let Some((v, gt, ht)) = evaluate(trial) else { return Some(q) };
             q = trial;
             value = v;
             g = gt;
@@ -485,7 +503,7 @@ fn newton(p: &Scaled<'_>, idx: &[usize], q0: Twist) -> Option<Twist> {
         let mut accepted = None;
         for _ in 0..40 {
             let trial = q + step * t;
-            if let Some((v, gt, ht)) = p.evaluate(trial) {
+            if let Some((v, gt, ht)) = evaluate(trial) {
                 if v <= value + 1e-4 * t * slope {
                     accepted = Some((trial, v, gt, ht));
                     break;
