@@ -1,8 +1,9 @@
 //! The Scenario document (one grasp simulation) and its parts, shared by RegionSpec and SearchSpec.
 
 use super::{Errors, FieldError, Invalid};
+use grasplab_sim::friction::{MAX_SUPPORT_POINTS, Support};
 use grasplab_sim::geometry::{Pose, Vec2};
-use grasplab_sim::grasp::{Object, Scenario, Tolerance};
+use grasplab_sim::grasp::{FingerFriction, Object, Scenario, Tolerance};
 use grasplab_sim::motion::{Chuck, Linear, LinearFinger, MAX_FINGERS, Motion, MotionError};
 use grasplab_sim::shape::{MAX_VERTICES, Polygon, Shape, ShapeError};
 use serde::{Deserialize, Serialize};
@@ -13,6 +14,10 @@ pub const MIN_DT: f64 = 1e-7;
 pub const MAX_DT: f64 = 1.0;
 /// Largest accepted size (m): the tool is for hand-sized parts.
 pub const MAX_SIZE: f64 = 10.0;
+/// Largest accepted fingertip friction coefficient (rubber on rubber is about 1 to 2).
+pub const MAX_FINGER_FRICTION: f64 = 5.0;
+/// A support point may lie this far (m) outside the footprint (rounding of a point on its boundary).
+const FOOTPRINT_SLACK: f64 = 1e-9;
 
 /// The object's footprint kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -138,9 +143,97 @@ fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
     Some(value)
 }
 
-/// `{"mu": .., "mass": .., "gravity": ..}`: under uniform pressure these scale the contact forces
-/// (reported in newtons), not the motion.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+/// How the floor's normal force is spread under the part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum PressureKind {
+    /// Uniform over the footprint (the paper's assumption).
+    Uniform,
+    /// Concentrated on support points (feet).
+    Points,
+}
+
+/// `{"kind": "uniform"}` or `{"kind": "points", "points": [[x, y, w], ...]}` (object frame, m; weights
+/// w > 0, normalised): where the part's weight rests on the floor. The centre of friction is the
+/// weighted mean of the points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PressureDoc {
+    /// `uniform` or `points`.
+    pub kind: PressureKind,
+    /// For `points`: `[x, y, w]` per support point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 3]>>,
+}
+
+impl PressureDoc {
+    /// The floor support of `shape`; errors under `at` (the pressure's pointer).
+    pub fn to_support(&self, at: &str, shape: &Shape, errors: &mut Errors) -> Option<Support> {
+        match self.kind {
+            PressureKind::Uniform => {
+                if self.points.is_some() {
+                    errors.push(format!("{at}/points"), "is not a field of a uniform pressure");
+                    return None;
+                }
+                Some(Support::uniform(shape))
+            }
+            PressureKind::Points => {
+                let Some(points) = &self.points else {
+                    errors.push(format!("{at}/points"), "is required for a points pressure");
+                    return None;
+                };
+                if points.is_empty() || points.len() > MAX_SUPPORT_POINTS {
+                    errors.push(format!("{at}/points"), format!("needs 1 to {MAX_SUPPORT_POINTS} points"));
+                    return None;
+                }
+                let mut ok = true;
+                for (i, [x, y, w]) in points.iter().copied().enumerate() {
+                    for (k, c) in [x, y].into_iter().enumerate() {
+                        if !(c.is_finite() && c.abs() <= MAX_SIZE) {
+                            errors.push(
+                                format!("{at}/points/{i}/{k}"),
+                                format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}] (m)"),
+                            );
+                            ok = false;
+                        }
+                    }
+                    if !(w.is_finite() && w > 0.0 && w <= 1e9) {
+                        errors.push(format!("{at}/points/{i}/2"), "the weight must be a finite number in (0, 1e9]");
+                        ok = false;
+                    } else if x.is_finite() && y.is_finite() && !on_footprint(shape, Vec2::new(x, y)) {
+                        errors.push(format!("{at}/points/{i}"), "must lie on the object's footprint (object frame, m)");
+                        ok = false;
+                    }
+                }
+                if !ok {
+                    return None;
+                }
+                let feet: Vec<(Vec2, f64)> = points.iter().map(|p| (Vec2::new(p[0], p[1]), p[2])).collect();
+                match Support::points(shape, &feet) {
+                    Ok(s) => Some(s),
+                    Err(e) => {
+                        errors.push(format!("{at}/points"), e.to_string());
+                        None
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn on_footprint(shape: &Shape, p: Vec2) -> bool {
+    match shape {
+        Shape::Disc { radius } => p.norm() <= radius + FOOTPRINT_SLACK,
+        Shape::Polygon(polygon) => {
+            polygon.contains(p) || grasplab_sim::contact::finger_gap(shape, &Pose::IDENTITY, p, 0.0) <= FOOTPRINT_SLACK
+        }
+    }
+}
+
+/// `{"mu": .., "mass": .., "gravity": .., "pressure": ..}`: floor friction and load. The first three
+/// scale the contact forces (reported in newtons), not the motion; `pressure` moves the centre of
+/// friction and so changes the motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SupportDoc {
     /// Coefficient of floor friction (default: 0.3).
@@ -152,11 +245,14 @@ pub struct SupportDoc {
     /// Gravitational acceleration (default: 9.81 m/s²).
     #[serde(default = "default_gravity")]
     pub gravity: f64,
+    /// How the normal force is spread (default: uniform).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<PressureDoc>,
 }
 
 impl Default for SupportDoc {
     fn default() -> Self {
-        SupportDoc { mu: default_mu(), mass: default_mass(), gravity: default_gravity() }
+        SupportDoc { mu: default_mu(), mass: default_mass(), gravity: default_gravity(), pressure: None }
     }
 }
 
@@ -180,12 +276,71 @@ impl SupportDoc {
     }
 }
 
-/// `{"radius": r_F}`: every finger is a disc of that radius in frictionless contact.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+/// `{"radius": r_F, "friction": mu_c}`: every finger is a disc of that radius; `friction` is the
+/// Coulomb coefficient between fingertip and object (default 0, frictionless as in the paper), one
+/// number for every finger or a list with one per finger.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FingersDoc {
     /// Finger radius r_F (m).
     pub radius: f64,
+    /// Fingertip friction mu_c (default 0): a number, or one number per finger.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionDoc>,
+    /// A label for the fingertips (for example `bearing` or `normal`, as the paper's Fig. 14 names
+    /// them); bench outcomes with the same `fingertip` label are compared with this model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip: Option<String>,
+}
+
+/// Fingertip friction: one coefficient for every finger, or one per finger.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(untagged)]
+pub enum FrictionDoc {
+    /// The same mu_c for every finger.
+    Uniform(f64),
+    /// mu_c of finger j at index j.
+    PerFinger(Vec<f64>),
+}
+
+/// Longest fingertip label.
+pub const MAX_TIP_LABEL: usize = 64;
+
+impl FingersDoc {
+    /// Validates the fingertip friction for `fingers` fingers (when known); errors under `/fingers`.
+    pub fn to_friction(&self, fingers: Option<usize>, errors: &mut Errors) -> Option<FingerFriction> {
+        if self.tip.as_ref().is_some_and(|t| t.chars().count() > MAX_TIP_LABEL) {
+            errors.push("/fingers/tip", format!("must be at most {MAX_TIP_LABEL} characters"));
+        }
+        let check = |errors: &mut Errors, pointer: &str, mu: f64| errors.within(pointer, mu, 0.0, MAX_FINGER_FRICTION);
+        match &self.friction {
+            None => Some(FingerFriction::default()),
+            Some(FrictionDoc::Uniform(mu)) => check(errors, "/fingers/friction", *mu).map(FingerFriction::uniform),
+            Some(FrictionDoc::PerFinger(list)) => {
+                if let Some(n) = fingers.filter(|&n| n != list.len()) {
+                    errors.push(
+                        "/fingers/friction",
+                        format!("needs one coefficient per finger ({n}), or a single number"),
+                    );
+                    return None;
+                }
+                let mut ok = true;
+                for (i, mu) in list.iter().enumerate() {
+                    ok &= check(errors, &format!("/fingers/friction/{i}"), *mu).is_some();
+                }
+                ok.then(|| FingerFriction::per_finger(list))
+            }
+        }
+    }
+
+    /// Whether every fingertip is frictionless.
+    pub fn is_frictionless(&self) -> bool {
+        match &self.friction {
+            None => true,
+            Some(FrictionDoc::Uniform(mu)) => *mu == 0.0,
+            Some(FrictionDoc::PerFinger(list)) => list.iter().all(|m| *m == 0.0),
+        }
+    }
 }
 
 /// The motion kind.
@@ -509,28 +664,7 @@ impl SetupRef<'_> {
     /// Validates the shared fields, with `motion` standing in for the document's own motion (a search
     /// fills in its parameters); pointers are relative to the document root.
     pub fn validate_with(&self, motion: &MotionDoc, errors: &mut Errors) -> Option<Setup> {
-        let shape = self.object.to_shape("/object", errors);
-        let force_unit = self.support.copied().unwrap_or_default().friction_force("/support", errors);
-        let rf = size(errors, "/fingers/radius", self.fingers.radius);
-        let motion = motion.to_motion("/motion", shape.as_ref(), rf, errors);
-        let goal = self.goal_pose.map_or(Some(Pose::IDENTITY), |g| g.to_pose("/goal_pose", errors));
-        let tolerance = self.tolerance.map_or(Some(Tolerance::default()), |t| {
-            let position = errors.positive("/tolerance/position", t.position);
-            let angle = errors.positive("/tolerance/angle", t.angle);
-            Some(Tolerance { position: position?, angle: angle? })
-        });
-        let dt = errors.within("/dt", self.dt.unwrap_or(1e-3), MIN_DT, MAX_DT);
-        let scenario = Scenario {
-            object: Object::new(shape?),
-            finger_radius: rf?,
-            motion: motion?,
-            initial_pose: Pose::IDENTITY,
-            goal: goal?,
-            tolerance: tolerance?,
-            dt: dt?,
-        };
-        scenario.validate().ok()?;
-        Some(Setup { scenario, force_unit: force_unit? })
+        self.assemble(|shape, rf, errors| motion.to_motion("/motion", shape, rf, errors), errors)
     }
 
     /// Validates the shared fields with the document's own motion.
@@ -540,9 +674,26 @@ impl SetupRef<'_> {
 
     /// Validates the shared fields around an already built `motion` (a search's stand-in strategy).
     pub fn validate_motion(&self, motion: grasplab_sim::motion::Motion, errors: &mut Errors) -> Option<Setup> {
+        self.assemble(|_, _, _| Some(motion), errors)
+    }
+
+    /// Validates every shared field, the motion by `motion` (given the footprint and finger radius).
+    fn assemble(
+        &self,
+        motion: impl FnOnce(Option<&Shape>, Option<f64>, &mut Errors) -> Option<Motion>,
+        errors: &mut Errors,
+    ) -> Option<Setup> {
         let shape = self.object.to_shape("/object", errors);
-        let force_unit = self.support.copied().unwrap_or_default().friction_force("/support", errors);
+        let support_doc = self.support.cloned().unwrap_or_default();
+        let force_unit = support_doc.friction_force("/support", errors);
+        let support = match (&support_doc.pressure, &shape) {
+            (Some(p), Some(shape)) => p.to_support("/support/pressure", shape, errors),
+            (None, Some(shape)) => Some(Support::uniform(shape)),
+            (_, None) => None,
+        };
         let rf = size(errors, "/fingers/radius", self.fingers.radius);
+        let motion = motion(shape.as_ref(), rf, errors);
+        let friction = self.fingers.to_friction(motion.as_ref().map(Motion::finger_count), errors);
         let goal = self.goal_pose.map_or(Some(Pose::IDENTITY), |g| g.to_pose("/goal_pose", errors));
         let tolerance = self.tolerance.map_or(Some(Tolerance::default()), |t| {
             let position = errors.positive("/tolerance/position", t.position);
@@ -551,9 +702,10 @@ impl SetupRef<'_> {
         });
         let dt = errors.within("/dt", self.dt.unwrap_or(1e-3), MIN_DT, MAX_DT);
         let scenario = Scenario {
-            object: Object::new(shape?),
+            object: Object::with_support(shape?, support?),
             finger_radius: rf?,
-            motion,
+            finger_friction: friction?,
+            motion: motion?,
             initial_pose: Pose::IDENTITY,
             goal: goal?,
             tolerance: tolerance?,

@@ -2,7 +2,7 @@
 
 use super::{PoseDoc, Setup};
 use grasplab_sim::geometry::{Pose, Vec2};
-use grasplab_sim::grasp::{ContactForce, Observer, Params, SimResult, simulate_observed};
+use grasplab_sim::grasp::{ContactForce, FingerFriction, Observer, Params, SimResult, simulate_observed};
 use serde::Serialize;
 
 /// Default spacing of trajectory samples (s).
@@ -17,8 +17,14 @@ pub struct ContactDoc {
     pub point: [f64; 2],
     /// Unit normal from the finger into the object.
     pub normal: [f64; 2],
-    /// Contact force (N).
+    /// Normal contact force (N).
     pub force: f64,
+    /// Tangential (friction) force along the normal turned by +90° (N); 0 for frictionless tips.
+    pub tangent_force: f64,
+    /// `sticking`, `sliding` or `separating`.
+    pub mode: &'static str,
+    /// The fingertip's Coulomb coefficient: the friction cone is `|tangent_force| <= friction · force`.
+    pub friction: f64,
 }
 
 /// One trajectory sample.
@@ -49,6 +55,12 @@ pub struct SimulationResultDoc {
     pub steps: u64,
     /// Pushing problems solved.
     pub evaluations: u64,
+    /// Whether the fingers' friction cones locked the object (wedging) before the planned grasp.
+    pub wedged: bool,
+    /// Frictional pushing problems with several consistent solutions (the least-power one was taken).
+    pub ambiguous_solves: u64,
+    /// The centre of friction in the object frame (m): the centroid under uniform pressure.
+    pub centre_of_friction: [f64; 2],
     /// The samples, with `--trajectory`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trajectory: Option<Vec<TrajectoryPoint>>,
@@ -56,7 +68,7 @@ pub struct SimulationResultDoc {
 
 impl SimulationResultDoc {
     /// The document of a result.
-    pub fn new(r: &SimResult, trajectory: Option<Vec<TrajectoryPoint>>) -> Self {
+    pub fn new(setup: &Setup, r: &SimResult, trajectory: Option<Vec<TrajectoryPoint>>) -> Self {
         SimulationResultDoc {
             outcome: r.outcome.name(),
             success: r.success(),
@@ -64,6 +76,9 @@ impl SimulationResultDoc {
             final_pose: r.final_pose.into(),
             steps: r.steps,
             evaluations: r.evaluations,
+            wedged: r.wedged,
+            ambiguous_solves: r.ambiguous,
+            centre_of_friction: pair(setup.scenario.object.support().centre_of_friction()),
             trajectory,
         }
     }
@@ -74,14 +89,15 @@ impl SimulationResultDoc {
 pub struct Recorder {
     interval: f64,
     force_unit: f64,
+    friction: FingerFriction,
     /// The samples so far.
     pub points: Vec<TrajectoryPoint>,
 }
 
 impl Recorder {
     /// A recorder sampling every `interval` seconds, reporting forces in units of `force_unit` N.
-    pub fn new(interval: f64, force_unit: f64) -> Self {
-        Recorder { interval, force_unit, points: Vec::new() }
+    pub fn new(interval: f64, force_unit: f64, friction: FingerFriction) -> Self {
+        Recorder { interval, force_unit, friction, points: Vec::new() }
     }
 }
 
@@ -110,6 +126,9 @@ impl Observer for Recorder {
                     point: pair(c.contact.point),
                     normal: pair(c.contact.normal),
                     force: c.force * self.force_unit,
+                    tangent_force: c.tangent_force * self.force_unit,
+                    mode: if c.force > 0.0 { c.mode.name() } else { "separating" },
+                    friction: self.friction.of(c.contact.finger),
                 })
                 .collect(),
         });
@@ -120,10 +139,10 @@ impl Observer for Recorder {
 pub fn run_simulation(setup: &Setup, sample_interval: Option<f64>) -> SimulationResultDoc {
     match sample_interval {
         Some(interval) => {
-            let mut recorder = Recorder::new(interval, setup.force_unit);
+            let mut recorder = Recorder::new(interval, setup.force_unit, setup.scenario.finger_friction);
             let r = simulate_observed(&setup.scenario, &Params::default(), &mut recorder);
-            SimulationResultDoc::new(&r, Some(recorder.points))
+            SimulationResultDoc::new(setup, &r, Some(recorder.points))
         }
-        None => SimulationResultDoc::new(&grasplab_sim::simulate(&setup.scenario), None),
+        None => SimulationResultDoc::new(setup, &grasplab_sim::simulate(&setup.scenario), None),
     }
 }

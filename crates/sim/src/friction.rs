@@ -172,10 +172,21 @@ impl Support {
     }
 
     fn world_inner(&self, theta: f64, q_world: Twist, skip: Option<usize>, hessian: bool) -> Option<Dissipation> {
+        if let Support::Disc(_) = self {
+            // A uniform disc is the same in every orientation: no rotation into the body frame.
+            return self.evaluate_inner(q_world, skip, hessian);
+        }
         let r = rotation(theta);
         let v_body = r.transpose() * Vec2::new(q_world.x, q_world.y);
         let d = self.evaluate_inner(Twist::new(v_body.x, v_body.y, q_world.z), skip, hessian)?;
         let g = r * Vec2::new(d.gradient.x, d.gradient.y);
+        if !hessian {
+            return Some(Dissipation {
+                value: d.value,
+                gradient: Twist::new(g.x, g.y, d.gradient.z),
+                hessian: d.hessian,
+            });
+        }
         let mut t = Matrix3::identity();
         t.fixed_view_mut::<2, 2>(0, 0).copy_from(&r);
         Some(Dissipation {

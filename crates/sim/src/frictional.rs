@@ -170,12 +170,20 @@ pub enum Blocked {
 pub struct FrictionalSolver {
     /// The last solution's modes by contact id, its pivot and its (scaled) twist.
     warm: Option<(Vec<(usize, ContactMode)>, Option<usize>, Twist)>,
-    /// `(moment-to-force ratio, minimiser for a unit force along +x)` of a uniform disc.
-    disc_cache: Vec<(f64, Twist)>,
+    buffers: Buffers,
     /// Calls that had to enumerate every mode.
     pub enumerations: u64,
     /// Calls that found several consistent solutions.
     pub ambiguous: u64,
+}
+
+/// Storage reused between calls (no allocation per solve).
+#[derive(Debug, Clone, Default)]
+struct Buffers {
+    /// `(moment-to-force ratio, minimiser for a unit force along +x)` of a uniform disc.
+    disc_cache: Vec<(f64, Twist)>,
+    twists: Vec<Twist>,
+    found: Vec<Candidate>,
 }
 
 /// The problem in scaled coordinates `q~ = [v, omega L]` (as in [`crate::pushing`]).
@@ -312,31 +320,32 @@ impl Problem<'_> {
         warm: Option<Twist>,
         first_root_only: bool,
         cache: &mut Vec<(f64, Twist)>,
-    ) -> Vec<Twist> {
+        out: &mut Vec<Twist>,
+    ) {
         if r.k == 0 || r.c[..r.k].iter().all(|&c| c == 0.0) {
-            return Vec::new();
+            return;
         }
         if r.k == 3 {
             let e = Matrix3::from_rows(&[r.e[0].transpose(), r.e[1].transpose(), r.e[2].transpose()]);
-            if !independent(&r.e) {
-                return Vec::new();
+            if independent(&r.e) {
+                out.extend(e.try_inverse().map(|inv| inv * Vector3::new(r.c[0], r.c[1], r.c[2])));
             }
-            return e.try_inverse().map(|inv| inv * Vector3::new(r.c[0], r.c[1], r.c[2])).into_iter().collect();
+            return;
         }
         if r.k == 2 {
-            return self.line_roots(r, modes, warm, first_root_only);
+            return self.line_roots(r, modes, warm, first_root_only, out);
         }
         if !r.sliding_friction {
-            let Some(q0) = self.particular(r, warm.unwrap_or_else(Twist::zeros)) else { return Vec::new() };
-            return newton_on_affine(|q| self.evaluate(q, modes.pivot), &r.e[..r.k], q0).into_iter().collect();
+            let Some(q0) = self.particular(r, warm.unwrap_or_else(Twist::zeros)) else { return };
+            out.extend(newton_on_affine(|q| self.evaluate(q, modes.pivot), &r.e[..r.k], q0));
+            return;
         }
-        if r.k == 1 {
-            // ∇D(q) ∥ w: the minimiser of D on w · q = 1, scaled onto a_n · q = b_n.
-            let Some(q_hat) = self.along_wrench(r.w[0], cache) else { return Vec::new() };
-            let alpha = r.c[0] / r.e[0].dot(&q_hat);
-            return if alpha.is_finite() && alpha > 0.0 { vec![q_hat * alpha] } else { Vec::new() };
+        // One sliding contact, ∇D(q) ∥ w: the minimiser of D on w · q = 1, scaled onto a_n · q = b_n.
+        let Some(q_hat) = self.along_wrench(r.w[0], cache) else { return };
+        let alpha = r.c[0] / r.e[0].dot(&q_hat);
+        if alpha.is_finite() && alpha > 0.0 {
+            out.push(q_hat * alpha);
         }
-        Vec::new()
     }
 
     /// `argmin D(q) s.t. w · q = 1`; for a uniform disc from the cache of moment-to-force ratios.
@@ -370,12 +379,12 @@ impl Problem<'_> {
     /// The roots of `u · ∇D(q0 + s z) = 0` on the line `E q = c` of a two-row mode, `u ⊥ W`. Without
     /// sliding friction `u = z` and the function is the derivative of the convex `D` along the line:
     /// monotone, with one root, found by the secant method from `warm`.
-    fn line_roots(&self, r: &Rows, modes: &Modes, warm: Option<Twist>, first_root_only: bool) -> Vec<Twist> {
-        let Some(q0) = self.particular(r, Twist::zeros()) else { return Vec::new() };
+    fn line_roots(&self, r: &Rows, modes: &Modes, warm: Option<Twist>, first_root_only: bool, roots: &mut Vec<Twist>) {
+        let Some(q0) = self.particular(r, Twist::zeros()) else { return };
         let z = r.e[0].cross(&r.e[1]);
         let u = r.w[0].cross(&r.w[1]);
         if z.norm() == 0.0 || u.norm() == 0.0 {
-            return Vec::new();
+            return;
         }
         let (z, u) = (z.normalize(), u.normalize());
         let g0 = |s: f64| self.gradient(q0 + z * s, modes.pivot).map(|(_, grad, _)| (u.dot(&grad), grad.norm()));
@@ -383,14 +392,14 @@ impl Problem<'_> {
         if first_root_only || !r.sliding_friction {
             let start = warm.map_or(0.0, |w| z.dot(&(w - q0)));
             if let Some(s) = secant(&g0, start, scale) {
-                return vec![q0 + z * s];
+                roots.push(q0 + z * s);
+                return;
             }
         }
         // s = S tan(phi) maps the whole line onto (−pi/2, pi/2).
         let scale = q0.norm().max(f64::MIN_POSITIVE);
         let at = |phi: f64| g0(scale * phi.tan());
         let half = std::f64::consts::FRAC_PI_2;
-        let mut roots = Vec::new();
         let mut previous: Option<(f64, f64)> = None;
         for j in 0..ROOT_SAMPLES {
             let phi = -half + std::f64::consts::PI * (j as f64 + 0.5) / ROOT_SAMPLES as f64;
@@ -407,7 +416,6 @@ impl Problem<'_> {
             }
             previous = Some((phi, gs));
         }
-        roots
     }
 
     /// The forces of a twist that satisfies a mode's equations, if the mode is consistent.
@@ -474,18 +482,14 @@ impl Problem<'_> {
         Some(Candidate { modes: *modes, q, lambda, value, power })
     }
 
-    fn solve_modes(
-        &self,
-        modes: &Modes,
-        warm: Option<Twist>,
-        first_root_only: bool,
-        cache: &mut Vec<(f64, Twist)>,
-    ) -> Vec<Candidate> {
-        let Some(r) = self.rows(modes) else { return Vec::new() };
-        self.twists(&r, modes, warm, first_root_only, cache)
-            .into_iter()
-            .filter_map(|q| self.check(&r, modes, q))
-            .collect()
+    /// Appends the consistent solutions of `modes` to `buffers.found`.
+    fn solve_modes(&self, modes: &Modes, warm: Option<Twist>, first_root_only: bool, buffers: &mut Buffers) {
+        let Some(r) = self.rows(modes) else { return };
+        buffers.twists.clear();
+        self.twists(&r, modes, warm, first_root_only, &mut buffers.disc_cache, &mut buffers.twists);
+        for &q in &buffers.twists {
+            buffers.found.extend(self.check(&r, modes, q));
+        }
     }
 
     fn solution(&self, c: &Candidate, ambiguous: bool) -> FrictionalSolution {
@@ -571,22 +575,24 @@ impl FrictionalSolver {
             for (m, c) in modes.modes.iter_mut().zip(contacts) {
                 *m = previous.iter().find(|(id, _)| *id == c.id).map_or(ContactMode::Separating, |p| p.1);
             }
-            if let Some(c) = problem.solve_modes(&modes, Some(*q), true, &mut self.disc_cache).into_iter().next() {
+            self.buffers.found.clear();
+            problem.solve_modes(&modes, Some(*q), true, &mut self.buffers);
+            if let Some(c) = self.buffers.found.first().copied() {
                 self.remember(contacts, &c);
                 return Ok(problem.solution(&c, false));
             }
         }
         self.enumerations += 1;
-        let mut found: Vec<Candidate> = Vec::new();
+        self.buffers.found.clear();
         let mut modes = Modes { modes: [ContactMode::Separating; MAX_CONTACTS], pivot: None };
         let pivots = support.feet().len();
         for pivot in std::iter::once(None).chain((0..pivots).map(Some)) {
             modes.pivot = pivot;
             let budget = if pivot.is_some() { 1 } else { 3 };
-            enumerate(contacts, 0, budget, &mut modes, &mut |m| {
-                found.extend(problem.solve_modes(m, warm_twist, false, &mut self.disc_cache));
-            });
+            let buffers = &mut self.buffers;
+            enumerate(contacts, 0, budget, &mut modes, &mut |m| problem.solve_modes(m, warm_twist, false, buffers));
         }
+        let found = &self.buffers.found;
         let Some(best) = found.iter().copied().min_by(|a, b| a.power.total_cmp(&b.power)) else {
             self.warm = None;
             // Would frictionless fingers let the object move? Then friction is what locks it.
