@@ -1,7 +1,7 @@
 //! `grasplab simulate SPEC.json [--trajectory]`.
 
 use super::{Failure, print_json, read_document};
-use crate::spec::{DEFAULT_SAMPLE_INTERVAL, parse_scenario, run_simulation};
+use crate::spec::{DEFAULT_SAMPLE_INTERVAL, Sampling, parse_scenario, run_simulation};
 use std::path::PathBuf;
 
 /// Arguments of `simulate`.
@@ -23,7 +23,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         return Err(anyhow::anyhow!("--sample-interval must be a finite number > 0").into());
     }
     let setup = parse_scenario(&read_document(&args.spec)?)?;
-    let result = run_simulation(&setup, args.trajectory.then_some(args.sample_interval));
+    // The command line keeps every sample: the user asked for them on their own machine.
+    let sampling = args.trajectory.then_some(Sampling { interval: args.sample_interval, max_samples: None });
+    let result = run_simulation(&setup, sampling, &std::sync::atomic::AtomicBool::new(false));
     print_json(&result)?;
     Ok(())
 }

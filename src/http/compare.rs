@@ -100,7 +100,7 @@ pub async fn compare_sides(
 ) -> Result<Json<ComparisonDoc>, ApiError> {
     let (a, side_a) = side(&state, &q.a, "/a").await?;
     let (b, side_b) = side(&state, &q.b, "/b").await?;
-    let comparison = state.jobs.compute(move || compare(&side_a, &side_b)).await?;
+    let comparison = state.jobs.compute_cancellable(move |_| compare(&side_a, &side_b)).await?;
     Ok(Json(ComparisonDoc { a, b, comparison }))
 }
 

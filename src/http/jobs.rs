@@ -474,7 +474,7 @@ pub async fn region_plot(
         if job.name.is_empty() { "Permissible initial pose error region".to_string() } else { job.name.clone() };
     let bytes = state
         .jobs
-        .compute(move || {
+        .compute_cancellable(move |_| {
             let figure =
                 RegionFigure { region: &region, scenario: &spec.setup.scenario, ra: spec.ra.as_ref(), title: &title };
             region_figure(&figure, format)
@@ -654,7 +654,7 @@ async fn replay(
     let ties = grids::for_job(&state.db, &job.id).await?;
     state
         .jobs
-        .compute(move || {
+        .compute_cancellable(move |_| {
             let mut search = spec.search();
             for t in &stored {
                 search.tell_trial(t.strategy as usize, crate::jobs::outcome_of(t));
@@ -684,7 +684,7 @@ pub async fn search_plot(
     let title = format!("Search by the {} method", search.method().name());
     let bytes = state
         .jobs
-        .compute(move || search_figure(&SearchResultDoc::new(&search), &title, format))
+        .compute_cancellable(move |_| search_figure(&SearchResultDoc::new(&search), &title, format))
         .await?
         .map_err(|e| ApiError::Internal(e.into()))?;
     Ok(Image { content_type: format.content_type(), bytes })
@@ -709,17 +709,18 @@ pub async fn strategy_plot(
     let format = q.format();
     let bytes = state
         .jobs
-        .compute(move || {
-            let (scenario, region) = optimum_region(&search, best, stored);
+        .compute_cancellable(move |cancel| {
+            let (scenario, region) = optimum_region(&search, best, stored, cancel)?;
             let figure = RegionFigure {
                 region: &region,
                 scenario: &scenario,
                 ra: Some(&spec.ra),
                 title: "Optimal robust grasping strategy",
             };
-            region_figure(&figure, format)
+            Some(region_figure(&figure, format))
         })
         .await?
+        .ok_or_else(stopped)?
         .map_err(|e| ApiError::Internal(e.into()))?;
     Ok(Image { content_type: format.content_type(), bytes })
 }
@@ -775,7 +776,8 @@ pub async fn region_replay(
     let (pose, interval) = errors.finish(valid)?;
     let mut setup = spec.setup;
     setup.scenario.initial_pose = pose;
-    Ok(Json(state.jobs.compute(move || run_simulation(&setup, Some(interval))).await?))
+    let sampling = Some(crate::spec::Sampling::capped(interval));
+    Ok(Json(state.jobs.compute_cancellable(move |cancel| run_simulation(&setup, sampling, cancel)).await?))
 }
 
 /// A search's best strategy: its parameters, time, R_g and geometry (for Fig. 17).
@@ -809,35 +811,47 @@ pub async fn optimum(State(state): State<AppState>, Id(id): Id) -> Result<Json<O
     let stored = grids::get(&state.db, &id, best as i64).await?.and_then(|g| region_from_grid(&g));
     let doc = state
         .jobs
-        .compute(move || {
-            let (scenario, region) = optimum_region(&search, best, stored);
+        .compute_cancellable(move |cancel| {
+            let (scenario, region) = optimum_region(&search, best, stored, cancel)?;
             let params = serde_json::to_value(crate::spec::ParamsDoc::of(&search, best)).unwrap_or_default();
-            OptimumDoc {
+            Some(OptimumDoc {
                 strategy: best as i64,
                 params,
                 time: search.strategies()[best].time,
                 certified: outcome.certified,
                 region: RegionResultDoc::of(&region, grasplab_search::Method::Full, Some(&spec.ra), None),
                 geometry: GeometryDoc::new(&scenario, Some(&spec.ra)),
-            }
+            })
         })
-        .await?;
+        .await?
+        .ok_or_else(stopped)?;
     Ok(Json(doc))
 }
 
-/// The scenario of strategy `best` and its R_g: the stored grid, else evaluated on the robustness lattice.
+/// The scenario of strategy `best` and its R_g: the stored grid, else evaluated on the robustness
+/// lattice (`None` when `cancel` stopped that evaluation).
 fn optimum_region(
     search: &grasplab_search::search::Search,
     best: usize,
     stored: Option<grasplab_search::Region>,
-) -> (grasplab_sim::grasp::Scenario, grasplab_search::Region) {
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Option<(grasplab_sim::grasp::Scenario, grasplab_search::Region)> {
     let scenario = search.strategies()[best].scenario.clone().expect("a feasible strategy has a scenario");
-    let region = stored.unwrap_or_else(|| {
-        let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
-        grasplab_search::evaluate(&scenario, &lattice, grasplab_search::Method::Full, &grasplab_search::no_control())
-            .expect("an uncancellable evaluation")
-    });
-    (scenario, region)
+    let region = match stored {
+        Some(region) => region,
+        None => {
+            let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
+            let control = grasplab_search::Control { cancel, progress: &|_, _| {} };
+            grasplab_search::evaluate(&scenario, &lattice, grasplab_search::Method::Full, &control).ok()?
+        }
+    };
+    Some((scenario, region))
+}
+
+/// The error of a computation stopped by its cancellation flag: only seen by a request that has
+/// gone (its future is dropped), so it is never sent.
+fn stopped() -> ApiError {
+    ApiError::Internal(anyhow::anyhow!("the computation was cancelled"))
 }
 
 /// The trial a bench search waits for: the strategy and the R_a points to try, in order.

@@ -54,8 +54,9 @@ fn latency_histogram() -> Histogram {
 const STATUSES: [&str; 5] = ["queued", "running", "completed", "failed", "cancelled"];
 
 impl Metrics {
-    /// A registry with every metric, counting simulations from `simulations`.
-    pub fn new(simulations: Counter, units: crate::jobs::UnitDurations) -> Arc<Self> {
+    /// A registry with every metric, counting simulations from `simulations` and request
+    /// computations stopped because their request went away from `cancelled`.
+    pub fn new(simulations: Counter, units: crate::jobs::UnitDurations, cancelled: Counter) -> Arc<Self> {
         let mut registry = Registry::with_prefix("grasplab");
         let requests = Family::<RequestLabels, Counter>::default();
         let latency = Family::<RequestLabels, Histogram, fn() -> Histogram>::new_with_constructor(latency_histogram);
@@ -66,6 +67,11 @@ impl Metrics {
         registry.register("jobs", "Jobs in the database by kind and status", jobs.clone());
         registry.register("jobs_running_here", "Jobs this process is running", running.clone());
         registry.register("simulations", "Grasp simulations run by this process's jobs", simulations);
+        registry.register(
+            "computations_cancelled",
+            "Computations of requests skipped or stopped early because the request timed out or its client went away",
+            cancelled,
+        );
         registry.register(
             "unit_duration_seconds",
             "Time to compute a unit of a job, by kind (kind=\"trial\": a search trial)",

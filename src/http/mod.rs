@@ -196,7 +196,7 @@ impl Application {
             _ if crate::db::tokens::active_count(&db).await? > 0 => None,
             _ => Some(crate::db::tokens::create(&db, "first token", Scope::Write).await?.secret),
         };
-        let metrics = metrics::Metrics::new(jobs.simulation_counter(), jobs.unit_durations());
+        let metrics = metrics::Metrics::new(jobs.simulation_counter(), jobs.unit_durations(), jobs.cancelled_counter());
         let guard = Arc::new(guard::Guard::new(config.rate_limit, config.rate_burst));
         let cors = cors_layer(&config.cors_origins)?;
         let state = AppState { db, jobs, config: Arc::new(config), metrics: metrics.clone(), guard };

@@ -5,7 +5,7 @@ use super::error::{ApiError, Problem};
 use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
 use super::response::Json;
 use crate::db::simulations::{self as db, SimulationRecord};
-use crate::spec::{DEFAULT_SAMPLE_INTERVAL, ScenarioDoc, SimulationResultDoc, run_simulation};
+use crate::spec::{DEFAULT_SAMPLE_INTERVAL, Sampling, ScenarioDoc, SimulationResultDoc, run_simulation};
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
@@ -101,12 +101,16 @@ pub async fn simulate(
     super::refs::resolve(&state.db, &mut body).await?;
     let doc: ScenarioDoc = from_value(body)?;
     let setup = doc.validate()?;
-    let trajectory = q.trajectory.unwrap_or(false).then_some(interval);
-    let result = state.jobs.compute(move || run_simulation(&setup, trajectory)).await?;
+    let sampling = q.trajectory.unwrap_or(false).then(|| Sampling::capped(interval));
+    let result = state.jobs.compute_cancellable(move |cancel| run_simulation(&setup, sampling, cancel)).await?;
     let record = SimulationRecord {
         id: uuid::Uuid::new_v4().to_string(),
         spec: crate::json::to_string(&doc),
-        result: crate::json::to_string(&SimulationResultDoc { trajectory: None, ..result.clone() }),
+        result: crate::json::to_string(&SimulationResultDoc {
+            trajectory: None,
+            trajectory_sampling: None,
+            ..result.clone()
+        }),
         outcome: result.outcome.to_string(),
         created_at: crate::db::now(),
     };

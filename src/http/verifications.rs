@@ -161,7 +161,7 @@ pub async fn create(
     }
     let (checked, agreement) = state
         .jobs
-        .compute(move || {
+        .compute_cancellable(move |_| {
             let checked = check(&region, &spec.setup.scenario, &outcomes);
             let agreement = agreement(&checked, with_theta);
             (checked, agreement)
@@ -252,7 +252,7 @@ pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<Plo
     let outcomes = d.outcomes.unwrap_or_default();
     let bytes = state
         .jobs
-        .compute(move || {
+        .compute_cancellable(move |_| {
             let layer_of = |o: &CheckedOutcome| {
                 let pose = grasplab_sim::geometry::Pose::new(o.x, o.y, o.theta);
                 let m = region.lattice.theta.map_or(0, |t| {

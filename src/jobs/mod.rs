@@ -86,6 +86,9 @@ struct Inner {
     running: Mutex<HashMap<String, (String, Arc<AtomicBool>)>>,
     /// Grasp simulations run by this process's units, for metrics.
     simulations: Counter,
+    /// Computations of requests that stopped early or never started because their request went
+    /// away (timed out, or its client disconnected), for metrics.
+    cancelled: Counter,
     /// How long this process's units took to compute, by kind (a trial's is a trial's duration).
     unit_seconds: UnitDurations,
     /// Each active search's planner, by job id, behind an async lock so that this process's
@@ -180,6 +183,7 @@ impl Jobs {
                 notify: Notify::new(),
                 running: Mutex::new(HashMap::new()),
                 simulations: Counter::default(),
+                cancelled: Counter::default(),
                 unit_seconds: UnitDurations::new_with_constructor(unit_histogram),
                 planners: search::Planners::default(),
             }),
@@ -221,6 +225,11 @@ impl Jobs {
         self.inner.simulations.clone()
     }
 
+    /// The counter of request computations stopped because their request went away, for metrics.
+    pub fn cancelled_counter(&self) -> Counter {
+        self.inner.cancelled.clone()
+    }
+
     /// Stops the units of a job that this process runs (they then store nothing).
     pub fn cancel_local(&self, id: &str) {
         if let Ok(m) = self.inner.running.lock() {
@@ -237,6 +246,40 @@ impl Jobs {
         let (tx, rx) = oneshot::channel();
         self.inner.pool.spawn(move || {
             let _ = tx.send(work());
+        });
+        rx.await.map_err(|_| anyhow::anyhow!("the computation panicked"))
+    }
+
+    /// Runs a request's CPU work on the compute pool, handing it a flag that turns true as soon as
+    /// the returned future is dropped: when the request timed out or its client disconnected. Work
+    /// not started by then is skipped; work that checks the flag (between batches, or through a
+    /// recording observer) stops early. Either way it is counted in `cancelled_counter`.
+    pub async fn compute_cancellable<T: Send + 'static>(
+        &self,
+        work: impl FnOnce(&AtomicBool) -> T + Send + 'static,
+    ) -> anyhow::Result<T> {
+        /// Sets the flag when dropped, so that the work learns its request has gone.
+        struct CancelOnDrop(Arc<AtomicBool>);
+        impl Drop for CancelOnDrop {
+            fn drop(&mut self) {
+                self.0.store(true, Ordering::Relaxed);
+            }
+        }
+        let flag = Arc::new(AtomicBool::new(false));
+        let _cancel_on_drop = CancelOnDrop(flag.clone());
+        let cancelled = self.inner.cancelled.clone();
+        let (tx, rx) = oneshot::channel();
+        self.inner.pool.spawn(move || {
+            if flag.load(Ordering::Relaxed) {
+                cancelled.inc();
+                return;
+            }
+            let out = work(&flag);
+            if flag.load(Ordering::Relaxed) {
+                cancelled.inc();
+            } else {
+                let _ = tx.send(out);
+            }
         });
         rx.await.map_err(|_| anyhow::anyhow!("the computation panicked"))
     }
@@ -511,5 +554,47 @@ where
 fn set_stop(stop: &Mutex<Option<Stop>>, reason: Stop) {
     if let Ok(mut s) = stop.lock() {
         s.get_or_insert(reason);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_dropped_request_skips_its_queued_work_and_flags_its_running_work() {
+        // Issue 12: a 408 (or a client that went away) left its computation running to the end.
+        let jobs = Jobs::new(1).unwrap();
+        let (started_tx, started_rx) = std::sync::mpsc::channel::<()>();
+        let (saw_tx, saw_rx) = std::sync::mpsc::channel::<bool>();
+        let running = {
+            let jobs = jobs.clone();
+            tokio::spawn(async move {
+                jobs.compute_cancellable(move |cancel| {
+                    let _ = started_tx.send(());
+                    let until = std::time::Instant::now() + Duration::from_secs(30);
+                    while !cancel.load(Ordering::Relaxed) && std::time::Instant::now() < until {
+                        std::thread::yield_now();
+                    }
+                    let _ = saw_tx.send(cancel.load(Ordering::Relaxed));
+                })
+                .await
+            })
+        };
+        started_rx.recv_timeout(Duration::from_secs(30)).expect("the first computation starts");
+        let ran = Arc::new(AtomicBool::new(false));
+        let queued = {
+            let ran = ran.clone();
+            jobs.compute_cancellable(move |_| ran.store(true, Ordering::Relaxed))
+        };
+        // The only compute thread is busy: the second computation waits, and its request times out.
+        assert!(tokio::time::timeout(Duration::from_millis(50), queued).await.is_err());
+        running.abort();
+        let saw = tokio::task::spawn_blocking(move || saw_rx.recv_timeout(Duration::from_secs(30))).await.unwrap();
+        assert_eq!(saw, Ok(true), "the running computation saw its request go");
+        // The pool is free again: a new computation runs; the dropped one never did.
+        assert_eq!(jobs.compute_cancellable(|_| 7).await.unwrap(), 7);
+        assert!(!ran.load(Ordering::Relaxed), "queued work of a dropped request is skipped");
+        assert_eq!(jobs.cancelled_counter().get(), 2);
     }
 }

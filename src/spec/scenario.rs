@@ -13,6 +13,14 @@ pub const MIN_DT: f64 = 1e-7;
 pub const MAX_DT: f64 = 1.0;
 /// Largest accepted size (m): the tool is for hand-sized parts.
 pub const MAX_SIZE: f64 = 10.0;
+/// Longest accepted motion of a hand (s). The paper's grasps last seconds; a hand that closes for
+/// hours (a slip such as `l_dot = -1e-9`) would make one simulation, and its trajectory, cost hours.
+pub const MAX_MOTION_SECONDS: f64 = 600.0;
+
+/// The error of a motion lasting `seconds`, longer than [`MAX_MOTION_SECONDS`].
+pub(crate) fn too_long(seconds: f64) -> String {
+    format!("makes the hand move for {seconds:.6} s; at most {MAX_MOTION_SECONDS} s is allowed")
+}
 
 /// The object's footprint kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -356,7 +364,17 @@ impl MotionDoc {
                     errors.push(p("l0"), format!("must be greater than l_final ({l_final} m)"));
                     return None;
                 }
-                match Chuck::with_angles(theta0?, l0, l_dot?, theta_dot?, l_final) {
+                let l_dot = l_dot?;
+                let seconds = (l0 - l_final) / -l_dot;
+                if seconds > MAX_MOTION_SECONDS {
+                    let slowest = (l0 - l_final) / MAX_MOTION_SECONDS;
+                    errors.push(
+                        p("l_dot"),
+                        format!("{} (with this l0 and l_final, l_dot must be <= -{slowest:e} m/s)", too_long(seconds)),
+                    );
+                    return None;
+                }
+                match Chuck::with_angles(theta0?, l0, l_dot, theta_dot?, l_final) {
                     Ok(c) => Some(Motion::Chuck(c)),
                     Err(e) => {
                         errors.push(at, e.to_string());
@@ -375,7 +393,8 @@ impl MotionDoc {
                     forbid(errors, name, present, "linear");
                 }
                 let scale = self.speed_scale.map_or(Some(1.0), |s| errors.positive(&p("speed_scale"), s));
-                let lead = self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, 1e4));
+                let lead =
+                    self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, MAX_MOTION_SECONDS));
                 let fingers = match &self.fingers {
                     FingerList::List(list) if (1..=MAX_FINGERS).contains(&list.len()) => {
                         let mut ok = true;
@@ -407,8 +426,16 @@ impl MotionDoc {
                 };
                 let duration = errors
                     .required(&p("duration"), self.duration, "for a linear motion")
-                    .and_then(|d| errors.within(&p("duration"), d, 1e-6, 1e4).filter(|&d| d > 0.0));
+                    .and_then(|d| errors.within(&p("duration"), d, 1e-6, MAX_MOTION_SECONDS).filter(|&d| d > 0.0));
                 let (scale, lead, fingers, duration) = (scale?, lead?, fingers?, duration?);
+                let seconds = (duration + lead) / scale;
+                if seconds > MAX_MOTION_SECONDS {
+                    errors.push(
+                        p("duration"),
+                        format!("{} (duration plus approach, over speed_scale)", too_long(seconds)),
+                    );
+                    return None;
+                }
                 let fingers = fingers
                     .into_iter()
                     .map(|(start, v)| LinearFinger { start: start - v * lead, velocity: v * scale })

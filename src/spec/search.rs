@@ -12,6 +12,8 @@ use grasplab_sim::motion::{Chuck, LinearFinger, MAX_FINGERS};
 use grasplab_sim::shape::Shape;
 use serde::{Deserialize, Serialize};
 
+use super::MAX_MOTION_SECONDS;
+
 /// Most strategies one search space may hold.
 pub const MAX_STRATEGIES: usize = 100_000;
 /// Most R_a lattice points one search may check per trial.
@@ -195,6 +197,9 @@ impl SearchSpecDoc {
             }
             _ => None,
         };
+        if let (Some(t), Some(s)) = (&template, &space) {
+            self.check_durations(t, s, &mut errors);
+        }
         let setup = stand_in.and_then(|m| self.setup().validate_motion(m, &mut errors));
         let ra = self.ra.to_region("/ra", &mut errors);
         let step = errors.within("/grid_step", self.grid_step, super::MIN_STEP, 0.1);
@@ -256,6 +261,28 @@ impl SearchSpecDoc {
             })
         })();
         errors.finish(spec)
+    }
+
+    /// Refuses a space whose slowest strategy moves the hand for longer than [`MAX_MOTION_SECONDS`],
+    /// naming the searched parameter that makes it slow (or the fixed one).
+    fn check_durations(&self, template: &MotionTemplate, space: &Space, errors: &mut Errors) {
+        let slowest = (0..space.len())
+            .filter_map(|i| template.instantiate(&space.params(i)).ok())
+            .map(|m| m.end_time())
+            .fold(0.0_f64, f64::max);
+        if slowest <= MAX_MOTION_SECONDS {
+            return;
+        }
+        let searched = |p: Param| space.dims.iter().any(|d| d.param == p);
+        let pointer = match self.motion.kind {
+            MotionKind::Chuck if searched(Param::LDot) => "/space/l_dot/max",
+            MotionKind::Chuck if searched(Param::L0) => "/space/l0/max",
+            MotionKind::Chuck => "/motion/l_dot",
+            MotionKind::Linear if searched(Param::SpeedScale) => "/space/speed_scale/min",
+            MotionKind::Linear if searched(Param::Approach) => "/space/approach/max",
+            MotionKind::Linear => "/motion/duration",
+        };
+        errors.push(pointer, format!("the slowest strategy {}", super::scenario::too_long(slowest)));
     }
 
     fn space(&self, errors: &mut Errors) -> Option<Space> {
@@ -402,7 +429,7 @@ impl SearchSpecDoc {
                 };
                 let duration = errors
                     .required("/motion/duration", m.duration, "for a linear motion")
-                    .and_then(|d| errors.within("/motion/duration", d, 1e-6, 1e4));
+                    .and_then(|d| errors.within("/motion/duration", d, 1e-6, MAX_MOTION_SECONDS));
                 let speed_scale = fixed("speed_scale", Param::SpeedScale, m.speed_scale, errors);
                 let approach = fixed("approach", Param::Approach, m.approach, errors);
                 Some(MotionTemplate::Linear {

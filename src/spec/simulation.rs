@@ -4,6 +4,7 @@ use super::{PoseDoc, Setup};
 use grasplab_sim::geometry::{Pose, Vec2};
 use grasplab_sim::grasp::{ContactForce, Observer, Params, SimResult, simulate_observed};
 use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Default spacing of trajectory samples (s).
 pub const DEFAULT_SAMPLE_INTERVAL: f64 = 0.01;
@@ -52,6 +53,9 @@ pub struct SimulationResultDoc {
     /// The samples, with `--trajectory`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trajectory: Option<Vec<TrajectoryPoint>>,
+    /// How the trajectory was sampled and how many samples were left out, with the trajectory.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trajectory_sampling: Option<TrajectorySampling>,
 }
 
 impl SimulationResultDoc {
@@ -65,23 +69,131 @@ impl SimulationResultDoc {
             steps: r.steps,
             evaluations: r.evaluations,
             trajectory,
+            trajectory_sampling: None,
         }
     }
 }
 
-/// Records trajectory samples at a fixed interval (plus every step and event).
-#[derive(Debug)]
-pub struct Recorder {
-    interval: f64,
-    force_unit: f64,
-    /// The samples so far.
-    pub points: Vec<TrajectoryPoint>,
+/// Most samples a trajectory answered by the service holds. A longer trajectory is thinned to about
+/// this many samples spread over the whole motion (the first and last instants always stay), and its
+/// `trajectory_sampling` says how many were left out. Ten thousand samples are about 4 MB of JSON:
+/// enough to animate any grasp, small enough that one request cannot exhaust the server's memory.
+pub const MAX_TRAJECTORY_SAMPLES: usize = 10_000;
+
+/// How to sample a trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampling {
+    /// The spacing asked for (s).
+    pub interval: f64,
+    /// Most samples to keep (`None`: every sample, as the command line does).
+    pub max_samples: Option<usize>,
 }
 
-impl Recorder {
-    /// A recorder sampling every `interval` seconds, reporting forces in units of `force_unit` N.
-    pub fn new(interval: f64, force_unit: f64) -> Self {
-        Recorder { interval, force_unit, points: Vec::new() }
+impl Sampling {
+    /// Samples every `interval` seconds, at most [`MAX_TRAJECTORY_SAMPLES`] of them.
+    pub fn capped(interval: f64) -> Self {
+        Sampling { interval, max_samples: Some(MAX_TRAJECTORY_SAMPLES) }
+    }
+
+    /// The spacing to use over a motion of `duration` seconds: the asked one, or wider so that the
+    /// regular samples take at most half the cap (the other half is for steps and contact events).
+    fn interval_for(&self, duration: f64) -> f64 {
+        match self.max_samples {
+            Some(n) => self.interval.max(duration / (n / 2).max(1) as f64),
+            None => self.interval,
+        }
+    }
+}
+
+/// How a trajectory was sampled.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct TrajectorySampling {
+    /// The spacing asked for (s).
+    pub requested_interval: f64,
+    /// The spacing used (s): wider than asked when the motion is too long for `max_samples` samples.
+    pub sample_interval: f64,
+    /// Most samples a trajectory may hold (null: no cap).
+    pub max_samples: Option<usize>,
+    /// Samples (steps, contact events and regular samples) left out to stay within `max_samples`.
+    pub dropped: u64,
+}
+
+/// Records trajectory samples at a fixed interval (plus every step and event), thinning them to at
+/// most `max_samples`, and stops recording once `cancel` is set (the simulation then runs without
+/// any reporting work).
+#[derive(Debug)]
+pub struct Recorder<'a> {
+    interval: f64,
+    force_unit: f64,
+    max_samples: usize,
+    /// Least time between two kept samples (0 until the first thinning).
+    spacing: f64,
+    points: Vec<TrajectoryPoint>,
+    /// The latest sample when it was not kept (closer than `spacing` to the last kept one).
+    pending: Option<TrajectoryPoint>,
+    /// Distinct instants offered.
+    offered: u64,
+    cancel: Option<&'a AtomicBool>,
+}
+
+impl<'a> Recorder<'a> {
+    /// A recorder sampling every `interval` seconds, reporting forces in units of `force_unit` N,
+    /// keeping at most `max_samples` samples (`None`: all of them).
+    pub fn new(interval: f64, force_unit: f64, max_samples: Option<usize>) -> Self {
+        Recorder {
+            interval,
+            force_unit,
+            // Thinning keeps the first and the last sample: fewer than two cannot be honoured.
+            max_samples: max_samples.map_or(usize::MAX, |n| n.max(2)),
+            spacing: 0.0,
+            points: Vec::new(),
+            pending: None,
+            offered: 0,
+            cancel: None,
+        }
+    }
+
+    /// Stops recording once `cancel` is set.
+    pub fn with_cancel(mut self, cancel: &'a AtomicBool) -> Self {
+        self.cancel = Some(cancel);
+        self
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+
+    /// Keeps every other sample's worth: doubles the spacing (at least to an even spread of half the
+    /// cap over the span so far) and filters the kept samples with it.
+    fn thin(&mut self) {
+        let (Some(first), Some(last)) = (self.points.first(), self.points.last()) else { return };
+        let span = last.t - first.t;
+        self.spacing = (self.spacing * 2.0).max(span / (self.max_samples / 2).max(1) as f64);
+        let spacing = self.spacing;
+        let mut kept: Vec<TrajectoryPoint> = Vec::with_capacity(self.max_samples / 2 + 1);
+        for p in self.points.drain(..) {
+            if kept.last().is_none_or(|k| spaced(p.t, k.t, spacing)) {
+                kept.push(p);
+            }
+        }
+        self.points = kept;
+    }
+
+    /// The kept samples (the last instant recorded always among them) and how they were sampled.
+    pub fn finish(mut self, requested_interval: f64) -> (Vec<TrajectoryPoint>, TrajectorySampling) {
+        if let Some(p) = self.pending.take() {
+            if self.points.len() >= self.max_samples {
+                self.points.pop();
+            }
+            self.points.push(p);
+        }
+        let sampling = TrajectorySampling {
+            requested_interval,
+            sample_interval: self.interval,
+            max_samples: (self.max_samples != usize::MAX).then_some(self.max_samples),
+            dropped: self.offered.saturating_sub(self.points.len() as u64),
+        };
+        (self.points, sampling)
     }
 }
 
@@ -89,17 +201,31 @@ fn pair(v: Vec2) -> [f64; 2] {
     [v.x, v.y]
 }
 
-impl Observer for Recorder {
+/// Two reports closer than this (s) are one instant: steps, events and samples can coincide.
+const SAME_INSTANT: f64 = 1e-12;
+/// Relative slack of the thinning spacing, so that samples spaced exactly by it (up to rounding)
+/// are all kept rather than every other one.
+const SPACING_SLACK: f64 = 1e-6;
+
+/// Whether a sample at `t` is far enough from the last kept one, at `t_kept`.
+fn spaced(t: f64, t_kept: f64, spacing: f64) -> bool {
+    t - t_kept >= spacing * (1.0 - SPACING_SLACK)
+}
+
+impl Observer for Recorder<'_> {
+    fn enabled(&self) -> bool {
+        !self.cancelled()
+    }
+
     fn sample_interval(&self) -> Option<f64> {
         Some(self.interval)
     }
 
     fn record(&mut self, t: f64, pose: Pose, fingers: &[Vec2], contacts: &[ContactForce]) {
-        // Steps, events and samples can coincide: keep one point per instant.
-        if self.points.last().is_some_and(|p| (p.t - t).abs() < 1e-12) {
-            self.points.pop();
+        if self.cancelled() {
+            return;
         }
-        self.points.push(TrajectoryPoint {
+        let point = TrajectoryPoint {
             t,
             pose: pose.into(),
             fingers: fingers.iter().copied().map(pair).collect(),
@@ -112,18 +238,102 @@ impl Observer for Recorder {
                     force: c.force * self.force_unit,
                 })
                 .collect(),
-        });
+        };
+        // Keep one point per instant: the latest report of it.
+        if self.pending.as_ref().is_some_and(|p| (p.t - t).abs() < SAME_INSTANT) {
+            self.pending = Some(point);
+            return;
+        }
+        if self.pending.is_none() && self.points.last().is_some_and(|p| (p.t - t).abs() < SAME_INSTANT) {
+            self.points.pop();
+            self.points.push(point);
+            return;
+        }
+        self.offered += 1;
+        if self.points.last().is_none_or(|k| spaced(t, k.t, self.spacing)) {
+            self.points.push(point);
+            self.pending = None;
+            if self.points.len() > self.max_samples {
+                self.thin();
+            }
+        } else {
+            self.pending = Some(point);
+        }
     }
 }
 
-/// Runs the simulation of a validated scenario, with its trajectory when `sample_interval` is given.
-pub fn run_simulation(setup: &Setup, sample_interval: Option<f64>) -> SimulationResultDoc {
-    match sample_interval {
-        Some(interval) => {
-            let mut recorder = Recorder::new(interval, setup.force_unit);
+/// Runs the simulation of a validated scenario, with its trajectory when `sampling` is given; once
+/// `cancel` is set the trajectory stops being recorded (the caller has gone and wants no result).
+pub fn run_simulation(setup: &Setup, sampling: Option<Sampling>, cancel: &AtomicBool) -> SimulationResultDoc {
+    match sampling {
+        Some(sampling) => {
+            let interval = sampling.interval_for(setup.scenario.motion.end_time());
+            let mut recorder = Recorder::new(interval, setup.force_unit, sampling.max_samples).with_cancel(cancel);
             let r = simulate_observed(&setup.scenario, &Params::default(), &mut recorder);
-            SimulationResultDoc::new(&r, Some(recorder.points))
+            let (points, info) = recorder.finish(sampling.interval);
+            SimulationResultDoc { trajectory_sampling: Some(info), ..SimulationResultDoc::new(&r, Some(points)) }
         }
         None => SimulationResultDoc::new(&grasplab_sim::simulate(&setup.scenario), None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn offer(recorder: &mut Recorder<'_>, t: f64) {
+        recorder.record(t, Pose::new(t, 0.0, 0.0), &[Vec2::new(0.0, 0.0)], &[]);
+    }
+
+    #[test]
+    fn a_trajectory_longer_than_the_cap_is_thinned_evenly_and_says_how_many_were_dropped() {
+        // Issue 12: a trajectory was as long as the motion over the sample interval, without bound.
+        let mut r = Recorder::new(0.001, 1.0, Some(1000));
+        for i in 0..=100_000 {
+            offer(&mut r, i as f64 * 0.001);
+        }
+        let (points, info) = r.finish(0.001);
+        assert!(points.len() <= 1000, "{}", points.len());
+        assert!(points.len() >= 250, "thinning keeps a useful number of samples: {}", points.len());
+        assert_eq!(info.dropped, 100_001 - points.len() as u64);
+        assert_eq!(info.max_samples, Some(1000));
+        assert!(points[0].t.abs() < 1e-12, "the first instant stays");
+        assert!((points.last().unwrap().t - 100.0).abs() < 1e-9, "the last instant stays");
+        // The last instant is kept whatever its distance to the one before.
+        let gaps: Vec<f64> = points[..points.len() - 1].windows(2).map(|w| w[1].t - w[0].t).collect();
+        let (min, max) = gaps.iter().fold((f64::MAX, 0.0_f64), |(a, b), g| (a.min(*g), b.max(*g)));
+        assert!(max <= 2.0 * min + 1e-9, "samples are spread evenly: gaps in [{min}, {max}]");
+    }
+
+    #[test]
+    fn a_short_trajectory_keeps_every_sample_and_one_point_per_instant() {
+        let mut r = Recorder::new(0.01, 1.0, Some(1000));
+        for t in [0.0, 0.01, 0.01, 0.02] {
+            offer(&mut r, t);
+        }
+        let (points, info) = r.finish(0.01);
+        assert_eq!(points.len(), 3);
+        assert_eq!(info.dropped, 0);
+    }
+
+    #[test]
+    fn a_cancelled_recorder_stops_recording_and_disables_reporting() {
+        let cancel = AtomicBool::new(false);
+        let mut r = Recorder::new(0.01, 1.0, None).with_cancel(&cancel);
+        offer(&mut r, 0.0);
+        assert!(r.enabled());
+        cancel.store(true, Ordering::Relaxed);
+        assert!(!r.enabled(), "the simulator skips its reporting work");
+        offer(&mut r, 0.01);
+        assert_eq!(r.finish(0.01).0.len(), 1);
+    }
+
+    #[test]
+    fn the_sample_interval_widens_so_that_a_long_motion_fits_half_the_cap() {
+        let s = Sampling { interval: 0.001, max_samples: Some(10_000) };
+        assert!((s.interval_for(4.0) - 0.001).abs() < 1e-15, "a short motion keeps the asked spacing");
+        assert!((s.interval_for(500.0) - 0.1).abs() < 1e-12);
+        let uncapped = Sampling { interval: 0.001, max_samples: None };
+        assert!((uncapped.interval_for(500.0) - 0.001).abs() < 1e-15);
     }
 }
