@@ -14,13 +14,21 @@ use prometheus_client::registry::Registry;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Labels of a request.
+/// The `method` label of a request method outside [`METHODS`]: any token is a valid method, so
+/// labelling each by its name would let anonymous clients create series without bound.
+pub const OTHER_METHOD: &str = "other";
+/// The `route` label of a request that matched no route.
+pub const UNMATCHED_ROUTE: &str = "unmatched";
+/// The methods labelled by their own name (RFC 9110's and PATCH).
+const METHODS: [&str; 9] = ["GET", "HEAD", "POST", "PUT", "DELETE", "CONNECT", "OPTIONS", "TRACE", "PATCH"];
+
+/// Labels of a request, each from a closed set: a label value never comes from the request itself.
 #[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
 pub struct RequestLabels {
-    /// The HTTP method.
-    pub method: String,
-    /// The matched route (`/api/regions/{id}`), or `unmatched`: never the raw path, so that ids do not
-    /// make new series.
+    /// The HTTP method: one of RFC 9110's methods or PATCH, else [`OTHER_METHOD`].
+    pub method: &'static str,
+    /// The matched route (`/api/regions/{id}`, one of the router's), or [`UNMATCHED_ROUTE`]: never
+    /// the raw path, so that ids do not make new series.
     pub route: String,
     /// The status code.
     pub status: u16,
@@ -100,15 +108,38 @@ impl Metrics {
     }
 }
 
+/// The `method` label of `method`.
+pub fn method_label(method: &axum::http::Method) -> &'static str {
+    METHODS.into_iter().find(|m| *m == method.as_str()).unwrap_or(OTHER_METHOD)
+}
+
 /// Counts and times every request.
 pub async fn track(State(metrics): State<Arc<Metrics>>, request: Request, next: Next) -> Response {
     let started = Instant::now();
-    let method = request.method().to_string();
-    let route =
-        request.extensions().get::<MatchedPath>().map_or_else(|| "unmatched".to_string(), |p| p.as_str().to_string());
+    let method = method_label(request.method());
+    let route = request
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or_else(|| UNMATCHED_ROUTE.to_string(), |p| p.as_str().to_string());
     let response = next.run(request).await;
     let labels = RequestLabels { method, route, status: response.status().as_u16() };
     metrics.requests.get_or_create(&labels).inc();
     metrics.latency.get_or_create(&labels).observe(started.elapsed().as_secs_f64());
     response
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axum::http::Method;
+
+    #[test]
+    fn standard_methods_keep_their_name_and_every_other_token_is_other() {
+        assert_eq!(method_label(&Method::GET), "GET");
+        assert_eq!(method_label(&Method::PATCH), "PATCH");
+        for token in ["FOO", "get", "X-1", "PROPFIND", "BREW"] {
+            let method = Method::from_bytes(token.as_bytes()).unwrap();
+            assert_eq!(method_label(&method), OTHER_METHOD, "{token}");
+        }
+    }
 }

@@ -194,3 +194,35 @@ async fn a_timed_out_or_abandoned_request_stops_its_computation() {
     wait_cancelled(&server, 1.0).await;
     server.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn metrics_labels_come_from_a_closed_set_whatever_the_methods_and_paths_sent() {
+    // Issue 12, item 3: every random method made new series; /metrics grew without bound.
+    let db = super::server::Database::new();
+    let server = Server::start(&db).await;
+    let anonymous = reqwest::Client::new();
+    let mut seed = 12_u64;
+    let mut random = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed >> 33
+    };
+    for i in 0..200 {
+        let method: String = (0..8).map(|_| (b'A' + (random() % 26) as u8) as char).collect();
+        let method = reqwest::Method::from_bytes(method.as_bytes()).unwrap();
+        let path = if i % 2 == 0 { format!("/api/objects/{}", random()) } else { format!("/nowhere/{}", random()) };
+        let r = anonymous.request(method, server.url(&path)).send().await.unwrap();
+        assert!(r.status().is_client_error(), "{}", r.status());
+    }
+    let text = server.get("/metrics").await.text().await.unwrap();
+    let allowed = ["GET", "HEAD", "POST", "PUT", "DELETE", "CONNECT", "OPTIONS", "TRACE", "PATCH", "other"];
+    let mut series = 0;
+    for line in text.lines().filter(|l| l.starts_with("grasplab_http_requests_total{")) {
+        series += 1;
+        let method = line.split("method=\"").nth(1).and_then(|m| m.split('"').next()).unwrap();
+        assert!(allowed.contains(&method), "{line}");
+        let route = line.split("route=\"").nth(1).and_then(|m| m.split('"').next()).unwrap();
+        assert!(route == "unmatched" || route.starts_with('/') && !route.contains(char::is_numeric), "{line}");
+    }
+    assert!(series <= 10, "200 random requests made {series} series:\n{text}");
+    server.stop().await;
+}
