@@ -117,8 +117,20 @@ pub struct NewJob<'a> {
     pub idempotency_key: Option<&'a str>,
 }
 
-/// Stores a queued job, or returns the id of the job already stored under the same idempotency key.
-pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<String, DbError> {
+/// What [`insert`] did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Inserted {
+    /// The job was stored under this id.
+    New(String),
+    /// A job was already stored under the idempotency key, from the same request (kind, name,
+    /// oracle and validated spec): this is its id.
+    Existing(String),
+    /// A job was already stored under the idempotency key from a different request: its id.
+    Conflict(String),
+}
+
+/// Stores a queued job, or finds the job already stored under the same idempotency key.
+pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<Inserted, DbError> {
     let t = now();
     let inserted = sqlx::query(
         "INSERT INTO jobs (id, kind, name, status, spec, oracle, created_at, updated_at, progress_total, idempotency_key) \
@@ -137,14 +149,19 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<String, DbError> {
     match inserted {
         Some(row) => {
             wake(db).await?;
-            Ok(row.get("id"))
+            Ok(Inserted::New(row.get("id")))
         }
         None => {
-            let existing: String = sqlx::query_scalar("SELECT id FROM jobs WHERE idempotency_key = $1")
+            let existing = sqlx::query("SELECT id, name, spec, oracle FROM jobs WHERE idempotency_key = $1")
                 .bind(j.idempotency_key)
                 .fetch_one(db.pool())
                 .await?;
-            Ok(existing)
+            let id: String = existing.get("id");
+            // The stored spec is the validated document, written the one way `json::to_string` writes it.
+            let same = existing.get::<String, _>("name") == j.name
+                && existing.get::<String, _>("spec") == j.spec
+                && existing.get::<String, _>("oracle") == j.oracle;
+            Ok(if same { Inserted::Existing(id) } else { Inserted::Conflict(id) })
         }
     }
 }

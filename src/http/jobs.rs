@@ -334,11 +334,19 @@ async fn enqueue(
     key: Option<String>,
 ) -> Result<Created<JobAccepted>, ApiError> {
     let id = uuid::Uuid::new_v4().to_string();
-    let stored = jobs_db::insert(
+    let stored = match jobs_db::insert(
         &state.db,
         &NewJob { id: &id, kind, name, spec, oracle, total, idempotency_key: key.as_deref() },
     )
-    .await?;
+    .await?
+    {
+        jobs_db::Inserted::New(id) | jobs_db::Inserted::Existing(id) => id,
+        jobs_db::Inserted::Conflict(other) => {
+            return Err(ApiError::Conflict(format!(
+                "the Idempotency-Key was used for job {other} with a different request; send a new key for a new job"
+            )));
+        }
+    };
     state.jobs.notify();
     let status = jobs_db::get(&state.db, kind, &stored).await?.map_or_else(|| "queued".into(), |j| j.status);
     let collection = match kind {
@@ -355,9 +363,10 @@ async fn enqueue(
 /// Queues a region job (a RegionSpec, optionally with `name`, whose object, hand and R_a may be given
 /// by id). Send an `Idempotency-Key` header to make retries safe: the same key makes one job.
 #[utoipa::path(post, path = "/api/regions", tag = "regions", request_body = RegionSpecDoc,
-    params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job")),
+    params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
     responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
         (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The Idempotency-Key was used with a different request", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid RegionSpec", body = Problem, content_type = "application/problem+json")))]
 pub async fn create_region(
@@ -487,9 +496,10 @@ pub async fn region_plot(
 /// Queues a search job (a SearchSpec, optionally with `name` and `oracle`: `simulation`, the default, or
 /// `bench` to answer each trial with physical grasps).
 #[utoipa::path(post, path = "/api/searches", tag = "searches", request_body = SearchSpecDoc,
-    params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job")),
+    params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
     responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
         (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The Idempotency-Key was used with a different request", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid SearchSpec", body = Problem, content_type = "application/problem+json")))]
 pub async fn create_search(
@@ -891,7 +901,7 @@ pub async fn proposal(State(state): State<AppState>, Id(id): Id) -> Result<Json<
 pub struct BenchTrialDoc {
     /// The proposal's trial number (guards against answering a stale proposal).
     pub trial_index: i64,
-    /// One outcome per point tried, in any order.
+    /// One outcome per point tried, in any order, each point once.
     pub outcomes: Vec<BenchOutcome>,
 }
 
@@ -936,6 +946,15 @@ pub async fn bench_trial(
         if !(o.x.is_finite() && o.y.is_finite() && o.theta.is_none_or(f64::is_finite)) {
             return Err(ApiError::field(format!("/outcomes/{k}"), "coordinates must be finite numbers"));
         }
+    }
+    // A pose listed twice (a success, then a failure) would let one outcome hide the other.
+    let poses = doc.outcomes.iter().map(|o| grasplab_sim::geometry::Pose::new(o.x, o.y, o.theta.unwrap_or(0.0)));
+    let repeats: Vec<_> = crate::spec::repeated_poses(poses)
+        .into_iter()
+        .map(|(k, j)| crate::spec::repeated_pose_error("/outcomes", k, j))
+        .collect();
+    if !repeats.is_empty() {
+        return Err(ApiError::Invalid(repeats));
     }
     let outcome_at = |pose: grasplab_sim::geometry::Pose| {
         doc.outcomes.iter().find(|o| {

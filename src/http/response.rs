@@ -62,6 +62,15 @@ impl IntoResponse for Csv {
     }
 }
 
+/// A text cell of a CSV download that a spreadsheet will not run: text that starts with `=`, `+`,
+/// `-`, `@`, a tab or a carriage return (a formula, to Excel or LibreOffice) is prefixed with `'`,
+/// unless it is a plain number (`-0.5` stays a number). Apply it to text a client wrote (labels,
+/// notes), never to the numbers the service formats itself.
+pub fn csv_text(text: &str) -> String {
+    let formula = text.starts_with(['=', '+', '-', '@', '\t', '\r']);
+    if formula && text.parse::<f64>().is_err() { format!("'{text}") } else { text.to_string() }
+}
+
 /// An image (SVG or PNG).
 #[derive(Debug)]
 pub struct Image {
@@ -74,5 +83,21 @@ pub struct Image {
 impl IntoResponse for Image {
     fn into_response(self) -> Response {
         ([(header::CONTENT_TYPE, HeaderValue::from_static(self.content_type))], self.bytes).into_response()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_text_cells_that_a_spreadsheet_would_run_are_neutralised() {
+        // Issue 12: a fingertip label `=HYPERLINK(..)` reached the spreadsheet as a formula.
+        for formula in ["=1+2", "+cmd", "-2+3", "@SUM(A1)", "\t=1", "\r=1", "=HYPERLINK(\"http://x\")"] {
+            assert_eq!(csv_text(formula), format!("'{formula}"));
+        }
+        for plain in ["normal", "-0.5", "+3", "", "a=b", "slipped -- twice"] {
+            assert_eq!(csv_text(plain), plain);
+        }
     }
 }

@@ -5,11 +5,11 @@ use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::{Id, PageQuery, Query, RawBody, from_value};
 use super::jobs::{PlotQuery, region_grid};
-use super::response::{Created, Csv, Image, Json};
+use super::response::{Created, Csv, Image, Json, csv_text};
 use crate::bench::{AgreementDoc, CheckedOutcome, agreement, check, lattice_point};
 use crate::db::verifications::{self as db, VerificationRow};
 use crate::plot::{BenchPoint, VerificationFigure, verification_figure};
-use crate::spec::{BenchOutcomeDoc, parse_outcomes_csv, parse_region_spec, validate_outcomes};
+use crate::spec::{BenchOutcomeDoc, Window, check_window, parse_outcomes_csv, parse_region_spec, validate_outcomes};
 use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
@@ -119,7 +119,8 @@ fn region_uuid(raw: &str, pointer: &str) -> Result<String, ApiError> {
 ///
 /// JSON: `{"region_id", "name"?, "outcomes": [{"x", "y", "theta"?, "success", "fingertip"?, "notes"?}]}`.
 /// CSV (`text/csv`, with `?region_id=`): a header naming `x`, `y`, `success` and optionally `theta`,
-/// `fingertip`, `notes`. Poses off the region's lattice are simulated on their own.
+/// `fingertip`, `notes`, each at most once. Each pose at most once, inside the region's lattice window
+/// (half a step of slack); poses off the region's lattice are simulated on their own.
 #[utoipa::path(post, path = "/api/verifications", tag = "verifications", params(UploadQuery),
     request_body(description = "The physical outcomes",
         content((VerificationUpload = "application/json"), (String = "text/csv"))),
@@ -153,6 +154,8 @@ pub async fn create(
     let outcomes = validate_outcomes(&docs, "/outcomes")?;
     let (job, region) = region_grid(&state, &region_id).await?;
     let spec = parse_region_spec(job.spec.as_bytes())?;
+    // A pose far off the region (1e300, 100 km, millimetres by mistake) says nothing about it.
+    check_window(&outcomes, &Window::of(&region.lattice), "/outcomes")?;
     let with_theta = region.lattice.theta.is_some();
     if !with_theta {
         if let Some(k) = outcomes.iter().position(|o| o.pose.theta != 0.0) {
@@ -223,8 +226,8 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
             crate::json::coordinate(o.y),
             crate::json::coordinate(o.theta),
             o.success.to_string(),
-            o.fingertip,
-            o.notes,
+            csv_text(&o.fingertip),
+            csv_text(&o.notes),
             o.simulated,
             o.on_lattice.to_string(),
             o.agrees.map_or(String::new(), |a| a.to_string()),

@@ -52,6 +52,37 @@ pub struct BenchOutcome {
     pub notes: String,
 }
 
+/// The key under which poses within [`grasplab_search::agreement::SAME_POSE`] are one pose: their
+/// coordinates rounded to 1e-9 (as `bench::compare` matches them).
+fn pose_key(p: &Pose) -> (i64, i64, i64) {
+    let q = |v: f64| (v / grasplab_search::agreement::SAME_POSE).round() as i64;
+    (q(p.x), q(p.y), q(p.theta))
+}
+
+/// Each pose that repeats an earlier one, as `(its index, the earlier one's index)`. An upload
+/// holds one outcome per initial pose: a pose listed twice would be counted twice, and listed once
+/// as a success and once as a failure it would hide one of them.
+pub fn repeated_poses(poses: impl IntoIterator<Item = Pose>) -> Vec<(usize, usize)> {
+    let mut first = std::collections::HashMap::new();
+    let mut repeats = Vec::new();
+    for (k, p) in poses.into_iter().enumerate() {
+        if let Some(&j) = first.get(&pose_key(&p)) {
+            repeats.push((k, j));
+        } else {
+            first.insert(pose_key(&p), k);
+        }
+    }
+    repeats
+}
+
+/// The error of outcome `k` repeating outcome `j`'s pose, under `at`.
+pub fn repeated_pose_error(at: &str, k: usize, j: usize) -> FieldError {
+    FieldError {
+        pointer: format!("{at}/{k}"),
+        message: format!("repeats the pose of {at}/{j}: give one outcome per initial pose"),
+    }
+}
+
 /// Validates uploaded outcomes; pointers are under `at` (`/outcomes`).
 pub fn validate_outcomes(docs: &[BenchOutcomeDoc], at: &str) -> Result<Vec<BenchOutcome>, Invalid> {
     let mut errors = Errors::default();
@@ -89,7 +120,75 @@ pub fn validate_outcomes(docs: &[BenchOutcomeDoc], at: &str) -> Result<Vec<Bench
             break;
         }
     }
+    if errors.is_empty() {
+        for (k, j) in repeated_poses(out.iter().map(|o| o.pose)).into_iter().take(MAX_REPORTED) {
+            let e = repeated_pose_error(at, k, j);
+            errors.push(e.pointer, e.message);
+        }
+    }
     errors.finish(Some(out))
+}
+
+/// Checks that every outcome lies in `window`, the region's lattice box `[min, max]` per axis
+/// (`x`, `y`, and `theta` when the region has it), widened by half a lattice step. A pose outside
+/// it is not evidence about the region; the error gives the window, and says so when the numbers
+/// would fit it in millimetres.
+pub fn check_window(outcomes: &[BenchOutcome], window: &Window, at: &str) -> Result<(), Invalid> {
+    let mut errors = Errors::default();
+    for (k, o) in outcomes.iter().enumerate() {
+        let axes = [("x", o.pose.x, window.x), ("y", o.pose.y, window.y)];
+        let theta = window.theta.map(|t| ("theta", o.pose.theta, t));
+        for (name, v, (lo, hi)) in axes.into_iter().chain(theta) {
+            let slack = window.slack(name);
+            if v >= lo - slack && v <= hi + slack {
+                continue;
+            }
+            let unit = if name == "theta" { "rad" } else { "m" };
+            let mut message = format!("{v} {unit} is outside the region's window [{lo}, {hi}] {unit}");
+            let scaled = v * 1e-3;
+            if name != "theta" && scaled >= lo - slack && scaled <= hi + slack {
+                message.push_str(&format!("; it looks like millimetres: the API takes metres ({v} mm is {scaled} m)"));
+            }
+            errors.push(format!("{at}/{k}/{name}"), message);
+        }
+        if errors.len() > MAX_REPORTED {
+            break;
+        }
+    }
+    errors.finish(Some(()))
+}
+
+/// The box of a region's lattice: `[min, max]` per axis and the lattice steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Window {
+    /// X range (m).
+    pub x: (f64, f64),
+    /// Y range (m).
+    pub y: (f64, f64),
+    /// Orientation range (rad), for a region with an orientation axis.
+    pub theta: Option<(f64, f64)>,
+    /// The lattice step (m).
+    pub step: f64,
+    /// The orientation step (rad).
+    pub theta_step: Option<f64>,
+}
+
+impl Window {
+    /// The window of `lattice`.
+    pub fn of(lattice: &grasplab_search::Lattice) -> Self {
+        let range = |a: &grasplab_search::Axis| (a.value(0), a.value(a.count.saturating_sub(1)));
+        Window {
+            x: range(&lattice.x),
+            y: range(&lattice.y),
+            theta: lattice.theta.as_ref().map(range),
+            step: lattice.x.step,
+            theta_step: lattice.theta.map(|t| t.step),
+        }
+    }
+
+    fn slack(&self, axis: &str) -> f64 {
+        if axis == "theta" { self.theta_step.unwrap_or(0.0) / 2.0 } else { self.step / 2.0 }
+    }
 }
 
 /// Words accepted for `success` in CSV (case-insensitive).
@@ -104,7 +203,10 @@ pub fn parse_outcomes_csv(text: &[u8]) -> Result<Vec<BenchOutcomeDoc>, Invalid> 
     let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).flexible(false).from_reader(text);
     let headers = reader.headers().map_err(|e| invalid("".into(), format!("unreadable CSV header: {e}")))?.clone();
     let column = |name: &str| headers.iter().position(|h| h.eq_ignore_ascii_case(name));
-    for h in headers.iter() {
+    for (i, h) in headers.iter().enumerate() {
+        if headers.iter().take(i).any(|g| g.eq_ignore_ascii_case(h)) {
+            return Err(invalid("".into(), format!("the CSV column {h:?} appears more than once")));
+        }
         if !["x", "y", "theta", "success", "fingertip", "notes"].iter().any(|n| h.eq_ignore_ascii_case(n)) {
             return Err(invalid(
                 "".into(),
@@ -187,5 +289,42 @@ mod tests {
         let long = BenchOutcomeDoc { fingertip: Some("f".repeat(MAX_FINGERTIP + 1)), ..doc(0.0) };
         assert_eq!(validate_outcomes(&[long], "/outcomes").unwrap_err().0[0].pointer, "/outcomes/0/fingertip");
         assert_eq!(validate_outcomes(&[], "/outcomes").unwrap_err().0[0].pointer, "/outcomes");
+    }
+
+    fn outcome(x: f64, y: f64, success: bool) -> BenchOutcomeDoc {
+        BenchOutcomeDoc { x, y, theta: None, success, fingertip: None, notes: None }
+    }
+
+    #[test]
+    fn a_pose_uploaded_twice_is_refused_at_both_pointers() {
+        // Issue 12: one pose 1,000 times was counted 1,000 times; as success and failure, accepted.
+        let docs = [outcome(0.001, 0.0, true), outcome(0.002, 0.0, true), outcome(0.001, 0.0, false)];
+        let e = validate_outcomes(&docs, "/outcomes").unwrap_err();
+        assert_eq!(e.0.len(), 1, "{e}");
+        assert_eq!(e.0[0].pointer, "/outcomes/2");
+        assert!(e.0[0].message.contains("/outcomes/0"), "{e}");
+        let nearly = [outcome(0.001, 0.0, true), outcome(0.001 + 1e-12, 0.0, true)];
+        assert!(validate_outcomes(&nearly, "/outcomes").is_err(), "poses within 1e-9 are one pose");
+    }
+
+    #[test]
+    fn a_csv_naming_a_column_twice_is_refused() {
+        // Issue 12: `x,x,y,success` used the first x.
+        let e = parse_outcomes_csv(b"x,X,y,success\n0.001,0.002,0,true\n").unwrap_err();
+        assert!(e.0[0].message.contains("more than once"), "{e}");
+    }
+
+    #[test]
+    fn a_pose_outside_the_window_is_refused_with_the_window_and_a_millimetre_hint() {
+        let window = Window { x: (-0.03, 0.03), y: (-0.03, 0.03), theta: None, step: 0.0005, theta_step: None };
+        let ok = validate_outcomes(&[outcome(0.03, -0.0302, true)], "/outcomes").unwrap();
+        assert!(check_window(&ok, &window, "/outcomes").is_ok(), "half a step of slack");
+        let far = validate_outcomes(&[outcome(1e300, 0.0, true), outcome(4.0, 2.0, false)], "/outcomes").unwrap();
+        let e = check_window(&far, &window, "/outcomes").unwrap_err();
+        let pointers: Vec<&str> = e.0.iter().map(|e| e.pointer.as_str()).collect();
+        assert_eq!(pointers, ["/outcomes/0/x", "/outcomes/1/x", "/outcomes/1/y"]);
+        assert!(e.0[0].message.contains("[-0.03, 0.03]"), "{e}");
+        assert!(!e.0[0].message.contains("millimetres"), "{e}");
+        assert!(e.0[1].message.contains("millimetres") && e.0[1].message.contains("0.004 m"), "{e}");
     }
 }

@@ -226,3 +226,134 @@ async fn metrics_labels_come_from_a_closed_set_whatever_the_methods_and_paths_se
     assert!(series <= 10, "200 random requests made {series} series:\n{text}");
     server.stop().await;
 }
+
+/// Table I (a) on a small lattice: the window is [-0.01, 0.01]² at 1 mm.
+fn small_region() -> Value {
+    let mut spec = example("table1-a.json");
+    spec["grid"] = json!({"x": [-0.01, 0.01], "y": [-0.01, 0.01], "step": 0.001});
+    spec
+}
+
+async fn completed_region(server: &Server, spec: &Value) -> String {
+    let (status, body) = server.post_json("/api/regions", spec).await;
+    assert_eq!(status, 202, "{body}");
+    let id = body["id"].as_str().unwrap().to_string();
+    let job = server.wait_done(&format!("/api/regions/{id}"), JOB_TIMEOUT).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    id
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_bench_trial_listing_a_point_twice_is_refused_with_both_pointers() {
+    // Issue 12, item 6: a success then a failure at the same point was stored as a feasible trial.
+    let db = super::server::Database::new();
+    let server = Server::start(&db).await;
+    let mut spec = example("fig16-search.json");
+    spec["oracle"] = json!("bench");
+    let (status, body) = server.post_json("/api/searches", &spec).await;
+    assert_eq!(status, 202, "{body}");
+    let id = body["id"].as_str().unwrap().to_string();
+    let proposal = loop {
+        let r = server.get(&format!("/api/searches/{id}/proposal")).await;
+        if r.status().is_success() {
+            break r.json::<Value>().await.unwrap();
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let points = proposal["points"].as_array().unwrap();
+    let mut outcomes: Vec<Value> = points.iter().map(|p| json!({"x": p[0], "y": p[1], "success": true})).collect();
+    outcomes.push(json!({"x": points[3][0], "y": points[3][1], "success": false}));
+    let n = outcomes.len() - 1;
+    let (status, body) = server
+        .post_json(&format!("/api/searches/{id}/bench-trials"), &json!({"trial_index": 1, "outcomes": outcomes}))
+        .await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(pointers(&body), [format!("/outcomes/{n}")]);
+    assert!(message_at(&body, &format!("/outcomes/{n}")).contains("/outcomes/3"), "{body}");
+    let trials = server.get_json(&format!("/api/searches/{id}/trials")).await;
+    assert_eq!(trials["total"], 0, "nothing was stored");
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn verification_uploads_refuse_repeated_poses_repeated_columns_and_poses_off_the_window() {
+    // Issue 12, item 7.
+    let db = super::server::Database::new();
+    let server = Server::start(&db).await;
+    let region = completed_region(&server, &small_region()).await;
+    let upload = |outcomes: Value| json!({"region_id": region, "outcomes": outcomes});
+
+    let same = json!({"x": 0.001, "y": 0.002, "success": true});
+    let (status, body) = server.post_json("/api/verifications", &upload(json!([same, same, same]))).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(pointers(&body), ["/outcomes/1", "/outcomes/2"]);
+    let both = json!([{"x": 0.001, "y": 0.002, "success": true}, {"x": 0.001, "y": 0.002, "success": false}]);
+    let (status, _) = server.post_json("/api/verifications", &upload(both)).await;
+    assert_eq!(status, 422, "a pose both a success and a failure");
+
+    let csv = |text: &'static str| {
+        server
+            .client
+            .post(server.url(&format!("/api/verifications?region_id={region}")))
+            .header("content-type", "text/csv")
+            .body(text)
+            .send()
+    };
+    let r = csv("x,x,y,success\n0.001,0.002,0.0,true\n").await.unwrap();
+    assert_eq!(r.status().as_u16(), 422);
+    let body: Value = r.json().await.unwrap();
+    assert!(body["errors"][0]["message"].as_str().unwrap().contains("\"x\" appears more than once"), "{body}");
+
+    let (status, body) =
+        server.post_json("/api/verifications", &upload(json!([{"x": 1e300, "y": 0.0, "success": true}]))).await;
+    assert_eq!(status, 422, "{body}");
+    let message = message_at(&body, "/outcomes/0/x");
+    assert!(message.contains("[-0.01, 0.01]") && !message.contains("millimetres"), "{message}");
+    let (status, body) =
+        server.post_json("/api/verifications", &upload(json!([{"x": 4.0, "y": -2.0, "success": true}]))).await;
+    assert_eq!(status, 422, "{body}");
+    assert!(message_at(&body, "/outcomes/0/x").contains("millimetres"), "{body}");
+    assert!(message_at(&body, "/outcomes/0/y").contains("-0.002 m"), "{body}");
+
+    // Inside the window, on or off the lattice, is fine; a label that a spreadsheet would run is
+    // exported neutralised.
+    let fine = json!([
+        {"x": 0.001, "y": 0.002, "success": true, "fingertip": "=HYPERLINK(\"http://evil\")", "notes": "@SUM(A1)"},
+        {"x": 0.0015, "y": -0.0025, "success": true, "notes": "-0.5"}
+    ]);
+    let (status, body) = server.post_json("/api/verifications", &upload(fine)).await;
+    assert_eq!(status, 201, "{body}");
+    let id = body["id"].as_str().unwrap();
+    let text = server.get(&format!("/api/verifications/{id}/outcomes.csv")).await.text().await.unwrap();
+    assert!(text.contains("'=HYPERLINK") && text.contains("'@SUM(A1)"), "{text}");
+    assert!(text.contains(",-0.5,"), "a number stays a number: {text}");
+    assert!(!text.lines().any(|l| l.split(',').any(|c| c.trim_start_matches('"').starts_with('='))), "{text}");
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_idempotency_key_reused_with_a_different_body_is_a_conflict() {
+    // Issue 12, item 8: the old job came back with 202 and the new spec was dropped silently.
+    let db = super::server::Database::new();
+    let server = Server::start(&db).await;
+    let post = |spec: Value| {
+        server.client.post(server.url("/api/regions")).header("idempotency-key", "run-12").json(&spec).send()
+    };
+    let first = post(small_region()).await.unwrap();
+    assert_eq!(first.status().as_u16(), 202);
+    let id = first.json::<Value>().await.unwrap()["id"].clone();
+    let again = post(small_region()).await.unwrap();
+    assert_eq!(again.status().as_u16(), 202, "the same request is a safe retry");
+    assert_eq!(again.json::<Value>().await.unwrap()["id"], id);
+    let mut other = small_region();
+    other["motion"]["l_dot"] = json!(-0.003);
+    let r = post(other).await.unwrap();
+    assert_eq!(r.status().as_u16(), 409);
+    let body: Value = r.json().await.unwrap();
+    assert!(body["detail"].as_str().unwrap().contains(id.as_str().unwrap()), "{body}");
+    let mut renamed = small_region();
+    renamed["name"] = json!("another name");
+    assert_eq!(post(renamed).await.unwrap().status().as_u16(), 409);
+    assert_eq!(server.get_json("/api/regions").await["total"], 1);
+    server.stop().await;
+}
