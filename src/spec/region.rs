@@ -15,6 +15,25 @@ pub const MAX_LATTICE_POINTS: usize = 4_000_000;
 pub const MIN_STEP: f64 = 1e-6;
 /// Smallest accepted orientation step (rad).
 pub const MIN_THETA_STEP: f64 = 1e-5;
+/// Fewest lattice points along X and along Y: a coarser lattice cannot resolve a region (a step of
+/// 0.5 m, a millimetre-for-metre slip, made one cell larger than the window and "covered" R_a).
+pub const MIN_AXIS_POINTS: usize = 5;
+/// Fewest lattice points of R_a on which R_a ⊆ R_g is checked: fewer say little about R_a (one point
+/// of a 10 mm disc "certified" an optimum of T = 1.667 s instead of 3.667 s).
+pub const MIN_RA_POINTS: usize = 9;
+
+/// Refuses an R_a that holds fewer than [`MIN_RA_POINTS`] lattice points at `step`, at `pointer`.
+pub(crate) fn check_ra_points(n: usize, step: f64, pointer: &str, errors: &mut Errors) {
+    if n < MIN_RA_POINTS {
+        errors.push(
+            pointer,
+            format!(
+                "R_a holds {n} lattice points at a step of {step} m; at least {MIN_RA_POINTS} are needed to check \
+                 R_a ⊆ R_g (use a smaller step)"
+            ),
+        );
+    }
+}
 
 /// The lattice of initial poses: `{"x": [min, max], "y": [min, max], "step": s}`, optionally with
 /// `"theta": [min, max]` and `"theta_step"`.
@@ -81,6 +100,29 @@ impl GridDoc {
             }
         };
         let lattice = Lattice { x: x?, y: y?, theta: theta? };
+        let mut coarse = false;
+        for (name, axis, [lo, hi]) in [("x", &lattice.x, self.x), ("y", &lattice.y, self.y)] {
+            if axis.count < MIN_AXIS_POINTS {
+                let finest = (hi - lo) / (MIN_AXIS_POINTS - 1) as f64;
+                let hint = if finest > 0.0 {
+                    format!("a step of at most {finest} m")
+                } else {
+                    "a range wider than one value".to_string()
+                };
+                errors.push(
+                    format!("{at}/step"),
+                    format!(
+                        "gives {} lattice points along {name} over [{lo}, {hi}] m; at least {MIN_AXIS_POINTS} per \
+                         axis are needed to resolve a region ({hint})",
+                        axis.count
+                    ),
+                );
+                coarse = true;
+            }
+        }
+        if coarse {
+            return None;
+        }
         if lattice.len() > MAX_LATTICE_POINTS {
             errors.push(at, format!("has {} lattice points; at most {MAX_LATTICE_POINTS} are allowed", lattice.len()));
             return None;
@@ -349,6 +391,9 @@ impl RegionSpecDoc {
                 if let (Some(r), Some(l)) = (&ra, &lattice) {
                     if r.has_orientation() && l.theta.is_none() {
                         errors.push("/ra/theta", "an orientation range needs the grid's theta and theta_step");
+                    } else {
+                        let n = r.lattice_points(l.x.step, l.theta.map(|t| t.step)).len();
+                        check_ra_points(n, l.x.step, "/grid/step", &mut errors);
                     }
                 }
                 ra.map(Some)
@@ -423,6 +468,9 @@ pub struct RegionResultDoc {
     pub total: usize,
     /// Whether R_a ⊆ R_g on R_a's lattice points (null without R_a).
     pub ra_covered: Option<bool>,
+    /// R_a's lattice points, on which `ra_covered` was checked (null without R_a): with `grid.nx`
+    /// and `grid.ny`, the resolution to judge the result by.
+    pub ra_points: Option<usize>,
     /// The failing R_a lattice points, `[x, y]` or `[x, y, theta]`.
     pub ra_failures: Vec<Vec<f64>>,
     /// The boundary of the permissible points as closed polylines (2-D).
@@ -468,6 +516,7 @@ impl RegionResultDoc {
             permissible: region.permissible(),
             total: l.len(),
             ra_covered: coverage.map(|c| c.covered),
+            ra_points: ra.map(|r| r.lattice_points(l.x.step, l.theta.map(|t| t.step)).len()),
             ra_failures,
             boundary: (!three_d).then(|| boundary(0)),
             boundaries: three_d.then(|| (0..l.layers()).map(boundary).collect()),

@@ -232,8 +232,8 @@ impl SearchSpecDoc {
             Some((setup, ra, step, theta_step, ra_theta, ra_points))
         })();
         if let Some((_, _, _, _, _, points)) = &result {
-            if points.is_empty() {
-                errors.push("/ra", "holds no lattice point at grid_step");
+            if points.len() < super::MIN_RA_POINTS {
+                super::region::check_ra_points(points.len(), self.grid_step, "/grid_step", &mut errors);
             } else if points.len() > MAX_RA_POINTS {
                 errors.push(
                     "/grid_step",
@@ -532,6 +532,11 @@ pub struct SearchResultDoc {
     pub certified: bool,
     /// Strategies in the space.
     pub space_size: usize,
+    /// The lattice step on which R_a ⊆ R_g was checked (m).
+    pub grid_step: f64,
+    /// R_a's lattice points at `grid_step`, checked in every feasible trial: the resolution to judge
+    /// the result by.
+    pub ra_points: usize,
 }
 
 impl SearchResultDoc {
@@ -577,6 +582,8 @@ impl SearchResultDoc {
             inferred: outcome.inferred,
             certified: outcome.certified,
             space_size: search.strategies().len(),
+            grid_step: problem.step,
+            ra_points: problem.ra_points.len(),
         }
     }
 }

@@ -99,10 +99,10 @@ async fn a_long_trajectory_is_thinned_to_the_cap_and_says_how_many_samples_were_
     let last = points.last().unwrap()["t"].as_f64().unwrap();
     assert!((last - body["time"].as_f64().unwrap()).abs() < 1e-9, "the trajectory still reaches the end");
 
-    // A region's replay is capped the same way: a one-point region of the same slow hand.
+    // A region's replay is capped the same way: a small region of the same slow hand.
     let mut region = example("table1-a.json");
     region["motion"]["l_dot"] = json!(-0.0001875);
-    region["grid"] = json!({"x": [0.0, 0.0], "y": [0.0, 0.0], "step": 0.001});
+    region["grid"] = json!({"x": [-0.002, 0.002], "y": [-0.002, 0.002], "step": 0.001});
     region.as_object_mut().unwrap().remove("ra");
     let (status, body) = server.post_json("/api/regions", &region).await;
     assert_eq!(status, 202, "{body}");
@@ -355,5 +355,40 @@ async fn an_idempotency_key_reused_with_a_different_body_is_a_conflict() {
     renamed["name"] = json!("another name");
     assert_eq!(post(renamed).await.unwrap().status().as_u16(), 409);
     assert_eq!(server.get_json("/api/regions").await["total"], 1);
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_lattice_too_coarse_to_resolve_what_it_measures_is_refused_and_results_give_their_resolution() {
+    // Issue 12, item 10: `"step": 0.5` made a 1 x 1 lattice reported with ra_covered: true, and
+    // `grid_step: 0.05` checked a 10 mm R_a on one point and certified a wrong optimum.
+    let db = super::server::Database::new();
+    let server = Server::start(&db).await;
+    let mut coarse = example("table1-a.json");
+    coarse["grid"]["step"] = json!(0.5);
+    let (status, body) = server.post_json("/api/regions", &coarse).await;
+    assert_eq!(status, 422, "{body}");
+    let message = message_at(&body, "/grid/step");
+    assert!(message.contains("gives 1 lattice points along x") && message.contains("at least 5"), "{message}");
+    assert!(message.contains("0.015 m"), "the finest step that would do: {message}");
+
+    let mut sparse_ra = example("table1-a.json");
+    sparse_ra["grid"]["step"] = json!(0.01);
+    let (status, body) = server.post_json("/api/regions", &sparse_ra).await;
+    assert_eq!(status, 422, "{body}");
+    assert!(message_at(&body, "/grid/step").contains("R_a holds 5 lattice points"), "{body}");
+
+    let mut search = example("fig16-search.json");
+    search["grid_step"] = json!(0.05);
+    let (status, body) = server.post_json("/api/searches", &search).await;
+    assert_eq!(status, 422, "{body}");
+    let message = message_at(&body, "/grid_step");
+    assert!(message.contains("R_a holds 1 lattice points") && message.contains("at least 9"), "{message}");
+
+    let region = completed_region(&server, &small_region()).await;
+    let job = server.get_json(&format!("/api/regions/{region}")).await;
+    let result = &job["result"];
+    assert_eq!((result["grid"]["nx"].as_u64(), result["grid"]["ny"].as_u64()), (Some(21), Some(21)));
+    assert_eq!(result["ra_points"], 317, "R_a (r = 10 mm) at 1 mm: {result}");
     server.stop().await;
 }
