@@ -32,7 +32,7 @@ impl<S: Send + Sync> FromRequest<S> for JsonBody {
             return Err(ApiError::UnsupportedMediaType("the body must be application/json".into()));
         }
         let bytes = Bytes::from_request(req, state).await.map_err(body_error)?;
-        let value: serde_json::Value = crate::spec::parse(&bytes)?;
+        let value = crate::spec::parse_value(&bytes)?;
         Ok(JsonBody(value))
     }
 }

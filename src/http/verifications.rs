@@ -138,7 +138,7 @@ pub async fn create(
         if q.region_id.is_some() || q.name.is_some() {
             return Err(ApiError::field("/region_id", "a JSON upload names its region and name in the body"));
         }
-        let value: serde_json::Value = crate::spec::parse(&body.bytes)?;
+        let value = crate::spec::parse_value(&body.bytes)?;
         let upload: VerificationUpload = from_value(value)?;
         (region_uuid(&upload.region_id, "/region_id")?, upload.name, upload.outcomes)
     } else if body.content_type == "text/csv" {

@@ -135,6 +135,90 @@ pub fn parse<T: DeserializeOwned>(text: &[u8]) -> Result<T, Invalid> {
     Ok(value)
 }
 
+/// Parses a JSON document into a value strictly: a syntax error or an object that names a key
+/// twice is reported at its pointer. (`serde_json::Value` keeps the last of two equal keys, so a
+/// document could say `"radius": 0.01, "radius": -1` and mean the second silently.)
+pub fn parse_value(text: &[u8]) -> Result<serde_json::Value, Invalid> {
+    let duplicate = std::cell::RefCell::new(None);
+    let mut track = serde_path_to_error::Track::new();
+    let mut de = serde_json::Deserializer::from_slice(text);
+    let seed = Strict { at: String::new(), duplicate: &duplicate };
+    let value =
+        serde::de::DeserializeSeed::deserialize(seed, serde_path_to_error::Deserializer::new(&mut de, &mut track))
+            .map_err(|e| {
+                // A syntax or type error is where the tracker stopped; a duplicate key where it is.
+                let pointer = duplicate.borrow_mut().take().unwrap_or_else(|| pointer_of(&track.path()));
+                Invalid(vec![FieldError { pointer, message: describe(&e) }])
+            })?;
+    de.end().map_err(|e| Invalid(vec![FieldError { pointer: String::new(), message: describe(&e) }]))?;
+    Ok(value)
+}
+
+/// A JSON value that refuses duplicate keys, recording the pointer of the first one in `duplicate`.
+struct Strict<'a> {
+    at: String,
+    duplicate: &'a std::cell::RefCell<Option<String>>,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for Strict<'_> {
+    type Value = serde_json::Value;
+    fn deserialize<D: serde::Deserializer<'de>>(self, deserializer: D) -> Result<Self::Value, D::Error> {
+        deserializer.deserialize_any(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for Strict<'_> {
+    type Value = serde_json::Value;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Self::Value, E> {
+        Ok(serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_string<E>(self, v: String) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+    fn visit_unit<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut items = Vec::new();
+        loop {
+            let at = format!("{}/{}", self.at, items.len());
+            match seq.next_element_seed(Strict { at, duplicate: self.duplicate })? {
+                Some(v) => items.push(v),
+                None => return Ok(serde_json::Value::Array(items)),
+            }
+        }
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut out = serde_json::Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            let at = format!("{}/{}", self.at, key.replace('~', "~0").replace('/', "~1"));
+            if out.contains_key(&key) {
+                *self.duplicate.borrow_mut() = Some(at);
+                return Err(serde::de::Error::custom(format!("the key {key:?} appears more than once")));
+            }
+            let value = map.next_value_seed(Strict { at, duplicate: self.duplicate })?;
+            out.insert(key, value);
+        }
+        Ok(serde_json::Value::Object(out))
+    }
+}
+
 /// serde's messages without the position suffix, which refers to the raw text rather than the field.
 fn describe(e: &serde_json::Error) -> String {
     let text = e.to_string();
@@ -163,3 +247,22 @@ pub fn pointer_of(path: &serde_path_to_error::Path) -> String {
 
 #[cfg(test)]
 mod fuzz;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_key_named_twice_is_refused_at_its_pointer() {
+        // Issue 12: `{"radius": 0.01, "radius": -1}` meant the last one silently.
+        let e = parse_value(br#"{"object": {"shape": "disc", "radius": 0.01, "radius": -1}}"#).unwrap_err();
+        assert_eq!(e.0[0].pointer, "/object/radius");
+        assert!(e.0[0].message.contains("more than once"), "{e}");
+        let e = parse_value(br#"{"a": [{"b": 1}, {"b": 2, "b": 3}]}"#).unwrap_err();
+        assert_eq!(e.0[0].pointer, "/a/1/b");
+        let v = parse_value(br#"{"a": [1, -2, 0.5, "x", null, true], "b": {"c": {}}}"#).unwrap();
+        assert_eq!(v, serde_json::json!({"a": [1, -2, 0.5, "x", null, true], "b": {"c": {}}}));
+        assert_eq!(parse_value(br#"{"a": [1, tru]}"#).unwrap_err().0[0].pointer, "/a/1");
+        assert!(parse_value(b"{} x").is_err(), "trailing characters");
+    }
+}

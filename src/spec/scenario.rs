@@ -13,6 +13,10 @@ pub const MIN_DT: f64 = 1e-7;
 pub const MAX_DT: f64 = 1.0;
 /// Largest accepted size (m): the tool is for hand-sized parts.
 pub const MAX_SIZE: f64 = 10.0;
+/// Smallest accepted size (m) of a radius, width, height or distance: a micrometre. Below it a size
+/// is a slip (1e-320 is "finite and > 0" but no part), and the solver's tolerances, which are
+/// fractions of the part's size, would underflow.
+pub const MIN_SIZE: f64 = 1e-6;
 /// Longest accepted motion of a hand (s). The paper's grasps last seconds; a hand that closes for
 /// hours (a slip such as `l_dot = -1e-9`) would make one simulation, and its trajectory, cost hours.
 pub const MAX_MOTION_SECONDS: f64 = 600.0;
@@ -143,7 +147,30 @@ fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
         errors.push(pointer, format!("must be at most {MAX_SIZE} m"));
         return None;
     }
+    if value < MIN_SIZE {
+        errors.push(pointer, format!("must be at least {MIN_SIZE} m (a micrometre)"));
+        return None;
+    }
     Some(value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_subnormal_size_is_refused_with_the_lower_bound() {
+        // Issue 12: 1e-320 passed as "a finite number > 0".
+        for v in [1e-320, 1e-9] {
+            let mut errors = Errors::default();
+            assert_eq!(size(&mut errors, "/object/radius", v), None);
+            let e = errors.into_vec();
+            assert_eq!(e[0].pointer, "/object/radius");
+            assert!(e[0].message.contains("at least 0.000001 m") || e[0].message.contains("1e-6"), "{e:?}");
+        }
+        let mut errors = Errors::default();
+        assert_eq!(size(&mut errors, "/object/radius", 1e-6), Some(1e-6));
+    }
 }
 
 /// `{"mu": .., "mass": .., "gravity": ..}`: under uniform pressure these scale the contact forces

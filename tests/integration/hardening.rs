@@ -392,3 +392,32 @@ async fn a_lattice_too_coarse_to_resolve_what_it_measures_is_refused_and_results
     assert_eq!(result["ra_points"], 317, "R_a (r = 10 mm) at 1 mm: {result}");
     server.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_key_named_twice_and_a_subnormal_size_are_refused_at_their_pointers() {
+    // Issue 12, item 9: the last of two equal keys won silently; 1e-320 was a valid radius.
+    let db = super::server::Database::new();
+    let server = Server::start(&db).await;
+    let text = r#"{"name": "disc", "spec": {"shape": "disc", "radius": 0.01, "radius": -1}}"#;
+    let r = server
+        .client
+        .post(server.url("/api/objects"))
+        .header("content-type", "application/json")
+        .body(text)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 422);
+    let body: Value = r.json().await.unwrap();
+    assert_eq!(pointers(&body), ["/spec/radius"], "{body}");
+    let (status, body) =
+        server.post_json("/api/objects", &json!({"name": "dust", "spec": {"shape": "disc", "radius": 1e-320}})).await;
+    assert_eq!(status, 422, "{body}");
+    assert!(message_at(&body, "/spec/radius").contains("at least"), "{body}");
+    let mut scenario = table1_scenario();
+    scenario["fingers"]["radius"] = json!(1e-12);
+    let (status, body) = server.post_json("/api/simulations", &scenario).await;
+    assert_eq!(status, 422, "{body}");
+    assert!(pointers(&body).contains(&"/fingers/radius".to_string()), "{body}");
+    server.stop().await;
+}
