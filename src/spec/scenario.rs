@@ -18,6 +18,18 @@ pub const MAX_SIZE: f64 = 10.0;
 pub const MAX_FINGER_FRICTION: f64 = 5.0;
 /// A support point may lie this far (m) outside the footprint (rounding of a point on its boundary).
 const FOOTPRINT_SLACK: f64 = 1e-9;
+/// Smallest accepted size (m) of a radius, width, height or distance: a micrometre. Below it a size
+/// is a slip (1e-320 is "finite and > 0" but no part), and the solver's tolerances, which are
+/// fractions of the part's size, would underflow.
+pub const MIN_SIZE: f64 = 1e-6;
+/// Longest accepted motion of a hand (s). The paper's grasps last seconds; a hand that closes for
+/// hours (a slip such as `l_dot = -1e-9`) would make one simulation, and its trajectory, cost hours.
+pub const MAX_MOTION_SECONDS: f64 = 600.0;
+
+/// The error of a motion lasting `seconds`, longer than [`MAX_MOTION_SECONDS`].
+pub(crate) fn too_long(seconds: f64) -> String {
+    format!("makes the hand move for {seconds:.6} s; at most {MAX_MOTION_SECONDS} s is allowed")
+}
 
 /// The object's footprint kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -138,6 +150,10 @@ fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
     }
     if value > MAX_SIZE {
         errors.push(pointer, format!("must be at most {MAX_SIZE} m"));
+        return None;
+    }
+    if value < MIN_SIZE {
+        errors.push(pointer, format!("must be at least {MIN_SIZE} m (a micrometre)"));
         return None;
     }
     Some(value)
@@ -511,7 +527,17 @@ impl MotionDoc {
                     errors.push(p("l0"), format!("must be greater than l_final ({l_final} m)"));
                     return None;
                 }
-                match Chuck::with_angles(theta0?, l0, l_dot?, theta_dot?, l_final) {
+                let l_dot = l_dot?;
+                let seconds = (l0 - l_final) / -l_dot;
+                if seconds > MAX_MOTION_SECONDS {
+                    let slowest = (l0 - l_final) / MAX_MOTION_SECONDS;
+                    errors.push(
+                        p("l_dot"),
+                        format!("{} (with this l0 and l_final, l_dot must be <= -{slowest:e} m/s)", too_long(seconds)),
+                    );
+                    return None;
+                }
+                match Chuck::with_angles(theta0?, l0, l_dot, theta_dot?, l_final) {
                     Ok(c) => Some(Motion::Chuck(c)),
                     Err(e) => {
                         errors.push(at, e.to_string());
@@ -530,7 +556,8 @@ impl MotionDoc {
                     forbid(errors, name, present, "linear");
                 }
                 let scale = self.speed_scale.map_or(Some(1.0), |s| errors.positive(&p("speed_scale"), s));
-                let lead = self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, 1e4));
+                let lead =
+                    self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, MAX_MOTION_SECONDS));
                 let fingers = match &self.fingers {
                     FingerList::List(list) if (1..=MAX_FINGERS).contains(&list.len()) => {
                         let mut ok = true;
@@ -562,8 +589,16 @@ impl MotionDoc {
                 };
                 let duration = errors
                     .required(&p("duration"), self.duration, "for a linear motion")
-                    .and_then(|d| errors.within(&p("duration"), d, 1e-6, 1e4).filter(|&d| d > 0.0));
+                    .and_then(|d| errors.within(&p("duration"), d, 1e-6, MAX_MOTION_SECONDS).filter(|&d| d > 0.0));
                 let (scale, lead, fingers, duration) = (scale?, lead?, fingers?, duration?);
+                let seconds = (duration + lead) / scale;
+                if seconds > MAX_MOTION_SECONDS {
+                    errors.push(
+                        p("duration"),
+                        format!("{} (duration plus approach, over speed_scale)", too_long(seconds)),
+                    );
+                    return None;
+                }
                 let fingers = fingers
                     .into_iter()
                     .map(|(start, v)| LinearFinger { start: start - v * lead, velocity: v * scale })
@@ -778,5 +813,24 @@ pub fn parse_scenario(text: &[u8]) -> Result<Setup, Invalid> {
 impl From<FieldError> for Invalid {
     fn from(e: FieldError) -> Self {
         Invalid(vec![e])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_subnormal_size_is_refused_with_the_lower_bound() {
+        // Issue 12: 1e-320 passed as "a finite number > 0".
+        for v in [1e-320, 1e-9] {
+            let mut errors = Errors::default();
+            assert_eq!(size(&mut errors, "/object/radius", v), None);
+            let e = errors.into_vec();
+            assert_eq!(e[0].pointer, "/object/radius");
+            assert!(e[0].message.contains("at least 0.000001 m") || e[0].message.contains("1e-6"), "{e:?}");
+        }
+        let mut errors = Errors::default();
+        assert_eq!(size(&mut errors, "/object/radius", 1e-6), Some(1e-6));
     }
 }

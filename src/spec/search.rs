@@ -12,6 +12,8 @@ use grasplab_sim::motion::{Chuck, LinearFinger, MAX_FINGERS};
 use grasplab_sim::shape::Shape;
 use serde::{Deserialize, Serialize};
 
+use super::MAX_MOTION_SECONDS;
+
 /// Most strategies one search space may hold.
 pub const MAX_STRATEGIES: usize = 100_000;
 /// Most R_a lattice points one search may check per trial.
@@ -195,6 +197,9 @@ impl SearchSpecDoc {
             }
             _ => None,
         };
+        if let (Some(t), Some(s)) = (&template, &space) {
+            self.check_durations(t, s, &mut errors);
+        }
         let setup = stand_in.and_then(|m| self.setup().validate_motion(m, &mut errors));
         let ra = self.ra.to_region("/ra", &mut errors);
         let step = errors.within("/grid_step", self.grid_step, super::MIN_STEP, 0.1);
@@ -227,8 +232,8 @@ impl SearchSpecDoc {
             Some((setup, ra, step, theta_step, ra_theta, ra_points))
         })();
         if let Some((_, _, _, _, _, points)) = &result {
-            if points.is_empty() {
-                errors.push("/ra", "holds no lattice point at grid_step");
+            if points.len() < super::MIN_RA_POINTS {
+                super::region::check_ra_points(points.len(), self.grid_step, "/grid_step", &mut errors);
             } else if points.len() > MAX_RA_POINTS {
                 errors.push(
                     "/grid_step",
@@ -256,6 +261,28 @@ impl SearchSpecDoc {
             })
         })();
         errors.finish(spec)
+    }
+
+    /// Refuses a space whose slowest strategy moves the hand for longer than [`MAX_MOTION_SECONDS`],
+    /// naming the searched parameter that makes it slow (or the fixed one).
+    fn check_durations(&self, template: &MotionTemplate, space: &Space, errors: &mut Errors) {
+        let slowest = (0..space.len())
+            .filter_map(|i| template.instantiate(&space.params(i)).ok())
+            .map(|m| m.end_time())
+            .fold(0.0_f64, f64::max);
+        if slowest <= MAX_MOTION_SECONDS {
+            return;
+        }
+        let searched = |p: Param| space.dims.iter().any(|d| d.param == p);
+        let pointer = match self.motion.kind {
+            MotionKind::Chuck if searched(Param::LDot) => "/space/l_dot/max",
+            MotionKind::Chuck if searched(Param::L0) => "/space/l0/max",
+            MotionKind::Chuck => "/motion/l_dot",
+            MotionKind::Linear if searched(Param::SpeedScale) => "/space/speed_scale/min",
+            MotionKind::Linear if searched(Param::Approach) => "/space/approach/max",
+            MotionKind::Linear => "/motion/duration",
+        };
+        errors.push(pointer, format!("the slowest strategy {}", super::scenario::too_long(slowest)));
     }
 
     fn space(&self, errors: &mut Errors) -> Option<Space> {
@@ -402,7 +429,7 @@ impl SearchSpecDoc {
                 };
                 let duration = errors
                     .required("/motion/duration", m.duration, "for a linear motion")
-                    .and_then(|d| errors.within("/motion/duration", d, 1e-6, 1e4));
+                    .and_then(|d| errors.within("/motion/duration", d, 1e-6, MAX_MOTION_SECONDS));
                 let speed_scale = fixed("speed_scale", Param::SpeedScale, m.speed_scale, errors);
                 let approach = fixed("approach", Param::Approach, m.approach, errors);
                 Some(MotionTemplate::Linear {
@@ -505,6 +532,11 @@ pub struct SearchResultDoc {
     pub certified: bool,
     /// Strategies in the space.
     pub space_size: usize,
+    /// The lattice step on which R_a ⊆ R_g was checked (m).
+    pub grid_step: f64,
+    /// R_a's lattice points at `grid_step`, checked in every feasible trial: the resolution to judge
+    /// the result by.
+    pub ra_points: usize,
 }
 
 impl SearchResultDoc {
@@ -550,6 +582,8 @@ impl SearchResultDoc {
             inferred: outcome.inferred,
             certified: outcome.certified,
             space_size: search.strategies().len(),
+            grid_step: problem.step,
+            ra_points: problem.ra_points.len(),
         }
     }
 }
