@@ -5,6 +5,10 @@
 //! simulated on its own with the region's scenario, so uploads need not match the lattice (the paper
 //! tested a 2 mm grid against a 0.5 mm region). Poses where the simulation finds interference are
 //! excluded from the agreement, as the paper leaves them out of Fig. 14.
+//!
+//! Each fingertip label may have a model of its own (the paper's bearing and normal fingertips differ
+//! by their friction, Fig. 14 (a) and (b)): an outcome whose label has one is simulated with that
+//! model, every other outcome is compared with the region's.
 
 use crate::spec::BenchOutcome;
 use grasplab_search::agreement::{Confusion, Verdict, lattice_index};
@@ -39,6 +43,9 @@ pub struct CheckedOutcome {
     pub on_lattice: bool,
     /// Whether simulation and bench agree (null when the simulation excludes the pose).
     pub agrees: Option<bool>,
+    /// The fingertip label whose model simulated this pose; empty for the region's own model.
+    #[serde(default)]
+    pub model: String,
 }
 
 /// The index of `pose` in `lattice`, if it is a lattice point.
@@ -64,14 +71,23 @@ pub fn verdict_of(outcome: Outcome) -> Verdict {
 
 /// Pairs every bench outcome with the simulated outcome from its pose (simulating off-lattice poses in
 /// parallel on the current rayon pool).
-pub fn check(region: &Region, scenario: &Scenario, outcomes: &[BenchOutcome]) -> Vec<CheckedOutcome> {
+///
+/// `models` maps fingertip labels to the scenario of their own fingertips (see the module docs).
+pub fn check(
+    region: &Region,
+    scenario: &Scenario,
+    models: &BTreeMap<String, Scenario>,
+    outcomes: &[BenchOutcome],
+) -> Vec<CheckedOutcome> {
     outcomes
         .par_iter()
         .map(|o| {
-            let index = lattice_point(&region.lattice, &o.pose);
-            let simulated = match index {
-                Some(i) => region.outcome(i),
-                None => simulate_at(scenario, o.pose).outcome,
+            let model = models.get_key_value(&o.fingertip);
+            let index = if model.is_some() { None } else { lattice_point(&region.lattice, &o.pose) };
+            let simulated = match (index, model) {
+                (Some(i), _) => region.outcome(i),
+                (None, Some((_, s))) => simulate_at(s, o.pose).outcome,
+                (None, None) => simulate_at(scenario, o.pose).outcome,
             };
             let agrees = match verdict_of(simulated) {
                 Verdict::Excluded => None,
@@ -87,6 +103,7 @@ pub fn check(region: &Region, scenario: &Scenario, outcomes: &[BenchOutcome]) ->
                 simulated: simulated.name().to_string(),
                 on_lattice: index.is_some(),
                 agrees,
+                model: model.map(|(label, _)| label.clone()).unwrap_or_default(),
             }
         })
         .collect()

@@ -59,13 +59,20 @@ fn validate_hand(doc: &HandDoc) -> Result<(), Invalid> {
     // check what is there field by field.
     let motion = serde_json::to_value(&doc.motion).unwrap_or_default();
     check_numbers(&motion, "/spec/motion", &mut errors);
+    let mut fingers = None;
     if let Some(n) = motion.get("fingers").and_then(serde_json::Value::as_f64) {
         let max = grasplab_sim::motion::MAX_FINGERS;
         if !(1.0..=max as f64).contains(&n) {
             errors.push("/spec/motion/fingers", format!("must be a whole number in [1, {max}]"));
+        } else {
+            fingers = Some(n as usize);
         }
     }
-    errors.finish(r).map(|_| ())
+    if let Some(list) = motion.get("fingers").and_then(serde_json::Value::as_array) {
+        fingers = Some(list.len());
+    }
+    let friction = doc.fingers.to_friction("/spec/fingers", fingers, &mut errors);
+    errors.finish(r.zip(friction)).map(|_| ())
 }
 
 fn check_numbers(value: &serde_json::Value, at: &str, errors: &mut Errors) {

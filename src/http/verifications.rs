@@ -9,10 +9,14 @@ use super::response::{Created, Csv, Image, Json, csv_text};
 use crate::bench::{AgreementDoc, CheckedOutcome, agreement, check, lattice_point};
 use crate::db::verifications::{self as db, VerificationRow};
 use crate::plot::{BenchPoint, VerificationFigure, verification_figure};
-use crate::spec::{BenchOutcomeDoc, Window, check_window, parse_outcomes_csv, parse_region_spec, validate_outcomes};
+use crate::spec::{
+    BenchOutcomeDoc, Errors, FingersDoc, FrictionDoc, Setup, Window, check_window, parse_outcomes_csv,
+    parse_region_spec, validate_outcomes,
+};
 use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
@@ -31,7 +35,22 @@ pub struct VerificationUpload {
     pub name: Option<String>,
     /// The physical grasps.
     pub outcomes: Vec<BenchOutcomeDoc>,
+    /// Fingertip models by label: outcomes whose `fingertip` names one are simulated with the region's
+    /// setup and these fingertips (e.g. `{"normal": {"friction": 0.3}}` beside frictionless bearings).
+    #[serde(default)]
+    pub fingertips: BTreeMap<String, FingertipModel>,
 }
+
+/// The fingertips of one label: their Coulomb friction (one number, or one per finger).
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FingertipModel {
+    /// mu_c between fingertip and object.
+    pub friction: FrictionDoc,
+}
+
+/// Most fingertip models one upload may name.
+const MAX_FINGERTIP_MODELS: usize = 16;
 
 /// `?region_id=&name=` of a CSV upload.
 #[derive(Debug, Clone, Default, Deserialize, IntoParams)]
@@ -134,16 +153,16 @@ pub async fn create(
     Query(q): Query<UploadQuery>,
     body: RawBody,
 ) -> Result<Created<VerificationDoc>, ApiError> {
-    let (region_id, name, docs) = if body.is_json() {
+    let (region_id, name, docs, fingertips) = if body.is_json() {
         if q.region_id.is_some() || q.name.is_some() {
             return Err(ApiError::field("/region_id", "a JSON upload names its region and name in the body"));
         }
         let value = crate::spec::parse_value(&body.bytes)?;
         let upload: VerificationUpload = from_value(value)?;
-        (region_uuid(&upload.region_id, "/region_id")?, upload.name, upload.outcomes)
+        (region_uuid(&upload.region_id, "/region_id")?, upload.name, upload.outcomes, upload.fingertips)
     } else if body.content_type == "text/csv" {
         let raw = q.region_id.ok_or_else(|| ApiError::field("/region_id", "a CSV upload needs ?region_id="))?;
-        (region_uuid(&raw, "/region_id")?, q.name, parse_outcomes_csv(&body.bytes)?)
+        (region_uuid(&raw, "/region_id")?, q.name, parse_outcomes_csv(&body.bytes)?, BTreeMap::new())
     } else {
         return Err(ApiError::UnsupportedMediaType("the body must be application/json or text/csv".into()));
     };
@@ -162,10 +181,11 @@ pub async fn create(
             return Err(ApiError::field(format!("/outcomes/{k}/theta"), "the region is 2-D: orientations must be 0"));
         }
     }
+    let models = fingertip_models(&spec.setup, &fingertips)?;
     let (checked, agreement) = state
         .jobs
         .compute_cancellable(move |_| {
-            let checked = check(&region, &spec.setup.scenario, &outcomes);
+            let checked = check(&region, &spec.setup.scenario, &models, &outcomes);
             let agreement = agreement(&checked, with_theta);
             (checked, agreement)
         })
@@ -181,6 +201,38 @@ pub async fn create(
     db::insert(&state.db, &row).await?;
     let id = row.id.clone();
     Ok(Created { status: StatusCode::CREATED, location: format!("/api/verifications/{id}"), body: doc(row, false)? })
+}
+
+/// The scenario of each fingertip label: the region's with that label's friction. A label equal to
+/// the region's own `fingers.tip` is the region's model and needs none.
+fn fingertip_models(
+    setup: &Setup,
+    models: &BTreeMap<String, FingertipModel>,
+) -> Result<BTreeMap<String, grasplab_sim::grasp::Scenario>, ApiError> {
+    let scenario = &setup.scenario;
+    if models.len() > MAX_FINGERTIP_MODELS {
+        return Err(ApiError::field("/fingertips", format!("at most {MAX_FINGERTIP_MODELS} fingertip models")));
+    }
+    let mut errors = Errors::default();
+    let mut out = BTreeMap::new();
+    for (label, model) in models {
+        let label = label.trim();
+        let at = format!("/fingertips/{}", label.replace('~', "~0").replace('/', "~1"));
+        if setup.fingertip.as_deref().is_some_and(|t| t.trim() == label) {
+            errors.push(at, "is the region's own fingertip label: its model is the region's");
+            continue;
+        }
+        let doc = FingersDoc { radius: scenario.finger_radius, friction: Some(model.friction.clone()), tip: None };
+        // `to_friction` reports under `{at}/friction`, the pointer of this model's friction.
+        let friction = doc.to_friction(&at, Some(scenario.motion.finger_count()), &mut errors);
+        if let Some(friction) = friction {
+            out.insert(
+                label.to_string(),
+                grasplab_sim::grasp::Scenario { finger_friction: friction, ..scenario.clone() },
+            );
+        }
+    }
+    errors.finish(Some(out)).map_err(ApiError::from)
 }
 
 /// Lists verifications, newest first.

@@ -323,26 +323,29 @@ pub enum FrictionDoc {
 pub const MAX_TIP_LABEL: usize = 64;
 
 impl FingersDoc {
-    /// Validates the fingertip friction for `fingers` fingers (when known); errors under `/fingers`.
-    pub fn to_friction(&self, fingers: Option<usize>, errors: &mut Errors) -> Option<FingerFriction> {
+    /// Validates the fingertip friction for `fingers` fingers (when known); errors under `at` (the
+    /// fingers' pointer).
+    pub fn to_friction(&self, at: &str, fingers: Option<usize>, errors: &mut Errors) -> Option<FingerFriction> {
         if self.tip.as_ref().is_some_and(|t| t.chars().count() > MAX_TIP_LABEL) {
-            errors.push("/fingers/tip", format!("must be at most {MAX_TIP_LABEL} characters"));
+            errors.push(format!("{at}/tip"), format!("must be at most {MAX_TIP_LABEL} characters"));
         }
         let check = |errors: &mut Errors, pointer: &str, mu: f64| errors.within(pointer, mu, 0.0, MAX_FINGER_FRICTION);
         match &self.friction {
             None => Some(FingerFriction::default()),
-            Some(FrictionDoc::Uniform(mu)) => check(errors, "/fingers/friction", *mu).map(FingerFriction::uniform),
+            Some(FrictionDoc::Uniform(mu)) => {
+                check(errors, &format!("{at}/friction"), *mu).map(FingerFriction::uniform)
+            }
             Some(FrictionDoc::PerFinger(list)) => {
                 if let Some(n) = fingers.filter(|&n| n != list.len()) {
                     errors.push(
-                        "/fingers/friction",
+                        format!("{at}/friction"),
                         format!("needs one coefficient per finger ({n}), or a single number"),
                     );
                     return None;
                 }
                 let mut ok = true;
                 for (i, mu) in list.iter().enumerate() {
-                    ok &= check(errors, &format!("/fingers/friction/{i}"), *mu).is_some();
+                    ok &= check(errors, &format!("{at}/friction/{i}"), *mu).is_some();
                 }
                 ok.then(|| FingerFriction::per_finger(list))
             }
@@ -693,6 +696,8 @@ pub struct Setup {
     pub scenario: Scenario,
     /// `mu m g` (N), the unit of the reported contact forces.
     pub force_unit: f64,
+    /// The fingertips' label (`fingers.tip`), if any.
+    pub fingertip: Option<String>,
 }
 
 impl SetupRef<'_> {
@@ -728,7 +733,7 @@ impl SetupRef<'_> {
         };
         let rf = size(errors, "/fingers/radius", self.fingers.radius);
         let motion = motion(shape.as_ref(), rf, errors);
-        let friction = self.fingers.to_friction(motion.as_ref().map(Motion::finger_count), errors);
+        let friction = self.fingers.to_friction("/fingers", motion.as_ref().map(Motion::finger_count), errors);
         let goal = self.goal_pose.map_or(Some(Pose::IDENTITY), |g| g.to_pose("/goal_pose", errors));
         let tolerance = self.tolerance.map_or(Some(Tolerance::default()), |t| {
             let position = errors.positive("/tolerance/position", t.position);
@@ -747,7 +752,7 @@ impl SetupRef<'_> {
             dt: dt?,
         };
         scenario.validate().ok()?;
-        Some(Setup { scenario, force_unit: force_unit? })
+        Some(Setup { scenario, force_unit: force_unit?, fingertip: self.fingers.tip.clone() })
     }
 }
 

@@ -5,6 +5,7 @@ mod api;
 mod cli;
 mod crash;
 mod figures;
+mod friction;
 mod hardening;
 mod security;
 mod server;
