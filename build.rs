@@ -6,6 +6,10 @@
 //! altogether (the Dockerfile builds `web-ui` in a stage of its own and copies `dist` in). Without npm,
 //! or when it fails, the build fails with a message, unless a `dist` from an earlier build exists: then
 //! that one is embedded and cargo prints a warning.
+//!
+//! It also sets `cfg(postgres_tests)` when `GRASPLAB_TEST_POSTGRES_URL` is set at build time: the
+//! integration tests against PostgreSQL are `#[ignore]`d without it, so that libtest lists them as
+//! ignored instead of counting tests that did not run as passed.
 
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
@@ -28,7 +32,15 @@ const LOCK_DIR: &str = "web-ui/.build-lock";
 /// A lock older than this was left by a killed build.
 const STALE_LOCK: Duration = Duration::from_secs(600);
 
+/// The PostgreSQL server of the integration tests (`tests/integration/server.rs` reads it at run time).
+const POSTGRES_URL_VAR: &str = "GRASPLAB_TEST_POSTGRES_URL";
+
 fn main() {
+    println!("cargo:rustc-check-cfg=cfg(postgres_tests)");
+    println!("cargo:rerun-if-env-changed={POSTGRES_URL_VAR}");
+    if std::env::var_os(POSTGRES_URL_VAR).is_some_and(|v| !v.is_empty()) {
+        println!("cargo:rustc-cfg=postgres_tests");
+    }
     println!("cargo:rerun-if-env-changed=GRASPLAB_SKIP_WEB_BUILD");
     for input in INPUTS {
         println!("cargo:rerun-if-changed={input}");

@@ -11,7 +11,8 @@ const JOB_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// Runs every test of this suite on both backends (issue 8): `api::sqlite::NAME` on a fresh SQLite
 /// file, `api::postgres::NAME` on a fresh PostgreSQL database when `GRASPLAB_TEST_POSTGRES_URL` is
-/// set (skipped, and saying so, otherwise).
+/// set when the tests are built (`build.rs` sets `cfg(postgres_tests)`; ignored, and listed as
+/// ignored, otherwise).
 macro_rules! on_both_backends {
     ($($name:ident),* $(,)?) => {
         mod sqlite {
@@ -25,10 +26,12 @@ macro_rules! on_both_backends {
         mod postgres {
             $(
                 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                #[cfg_attr(
+                    not(postgres_tests),
+                    ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL"
+                )]
                 async fn $name() {
-                    if let Some(db) = super::Database::postgres().await {
-                        super::$name(db).await
-                    }
+                    super::$name(super::Database::postgres().await).await
                 }
             )*
         }

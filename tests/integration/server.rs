@@ -35,14 +35,13 @@ impl Database {
     }
 
     /// A fresh PostgreSQL database `grasplab_t_<uuid>` on the server of `GRASPLAB_TEST_POSTGRES_URL`
-    /// (e.g. `postgres://127.0.0.1:5432/test`), or `None`, saying that the test was skipped, when the
-    /// variable is not set.
-    #[allow(clippy::print_stderr)] // the skip must be visible in the test's output
-    pub(crate) async fn postgres() -> Option<Self> {
-        let Some(admin) = std::env::var(POSTGRES_URL_VAR).ok().filter(|u| !u.is_empty()) else {
-            eprintln!("skipped: set {POSTGRES_URL_VAR} to run against PostgreSQL");
-            return None;
-        };
+    /// (e.g. `postgres://127.0.0.1:5432/test`). The tests that call it are `#[ignore]`d (`cfg(postgres_tests)`,
+    /// set by `build.rs`) unless the variable was set when they were built; run without it (after a build with
+    /// it), the test fails: a test that did not reach PostgreSQL must not pass.
+    pub(crate) async fn postgres() -> Self {
+        let admin = std::env::var(POSTGRES_URL_VAR).ok().filter(|u| !u.is_empty()).unwrap_or_else(|| {
+            panic!("{POSTGRES_URL_VAR} is not set: it names the PostgreSQL server this test runs against")
+        });
         let name = format!("grasplab_t_{}", uuid::Uuid::new_v4().simple());
         let mut conn = <sqlx::PgConnection as sqlx::Connection>::connect(&admin)
             .await
@@ -54,7 +53,7 @@ impl Database {
         let _ = sqlx::Connection::close(conn).await;
         let url = with_database(&admin, &name);
         let dir = tempfile::tempdir().expect("a temporary directory");
-        Some(Database { dir, postgres: Some(Postgres { admin, name, url }) })
+        Database { dir, postgres: Some(Postgres { admin, name, url }) }
     }
 
     pub(crate) fn path(&self) -> PathBuf {

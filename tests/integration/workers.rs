@@ -121,8 +121,9 @@ async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates_no_trial() {
-    let Some(db) = Database::postgres().await else { return };
+    let db = Database::postgres().await;
     let started = Instant::now();
     let mut c = config(&db.url());
     c.workers = 0;
@@ -230,15 +231,15 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on_postgres() {
-    if let Some(db) = Database::postgres().await {
-        a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db).await
-    }
+    a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(Database::postgres().await).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn two_workers_spread_one_region_and_find_the_command_lines_cells() {
-    let Some(db) = Database::postgres().await else { return };
+    let db = Database::postgres().await;
     let mut c = config(&db.url());
     c.workers = 0;
     let server = Server::start_with(c).await;
@@ -292,8 +293,8 @@ async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_p
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next_on_postgres() {
-    if let Some(db) = Database::postgres().await {
-        a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next(db).await
-    }
+    a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next(Database::postgres().await)
+        .await
 }
