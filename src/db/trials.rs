@@ -1,5 +1,6 @@
-//! Search trials: stored once each, numbered in the order they are stored, fenced by their unit's
-//! claim ([`super::units::store_trial`]).
+//! Search trials: stored once each, numbered in the search's own order (the command line's): a
+//! search's planner stores them under the job's lock as its search asks for them, from the answers
+//! of trial units ([`super::units::trial_answers`]) or a bench.
 
 use super::{Db, DbError, Page, Tx, now};
 use sqlx::Row;

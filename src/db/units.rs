@@ -18,7 +18,6 @@
 //! other in opposite orders.
 
 use super::grids::GridRow;
-use super::trials::TrialRow;
 use super::{Backend, Db, DbError, Tx, notify_work, now};
 use sqlx::Row;
 
@@ -153,8 +152,9 @@ pub async fn insert_queued(tx: &mut Tx, job_id: &str, units: &[NewUnit]) -> Resu
 }
 
 /// Creates a unit already claimed by `owner` (a search's next question, asked under the job's lock),
-/// or claims again a cancelled one of the same kind and number. `None` if such a unit is still open
-/// or done.
+/// or claims again a cancelled one of the same kind and number, or a done trial (its answer, asked in
+/// another R_a point order, does not decide the trial the search asks now). `None` if such a unit is
+/// still open, or a done unit of another kind.
 pub async fn insert_claimed(
     tx: &mut Tx,
     backend: Backend,
@@ -172,7 +172,7 @@ pub async fn insert_claimed(
          ON CONFLICT (job_id, kind, seq) DO UPDATE SET status = 'running', attempt = job_units.attempt + 1, \
              payload = excluded.payload, lease_owner = excluded.lease_owner, \
              lease_expires = excluded.lease_expires, interrupt = 0, updated_at = excluded.updated_at \
-             WHERE job_units.status = 'cancelled' \
+             WHERE job_units.status = 'cancelled' OR (job_units.status = 'done' AND job_units.kind = 'trial') \
          RETURNING {COLUMNS}"
     )))
     .bind(uuid::Uuid::new_v4().to_string())
@@ -403,14 +403,42 @@ async fn commit(db: &Db, mut tx: Tx) -> Result<Stored, DbError> {
     Ok(Stored::Yes)
 }
 
-/// Stores a trial unit's trial as the job's next trial.
-pub async fn store_trial(db: &Db, unit: &Unit, trial: &TrialRow) -> Result<Stored, DbError> {
-    let mut tx = match fence(db, unit, None, trial.simulations).await? {
-        Ok(tx) => tx,
-        Err(not) => return Ok(not),
-    };
-    super::trials::insert_next(&mut tx, &unit.job_id, trial).await?;
-    commit(db, tx).await
+/// Stores a trial unit's answer (JSON) on the unit: the search's planner takes it over as a trial
+/// when the search asks for it ([`trial_answers`]).
+pub async fn store_trial(db: &Db, unit: &Unit, answer: &str, simulations: i64) -> Result<Stored, DbError> {
+    match fence(db, unit, Some(answer), simulations).await? {
+        Ok(tx) => commit(db, tx).await,
+        Err(not) => Ok(not),
+    }
+}
+
+/// The answers of a job's done trial units whose strategy is not a stored trial yet: `(strategy,
+/// payload, answer)`, both JSON (inside the transaction that holds the job's lock).
+pub async fn trial_answers(tx: &mut Tx, job_id: &str) -> Result<Vec<(i64, String, String)>, DbError> {
+    let rows = sqlx::query(
+        "SELECT u.seq, u.payload, u.result FROM job_units u WHERE u.job_id = $1 AND u.kind = 'trial' \
+             AND u.status = 'done' AND u.result IS NOT NULL \
+             AND NOT EXISTS (SELECT 1 FROM trials t WHERE t.job_id = u.job_id AND t.strategy = u.seq) \
+         ORDER BY u.seq",
+    )
+    .bind(job_id)
+    .fetch_all(&mut **tx)
+    .await?;
+    Ok(rows.iter().map(|r| (r.get("seq"), r.get("payload"), r.get("result"))).collect())
+}
+
+/// A job's done trial units whose answer never became a trial, and their simulations: a search's
+/// speculative trials that its own order did not need (or needed in another order).
+pub async fn speculative(db: &Db, job_id: &str) -> Result<(i64, i64), DbError> {
+    let row = sqlx::query(
+        "SELECT COUNT(*) AS n, CAST(COALESCE(SUM(u.simulations), 0) AS BIGINT) AS simulations FROM job_units u \
+         WHERE u.job_id = $1 AND u.kind = 'trial' AND u.status = 'done' AND u.result IS NOT NULL \
+             AND NOT EXISTS (SELECT 1 FROM trials t WHERE t.job_id = u.job_id AND t.strategy = u.seq)",
+    )
+    .bind(job_id)
+    .fetch_one(db.pool())
+    .await?;
+    Ok((row.get("n"), row.get("simulations")))
 }
 
 /// Stores a robustness unit's grid.

@@ -49,6 +49,15 @@ pub struct ProgressDoc {
     pub best: Option<serde_json::Value>,
 }
 
+/// A search's speculative trials: run in parallel, not needed by the search's own order.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+pub struct SpeculativeDoc {
+    /// Trials.
+    pub trials: i64,
+    /// Their grasp simulations.
+    pub simulations: i64,
+}
+
 /// A region job.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct RegionJobDoc {
@@ -96,6 +105,10 @@ pub struct SearchJobDoc {
     /// The proposal waiting for bench outcomes, if any.
     #[schema(value_type = Option<Object>)]
     pub awaiting_bench: Option<serde_json::Value>,
+    /// Trials run speculatively by idle workers that the search's own order did not take (in a job's
+    /// detail, not in lists): never in `trials`, `progress` or the result's counts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speculative: Option<SpeculativeDoc>,
     /// The SearchResult once completed.
     #[schema(value_type = Option<SearchResultDoc>)]
     pub result: Option<serde_json::Value>,
@@ -275,6 +288,7 @@ fn search_doc(j: Job) -> SearchJobDoc {
     SearchJobDoc {
         progress: progress(&j),
         awaiting_bench: parse_json(&j.awaiting),
+        speculative: None,
         result: parse_json(&j.result),
         spec: serde_json::from_str(&j.spec).unwrap_or_default(),
         id: j.id,
@@ -536,7 +550,10 @@ pub async fn list_searches(
     responses((status = 200, description = "Found", body = SearchJobDoc),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
 pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Json<SearchJobDoc>, ApiError> {
-    Ok(Json(search_doc(load(&state, JobKind::Search, &id).await?)))
+    let mut doc = search_doc(load(&state, JobKind::Search, &id).await?);
+    let (trials, simulations) = crate::db::units::speculative(&state.db, &id).await?;
+    doc.speculative = Some(SpeculativeDoc { trials, simulations });
+    Ok(Json(doc))
 }
 
 /// Cancels a search job (its stored trials stay).

@@ -22,7 +22,6 @@ pub(crate) use search::outcome_of;
 
 use crate::db::grids::GridRow;
 use crate::db::jobs::JobKind;
-use crate::db::trials::TrialRow;
 use crate::db::units::{self, Stored, Unit, UnitKind};
 use crate::db::{Backend, Db, jobs as jobs_db};
 use prometheus_client::encoding::EncodeLabelSet;
@@ -126,8 +125,9 @@ enum Output {
     Points { result: String, points: i64, simulations: i64 },
     /// A whole region: its grid, its RegionResult, lattice points and simulations in all.
     Region { grid: GridRow, result: String, total: i64, simulations: i64 },
-    /// A trial.
-    Trial(TrialRow),
+    /// A trial's answer (JSON), which the search's planner takes over as a trial when it asks for it,
+    /// and its simulations.
+    Trial { answer: String, simulations: i64 },
     /// A tied strategy's robustness grid.
     Robustness(GridRow),
 }
@@ -141,7 +141,7 @@ impl Output {
             Output::Region { grid, result, total, simulations } => {
                 units::store_region(db, unit, grid, result, *total, *simulations).await
             }
-            Output::Trial(t) => units::store_trial(db, unit, t).await,
+            Output::Trial { answer, simulations } => units::store_trial(db, unit, answer, *simulations).await,
             Output::Robustness(g) => units::store_grid(db, unit, g).await,
         }
     }

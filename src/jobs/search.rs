@@ -1,15 +1,19 @@
 //! Search jobs as units: one unit per question the search asks (a trial, or a tied strategy's
 //! robustness R_g), handed out one at a time so that any number of workers can share one search.
 //!
-//! A worker plans the next question under the job's row lock: it brings its [`Planner`] (the search,
-//! kept between plans in this process) up to date with the trials and grids stored since, collects
-//! the questions other workers hold (open units) as pending, and asks with
-//! [`Search::ask_excluding`], so that no two workers ever get the same strategy; it then claims the
-//! new unit in the same transaction. Trials are numbered in the order they are stored. With one
-//! worker this asks exactly the command line's questions; with several, trials run speculatively
-//! in parallel and a search may run a few more of them, but it certifies the same optimum. With a
-//! bench oracle the question becomes a proposal (once no simulated question is out) and the job
-//! waits for its outcomes.
+//! A worker plans the next question under the job's row lock. Its [`Planner`] (kept between plans in
+//! this process) holds the search as the command line runs it, the *canonical* search: it is told
+//! only the questions that search itself asks, in its order, so that the job's trials, their
+//! numbers, `trials_to_optimum` and `evaluations` are the command line's whatever runs in parallel
+//! (issue 14). A trial unit stores its answer on the unit; the planner takes answers over as trials
+//! (stored in `trials`, numbered in the canonical order) when the canonical search asks for them —
+//! replayed in the canonical R_a point order by [`replay_trial`] when they were asked in another —
+//! and hands out the canonical question first. Workers left idle get *speculative* questions: what
+//! the canonical search would ask next with the questions out (and the answers not taken over yet)
+//! excluded ([`Search::ask_excluding`]); a speculative answer the search never asks for stays on its
+//! unit, never a trial, counted apart (`speculative` in the job's progress). With one worker this is
+//! exactly the command line. With a bench oracle the question becomes a proposal (once no simulated
+//! question is out) and the job waits for its outcomes.
 
 use super::region::grid_row;
 use super::{Failure, Jobs, Output, Plan};
@@ -19,7 +23,7 @@ use crate::db::units::{self, NewUnit, Unit, UnitKind};
 use crate::db::{Db, grids, trials};
 use crate::spec::{SearchResultDoc, SearchSpec, parse_search_spec};
 use grasplab_search::search::{
-    Ask, Oracle, Pending, Search, TrialOutcome, build_strategy, robustness_lattice, simulate_trial,
+    Ask, Oracle, Pending, Search, TrialOutcome, build_strategy, replay_trial, robustness_lattice, simulate_trial,
 };
 use grasplab_search::{Control, Method, evaluate};
 use std::collections::HashMap;
@@ -71,6 +75,7 @@ type Progress = (i64, i64, i64, Option<String>);
 
 /// A search kept up to date with the database.
 pub(super) struct Planner {
+    /// The canonical search: told the trials stored, which are the ones it asked, in its order.
     search: Search,
     /// The last trial number told.
     applied: i64,
@@ -78,6 +83,26 @@ pub(super) struct Planner {
     total: i64,
     /// The progress last written.
     reported: Option<Progress>,
+}
+
+/// What a trial unit found, stored on the unit until the canonical search asks for it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(super) struct Answer {
+    /// R_a ⊆ R_g.
+    pub feasible: bool,
+    /// The first failing R_a point (index into the problem's points), if any.
+    pub failed_points: Vec<usize>,
+    /// Simulations run.
+    pub simulations: u64,
+    /// Wall time (s).
+    pub seconds: f64,
+}
+
+/// A trial unit's answer not taken over as a trial yet: the R_a point order it was asked with, and
+/// what it found.
+struct Answered {
+    points: Vec<usize>,
+    outcome: TrialOutcome,
 }
 
 /// What a plan decided.
@@ -109,30 +134,54 @@ impl Planner {
         }
     }
 
-    fn decide(&self, pending: &Pending, bench: bool) -> Decision {
-        let s = &self.search;
-        match s.ask_excluding(pending) {
-            None => Decision::Wait,
-            Some(Ask::Done) => Decision::Done(crate::json::to_string(&SearchResultDoc::new(s))),
-            Some(Ask::Trial { strategy, points }) if bench => {
-                if pending.trials.is_empty() && pending.robustness.is_empty() {
-                    Decision::Propose(proposal(s, strategy, &points))
-                } else {
-                    Decision::Wait
+    /// Takes over every answer the canonical search asks for next (in its order), then decides its
+    /// next question: the canonical one if it is not out yet, else a speculative one. Returns the
+    /// trials taken over, to store in this order, and the decision.
+    fn decide(
+        &mut self,
+        answers: &mut HashMap<usize, Answered>,
+        pending: &Pending,
+        bench: bool,
+    ) -> (Vec<TrialRow>, Decision) {
+        let mut adopted = Vec::new();
+        loop {
+            let s = &self.search;
+            let decision = match s.ask() {
+                Ask::Done => Decision::Done(crate::json::to_string(&SearchResultDoc::new(s))),
+                // Only the certified search asks these, and its ties are final: any order will do.
+                Ask::Robustness { .. } => match s.ask_excluding(pending) {
+                    Some(Ask::Robustness { strategy }) => Decision::Unit(robustness_unit(strategy)),
+                    _ => Decision::Wait,
+                },
+                Ask::Trial { strategy, points } if bench => {
+                    if pending.trials.is_empty() && pending.robustness.is_empty() {
+                        Decision::Propose(proposal(s, strategy, &points))
+                    } else {
+                        Decision::Wait
+                    }
                 }
-            }
-            Some(Ask::Trial { strategy, points }) => Decision::Unit(NewUnit {
-                kind: UnitKind::Trial,
-                seq: strategy as i64,
-                payload: crate::json::to_string(
-                    &serde_json::json!({"strategy": strategy, "params": params(s, strategy), "points": points}),
-                ),
-            }),
-            Some(Ask::Robustness { strategy }) => Decision::Unit(NewUnit {
-                kind: UnitKind::Robustness,
-                seq: strategy as i64,
-                payload: serde_json::json!({"strategy": strategy}).to_string(),
-            }),
+                Ask::Trial { strategy, points } => {
+                    let replayed = answers.remove(&strategy).and_then(|a| replay_trial(&a.points, &a.outcome, &points));
+                    if let Some(outcome) = replayed {
+                        adopted.push(trial_row(s, strategy, &outcome));
+                        self.search.tell_trial(strategy, outcome);
+                        continue;
+                    }
+                    if !pending.trials.contains(&strategy) {
+                        // Not out, or answered in an order that does not decide it: ask it (again).
+                        Decision::Unit(trial_unit(s, strategy, &points))
+                    } else {
+                        let mut busy = pending.clone();
+                        busy.trials.extend(answers.keys().copied());
+                        match s.ask_excluding(&busy) {
+                            Some(Ask::Trial { strategy, points }) => Decision::Unit(trial_unit(s, strategy, &points)),
+                            _ => Decision::Wait,
+                        }
+                    }
+                }
+            };
+            self.applied = self.search.trials().len() as i64;
+            return (adopted, decision);
         }
     }
 
@@ -144,6 +193,57 @@ impl Planner {
         });
         (s.trials().len() as i64, self.total, o.evaluations as i64, best)
     }
+}
+
+fn trial_unit(s: &Search, strategy: usize, points: &[usize]) -> NewUnit {
+    NewUnit {
+        kind: UnitKind::Trial,
+        seq: strategy as i64,
+        payload: crate::json::to_string(
+            &serde_json::json!({"strategy": strategy, "params": params(s, strategy), "points": points}),
+        ),
+    }
+}
+
+fn robustness_unit(strategy: usize) -> NewUnit {
+    NewUnit {
+        kind: UnitKind::Robustness,
+        seq: strategy as i64,
+        payload: serde_json::json!({"strategy": strategy}).to_string(),
+    }
+}
+
+/// A trial taken over, as stored (numbered when stored).
+fn trial_row(s: &Search, strategy: usize, outcome: &TrialOutcome) -> TrialRow {
+    TrialRow {
+        trial_index: 0,
+        strategy: strategy as i64,
+        params: crate::json::to_string(&params(s, strategy)),
+        feasible: outcome.feasible,
+        time: s.strategies()[strategy].time,
+        failed_points: crate::json::to_string(&outcome.failed_points),
+        simulations: outcome.simulations as i64,
+        seconds: outcome.seconds,
+        oracle: "simulation".into(),
+    }
+}
+
+/// The answers stored on a job's done trial units and not taken over yet, by strategy.
+fn answers_of(rows: Vec<(i64, String, String)>) -> HashMap<usize, Answered> {
+    rows.into_iter()
+        .filter_map(|(strategy, payload, result)| {
+            let asked: TrialPayload = serde_json::from_str(&payload).ok()?;
+            let a: Answer = serde_json::from_str(&result).ok()?;
+            let outcome = TrialOutcome {
+                feasible: a.feasible,
+                failed_points: a.failed_points,
+                simulations: a.simulations,
+                seconds: a.seconds,
+                oracle: Oracle::Simulation,
+            };
+            Some((strategy as usize, Answered { points: asked.points, outcome }))
+        })
+        .collect()
 }
 
 /// Plans a search's next question; claims it for `owner` if it is a unit.
@@ -178,17 +278,22 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
             _ => false,
         };
     }
+    let answered = units::trial_answers(&mut tx, &job.id).await?;
     let bench = locked.oracle == "bench";
-    let (mut planner, decision, progress) = jobs
+    let (mut planner, adopted, decision, progress) = jobs
         .compute(move || {
             let mut p = planner;
             p.tell(&new, &measures);
-            let decision = p.decide(&pending, bench);
+            let (adopted, decision) = p.decide(&mut answers_of(answered), &pending, bench);
             let progress = p.progress();
-            (p, decision, progress)
+            (p, adopted, decision, progress)
         })
         .await?;
     jobs_db::start(&mut tx, &job.id).await?;
+    for t in &adopted {
+        // The planner is dropped on an error: the next plan rebuilds it from the database.
+        anyhow::ensure!(trials::insert_next(&mut tx, &job.id, t).await?, "strategy {} was stored twice", t.strategy);
+    }
     let changed = planner.reported.as_ref() != Some(&progress);
     if changed {
         let (done, total, simulations, best) = &progress;
@@ -237,7 +342,6 @@ async fn spec_of(db: &Db, unit: &Unit) -> Result<SearchSpec, Failure> {
 #[derive(Debug, serde::Deserialize)]
 struct TrialPayload {
     strategy: usize,
-    params: serde_json::Value,
     points: Vec<usize>,
 }
 
@@ -255,7 +359,7 @@ pub(super) async fn trial(
     if p.strategy >= spec.problem.space.len() || p.points.iter().any(|&i| i >= n) {
         return Err(Failure::Job("a corrupt unit: no such strategy or R_a point".into()));
     }
-    let row = jobs
+    let answer = jobs
         .compute(move || {
             let st = build_strategy(&spec.problem, p.strategy);
             if st.scenario.is_none() {
@@ -264,22 +368,17 @@ pub(super) async fn trial(
             let control = Control { cancel: &cancel, progress: &|_, _| {} };
             let started = Instant::now();
             let outcome = simulate_trial(&spec.problem, &st, &p.points, &control).map_err(|_| Failure::Stopped)?;
-            Ok(TrialRow {
-                trial_index: 0,
-                strategy: p.strategy as i64,
-                params: crate::json::to_string(&p.params),
+            Ok(Answer {
                 feasible: outcome.feasible,
-                time: st.time,
-                failed_points: crate::json::to_string(&outcome.failed_points),
-                simulations: outcome.simulations as i64,
+                failed_points: outcome.failed_points,
+                simulations: outcome.simulations,
                 seconds: started.elapsed().as_secs_f64(),
-                oracle: "simulation".into(),
             })
         })
         .await
         .map_err(|e| Failure::Job(format!("{e:#}")))??;
-    let ran = row.simulations as u64;
-    Ok((Output::Trial(row), ran))
+    let ran = answer.simulations;
+    Ok((Output::Trial { answer: crate::json::to_string(&answer), simulations: ran as i64 }, ran))
 }
 
 /// Measures a tied strategy's whole R_g.

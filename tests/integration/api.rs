@@ -2,7 +2,7 @@
 //! specifications, region and search jobs to completion, trials and their pages, bench verification,
 //! restarts, SIGKILL mid-job, the bench oracle, errors, OpenAPI and metrics.
 
-use super::server::{ChildServer, Database, Server, example, wait_done};
+use super::server::{ChildServer, Database, Server, command_line_search, example, wait_done};
 use serde_json::{Value, json};
 use std::collections::{BTreeSet, HashMap};
 use std::time::Duration;
@@ -43,6 +43,7 @@ on_both_backends!(
     invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_500,
     a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot,
     a_search_job_finds_the_papers_optimum_and_pages_its_trials,
+    a_search_through_the_api_reports_the_command_lines_trials_whatever_runs_in_parallel,
     the_same_idempotency_key_makes_one_job,
     a_cancelled_search_stops_within_a_trial_and_keeps_its_trials,
     a_bench_verification_reports_its_agreement_with_the_simulated_region_as_fig_14,
@@ -268,6 +269,41 @@ async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database
         let r = server.get(&format!("/api/searches/{id}/{plot}")).await;
         assert_eq!(r.status().as_u16(), 200);
         assert!(r.text().await.unwrap().contains("<svg"));
+    }
+}
+
+/// Issue 14: through the API (two workers, as `serve` runs by default) a search reports the method's
+/// own trials, in its order, with its `trials_to_optimum` and `evaluations`, as the command line does
+/// (Fig. 16: 7 trials for the active search; before, 9 and 8 through the API; noda 23 of 129, before
+/// 49 of 125); speculative trials run by the idle worker are reported apart.
+async fn a_search_through_the_api_reports_the_command_lines_trials_whatever_runs_in_parallel(db: Database) {
+    let server = Server::start(&db).await;
+    let mut random = small_exhaustive_search();
+    random["method"] = json!("random");
+    let mut noda = example("fig16-search.json");
+    noda["method"] = json!("noda");
+    for spec in [example("fig16-search.json"), noda, random, small_exhaustive_search()] {
+        let method = spec["method"].clone();
+        let id = submit(&server, "searches", &spec).await;
+        let cli = command_line_search(&spec).await;
+        let job = server.wait_done(&format!("/api/searches/{id}"), JOB_TIMEOUT).await;
+        assert_eq!(job["status"], "completed", "{method}: {job}");
+        let api = &job["result"];
+        let sequence = |r: &Value| -> Vec<Value> {
+            let trials = r["trials"].as_array().unwrap().iter();
+            trials.map(|t| json!([t["index"], t["params"], t["feasible"], t["failures"], t["simulations"]])).collect()
+        };
+        assert_eq!(sequence(api), sequence(&cli), "{method}: the trials, in order");
+        for field in ["trials_to_optimum", "evaluations", "optimum", "ties", "certified", "inferred"] {
+            assert_eq!(api[field], cli[field], "{method}: {field}");
+        }
+        let stored = server.get_json(&format!("/api/searches/{id}/trials?limit=500")).await;
+        assert_eq!(stored["total"].as_u64(), Some(sequence(&cli).len() as u64), "{method}");
+        assert_eq!(job["progress"]["simulations"], cli["evaluations"], "{method}");
+        assert!(job["speculative"]["trials"].as_i64().is_some(), "{method}: {job}");
+    }
+    if let Value::Array(trials) = &command_line_search(&example("fig16-search.json")).await["trials"] {
+        assert_eq!(trials.len(), 7, "the paper's comparison: 7 trials for the active search");
     }
 }
 
@@ -542,19 +578,7 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
         assert_eq!(&items[old["index"].as_u64().unwrap() as usize - 1], old);
     }
     // The resumed search ends as an uninterrupted one does: the command line's answer.
-    let cli = tokio::task::spawn_blocking(move || {
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_grasplab"))
-            .args(["search", "-"])
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        std::io::Write::write_all(&mut child.stdin.take().unwrap(), spec.to_string().as_bytes()).unwrap();
-        serde_json::from_slice::<Value>(&child.wait_with_output().unwrap().stdout).unwrap()
-    })
-    .await
-    .unwrap();
+    let cli = command_line_search(&spec).await;
     let result = &job["result"];
     assert_eq!(result["optimum"], cli["optimum"]);
     assert_eq!(result["evaluations"], cli["evaluations"]);
@@ -566,16 +590,11 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
             .map(|t| (t["params"].to_string(), t["feasible"].clone()))
             .collect::<Vec<_>>()
     };
-    if db.is_postgres() {
-        // On a shared database the restarted server cannot tell that the killed one is dead: it goes
-        // on with the next strategies, and the killed one's trial is redone once its lease expires,
-        // so the same trials come in another order.
-        let sorted = |r: &Value| feasible(r).into_iter().map(|(p, f)| (p, f.to_string())).collect::<BTreeSet<_>>();
-        assert_eq!(sorted(result), sorted(&cli));
-    } else {
-        assert_eq!(result["trials_to_optimum"], cli["trials_to_optimum"]);
-        assert_eq!(feasible(result), feasible(&cli));
-    }
+    // Also on a shared database, where the restarted server cannot tell that the killed one is dead
+    // and runs other trials speculatively until the killed one's lease expires: the trials are the
+    // command line's, in its order (issue 14).
+    assert_eq!(result["trials_to_optimum"], cli["trials_to_optimum"]);
+    assert_eq!(feasible(result), feasible(&cli));
     assert!(server.terminate().success(), "SIGTERM stops the server cleanly");
 }
 

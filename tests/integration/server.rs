@@ -299,3 +299,23 @@ pub(crate) fn example(name: &str) -> Value {
     let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
     serde_json::from_str(&std::fs::read_to_string(&path).expect("the example exists")).expect("the example is JSON")
 }
+
+/// What `grasplab search -` prints for `spec`: the command line's SearchResult.
+pub(crate) async fn command_line_search(spec: &Value) -> Value {
+    let spec = spec.to_string();
+    tokio::task::spawn_blocking(move || {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+            .args(["search", "-"])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("the grasplab binary runs");
+        std::io::Write::write_all(&mut child.stdin.take().expect("piped stdin"), spec.as_bytes()).expect("a spec");
+        let out = child.wait_with_output().expect("the search ends");
+        assert!(out.status.success(), "grasplab search: {}", out.status);
+        serde_json::from_slice::<Value>(&out.stdout).expect("a SearchResult")
+    })
+    .await
+    .expect("the search runs")
+}

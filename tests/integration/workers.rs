@@ -2,7 +2,7 @@
 //! that runs none itself (`workers = 0`); one search spread over three workers on PostgreSQL with
 //! one of them killed with SIGKILL mid-run, and a worker stopped with SIGTERM giving its unit back.
 
-use super::server::{Database, Server, config, example, wait_done};
+use super::server::{Database, Server, command_line_search, config, example, wait_done};
 use serde_json::{Value, json};
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -97,23 +97,6 @@ fn exhaustive_search() -> Value {
 }
 
 /// The command line's answer to a SearchSpec.
-async fn command_line(spec: &Value) -> Value {
-    let spec = spec.to_string();
-    tokio::task::spawn_blocking(move || {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
-            .args(["search", "-"])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        std::io::Write::write_all(&mut child.stdin.take().unwrap(), spec.as_bytes()).unwrap();
-        serde_json::from_slice::<Value>(&child.wait_with_output().unwrap().stdout).unwrap()
-    })
-    .await
-    .unwrap()
-}
-
 async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
     let (status, body) = server.post_json(&format!("/api/{collection}"), spec).await;
     assert_eq!(status, 202, "{body}");
@@ -129,7 +112,7 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     c.workers = 0;
     let server = Server::start_with(c).await;
     let spec = exhaustive_search();
-    let reference = command_line(&spec).await;
+    let reference = command_line_search(&spec).await;
     let id = submit(&server, "searches", &spec).await;
     let store = store(&db).await;
     let mut workers: Vec<Worker> = (0..3).map(|_| Worker::start(&db, 2)).collect();

@@ -545,6 +545,54 @@ pub fn simulate_trial(
     })
 }
 
+/// The outcome that a simulated trial asked with its R_a points in the order `asked` would have had
+/// with them in the order `points`, when `outcome` (the trial's outcome in the order `asked`) decides
+/// it; `None` when the new order needs a point that trial did not simulate.
+///
+/// A trial simulates its points in batches of [`TRIAL_BATCH`] and stops after the batch holding the
+/// first failure, which alone it reports ([`simulate_trial`]): every point before that failure is
+/// known grasped, the points after it in its batch are unknown. Replayed batch by batch in the new
+/// order, a batch of known grasps passes, a batch whose first failure is known before any unknown
+/// point ends the trial there, and one with an unknown point first needs the simulator. A parallel
+/// search uses it to take over a speculative trial (asked before earlier trials moved their failing
+/// points to the front) as the trial the sequential search asks, with exactly its outcome.
+pub fn replay_trial(asked: &[usize], outcome: &TrialOutcome, points: &[usize]) -> Option<TrialOutcome> {
+    if outcome.oracle != Oracle::Simulation || asked.len() != points.len() {
+        return None;
+    }
+    // Some(true): grasped, Some(false): the first failure, None: not simulated.
+    let mut known: BTreeMap<usize, bool> = BTreeMap::new();
+    match outcome.failed_points.first() {
+        None if outcome.feasible => known.extend(asked.iter().map(|&p| (p, true))),
+        Some(&first) if !outcome.feasible => {
+            let position = asked.iter().position(|&p| p == first)?;
+            known.extend(asked[..position].iter().map(|&p| (p, true)));
+            known.insert(first, false);
+        }
+        _ => return None,
+    }
+    let replay = |order: &[usize]| -> Option<(bool, Vec<usize>, u64)> {
+        let mut simulated = 0u64;
+        for batch in order.chunks(TRIAL_BATCH) {
+            simulated += batch.len() as u64;
+            for &p in batch {
+                match known.get(&p) {
+                    Some(true) => {}
+                    Some(false) => return Some((false, vec![p], simulated)),
+                    None => return None,
+                }
+            }
+        }
+        Some((true, Vec::new(), simulated))
+    };
+    // The outcome must be the one its own order gives (every point simulated, none looked up).
+    if replay(asked) != Some((outcome.feasible, outcome.failed_points.clone(), outcome.simulations)) {
+        return None;
+    }
+    let (feasible, failed_points, simulations) = replay(points)?;
+    Some(TrialOutcome { feasible, failed_points, simulations, ..outcome.clone() })
+}
+
 /// Answers a robustness question by simulation: `(measure, simulations)`.
 pub fn simulate_robustness(
     problem: &Problem,

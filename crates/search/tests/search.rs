@@ -7,7 +7,8 @@
 use grasplab_search::ErrorRegion;
 use grasplab_search::no_control;
 use grasplab_search::search::{
-    Ask, MethodKind, Oracle, Pending, Problem, Search, Status, TrialOutcome, run, simulate_robustness, simulate_trial,
+    Ask, MethodKind, Oracle, Pending, Problem, Search, Status, TrialOutcome, replay_trial, run, simulate_robustness,
+    simulate_trial,
 };
 use grasplab_search::strategy::{Dimension, MotionTemplate, Param, Space};
 use grasplab_sim::geometry::{Pose, Vec2};
@@ -268,4 +269,46 @@ fn the_paper_search_on_three_workers_needs_only_a_few_speculative_trials_more() 
         parallel.trials().len(),
         sequential.trials().len()
     );
+}
+
+/// Issue 14: a speculative trial taken over in another point order has exactly the outcome that
+/// simulating it in that order gives, or is simulated again.
+#[test]
+fn a_trial_replayed_in_another_point_order_has_the_outcome_of_simulating_it_in_that_order() {
+    let p = problem(0.01, paper_space());
+    let search = Search::new(p.clone(), MethodKind::Active, 1, p.space.len());
+    let n = p.ra_points.len();
+    let forward: Vec<usize> = (0..n).collect();
+    let orders: Vec<Vec<usize>> =
+        vec![forward.iter().rev().copied().collect(), (n / 2..n).chain(0..n / 2).collect(), forward.clone()];
+    let (mut replayed, mut feasible, mut infeasible) = (0, 0, 0);
+    for strategy in (0..search.strategies().len()).step_by(7) {
+        let st = &search.strategies()[strategy];
+        if st.scenario.is_none() || search.status()[strategy] == Status::Prechecked {
+            continue;
+        }
+        let asked = simulate_trial(&p, st, &forward, &no_control()).unwrap();
+        if asked.feasible {
+            feasible += 1
+        } else {
+            infeasible += 1
+        }
+        assert_eq!(replay_trial(&forward, &asked, &forward).as_ref(), Some(&asked), "the same order replays as it is");
+        for order in &orders {
+            if let Some(outcome) = replay_trial(&forward, &asked, order) {
+                assert_eq!(outcome, simulate_trial(&p, st, order, &no_control()).unwrap(), "strategy {strategy}");
+                replayed += 1;
+            }
+        }
+    }
+    assert!(feasible > 0 && infeasible > 0 && replayed > feasible * orders.len(), "{feasible} {infeasible} {replayed}");
+    // A bench outcome is never replayed: its grasps were not simulated.
+    let bench = TrialOutcome {
+        feasible: true,
+        failed_points: vec![],
+        simulations: n as u64,
+        seconds: 0.0,
+        oracle: Oracle::Bench,
+    };
+    assert_eq!(replay_trial(&forward, &bench, &orders[0]), None);
 }
