@@ -417,9 +417,17 @@ pub async fn requeue_orphans(db: &Db) -> Result<u64, DbError> {
     Ok(r.rows_affected())
 }
 
-/// Jobs by status, for metrics.
+/// Jobs by kind and state, for metrics: their status, except that a search waiting for bench
+/// outcomes (status `running`, with a proposal out) counts as `waiting`, not `running`: it waits for
+/// people, and no worker runs it.
 pub async fn counts(db: &Db) -> Result<Vec<(String, String, i64)>, DbError> {
-    let rows =
-        sqlx::query("SELECT kind, status, COUNT(*) AS n FROM jobs GROUP BY kind, status").fetch_all(db.pool()).await?;
-    Ok(rows.iter().map(|r| (r.get("kind"), r.get("status"), r.get("n"))).collect())
+    let rows = sqlx::query(
+        "SELECT kind, state, COUNT(*) AS n FROM \
+             (SELECT kind, CASE WHEN status = 'running' AND awaiting IS NOT NULL THEN 'waiting' ELSE status END AS state \
+              FROM jobs) AS j \
+         GROUP BY kind, state",
+    )
+    .fetch_all(db.pool())
+    .await?;
+    Ok(rows.iter().map(|r| (r.get("kind"), r.get("state"), r.get("n"))).collect())
 }

@@ -40,7 +40,9 @@ pub struct JobAccepted {
 pub struct ProgressDoc {
     /// Units done: trials for a search, lattice points for a region.
     pub done: i64,
-    /// Units in all (a search's trial budget, capped by its space).
+    /// Units in all: a region's lattice points; a search's trial budget, capped by its space, while it
+    /// runs (an upper bound: it stops once its optimum is certified), and the trials it ran once it has
+    /// completed. A completed job's progress always says `done` == `total`.
     pub total: i64,
     /// Grasp simulations run so far.
     pub simulations: i64,

@@ -31,7 +31,7 @@ pub struct RequestLabels {
 pub struct JobLabels {
     /// `region` or `search`.
     pub kind: String,
-    /// The job status.
+    /// The job status, or `waiting`: a search waiting for bench outcomes (status `running` in the API).
     pub status: String,
 }
 
@@ -50,8 +50,10 @@ fn latency_histogram() -> Histogram {
     Histogram::new(exponential_buckets(0.001, 2.0, 15))
 }
 
-/// Job statuses, so that a status with no jobs reads 0 rather than keeping its last value.
-const STATUSES: [&str; 5] = ["queued", "running", "completed", "failed", "cancelled"];
+/// Job states, so that a state with no jobs reads 0 rather than keeping its last value: the API's
+/// statuses, and `waiting` for a search whose API status is `running` while it waits for bench
+/// outcomes ([`crate::db::jobs::counts`]).
+const STATUSES: [&str; 6] = ["queued", "running", "waiting", "completed", "failed", "cancelled"];
 
 impl Metrics {
     /// A registry with every metric, counting simulations from `simulations`.
@@ -63,7 +65,11 @@ impl Metrics {
         let running = Gauge::default();
         registry.register("http_requests", "HTTP requests answered", requests.clone());
         registry.register("http_request_duration_seconds", "Time to answer HTTP requests", latency.clone());
-        registry.register("jobs", "Jobs in the database by kind and status", jobs.clone());
+        registry.register(
+            "jobs",
+            "Jobs in the database by kind and status (status=\"waiting\": a search waiting for bench outcomes)",
+            jobs.clone(),
+        );
         registry.register("jobs_running_here", "Jobs this process is running", running.clone());
         registry.register("simulations", "Grasp simulations run by this process's jobs", simulations);
         registry.register(

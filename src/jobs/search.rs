@@ -185,13 +185,17 @@ impl Planner {
         }
     }
 
-    fn progress(&self) -> Progress {
+    /// Trials done of the trial budget (capped by the space) while the search runs; once it is over
+    /// (`done`), of the trials it ran: a search stops once its optimum is certified, so the budget is
+    /// only an upper bound, and a completed job's progress says done == total (issue 14).
+    fn progress(&self, done: bool) -> Progress {
         let s = &self.search;
         let o = s.outcome();
         let best = o.optimum.map(|i| {
             crate::json::to_string(&serde_json::json!({"params": params(s, i), "time": s.strategies()[i].time}))
         });
-        (s.trials().len() as i64, self.total, o.evaluations as i64, best)
+        let trials = s.trials().len() as i64;
+        (trials, if done { trials } else { self.total }, o.evaluations as i64, best)
     }
 }
 
@@ -285,7 +289,7 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
             let mut p = planner;
             p.tell(&new, &measures);
             let (adopted, decision) = p.decide(&mut answers_of(answered), &pending, bench);
-            let progress = p.progress();
+            let progress = p.progress(matches!(decision, Decision::Done(_)));
             (p, adopted, decision, progress)
         })
         .await?;

@@ -283,6 +283,15 @@ test('a small search runs to completion and shows its plots', { timeout: 120_000
   const dots = await page.locator('.objective-plot svg g[aria-label="dot"] path, .objective-plot svg g[aria-label="dot"] circle').count();
   assert.equal(dots, trials, 'a dot per trial');
   assert.equal(await page.locator('.simulations-plot svg').count() > 0, true);
+  // Issue 14: "simulations in all" says how much of it the chart draws (the trials) and how much the
+  // tie-breaking R_g regions took.
+  const inTrials = job.result.trials.reduce((sum, t) => sum + t.simulations, 0);
+  const breakdown = await page.locator('.simulations-breakdown').innerText();
+  assert.ok(breakdown.startsWith(job.result.evaluations.toLocaleString('en-US')), breakdown);
+  assert.ok(breakdown.includes(`${inTrials.toLocaleString('en-US')} in trials`), breakdown);
+  if (job.result.evaluations > inTrials) {
+    assert.ok(breakdown.includes(`${(job.result.evaluations - inTrials).toLocaleString('en-US')} in the tie-breaking R_g regions`), breakdown);
+  }
   assert.ok((await page.locator('.param-plot svg g[aria-label="dot"] > *').count()) >= trials);
   // Fig. 17: the optimum's R_g with its finger paths.
   await page.locator('.optimum-params').waitFor({ timeout: 30_000 });

@@ -84,6 +84,13 @@ fn assert_paper_optimum(result: &Value) {
     assert!((result["optimum"]["time"].as_f64().unwrap() - 11.0 / 3.0).abs() < 1e-9);
 }
 
+/// The job `id` as the list of `collection` shows it.
+async fn listed(server: &Server, collection: &str, id: &str) -> Value {
+    let page = server.get_json(&format!("/api/{collection}?limit=500")).await;
+    let found = page["items"].as_array().unwrap().iter().find(|j| j["id"] == id);
+    found.unwrap_or_else(|| panic!("{id} is not listed: {page}")).clone()
+}
+
 async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
     let r = server.post(&format!("/api/{collection}"), spec).await;
     assert_eq!(r.status().as_u16(), 202);
@@ -217,6 +224,7 @@ async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot(db: 
     assert_eq!(result["ra_covered"], false);
     assert!(!result["ra_failures"].as_array().unwrap().is_empty());
     assert_eq!((job["progress"]["done"].as_i64(), job["progress"]["total"].as_i64()), (Some(14641), Some(14641)));
+    assert_eq!(listed(&server, "regions", &id).await["progress"], job["progress"]);
 
     let csv = server.get(&format!("/api/regions/{id}/cells.csv")).await.text().await.unwrap();
     let lines: Vec<&str> = csv.lines().collect();
@@ -245,6 +253,10 @@ async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database
     assert_eq!(job["progress"]["done"].as_u64(), Some(n as u64));
     assert_eq!(job["progress"]["simulations"], result["evaluations"]);
     assert_eq!(job["progress"]["best"]["params"], result["optimum"]["params"]);
+    // Issue 14: a completed search's progress adds up (it said done 9 of total 847, the trial budget),
+    // and the list says what the detail says.
+    assert_eq!(job["progress"]["total"].as_u64(), Some(n as u64), "{}", job["progress"]);
+    assert_eq!(listed(&server, "searches", &id).await["progress"], job["progress"]);
 
     // Pages of stored trials add up to the result's trials, in order.
     let mut paged = Vec::new();
@@ -615,6 +627,12 @@ async fn a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mix
     assert_eq!(points.len(), 1257, "the paper's R_a lattice");
     let job = server.get_json(&format!("/api/searches/{id}")).await;
     assert_eq!((job["status"].as_str(), job["oracle"].as_str()), (Some("running"), Some("bench")));
+    // Issue 14: waiting for people, it is `running` in the API but `waiting` in the metrics, where
+    // `running` counts the jobs that workers run.
+    let text = server.get("/metrics").await.text().await.unwrap();
+    let metrics: HashMap<&str, &str> = text.lines().filter_map(|l| l.rsplit_once(' ')).collect();
+    assert_eq!(metrics.get("grasplab_jobs{kind=\"search\",status=\"waiting\"}"), Some(&"1"), "{text}");
+    assert_eq!(metrics.get("grasplab_jobs{kind=\"search\",status=\"running\"}"), Some(&"0"), "{text}");
 
     // A stale trial number and an incomplete answer are refused.
     let (status, _) =

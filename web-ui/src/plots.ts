@@ -316,7 +316,10 @@ export function objectivePlot(trials: Trial[], width: number): (SVGSVGElement | 
   });
 }
 
-/** Fig. 16: simulations per trial (bars) and in all (line), against the trial number. */
+/**
+ * Fig. 16: simulations per trial (bars) and in all trials (line), against the trial number; a search's
+ * `evaluations` also count the tie-breaking R_g regions, which belong to no trial.
+ */
 export function simulationsPlot(trials: Trial[], width: number): (SVGSVGElement | HTMLElement) & Plot.Plot {
   let sum = 0;
   const rows = trials.map((t) => {
@@ -328,7 +331,7 @@ export function simulationsPlot(trials: Trial[], width: number): (SVGSVGElement 
     height: Math.max(200, Math.min(320, width * 0.5)),
     marginLeft: 60,
     x: { label: 'trial', grid: true, ticks: trialTicks(trials), tickFormat: 'd' },
-    y: { label: 'simulations: per trial (bars), in all (line)', grid: true, zero: true },
+    y: { label: 'simulations: per trial (bars), in all trials (line)', grid: true, zero: true },
     marks: [
       Plot.rectY(rows, { x1: (d) => d.trial - 0.4, x2: (d) => d.trial + 0.4, y: 'simulations', fill: '#b0bec5' }),
       Plot.line(rows, { x: 'trial', y: 'total', stroke: '#6a1b9a', strokeWidth: 2 }),

@@ -408,6 +408,11 @@ function BenchPanel({ job, onChanged }: { job: SearchJob; onChanged: () => void 
   );
 }
 
+/** The simulations of a search's trials (its `evaluations` add the tie-breaking R_g regions). */
+function trialSimulations(trials: { simulations: number }[]): number {
+  return trials.reduce((sum, t) => sum + t.simulations, 0);
+}
+
 export function SearchPage({ id }: { id: string }) {
   const job = usePolledJob<SearchJob>(`/api/searches/${id}`);
   const j = job.data;
@@ -442,9 +447,15 @@ export function SearchPage({ id }: { id: string }) {
                 <dt>Trials to optimum</dt>
                 <dd class="trials-to-optimum">{j.result.trials_to_optimum ?? '—'}</dd>
               </div>
-              <div>
+              <div class="wide">
                 <dt>Simulations in all</dt>
-                <dd>{j.result.evaluations.toLocaleString()}</dd>
+                <dd class="simulations-breakdown">
+                  {j.result.evaluations.toLocaleString()}: {trialSimulations(j.result.trials).toLocaleString()} in trials
+                  (drawn against trial below)
+                  {j.result.evaluations > trialSimulations(j.result.trials)
+                    ? `, ${(j.result.evaluations - trialSimulations(j.result.trials)).toLocaleString()} in the tie-breaking R_g regions`
+                    : ''}
+                </dd>
               </div>
               <div>
                 <dt>Ties</dt>
