@@ -2,7 +2,7 @@
 //! specifications, region and search jobs to completion, trials and their pages, bench verification,
 //! restarts, SIGKILL mid-job, the bench oracle, errors, OpenAPI and metrics.
 
-use super::server::{ChildServer, Database, Server, example, wait_done};
+use super::server::{ChildServer, Database, Server, command_line_search, example, wait_done};
 use serde_json::{Value, json};
 use std::collections::{BTreeSet, HashMap};
 use std::time::Duration;
@@ -11,7 +11,8 @@ const JOB_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// Runs every test of this suite on both backends (issue 8): `api::sqlite::NAME` on a fresh SQLite
 /// file, `api::postgres::NAME` on a fresh PostgreSQL database when `GRASPLAB_TEST_POSTGRES_URL` is
-/// set (skipped, and saying so, otherwise).
+/// set when the tests are built (`build.rs` sets `cfg(postgres_tests)`; ignored, and listed as
+/// ignored, otherwise).
 macro_rules! on_both_backends {
     ($($name:ident),* $(,)?) => {
         mod sqlite {
@@ -25,10 +26,12 @@ macro_rules! on_both_backends {
         mod postgres {
             $(
                 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                #[cfg_attr(
+                    not(postgres_tests),
+                    ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL"
+                )]
                 async fn $name() {
-                    if let Some(db) = super::Database::postgres().await {
-                        super::$name(db).await
-                    }
+                    super::$name(super::Database::postgres().await).await
                 }
             )*
         }
@@ -40,6 +43,7 @@ on_both_backends!(
     invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_500,
     a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot,
     a_search_job_finds_the_papers_optimum_and_pages_its_trials,
+    a_search_through_the_api_reports_the_command_lines_trials_whatever_runs_in_parallel,
     the_same_idempotency_key_makes_one_job,
     a_cancelled_search_stops_within_a_trial_and_keeps_its_trials,
     a_bench_verification_reports_its_agreement_with_the_simulated_region_as_fig_14,
@@ -78,6 +82,13 @@ fn assert_paper_optimum(result: &Value) {
     let theta_dot_max = example("fig16-search.json")["space"]["theta_dot"]["max"].as_f64().unwrap();
     assert!(close(&p["l_dot"], -0.003) && close(&p["theta_dot"], theta_dot_max) && close(&p["l0"], 0.026), "{result}");
     assert!((result["optimum"]["time"].as_f64().unwrap() - 11.0 / 3.0).abs() < 1e-9);
+}
+
+/// The job `id` as the list of `collection` shows it.
+async fn listed(server: &Server, collection: &str, id: &str) -> Value {
+    let page = server.get_json(&format!("/api/{collection}?limit=500")).await;
+    let found = page["items"].as_array().unwrap().iter().find(|j| j["id"] == id);
+    found.unwrap_or_else(|| panic!("{id} is not listed: {page}")).clone()
 }
 
 async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
@@ -213,6 +224,7 @@ async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot(db: 
     assert_eq!(result["ra_covered"], false);
     assert!(!result["ra_failures"].as_array().unwrap().is_empty());
     assert_eq!((job["progress"]["done"].as_i64(), job["progress"]["total"].as_i64()), (Some(14641), Some(14641)));
+    assert_eq!(listed(&server, "regions", &id).await["progress"], job["progress"]);
 
     let csv = server.get(&format!("/api/regions/{id}/cells.csv")).await.text().await.unwrap();
     let lines: Vec<&str> = csv.lines().collect();
@@ -241,6 +253,10 @@ async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database
     assert_eq!(job["progress"]["done"].as_u64(), Some(n as u64));
     assert_eq!(job["progress"]["simulations"], result["evaluations"]);
     assert_eq!(job["progress"]["best"]["params"], result["optimum"]["params"]);
+    // Issue 14: a completed search's progress adds up (it said done 9 of total 847, the trial budget),
+    // and the list says what the detail says.
+    assert_eq!(job["progress"]["total"].as_u64(), Some(n as u64), "{}", job["progress"]);
+    assert_eq!(listed(&server, "searches", &id).await["progress"], job["progress"]);
 
     // Pages of stored trials add up to the result's trials, in order.
     let mut paged = Vec::new();
@@ -265,6 +281,41 @@ async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database
         let r = server.get(&format!("/api/searches/{id}/{plot}")).await;
         assert_eq!(r.status().as_u16(), 200);
         assert!(r.text().await.unwrap().contains("<svg"));
+    }
+}
+
+/// Issue 14: through the API (two workers, as `serve` runs by default) a search reports the method's
+/// own trials, in its order, with its `trials_to_optimum` and `evaluations`, as the command line does
+/// (Fig. 16: 7 trials for the active search; before, 9 and 8 through the API; noda 23 of 129, before
+/// 49 of 125); speculative trials run by the idle worker are reported apart.
+async fn a_search_through_the_api_reports_the_command_lines_trials_whatever_runs_in_parallel(db: Database) {
+    let server = Server::start(&db).await;
+    let mut random = small_exhaustive_search();
+    random["method"] = json!("random");
+    let mut noda = example("fig16-search.json");
+    noda["method"] = json!("noda");
+    for spec in [example("fig16-search.json"), noda, random, small_exhaustive_search()] {
+        let method = spec["method"].clone();
+        let id = submit(&server, "searches", &spec).await;
+        let cli = command_line_search(&spec).await;
+        let job = server.wait_done(&format!("/api/searches/{id}"), JOB_TIMEOUT).await;
+        assert_eq!(job["status"], "completed", "{method}: {job}");
+        let api = &job["result"];
+        let sequence = |r: &Value| -> Vec<Value> {
+            let trials = r["trials"].as_array().unwrap().iter();
+            trials.map(|t| json!([t["index"], t["params"], t["feasible"], t["failures"], t["simulations"]])).collect()
+        };
+        assert_eq!(sequence(api), sequence(&cli), "{method}: the trials, in order");
+        for field in ["trials_to_optimum", "evaluations", "optimum", "ties", "certified", "inferred"] {
+            assert_eq!(api[field], cli[field], "{method}: {field}");
+        }
+        let stored = server.get_json(&format!("/api/searches/{id}/trials?limit=500")).await;
+        assert_eq!(stored["total"].as_u64(), Some(sequence(&cli).len() as u64), "{method}");
+        assert_eq!(job["progress"]["simulations"], cli["evaluations"], "{method}");
+        assert!(job["speculative"]["trials"].as_i64().is_some(), "{method}: {job}");
+    }
+    if let Value::Array(trials) = &command_line_search(&example("fig16-search.json")).await["trials"] {
+        assert_eq!(trials.len(), 7, "the paper's comparison: 7 trials for the active search");
     }
 }
 
@@ -539,19 +590,7 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
         assert_eq!(&items[old["index"].as_u64().unwrap() as usize - 1], old);
     }
     // The resumed search ends as an uninterrupted one does: the command line's answer.
-    let cli = tokio::task::spawn_blocking(move || {
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_grasplab"))
-            .args(["search", "-"])
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        std::io::Write::write_all(&mut child.stdin.take().unwrap(), spec.to_string().as_bytes()).unwrap();
-        serde_json::from_slice::<Value>(&child.wait_with_output().unwrap().stdout).unwrap()
-    })
-    .await
-    .unwrap();
+    let cli = command_line_search(&spec).await;
     let result = &job["result"];
     assert_eq!(result["optimum"], cli["optimum"]);
     assert_eq!(result["evaluations"], cli["evaluations"]);
@@ -563,16 +602,11 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
             .map(|t| (t["params"].to_string(), t["feasible"].clone()))
             .collect::<Vec<_>>()
     };
-    if db.is_postgres() {
-        // On a shared database the restarted server cannot tell that the killed one is dead: it goes
-        // on with the next strategies, and the killed one's trial is redone once its lease expires,
-        // so the same trials come in another order.
-        let sorted = |r: &Value| feasible(r).into_iter().map(|(p, f)| (p, f.to_string())).collect::<BTreeSet<_>>();
-        assert_eq!(sorted(result), sorted(&cli));
-    } else {
-        assert_eq!(result["trials_to_optimum"], cli["trials_to_optimum"]);
-        assert_eq!(feasible(result), feasible(&cli));
-    }
+    // Also on a shared database, where the restarted server cannot tell that the killed one is dead
+    // and runs other trials speculatively until the killed one's lease expires: the trials are the
+    // command line's, in its order (issue 14).
+    assert_eq!(result["trials_to_optimum"], cli["trials_to_optimum"]);
+    assert_eq!(feasible(result), feasible(&cli));
     assert!(server.terminate().success(), "SIGTERM stops the server cleanly");
 }
 
@@ -593,6 +627,12 @@ async fn a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mix
     assert_eq!(points.len(), 1257, "the paper's R_a lattice");
     let job = server.get_json(&format!("/api/searches/{id}")).await;
     assert_eq!((job["status"].as_str(), job["oracle"].as_str()), (Some("running"), Some("bench")));
+    // Issue 14: waiting for people, it is `running` in the API but `waiting` in the metrics, where
+    // `running` counts the jobs that workers run.
+    let text = server.get("/metrics").await.text().await.unwrap();
+    let metrics: HashMap<&str, &str> = text.lines().filter_map(|l| l.rsplit_once(' ')).collect();
+    assert_eq!(metrics.get("grasplab_jobs{kind=\"search\",status=\"waiting\"}"), Some(&"1"), "{text}");
+    assert_eq!(metrics.get("grasplab_jobs{kind=\"search\",status=\"running\"}"), Some(&"0"), "{text}");
 
     // A stale trial number and an incomplete answer are refused.
     let (status, _) =

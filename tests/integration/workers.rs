@@ -2,7 +2,7 @@
 //! that runs none itself (`workers = 0`); one search spread over three workers on PostgreSQL with
 //! one of them killed with SIGKILL mid-run, and a worker stopped with SIGTERM giving its unit back.
 
-use super::server::{Database, Server, config, example, wait_done};
+use super::server::{Database, Server, command_line_search, config, example, wait_done};
 use serde_json::{Value, json};
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -97,23 +97,6 @@ fn exhaustive_search() -> Value {
 }
 
 /// The command line's answer to a SearchSpec.
-async fn command_line(spec: &Value) -> Value {
-    let spec = spec.to_string();
-    tokio::task::spawn_blocking(move || {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
-            .args(["search", "-"])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        std::io::Write::write_all(&mut child.stdin.take().unwrap(), spec.as_bytes()).unwrap();
-        serde_json::from_slice::<Value>(&child.wait_with_output().unwrap().stdout).unwrap()
-    })
-    .await
-    .unwrap()
-}
-
 async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
     let (status, body) = server.post_json(&format!("/api/{collection}"), spec).await;
     assert_eq!(status, 202, "{body}");
@@ -121,14 +104,15 @@ async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates_no_trial() {
-    let Some(db) = Database::postgres().await else { return };
+    let db = Database::postgres().await;
     let started = Instant::now();
     let mut c = config(&db.url());
     c.workers = 0;
     let server = Server::start_with(c).await;
     let spec = exhaustive_search();
-    let reference = command_line(&spec).await;
+    let reference = command_line_search(&spec).await;
     let id = submit(&server, "searches", &spec).await;
     let store = store(&db).await;
     let mut workers: Vec<Worker> = (0..3).map(|_| Worker::start(&db, 2)).collect();
@@ -230,15 +214,15 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on_postgres() {
-    if let Some(db) = Database::postgres().await {
-        a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db).await
-    }
+    a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(Database::postgres().await).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn two_workers_spread_one_region_and_find_the_command_lines_cells() {
-    let Some(db) = Database::postgres().await else { return };
+    let db = Database::postgres().await;
     let mut c = config(&db.url());
     c.workers = 0;
     let server = Server::start_with(c).await;
@@ -292,8 +276,8 @@ async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_p
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next_on_postgres() {
-    if let Some(db) = Database::postgres().await {
-        a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next(db).await
-    }
+    a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next(Database::postgres().await)
+        .await
 }
