@@ -6,6 +6,7 @@
 //! anything else.
 
 pub mod benchmark;
+pub mod calibrate;
 pub mod region;
 pub mod search;
 pub mod serve;
@@ -37,6 +38,8 @@ pub enum Command {
     Region(region::Args),
     /// Find the fastest strategy whose R_g contains R_a: reads a SearchSpec, prints a SearchResult.
     Search(search::Args),
+    /// Fit the fingertip friction to bench trials: reads a CalibrationSpec, prints a CalibrationResult.
+    Calibrate(calibrate::Args),
     /// Run the experiment service: REST API, job workers and storage (embedded SQLite by default).
     Serve(serve::Args),
     /// Run jobs without serving HTTP, beside `serve` and other workers sharing one database.
@@ -70,6 +73,7 @@ pub fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Region(args) => region::run(&args),
         Command::Search(args) => search::run(&args),
+        Command::Calibrate(args) => calibrate::run(&args),
         Command::Serve(args) => serve::run(args),
         Command::Worker(args) => worker::run(args),
         Command::Openapi(args) => serve::openapi(&args),

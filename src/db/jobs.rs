@@ -12,6 +12,8 @@ pub enum JobKind {
     Region,
     /// A strategy search.
     Search,
+    /// A calibration of the model from bench trials.
+    Calibration,
 }
 
 impl JobKind {
@@ -20,11 +22,16 @@ impl JobKind {
         match self {
             JobKind::Region => "region",
             JobKind::Search => "search",
+            JobKind::Calibration => "calibration",
         }
     }
 
     fn parse(s: &str) -> JobKind {
-        if s == "search" { JobKind::Search } else { JobKind::Region }
+        match s {
+            "search" => JobKind::Search,
+            "calibration" => JobKind::Calibration,
+            _ => JobKind::Region,
+        }
     }
 }
 

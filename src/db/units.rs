@@ -34,6 +34,8 @@ pub enum UnitKind {
     Trial,
     /// The whole R_g of a tied feasible strategy (a search's tie-break).
     Robustness,
+    /// A whole calibration (its profile is sequential: each refinement depends on the last).
+    Calibration,
 }
 
 impl UnitKind {
@@ -45,6 +47,7 @@ impl UnitKind {
             UnitKind::Region => "region",
             UnitKind::Trial => "trial",
             UnitKind::Robustness => "robustness",
+            UnitKind::Calibration => "calibration",
         }
     }
 
@@ -54,6 +57,7 @@ impl UnitKind {
             "finish" => UnitKind::Finish,
             "trial" => UnitKind::Trial,
             "robustness" => UnitKind::Robustness,
+            "calibration" => UnitKind::Calibration,
             _ => UnitKind::Region,
         }
     }
@@ -499,6 +503,18 @@ pub async fn store_region(
         Err(not) => return Ok(not),
     };
     super::grids::insert(&mut tx, grid).await?;
+    super::jobs::set_progress(&mut tx, &unit.job_id, total, total, simulations, None).await?;
+    super::jobs::complete(&mut tx, &unit.job_id, result).await?;
+    cancel_open(&mut tx, &unit.job_id).await?;
+    commit(db, tx).await
+}
+
+/// Stores a job's result computed by one unit (a calibration) and completes the job.
+pub async fn store_result(db: &Db, unit: &Unit, result: &str, total: i64, simulations: i64) -> Result<Stored, DbError> {
+    let mut tx = match fence(db, unit, None, 0).await? {
+        Ok(tx) => tx,
+        Err(not) => return Ok(not),
+    };
     super::jobs::set_progress(&mut tx, &unit.job_id, total, total, simulations, None).await?;
     super::jobs::complete(&mut tx, &unit.job_id, result).await?;
     cancel_open(&mut tx, &unit.job_id).await?;

@@ -202,7 +202,7 @@ pub enum JobStatus {
 }
 
 impl JobStatus {
-    fn as_str(self) -> &'static str {
+    pub(super) fn as_str(self) -> &'static str {
         match self {
             JobStatus::Queued => "queued",
             JobStatus::Running => "running",
@@ -260,7 +260,7 @@ pub(super) fn parse_json(text: &Option<String>) -> Option<serde_json::Value> {
     text.as_deref().and_then(|t| serde_json::from_str(t).ok())
 }
 
-fn progress(j: &Job) -> ProgressDoc {
+pub(super) fn progress(j: &Job) -> ProgressDoc {
     ProgressDoc {
         done: j.progress_done,
         total: j.progress_total,
@@ -307,7 +307,7 @@ fn search_doc(j: Job) -> SearchJobDoc {
 }
 
 /// Takes the job-level fields (`name`, and `oracle` for searches) out of a body.
-fn take_string(body: &mut serde_json::Value, field: &str, max: usize) -> Result<Option<String>, ApiError> {
+pub(super) fn take_string(body: &mut serde_json::Value, field: &str, max: usize) -> Result<Option<String>, ApiError> {
     let Some(map) = body.as_object_mut() else { return Ok(None) };
     match map.remove(field) {
         None | Some(serde_json::Value::Null) => Ok(None),
@@ -316,7 +316,7 @@ fn take_string(body: &mut serde_json::Value, field: &str, max: usize) -> Result<
     }
 }
 
-fn idempotency_key(headers: &HeaderMap, kind: JobKind) -> Result<Option<String>, ApiError> {
+pub(super) fn idempotency_key(headers: &HeaderMap, kind: JobKind) -> Result<Option<String>, ApiError> {
     match headers.get("idempotency-key") {
         None => Ok(None),
         Some(v) => match v.to_str() {
@@ -329,7 +329,7 @@ fn idempotency_key(headers: &HeaderMap, kind: JobKind) -> Result<Option<String>,
 }
 
 /// Refuses a job that would run more simulations than `--max-job-cost`, before anything is stored.
-fn within_budget(state: &AppState, pointer: &str, cost: u64, what: &str) -> Result<(), ApiError> {
+pub(super) fn within_budget(state: &AppState, pointer: &str, cost: u64, what: &str) -> Result<(), ApiError> {
     let budget = state.config.max_job_cost;
     if cost > budget {
         return Err(ApiError::field(
@@ -340,7 +340,7 @@ fn within_budget(state: &AppState, pointer: &str, cost: u64, what: &str) -> Resu
     Ok(())
 }
 
-async fn enqueue(
+pub(super) async fn enqueue(
     state: &AppState,
     kind: JobKind,
     name: &str,
@@ -368,6 +368,7 @@ async fn enqueue(
     let collection = match kind {
         JobKind::Region => "regions",
         JobKind::Search => "searches",
+        JobKind::Calibration => "calibrations",
     };
     Ok(Created {
         status: StatusCode::ACCEPTED,
@@ -422,6 +423,7 @@ pub(super) async fn load(state: &AppState, kind: JobKind, id: &str) -> Result<Jo
     let what = match kind {
         JobKind::Region => "region job",
         JobKind::Search => "search job",
+        JobKind::Calibration => "calibration job",
     };
     jobs_db::get(&state.db, kind, id).await?.ok_or_else(|| ApiError::not_found(what, id))
 }
@@ -434,7 +436,11 @@ pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Jso
     Ok(Json(region_doc(load(&state, JobKind::Region, &id).await?)))
 }
 
-async fn cancel(state: &AppState, kind: JobKind, id: &str) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
+pub(super) async fn cancel(
+    state: &AppState,
+    kind: JobKind,
+    id: &str,
+) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     load(state, kind, id).await?;
     let status = jobs_db::request_cancel(&state.db, kind, id).await?.unwrap_or_else(|| "cancelled".into());
     state.jobs.cancel_local(id);

@@ -11,6 +11,7 @@ pub mod guard;
 pub mod metrics;
 pub mod response;
 
+pub mod calibrations;
 pub mod compare;
 pub mod docs;
 pub mod health;
@@ -68,6 +69,7 @@ pub struct AppState {
         (name = "regions", description = "Permissible initial pose error region jobs"),
         (name = "searches", description = "Optimal robust strategy search jobs, their trials and bench proposals"),
         (name = "verifications", description = "Bench verifications and comparisons"),
+        (name = "calibrations", description = "Model calibration from bench trials"),
         (name = "health", description = "Liveness, readiness and metrics")
     )
 )]
@@ -80,6 +82,7 @@ pub fn api_router() -> (Router<AppState>, utoipa::openapi::OpenApi) {
         .merge(simulations::router())
         .merge(jobs::router())
         .merge(verifications::router())
+        .merge(calibrations::router())
         .merge(compare::router())
         .merge(health::router())
         .split_for_parts();

@@ -14,6 +14,7 @@
 //! On shutdown the workers stop claiming, their running units stop at the next batch and go back to
 //! the queue, and [`Jobs::start`]'s tasks end.
 
+mod calibration;
 mod region;
 mod search;
 
@@ -133,6 +134,8 @@ enum Output {
     Trial { answer: String, simulations: i64 },
     /// A tied strategy's robustness grid.
     Robustness(GridRow),
+    /// A job's whole result (a CalibrationResult), its units of progress and simulations.
+    Result { result: String, total: i64, simulations: i64 },
 }
 
 impl Output {
@@ -146,6 +149,9 @@ impl Output {
             }
             Output::Trial { answer, simulations } => units::store_trial(db, unit, answer, *simulations).await,
             Output::Robustness(g) => units::store_grid(db, unit, g).await,
+            Output::Result { result, total, simulations } => {
+                units::store_result(db, unit, result, *total, *simulations).await
+            }
         }
     }
 }
@@ -349,6 +355,7 @@ impl Jobs {
             for job in jobs_db::plannable(db).await? {
                 let plan = match job.kind {
                     JobKind::Region => region::plan(db, &job).await?,
+                    JobKind::Calibration => calibration::plan(db, &job).await?,
                     JobKind::Search => search::plan(self, db, &job, owner, config.lease_ms()).await?,
                 };
                 match plan {
@@ -417,6 +424,7 @@ impl Jobs {
             UnitKind::Region => region::whole(self, db, &unit, flag.clone()).await,
             UnitKind::Trial => search::trial(self, db, &unit, flag.clone()).await,
             UnitKind::Robustness => search::robustness(self, db, &unit, flag.clone()).await,
+            UnitKind::Calibration => calibration::run(self, db, &unit, flag.clone()).await,
         };
         heartbeat.abort();
         if let Ok(mut m) = self.inner.running.lock() {

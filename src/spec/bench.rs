@@ -83,8 +83,19 @@ pub fn repeated_pose_error(at: &str, k: usize, j: usize) -> FieldError {
     }
 }
 
-/// Validates uploaded outcomes; pointers are under `at` (`/outcomes`).
+/// Validates uploaded outcomes; pointers are under `at` (`/outcomes`). Each pose at most once.
 pub fn validate_outcomes(docs: &[BenchOutcomeDoc], at: &str) -> Result<Vec<BenchOutcome>, Invalid> {
+    validate(docs, at, false)
+}
+
+/// Validates bench trials for a calibration: like [`validate_outcomes`], but a pose may be tried
+/// several times (repeated trials are independent evidence of the same pose, their flips of the
+/// label noise).
+pub fn validate_trials(docs: &[BenchOutcomeDoc], at: &str) -> Result<Vec<BenchOutcome>, Invalid> {
+    validate(docs, at, true)
+}
+
+fn validate(docs: &[BenchOutcomeDoc], at: &str, repeats: bool) -> Result<Vec<BenchOutcome>, Invalid> {
     let mut errors = Errors::default();
     if docs.is_empty() {
         errors.push(at, "must hold at least one outcome");
@@ -120,7 +131,7 @@ pub fn validate_outcomes(docs: &[BenchOutcomeDoc], at: &str) -> Result<Vec<Bench
             break;
         }
     }
-    if errors.is_empty() {
+    if errors.is_empty() && !repeats {
         for (k, j) in repeated_poses(out.iter().map(|o| o.pose)).into_iter().take(MAX_REPORTED) {
             let e = repeated_pose_error(at, k, j);
             errors.push(e.pointer, e.message);

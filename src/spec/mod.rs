@@ -5,6 +5,7 @@
 //! line and the HTTP API can name it (`/object/radius: must be a finite number > 0`).
 
 mod bench;
+mod calibration;
 pub mod geometry;
 mod region;
 mod scenario;
@@ -12,6 +13,7 @@ mod search;
 mod simulation;
 
 pub use bench::*;
+pub use calibration::*;
 pub use region::*;
 pub use scenario::*;
 pub use search::*;

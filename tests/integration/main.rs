@@ -2,6 +2,7 @@
 //! on ephemeral ports, each with a fresh database file.
 
 mod api;
+mod calibration;
 mod cli;
 mod crash;
 mod figures;

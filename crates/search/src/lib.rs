@@ -3,6 +3,7 @@
 //! Planning on top of `grasplab-sim`, as in sections IV and V of the seed paper:
 //!
 //! - [`agreement`]: confusion matrices between two verdicts on the same poses (Fig. 14);
+//! - [`calibration`]: the fingertip friction that explains bench trials, with its confidence set;
 //! - [`lattice`]: lattices of initial poses over (x, y) and (x, y, theta), aligned to the origin;
 //! - [`region`]: the permissible initial pose error region R_g — the outcome from every lattice point,
 //!   fully or by adaptive refinement, in parallel and deterministically;
@@ -18,6 +19,7 @@
 
 pub mod agreement;
 pub mod boundary;
+pub mod calibration;
 pub mod coverage;
 pub mod lattice;
 pub mod noda;

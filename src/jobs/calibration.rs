@@ -1,0 +1,80 @@
+//! Calibration jobs: one unit fits the fingertip friction to the job's bench trials (its profile is
+//! sequential, each refinement after the last), reporting progress as it goes. A worker that dies
+//! mid-fit loses its lease; another claims the unit and fits again from the stored trials, so a
+//! calibration survives SIGKILL as regions and searches do.
+
+use super::{Failure, Jobs, Output, Plan};
+use crate::db::Db;
+use crate::db::jobs::{self as jobs_db, Job, JobKind};
+use crate::db::units::{self, NewUnit, Unit, UnitKind};
+use crate::spec::{CalibrationJobSpec, CalibrationResultDoc};
+use grasplab_search::Control;
+use grasplab_search::calibration::{CalibrationError, calibrate};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Duration;
+
+/// How often a running calibration writes its progress.
+const PROGRESS_INTERVAL: Duration = Duration::from_millis(500);
+
+/// Queues a calibration's one unit.
+pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
+    if let Err(e) = CalibrationJobSpec::parse(job.spec.as_bytes()) {
+        jobs_db::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+        return Ok(Plan::Nothing);
+    }
+    let mut tx = db.begin().await?;
+    let plannable = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.is_some_and(|j| j.plannable());
+    if !plannable || units::count(&mut tx, &job.id).await? > 0 {
+        tx.rollback().await?;
+        return Ok(Plan::Nothing);
+    }
+    jobs_db::start(&mut tx, &job.id).await?;
+    let unit = NewUnit { kind: UnitKind::Calibration, seq: 0, payload: "{}".into() };
+    units::insert_queued(&mut tx, &job.id, &[unit]).await?;
+    crate::db::notify_work(&mut tx, db.backend()).await?;
+    tx.commit().await?;
+    Ok(Plan::Queued)
+}
+
+/// Fits the calibration, writing its progress every [`PROGRESS_INTERVAL`].
+pub(super) async fn run(jobs: &Jobs, db: &Db, unit: &Unit, cancel: Arc<AtomicBool>) -> Result<(Output, u64), Failure> {
+    let job =
+        jobs_db::get(db, JobKind::Calibration, &unit.job_id).await?.ok_or(Failure::Job("the job vanished".into()))?;
+    let spec = CalibrationJobSpec::parse(job.spec.as_bytes())
+        .map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))?;
+    let total = spec.settings.grid as i64 + 2;
+    let trials: usize = spec.groups.iter().map(|g| g.observations.len()).sum();
+    let done = Arc::new(AtomicU64::new(0));
+    let work = {
+        let done = done.clone();
+        jobs.compute(move || {
+            let progress = |d: u64, _: u64| done.store(d, Ordering::Relaxed);
+            let control = Control { cancel: &cancel, progress: &progress };
+            calibrate(&spec.groups, &spec.settings, &control)
+        })
+    };
+    tokio::pin!(work);
+    let mut tick = tokio::time::interval(PROGRESS_INTERVAL);
+    let fitted = loop {
+        tokio::select! {
+            out = &mut work => break out,
+            _ = tick.tick() => {
+                let d = done.load(Ordering::Relaxed) as i64;
+                let simulations = d * trials as i64;
+                let mut tx = db.begin().await?;
+                jobs_db::set_progress(&mut tx, &unit.job_id, d.min(total - 1), total, simulations, None).await?;
+                tx.commit().await?;
+            }
+        }
+    };
+    let calibration = match fitted.map_err(|e| Failure::Job(format!("{e:#}")))? {
+        Ok(c) => c,
+        Err(CalibrationError::Cancelled) => return Err(Failure::Stopped),
+        Err(e) => return Err(Failure::Job(e.to_string())),
+    };
+    let doc = CalibrationResultDoc::new(&calibration, trials);
+    let output =
+        Output::Result { result: crate::json::to_string(&doc), total, simulations: calibration.simulations as i64 };
+    Ok((output, calibration.simulations))
+}

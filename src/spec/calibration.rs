@@ -1,0 +1,394 @@
+//! The CalibrationSpec document (fit the model to bench trials) and the CalibrationResult it gives.
+//! The format is described in docs/formats/calibration.md.
+
+use super::{
+    BenchOutcomeDoc, Errors, FingersDoc, Invalid, MotionDoc, ObjectDoc, PoseDoc, Setup, SetupRef, SupportDoc,
+    ToleranceDoc, validate_trials,
+};
+use crate::bench::AgreementCounts;
+use grasplab_search::calibration::{Calibration, Group, Observation, Settings};
+use serde::{Deserialize, Serialize};
+
+/// Most bench trials one calibration takes (each is simulated some 60 times).
+pub const MAX_TRIALS: usize = 20_000;
+/// Most grid points of a profile.
+pub const MAX_GRID: usize = 401;
+/// Largest accepted bench coordinate (m): a bench pose is within reach of the hand; 50 and more look
+/// like millimetres.
+pub const MAX_BENCH_COORDINATE: f64 = 1.0;
+
+/// A fitted parameter's range: `{"min": .., "max": .., "steps": ..}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FitRangeDoc {
+    /// Smallest value considered.
+    pub min: f64,
+    /// Largest value considered.
+    pub max: f64,
+    /// Grid points of the profile over [min, max] (default 41).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps: Option<usize>,
+}
+
+/// The parameters to fit and their ranges. Today: the fingertip friction mu_c (one value for every
+/// finger).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FitDoc {
+    /// Fingertip friction mu_c.
+    pub finger_friction: FitRangeDoc,
+}
+
+/// A CalibrationSpec: a setup (object, fingers, motion, support; no lattice), the bench trials made
+/// with it and the parameters to fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationSpecDoc {
+    /// The object.
+    pub object: ObjectDoc,
+    /// Floor friction and load (optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support: Option<SupportDoc>,
+    /// The fingers (their `friction` is the model "before" calibration; default 0).
+    pub fingers: FingersDoc,
+    /// The grasping strategy the trials were made with.
+    pub motion: MotionDoc,
+    /// The planned grasp pose (default: the world origin, theta 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_pose: Option<PoseDoc>,
+    /// The success tolerance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<ToleranceDoc>,
+    /// Nominal time step (default: 1e-3 s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// The bench trials `{"x", "y", "theta"?, "success"}` (or `--bench FILE.csv`). A pose may repeat.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bench: Option<Vec<BenchOutcomeDoc>>,
+    /// What to fit.
+    pub fit: FitDoc,
+    /// Confidence level of the confidence set (default 0.95).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub level: Option<f64>,
+    /// Cross-validation folds (default 5; 0 or 1 for none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub folds: Option<usize>,
+    /// Seed of the folds (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+/// A validated CalibrationSpec.
+#[derive(Debug, Clone)]
+pub struct CalibrationSpec {
+    /// The setup with the model as given.
+    pub setup: Setup,
+    /// The trials, one group.
+    pub groups: Vec<Group>,
+    /// How to fit.
+    pub settings: Settings,
+}
+
+impl CalibrationSpecDoc {
+    /// The shared fields.
+    pub fn setup(&self) -> SetupRef<'_> {
+        SetupRef {
+            object: &self.object,
+            support: self.support.as_ref(),
+            fingers: &self.fingers,
+            motion: &self.motion,
+            goal_pose: self.goal_pose.as_ref(),
+            tolerance: self.tolerance.as_ref(),
+            dt: self.dt,
+        }
+    }
+
+    /// Validates the document, with `csv_trials` (from `--bench FILE.csv`) standing in for `bench`.
+    pub fn validate(&self, csv_trials: Option<&[BenchOutcomeDoc]>) -> Result<CalibrationSpec, Invalid> {
+        let mut errors = Errors::default();
+        let setup = self.setup().validate(&mut errors);
+        let settings = validate_fit(&self.fit, self.level, self.folds, self.seed, &mut errors);
+        let (docs, at) = match (csv_trials, &self.bench) {
+            (Some(_), Some(_)) => {
+                errors.push("/bench", "give the trials in the document or with --bench, not both");
+                (None, "/bench")
+            }
+            (Some(csv), None) => (Some(csv), "/bench"),
+            (None, Some(b)) => (Some(b.as_slice()), "/bench"),
+            (None, None) => {
+                errors.push("/bench", "is required (or --bench FILE.csv)");
+                (None, "/bench")
+            }
+        };
+        let trials = docs.and_then(|d| {
+            if d.len() > MAX_TRIALS {
+                errors.push(at, format!("must hold at most {MAX_TRIALS} trials"));
+                return None;
+            }
+            match validate_trials(d, at) {
+                Ok(t) => Some(t),
+                Err(Invalid(list)) => {
+                    for e in list {
+                        errors.push(e.pointer, e.message);
+                    }
+                    None
+                }
+            }
+        });
+        if let Some(trials) = &trials {
+            for (k, t) in trials.iter().enumerate() {
+                for (name, v) in [("x", t.pose.x), ("y", t.pose.y)] {
+                    if v.abs() > MAX_BENCH_COORDINATE {
+                        errors.push(
+                            format!("{at}/{k}/{name}"),
+                            format!(
+                                "must be at most {MAX_BENCH_COORDINATE} m from the origin: the document takes \
+                                 metres, and {v} looks like millimetres"
+                            ),
+                        );
+                    }
+                }
+            }
+        }
+        let spec = setup.zip(settings).zip(trials).map(|((setup, settings), trials)| {
+            let observations = trials.iter().map(|t| Observation { pose: t.pose, success: t.success }).collect();
+            let groups = vec![Group { scenario: setup.scenario.clone(), observations }];
+            CalibrationSpec { setup, groups, settings }
+        });
+        errors.finish(spec)
+    }
+}
+
+/// Validates the fitted ranges and the settings.
+pub fn validate_fit(
+    fit: &FitDoc,
+    level: Option<f64>,
+    folds: Option<usize>,
+    seed: Option<u64>,
+    errors: &mut Errors,
+) -> Option<Settings> {
+    let r = &fit.finger_friction;
+    let max_mu = super::MAX_FINGER_FRICTION;
+    let min = errors.within("/fit/finger_friction/min", r.min, 0.0, max_mu);
+    let max = errors.within("/fit/finger_friction/max", r.max, 0.0, max_mu);
+    if let (Some(a), Some(b)) = (min, max) {
+        if a >= b {
+            errors.push("/fit/finger_friction/max", format!("must be greater than min ({a})"));
+        }
+    }
+    let grid = r.steps.unwrap_or(41);
+    if !(3..=MAX_GRID).contains(&grid) {
+        errors.push("/fit/finger_friction/steps", format!("must be a whole number in [3, {MAX_GRID}]"));
+    }
+    let level = level.unwrap_or(0.95);
+    if !(level > 0.5 && level < 0.9999) {
+        errors.push("/level", "must be a number in (0.5, 0.9999)");
+    }
+    let folds = folds.unwrap_or(5);
+    if folds > 20 {
+        errors.push("/folds", "must be a whole number in [0, 20]");
+    }
+    let (min, max) = (min?, max?);
+    (errors.is_empty()).then(|| Settings {
+        min,
+        max,
+        grid,
+        tolerance: (max - min) / 1000.0,
+        level,
+        folds,
+        seed: seed.unwrap_or(1),
+    })
+}
+
+/// Parses and validates a CalibrationSpec (with trials from a CSV file when given).
+pub fn parse_calibration_spec(text: &[u8], csv_trials: Option<&[BenchOutcomeDoc]>) -> Result<CalibrationSpec, Invalid> {
+    let doc: CalibrationSpecDoc = super::parse(text)?;
+    doc.validate(csv_trials)
+}
+
+/// A fitted parameter's value: `{"finger_friction": mu}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct ParametersDoc {
+    /// The fingertip friction mu_c.
+    pub finger_friction: f64,
+}
+
+/// The confidence set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct ConfidenceDoc {
+    /// `[lo, hi]`: the smallest and largest mu_c of the set.
+    pub finger_friction: [f64; 2],
+    /// Its level.
+    pub level: f64,
+    /// The set as disjoint intervals (the likelihood is a step function of mu_c).
+    pub sets: ConfidenceSetsDoc,
+}
+
+/// The confidence set as intervals, per parameter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct ConfidenceSetsDoc {
+    /// Intervals of mu_c.
+    pub finger_friction: Vec<[f64; 2]>,
+}
+
+/// Whether the trials identify each parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct IdentifiedDoc {
+    /// False when the confidence set covers more than half of the fitted range.
+    pub finger_friction: bool,
+}
+
+/// The model against the trials before and after calibration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct CalibrationAgreementDoc {
+    /// The model as given (the document's fingertip friction).
+    pub before: AgreementCounts,
+    /// The model at the estimate.
+    pub after: AgreementCounts,
+}
+
+/// Held-out accuracy.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct CrossValidationDoc {
+    /// Folds used.
+    pub folds: usize,
+    /// Accuracy on trials held out of the fit (null without folds).
+    pub accuracy: Option<f64>,
+}
+
+/// One point of the profile likelihood.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct ProfilePointDoc {
+    /// mu_c.
+    pub finger_friction: f64,
+    /// The profile log-likelihood (label noise maximised out).
+    pub log_likelihood: f64,
+    /// Trials the model mispredicts at this mu_c.
+    pub mismatches: u64,
+    /// Trials compared.
+    pub compared: u64,
+    /// The label noise that explains them best.
+    pub label_noise: f64,
+    /// Whether mu_c is in the confidence set.
+    pub in_confidence_set: bool,
+}
+
+/// The CalibrationResult.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct CalibrationResultDoc {
+    /// The estimate.
+    pub parameters: ParametersDoc,
+    /// The confidence set by profile likelihood.
+    pub confidence: ConfidenceDoc,
+    /// The fitted probability that a bench outcome differs from the model's verdict.
+    pub label_noise: f64,
+    /// Whether the trials pin each parameter down.
+    pub identified: IdentifiedDoc,
+    /// Agreement with the trials before and after.
+    pub agreement: CalibrationAgreementDoc,
+    /// Cross-validated accuracy.
+    pub cross_validation: CrossValidationDoc,
+    /// The profile, increasing in mu_c.
+    pub profile: Vec<ProfilePointDoc>,
+    /// Trials given.
+    pub trials: u64,
+    /// Poses given both as a success and as a failure.
+    pub contradictory: u64,
+    /// Grasp simulations run.
+    pub simulations: u64,
+}
+
+impl CalibrationResultDoc {
+    /// The document of a calibration over `trials` trials.
+    pub fn new(c: &Calibration, trials: usize) -> Self {
+        CalibrationResultDoc {
+            parameters: ParametersDoc { finger_friction: c.estimate },
+            confidence: ConfidenceDoc {
+                finger_friction: [c.confidence.0, c.confidence.1],
+                level: c.level,
+                sets: ConfidenceSetsDoc { finger_friction: c.confidence_set.iter().map(|&(a, b)| [a, b]).collect() },
+            },
+            label_noise: c.label_noise,
+            identified: IdentifiedDoc { finger_friction: c.identified },
+            agreement: CalibrationAgreementDoc { before: c.before.into(), after: c.after.into() },
+            cross_validation: CrossValidationDoc { folds: c.folds, accuracy: c.cross_validated_accuracy },
+            profile: c
+                .profile
+                .iter()
+                .map(|p| ProfilePointDoc {
+                    finger_friction: p.value,
+                    log_likelihood: p.log_likelihood,
+                    mismatches: p.mismatches,
+                    compared: p.compared,
+                    label_noise: p.label_noise,
+                    in_confidence_set: p.in_confidence_set,
+                })
+                .collect(),
+            trials: trials as u64,
+            contradictory: c.contradictory,
+            simulations: c.simulations,
+        }
+    }
+}
+
+/// A calibration job as stored: one CalibrationSpec per group of trials (a POSTed CalibrationSpec is
+/// one group; each verification named by a POST is one, with its region's setup), fitted jointly with
+/// the first group's `fit`, `level`, `folds` and `seed`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationJobDoc {
+    /// The groups of trials with their setups.
+    pub groups: Vec<CalibrationSpecDoc>,
+    /// The verifications the groups came from, if any.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub verification_ids: Vec<String>,
+}
+
+/// A validated calibration job.
+#[derive(Debug, Clone)]
+pub struct CalibrationJobSpec {
+    /// Every group of trials.
+    pub groups: Vec<Group>,
+    /// How to fit.
+    pub settings: Settings,
+}
+
+impl CalibrationJobDoc {
+    /// Validates every group; pointers are under `/groups/k` for all but a single group.
+    pub fn validate(&self) -> Result<CalibrationJobSpec, Invalid> {
+        let mut errors = Errors::default();
+        let mut groups = Vec::new();
+        let mut settings = None;
+        if self.groups.is_empty() {
+            errors.push("/groups", "must hold at least one group of trials");
+        }
+        let trials: usize = self.groups.iter().map(|g| g.bench.as_ref().map_or(0, Vec::len)).sum();
+        if trials > MAX_TRIALS {
+            errors.push("/groups", format!("must hold at most {MAX_TRIALS} trials in all"));
+        }
+        for (k, g) in self.groups.iter().enumerate() {
+            match g.validate(None) {
+                Ok(spec) => {
+                    settings.get_or_insert(spec.settings);
+                    groups.extend(spec.groups);
+                }
+                Err(Invalid(list)) => {
+                    for e in list {
+                        let pointer =
+                            if self.groups.len() == 1 { e.pointer } else { format!("/groups/{k}{}", e.pointer) };
+                        errors.push(pointer, e.message);
+                    }
+                }
+            }
+        }
+        errors.finish(settings.map(|settings| CalibrationJobSpec { groups, settings }))
+    }
+}
+
+impl CalibrationJobSpec {
+    /// Parses and validates a stored calibration job.
+    pub fn parse(text: &[u8]) -> Result<CalibrationJobSpec, Invalid> {
+        let doc: CalibrationJobDoc = super::parse(text)?;
+        doc.validate()
+    }
+}

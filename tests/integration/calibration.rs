@@ -1,0 +1,210 @@
+//! Issue 16, calibration from bench trials: `grasplab calibrate` on trials the simulator made at a
+//! fingertip friction the test hides, from a document and from a CSV file, and `POST /api/calibrations`
+//! agreeing with it.
+
+use super::server::{ChildServer, Database, Server, example, wait_done};
+use serde_json::{Value, json};
+use std::io::Write;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+const JOB_TIMEOUT: Duration = Duration::from_secs(180);
+
+fn grasplab(args: &[&str], stdin: &Value) -> (i32, Value, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("grasplab runs");
+    child.stdin.take().unwrap().write_all(stdin.to_string().as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stdout = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
+    (out.status.code().unwrap_or(-1), stdout, String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// Table I (a)'s setup (no lattice, no R_a).
+fn setup() -> Value {
+    let mut s = example("table1-a.json");
+    let m = s.as_object_mut().unwrap();
+    m.remove("grid");
+    m.remove("ra");
+    s
+}
+
+/// Bench trials made by the simulator at `mu` on a 2 mm grid over ±16 mm, every `flip_every`-th label
+/// flipped (0: none); interference poses are left out as a bench would.
+pub(crate) fn hidden_friction_trials(mu: f64, flip_every: usize) -> Vec<Value> {
+    let mut spec = example("table1-a.json");
+    spec["fingers"]["friction"] = json!(mu);
+    spec["grid"] = json!({"x": [-0.016, 0.016], "y": [-0.016, 0.016], "step": 0.002});
+    spec.as_object_mut().unwrap().remove("ra");
+    let (code, region, _) = grasplab(&["region", "-"], &spec);
+    assert_eq!(code, 0);
+    let (x0, y0) = (region["grid"]["x0"].as_f64().unwrap(), region["grid"]["y0"].as_f64().unwrap());
+    let mut out = Vec::new();
+    for (k, row) in region["rows"].as_array().unwrap().iter().enumerate() {
+        for (i, c) in row.as_str().unwrap().chars().enumerate() {
+            if c != 'I' {
+                let flip = flip_every > 0 && out.len() % flip_every == flip_every - 1;
+                let x = ((x0 + i as f64 * 0.002) * 1e4).round() / 1e4;
+                let y = ((y0 + k as f64 * 0.002) * 1e4).round() / 1e4;
+                out.push(json!({"x": x, "y": y, "success": (c == 'G') != flip}));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn grasplab_calibrate_recovers_a_hidden_fingertip_friction_from_a_document_and_from_csv() {
+    let trials = hidden_friction_trials(0.3, 20);
+    let mut spec = setup();
+    spec["bench"] = json!(trials);
+    spec["fit"] = json!({"finger_friction": {"min": 0.0, "max": 1.0}});
+    let (code, r, err) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!(code, 0, "{err}");
+    let mu = r["parameters"]["finger_friction"].as_f64().unwrap();
+    let [lo, hi] = [0, 1].map(|i| r["confidence"]["finger_friction"][i].as_f64().unwrap());
+    assert!((mu - 0.3).abs() < 0.05 && lo <= 0.3 && 0.3 <= hi, "{mu} in [{lo}, {hi}]");
+    assert_eq!(r["confidence"]["level"], 0.95);
+    assert!((r["label_noise"].as_f64().unwrap() - 0.05).abs() < 0.03, "{}", r["label_noise"]);
+    let (before, after) = (&r["agreement"]["before"], &r["agreement"]["after"]);
+    assert!(after["accuracy"].as_f64() > before["accuracy"].as_f64(), "{before} -> {after}");
+    for field in ["accuracy", "iou", "true_positive", "false_positive", "true_negative", "false_negative"] {
+        assert!(after.get(field).is_some(), "{field}");
+    }
+    assert!(r["cross_validation"]["accuracy"].as_f64().unwrap() > 0.85);
+    assert!(r["profile"].as_array().unwrap().len() >= 41);
+
+    // The same trials from a CSV file give the same answer.
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("bench.csv");
+    let mut text = String::from("x,y,success\n");
+    for t in &trials {
+        text.push_str(&format!("{},{},{}\n", t["x"], t["y"], t["success"]));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let plot = dir.path().join("profile.svg");
+    spec.as_object_mut().unwrap().remove("bench");
+    let (code, from_csv, err) =
+        grasplab(&["calibrate", "-", "--bench", csv.to_str().unwrap(), "--plot", plot.to_str().unwrap()], &spec);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(from_csv["parameters"], r["parameters"]);
+    assert_eq!(from_csv["confidence"], r["confidence"]);
+    assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
+}
+
+#[test]
+fn grasplab_calibrate_names_the_field_of_a_bad_document() {
+    let mut spec = setup();
+    spec["bench"] = json!([{"x": 4.0, "y": 0.0, "success": true}]);
+    spec["fit"] = json!({"finger_friction": {"min": 0.5, "max": 0.2}});
+    let (code, _, err) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!(code, 2);
+    assert!(err.contains("/fit/finger_friction/max") || err.contains("/bench/0/x"), "{err}");
+    spec["fit"] = json!({"finger_friction": {"min": 0.0, "max": 1.0}});
+    let (code, _, err) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!(code, 2);
+    assert!(err.contains("/bench/0/x: must be at most 1 m") && err.contains("millimetres"), "{err}");
+    spec.as_object_mut().unwrap().remove("bench");
+    let (code, _, err) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!((code, err.contains("/bench: is required")), (2, true), "{err}");
+}
+
+/// A CalibrationSpec of Table I (a) over `trials`.
+fn calibration_spec(trials: &[Value], steps: usize) -> Value {
+    let mut spec = setup();
+    spec["bench"] = json!(trials);
+    spec["fit"] = json!({"finger_friction": {"min": 0.0, "max": 1.0, "steps": steps}});
+    spec
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_calibration_job_agrees_with_the_command_line_and_applies_as_a_calibrated_hand() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let trials = hidden_friction_trials(0.3, 20);
+    let spec = calibration_spec(&trials, 41);
+    let r = server.post("/api/calibrations", &spec).await;
+    assert_eq!(r.status().as_u16(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let job = server.wait_done(&location, JOB_TIMEOUT).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    assert_eq!(job["progress"]["done"], job["progress"]["total"]);
+    let (code, cli, _) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!(code, 0);
+    assert_eq!(job["result"], cli, "the API's CalibrationResult is the command line's");
+    let listed = server.get_json("/api/calibrations").await;
+    assert_eq!(listed["total"], 1);
+    assert_eq!(listed["items"][0]["result"]["parameters"], cli["parameters"]);
+    let id = job["id"].as_str().unwrap();
+    let svg = server.get(&format!("/api/calibrations/{id}/plot")).await.text().await.unwrap();
+    assert!(svg.contains("<svg") && svg.contains("confidence set"));
+
+    // Apply: a stored hand with the fitted friction, usable by the next region.
+    let (status, applied) =
+        server.post_json(&format!("/api/calibrations/{id}/apply"), &json!({"name": "normal, calibrated"})).await;
+    assert_eq!(status, 201, "{applied}");
+    let hand = server.get_json(&format!("/api/hands/{}", applied["hand_id"].as_str().unwrap())).await;
+    assert_eq!(hand["spec"]["fingers"]["friction"], cli["parameters"]["finger_friction"]);
+
+    // From a stored verification: its region's setup and its outcomes.
+    let mut region = example("table1-a.json");
+    region["grid"] = json!({"x": [-0.016, 0.016], "y": [-0.016, 0.016], "step": 0.002});
+    region.as_object_mut().unwrap().remove("ra");
+    let r = server.post("/api/regions", &region).await;
+    let region_id = r.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string();
+    server.wait_done(&format!("/api/regions/{region_id}"), JOB_TIMEOUT).await;
+    let outcomes: Vec<Value> = trials
+        .iter()
+        .map(|t| json!({"x": t["x"], "y": t["y"], "success": t["success"], "fingertip": "normal"}))
+        .collect();
+    let (status, v) =
+        server.post_json("/api/verifications", &json!({"region_id": region_id, "outcomes": outcomes})).await;
+    assert_eq!(status, 201, "{v}");
+    let from_v = json!({"verification_id": v["id"], "fingertip": "normal", "fit": {"finger_friction": {"min": 0.0, "max": 1.0}}});
+    let r = server.post("/api/calibrations", &from_v).await;
+    assert_eq!(r.status().as_u16(), 202);
+    let location = r.headers()["location"].to_str().unwrap().to_string();
+    let job = server.wait_done(&location, JOB_TIMEOUT).await;
+    assert_eq!(job["result"]["parameters"], cli["parameters"], "{job}");
+    // Bad requests: an unknown verification, a label with no outcome.
+    let missing =
+        json!({"verification_id": uuid::Uuid::new_v4(), "fit": {"finger_friction": {"min": 0.0, "max": 1.0}}});
+    assert_eq!(server.post("/api/calibrations", &missing).await.status().as_u16(), 404);
+    let (status, p) = server
+        .post_json("/api/calibrations", &json!({"verification_id": v["id"], "fingertip": "bearing", "fit": {"finger_friction": {"min": 0.0, "max": 1.0}}}))
+        .await;
+    assert_eq!((status, p["errors"][0]["pointer"].as_str()), (422, Some("/verification_id")), "{p}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_calibration_killed_with_sigkill_is_fitted_again_on_restart_and_gives_the_same_answer() {
+    let db = Database::new();
+    let client = db.client().await;
+    let lease = ["--lease-seconds", "3"];
+    let server = ChildServer::start_with(&db, &lease);
+    // A fine profile (401 points over 250 trials) takes a few seconds: long enough to be killed.
+    let spec = calibration_spec(&hidden_friction_trials(0.3, 20), 401);
+    let r = client.post(server.url("/api/calibrations")).json(&spec).send().await.unwrap();
+    let id = r.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string();
+    loop {
+        let job: Value =
+            client.get(server.url(&format!("/api/calibrations/{id}"))).send().await.unwrap().json().await.unwrap();
+        assert_ne!(job["status"], "completed", "the calibration ended before it could be killed");
+        if job["status"] == "running" && job["progress"]["done"].as_i64() > Some(0) {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    server.kill();
+    let server = ChildServer::start_with(&db, &lease);
+    let job = wait_done(&client, &server.url(&format!("/api/calibrations/{id}")), JOB_TIMEOUT).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    assert!(job["attempts"].as_i64().unwrap() >= 2, "the unit was claimed again: {job}");
+    let (_, cli, _) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!(job["result"], cli);
+    assert!(server.terminate().success());
+}
