@@ -7,6 +7,7 @@ mod crash;
 mod figures;
 mod friction;
 mod hardening;
+mod readme;
 mod security;
 mod server;
 mod workers;
