@@ -151,7 +151,7 @@ impl From<Confusion> for AgreementCounts {
     }
 }
 
-/// How a bench run agrees with the simulation.
+/// How a bench run agrees with the simulation (docs/formats/bench.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct AgreementDoc {
     /// Poses uploaded.

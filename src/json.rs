@@ -1,4 +1,4 @@
-//! JSON output with every number a plain decimal (CONTRACT.md): no exponent notation.
+//! JSON output with every number a plain decimal (docs/formats/README.md): no exponent notation.
 
 use serde::Serialize;
 use std::io;

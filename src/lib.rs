@@ -1,7 +1,7 @@
 //! # grasplab
 //!
 //! The application around the pure crates `grasplab-sim` (physics) and `grasplab-search` (regions and
-//! strategy search): the JSON documents of `../shared/CONTRACT.md` with their validation ([`spec`]),
+//! strategy search): the JSON documents of `docs/formats/` with their validation ([`spec`]),
 //! JSON output with plain decimals ([`json`]), and the command line ([`cli`]). The HTTP service is
 //! built on the same layers.
 

@@ -1,4 +1,4 @@
-//! The `grasplab` command line (CONTRACT.md): `simulate`, `region`, `search`, `serve`, `worker`.
+//! The `grasplab` command line (documents: docs/formats/): `simulate`, `region`, `search`, `serve`, `worker`.
 //!
 //! Every command reads its document from a file or standard input (`-`), prints its result as JSON on
 //! stdout and everything else on stderr. Exit status: 0 when the document was valid and the
@@ -93,7 +93,7 @@ pub fn main() -> ExitCode {
     }
 }
 
-#[allow(clippy::print_stderr)] // the binary's edge: the one-line diagnostic of CONTRACT.md
+#[allow(clippy::print_stderr)] // the binary's edge: the one-line diagnostic of docs/formats/errors.md
 fn report(line: &str) {
     eprintln!("{line}");
 }

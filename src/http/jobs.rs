@@ -26,7 +26,7 @@ use utoipa_axum::routes;
 /// Longest accepted `Idempotency-Key` header.
 const MAX_IDEMPOTENCY_KEY: usize = 200;
 
-/// A job was accepted.
+/// A job was accepted (docs/formats/jobs.md).
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct JobAccepted {
     /// Its id.
@@ -35,7 +35,7 @@ pub struct JobAccepted {
     pub status: String,
 }
 
-/// A job's progress.
+/// A job's progress (docs/formats/jobs.md).
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct ProgressDoc {
     /// Units done: trials for a search, lattice points for a region.
@@ -60,7 +60,7 @@ pub struct SpeculativeDoc {
     pub simulations: i64,
 }
 
-/// A region job.
+/// A region job: status, progress and its RegionResult (docs/formats/jobs.md).
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct RegionJobDoc {
     /// Its id.
@@ -91,7 +91,7 @@ pub struct RegionJobDoc {
     pub finished_at: Option<String>,
 }
 
-/// A search job.
+/// A search job: status, progress and its SearchResult (docs/formats/jobs.md).
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct SearchJobDoc {
     /// Its id.

@@ -59,7 +59,8 @@ pub struct AppState {
         title = "grasplab",
         description = "Design robust robotic grasping strategies under initial object pose errors: simulate grasps, \
             map permissible initial pose error regions R_g, search the fastest strategy whose R_g contains an error \
-            region R_a, and compare simulation with bench trials. All quantities are SI (m, s, rad)."
+            region R_a, and compare simulation with bench trials. All quantities are SI (m, s, rad). Every document \
+            (fields, units, defaults, limits) is described in the repository's docs/formats/ pages."
     ),
     components(schemas(jobs::JobStatus, jobs::PlotFormat)),
     tags(

@@ -1,4 +1,4 @@
-//! Responses: JSON with plain decimals (CONTRACT.md), CSV and images.
+//! Responses: JSON with plain decimals (docs/formats/README.md), CSV and images.
 
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};

@@ -24,7 +24,7 @@ use utoipa_axum::routes;
 /// Longest verification name.
 const MAX_NAME: usize = 200;
 
-/// A JSON upload.
+/// A JSON upload of bench outcomes, with fingertip models by label (docs/formats/bench.md).
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VerificationUpload {

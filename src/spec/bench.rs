@@ -16,7 +16,7 @@ const MAX_REPORTED: usize = 100;
 /// Most outcomes in one upload.
 pub const MAX_OUTCOMES: usize = 100_000;
 
-/// One physical grasp as uploaded.
+/// One physical grasp as uploaded (docs/formats/bench.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BenchOutcomeDoc {

@@ -1,4 +1,5 @@
-//! The JSON documents of `../shared/CONTRACT.md` and their validation into the simulator's types.
+//! The JSON documents the CLI and the API read (described in `docs/formats/`) and their validation
+//! into the simulator's types.
 //!
 //! Every document is parsed strictly (unknown fields are errors) and then validated field by field;
 //! each problem is reported with the RFC 6901 JSON pointer of the offending field, so that the command

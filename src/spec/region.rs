@@ -1,4 +1,4 @@
-//! RegionSpec and RegionResult (CONTRACT.md): the permissible initial pose error region R_g.
+//! RegionSpec and RegionResult (docs/formats/region.md): the permissible initial pose error region R_g.
 
 use super::{
     Errors, FingersDoc, Invalid, MAX_SIZE, MotionDoc, ObjectDoc, PoseDoc, Setup, SetupRef, SupportDoc, ToleranceDoc,
@@ -312,7 +312,8 @@ impl EvaluationDoc {
     }
 }
 
-/// A RegionSpec: a Scenario without `initial_pose`, plus the lattice and optionally R_a.
+/// A RegionSpec: a Scenario without `initial_pose`, plus the lattice and optionally R_a
+/// (docs/formats/region.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RegionSpecDoc {
@@ -436,7 +437,7 @@ pub struct RegionStatsDoc {
     pub saved: u64,
 }
 
-/// CONTRACT.md's RegionResult.
+/// A RegionResult: the outcome of every lattice point and whether R_a ⊆ R_g (docs/formats/region.md).
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct RegionResultDoc {
     /// The lattice.

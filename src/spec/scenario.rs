@@ -418,7 +418,7 @@ impl<'de> Deserialize<'de> for FingerList {
     }
 }
 
-/// A grasping strategy (CONTRACT.md `motion`). For a SearchSpec the searched parameters may be absent.
+/// A grasping strategy (`motion`, docs/formats/scenario.md). For a SearchSpec the searched parameters may be absent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MotionDoc {
@@ -756,7 +756,7 @@ impl SetupRef<'_> {
     }
 }
 
-/// A Scenario document: one grasp simulation.
+/// A Scenario document: one grasp simulation (docs/formats/scenario.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioDoc {

@@ -1,4 +1,4 @@
-//! SearchSpec and SearchResult (CONTRACT.md): the optimal robust grasping strategy.
+//! SearchSpec and SearchResult (docs/formats/search.md): the optimal robust grasping strategy.
 
 use super::{
     ErrorRegionDoc, Errors, FingerList, FingersDoc, Invalid, MotionDoc, MotionKind, ObjectDoc, PoseDoc, Setup,
@@ -95,7 +95,7 @@ impl From<MethodDoc> for MethodKind {
     }
 }
 
-/// A SearchSpec.
+/// A SearchSpec: the setup, R_a and the strategy space to search (docs/formats/search.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SearchSpecDoc {
@@ -508,7 +508,7 @@ pub struct OptimumDoc {
     pub robustness: Option<f64>,
 }
 
-/// CONTRACT.md's SearchResult.
+/// A SearchResult: every trial, the optimum and its ties (docs/formats/search.md).
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SearchResultDoc {
     /// The method.

@@ -41,7 +41,7 @@ pub struct TrajectoryPoint {
     pub contacts: Vec<ContactDoc>,
 }
 
-/// CONTRACT.md's SimulationResult.
+/// A SimulationResult: what one grasp simulation did (docs/formats/simulation-result.md).
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct SimulationResultDoc {
     /// `grasped`, `escaped`, `interference`, `jammed` or `timeout`.

@@ -1,4 +1,4 @@
-//! The command line as CONTRACT.md specifies it: documents in, JSON out, exit status 0 / 1 / 2, and a
+//! The command line as docs/formats/ describes it: documents in, JSON out, exit status 0 / 1 / 2, and a
 //! one-line diagnostic naming the offending field by its JSON pointer.
 
 use std::io::Write;

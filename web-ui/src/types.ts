@@ -1,4 +1,4 @@
-// The documents of the grasplab API (api/openapi.json, ../shared/CONTRACT.md). All quantities SI.
+// The documents of the grasplab API (api/openapi.json, docs/formats/). All quantities SI.
 
 export type Point = [number, number];
 

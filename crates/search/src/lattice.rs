@@ -1,4 +1,4 @@
-//! Lattices of initial poses (CONTRACT.md `grid`): x = i·step, y = k·step (and theta = m·theta_step)
+//! Lattices of initial poses (a RegionSpec's `grid`): x = i·step, y = k·step (and theta = m·theta_step)
 //! for whole numbers i, k, m, aligned to the world origin, inside closed ranges.
 
 use grasplab_sim::geometry::Pose;

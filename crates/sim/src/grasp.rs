@@ -61,7 +61,7 @@ const MAX_FREE_ITERATIONS: usize = 10_000;
 /// A step shorter than this fraction of the motion's duration means the hand cannot proceed.
 const MIN_STEP_FRACTION: f64 = 1e-13;
 
-/// The result of one grasp simulation (CONTRACT.md's outcomes).
+/// The result of one grasp simulation (the outcomes of a SimulationResult).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Outcome {
     /// The object ends at the goal pose within tolerance, held by the fingers.

@@ -1,5 +1,5 @@
 //! Grasp simulations (section III-C): the paper's Figs. 4 and 7, convergence as dt -> 0, penetration,
-//! and every outcome of CONTRACT.md.
+//! and every outcome a SimulationResult names.
 
 use approx::assert_relative_eq;
 use grasplab_sim::contact::finger_gap;
