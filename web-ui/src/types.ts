@@ -1,4 +1,5 @@
-// The documents of the grasplab API (api/openapi.json, ../shared/CONTRACT.md). All quantities SI.
+// The documents of the grasplab API, written by hand after api/openapi.json (which `grasplab openapi`
+// regenerates; the dashboard has no generated types). All quantities SI.
 
 export type Point = [number, number];
 
@@ -41,9 +42,27 @@ export type MotionSpec =
     }
   | { kind: 'linear'; fingers: { start: Point; velocity: Point }[]; duration?: number; speed_scale?: number };
 
+/** `fingers`: disc fingertips of radius r_F, Coulomb friction mu_c (one, or one per finger; default 0) and a free label. */
+export interface FingersSpec {
+  radius: number;
+  friction?: number | number[];
+  tip?: string;
+}
+
 export interface HandSpec {
-  fingers: { radius: number };
+  fingers: FingersSpec;
   motion: MotionSpec;
+}
+
+/** How the floor's normal force is spread under the part: feet are [x, y, w] in the object frame (m). */
+export type PressureSpec = { kind: 'uniform' } | { kind: 'points'; points: [number, number, number][] };
+
+/** `support`: floor friction and load (these scale forces only) and the pressure (which moves the centre of friction). */
+export interface SupportSpec {
+  mu?: number;
+  mass?: number;
+  gravity?: number;
+  pressure?: PressureSpec;
 }
 
 export type ErrorRegionSpec =
@@ -172,11 +191,29 @@ export interface Pose {
   theta: number;
 }
 
+export type ContactMode = 'sticking' | 'sliding' | 'separating';
+
+export interface Contact {
+  /** Finger index (0-based). */
+  finger: number;
+  /** Contact point on the object (world frame, m). */
+  point: Point;
+  /** Unit normal from the finger into the object. */
+  normal: Point;
+  /** Normal force (N). */
+  force: number;
+  /** Tangential force along the normal turned +90° (N). */
+  tangent_force: number;
+  mode: ContactMode;
+  /** The fingertip's mu_c: the cone is |tangent_force| <= friction * force. */
+  friction: number;
+}
+
 export interface TrajectoryPoint {
   t: number;
   pose: Pose;
   fingers: Point[];
-  contacts?: unknown[];
+  contacts?: Contact[];
 }
 
 export interface SimulationResult {
@@ -186,6 +223,12 @@ export interface SimulationResult {
   final_pose: Pose;
   steps: number;
   evaluations: number;
+  /** The fingers' friction cones locked the object before the planned grasp. */
+  wedged?: boolean;
+  /** Frictional contact problems with several consistent solutions (the least-power one taken). */
+  ambiguous_solves?: number;
+  /** Object frame (m). */
+  centre_of_friction?: Point;
   trajectory?: TrajectoryPoint[];
 }
 
@@ -219,6 +262,13 @@ export interface CheckedOutcome {
   simulated: string;
   on_lattice: boolean;
   agrees: boolean | null;
+  /** The fingertip label whose model simulated this pose; empty for the region's own model. */
+  model?: string;
+}
+
+/** A fingertip model of a JSON bench upload: `fingertips: {label: {friction}}`. */
+export interface FingertipModel {
+  friction: number | number[];
 }
 
 export interface Verification {

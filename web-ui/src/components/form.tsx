@@ -196,3 +196,112 @@ export function parsePoints(text: string): [number, number][] {
 export function formatPoints(pts: [number, number][]): string {
   return pts.map(([x, y]) => `${+x.toPrecision(6)}, ${+y.toPrecision(6)}`).join('\n');
 }
+
+/** Millimetres per metre: the forms take lengths the API reads in metres in mm where they say so. */
+const MM_PER_M = 1000;
+
+/**
+ * Fingertip friction typed as text: blank → undefined (the field is left out: frictionless), one number →
+ * mu_c for every finger, numbers separated by commas or spaces → one per finger. Non-numbers become NaN,
+ * which the server rejects at the field's pointer.
+ */
+export function parseFriction(text: string): number | number[] | undefined {
+  const parts = text
+    .split(/[,;\s]+/)
+    .map((s) => s.trim())
+    .filter(Boolean);
+  if (parts.length === 0) return undefined;
+  const values = parts.map((p) => num(p));
+  return values.length === 1 ? values[0] : values;
+}
+
+export function formatFriction(f: number | number[] | undefined): string {
+  if (f === undefined) return '';
+  return Array.isArray(f) ? f.join(', ') : String(f);
+}
+
+/** Feet typed as "x, y, w" per line, x and y in mm (object frame): [x, y, w] with x, y in metres. */
+export function parseFeet(text: string): [number, number, number][] {
+  const feet: [number, number, number][] = [];
+  const lines = text
+    .split(/[\n;]+/)
+    .map((s) => s.trim())
+    .filter(Boolean);
+  lines.forEach((line, i) => {
+    const v = line
+      .replace(/[[\]()]/g, '')
+      .split(/[,\s]+/)
+      .filter(Boolean)
+      .map(Number);
+    if (v.length !== 3 || v.some((c) => !Number.isFinite(c))) {
+      throw new Error(`foot ${i + 1} (“${line}”) is not “x, y, w” (x, y in mm, w > 0)`);
+    }
+    feet.push([v[0] / MM_PER_M, v[1] / MM_PER_M, v[2]]);
+  });
+  return feet;
+}
+
+/** The state of the support fields, and the `support` document they make (undefined when all are blank). */
+export function useSupport() {
+  const [mu, setMu] = useState('');
+  const [mass, setMass] = useState('');
+  const [gravity, setGravity] = useState('');
+  const [pressure, setPressure] = useState<'uniform' | 'points'>('uniform');
+  const [feet, setFeet] = useState('');
+  const build = (): Record<string, unknown> | undefined => {
+    const doc: Record<string, unknown> = {};
+    if (mu.trim()) doc.mu = num(mu);
+    if (mass.trim()) doc.mass = num(mass);
+    if (gravity.trim()) doc.gravity = num(gravity);
+    if (pressure === 'points') doc.pressure = { kind: 'points', points: parseFeet(feet) };
+    return Object.keys(doc).length ? doc : undefined;
+  };
+  return { mu, setMu, mass, setMass, gravity, setGravity, pressure, setPressure, feet, setFeet, build };
+}
+
+/** The floor support of a region or search document: friction, load and where the part stands. */
+export function SupportFields({ s }: { s: ReturnType<typeof useSupport> }) {
+  return (
+    <fieldset class="support-fields">
+      <legend>Floor support (optional)</legend>
+      <div class="row three">
+        <Field label="Floor friction μ" pointer="/support/mu" hint="blank: 0.3">
+          {(a) => <input {...a} inputMode="decimal" value={s.mu} onInput={(e) => s.setMu(e.currentTarget.value)} />}
+        </Field>
+        <Field label="Mass [kg]" pointer="/support/mass" hint="blank: 0.0195">
+          {(a) => <input {...a} inputMode="decimal" value={s.mass} onInput={(e) => s.setMass(e.currentTarget.value)} />}
+        </Field>
+        <Field label="Gravity [m/s²]" pointer="/support/gravity" hint="blank: 9.81">
+          {(a) => <input {...a} inputMode="decimal" value={s.gravity} onInput={(e) => s.setGravity(e.currentTarget.value)} />}
+        </Field>
+      </div>
+      <Field label="Pressure under the part" pointer={['/support/pressure', '/support/pressure/kind']}>
+        {(a) => (
+          <select {...a} value={s.pressure} onChange={(e) => s.setPressure(e.currentTarget.value as 'uniform' | 'points')}>
+            <option value="uniform">uniform over the footprint</option>
+            <option value="points">on feet (support points)</option>
+          </select>
+        )}
+      </Field>
+      {s.pressure === 'points' && (
+        <Field
+          label="Feet: one “x, y, w” per line, x and y in mm (object frame), weight w > 0"
+          pointer="/support/pressure/points"
+          deep
+          hint="Weights are normalised; the centre of friction is their weighted mean. Sent to the API in metres."
+        >
+          {(a) => (
+            <textarea
+              {...a}
+              rows={4}
+              placeholder={'5, 0, 1\n-2.5, 4.33, 1\n-2.5, -4.33, 1'}
+              value={s.feet}
+              onInput={(e) => s.setFeet(e.currentTarget.value)}
+            />
+          )}
+        </Field>
+      )}
+      <small class="hint">Mass, gravity and floor μ scale the reported forces, not the motion; the pressure moves the centre of friction.</small>
+    </fieldset>
+  );
+}

@@ -5,7 +5,7 @@ import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, shortId, when } from '../components/common';
-import { Field, Form, num } from '../components/form';
+import { Field, Form, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { ListView } from '../components/ListView';
 import { Replay, type ReplayPose } from '../components/Replay';
@@ -29,6 +29,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [thetaStep, setThetaStep] = useState('');
   const [dt, setDt] = useState('0.001');
   const [method, setMethod] = useState<'full' | 'adaptive'>('full');
+  const support = useSupport();
   const submit = async () => {
     const grid: Record<string, unknown> = { x: x.map(num), y: y.map(num), step: num(step) };
     if (theta[0].trim() || theta[1].trim() || thetaStep.trim()) {
@@ -43,6 +44,8 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
       dt: num(dt),
     };
     if (raId) body.ra_id = raId;
+    const sup = support.build();
+    if (sup) body.support = sup;
     if (method === 'adaptive') body.evaluation = { method: 'adaptive' };
     const res = await post<{ id: string }>('/api/regions', body);
     onCreated(res.id);
@@ -106,6 +109,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
           </Field>
         </div>
       </fieldset>
+      <SupportFields s={support} />
     </Form>
   );
 }

@@ -6,7 +6,7 @@ import { useLocation } from 'preact-iso';
 import { useEffect, useMemo, useState } from 'preact/hooks';
 import { get, messageOf, post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, paramsText, shortId, when } from '../components/common';
-import { Field, Form, num } from '../components/form';
+import { Field, Form, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { ListView } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
@@ -26,6 +26,7 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [maxTrials, setMaxTrials] = useState('');
   const [seed, setSeed] = useState('1');
   const [oracle, setOracle] = useState('simulation');
+  const support = useSupport();
   const submit = async () => {
     const body: Record<string, unknown> = {
       name: name || undefined,
@@ -39,6 +40,8 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
     };
     if (maxTrials.trim()) body.max_trials = num(maxTrials);
     if (oracle !== 'simulation') body.oracle = oracle;
+    const sup = support.build();
+    if (sup) body.support = sup;
     const res = await post<{ id: string }>('/api/searches', body);
     onCreated(res.id);
   };
@@ -91,6 +94,7 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
           )}
         </Field>
       </div>
+      <SupportFields s={support} />
     </Form>
   );
 }

@@ -6,9 +6,9 @@ import { useRef, useState } from 'preact/hooks';
 import { del, post } from '../api';
 import { PlotBox, fmt, shortId, when } from '../components/common';
 import { dataPoint } from '../plots';
-import { Field, Form, formatPoints, num, parsePoints } from '../components/form';
+import { Field, Form, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
 import { ListView } from '../components/ListView';
-import type { ErrorRegionSpec, HandSpec, ObjectSpec, Point, SpaceSpec, Stored } from '../types';
+import type { ErrorRegionSpec, FingersSpec, HandSpec, ObjectSpec, Point, SpaceSpec, Stored } from '../types';
 
 const MM = 1000;
 
@@ -27,7 +27,14 @@ function describeObject(s: ObjectSpec): string {
 
 function describeHand(s: HandSpec): string {
   const m = s.motion;
-  const r = `r_F = ${fmt(s.fingers.radius * MM)} mm`;
+  const f = s.fingers;
+  const r = [
+    `r_F = ${fmt(f.radius * MM)} mm`,
+    f.friction !== undefined ? `μ_c = ${formatFriction(f.friction)}` : '',
+    f.tip ? `${f.tip} tips` : '',
+  ]
+    .filter(Boolean)
+    .join(', ');
   if (m.kind === 'chuck') {
     const p = [
       m.l0 !== undefined ? `l0 = ${fmt(m.l0)} m` : 'l0 searched',
@@ -254,12 +261,19 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
     '0.03, -0.0225, -0.004, 0.003\n0.0525, -0.0075, -0.007, 0.001\n-0.03, 0.0225, 0.004, -0.003\n-0.0525, 0.0075, 0.007, -0.001',
   );
   const [duration, setDuration] = useState('2.5');
+  const [friction, setFriction] = useState('');
+  const [tip, setTip] = useState('');
   const opt = (s: string) => (s.trim() === '' ? undefined : num(s));
   const submit = async () => {
+    // Blank friction and label are left out of the document: frictionless, unlabelled tips as before.
+    const fingerDoc: FingersSpec = { radius: num(radius) };
+    const mu = parseFriction(friction);
+    if (mu !== undefined) fingerDoc.friction = mu;
+    if (tip.trim()) fingerDoc.tip = tip.trim();
     let spec: HandSpec;
     if (kind === 'chuck') {
       spec = {
-        fingers: { radius: num(radius) },
+        fingers: fingerDoc,
         motion: {
           kind,
           fingers: num(fingers),
@@ -279,7 +293,7 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
           if (v.length !== 4 || v.some((x) => !Number.isFinite(x))) throw new Error(`finger ${i + 1}: type “x, y, vx, vy”`);
           return { start: [v[0], v[1]] as Point, velocity: [v[2], v[3]] as Point };
         });
-      spec = { fingers: { radius: num(radius) }, motion: { kind, fingers: rows, duration: opt(duration) } };
+      spec = { fingers: fingerDoc, motion: { kind, fingers: rows, duration: opt(duration) } };
     }
     await post('/api/hands', { name: name || undefined, spec });
     onCreated();
@@ -300,6 +314,29 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
               <option value="chuck">chuck (closing spiral)</option>
               <option value="linear">linear (straight lines)</option>
             </select>
+          )}
+        </Field>
+      </div>
+      <div class="row">
+        <Field
+          label="Fingertip friction μ_c"
+          pointer="/spec/fingers/friction"
+          deep
+          hint="blank: 0 (frictionless); one number, or one per finger separated by commas"
+        >
+          {(a) => (
+            <input {...a} inputMode="decimal" placeholder="0" value={friction} onInput={(e) => setFriction(e.currentTarget.value)} />
+          )}
+        </Field>
+        <Field label="Fingertip label" pointer="/spec/fingers/tip" hint="free text, e.g. bearing or normal (Fig. 14)">
+          {(a) => (
+            <>
+              <input {...a} list="tip-labels" value={tip} onInput={(e) => setTip(e.currentTarget.value)} />
+              <datalist id="tip-labels">
+                <option value="bearing" />
+                <option value="normal" />
+              </datalist>
+            </>
           )}
         </Field>
       </div>
