@@ -3,7 +3,7 @@
 // parameter-space scatter, and bench outcomes over the simulated boundary (Fig. 14).
 
 import * as Plot from '@observablehq/plot';
-import type { CheckedOutcome, Geometry, Point, RegionResult, Trial } from './types';
+import type { CheckedOutcome, Contact, Geometry, Point, RegionResult, Trial } from './types';
 
 export const MM = 1000;
 
@@ -14,6 +14,22 @@ export const OUTCOMES = [
   { letter: 'J', name: 'jammed', color: '#ffa726' },
   { letter: 'T', name: 'timeout', color: '#ab47bc' },
 ] as const;
+
+/**
+ * Contact modes of frictional fingertips, one colour each wherever the dashboard draws or lists them
+ * (replay arrows and cones, legend, contact tables). Chosen apart from the fingers' blue, the object's
+ * orange, the goal's green and R_a's pink.
+ */
+export const CONTACT_MODES = [
+  { mode: 'sticking', color: '#00897b', label: 'sticking: no slip, force inside the cone' },
+  { mode: 'sliding', color: '#8e24aa', label: 'sliding: force on the cone’s edge' },
+  { mode: 'separating', color: '#90a4ae', label: 'separating: touching, no force' },
+] as const;
+
+export const modeColor = (mode: string): string => CONTACT_MODES.find((m) => m.mode === mode)?.color ?? '#90a4ae';
+
+/** The centre of friction's mark. */
+export const COF_COLOR = '#263238';
 
 const OUTCOME_BY_LETTER: Record<string, string> = Object.fromEntries(OUTCOMES.map((o) => [o.letter, o.name]));
 
@@ -234,6 +250,74 @@ export interface FrameOptions {
   domain: { x: Point; y: Point };
   width: number;
   t: number;
+  /** This sample's contacts, drawn as force arrows with their friction cones when `forceScale` is set. */
+  contacts?: Contact[];
+  /** Metres of arrow per newton. */
+  forceScale?: number;
+  /** The centre of friction in the world frame (m) at this instant. */
+  cof?: Point | null;
+}
+
+/**
+ * The force marks of one sample: per contact with force, the arrow f_n n + f_t t (t = n turned +90°,
+ * from the contact point into the object) and the friction cone as a translucent triangle whose edges
+ * f_n (n ± mu_c t) are scaled like the arrow, so a sliding force lies on an edge and a sticking one
+ * inside; separating contacts are open dots.
+ */
+function contactMarks(contacts: Contact[], scale: number): Plot.Markish[] {
+  const pressed = contacts.filter((c) => c.mode !== 'separating' && c.force > 0);
+  const apart = contacts.filter((c) => !(c.mode !== 'separating' && c.force > 0));
+  const tip = (c: Contact, a: number, b: number): Point => {
+    const [nx, ny] = c.normal;
+    const [tx, ty] = [-ny, nx];
+    return [c.point[0] + scale * (a * nx + b * tx), c.point[1] + scale * (a * ny + b * ty)];
+  };
+  const marks: Plot.Markish[] = [];
+  for (const { mode, color } of CONTACT_MODES) {
+    if (mode === 'separating') continue;
+    const these = pressed.filter((c) => c.mode === mode);
+    if (!these.length) continue;
+    const cones = these
+      .filter((c) => c.friction > 0)
+      .map((c) => [c.point, tip(c, c.force, c.friction * c.force), tip(c, c.force, -c.friction * c.force), c.point] as Point[]);
+    marks.push(
+      Plot.line(polylines(cones, `cone-${mode}`), {
+        x: 'x',
+        y: 'y',
+        z: 'z',
+        stroke: color,
+        strokeWidth: 1.2,
+        strokeDasharray: '4,3',
+        fill: color,
+        fillOpacity: 0.18,
+        ariaLabel: `${mode} friction cone`,
+      }),
+      Plot.arrow(these, {
+        x1: (c: Contact) => c.point[0] * MM,
+        y1: (c: Contact) => c.point[1] * MM,
+        x2: (c: Contact) => tip(c, c.force, c.tangent_force)[0] * MM,
+        y2: (c: Contact) => tip(c, c.force, c.tangent_force)[1] * MM,
+        stroke: color,
+        strokeWidth: 2.2,
+        headLength: 9,
+        ariaLabel: `${mode} contact force`,
+      }),
+    );
+  }
+  if (apart.length) {
+    marks.push(
+      Plot.dot(apart, {
+        x: (c: Contact) => c.point[0] * MM,
+        y: (c: Contact) => c.point[1] * MM,
+        r: 3.5,
+        stroke: modeColor('separating'),
+        strokeWidth: 1.5,
+        fill: 'white',
+        ariaLabel: 'separating contact',
+      }),
+    );
+  }
+  return marks;
 }
 
 /** One frame of a replayed grasp. */
@@ -269,7 +353,7 @@ export function replayFrame(o: FrameOptions): (SVGSVGElement | HTMLElement) & Pl
         z: 'z',
         stroke: '#37474f',
         fill: '#ffcc80',
-        fillOpacity: 0.8,
+        fillOpacity: o.forceScale ? 0.55 : 0.8,
       }),
       Plot.line(polylines(o.fingers.map(([x, y]) => circle(x, y, r)), 'f'), {
         x: 'x',
@@ -279,6 +363,21 @@ export function replayFrame(o: FrameOptions): (SVGSVGElement | HTMLElement) & Pl
         fill: '#1565c0',
         fillOpacity: 0.6,
       }),
+      ...(o.forceScale && o.contacts ? contactMarks(o.contacts, o.forceScale) : []),
+      o.cof
+        ? [
+            Plot.dot([o.cof], {
+              x: (p: Point) => p[0] * MM,
+              y: (p: Point) => p[1] * MM,
+              r: 5,
+              stroke: COF_COLOR,
+              strokeWidth: 1.5,
+              fill: 'white',
+              ariaLabel: 'centre of friction',
+            }),
+            Plot.dot([o.cof], { x: (p: Point) => p[0] * MM, y: (p: Point) => p[1] * MM, r: 5, symbol: 'plus', stroke: COF_COLOR, strokeWidth: 1.5 }),
+          ]
+        : null,
       Plot.text([`t = ${o.t.toFixed(2)} s`], { frameAnchor: 'top-left', dx: 6, dy: 6, fontSize: 12 }),
     ],
   });

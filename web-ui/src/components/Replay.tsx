@@ -1,10 +1,11 @@
 // Replays one grasp of a region's scenario: GET /api/regions/{id}/replay gives the trajectory, which is
-// animated with requestAnimationFrame (play/pause, a time slider and a speed choice).
+// animated with requestAnimationFrame (play/pause, a time slider and a speed choice). Each frame draws the
+// contacts' forces with their friction cones coloured by mode, and the object's centre of friction.
 
 import { useEffect, useMemo, useRef, useState } from 'preact/hooks';
 import { get, messageOf } from '../api';
-import { MM, extentOf, replayFrame } from '../plots';
-import type { Geometry, Point, Pose, RegionResult, SimulationResult } from '../types';
+import { CONTACT_MODES, COF_COLOR, MM, extentOf, modeColor, replayFrame } from '../plots';
+import type { Contact, Geometry, Point, Pose, RegionResult, SimulationResult, TrajectoryPoint } from '../types';
 import { PlotBox, fmt } from './common';
 
 export interface ReplayPose {
@@ -25,6 +26,102 @@ function transform(outline: Point[], goal: Pose, pose: Pose): Point[] {
     const qy = sg * dx + cg * dy;
     return [cp * qx - sp * qy + pose.x, sp * qx + cp * qy + pose.y];
   });
+}
+
+/** The object frame point `p` (m) in the world at `pose`. */
+function toWorld(p: Point, pose: Pose): Point {
+  const c = Math.cos(pose.theta);
+  const s = Math.sin(pose.theta);
+  return [c * p[0] - s * p[1] + pose.x, s * p[0] + c * p[1] + pose.y];
+}
+
+/** The largest contact force magnitude of a trajectory (N), 0 without forces. */
+function maxForce(traj: TrajectoryPoint[]): number {
+  let m = 0;
+  for (const s of traj) for (const c of s.contacts ?? []) m = Math.max(m, Math.hypot(c.force, c.tangent_force));
+  return m;
+}
+
+/** How far out the object reaches from its centroid (m): the longest force arrow is drawn this long. */
+function objectReach(outline: Point[]): number {
+  if (!outline.length) return 0.01;
+  const cx = outline.reduce((a, p) => a + p[0], 0) / outline.length;
+  const cy = outline.reduce((a, p) => a + p[1], 0) / outline.length;
+  return Math.max(...outline.map(([x, y]) => Math.hypot(x - cx, y - cy))) || 0.01;
+}
+
+/** Contact samples of a trajectory by mode. */
+function modeCounts(traj: TrajectoryPoint[]): Record<string, number> {
+  const n: Record<string, number> = { sticking: 0, sliding: 0, separating: 0 };
+  for (const s of traj) for (const c of s.contacts ?? []) n[c.mode] = (n[c.mode] ?? 0) + 1;
+  return n;
+}
+
+function ContactLegend({ forceMax, frictional }: { forceMax: number; frictional: boolean }) {
+  return (
+    <ul class="contact-legend" aria-label="Legend of the replay">
+      {CONTACT_MODES.map((m) => (
+        <li key={m.mode}>
+          <svg width="26" height="14" aria-hidden="true">
+            {m.mode === 'separating' ? (
+              <circle cx="13" cy="7" r="4" fill="white" stroke={m.color} stroke-width="1.5" />
+            ) : (
+              <>
+                <path d="M2 7 L24 1 L24 13 Z" fill={m.color} fill-opacity="0.18" stroke={m.color} stroke-dasharray="3,2" />
+                <path d="M2 7 L22 7" stroke={m.color} stroke-width="2.2" />
+                <path d="M17 4 L23 7 L17 10" fill="none" stroke={m.color} stroke-width="2" />
+              </>
+            )}
+          </svg>
+          {m.label}
+        </li>
+      ))}
+      <li>
+        <svg width="26" height="14" aria-hidden="true">
+          <circle cx="13" cy="7" r="5" fill="white" stroke={COF_COLOR} stroke-width="1.5" />
+          <path d="M8 7 H18 M13 2 V12" stroke={COF_COLOR} stroke-width="1.5" />
+        </svg>
+        centre of friction
+      </li>
+      <li class="hint">
+        Arrows: the force on the object, normal + tangential; {frictional ? 'dashed triangles: friction cones ±atan μ_c about the normal, scaled with the force; ' : ''}
+        the longest arrow is {fmt(forceMax)} N.
+      </li>
+    </ul>
+  );
+}
+
+function ContactTable({ contacts }: { contacts: Contact[] }) {
+  if (!contacts.length) return <p class="hint contact-none">No finger touches the object at this instant.</p>;
+  return (
+    <table class="contacts">
+      <caption>Contacts at this instant</caption>
+      <thead>
+        <tr>
+          <th scope="col">finger</th>
+          <th scope="col">mode</th>
+          <th scope="col">normal force [N]</th>
+          <th scope="col">tangential force [N]</th>
+          <th scope="col">|f_t| / f_n</th>
+          <th scope="col">μ_c</th>
+        </tr>
+      </thead>
+      <tbody>
+        {contacts.map((c) => (
+          <tr key={c.finger} class={`contact-${c.mode}`}>
+            <td>{c.finger + 1}</td>
+            <td>
+              <span class="mode-swatch" style={{ background: modeColor(c.mode) }} aria-hidden="true" /> {c.mode}
+            </td>
+            <td>{fmt(c.force)}</td>
+            <td>{fmt(c.tangent_force)}</td>
+            <td>{c.force > 0 ? fmt(Math.abs(c.tangent_force) / c.force) : '—'}</td>
+            <td>{fmt(c.friction)}</td>
+          </tr>
+        ))}
+      </tbody>
+    </table>
+  );
 }
 
 /** The last sample at or before t. */
@@ -110,6 +207,11 @@ export function Replay({
   const k = traj.length ? sampleAt(times, t) : 0;
   const sample = traj[k];
   const trace = useMemo(() => traj.slice(0, k + 1).map((s) => [s.pose.x, s.pose.y] as Point), [traj, k]);
+  const forceMax = useMemo(() => maxForce(traj), [traj]);
+  const counts = useMemo(() => modeCounts(traj), [traj]);
+  const frictional = useMemo(() => traj.some((s) => (s.contacts ?? []).some((c) => c.friction > 0)), [traj]);
+  const forceScale = forceMax > 0 ? objectReach(geometry.object) / forceMax : undefined;
+  const cof = sim?.centre_of_friction ?? [0, 0];
 
   return (
     <section class="card replay" aria-label="Grasp replay">
@@ -129,6 +231,35 @@ export function Replay({
             Outcome: <strong class={`outcome-${sim.outcome}`}>{sim.outcome}</strong> at t = {fmt(sim.time)} s ({sim.steps} steps,{' '}
             {traj.length} samples)
           </p>
+          <dl class="facts replay-facts">
+            <div>
+              <dt>Wedged</dt>
+              <dd class={`wedged ${sim.wedged ? 'yes' : 'no'}`}>
+                {sim.wedged ? 'yes: the friction cones locked the object' : 'no'}
+              </dd>
+            </div>
+            <div>
+              <dt>Ambiguous solves</dt>
+              <dd class="ambiguous">{sim.ambiguous_solves ?? 0}</dd>
+            </div>
+            <div>
+              <dt>Centre of friction (object frame)</dt>
+              <dd class="cof">
+                ({fmt(cof[0] * MM)}, {fmt(cof[1] * MM)}) mm
+              </dd>
+            </div>
+            <div>
+              <dt>Contact samples</dt>
+              <dd class="mode-counts">
+                {CONTACT_MODES.map((m, i) => (
+                  <span key={m.mode} class={`count-${m.mode}`}>
+                    {i > 0 ? ' · ' : ''}
+                    <span style={{ color: m.color }}>{counts[m.mode] ?? 0}</span> {m.mode}
+                  </span>
+                ))}
+              </dd>
+            </div>
+          </dl>
           {sample && (
             <PlotBox
               label="Replay animation"
@@ -143,6 +274,9 @@ export function Replay({
                   domain,
                   width: Math.min(width, 560),
                   t: sample.t,
+                  contacts: sample.contacts ?? [],
+                  forceScale,
+                  cof: toWorld(cof, sample.pose),
                 })
               }
             />
@@ -181,6 +315,8 @@ export function Replay({
               ))}
             </select>
           </div>
+          <ContactLegend forceMax={forceMax} frictional={frictional} />
+          {sample && <ContactTable contacts={sample.contacts ?? []} />}
         </>
       )}
     </section>
