@@ -1,15 +1,57 @@
 // Bench verifications (Fig. 14): CSV upload by file picker or drag and drop for a completed region job,
 // the list, and the view of one: successes and failures over the simulated boundary and the agreement.
+// JSON uploads may name fingertip models (label → mu_c): outcomes of that label are simulated with them,
+// and the view compares each fingertip with its own model (by_fingertip).
 
 import { useLocation } from 'preact-iso';
 import { useState } from 'preact/hooks';
 import { ApiError, messageOf, post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, fmt, pct, shortId, when } from '../components/common';
+import { num, parseFriction } from '../components/form';
 import { ListView } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
 import { useGet } from '../hooks';
 import { benchPlot } from '../plots';
-import type { AgreementCounts, Geometry, RegionJob, Verification } from '../types';
+import type { AgreementCounts, FingertipModel, Geometry, RegionJob, Verification } from '../types';
+
+interface ModelRow {
+  label: string;
+  friction: string;
+}
+
+const isJson = (f: File) => /\.json$/i.test(f.name) || f.type === 'application/json';
+
+/** The models typed in the form, as the upload's `fingertips` (rows with a blank label are skipped). */
+function modelsOf(rows: ModelRow[]): Record<string, FingertipModel> {
+  const out: Record<string, FingertipModel> = {};
+  for (const r of rows) {
+    const label = r.label.trim();
+    if (!label) continue;
+    out[label] = { friction: parseFriction(r.friction) ?? num(r.friction) };
+  }
+  return out;
+}
+
+/** A JSON upload's body: the file holds the outcomes (a list, or an object with `outcomes`). */
+function jsonBody(text: string, regionId: string, name: string, models: Record<string, FingertipModel>): Record<string, unknown> {
+  let doc: unknown;
+  try {
+    doc = JSON.parse(text);
+  } catch (e) {
+    throw new Error(`the file is not JSON: ${(e as Error).message}`);
+  }
+  const obj = Array.isArray(doc) ? { outcomes: doc } : (doc as Record<string, unknown>);
+  if (!obj || typeof obj !== 'object' || !Array.isArray(obj.outcomes)) {
+    throw new Error('a JSON file holds a list of outcomes, or {"outcomes": [...]}');
+  }
+  const fingertips = { ...((obj.fingertips as Record<string, FingertipModel>) ?? {}), ...models };
+  return {
+    ...obj,
+    region_id: regionId,
+    name: name || (obj.name as string | undefined),
+    ...(Object.keys(fingertips).length ? { fingertips } : {}),
+  };
+}
 
 function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUploaded: (v: Verification) => void }) {
   const [regionId, setRegionId] = useState(initialRegion);
@@ -18,19 +60,28 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
   const [over, setOver] = useState(false);
   const [busy, setBusy] = useState(false);
   const [error, setError] = useState<ApiError | string | null>(null);
+  const [models, setModels] = useState<ModelRow[]>([]);
+  const updateModel = (i: number, patch: Partial<ModelRow>) => setModels(models.map((m, k) => (k === i ? { ...m, ...patch } : m)));
   const send = async (f: File) => {
     setFile(f);
     if (!regionId) {
       setError('Choose the region job the bench outcomes check first.');
       return;
     }
+    const given = modelsOf(models);
+    if (!isJson(f) && Object.keys(given).length) {
+      setError('Fingertip models go with a JSON upload: give the outcomes as a .json file, or remove the models.');
+      return;
+    }
     setBusy(true);
     try {
       const text = await f.text();
-      const v = await post<Verification>('/api/verifications', undefined, {
-        query: { region_id: regionId, name: name || f.name },
-        raw: { data: text, contentType: 'text/csv' },
-      });
+      const v = isJson(f)
+        ? await post<Verification>('/api/verifications', jsonBody(text, regionId, name || f.name, given))
+        : await post<Verification>('/api/verifications', undefined, {
+            query: { region_id: regionId, name: name || f.name },
+            raw: { data: text, contentType: 'text/csv' },
+          });
       setError(null);
       onUploaded(v);
     } catch (e) {
@@ -56,12 +107,63 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
         <label for="up-name">Name</label>
         <input id="up-name" value={name} onInput={(e) => setName(e.currentTarget.value)} placeholder="the file's name" />
       </div>
+      <fieldset class="fingertip-models">
+        <legend>Fingertip models (JSON uploads)</legend>
+        {models.map((m, i) => (
+          <div class="row model-row" key={i}>
+            <div class="field">
+              <label for={`tip-label-${i}`}>Fingertip label</label>
+              <input
+                id={`tip-label-${i}`}
+                list="up-tip-labels"
+                value={m.label}
+                onInput={(e) => updateModel(i, { label: e.currentTarget.value })}
+              />
+            </div>
+            <div class="field">
+              <label for={`tip-mu-${i}`}>Friction μ_c</label>
+              <input
+                id={`tip-mu-${i}`}
+                inputMode="decimal"
+                value={m.friction}
+                placeholder="0.3, or one per finger"
+                onInput={(e) => updateModel(i, { friction: e.currentTarget.value })}
+              />
+            </div>
+            <button
+              type="button"
+              class="secondary small remove"
+              aria-label={`Remove fingertip model ${m.label || i + 1}`}
+              onClick={() => setModels(models.filter((_, k) => k !== i))}
+            >
+              ×
+            </button>
+          </div>
+        ))}
+        <datalist id="up-tip-labels">
+          <option value="bearing" />
+          <option value="normal" />
+        </datalist>
+        <button type="button" class="secondary small" onClick={() => setModels([...models, { label: models.length ? '' : 'normal', friction: '' }])}>
+          Add fingertip model
+        </button>
+        <small class="hint">
+          Outcomes whose <code>fingertip</code> names a model are simulated with its friction (one μ_c, or one per finger); the
+          others with the region's own fingers.
+          {models.some((m) => m.label.trim()) && (
+            <>
+              {' '}
+              Sent as <code class="models-json">fingertips: {JSON.stringify(modelsOf(models))}</code>
+            </>
+          )}
+        </small>
+      </fieldset>
       <div class="field">
-        <label for="up-file">CSV file</label>
+        <label for="up-file">Bench file (CSV or JSON)</label>
         <input
           id="up-file"
           type="file"
-          accept=".csv,text/csv"
+          accept=".csv,text/csv,.json,application/json"
           aria-describedby="up-hint"
           onChange={(e) => {
             const f = e.currentTarget.files?.[0];
@@ -72,7 +174,7 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
       <div
         class={`dropzone ${over ? 'over' : ''}`}
         role="region"
-        aria-label="Drop a CSV file here"
+        aria-label="Drop a CSV or JSON file here"
         tabIndex={0}
         onDragEnter={(e) => {
           e.preventDefault();
@@ -96,11 +198,12 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
           }
         }}
       >
-        {busy ? 'Uploading…' : file ? `Last file: ${file.name}. Drop another CSV here.` : 'Drop a CSV file here'}
+        {busy ? 'Uploading…' : file ? `Last file: ${file.name}. Drop another CSV or JSON file here.` : 'Drop a CSV or JSON file here'}
       </div>
       <small id="up-hint" class="hint">
-        Columns <code>x,y[,theta],success[,fingertip][,notes]</code> in metres and radians; success as true/false, 1/0 or
-        yes/no. Poses off the region's lattice are simulated on their own.
+        CSV: columns <code>x,y[,theta],success[,fingertip][,notes]</code> in metres and radians; success as true/false, 1/0 or
+        yes/no. JSON: <code>[{'{'}"x", "y", "theta"?, "success", "fingertip"?, "notes"?{'}'}, …]</code> or{' '}
+        <code>{'{'}"outcomes": [...]{'}'}</code>, same units. Poses off the region's lattice are simulated on their own.
       </small>
       {error && (
         <div class="form-error" role="alert">
@@ -211,6 +314,53 @@ export function AgreementTable({ a, caption }: { a: AgreementCounts; caption: st
   );
 }
 
+/** Agreement per fingertip label, each with the model that simulated it (Fig. 14 (a) and (b)). */
+export function FingertipTable({ v }: { v: Verification }) {
+  const tips = Object.entries(v.agreement.by_fingertip);
+  if (!tips.length) return null;
+  const outcomes = v.outcomes ?? [];
+  const modelOf = (tip: string) => {
+    const own = outcomes.filter((o) => o.fingertip === tip);
+    if (!own.length) return '—';
+    return own.every((o) => o.model === tip) ? `its own (“${tip}”)` : own.some((o) => o.model === tip) ? 'mixed' : "the region's";
+  };
+  return (
+    <div class="table-scroll">
+    <table class="by-fingertip">
+      <caption>Agreement by fingertip</caption>
+      <thead>
+        <tr>
+          <th scope="col">fingertip</th>
+          <th scope="col">simulated with model</th>
+          <th scope="col">compared</th>
+          <th scope="col" title="predicted permissible, observed success">TP</th>
+          <th scope="col" title="predicted permissible, observed failure">FP</th>
+          <th scope="col" title="predicted not permissible, observed failure">TN</th>
+          <th scope="col" title="predicted not permissible, observed success">FN</th>
+          <th scope="col">accuracy</th>
+          <th scope="col">IoU</th>
+        </tr>
+      </thead>
+      <tbody>
+        {tips.map(([tip, c]) => (
+          <tr key={tip} data-fingertip={tip}>
+            <th scope="row">{tip}</th>
+            <td class="model">{modelOf(tip)}</td>
+            <td>{c.compared}</td>
+            <td class="tp">{c.true_positive}</td>
+            <td class="fp">{c.false_positive}</td>
+            <td class="tn">{c.true_negative}</td>
+            <td class="fn">{c.false_negative}</td>
+            <td class="tip-accuracy">{pct(c.accuracy)}</td>
+            <td>{pct(c.iou)}</td>
+          </tr>
+        ))}
+      </tbody>
+    </table>
+    </div>
+  );
+}
+
 /** Fig. 14 for one verification: its outcomes over the boundary of its region job. */
 export function BenchFigure({ v, title }: { v: Verification; title?: string }) {
   const region = useGet<RegionJob>(`/api/regions/${v.region_id}`);
@@ -266,9 +416,7 @@ export function VerificationPage({ id }: { id: string }) {
               <a href={`/regions/${v.region_id}`}>{shortId(v.region_id)}</a>.
             </p>
             <AgreementTable a={a} caption="All fingertips" />
-            {Object.entries(a.by_fingertip).map(([tip, c]) => (
-              <AgreementTable key={tip} a={c} caption={`Fingertip: ${tip}`} />
-            ))}
+            <FingertipTable v={v} />
             {a.disagreements.length > 0 && (
               <details>
                 <summary>{a.disagreements.length} poses where they disagree</summary>
