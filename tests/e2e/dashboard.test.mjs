@@ -432,7 +432,7 @@ test('a bench CSV uploads by file picker and by drag and drop, and its agreement
   const page = await laptop.newPage();
   await page.goto(base + `/verifications?region_id=${regionA.id}`);
   await page.getByLabel('Region job', { exact: true }).selectOption(regionA.id);
-  await page.getByLabel('CSV file', { exact: true }).setInputFiles({ name: 'bench-picker.csv', mimeType: 'text/csv', buffer: Buffer.from(csv) });
+  await page.getByLabel('Bench file (CSV or JSON)', { exact: true }).setInputFiles({ name: 'bench-picker.csv', mimeType: 'text/csv', buffer: Buffer.from(csv) });
   await page.waitForURL(/\/verifications\/[0-9a-f-]{36}$/);
   await page.locator('.accuracy').waitFor();
   assert.equal(await page.locator('.accuracy').first().innerText(), `${(accuracy * 100).toFixed(1)} %`);
@@ -482,4 +482,131 @@ test('two regions compare side by side', { timeout: 90_000 }, async () => {
   await page.close();
   await phoneShot(`/compare?a=${regionA.id}&b=${regionD.id}`, 'compare', (p) => p.locator('.side .region-plot svg').nth(1).waitFor());
   await phoneShot('/', 'home', (p) => p.locator('.count .n').first().waitFor());
+});
+
+test('a frictional hand made in the form wedges in Fig. 4 at mu_c = 0.3, and the replay draws sticking and sliding contacts', { timeout: 180_000 }, async () => {
+  const page = await laptop.newPage();
+  // The hand form's defaults are Fig. 4's chuck (3 fingers, l0 = 30 mm, l_dot = -1.875 mm/s, theta_dot = pi/4).
+  await page.goto(base + '/specs?tab=hands');
+  await page.getByLabel('Name', { exact: true }).fill('e2e Fig. 4 normal tips');
+  await page.getByLabel('Fingertip friction μ_c').fill('0.3');
+  await page.getByLabel('Fingertip label').fill('normal');
+  await page.getByRole('button', { name: 'Store hand' }).click();
+  await page.getByText('Hand stored.').waitFor();
+  const hands = await api('GET', `/api/hands?name=${encodeURIComponent('e2e Fig. 4 normal tips')}`);
+  assert.equal(hands.total, 1);
+  assert.deepEqual(hands.items[0].spec.fingers, { radius: 0.005, friction: 0.3, tip: 'normal' });
+  await page.locator('.list td', { hasText: 'μ_c = 0.3, normal tips' }).first().waitFor();
+
+  // A small region job with this hand, launched from the region form (uniform support left blank).
+  await page.goto(base + '/regions');
+  await page.getByLabel('Name', { exact: true }).fill('e2e Fig. 4 mu_c 0.3');
+  await page.getByLabel('Object', { exact: true }).selectOption(ids['e2e disc']);
+  await page.getByLabel(/^Hand/).selectOption(hands.items[0].id);
+  await page.getByLabel('x min').fill('-0.02');
+  await page.getByLabel('x max').fill('0.02');
+  await page.getByLabel('y min').fill('-0.02');
+  await page.getByLabel('y max').fill('0.02');
+  await page.getByLabel('step [m]').fill('0.01');
+  await page.getByRole('button', { name: 'Launch region job' }).click();
+  await page.waitForURL(/\/regions\/[0-9a-f-]{36}$/);
+  const id = page.url().split('/').pop();
+  const job = await waitForJob('regions', id, 120_000);
+  assert.equal(job.status, 'completed');
+  assert.equal(job.spec.support, undefined, 'blank support fields stay out of the document');
+
+  // Fig. 4's initial pose, typed: the replay jams with wedged fingertips.
+  await page.locator('.region-plot svg').first().waitFor();
+  await page.getByLabel('x [mm]').fill('9');
+  await page.getByLabel('y [mm]').fill('10');
+  await page.getByRole('button', { name: 'Replay grasp' }).click();
+  await page.locator('.replay-outcome strong', { hasText: 'jammed' }).waitFor({ timeout: 60_000 });
+  assert.match(await page.locator('.replay-facts .wedged').innerText(), /^yes/);
+  const sim = await api('GET', `/api/regions/${id}/replay?x=0.009&y=0.01&theta=0`);
+  assert.equal(sim.wedged, true);
+  assert.equal(await page.locator('.replay-facts .ambiguous').innerText(), String(sim.ambiguous_solves));
+  const modes = { sticking: 0, sliding: 0 };
+  for (const s of sim.trajectory) for (const c of s.contacts) if (c.mode in modes) modes[c.mode]++;
+  assert.ok(modes.sticking > 0 && modes.sliding > 0, `both modes occur: ${JSON.stringify(modes)}`);
+  assert.match(await page.locator('.mode-counts .count-sticking').innerText(), new RegExp(`${modes.sticking} sticking`));
+  assert.match(await page.locator('.mode-counts .count-sliding').innerText(), new RegExp(`${modes.sliding} sliding`));
+  await page.locator('.contact-legend', { hasText: 'centre of friction' }).waitFor();
+
+  // Seek to instants with each mode: the frame draws that mode's arrows and cones, the table lists it.
+  // The middle of a run of samples with a pressed contact in that mode (the slider snaps to its step).
+  const runOf = (mode) => {
+    const has = sim.trajectory.map((s) => s.t > 0.5 && s.contacts.some((c) => c.mode === mode && c.force > 0));
+    const k = has.findIndex((_, i) => i >= 4 && has.slice(i - 4, i + 5).length === 9 && has.slice(i - 4, i + 5).every(Boolean));
+    return k >= 0 ? sim.trajectory[k] : null;
+  };
+  for (const mode of ['sticking', 'sliding']) {
+    const sample = runOf(mode);
+    assert.ok(sample, `a run of ${mode} samples`);
+    await page.locator('#replay-time').fill(String(sample.t));
+    await page.locator(`.replay-plot svg g.force-${mode}`).first().waitFor();
+    await page.locator(`.replay-plot svg g.cone-${mode}`).first().waitFor();
+    await page.locator(`table.contacts tr.contact-${mode}`).first().waitFor();
+    assert.equal(await page.locator('.replay-plot svg g.centre-of-friction').count(), 1);
+    await page.waitForTimeout(200);
+    await page.locator('.replay').screenshot({ path: path.join(SHOTS, `replay-friction-${mode}-1280.png`) });
+  }
+  await shot(page, 'region-replay-friction-1280');
+  await page.close();
+  await phoneShot(`/regions/${id}`, 'region-friction', async (p) => {
+    await p.locator('.region-plot svg').first().waitFor();
+    await p.getByLabel('x [mm]').fill('9');
+    await p.getByLabel('y [mm]').fill('10');
+    await p.getByRole('button', { name: 'Replay grasp' }).click();
+    await p.locator('.replay-outcome strong', { hasText: 'jammed' }).waitFor({ timeout: 60_000 });
+    await p.locator('#replay-time').fill(String(runOf('sticking').t));
+  });
+});
+
+test('a JSON bench upload with a fingertip model shows the agreement by fingertip', { timeout: 120_000 }, async () => {
+  // Table I (a): bearing tips judged by the region's frictionless model, normal tips by mu_c = 0.3.
+  const { x0, y0, step } = regionA.result.grid;
+  const outcomes = [];
+  regionA.result.rows.forEach((row, k) => {
+    for (let i = 0; i < row.length; i += 4) {
+      if (!'GE'.includes(row[i]) || outcomes.length >= 24 || k % 4 !== 0) continue;
+      const fingertip = outcomes.length % 2 ? 'normal' : 'bearing';
+      outcomes.push({ x: +(x0 + i * step).toFixed(4), y: +(y0 + k * step).toFixed(4), success: row[i] === 'G', fingertip });
+    }
+  });
+  assert.ok(outcomes.length >= 8, `enough outcomes: ${outcomes.length}`);
+  const page = await laptop.newPage();
+  await page.goto(base + `/verifications?region_id=${regionA.id}`);
+  await page.getByLabel('Region job', { exact: true }).selectOption(regionA.id);
+  await page.getByLabel('Name', { exact: true }).fill('e2e fingertips');
+  await page.getByRole('button', { name: 'Add fingertip model' }).click();
+  assert.equal(await page.getByLabel('Fingertip label').inputValue(), 'normal');
+  await page.getByLabel('Friction μ_c').fill('0.3');
+  await page.locator('.models-json', { hasText: '{"normal":{"friction":0.3}}' }).waitFor();
+  await page.screenshot({ path: path.join(SHOTS, 'bench-upload-models-1280.png'), fullPage: true });
+  await page
+    .getByLabel('Bench file (CSV or JSON)', { exact: true })
+    .setInputFiles({ name: 'bench-fingertips.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify({ outcomes })) });
+  await page.waitForURL(/\/verifications\/[0-9a-f-]{36}$/);
+  const vid = page.url().split('/').pop();
+  await page.getByRole('heading', { name: 'Verification e2e fingertips' }).waitFor();
+  const v = await api('GET', `/api/verifications/${vid}`);
+  assert.deepEqual(Object.keys(v.agreement.by_fingertip).sort(), ['bearing', 'normal']);
+  for (const o of v.outcomes) assert.equal(o.model, o.fingertip === 'normal' ? 'normal' : '', 'each label with its own model');
+  const table = page.locator('table.by-fingertip');
+  await table.waitFor();
+  for (const [tip, c] of Object.entries(v.agreement.by_fingertip)) {
+    const row = table.locator(`tr[data-fingertip="${tip}"]`);
+    assert.equal(await row.locator('.tip-accuracy').innerText(), `${(c.accuracy * 100).toFixed(1)} %`);
+    assert.equal(await row.locator('.tp').innerText(), String(c.true_positive));
+    assert.equal(await row.locator('.fn').innerText(), String(c.false_negative));
+  }
+  assert.match(await table.locator('tr[data-fingertip="normal"] .model').innerText(), /its own/);
+  assert.match(await table.locator('tr[data-fingertip="bearing"] .model').innerText(), /region/);
+  // Bearing outcomes copy the frictionless region: they agree everywhere.
+  assert.equal(v.agreement.by_fingertip.bearing.accuracy, 1);
+  await page.locator('.bench-plot svg').nth(1).waitFor();
+  await page.waitForTimeout(300);
+  await shot(page, 'bench-fingertips-1280');
+  await page.close();
+  await phoneShot(`/verifications/${vid}`, 'bench-fingertips', (p) => p.locator('table.by-fingertip').waitFor());
 });

@@ -290,7 +290,8 @@ function contactMarks(contacts: Contact[], scale: number): Plot.Markish[] {
         strokeDasharray: '4,3',
         fill: color,
         fillOpacity: 0.18,
-        ariaLabel: `${mode} friction cone`,
+        className: `cone-${mode}`,
+        ariaDescription: `${mode} friction cones`,
       }),
       Plot.arrow(these, {
         x1: (c: Contact) => c.point[0] * MM,
@@ -300,7 +301,8 @@ function contactMarks(contacts: Contact[], scale: number): Plot.Markish[] {
         stroke: color,
         strokeWidth: 2.2,
         headLength: 9,
-        ariaLabel: `${mode} contact force`,
+        className: `force-${mode}`,
+        ariaDescription: `${mode} contact forces`,
       }),
     );
   }
@@ -313,7 +315,8 @@ function contactMarks(contacts: Contact[], scale: number): Plot.Markish[] {
         stroke: modeColor('separating'),
         strokeWidth: 1.5,
         fill: 'white',
-        ariaLabel: 'separating contact',
+        className: 'contact-separating',
+        ariaDescription: 'separating contacts',
       }),
     );
   }
@@ -373,7 +376,8 @@ export function replayFrame(o: FrameOptions): (SVGSVGElement | HTMLElement) & Pl
               stroke: COF_COLOR,
               strokeWidth: 1.5,
               fill: 'white',
-              ariaLabel: 'centre of friction',
+              className: 'centre-of-friction',
+              ariaDescription: 'centre of friction',
             }),
             Plot.dot([o.cof], { x: (p: Point) => p[0] * MM, y: (p: Point) => p[1] * MM, r: 5, symbol: 'plus', stroke: COF_COLOR, strokeWidth: 1.5 }),
           ]

@@ -94,33 +94,35 @@ function ContactLegend({ forceMax, frictional }: { forceMax: number; frictional:
 function ContactTable({ contacts }: { contacts: Contact[] }) {
   if (!contacts.length) return <p class="hint contact-none">No finger touches the object at this instant.</p>;
   return (
-    <table class="contacts">
-      <caption>Contacts at this instant</caption>
-      <thead>
-        <tr>
-          <th scope="col">finger</th>
-          <th scope="col">mode</th>
-          <th scope="col">normal force [N]</th>
-          <th scope="col">tangential force [N]</th>
-          <th scope="col">|f_t| / f_n</th>
-          <th scope="col">μ_c</th>
-        </tr>
-      </thead>
-      <tbody>
-        {contacts.map((c) => (
-          <tr key={c.finger} class={`contact-${c.mode}`}>
-            <td>{c.finger + 1}</td>
-            <td>
-              <span class="mode-swatch" style={{ background: modeColor(c.mode) }} aria-hidden="true" /> {c.mode}
-            </td>
-            <td>{fmt(c.force)}</td>
-            <td>{fmt(c.tangent_force)}</td>
-            <td>{c.force > 0 ? fmt(Math.abs(c.tangent_force) / c.force) : '—'}</td>
-            <td>{fmt(c.friction)}</td>
+    <div class="table-scroll">
+      <table class="contacts">
+        <caption>Contacts at this instant (f_n normal, f_t tangential force)</caption>
+        <thead>
+          <tr>
+            <th scope="col">finger</th>
+            <th scope="col">mode</th>
+            <th scope="col">f_n [N]</th>
+            <th scope="col">f_t [N]</th>
+            <th scope="col">|f_t| / f_n</th>
+            <th scope="col">μ_c</th>
           </tr>
-        ))}
-      </tbody>
-    </table>
+        </thead>
+        <tbody>
+          {contacts.map((c) => (
+            <tr key={c.finger} class={`contact-${c.mode}`}>
+              <td>{c.finger + 1}</td>
+              <td>
+                <span class="mode-swatch" style={{ background: modeColor(c.mode) }} aria-hidden="true" /> {c.mode}
+              </td>
+              <td>{fmt(c.force)}</td>
+              <td>{fmt(c.tangent_force)}</td>
+              <td>{c.force > 0 ? fmt(Math.abs(c.tangent_force) / c.force) : '—'}</td>
+              <td>{fmt(c.friction)}</td>
+            </tr>
+          ))}
+        </tbody>
+      </table>
+    </div>
   );
 }
 

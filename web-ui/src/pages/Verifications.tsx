@@ -322,41 +322,43 @@ export function FingertipTable({ v }: { v: Verification }) {
   const modelOf = (tip: string) => {
     const own = outcomes.filter((o) => o.fingertip === tip);
     if (!own.length) return '—';
-    return own.every((o) => o.model === tip) ? `its own (“${tip}”)` : own.some((o) => o.model === tip) ? 'mixed' : "the region's";
+    return own.every((o) => o.model === tip) ? 'its own' : own.some((o) => o.model === tip) ? 'mixed' : "region's";
   };
   return (
     <div class="table-scroll">
-    <table class="by-fingertip">
-      <caption>Agreement by fingertip</caption>
-      <thead>
-        <tr>
-          <th scope="col">fingertip</th>
-          <th scope="col">simulated with model</th>
-          <th scope="col">compared</th>
-          <th scope="col" title="predicted permissible, observed success">TP</th>
-          <th scope="col" title="predicted permissible, observed failure">FP</th>
-          <th scope="col" title="predicted not permissible, observed failure">TN</th>
-          <th scope="col" title="predicted not permissible, observed success">FN</th>
-          <th scope="col">accuracy</th>
-          <th scope="col">IoU</th>
-        </tr>
-      </thead>
-      <tbody>
-        {tips.map(([tip, c]) => (
-          <tr key={tip} data-fingertip={tip}>
-            <th scope="row">{tip}</th>
-            <td class="model">{modelOf(tip)}</td>
-            <td>{c.compared}</td>
-            <td class="tp">{c.true_positive}</td>
-            <td class="fp">{c.false_positive}</td>
-            <td class="tn">{c.true_negative}</td>
-            <td class="fn">{c.false_negative}</td>
-            <td class="tip-accuracy">{pct(c.accuracy)}</td>
-            <td>{pct(c.iou)}</td>
+      <table class="by-fingertip">
+        <caption>Agreement by fingertip</caption>
+        <thead>
+          <tr>
+            <th scope="col">fingertip</th>
+            <th scope="col" title="the fingertip model that simulated these poses: the label's own (from the upload) or the region's">
+              model
+            </th>
+            <th scope="col" title="poses compared">n</th>
+            <th scope="col" title="predicted permissible, observed success">TP</th>
+            <th scope="col" title="predicted permissible, observed failure">FP</th>
+            <th scope="col" title="predicted not permissible, observed failure">TN</th>
+            <th scope="col" title="predicted not permissible, observed success">FN</th>
+            <th scope="col">accuracy</th>
+            <th scope="col">IoU</th>
           </tr>
-        ))}
-      </tbody>
-    </table>
+        </thead>
+        <tbody>
+          {tips.map(([tip, c]) => (
+            <tr key={tip} data-fingertip={tip}>
+              <th scope="row">{tip}</th>
+              <td class="model">{modelOf(tip)}</td>
+              <td>{c.compared}</td>
+              <td class="tp">{c.true_positive}</td>
+              <td class="fp">{c.false_positive}</td>
+              <td class="tn">{c.true_negative}</td>
+              <td class="fn">{c.false_negative}</td>
+              <td class="tip-accuracy">{pct(c.accuracy)}</td>
+              <td>{pct(c.iou)}</td>
+            </tr>
+          ))}
+        </tbody>
+      </table>
     </div>
   );
 }
