@@ -551,6 +551,30 @@ test('a frictional hand made in the form wedges in Fig. 4 at mu_c = 0.3, and the
     await page.locator('.replay').screenshot({ path: path.join(SHOTS, `replay-friction-${mode}-1280.png`) });
   }
   await shot(page, 'region-replay-friction-1280');
+
+  // Feet typed in mm reach the document in metres; a foot off the disc is an error beside the feet.
+  await page.goto(base + '/regions');
+  await page.getByLabel('Name', { exact: true }).fill('e2e Fig. 4 on feet');
+  await page.getByLabel('Object', { exact: true }).selectOption(ids['e2e disc']);
+  await page.getByLabel(/^Hand/).selectOption(hands.items[0].id);
+  for (const [f, v] of [['x min', '-0.01'], ['x max', '0.01'], ['y min', '-0.01'], ['y max', '0.01']]) await page.getByLabel(f).fill(v);
+  await page.getByLabel('step [m]').fill('0.005');
+  await page.getByLabel('Pressure under the part').selectOption('points');
+  const feet = page.getByLabel(/^Feet/);
+  await feet.fill('50, 0, 1');
+  await page.getByRole('button', { name: 'Launch region job' }).click();
+  const feetField = page.locator('.field', { has: feet });
+  await feetField.locator('.field-error').waitFor();
+  assert.match(await feetField.locator('.field-error').innerText(), /footprint/);
+  await feet.fill('5, 0, 1\n-2.5, 4.33, 2');
+  await page.getByRole('button', { name: 'Launch region job' }).click();
+  await page.waitForURL(/\/regions\/[0-9a-f-]{36}$/);
+  const onFeet = await api('GET', `/api/regions/${page.url().split('/').pop()}`);
+  const pressure = onFeet.spec.support.pressure;
+  assert.equal(pressure.kind, 'points');
+  const want = [[0.005, 0, 1], [-0.0025, 0.00433, 2]];
+  assert.equal(pressure.points.length, 2);
+  pressure.points.forEach((p, i) => p.forEach((c, k) => assert.ok(Math.abs(c - want[i][k]) < 1e-12, `foot ${i}: ${p} (m)`)));
   await page.close();
   await phoneShot(`/regions/${id}`, 'region-friction', async (p) => {
     await p.locator('.region-plot svg').first().waitFor();
