@@ -2,10 +2,9 @@
 
 use super::{Failure, Progress, print_json, read_document};
 use crate::plot::{Format, RegionFigure, region_figure};
-use crate::spec::{RegionResultDoc, parse_region_spec};
+use crate::spec::{evaluate_region_spec, parse_region_spec};
 use anyhow::Context;
-use grasplab_search::coverage::{self, Mode};
-use grasplab_search::{Control, evaluate};
+use grasplab_search::Control;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -29,20 +28,10 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     };
     let spec = parse_region_spec(&read_document(&args.spec)?)?;
     let started = Instant::now();
-    let progress = Progress::new("region", spec.lattice.len() as u64)?;
+    let progress = Progress::new("region", (spec.lattice.len() * spec.models.len().max(1)) as u64)?;
     let control = Control { cancel: progress.cancel_flag(), progress: &|done, total| progress.update(done, total) };
-    let region =
-        evaluate(&spec.setup.scenario, &spec.lattice, spec.method, &control).map_err(|_| progress.cancelled())?;
-    let points = spec.ra_points();
-    let coverage = if spec.ra.is_some() {
-        let c = coverage::check(&spec.setup.scenario, &points, Some(&region), Mode::AllFailures, 256, &control)
-            .map_err(|_| progress.cancelled())?;
-        Some(c)
-    } else {
-        None
-    };
+    let (region, doc) = evaluate_region_spec(&spec, &control).map_err(|_| progress.cancelled())?;
     progress.finish();
-    let doc = RegionResultDoc::new(&spec, &region, coverage.as_ref());
     let seconds = started.elapsed().as_secs_f64();
     super::log(&format!(
         "region: {} points, {} simulated, {} pre-checked, {} inferred in {seconds:.3} s ({:.0} simulations/s)",

@@ -8,7 +8,7 @@ use crate::db::Db;
 use crate::db::grids::GridRow;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
 use crate::db::units::{self, NewUnit, Unit, UnitKind};
-use crate::spec::{RegionResultDoc, RegionSpec, parse_region_spec};
+use crate::spec::{RegionResultDoc, RegionSpec, evaluate_region_spec, parse_region_spec};
 use grasplab_search::coverage::{self, Mode};
 use grasplab_search::{Control, Lattice, Method, Region, RegionStats, evaluate, evaluate_range};
 use std::sync::Arc;
@@ -37,6 +37,8 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
     };
     let n = spec.lattice.len();
     let new: Vec<NewUnit> = match spec.method {
+        // A model set evaluates one region per model: one whole unit (its models run one after another).
+        _ if !spec.models.is_empty() => vec![NewUnit { kind: UnitKind::Region, seq: 0, payload: "{}".into() }],
         Method::Full if n > 0 => (0..n.div_ceil(POINTS_PER_UNIT))
             .map(|k| {
                 let range = k * POINTS_PER_UNIT..((k + 1) * POINTS_PER_UNIT).min(n);
@@ -145,6 +147,16 @@ pub(super) async fn whole(
     let job_id = unit.job_id.clone();
     jobs.compute(move || {
         let control = Control { cancel: &cancel, progress: &|_, _| {} };
+        if !spec.models.is_empty() {
+            let (region, doc) = evaluate_region_spec(&spec, &control).map_err(|_| Failure::Stopped)?;
+            let output = Output::Region {
+                grid: grid_row(&job_id, -1, &region),
+                result: crate::json::to_string(&doc),
+                total: spec.lattice.len() as i64,
+                simulations: doc.stats.simulations as i64,
+            };
+            return Ok((output, doc.stats.simulations));
+        }
         let region =
             evaluate(&spec.setup.scenario, &spec.lattice, spec.method, &control).map_err(|_| Failure::Stopped)?;
         let ran = region.stats.simulated;

@@ -161,7 +161,16 @@ impl Planner {
                     }
                 }
                 Ask::Trial { strategy, points } => {
-                    let replayed = answers.remove(&strategy).and_then(|a| replay_trial(&a.points, &a.outcome, &points));
+                    // Under a model set a trial's outcome mixes every model's stop: it replays only
+                    // in its own order.
+                    let multi = !s.problem().models.is_empty();
+                    let replayed = answers.remove(&strategy).and_then(|a| {
+                        if multi {
+                            (a.points == points).then_some(a.outcome)
+                        } else {
+                            replay_trial(&a.points, &a.outcome, &points)
+                        }
+                    });
                     if let Some(outcome) = replayed {
                         adopted.push(trial_row(s, strategy, &outcome));
                         self.search.tell_trial(strategy, outcome);

@@ -343,6 +343,73 @@ pub struct RegionSpecDoc {
     /// How to evaluate the lattice (default full).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub evaluation: Option<EvaluationDoc>,
+    /// Evaluate under every model of a set (e.g. a calibration's confidence set) instead of one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_set: Option<ModelSetDoc>,
+}
+
+/// Most models of a model set.
+pub const MAX_MODELS: usize = 21;
+/// Most lattice points over all models of a model set (a region under each model).
+pub const MAX_MODEL_SET_POINTS: usize = 2_000_000;
+
+/// A set of models: `{"finger_friction": [mu, ...]}` or `{"finger_friction": {"min", "max",
+/// "samples"?}}` (evenly spaced, both ends included; default 5 samples).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSetDoc {
+    /// The fingertip frictions of the models.
+    pub finger_friction: ModelValuesDoc,
+}
+
+/// Values of a model parameter: a list, or a sampled range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(untagged)]
+pub enum ModelValuesDoc {
+    /// These values.
+    List(Vec<f64>),
+    /// `samples` values spread evenly over [min, max].
+    Range {
+        /// Smallest value.
+        min: f64,
+        /// Largest value.
+        max: f64,
+        /// How many (default 5).
+        #[serde(default)]
+        samples: Option<usize>,
+    },
+}
+
+impl ModelSetDoc {
+    /// The fingertip frictions of the models; errors under `at`.
+    pub fn frictions(&self, at: &str, errors: &mut Errors) -> Option<Vec<f64>> {
+        let at = format!("{at}/finger_friction");
+        let max = super::MAX_FINGER_FRICTION;
+        let values = match &self.finger_friction {
+            ModelValuesDoc::List(v) => {
+                let mut ok = true;
+                for (i, mu) in v.iter().enumerate() {
+                    ok &= errors.within(&format!("{at}/{i}"), *mu, 0.0, max).is_some();
+                }
+                ok.then(|| v.clone())?
+            }
+            ModelValuesDoc::Range { min, max: hi, samples } => {
+                let lo = errors.within(&format!("{at}/min"), *min, 0.0, max);
+                let hi = errors.within(&format!("{at}/max"), *hi, 0.0, max);
+                let (lo, hi) = (lo?, hi?);
+                if lo > hi {
+                    errors.push(format!("{at}/max"), format!("must be at least min ({lo})"));
+                    return None;
+                }
+                grasplab_search::robust::sample(lo, hi, samples.unwrap_or(5))
+            }
+        };
+        if values.is_empty() || values.len() > MAX_MODELS {
+            errors.push(at, format!("needs 1 to {MAX_MODELS} models"));
+            return None;
+        }
+        Some(values)
+    }
 }
 
 /// A validated RegionSpec.
@@ -356,6 +423,8 @@ pub struct RegionSpec {
     pub ra: Option<ErrorRegion>,
     /// How to evaluate the lattice.
     pub method: Method,
+    /// The fingertip frictions of a model set (empty: the setup's own model alone).
+    pub models: Vec<f64>,
 }
 
 impl RegionSpec {
@@ -402,7 +471,24 @@ impl RegionSpecDoc {
             None => Some(None),
         };
         let method = self.evaluation.map_or(Some(Method::Full), |e| e.to_method("/evaluation", &mut errors));
-        let spec = (|| Some(RegionSpec { setup: setup?, lattice: lattice?, ra: ra?, method: method? }))();
+        let models = match &self.model_set {
+            Some(m) => m.frictions("/model_set", &mut errors),
+            None => Some(Vec::new()),
+        };
+        if let (Some(models), Some(l)) = (&models, &lattice) {
+            if !models.is_empty() && models.len() * l.len() > MAX_MODEL_SET_POINTS {
+                errors.push(
+                    "/model_set",
+                    format!(
+                        "{} models × {} lattice points is more than {MAX_MODEL_SET_POINTS} simulations: use fewer models or a coarser grid",
+                        models.len(),
+                        l.len()
+                    ),
+                );
+            }
+        }
+        let spec =
+            (|| Some(RegionSpec { setup: setup?, lattice: lattice?, ra: ra?, method: method?, models: models? }))();
         errors.finish(spec)
     }
 }
@@ -482,6 +568,38 @@ pub struct RegionResultDoc {
     pub boundaries: Option<Vec<Vec<Vec<[f64; 2]>>>>,
     /// How it was computed.
     pub stats: RegionStatsDoc,
+    /// Under a model set: the models and each point's success probability (`rows` and `layers` then
+    /// hold the robust R_g, the points every model grasps).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_set: Option<ModelSetResultDoc>,
+}
+
+/// A region under a model set.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct ModelSetResultDoc {
+    /// The fingertip friction of each model.
+    pub finger_friction: Vec<f64>,
+    /// Per orientation layer (one for a 2-D region), per row y, per point x: the fraction of models
+    /// under which the grasp succeeds.
+    pub success_probability: Vec<Vec<Vec<f64>>>,
+    /// Permissible points under each model.
+    pub permissible: Vec<usize>,
+}
+
+impl ModelSetResultDoc {
+    /// The document of a robust region.
+    pub fn new(r: &grasplab_search::robust::RobustRegion) -> Self {
+        let l = &r.robust.lattice;
+        let (nx, ny) = (l.x.count, l.y.count);
+        let success_probability = (0..l.layers())
+            .map(|m| (0..ny).map(|k| (0..nx).map(|i| r.probability(m * nx * ny + k * nx + i)).collect()).collect())
+            .collect();
+        ModelSetResultDoc {
+            finger_friction: r.frictions.clone(),
+            success_probability,
+            permissible: r.regions.iter().map(Region::permissible).collect(),
+        }
+    }
 }
 
 impl RegionResultDoc {
@@ -531,8 +649,45 @@ impl RegionResultDoc {
                 inferred: region.stats.inferred,
                 saved: region.stats.saved(),
             },
+            model_set: None,
         }
     }
+}
+
+/// Evaluates a region spec with its R_a check and its result document: the one use case behind
+/// `grasplab region` and the service's whole-region units. Returns the region to store (the robust
+/// one under a model set).
+pub fn evaluate_region_spec(
+    spec: &RegionSpec,
+    control: &grasplab_search::Control<'_>,
+) -> Result<(Region, RegionResultDoc), grasplab_search::Cancelled> {
+    use grasplab_search::coverage::{self, Mode};
+    let points = spec.ra_points();
+    if spec.models.is_empty() {
+        let region = grasplab_search::evaluate(&spec.setup.scenario, &spec.lattice, spec.method, control)?;
+        let coverage = match spec.ra {
+            Some(_) => {
+                Some(coverage::check(&spec.setup.scenario, &points, Some(&region), Mode::AllFailures, 256, control)?)
+            }
+            None => None,
+        };
+        let doc = RegionResultDoc::new(spec, &region, coverage.as_ref());
+        return Ok((region, doc));
+    }
+    let robust = grasplab_search::robust::evaluate_models(
+        &spec.setup.scenario,
+        &spec.models,
+        &spec.lattice,
+        spec.method,
+        control,
+    )?;
+    let coverage = match spec.ra {
+        Some(_) => Some(grasplab_search::robust::coverage_all(&spec.setup.scenario, &robust, &points, 256, control)?),
+        None => None,
+    };
+    let mut doc = RegionResultDoc::new(spec, &robust.robust, coverage.as_ref());
+    doc.model_set = Some(ModelSetResultDoc::new(&robust));
+    Ok((robust.robust, doc))
 }
 
 /// Parses and validates a RegionSpec document.

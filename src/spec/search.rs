@@ -136,6 +136,9 @@ pub struct SearchSpecDoc {
     /// Most trials to run (default: the size of the space).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_trials: Option<usize>,
+    /// Require R_a ⊆ R_g under every model of this set (e.g. a calibration's confidence set).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_set: Option<super::ModelSetDoc>,
 }
 
 fn default_seed() -> u64 {
@@ -241,6 +244,10 @@ impl SearchSpecDoc {
                 );
             }
         }
+        let models = match &self.model_set {
+            Some(m) => m.frictions("/model_set", &mut errors),
+            None => Some(Vec::new()),
+        };
         let spec = (|| {
             let (setup, ra, step, theta_step, ra_theta, ra_points): (Setup, _, _, _, _, _) = result?;
             Some(SearchSpec {
@@ -252,6 +259,7 @@ impl SearchSpecDoc {
                     step,
                     theta_step,
                     ra_theta,
+                    models: models?,
                 },
                 ra,
                 method: self.method.into(),

@@ -208,3 +208,83 @@ async fn a_calibration_killed_with_sigkill_is_fitted_again_on_restart_and_gives_
     assert_eq!(job["result"], cli);
     assert!(server.terminate().success());
 }
+
+/// The Fig. 16 problem cut to 2 × 2 × 4 strategies, searched exhaustively.
+fn small_search() -> Value {
+    let mut spec = example("fig16-search.json");
+    spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.0028, "step": 0.0002});
+    spec["space"]["theta_dot"] = json!({"min": 1.3089969390, "max": 1.5707963268, "step": 0.2617993878});
+    spec["space"]["l0"] = json!({"min": 0.026, "max": 0.032, "step": 0.002});
+    spec["method"] = json!("exhaustive");
+    spec
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn regions_and_searches_over_a_model_set_hold_for_every_model_through_the_cli_and_the_api() {
+    // Table I (d) over mu_c in {0, 0.05, 0.1}: the success-probability map counts the models that grasp.
+    let mut region = example("table1-d.json");
+    region["grid"]["step"] = json!(0.001);
+    region["model_set"] = json!({"finger_friction": {"min": 0.0, "max": 0.1, "samples": 3}});
+    let (code, r, _) = grasplab(&["region", "-"], &region);
+    assert_eq!(code, 0);
+    let m = &r["model_set"];
+    assert_eq!(m["finger_friction"], json!([0.0, 0.05, 0.1]));
+    let per_model: Vec<u64> = m["permissible"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert!(r["permissible"].as_u64().unwrap() <= *per_model.iter().min().unwrap());
+    let rows = r["rows"].as_array().unwrap();
+    let probability = &m["success_probability"][0];
+    for (k, row) in rows.iter().enumerate() {
+        for (i, c) in row.as_str().unwrap().chars().enumerate() {
+            let p = probability[k][i].as_f64().unwrap();
+            assert_eq!(c == 'G', p == 1.0, "({i}, {k}): {c} with probability {p}");
+        }
+    }
+
+    // A search under the set is feasible exactly where it is feasible for each model alone.
+    let robust = {
+        let mut s = small_search();
+        s["model_set"] = json!({"finger_friction": [0.0, 0.2]});
+        s
+    };
+    let feasible = |result: &Value| -> Vec<(String, bool)> {
+        result["trials"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| (t["params"].to_string(), t["feasible"].as_bool().unwrap()))
+            .collect()
+    };
+    let (_, all, _) = grasplab(&["search", "-"], &robust);
+    let each: Vec<Vec<(String, bool)>> = [0.0, 0.2]
+        .iter()
+        .map(|mu| {
+            let mut s = small_search();
+            s["fingers"]["friction"] = json!(mu);
+            feasible(&grasplab(&["search", "-"], &s).1)
+        })
+        .collect();
+    let expected: Vec<(String, bool)> = each[0].iter().zip(&each[1]).map(|(a, b)| (a.0.clone(), a.1 && b.1)).collect();
+    assert_eq!(feasible(&all), expected);
+    assert!(
+        expected.iter().any(|e| !e.1) && expected.iter().any(|e| e.1),
+        "the set changes some verdicts: {expected:?}"
+    );
+
+    // The service gives the command line's answers.
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    for (collection, spec, cli) in [("regions", &region, &r), ("searches", &robust, &all)] {
+        let resp = server.post(&format!("/api/{collection}"), spec).await;
+        assert_eq!(resp.status().as_u16(), 202);
+        let location = resp.headers()["location"].to_str().unwrap().to_string();
+        let job = server.wait_done(&location, JOB_TIMEOUT).await;
+        assert_eq!(job["status"], "completed", "{job}");
+        if collection == "regions" {
+            assert_eq!(job["result"]["model_set"], cli["model_set"]);
+            assert_eq!(job["result"]["rows"], cli["rows"]);
+        } else {
+            assert_eq!(feasible(&job["result"]), feasible(cli));
+            assert_eq!(job["result"]["optimum"], cli["optimum"]);
+        }
+    }
+}

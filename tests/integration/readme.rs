@@ -250,7 +250,7 @@ fn the_readme_table_i_is_what_the_four_table_i_regions_give() {
                     t => number(t),
                 };
                 assert!((m["theta_dot"].as_f64().unwrap() - theta_dot).abs() < 1e-9, "({letter}) theta_dot");
-                assert_eq!(r["permissible"].as_f64().unwrap(), number(row[4]), "({letter}) permissible points");
+                assert_eq!(r["permissible"].as_u64().unwrap(), number(row[4]) as u64, "({letter}) permissible points");
                 let area = r["area"].as_f64().unwrap();
                 let shown = number(row[5]);
                 assert!((area - shown).abs() <= 0.005 * shown, "({letter}) area {area} is not {shown}");

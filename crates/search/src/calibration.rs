@@ -36,6 +36,9 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
 
+/// Whether a profile point belongs to a set, given the best log-likelihood.
+type Membership<'a> = dyn Fn(&ProfilePoint, f64) -> bool + 'a;
+
 /// One physical grasp trial.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Observation {
@@ -241,7 +244,7 @@ pub fn calibrate(
     if !(s.min.is_finite() && s.max.is_finite() && s.min >= 0.0 && s.max > s.min) {
         return Err(CalibrationError::Settings("the range must satisfy 0 <= min < max"));
     }
-    if s.grid < 3 || !(s.level > 0.0 && s.level < 1.0) || !(s.tolerance > 0.0) {
+    if s.grid < 3 || !(s.level > 0.0 && s.level < 1.0) || s.tolerance.is_nan() || s.tolerance <= 0.0 {
         return Err(CalibrationError::Settings("need at least 3 grid points, 0 < level < 1 and a tolerance > 0"));
     }
     let observed: Vec<Verdict> =
@@ -280,7 +283,7 @@ pub fn calibrate(
     let best_grid = profile.iter().map(|p| p.log_likelihood).fold(f64::NEG_INFINITY, f64::max);
     let inside = |p: &ProfilePoint, l_max: f64| l_max - p.log_likelihood <= threshold;
     let optimal = |p: &ProfilePoint, l_max: f64| l_max - p.log_likelihood <= 1e-9 * l_max.abs().max(1.0);
-    let tests: [&dyn Fn(&ProfilePoint, f64) -> bool; 2] = [&inside, &optimal];
+    let tests: [&Membership<'_>; 2] = [&inside, &optimal];
     for test in tests {
         let mut i = 0;
         while i + 1 < profile.len() {

@@ -7,6 +7,7 @@
 //! - [`lattice`]: lattices of initial poses over (x, y) and (x, y, theta), aligned to the origin;
 //! - [`region`]: the permissible initial pose error region R_g — the outcome from every lattice point,
 //!   fully or by adaptive refinement, in parallel and deterministically;
+//! - [`robust`]: R_g under every model of a set (a calibration's confidence set): success probabilities;
 //! - [`ra`]: the error region R_a to absorb and its lattice points, likeliest failures first;
 //! - [`coverage`]: the constraint R_a ⊆ R_g, stopping at the first failure when only the verdict counts;
 //! - [`boundary`]: the boundary of R_g as polylines (marching squares);
@@ -25,6 +26,7 @@ pub mod lattice;
 pub mod noda;
 pub mod ra;
 pub mod region;
+pub mod robust;
 pub mod search;
 pub mod strategy;
 

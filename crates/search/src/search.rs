@@ -85,6 +85,9 @@ pub struct Problem {
     pub theta_step: Option<f64>,
     /// R_a's orientation range, for a 3-D R_a.
     pub ra_theta: Option<[f64; 2]>,
+    /// The fingertip frictions of a model set under which R_a ⊆ R_g must hold for every model
+    /// (empty: the scenario's own model alone).
+    pub models: Vec<f64>,
 }
 
 /// Why a strategy needed no trial.
@@ -535,6 +538,28 @@ pub fn simulate_trial(
 ) -> Result<TrialOutcome, Cancelled> {
     let scenario = strategy.scenario.as_ref().expect("only valid strategies are tried");
     let ordered: Vec<([i64; 3], Pose)> = points.iter().map(|&p| problem.ra_points[p]).collect();
+    if !problem.models.is_empty() {
+        // Feasible only when every model covers R_a; each model stops at its first failure.
+        let mut outcome = TrialOutcome {
+            feasible: true,
+            failed_points: Vec::new(),
+            simulations: 0,
+            seconds: 0.0,
+            oracle: Oracle::Simulation,
+        };
+        for &mu in &problem.models {
+            let model = crate::calibration::with_friction(scenario, mu);
+            let c = coverage::check(&model, &ordered, None, Mode::Verdict, TRIAL_BATCH, control)?;
+            outcome.feasible &= c.covered;
+            outcome.simulations += c.simulated;
+            for (position, _, _) in &c.failures {
+                if !outcome.failed_points.contains(&points[*position]) {
+                    outcome.failed_points.push(points[*position]);
+                }
+            }
+        }
+        return Ok(outcome);
+    }
     let c = coverage::check(scenario, &ordered, None, Mode::Verdict, TRIAL_BATCH, control)?;
     Ok(TrialOutcome {
         feasible: c.covered,

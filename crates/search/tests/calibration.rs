@@ -46,7 +46,7 @@ fn the_chi_squared_quantile_and_the_profile_likelihood_match_their_closed_forms(
     assert!((chi_squared_1_quantile(0.95) - 3.841_458_820_694).abs() < 1e-9);
     assert!((chi_squared_1_quantile(0.99) - 6.634_896_601_021).abs() < 1e-9);
     // No mismatch: L = 0; half mismatched: n ln(1/2).
-    assert_eq!(profile_log_likelihood(0, 100), 0.0);
+    assert!(profile_log_likelihood(0, 100) == 0.0);
     assert!((profile_log_likelihood(50, 100) - 100.0 * 0.5f64.ln()).abs() < 1e-12);
     let p: f64 = 0.05;
     assert!((profile_log_likelihood(5, 100) - 100.0 * (p * p.ln() + (1.0 - p) * (1.0 - p).ln())).abs() < 1e-12);
@@ -103,7 +103,7 @@ fn trials_that_do_not_depend_on_the_friction_give_the_whole_range_not_a_false_pr
     let c = calibrate(&[Group { scenario, observations }], &settings, &no_control()).unwrap();
     assert!(!c.identified, "{:?}", c.profile.iter().map(|p| (p.value, p.mismatches, p.compared)).collect::<Vec<_>>());
     assert_eq!(c.confidence, (0.0, 0.4));
-    assert_eq!(c.label_noise, 0.0);
+    assert!(c.label_noise == 0.0, "{}", c.label_noise);
 }
 
 #[test]

@@ -39,6 +39,7 @@ fn problem(ra: f64, dims: Vec<Dimension>) -> Problem {
         step: 0.0005,
         theta_step: None,
         ra_theta: None,
+        models: Vec::new(),
     }
 }
 

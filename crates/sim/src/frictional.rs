@@ -165,11 +165,14 @@ pub enum Blocked {
     Wedged,
 }
 
+/// The last solution's modes by contact id, its pivot foot and its scaled twist.
+type WarmStart = (Vec<(usize, ContactMode)>, Option<usize>, Twist);
+
 /// A reusable frictional solver that remembers the last mode and twist (continuity).
 #[derive(Debug, Clone, Default)]
 pub struct FrictionalSolver {
     /// The last solution's modes by contact id, its pivot and its (scaled) twist.
-    warm: Option<(Vec<(usize, ContactMode)>, Option<usize>, Twist)>,
+    warm: Option<WarmStart>,
     buffers: Buffers,
     /// Calls that had to enumerate every mode.
     pub enumerations: u64,
@@ -664,7 +667,7 @@ fn gram_solve(rows: &[Twist], rhs: &[f64]) -> Option<[f64; 3]> {
     }
     let diag: f64 = (0..k).map(|a| g[(a, a)]).product();
     let det = g.determinant();
-    if !(det > INDEPENDENCE_TOLERANCE * diag) {
+    if det.is_nan() || det <= INDEPENDENCE_TOLERANCE * diag {
         return None;
     }
     let x =
@@ -687,10 +690,11 @@ fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64) -> Opt
         if g1 == 0.0 {
             return Some(s1);
         }
-        if g1 == g0 {
+        let change = g1 - g0;
+        if change == 0.0 {
             return (g1.abs() <= STATIONARITY_TOLERANCE * norm).then_some(s1);
         }
-        let next = s1 - g1 * (s1 - s0) / (g1 - g0);
+        let next = s1 - g1 * (s1 - s0) / change;
         if !next.is_finite() || (next - s1).abs() > 1e3 * scale {
             return None;
         }
