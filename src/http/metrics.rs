@@ -14,7 +14,7 @@ use prometheus_client::registry::Registry;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// The `method` label of a request method outside [`METHODS`]: any token is a valid method, so
+/// The `method` label of a request method outside `METHODS`: any token is a valid method, so
 /// labelling each by its name would let anonymous clients create series without bound.
 pub const OTHER_METHOD: &str = "other";
 /// The `route` label of a request that matched no route.
