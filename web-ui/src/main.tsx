@@ -1,6 +1,7 @@
 import { render } from 'preact';
 import { LocationProvider, Route, Router } from 'preact-iso';
 import { Layout } from './components/Layout';
+import { CalibrationPage, CalibrationsPage } from './pages/Calibrations';
 import { ComparePage } from './pages/Compare';
 import { Home } from './pages/Home';
 import { RegionPage, RegionsPage } from './pages/Regions';
@@ -33,6 +34,8 @@ export function App() {
           <Route path="/searches/:id" component={SearchPage} />
           <Route path="/verifications" component={VerificationsPage} />
           <Route path="/verifications/:id" component={VerificationPage} />
+          <Route path="/calibrations" component={CalibrationsPage} />
+          <Route path="/calibrations/:id" component={CalibrationPage} />
           <Route path="/compare" component={ComparePage} />
           <Route default component={NotFound} />
         </Router>

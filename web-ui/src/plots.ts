@@ -3,7 +3,7 @@
 // parameter-space scatter, and bench outcomes over the simulated boundary (Fig. 14).
 
 import * as Plot from '@observablehq/plot';
-import type { CheckedOutcome, Contact, Geometry, Point, RegionResult, Trial } from './types';
+import type { CalibrationResult, CheckedOutcome, Contact, Geometry, Point, RegionResult, Trial } from './types';
 
 export const MM = 1000;
 
@@ -561,4 +561,115 @@ export function nearestCell(result: RegionResult, layer: number, xmm: number, ym
   const xm = x0 + i * step;
   const ym = y0 + k * step;
   return { x: xm * MM, y: ym * MM, xm, ym, letter, outcome: outcomeName(letter) };
+}
+
+/** The standard normal quantile (Acklam's rational approximation, relative error below 1.2e-9). */
+function normalQuantile(p: number): number {
+  const a = [-39.69683028665376, 220.9460984245205, -275.928510446969, 138.357751867269, -30.66479806614716, 2.506628277459239];
+  const b = [-54.47609879822406, 161.5858368580409, -155.6989798598866, 66.80131188771972, -13.28068155288572];
+  const c = [-0.007784894002430293, -0.3223964580411365, -2.400758277161838, -2.549732539343734, 4.374664141464968, 2.938163982698783];
+  const d = [0.007784695709041462, 0.3224671290700398, 2.445134137142996, 3.754408661907416];
+  const lo = 0.02425;
+  if (p < lo) {
+    const q = Math.sqrt(-2 * Math.log(p));
+    return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+  }
+  if (p > 1 - lo) return -normalQuantile(1 - p);
+  const q = p - 0.5;
+  const r = q * q;
+  return ((((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q) / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+}
+
+/** chi²₁(level): the profile-likelihood threshold of a confidence set at `level`. */
+export function chiSquared1(level: number): number {
+  const z = normalQuantile((1 + level) / 2);
+  return z * z;
+}
+
+/** The deviance 2 (L_max − L) of each evaluated mu_c. */
+export function devianceRows(result: CalibrationResult) {
+  const lmax = Math.max(...result.profile.map((p) => p.log_likelihood));
+  return result.profile.map((p) => ({
+    mu: p.finger_friction,
+    deviance: Math.max(0, 2 * (lmax - p.log_likelihood)),
+    mismatches: p.mismatches,
+    compared: p.compared,
+    noise: p.label_noise,
+    set: p.in_confidence_set ? 'in the confidence set' : 'outside',
+  }));
+}
+
+export const CALIBRATION_COLORS = {
+  profile: '#1565c0',
+  threshold: '#c62828',
+  set: '#66bb6a',
+  estimate: '#f9a825',
+  before: '#78909c',
+} as const;
+
+/**
+ * The profile likelihood of a calibration: the deviance 2 (L_max − L) against mu_c, the chi-squared
+ * threshold at the set's level (dashed red), the confidence set shaded green, the estimate (amber ring and
+ * rule) and the model before calibration (grey rule). `zoom` clips the deviance axis near the threshold.
+ */
+export function profilePlot(o: {
+  result: CalibrationResult;
+  width: number;
+  before?: number | null;
+  zoom?: boolean;
+}): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  const r = o.result;
+  const rows = devianceRows(r);
+  const threshold = chiSquared1(r.confidence.level);
+  const top = Math.max(...rows.map((d) => d.deviance), threshold);
+  const ymax = o.zoom ? Math.min(top, threshold * 4) : top;
+  const est = r.parameters.finger_friction;
+  const xs = rows.map((d) => d.mu);
+  // A set narrower than a couple of pixels is still drawn: widen its band to 2 px of the x range.
+  const span = Math.max(...xs) - Math.min(...xs) || 1;
+  const minWidth = (2 * span) / Math.max(200, o.width);
+  const bands = r.confidence.sets.finger_friction.map(([a, b]) => {
+    const m = (a + b) / 2;
+    const w = Math.max(b - a, minWidth) / 2;
+    return { a: m - w, b: m + w };
+  });
+  const C = CALIBRATION_COLORS;
+  return Plot.plot({
+    width: o.width,
+    height: Math.max(240, Math.min(360, o.width * 0.55)),
+    marginLeft: 56,
+    marginRight: 20,
+    marginBottom: 40,
+    x: { label: 'fingertip friction μ_c', grid: true },
+    y: { label: `deviance 2 (L_max − L)${o.zoom && top > ymax ? ' (clipped)' : ''}`, grid: true, domain: [0, ymax * 1.05], clamp: false },
+    clip: true,
+    marks: [
+      Plot.rect(bands, { x1: 'a', x2: 'b', fill: C.set, fillOpacity: 0.28, className: 'confidence-set', ariaDescription: 'confidence set' }),
+      Plot.ruleY([threshold], { stroke: C.threshold, strokeWidth: 1.5, strokeDasharray: '6,4', className: 'threshold' }),
+      Plot.text([threshold], {
+        y: (t: number) => t,
+        frameAnchor: 'right',
+        dy: -7,
+        dx: -4,
+        text: () => `χ²₁(${r.confidence.level}) = ${threshold.toFixed(2)}`,
+        fill: C.threshold,
+        fontSize: 11,
+        textAnchor: 'end',
+      }),
+      o.before !== null && o.before !== undefined
+        ? Plot.ruleX([o.before], { stroke: C.before, strokeWidth: 1.5, strokeDasharray: '2,3', className: 'before' })
+        : null,
+      Plot.ruleX([est], { stroke: C.estimate, strokeWidth: 2, className: 'estimate' }),
+      Plot.line(rows, { x: 'mu', y: 'deviance', stroke: C.profile, strokeWidth: 1.8, className: 'profile' }),
+      Plot.dot(rows, {
+        x: 'mu',
+        y: 'deviance',
+        r: 2.5,
+        fill: (d: { set: string }) => (d.set === 'outside' ? C.profile : '#2e7d32'),
+        channels: { mismatches: 'mismatches', compared: 'compared', 'label noise': 'noise' },
+        tip: true,
+      }),
+      Plot.dot([est], { x: (m: number) => m, y: () => 0, r: 6, stroke: C.estimate, strokeWidth: 2.5, fill: 'white', className: 'estimate-mark' }),
+    ],
+  });
 }

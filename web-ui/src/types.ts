@@ -301,3 +301,86 @@ export interface Comparison {
     only_b: number[][];
   };
 }
+
+/** `fit.finger_friction`: the range of mu_c considered and the profile's grid points (docs/formats/calibration.md). */
+export interface FitRange {
+  min: number;
+  max: number;
+  steps?: number;
+}
+
+/** A trial of a CalibrationSpec's `bench` (m, rad). */
+export interface BenchTrial {
+  x: number;
+  y: number;
+  theta?: number;
+  success: boolean;
+}
+
+/** A CalibrationSpec: a Scenario's setup without `initial_pose`, its bench trials and what to fit. */
+export interface CalibrationSpec {
+  object: ObjectSpec;
+  support?: SupportSpec;
+  fingers: FingersSpec;
+  motion: MotionSpec;
+  goal_pose?: Pose;
+  tolerance?: number;
+  dt?: number;
+  bench?: BenchTrial[];
+  fit: { finger_friction: FitRange };
+  level?: number;
+  folds?: number;
+  seed?: number;
+}
+
+/** One evaluated mu_c of the profile likelihood. */
+export interface ProfilePoint {
+  finger_friction: number;
+  log_likelihood: number;
+  mismatches: number;
+  compared: number;
+  label_noise: number;
+  in_confidence_set: boolean;
+}
+
+export interface CalibrationResult {
+  parameters: { finger_friction: number };
+  confidence: {
+    /** [lo, hi]: the smallest and largest mu_c of the set. */
+    finger_friction: Point;
+    level: number;
+    /** The set as disjoint intervals. */
+    sets: { finger_friction: Point[] };
+  };
+  label_noise: number;
+  identified: { finger_friction: boolean };
+  agreement: { before: AgreementCounts; after: AgreementCounts };
+  cross_validation: { folds: number; accuracy: number | null };
+  profile: ProfilePoint[];
+  trials: number;
+  contradictory: number;
+  simulations: number;
+}
+
+export interface CalibrationJob {
+  id: string;
+  name: string;
+  status: JobStatus;
+  /** Profile steps done of the grid's points plus two. */
+  progress: Progress;
+  /** The full result from GET /api/calibrations/{id}; the list reduces it to parameters and confidence. */
+  result: CalibrationResult | Pick<CalibrationResult, 'parameters' | 'confidence'> | null;
+  /** The stored job (null in the list). */
+  spec: { groups: CalibrationSpec[]; verification_ids: string[] } | null;
+  error: string | null;
+  attempts: number;
+  created_at: string;
+  updated_at: string;
+}
+
+/** `POST /api/calibrations/{id}/apply` answers the stored hand. */
+export interface AppliedCalibration {
+  hand_id: string;
+  name: string;
+  hand: HandSpec;
+}

@@ -1,5 +1,5 @@
 // A live job's state: status, progress (done/total), simulations and their rate, the best strategy so
-// far (searches) and a cancel button.
+// far (searches) and a cancel button; region, search and calibration jobs alike.
 
 import { useState } from 'preact/hooks';
 import { messageOf, post } from '../api';
@@ -18,7 +18,7 @@ export function JobProgress({
   startedAt,
   finishedAt,
 }: {
-  kind: 'regions' | 'searches';
+  kind: 'regions' | 'searches' | 'calibrations';
   id: string;
   status: string;
   progress: Progress;
@@ -94,7 +94,7 @@ export function JobProgress({
       <progress
         max={total || 1}
         value={status === 'completed' ? total || 1 : progress.done}
-        aria-label={`Progress of ${kind === 'regions' ? 'the region job' : 'the search'}`}
+        aria-label={`Progress of ${kind === 'regions' ? 'the region job' : kind === 'searches' ? 'the search' : 'the calibration'}`}
       />
       {error && (
         <p class="error-note" role="alert">

@@ -11,6 +11,7 @@ const NAV = [
   { href: '/regions', label: 'Regions' },
   { href: '/searches', label: 'Searches' },
   { href: '/verifications', label: 'Bench' },
+  { href: '/calibrations', label: 'Calibrations' },
   { href: '/compare', label: 'Compare' },
 ];
 

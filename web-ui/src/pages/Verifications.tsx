@@ -438,6 +438,11 @@ export function VerificationPage({ id }: { id: string }) {
             <p>
               <a href={`/compare?a=${v.region_id}&b=${v.id}`}>Compare with its region →</a>
             </p>
+            <p>
+              <a href={`/calibrations?verification_id=${v.id}`} class="calibrate-link">
+                Calibrate μ_c from these trials →
+              </a>
+            </p>
           </section>
         </div>
       </div>
