@@ -634,3 +634,133 @@ test('a JSON bench upload with a fingertip model shows the agreement by fingerti
   await page.close();
   await phoneShot(`/verifications/${vid}`, 'bench-fingertips', (p) => p.locator('table.by-fingertip').waitFor());
 });
+
+test('a calibration started from a verification made at mu_c = 0.3 recovers it, the page shows the API\'s numbers, and Apply stores the hand', { timeout: 240_000 }, async () => {
+  // Table I (a) on a small lattice: the region the bench is checked against has frictionless tips; the
+  // bench outcomes are the cells of the same region mapped with mu_c = 0.3 (interference left out).
+  const setup = {
+    object: { shape: 'disc', radius: 0.01 },
+    motion: { kind: 'chuck', fingers: 3, l0: 0.03, l_dot: -0.001875, theta_dot: 0 },
+    grid: { x: [-0.016, 0.016], y: [-0.016, 0.016], step: 0.002 },
+  };
+  const region = await waitForJob('regions', (await api('POST', '/api/regions', { name: 'e2e calibration region', ...setup, fingers: { radius: 0.005 } })).id);
+  const truth = await waitForJob('regions', (await api('POST', '/api/regions', { name: 'e2e bench model mu_c 0.3', ...setup, fingers: { radius: 0.005, friction: 0.3 } })).id);
+  assert.equal(region.status, 'completed');
+  assert.equal(truth.status, 'completed');
+  const { x0, y0, step } = truth.result.grid;
+  const outcomes = [];
+  truth.result.rows.forEach((row, k) => {
+    for (let i = 0; i < row.length; i++) {
+      if (row[i] !== 'I') outcomes.push({ x: +(x0 + i * step).toFixed(6), y: +(y0 + k * step).toFixed(6), success: row[i] === 'G' });
+    }
+  });
+  const v = await api('POST', '/api/verifications', { region_id: region.id, name: 'e2e bench at mu_c 0.3', outcomes });
+  assert.ok(v.agreement.accuracy < 0.95, `the frictionless model disagrees with the bench: ${v.agreement.accuracy}`);
+
+  const page = await laptop.newPage();
+  // The token the first tests type into Settings (set here too, so this test also runs alone).
+  if (token) await page.addInitScript((t) => localStorage.setItem('grasplab.token', t), token);
+  await page.goto(base + '/calibrations');
+  const picker = page.getByLabel('Verification', { exact: true });
+  await picker.locator('option', { hasText: 'e2e bench at mu_c 0.3' }).waitFor({ state: 'attached' });
+  const optionText = await picker.locator('option', { hasText: 'e2e bench at mu_c 0.3' }).innerText();
+  assert.match(optionText, new RegExp(`${v.agreement.points} poses, accuracy`), 'the picker shows names and stats');
+  assert.ok(!optionText.includes(v.id.slice(0, 8)), 'not the raw id');
+  await picker.selectOption(v.id);
+  await page.getByLabel('Name', { exact: true }).fill('e2e mu_c from the bench');
+  await page.getByLabel('μ_c min').fill('0');
+  await page.getByLabel('μ_c max').fill('1');
+  await page.getByLabel('steps').fill('21');
+  await page.getByLabel('Confidence level').fill('0.95');
+  await page.screenshot({ path: path.join(SHOTS, 'calibration-start-1280.png'), fullPage: true });
+  await page.getByRole('button', { name: 'Start calibration' }).click();
+  await page.waitForURL(/\/calibrations\/[0-9a-f-]{36}$/);
+  const id = page.url().split('/').pop();
+  await page.locator('.progress-text').waitFor();
+  await page.locator('.cal-estimate').waitFor({ timeout: 120_000 });
+  const cal = await api('GET', `/api/calibrations/${id}`);
+  assert.equal(cal.status, 'completed');
+  const r = cal.result;
+  assert.equal(await page.locator('.progress-text').innerText(), `${cal.progress.done} / ${cal.progress.total} profile steps`);
+
+  // The estimate and the set: the truth recovered, and the page shows the API's numbers.
+  const est = Number(await page.locator('.cal-estimate').getAttribute('data-value'));
+  assert.equal(est, r.parameters.finger_friction);
+  assert.ok(Math.abs(est - 0.3) <= 0.05, `estimate ${est}`);
+  assert.ok(Math.abs(Number(await page.locator('.cal-estimate').innerText()) - est) < 1e-3, 'the shown estimate rounds the API\'s');
+  const sets = JSON.parse(await page.locator('.cal-set').getAttribute('data-sets'));
+  assert.deepEqual(sets, r.confidence.sets.finger_friction);
+  assert.ok(sets.some(([a, b]) => a <= 0.3 && 0.3 <= b), `the set ${JSON.stringify(sets)} holds 0.3`);
+  const shownSets = [...(await page.locator('.cal-set').innerText()).matchAll(/\[([-\d.e]+), ([-\d.e]+)\]/g)].map((m) => [Number(m[1]), Number(m[2])]);
+  assert.equal(shownSets.length, r.confidence.sets.finger_friction.length);
+  shownSets.forEach(([a, b], k) => {
+    assert.ok(Math.abs(a - r.confidence.sets.finger_friction[k][0]) < 1e-3 && Math.abs(b - r.confidence.sets.finger_friction[k][1]) < 1e-3, `interval ${k}`);
+  });
+  assert.equal(Number(await page.locator('.cal-level').getAttribute('data-value')), r.confidence.level);
+  assert.equal(Number(await page.locator('.cal-noise').getAttribute('data-value')), r.label_noise);
+  assert.equal(await page.locator('.cal-cv').innerText(), `${(r.cross_validation.accuracy * 100).toFixed(1)} %`);
+  assert.match(await page.locator('.cal-identified').innerText(), r.identified.finger_friction ? /^yes/ : /^not identified/);
+  assert.equal(await page.locator('.cal-simulations').innerText(), r.simulations.toLocaleString('en-US'));
+  // The agreement table, before and after.
+  for (const key of ['accuracy', 'iou', 'true_positive', 'false_positive', 'true_negative', 'false_negative', 'compared']) {
+    const row = page.locator(`table.cal-agreement tr[data-metric="${key}"]`);
+    assert.equal(Number(await row.locator('td.before').getAttribute('data-value')), r.agreement.before[key], `before ${key}`);
+    assert.equal(Number(await row.locator('td.after').getAttribute('data-value')), r.agreement.after[key], `after ${key}`);
+  }
+  assert.equal(await page.locator('tr[data-metric="accuracy"] td.after').innerText(), `${(r.agreement.after.accuracy * 100).toFixed(1)} %`);
+  assert.equal(await page.locator('tr[data-metric="false_negative"] td.before').innerText(), String(r.agreement.before.false_negative));
+  assert.ok(r.agreement.after.accuracy > r.agreement.before.accuracy);
+  // The profile: a line, the threshold, a band per interval of the set, the estimate.
+  const plot = page.locator('.profile-plot svg').first();
+  await plot.locator('g.profile path').waitFor();
+  assert.equal(await plot.locator('g.threshold line').count(), 1);
+  assert.equal(await plot.locator('g.confidence-set rect').count(), r.confidence.sets.finger_friction.length);
+  assert.equal(await plot.locator('g.estimate-mark circle').count(), 1);
+  assert.equal(await plot.locator('g.profile-points circle').count(), r.profile.length);
+
+  // Bench trials over R_g: before (the verification's region), after (a region job at the estimate).
+  const before = page.locator('.cal-panel.before');
+  const afterPanel = page.locator('.cal-panel.after .bench-plot svg');
+  await before.locator('.bench-plot svg').first().waitFor();
+  await afterPanel.first().waitFor({ timeout: 120_000 });
+  const agreeing = (a) => `${a.true_positive + a.true_negative} of ${a.compared} trials agree`;
+  assert.match(await before.locator('.panel-count').innerText(), new RegExp(agreeing(r.agreement.before)));
+  assert.match(await page.locator('.cal-panel.after .panel-count').innerText(), new RegExp(agreeing(r.agreement.after)));
+  // A second visit finds the same region job at the estimate (one per calibration).
+  const afterJobs = (await api('GET', '/api/regions?limit=100')).items.filter((j) => j.name.includes('e2e mu_c from the bench'));
+  assert.equal(afterJobs.length, 1);
+  await page.waitForTimeout(300);
+  await shot(page, 'calibration-1280');
+  await page.reload();
+  await page.locator('.cal-panel.after .bench-plot svg').first().waitFor({ timeout: 60_000 });
+  assert.equal((await api('GET', '/api/regions?limit=100')).items.filter((j) => j.name.includes('e2e mu_c from the bench')).length, 1);
+  const afterJob = await api('GET', `/api/regions/${afterJobs[0].id}`);
+  assert.equal(afterJob.spec.fingers.friction, est);
+
+  // Apply: a hand with the fitted friction, linked from the page.
+  await page.getByLabel('Hand name').fill('e2e calibrated tips');
+  await page.getByRole('button', { name: /^Apply/ }).click();
+  await page.locator('.cal-applied').waitFor();
+  const hands = await api('GET', `/api/hands?name=${encodeURIComponent('e2e calibrated tips')}`);
+  assert.equal(hands.total, 1);
+  assert.equal(hands.items[0].spec.fingers.friction, est);
+  assert.equal(await page.locator('.cal-applied .applied-link').getAttribute('href'), `/api/hands/${hands.items[0].id}`);
+  assert.equal(Number(await page.locator('.cal-applied .applied-friction').innerText()), est);
+  await page.locator('.cal-applied').scrollIntoViewIfNeeded();
+  await shot(page, 'calibration-applied-1280');
+
+  // The list shows it; a long calibration can be cancelled from its page.
+  await page.goto(base + '/calibrations');
+  await page.locator('.list td a', { hasText: 'e2e mu_c from the bench' }).waitFor();
+  await page.getByLabel('Verification', { exact: true }).selectOption(v.id);
+  await page.getByLabel('μ_c max').fill('5');
+  await page.getByLabel('steps').fill('401');
+  await page.getByRole('button', { name: 'Start calibration' }).click();
+  await page.waitForURL(/\/calibrations\/[0-9a-f-]{36}$/);
+  const longId = page.url().split('/').pop();
+  await page.getByRole('button', { name: 'Cancel job' }).click();
+  await page.locator('.badge.status-cancelled').waitFor({ timeout: 60_000 });
+  assert.equal((await api('GET', `/api/calibrations/${longId}`)).status, 'cancelled');
+  await page.close();
+  await phoneShot(`/calibrations/${id}`, 'calibration', (p) => p.locator('.cal-panel.after .bench-plot svg').first().waitFor({ timeout: 60_000 }));
+});

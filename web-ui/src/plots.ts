@@ -617,17 +617,24 @@ export function profilePlot(o: {
   width: number;
   before?: number | null;
   zoom?: boolean;
+  /** Narrow the mu_c axis to the confidence set and its surroundings. */
+  focus?: boolean;
 }): (SVGSVGElement | HTMLElement) & Plot.Plot {
   const r = o.result;
   const rows = devianceRows(r);
   const threshold = chiSquared1(r.confidence.level);
-  const top = Math.max(...rows.map((d) => d.deviance), threshold);
-  const ymax = o.zoom ? Math.min(top, threshold * 4) : top;
   const est = r.parameters.finger_friction;
   const xs = rows.map((d) => d.mu);
   // A set narrower than a couple of pixels is still drawn: widen its band to 2 px of the x range.
   const span = Math.max(...xs) - Math.min(...xs) || 1;
-  const minWidth = (2 * span) / Math.max(200, o.width);
+  const [lo, hi] = r.confidence.finger_friction;
+  const pad = Math.max(hi - lo, 0.05 * span);
+  const xdomain = o.focus ? [Math.max(Math.min(...xs), lo - pad), Math.min(Math.max(...xs), hi + pad)] : undefined;
+  const visible = xdomain ? rows.filter((d) => d.mu >= xdomain[0] && d.mu <= xdomain[1]) : rows;
+  const xspan = xdomain ? xdomain[1] - xdomain[0] : span;
+  const top = Math.max(...visible.map((d) => d.deviance), threshold);
+  const ymax = o.zoom ? Math.min(top, threshold * 4) : top;
+  const minWidth = (3 * xspan) / Math.max(200, o.width);
   const bands = r.confidence.sets.finger_friction.map(([a, b]) => {
     const m = (a + b) / 2;
     const w = Math.max(b - a, minWidth) / 2;
@@ -640,11 +647,20 @@ export function profilePlot(o: {
     marginLeft: 56,
     marginRight: 20,
     marginBottom: 40,
-    x: { label: 'fingertip friction μ_c', grid: true },
+    x: { label: `fingertip friction μ_c${xdomain ? ' (around the set)' : ''}`, grid: true, domain: xdomain },
     y: { label: `deviance 2 (L_max − L)${o.zoom && top > ymax ? ' (clipped)' : ''}`, grid: true, domain: [0, ymax * 1.05], clamp: false },
     clip: true,
     marks: [
-      Plot.rect(bands, { x1: 'a', x2: 'b', fill: C.set, fillOpacity: 0.28, className: 'confidence-set', ariaDescription: 'confidence set' }),
+      Plot.rect(bands, {
+        x1: 'a',
+        x2: 'b',
+        fill: C.set,
+        fillOpacity: 0.3,
+        stroke: C.set,
+        strokeOpacity: 0.8,
+        className: 'confidence-set',
+        ariaDescription: 'confidence set',
+      }),
       Plot.ruleY([threshold], { stroke: C.threshold, strokeWidth: 1.5, strokeDasharray: '6,4', className: 'threshold' }),
       Plot.text([threshold], {
         y: (t: number) => t,
@@ -667,6 +683,7 @@ export function profilePlot(o: {
         r: 2.5,
         fill: (d: { set: string }) => (d.set === 'outside' ? C.profile : '#2e7d32'),
         channels: { mismatches: 'mismatches', compared: 'compared', 'label noise': 'noise' },
+        className: 'profile-points',
         tip: true,
       }),
       Plot.dot([est], { x: (m: number) => m, y: () => 0, r: 6, stroke: C.estimate, strokeWidth: 2.5, fill: 'white', className: 'estimate-mark' }),

@@ -216,24 +216,24 @@ function Summary({ r, before }: { r: CalibrationResult; before: string }) {
   );
 }
 
-const METRICS: { key: keyof AgreementCounts; label: string; rate?: boolean }[] = [
+const METRICS: { key: keyof AgreementCounts; label: string; title?: string; rate?: boolean }[] = [
   { key: 'accuracy', label: 'Accuracy', rate: true },
   { key: 'iou', label: 'IoU', rate: true },
-  { key: 'true_positive', label: 'TP: predicted permissible, observed success' },
-  { key: 'false_positive', label: 'FP: predicted permissible, observed failure' },
-  { key: 'true_negative', label: 'TN: predicted not permissible, observed failure' },
-  { key: 'false_negative', label: 'FN: predicted not permissible, observed success' },
+  { key: 'true_positive', label: 'TP', title: 'predicted permissible, observed success' },
+  { key: 'false_positive', label: 'FP', title: 'predicted permissible, observed failure' },
+  { key: 'true_negative', label: 'TN', title: 'predicted not permissible, observed failure' },
+  { key: 'false_negative', label: 'FN', title: 'predicted not permissible, observed success' },
   { key: 'precision', label: 'Precision', rate: true },
   { key: 'recall', label: 'Recall', rate: true },
   { key: 'compared', label: 'Compared' },
-  { key: 'excluded', label: 'Excluded (interference at t = 0)' },
+  { key: 'excluded', label: 'Excluded', title: 'interference at t = 0' },
 ];
 
 function BeforeAfterTable({ before, after, muBefore, muAfter }: { before: AgreementCounts; after: AgreementCounts; muBefore: string; muAfter: number }) {
   return (
     <div class="table-scroll">
       <table class="cal-agreement">
-        <caption>The model against the trials</caption>
+        <caption>The model (predicted) against the trials (observed)</caption>
         <thead>
           <tr>
             <td />
@@ -247,7 +247,10 @@ function BeforeAfterTable({ before, after, muBefore, muAfter }: { before: Agreem
             const better = m.rate && after[m.key] > before[m.key];
             return (
               <tr key={m.key} data-metric={m.key}>
-                <th scope="row">{m.label}</th>
+                <th scope="row">
+                  {m.title ? <abbr title={m.title}>{m.label}</abbr> : m.label}
+                  {m.title && <span class="metric-note"> {m.title}</span>}
+                </th>
                 <td class="before" data-value={before[m.key]}>
                   {show(before)}
                 </td>
@@ -461,6 +464,10 @@ function Apply({ id }: { id: string }) {
 function ResultView({ job }: { job: CalibrationJob }) {
   const r = job.result as CalibrationResult;
   const [zoom, setZoom] = useState(true);
+  const [lo, hi] = r.confidence.finger_friction;
+  const range = r.profile.length ? r.profile[r.profile.length - 1].finger_friction - r.profile[0].finger_friction : 1;
+  // A narrow set (clean trials) is a spike over the whole range: look at it from close by.
+  const [focus, setFocus] = useState(hi - lo < 0.1 * range);
   const groups = job.spec?.groups ?? [];
   const f = groups[0]?.fingers.friction;
   const before = f === undefined ? '0' : formatFriction(f);
@@ -475,8 +482,8 @@ function ResultView({ job }: { job: CalibrationJob }) {
           <PlotBox
             label="Deviance 2 (L_max − L) against the fingertip friction, with the chi-squared threshold and the confidence set"
             class="profile-plot"
-            deps={[r, zoom, beforeNumber]}
-            render={(w) => profilePlot({ result: r, width: w, before: beforeNumber, zoom })}
+            deps={[r, zoom, focus, beforeNumber]}
+            render={(w) => profilePlot({ result: r, width: w, before: beforeNumber, zoom, focus })}
           />
           <ul class="cal-legend" aria-label="Legend">
             <li>
@@ -497,9 +504,16 @@ function ResultView({ job }: { job: CalibrationJob }) {
               </li>
             )}
           </ul>
-          <label class="check">
-            <input type="checkbox" checked={zoom} onChange={(e) => setZoom(e.currentTarget.checked)} /> Zoom near the threshold
-          </label>
+          <div class="checks">
+            <label class="check">
+              <input type="checkbox" checked={zoom} onChange={(e) => setZoom(e.currentTarget.checked)} /> Clip the deviance near the
+              threshold
+            </label>
+            <label class="check">
+              <input type="checkbox" checked={focus} onChange={(e) => setFocus(e.currentTarget.checked)} /> Zoom μ_c on the
+              confidence set
+            </label>
+          </div>
           <Exports
             links={[
               { href: `/api/calibrations/${job.id}/plot`, label: 'Profile SVG' },
