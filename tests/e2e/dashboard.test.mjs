@@ -758,8 +758,11 @@ test('a calibration started from a verification made at mu_c = 0.3 recovers it, 
   await page.getByRole('button', { name: 'Start calibration' }).click();
   await page.waitForURL(/\/calibrations\/[0-9a-f-]{36}$/);
   const longId = page.url().split('/').pop();
+  await page.locator('.badge.status-running').waitFor({ timeout: 30_000 });
+  await shot(page, 'calibration-running-1280');
   await page.getByRole('button', { name: 'Cancel job' }).click();
   await page.locator('.badge.status-cancelled').waitFor({ timeout: 60_000 });
+  assert.equal(await page.locator('.profile-plot').count(), 0, 'no result for a cancelled calibration');
   assert.equal((await api('GET', `/api/calibrations/${longId}`)).status, 'cancelled');
   await page.close();
   await phoneShot(`/calibrations/${id}`, 'calibration', (p) => p.locator('.cal-panel.after .bench-plot svg').first().waitFor({ timeout: 60_000 }));

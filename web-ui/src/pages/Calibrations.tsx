@@ -553,6 +553,39 @@ function ResultView({ job }: { job: CalibrationJob }) {
   );
 }
 
+function VerificationLink({ id }: { id: string }) {
+  const v = useGet<Verification>(`/api/verifications/${id}`);
+  return <a href={`/verifications/${id}`}>{v.data?.name || shortId(id)}</a>;
+}
+
+/** What the job fits: the range, the level and the trials with where they come from. */
+function Fitted({ job }: { job: CalibrationJob }) {
+  const groups = job.spec?.groups ?? [];
+  const g = groups[0];
+  if (!g) return null;
+  const fit = g.fit.finger_friction;
+  const trials = groups.reduce((n, x) => n + (x.bench?.length ?? 0), 0);
+  const ids = job.spec?.verification_ids ?? [];
+  return (
+    <p class="cal-fitted">
+      Fits μ_c in [{fmt(fit.min)}, {fmt(fit.max)}] on {fit.steps ?? 41} steps at level {g.level ?? 0.95} to {trials} trials
+      {ids.length > 0 && (
+        <>
+          {' '}
+          of{' '}
+          {ids.map((vid, k) => (
+            <span key={vid}>
+              {k > 0 && ', '}
+              <VerificationLink id={vid} />
+            </span>
+          ))}
+        </>
+      )}
+      .
+    </p>
+  );
+}
+
 export function CalibrationPage({ id }: { id: string }) {
   const job = usePolledJob<CalibrationJob>(`/api/calibrations/${id}`);
   const j = job.data;
@@ -572,6 +605,7 @@ export function CalibrationPage({ id }: { id: string }) {
           onChanged={job.reload}
           unit="profile steps"
         />
+        <Fitted job={j} />
       </section>
       {j.status === 'completed' && j.result && 'profile' in j.result && <ResultView job={j} />}
     </>
