@@ -57,7 +57,11 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             region: &region,
             scenario: &spec.setup.scenario,
             ra: spec.ra.as_ref(),
-            title: "Permissible initial pose error region",
+            title: if spec.lattice.theta.is_some() {
+                "Fig. 11: permissible initial pose error region over (x, y, theta)"
+            } else {
+                "Fig. 9: permissible initial pose error region R_g"
+            },
         };
         let bytes = region_figure(&figure, format).map_err(anyhow::Error::from)?;
         std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;

@@ -67,8 +67,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         }
     ));
     if let (Some(path), Some(format)) = (&args.plot_progress, progress_format) {
-        let title = format!("Search by the {} method", doc.method);
-        let bytes = search_figure(&doc, &title, format).map_err(anyhow::Error::from)?;
+        let title = format!("Fig. 16: search by the {} method", doc.method);
+        let optimum = search.outcome().optimum.and_then(|o| search.strategies()[o].scenario.as_ref());
+        let bytes = search_figure(&doc, optimum.map(|s| &s.motion), &title, format).map_err(anyhow::Error::from)?;
         std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
     }
     if let (Some(path), Some(format)) = (&args.plot_strategy, strategy_format) {
@@ -80,7 +81,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             region: &region,
             scenario: &scenario,
             ra: Some(&spec.ra),
-            title: "Optimal robust grasping strategy",
+            title: "Fig. 17: optimal robust grasping strategy, with R_a and its R_g",
         };
         let bytes = region_figure(&figure, format).map_err(anyhow::Error::from)?;
         std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;

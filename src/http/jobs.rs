@@ -719,7 +719,10 @@ pub async fn search_plot(
     let title = format!("Search by the {} method", search.method().name());
     let bytes = state
         .jobs
-        .compute_cancellable(move |_| search_figure(&SearchResultDoc::new(&search), &title, format))
+        .compute_cancellable(move |_| {
+            let optimum = search.outcome().optimum.and_then(|o| search.strategies()[o].scenario.as_ref());
+            search_figure(&SearchResultDoc::new(&search), optimum.map(|s| &s.motion), &title, format)
+        })
         .await?
         .map_err(|e| ApiError::Internal(e.into()))?;
     Ok(Image { content_type: format.content_type(), bytes })
@@ -750,7 +753,7 @@ pub async fn strategy_plot(
                 region: &region,
                 scenario: &scenario,
                 ra: Some(&spec.ra),
-                title: "Optimal robust grasping strategy",
+                title: "Optimal robust grasping strategy, with R_a and its R_g",
             };
             Some(region_figure(&figure, format))
         })

@@ -12,7 +12,9 @@ pub use region::{RegionFigure, region_figure};
 pub use search::search_figure;
 pub use verification::{BenchPoint, VerificationFigure, verification_figure};
 
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::sync::Once;
 
 /// The font every figure uses, embedded so that figures look the same on any machine (DejaVu Sans,
@@ -110,14 +112,123 @@ pub(crate) fn render(figure: &impl Figure, format: Format) -> Result<Vec<u8>, Pl
     }
 }
 
-/// Outcome colours: permissible green, interference grey, jammed orange, timeout red (escaped is the
-/// white background).
+/// Outcome colours, the dashboard's (`web-ui/src/plots.ts`): permissible green, escaped near-white,
+/// interference grey, jammed orange, timeout purple.
 pub(crate) fn outcome_colour(letter: char) -> Option<RGBColor> {
     match letter {
-        'G' => Some(RGBColor(76, 175, 80)),
-        'I' => Some(RGBColor(200, 200, 200)),
-        'J' => Some(RGBColor(255, 167, 38)),
-        'T' => Some(RGBColor(229, 57, 53)),
+        'G' => Some(RGBColor(0x66, 0xbb, 0x6a)),
+        'E' => Some(RGBColor(0xec, 0xef, 0xf1)),
+        'I' => Some(RGBColor(0x9e, 0x9e, 0x9e)),
+        'J' => Some(RGBColor(0xff, 0xa7, 0x26)),
+        'T' => Some(RGBColor(0xab, 0x47, 0xbc)),
         _ => None,
     }
+}
+
+/// The outcome letters with their names, in legend order.
+pub(crate) const OUTCOMES: [(char, &str); 5] =
+    [('G', "grasped (R_g)"), ('E', "escaped"), ('I', "interference at t = 0"), ('J', "jammed"), ('T', "timeout")];
+
+/// R_a, dashed, in the dashboard's pink: apart from the object's dark outline and the fingers' blue.
+pub(crate) const RA_PINK: RGBColor = RGBColor(0xd8, 0x1b, 0x60);
+/// Failing R_a points and failed trials.
+pub(crate) const FAIL_RED: RGBColor = RGBColor(0xc6, 0x28, 0x28);
+/// Feasible trials.
+pub(crate) const OK_GREEN: RGBColor = RGBColor(0x2e, 0x7d, 0x32);
+/// The fingers (centres and contours).
+pub(crate) const FINGER_BLUE: RGBColor = RGBColor(0x0d, 0x47, 0xa1);
+/// The fingers' paths.
+pub(crate) const PATH_BLUE: RGBColor = RGBColor(0x15, 0x65, 0xc0);
+/// The object's outline.
+pub(crate) const OBJECT_GREY: RGBColor = RGBColor(0x37, 0x47, 0x4f);
+
+/// How a legend entry's sample is drawn.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Sample {
+    /// A filled square.
+    Fill(RGBColor),
+    /// A line of a width, dashed or solid.
+    Line(RGBColor, u32, bool),
+    /// A filled dot.
+    Dot(RGBColor),
+    /// An open dot.
+    Ring(RGBColor),
+    /// A cross.
+    Cross(RGBColor),
+}
+
+/// Draws a framed legend at `origin` (pixels) of `area`: one row per entry.
+pub(crate) fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    origin: (i32, i32),
+    entries: &[(Sample, String)],
+    font: u32,
+) -> Result<(), PlotError> {
+    let row = (font as f64 * 1.7) as i32;
+    let width = 50 + entries.iter().map(|(_, l)| l.chars().count()).max().unwrap_or(0) as i32 * (font as i32 * 6 / 10);
+    let (x0, y0) = origin;
+    let height = row * entries.len() as i32 + 10;
+    area.draw(&Rectangle::new([(x0, y0), (x0 + width, y0 + height)], WHITE.filled())).map_err(err)?;
+    area.draw(&Rectangle::new([(x0, y0), (x0 + width, y0 + height)], BLACK.stroke_width(1))).map_err(err)?;
+    let style = TextStyle::from(("sans-serif", font).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+    for (k, (sample, label)) in entries.iter().enumerate() {
+        let y = y0 + 5 + row * k as i32 + row / 2;
+        let (a, b) = (x0 + 8, x0 + 36);
+        let c = (a + b) / 2;
+        match *sample {
+            Sample::Fill(colour) => {
+                area.draw(&Rectangle::new([(a + 4, y - 7), (b - 4, y + 7)], colour.filled())).map_err(err)?;
+                area.draw(&Rectangle::new([(a + 4, y - 7), (b - 4, y + 7)], RGBColor(190, 190, 190))).map_err(err)?;
+            }
+            Sample::Line(colour, w, false) => {
+                area.draw(&PathElement::new(vec![(a, y), (b, y)], colour.stroke_width(w))).map_err(err)?;
+            }
+            Sample::Line(colour, w, true) => {
+                area.draw(&DashedPathElement::new(vec![(a, y), (b, y)], 6, 4, colour.stroke_width(w))).map_err(err)?;
+            }
+            Sample::Dot(colour) => area.draw(&Circle::new((c, y), 4, colour.filled())).map_err(err)?,
+            Sample::Ring(colour) => area.draw(&Circle::new((c, y), 4, colour.stroke_width(2))).map_err(err)?,
+            Sample::Cross(colour) => area.draw(&Cross::new((c, y), 4, colour.stroke_width(2))).map_err(err)?,
+        }
+        area.draw(&Text::new(label.clone(), (b + 8, y), style.clone())).map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Draws a title and a subtitle at the top of `root` and returns the area below them.
+pub(crate) fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    subtitle: &str,
+) -> Result<DrawingArea<DB, plotters::coord::Shift>, PlotError> {
+    let area = root.titled(title, ("sans-serif", 24)).map_err(err)?;
+    if subtitle.is_empty() {
+        return Ok(area);
+    }
+    area.titled(subtitle, ("sans-serif", 17)).map_err(err)
+}
+
+/// The strategy a motion follows, with units: the chuck's l0, l_dot and theta_dot, or a linear hand.
+pub(crate) fn strategy_text(motion: &grasplab_sim::motion::Motion) -> String {
+    use grasplab_sim::motion::Motion;
+    match motion {
+        Motion::Chuck(c) => format!(
+            "chuck: l0 = {:.1} mm, l_dot = {:.3} mm/s, theta_dot = {:.1} deg/s",
+            c.l0() * 1000.0,
+            c.l_dot() * 1000.0,
+            c.theta_dot().to_degrees()
+        ),
+        Motion::Linear(l) => format!("linear hand, {} fingers", l.fingers().len()),
+    }
+}
+
+/// A figure's subtitle: the strategy, its time T and the measure of its R_g.
+pub(crate) fn strategy_subtitle(motion: &grasplab_sim::motion::Motion, measure: Option<(f64, bool)>) -> String {
+    let mut s = format!("{}; T = {:.2} s", strategy_text(motion), motion.end_time());
+    match measure {
+        Some((m, false)) => s.push_str(&format!("; area of R_g = {m:.3e} m²")),
+        Some((m, true)) => s.push_str(&format!("; volume of R_g = {m:.3e} m²·rad")),
+        None => {}
+    }
+    s
 }

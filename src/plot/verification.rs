@@ -3,7 +3,7 @@
 //! layer for a 3-D region). Poses where the simulation finds interference are left out, as in the paper.
 
 use super::region::{MM, MmChart, draw_boundary, draw_cells};
-use super::{Figure, Format, PlotError, err, render};
+use super::{FAIL_RED, Figure, Format, PATH_BLUE, PlotError, err, render};
 use grasplab_search::Region;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -65,7 +65,7 @@ impl Figure for VerificationFigure<'_> {
     fn size(&self) -> (u32, u32) {
         let n = self.panels().len() as u32;
         let cols = n.min(3);
-        (720 * cols, 760 * n.div_ceil(cols))
+        (800 * cols, 840 * n.div_ceil(cols))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
@@ -97,13 +97,19 @@ fn draw_panel<DB: DrawingBackend>(
 ) -> Result<(), PlotError> {
     let l = &region.lattice;
     let half = 0.5 * l.x.step;
-    let (x0, x1) = ((l.x.start() - half) * MM, (l.x.value(l.x.count - 1) + half) * MM);
-    let (y0, y1) = ((l.y.start() - half) * MM, (l.y.value(l.y.count - 1) + half) * MM);
+    let (mut x0, mut x1) = ((l.x.start() - half) * MM, (l.x.value(l.x.count - 1) + half) * MM);
+    let (mut y0, mut y1) = ((l.y.start() - half) * MM, (l.y.value(l.y.count - 1) + half) * MM);
+    // The view takes in every mark, with a margin, so that no dot or cross is cut at an edge.
+    for p in points {
+        (x0, x1, y0, y1) = (x0.min(p.x * MM), x1.max(p.x * MM), y0.min(p.y * MM), y1.max(p.y * MM));
+    }
+    let pad = 0.04 * (x1 - x0).max(y1 - y0);
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
     let mut chart: MmChart<'_, DB> = ChartBuilder::on(area)
         .caption(caption, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(55)
+        .margin(25)
+        .x_label_area_size(50)
+        .y_label_area_size(60)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
     chart
@@ -113,22 +119,22 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc("y [mm]")
         .x_label_formatter(&|v| format!("{v:.0}"))
         .y_label_formatter(&|v| format!("{v:.0}"))
-        .label_style(("sans-serif", 14))
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 17))
         .draw()
         .map_err(err)?;
     // The simulated cells faintly, so that the marks and the boundary stand out.
     draw_cells(&mut chart, region, layer, 0.25)?;
     draw_boundary(&mut chart, region, layer)?;
-    let blue = RGBColor(21, 101, 192);
-    let red = RGBColor(198, 40, 40);
+    let (blue, red) = (PATH_BLUE, FAIL_RED);
     chart
-        .draw_series(points.iter().filter(|p| p.success).map(|p| Circle::new((p.x * MM, p.y * MM), 4, blue.filled())))
+        .draw_series(points.iter().filter(|p| p.success).map(|p| Circle::new((p.x * MM, p.y * MM), 5, blue.filled())))
         .map_err(err)?
         .label("success")
         .legend(move |(x, y)| Circle::new((x, y), 4, blue.filled()));
     chart
         .draw_series(
-            points.iter().filter(|p| !p.success).map(|p| Cross::new((p.x * MM, p.y * MM), 5, red.stroke_width(2))),
+            points.iter().filter(|p| !p.success).map(|p| Cross::new((p.x * MM, p.y * MM), 6, red.stroke_width(2))),
         )
         .map_err(err)?
         .label("failure")
@@ -138,7 +144,7 @@ fn draw_panel<DB: DrawingBackend>(
         .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font(("sans-serif", 16))
         .draw()
         .map_err(err)?;
     Ok(())
