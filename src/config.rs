@@ -51,6 +51,16 @@ pub struct ServeConfig {
     /// none by default: the dashboard is served from the same origin and needs none).
     #[arg(long, env = "GRASPLAB_CORS_ORIGINS", value_delimiter = ',')]
     pub cors_origins: Vec<String>,
+    /// Seconds a client has to send a request's head (its request line and headers), from the
+    /// connection or the end of the previous response; a slower client is disconnected.
+    #[arg(long, env = "GRASPLAB_HEADER_TIMEOUT_SECONDS", default_value_t = 10.0, value_parser = positive_seconds)]
+    pub header_timeout_seconds: f64,
+    /// Connections open at once in all; one more is answered 503 and closed.
+    #[arg(long, env = "GRASPLAB_MAX_CONNECTIONS", default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_connections: u32,
+    /// Connections open at once from one client address; one more is answered 429 and closed.
+    #[arg(long, env = "GRASPLAB_MAX_CONNECTIONS_PER_ADDRESS", default_value_t = 128, value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_connections_per_address: u32,
     /// Seconds a shutdown waits for running jobs to checkpoint before the process exits anyway.
     #[arg(long, env = "GRASPLAB_SHUTDOWN_GRACE_SECONDS", default_value_t = 20)]
     pub shutdown_grace_seconds: u64,
@@ -84,6 +94,16 @@ impl ServeConfig {
     /// The lease as a duration.
     pub fn lease(&self) -> Duration {
         Duration::from_secs(self.lease_seconds.max(1))
+    }
+
+    /// The header-read timeout and the connection caps.
+    pub fn connection_limits(&self) -> crate::http::conn::ConnectionLimits {
+        crate::http::conn::ConnectionLimits {
+            header_read_timeout: Duration::try_from_secs_f64(self.header_timeout_seconds)
+                .unwrap_or(Duration::from_secs(10)),
+            max_connections: self.max_connections as usize,
+            max_connections_per_address: self.max_connections_per_address as usize,
+        }
     }
 
     /// A configuration with every default, on `database_url`, listening on a free loopback port.

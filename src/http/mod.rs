@@ -13,6 +13,7 @@ pub mod response;
 
 pub mod calibrations;
 pub mod compare;
+pub mod conn;
 pub mod docs;
 pub mod health;
 pub mod jobs;
@@ -251,8 +252,7 @@ impl Application {
                 guard.forget_idle();
             }
         });
-        let service = self.router.into_make_service_with_connect_info::<SocketAddr>();
-        let server = axum::serve(self.listener, service).with_graceful_shutdown(async move {
+        let server = conn::serve(self.listener, self.router, config.connection_limits(), async move {
             let _ = server_stop.wait_for(|s| *s).await;
         });
         tokio::spawn(async move {
