@@ -178,7 +178,7 @@ impl Figure for SearchFigure<'_> {
             (Sample::Fill(bar), "simulations in the trial (left axis)".to_string()),
             (Sample::Line(purple, 2, true), "simulations in all trials so far (right axis)".to_string()),
         ];
-        draw_legend(&bottom, (label_area as i32 + 40, 25), &entries, 14)?;
+        draw_legend(&bottom, (label_area + 40, 25), &entries, 14)?;
         Ok(())
     }
 }
