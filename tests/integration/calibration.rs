@@ -213,7 +213,10 @@ async fn a_calibration_killed_with_sigkill_is_fitted_again_on_restart_and_gives_
 fn small_search() -> Value {
     let mut spec = example("fig16-search.json");
     spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.0028, "step": 0.0002});
-    spec["space"]["theta_dot"] = json!({"min": 1.3089969390, "max": 1.5707963268, "step": 0.2617993878});
+    // The two fastest spins of the paper's space: its last two theta_dot values.
+    let theta = spec["space"]["theta_dot"].clone();
+    let (max, step) = (theta["max"].as_f64().unwrap(), theta["step"].as_f64().unwrap());
+    spec["space"]["theta_dot"] = json!({"min": max - step, "max": max, "step": step});
     spec["space"]["l0"] = json!({"min": 0.026, "max": 0.032, "step": 0.002});
     spec["method"] = json!("exhaustive");
     spec
@@ -236,7 +239,7 @@ async fn regions_and_searches_over_a_model_set_hold_for_every_model_through_the_
     for (k, row) in rows.iter().enumerate() {
         for (i, c) in row.as_str().unwrap().chars().enumerate() {
             let p = probability[k][i].as_f64().unwrap();
-            assert_eq!(c == 'G', p == 1.0, "({i}, {k}): {c} with probability {p}");
+            assert_eq!(c == 'G', (p - 1.0).abs() < 1e-12, "({i}, {k}): {c} with probability {p}");
         }
     }
 

@@ -221,6 +221,9 @@ struct Candidate {
     modes: Modes,
     q: Twist,
     lambda: [f64; 3],
+    /// What each multiplier of `lambda` is (the first `k`).
+    tags: [Generator; 3],
+    k: usize,
     value: f64,
     power: f64,
 }
@@ -482,7 +485,7 @@ impl Problem<'_> {
                 }
             }
         }
-        Some(Candidate { modes: *modes, q, lambda, value, power })
+        Some(Candidate { modes: *modes, q, lambda, tags: r.tags, k: r.k, value, power })
     }
 
     /// Appends the consistent solutions of `modes` to `buffers.found`.
@@ -496,7 +499,6 @@ impl Problem<'_> {
     }
 
     fn solution(&self, c: &Candidate, ambiguous: bool) -> FrictionalSolution {
-        let r = self.rows(&c.modes).expect("a checked mode has rows");
         let twist = self.unscale(c.q);
         let mut s = FrictionalSolution {
             twist,
@@ -508,7 +510,7 @@ impl Problem<'_> {
             contact_dissipation: 0.0,
             ambiguous,
         };
-        for (i, tag) in r.tags[..r.k].iter().enumerate() {
+        for (i, tag) in c.tags[..c.k].iter().enumerate() {
             match *tag {
                 Generator::Normal(j) => s.normal_forces[j] = c.lambda[i].max(0.0),
                 Generator::Tangent(j) => s.tangent_forces[j] = c.lambda[i],
