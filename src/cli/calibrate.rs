@@ -1,7 +1,7 @@
 //! `grasplab calibrate SPEC.json [--bench FILE.csv] [--plot FILE.svg|FILE.png]`.
 
 use super::{Failure, Progress, print_json, read_document};
-use crate::plot::{Format, calibration_figure};
+use crate::plot::calibration_figure;
 use crate::spec::{CalibrationResultDoc, parse_calibration_spec, parse_outcomes_csv};
 use anyhow::Context;
 use grasplab_search::Control;
@@ -25,12 +25,7 @@ pub struct Args {
 
 /// Runs `calibrate`.
 pub fn run(args: &Args) -> Result<(), Failure> {
-    let format = match &args.plot {
-        Some(p) => {
-            Some(Format::from_path(p).with_context(|| format!("{}: the plot must be .svg or .png", p.display()))?)
-        }
-        None => None,
-    };
+    let format = super::plot_format(&args.plot)?;
     let csv = match &args.bench {
         Some(path) => Some(parse_outcomes_csv(&read_document(path)?)?),
         None => None,

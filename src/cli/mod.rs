@@ -158,6 +158,16 @@ impl Progress {
     }
 }
 
+/// The image format a `--plot FILE` asks for by its extension (none without `--plot`).
+pub fn plot_format(plot: &Option<PathBuf>) -> anyhow::Result<Option<crate::plot::Format>> {
+    use anyhow::Context;
+    plot.as_ref()
+        .map(|p| {
+            crate::plot::Format::from_path(p).with_context(|| format!("{}: the plot must be .svg or .png", p.display()))
+        })
+        .transpose()
+}
+
 /// Reads a document from `path`, or standard input for `-`.
 pub fn read_document(path: &PathBuf) -> anyhow::Result<Vec<u8>> {
     use anyhow::Context;

@@ -1,7 +1,7 @@
 //! `grasplab region SPEC.json [--plot FILE.svg|FILE.png]`.
 
 use super::{Failure, Progress, print_json, read_document};
-use crate::plot::{Format, RegionFigure, region_figure};
+use crate::plot::{RegionFigure, region_figure};
 use crate::spec::{evaluate_region_spec, parse_region_spec};
 use anyhow::Context;
 use grasplab_search::Control;
@@ -20,12 +20,7 @@ pub struct Args {
 
 /// Runs `region`.
 pub fn run(args: &Args) -> Result<(), Failure> {
-    let format = match &args.plot {
-        Some(p) => {
-            Some(Format::from_path(p).with_context(|| format!("{}: the plot must be .svg or .png", p.display()))?)
-        }
-        None => None,
-    };
+    let format = super::plot_format(&args.plot)?;
     let spec = parse_region_spec(&read_document(&args.spec)?)?;
     let started = Instant::now();
     let progress = Progress::new("region", (spec.lattice.len() * spec.models.len().max(1)) as u64)?;

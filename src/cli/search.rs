@@ -1,7 +1,7 @@
 //! `grasplab search SPEC.json [--plot-progress FILE] [--plot-strategy FILE]`.
 
 use super::{Failure, Progress, print_json, read_document};
-use crate::plot::{Format, RegionFigure, region_figure, search_figure};
+use crate::plot::{RegionFigure, region_figure, search_figure};
 use crate::spec::{SearchResultDoc, parse_search_spec};
 use anyhow::Context;
 use grasplab_search::search::{self, robustness_lattice};
@@ -22,15 +22,10 @@ pub struct Args {
     pub plot_strategy: Option<PathBuf>,
 }
 
-fn format_of(path: &Option<PathBuf>) -> anyhow::Result<Option<Format>> {
-    path.as_ref()
-        .map(|p| Format::from_path(p).with_context(|| format!("{}: a plot must be .svg or .png", p.display())))
-        .transpose()
-}
-
 /// Runs `search`.
 pub fn run(args: &Args) -> Result<(), Failure> {
-    let (progress_format, strategy_format) = (format_of(&args.plot_progress)?, format_of(&args.plot_strategy)?);
+    let (progress_format, strategy_format) =
+        (super::plot_format(&args.plot_progress)?, super::plot_format(&args.plot_strategy)?);
     let spec = parse_search_spec(&read_document(&args.spec)?)?;
     let started = Instant::now();
     let mut search = spec.search();

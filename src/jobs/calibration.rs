@@ -6,7 +6,7 @@
 use super::{Failure, Jobs, Output, Plan};
 use crate::db::Db;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
-use crate::db::units::{self, NewUnit, Unit, UnitKind};
+use crate::db::units::{NewUnit, Unit, UnitKind};
 use crate::spec::{CalibrationJobSpec, CalibrationResultDoc};
 use grasplab_search::Control;
 use grasplab_search::calibration::{CalibrationError, calibrate};
@@ -23,18 +23,8 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
         jobs_db::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
         return Ok(Plan::Nothing);
     }
-    let mut tx = db.begin().await?;
-    let plannable = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.is_some_and(|j| j.plannable());
-    if !plannable || units::count(&mut tx, &job.id).await? > 0 {
-        tx.rollback().await?;
-        return Ok(Plan::Nothing);
-    }
-    jobs_db::start(&mut tx, &job.id).await?;
     let unit = NewUnit { kind: UnitKind::Calibration, seq: 0, payload: "{}".into() };
-    units::insert_queued(&mut tx, &job.id, &[unit]).await?;
-    crate::db::notify_work(&mut tx, db.backend()).await?;
-    tx.commit().await?;
-    Ok(Plan::Queued)
+    super::queue_units(db, job, &[unit]).await
 }
 
 /// Fits the calibration, writing its progress every [`PROGRESS_INTERVAL`].

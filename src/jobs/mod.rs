@@ -156,6 +156,22 @@ impl Output {
     }
 }
 
+/// Starts a queued job with its first `units`, unless another planner got there first (the job row
+/// is locked, and a job that already has units or no longer runs is left alone).
+async fn queue_units(db: &Db, job: &crate::db::jobs::Job, new: &[units::NewUnit]) -> anyhow::Result<Plan> {
+    let mut tx = db.begin().await?;
+    let plannable = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.is_some_and(|j| j.plannable());
+    if !plannable || units::count(&mut tx, &job.id).await? > 0 {
+        tx.rollback().await?;
+        return Ok(Plan::Nothing);
+    }
+    jobs_db::start(&mut tx, &job.id).await?;
+    units::insert_queued(&mut tx, &job.id, new).await?;
+    crate::db::notify_work(&mut tx, db.backend()).await?;
+    tx.commit().await?;
+    Ok(Plan::Queued)
+}
+
 /// Why a unit produced no result.
 #[derive(Debug)]
 enum Failure {

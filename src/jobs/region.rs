@@ -52,18 +52,9 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
         Method::Full => vec![NewUnit { kind: UnitKind::Finish, seq: 0, payload: "{}".into() }],
         Method::Adaptive { .. } => vec![NewUnit { kind: UnitKind::Region, seq: 0, payload: "{}".into() }],
     };
-    let mut tx = db.begin().await?;
-    let plannable = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.is_some_and(|j| j.plannable());
-    if !plannable || units::count(&mut tx, &job.id).await? > 0 {
-        tx.rollback().await?;
-        return Ok(Plan::Nothing);
-    }
-    jobs_db::start(&mut tx, &job.id).await?;
-    units::insert_queued(&mut tx, &job.id, &new).await?;
-    crate::db::notify_work(&mut tx, db.backend()).await?;
-    tx.commit().await?;
+    let plan = super::queue_units(db, job, &new).await?;
     tracing::info!(job = %job.id, units = new.len(), "region cut into units");
-    Ok(Plan::Queued)
+    Ok(plan)
 }
 
 async fn spec_of(db: &Db, unit: &Unit) -> Result<RegionSpec, Failure> {
