@@ -41,11 +41,12 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         Err(e) => return Err(Failure::Other(anyhow::anyhow!("{e}"))),
     };
     progress.finish();
-    let doc = CalibrationResultDoc::new(&calibration, trials);
+    let doc = CalibrationResultDoc::new(&calibration, spec.settings.parameter, trials);
     let seconds = started.elapsed().as_secs_f64();
     super::log(&format!(
-        "calibrate: {trials} trials, {} simulations in {seconds:.3} s; mu_c = {:.4} in [{:.4}, {:.4}] at {:.0} %",
+        "calibrate: {trials} trials, {} simulations in {seconds:.3} s; {} = {:.4} in [{:.4}, {:.4}] at {:.0} %",
         calibration.simulations,
+        spec.settings.parameter.name(),
         calibration.estimate,
         calibration.confidence.0,
         calibration.confidence.1,

@@ -325,8 +325,13 @@ pub async fn apply(
     let doc: CalibrationJobDoc = serde_json::from_str(&job.spec).map_err(|e| ApiError::Internal(e.into()))?;
     let group =
         doc.groups.first().ok_or_else(|| ApiError::Internal(anyhow::anyhow!("a calibration without groups")))?;
+    let Some(mu) = result.parameters.finger_friction else {
+        return Err(ApiError::Conflict(format!(
+            "calibration job {id} fitted the centre of pressure, not the fingertips: there is no hand to apply it to"
+        )));
+    };
     let mut fingers = group.fingers.clone();
-    fingers.friction = Some(FrictionDoc::Uniform(result.parameters.finger_friction));
+    fingers.friction = Some(FrictionDoc::Uniform(mu));
     let hand = crate::http::specs::HandDoc { fingers, motion: group.motion.clone() };
     let name = request
         .name

@@ -63,7 +63,7 @@ pub(super) async fn run(jobs: &Jobs, db: &Db, unit: &Unit, cancel: Arc<AtomicBoo
         Err(CalibrationError::Cancelled) => return Err(Failure::Stopped),
         Err(e) => return Err(Failure::Job(e.to_string())),
     };
-    let doc = CalibrationResultDoc::new(&calibration, trials);
+    let doc = CalibrationResultDoc::new(&calibration, spec.settings.parameter, trials);
     let output =
         Output::Result { result: crate::json::to_string(&doc), total, simulations: calibration.simulations as i64 };
     Ok((output, calibration.simulations))

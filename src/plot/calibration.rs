@@ -23,14 +23,21 @@ impl Figure for CalibrationFigure<'_> {
         let r = self.0;
         let l_max = r.profile.iter().map(|p| p.log_likelihood).fold(f64::NEG_INFINITY, f64::max);
         let deviance: Vec<(f64, f64)> =
-            r.profile.iter().map(|p| (p.finger_friction, 2.0 * (l_max - p.log_likelihood))).collect();
+            r.profile.iter().filter_map(|p| Some((*p.value.value()?, 2.0 * (l_max - p.log_likelihood)))).collect();
+        let name = if r.parameters.finger_friction.is_some() {
+            "fingertip friction mu_c"
+        } else if r.parameters.pressure_centre_x.is_some() {
+            "centre of pressure x [m]"
+        } else {
+            "centre of pressure y [m]"
+        };
         let threshold = grasplab_search::calibration::chi_squared_1_quantile(r.confidence.level);
         let (x0, x1) = deviance.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.0), b.max(p.0)));
         let y1 = deviance.iter().map(|p| p.1).fold(threshold * 2.0, f64::max).min(threshold * 8.0).max(1.0);
-        let [lo, hi] = r.confidence.finger_friction;
+        let [lo, hi] = r.confidence.interval.value().copied().unwrap_or([x0, x1]);
+        let estimate = r.parameters.value().copied().unwrap_or(0.5 * (x0 + x1));
         let caption = format!(
-            "Fingertip friction: mu_c = {:.3}, {:.0} % set [{lo:.3}, {hi:.3}], label noise {:.3}",
-            r.parameters.finger_friction,
+            "{name}: {estimate:.4}, {:.0} % set [{lo:.4}, {hi:.4}], label noise {:.3}",
             100.0 * r.confidence.level,
             r.label_noise
         );
@@ -43,13 +50,13 @@ impl Figure for CalibrationFigure<'_> {
             .map_err(err)?;
         chart
             .configure_mesh()
-            .x_desc("fingertip friction mu_c")
+            .x_desc(name)
             .y_desc("deviance 2 (L_max − L)")
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(err)?;
         let shade = RGBColor(187, 222, 251);
-        for s in &r.confidence.sets.finger_friction {
+        for s in r.confidence.sets.value().into_iter().flatten() {
             chart
                 .draw_series(std::iter::once(Rectangle::new([(s[0], 0.0), (s[1], y1)], shade.filled())))
                 .map_err(err)?;
@@ -73,7 +80,7 @@ impl Figure for CalibrationFigure<'_> {
             .label(format!("chi²(1) {:.0} % = {threshold:.2}", 100.0 * r.confidence.level))
             .legend(move |(x, y)| PathElement::new(vec![(x - 10, y), (x + 10, y)], grey.stroke_width(2)));
         let red = RGBColor(198, 40, 40);
-        let mu = r.parameters.finger_friction;
+        let mu = estimate;
         chart
             .draw_series(std::iter::once(Cross::new((mu, 0.0), 7, red.stroke_width(3))))
             .map_err(err)?

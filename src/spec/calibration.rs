@@ -6,7 +6,7 @@ use super::{
     ToleranceDoc, validate_trials,
 };
 use crate::bench::AgreementCounts;
-use grasplab_search::calibration::{Calibration, Group, Observation, Settings};
+use grasplab_search::calibration::{Calibration, Group, Observation, Parameter, Settings};
 use serde::{Deserialize, Serialize};
 
 /// Most bench trials one calibration takes (each is simulated some 60 times).
@@ -30,13 +30,58 @@ pub struct FitRangeDoc {
     pub steps: Option<usize>,
 }
 
-/// The parameters to fit and their ranges. Today: the fingertip friction mu_c (one value for every
-/// finger).
+/// The parameter to fit and its range (exactly one): the fingertip friction mu_c (one value for every
+/// finger), or the X or Y coordinate of the centre of pressure of a part on three feet (object frame,
+/// m; the support must be `points` with three feet).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FitDoc {
     /// Fingertip friction mu_c.
-    pub finger_friction: FitRangeDoc,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub finger_friction: Option<FitRangeDoc>,
+    /// X of the centre of pressure of three feet (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure_centre_x: Option<FitRangeDoc>,
+    /// Y of the centre of pressure of three feet (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure_centre_y: Option<FitRangeDoc>,
+}
+
+/// A value per fittable parameter (only the fitted one is present).
+macro_rules! by_parameter {
+    ($(#[$doc:meta])* $name:ident, $t:ty) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, utoipa::ToSchema)]
+        pub struct $name {
+            /// For a fingertip friction fit.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub finger_friction: Option<$t>,
+            /// For a fit of the centre of pressure's X (m).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub pressure_centre_x: Option<$t>,
+            /// For a fit of the centre of pressure's Y (m).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub pressure_centre_y: Option<$t>,
+        }
+
+        impl $name {
+            /// `value` under `parameter`'s name.
+            pub fn of(parameter: Parameter, value: $t) -> Self {
+                let mut d = Self::default();
+                match parameter {
+                    Parameter::FingerFriction => d.finger_friction = Some(value),
+                    Parameter::PressureCentre { axis: 0 } => d.pressure_centre_x = Some(value),
+                    Parameter::PressureCentre { .. } => d.pressure_centre_y = Some(value),
+                }
+                d
+            }
+
+            /// The fitted parameter's value.
+            pub fn value(&self) -> Option<&$t> {
+                self.finger_friction.as_ref().or(self.pressure_centre_x.as_ref()).or(self.pressure_centre_y.as_ref())
+            }
+        }
+    };
 }
 
 /// A CalibrationSpec: a setup (object, fingers, motion, support; no lattice), the bench trials made
@@ -150,6 +195,9 @@ impl CalibrationSpecDoc {
                 }
             }
         }
+        if let (Some(setup), Some(settings)) = (&setup, &settings) {
+            check_admissible(settings, &setup.scenario, &mut errors);
+        }
         let spec = setup.zip(settings).zip(trials).map(|((setup, settings), trials)| {
             let observations = trials.iter().map(|t| Observation { pose: t.pose, success: t.success }).collect();
             let groups = vec![Group { scenario: setup.scenario.clone(), observations }];
@@ -159,7 +207,7 @@ impl CalibrationSpecDoc {
     }
 }
 
-/// Validates the fitted ranges and the settings.
+/// Validates the fitted parameter, its range and the settings.
 pub fn validate_fit(
     fit: &FitDoc,
     level: Option<f64>,
@@ -167,18 +215,29 @@ pub fn validate_fit(
     seed: Option<u64>,
     errors: &mut Errors,
 ) -> Option<Settings> {
-    let r = &fit.finger_friction;
-    let max_mu = super::MAX_FINGER_FRICTION;
-    let min = errors.within("/fit/finger_friction/min", r.min, 0.0, max_mu);
-    let max = errors.within("/fit/finger_friction/max", r.max, 0.0, max_mu);
+    let given: Vec<(Parameter, &FitRangeDoc, f64, f64)> = [
+        (Parameter::FingerFriction, fit.finger_friction.as_ref(), 0.0, super::MAX_FINGER_FRICTION),
+        (Parameter::PressureCentre { axis: 0 }, fit.pressure_centre_x.as_ref(), -super::MAX_SIZE, super::MAX_SIZE),
+        (Parameter::PressureCentre { axis: 1 }, fit.pressure_centre_y.as_ref(), -super::MAX_SIZE, super::MAX_SIZE),
+    ]
+    .into_iter()
+    .filter_map(|(p, r, lo, hi)| r.map(|r| (p, r, lo, hi)))
+    .collect();
+    let [(parameter, r, lo, hi)] = given[..] else {
+        errors.push("/fit", "name exactly one parameter: finger_friction, pressure_centre_x or pressure_centre_y");
+        return None;
+    };
+    let at = format!("/fit/{}", parameter.name());
+    let min = errors.within(&format!("{at}/min"), r.min, lo, hi);
+    let max = errors.within(&format!("{at}/max"), r.max, lo, hi);
     if let (Some(a), Some(b)) = (min, max) {
         if a >= b {
-            errors.push("/fit/finger_friction/max", format!("must be greater than min ({a})"));
+            errors.push(format!("{at}/max"), format!("must be greater than min ({a})"));
         }
     }
     let grid = r.steps.unwrap_or(41);
     if !(3..=MAX_GRID).contains(&grid) {
-        errors.push("/fit/finger_friction/steps", format!("must be a whole number in [3, {MAX_GRID}]"));
+        errors.push(format!("{at}/steps"), format!("must be a whole number in [3, {MAX_GRID}]"));
     }
     let level = level.unwrap_or(0.95);
     if !(level > 0.5 && level < 0.9999) {
@@ -190,6 +249,7 @@ pub fn validate_fit(
     }
     let (min, max) = (min?, max?);
     (errors.is_empty()).then(|| Settings {
+        parameter,
         min,
         max,
         grid,
@@ -200,42 +260,58 @@ pub fn validate_fit(
     })
 }
 
+/// Checks that the fitted range is one the setup's model can take (a centre of pressure inside the
+/// three feet's triangle); errors under `/fit`.
+fn check_admissible(settings: &Settings, scenario: &grasplab_sim::grasp::Scenario, errors: &mut Errors) {
+    let at = format!("/fit/{}", settings.parameter.name());
+    match settings.parameter.admissible(scenario) {
+        None => errors.push(at, "needs a support of exactly three feet (support.pressure with three points)"),
+        Some((lo, hi)) if settings.min < lo || settings.max > hi => errors.push(
+            at,
+            format!("must stay within [{lo}, {hi}], where the centre of pressure is inside the feet's triangle"),
+        ),
+        Some(_) => {}
+    }
+}
+
 /// Parses and validates a CalibrationSpec (with trials from a CSV file when given).
 pub fn parse_calibration_spec(text: &[u8], csv_trials: Option<&[BenchOutcomeDoc]>) -> Result<CalibrationSpec, Invalid> {
     let doc: CalibrationSpecDoc = super::parse(text)?;
     doc.validate(csv_trials)
 }
 
-/// A fitted parameter's value: `{"finger_friction": mu}`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-pub struct ParametersDoc {
-    /// The fingertip friction mu_c.
-    pub finger_friction: f64,
-}
+by_parameter!(
+    /// The fitted value: `{"finger_friction": mu}` (or `pressure_centre_x` / `pressure_centre_y`).
+    ParametersDoc,
+    f64
+);
+by_parameter!(
+    /// The confidence interval `[lo, hi]` of the fitted parameter.
+    IntervalDoc,
+    [f64; 2]
+);
+by_parameter!(
+    /// The confidence set as disjoint intervals.
+    ConfidenceSetsDoc,
+    Vec<[f64; 2]>
+);
+by_parameter!(
+    /// Whether the trials identify the fitted parameter (false when the confidence set covers more
+    /// than half of the fitted range).
+    IdentifiedDoc,
+    bool
+);
 
 /// The confidence set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ConfidenceDoc {
-    /// `[lo, hi]`: the smallest and largest mu_c of the set.
-    pub finger_friction: [f64; 2],
+    /// `[lo, hi]`: the smallest and largest value of the set, under the parameter's name.
+    #[serde(flatten)]
+    pub interval: IntervalDoc,
     /// Its level.
     pub level: f64,
-    /// The set as disjoint intervals (the likelihood is a step function of mu_c).
+    /// The set as disjoint intervals (the likelihood is a step function of the parameter).
     pub sets: ConfidenceSetsDoc,
-}
-
-/// The confidence set as intervals, per parameter.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-pub struct ConfidenceSetsDoc {
-    /// Intervals of mu_c.
-    pub finger_friction: Vec<[f64; 2]>,
-}
-
-/// Whether the trials identify each parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-pub struct IdentifiedDoc {
-    /// False when the confidence set covers more than half of the fitted range.
-    pub finger_friction: bool,
 }
 
 /// The model against the trials before and after calibration.
@@ -257,10 +333,11 @@ pub struct CrossValidationDoc {
 }
 
 /// One point of the profile likelihood.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ProfilePointDoc {
-    /// mu_c.
-    pub finger_friction: f64,
+    /// The parameter's value, under its name.
+    #[serde(flatten)]
+    pub value: ParametersDoc,
     /// The profile log-likelihood (label noise maximised out).
     pub log_likelihood: f64,
     /// Trials the model mispredicts at this mu_c.
@@ -299,24 +376,24 @@ pub struct CalibrationResultDoc {
 }
 
 impl CalibrationResultDoc {
-    /// The document of a calibration over `trials` trials.
-    pub fn new(c: &Calibration, trials: usize) -> Self {
+    /// The document of a calibration of `parameter` over `trials` trials.
+    pub fn new(c: &Calibration, parameter: Parameter, trials: usize) -> Self {
         CalibrationResultDoc {
-            parameters: ParametersDoc { finger_friction: c.estimate },
+            parameters: ParametersDoc::of(parameter, c.estimate),
             confidence: ConfidenceDoc {
-                finger_friction: [c.confidence.0, c.confidence.1],
+                interval: IntervalDoc::of(parameter, [c.confidence.0, c.confidence.1]),
                 level: c.level,
-                sets: ConfidenceSetsDoc { finger_friction: c.confidence_set.iter().map(|&(a, b)| [a, b]).collect() },
+                sets: ConfidenceSetsDoc::of(parameter, c.confidence_set.iter().map(|&(a, b)| [a, b]).collect()),
             },
             label_noise: c.label_noise,
-            identified: IdentifiedDoc { finger_friction: c.identified },
+            identified: IdentifiedDoc::of(parameter, c.identified),
             agreement: CalibrationAgreementDoc { before: c.before.into(), after: c.after.into() },
             cross_validation: CrossValidationDoc { folds: c.folds, accuracy: c.cross_validated_accuracy },
             profile: c
                 .profile
                 .iter()
                 .map(|p| ProfilePointDoc {
-                    finger_friction: p.value,
+                    value: ParametersDoc::of(parameter, p.value),
                     log_likelihood: p.log_likelihood,
                     mismatches: p.mismatches,
                     compared: p.compared,

@@ -291,3 +291,48 @@ async fn regions_and_searches_over_a_model_set_hold_for_every_model_through_the_
         }
     }
 }
+
+#[test]
+fn grasplab_calibrate_fits_the_centre_of_pressure_of_a_part_on_three_feet() {
+    // Trials made by the simulator with the disc's weight 2 mm right of its feet's centroid: the
+    // document's equal loads are the "before" model, the fitted centre of pressure the "after".
+    let feet = json!([[-0.006, -0.004, 1], [0.006, -0.004, 1], [0.0, 0.006, 1]]);
+    let mut truth = example("table1-a.json");
+    truth["grid"] = json!({"x": [-0.016, 0.016], "y": [-0.016, 0.016], "step": 0.002});
+    truth.as_object_mut().unwrap().remove("ra");
+    // Loads putting the centre of pressure at (2, -2/3) mm: barycentric coordinates in the triangle.
+    truth["support"] = json!({"pressure": {"kind": "points", "points": [[-0.006, -0.004, 1.0 / 6.0], [0.006, -0.004, 0.5], [0.0, 0.006, 1.0 / 3.0]]}});
+    let (code, region, err) = grasplab(&["region", "-"], &truth);
+    assert_eq!(code, 0, "{err}");
+    let (x0, y0) = (region["grid"]["x0"].as_f64().unwrap(), region["grid"]["y0"].as_f64().unwrap());
+    let mut bench = Vec::new();
+    for (k, row) in region["rows"].as_array().unwrap().iter().enumerate() {
+        for (i, c) in row.as_str().unwrap().chars().enumerate() {
+            if c != 'I' {
+                bench.push(json!({"x": x0 + i as f64 * 0.002, "y": y0 + k as f64 * 0.002, "success": c == 'G'}));
+            }
+        }
+    }
+    let mut spec = setup();
+    spec["support"] = json!({"pressure": {"kind": "points", "points": feet}});
+    spec["bench"] = json!(bench);
+    spec["fit"] = json!({"pressure_centre_x": {"min": -0.0035, "max": 0.0035, "steps": 15}});
+    let (code, r, err) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!(code, 0, "{err}");
+    let x = r["parameters"]["pressure_centre_x"].as_f64().unwrap();
+    assert!((x - 0.002).abs() < 5e-4, "{r}");
+    let [lo, hi] = [0, 1].map(|i| r["confidence"]["pressure_centre_x"][i].as_f64().unwrap());
+    assert!(lo <= 0.002 && 0.002 <= hi, "[{lo}, {hi}]");
+    assert!(r["agreement"]["after"]["accuracy"].as_f64() > r["agreement"]["before"]["accuracy"].as_f64());
+    // The parameter needs three feet, and a range inside their triangle.
+    spec["fit"] = json!({"pressure_centre_x": {"min": -0.005, "max": 0.0035}});
+    let (code, _, err) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!(code, 2);
+    assert!(err.contains("/fit/pressure_centre_x: must stay within"), "{err}");
+    spec.as_object_mut().unwrap().remove("support");
+    let (code, _, err) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!((code, err.contains("needs a support of exactly three feet")), (2, true), "{err}");
+    spec["fit"] = json!({"finger_friction": {"min": 0.0, "max": 1.0}, "pressure_centre_x": {"min": 0.0, "max": 0.001}});
+    let (code, _, err) = grasplab(&["calibrate", "-"], &spec);
+    assert_eq!((code, err.contains("/fit: name exactly one parameter")), (2, true), "{err}");
+}

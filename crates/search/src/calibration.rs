@@ -30,7 +30,7 @@
 
 use crate::agreement::{Confusion, Verdict};
 use crate::region::{Cancelled, Control};
-use grasplab_sim::geometry::Pose;
+use grasplab_sim::geometry::{Pose, Vec2};
 use grasplab_sim::grasp::{FingerFriction, Outcome, Scenario, simulate_at};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -57,12 +57,110 @@ pub struct Group {
     pub observations: Vec<Observation>,
 }
 
+/// The model parameter a calibration fits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Parameter {
+    /// The fingertip friction mu_c, the same for every finger.
+    #[default]
+    FingerFriction,
+    /// The X (`axis` 0) or Y (`axis` 1) coordinate, in the object frame, of the centre of pressure of a
+    /// part on exactly three feet: where its weight rests decides the feet's loads (statics: the loads
+    /// sum to the weight and their moments put the centre of pressure there), so an uncertain centre
+    /// of mass is one parameter per axis. The other coordinate stays as given.
+    PressureCentre {
+        /// 0 for X, 1 for Y.
+        axis: usize,
+    },
+}
+
+impl Parameter {
+    /// The JSON name of the parameter.
+    pub fn name(self) -> &'static str {
+        match self {
+            Parameter::FingerFriction => "finger_friction",
+            Parameter::PressureCentre { axis: 0 } => "pressure_centre_x",
+            Parameter::PressureCentre { .. } => "pressure_centre_y",
+        }
+    }
+
+    /// `scenario` with the parameter at `value`, or `None` when no model has it (a centre of pressure
+    /// outside the feet's triangle, or a support that is not three feet).
+    pub fn apply(self, scenario: &Scenario, value: f64) -> Option<Scenario> {
+        match self {
+            Parameter::FingerFriction => Some(with_friction(scenario, value)),
+            Parameter::PressureCentre { axis } => {
+                let support = scenario.object.support();
+                let feet = support.feet();
+                if feet.len() != 3 {
+                    return None;
+                }
+                let cof = support.centre_of_friction();
+                let p: Vec<Vec2> = feet.iter().map(|(d, _)| cof + d).collect();
+                let mut centre = cof;
+                centre[axis.min(1)] = value;
+                let loads = three_feet_loads(&p, centre)?;
+                let points: Vec<(Vec2, f64)> = p.iter().copied().zip(loads).collect();
+                let support = grasplab_sim::friction::Support::points(scenario.object.shape(), &points).ok()?;
+                let object = grasplab_sim::grasp::Object::with_support(scenario.object.shape().clone(), support);
+                Some(Scenario { object, ..scenario.clone() })
+            }
+        }
+    }
+
+    /// The values the parameter can take on `scenario`: any mu_c >= 0; for a centre of pressure the
+    /// extent of the feet's triangle along the axis (at the other coordinate as given).
+    pub fn admissible(self, scenario: &Scenario) -> Option<(f64, f64)> {
+        match self {
+            Parameter::FingerFriction => Some((0.0, f64::INFINITY)),
+            Parameter::PressureCentre { axis } => {
+                let support = scenario.object.support();
+                let feet = support.feet();
+                if feet.len() != 3 {
+                    return None;
+                }
+                let cof = support.centre_of_friction();
+                let p: Vec<Vec2> = feet.iter().map(|(d, _)| cof + d).collect();
+                // The triangle's chord through the given centre along the axis.
+                let (a, o) = (axis.min(1), 1 - axis.min(1));
+                let level = cof[o];
+                let mut hits = Vec::new();
+                for k in 0..3 {
+                    let (u, v) = (p[k], p[(k + 1) % 3]);
+                    let rise = v[o] - u[o];
+                    if (u[o] - level) * (v[o] - level) <= 0.0 && rise != 0.0 {
+                        let t = (level - u[o]) / rise;
+                        hits.push(u[a] + t * (v[a] - u[a]));
+                    }
+                }
+                let lo = hits.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = hits.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                (lo < hi).then_some((lo, hi))
+            }
+        }
+    }
+}
+
+/// The loads (summing to 1) of three feet `p` whose centre of pressure is `centre`: the barycentric
+/// coordinates of `centre` in their triangle; `None` outside it or for collinear feet.
+pub fn three_feet_loads(p: &[Vec2], centre: Vec2) -> Option<[f64; 3]> {
+    let area = |a: Vec2, b: Vec2, c: Vec2| (b - a).perp(&(c - a));
+    let whole = area(p[0], p[1], p[2]);
+    if whole.abs() <= f64::EPSILON * (p[1] - p[0]).norm() * (p[2] - p[0]).norm() {
+        return None;
+    }
+    let w = [area(centre, p[1], p[2]) / whole, area(p[0], centre, p[2]) / whole, area(p[0], p[1], centre) / whole];
+    // A foot carrying (next to) nothing makes no point support: keep a sliver on it.
+    w.iter().all(|&x| x > -1e-12).then(|| w.map(|x| x.max(1e-9)))
+}
+
 /// How to calibrate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
-    /// Smallest `mu_c` considered (default 0).
+    /// The parameter fitted (default: the fingertip friction).
+    pub parameter: Parameter,
+    /// Smallest value considered (default 0).
     pub min: f64,
-    /// Largest `mu_c` considered (default 1).
+    /// Largest value considered (default 1).
     pub max: f64,
     /// Grid points over `[min, max]` for the profile (default 41).
     pub grid: usize,
@@ -78,7 +176,16 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { min: 0.0, max: 1.0, grid: 41, tolerance: 1e-3, level: 0.95, folds: 5, seed: 1 }
+        Settings {
+            parameter: Parameter::FingerFriction,
+            min: 0.0,
+            max: 1.0,
+            grid: 41,
+            tolerance: 1e-3,
+            level: 0.95,
+            folds: 5,
+            seed: 1,
+        }
     }
 }
 
@@ -191,10 +298,10 @@ pub fn with_friction(scenario: &Scenario, mu: f64) -> Scenario {
 }
 
 /// The simulated verdict on every trial of every group (in order), with `scenario_of` choosing each
-/// group's model.
+/// group's model (`None`: no model at that value, every trial excluded).
 fn predict(
     groups: &[Group],
-    scenario_of: impl Fn(&Scenario) -> Scenario + Sync,
+    scenario_of: impl Fn(&Scenario) -> Option<Scenario> + Sync,
     control: &Control<'_>,
 ) -> Result<Vec<Verdict>, Cancelled> {
     let mut out = Vec::new();
@@ -202,7 +309,10 @@ fn predict(
         if control.cancelled() {
             return Err(Cancelled);
         }
-        let s = scenario_of(&g.scenario);
+        let Some(s) = scenario_of(&g.scenario) else {
+            out.extend(g.observations.iter().map(|_| Verdict::Excluded));
+            continue;
+        };
         out.par_extend(g.observations.par_iter().map(|o| match simulate_at(&s, o.pose).outcome {
             Outcome::Interference => Verdict::Excluded,
             outcome => Verdict::of(outcome == Outcome::Grasped),
@@ -241,8 +351,16 @@ pub fn calibrate(
     control: &Control<'_>,
 ) -> Result<Calibration, CalibrationError> {
     let s = settings;
-    if !(s.min.is_finite() && s.max.is_finite() && s.min >= 0.0 && s.max > s.min) {
-        return Err(CalibrationError::Settings("the range must satisfy 0 <= min < max"));
+    if !(s.min.is_finite() && s.max.is_finite() && s.max > s.min) {
+        return Err(CalibrationError::Settings("the range must satisfy min < max"));
+    }
+    for g in groups {
+        let Some((lo, hi)) = s.parameter.admissible(&g.scenario) else {
+            return Err(CalibrationError::Settings("the parameter does not apply to this setup"));
+        };
+        if s.min < lo || s.max > hi {
+            return Err(CalibrationError::Settings("the range leaves the values the parameter can take"));
+        }
     }
     if s.grid < 3 || !(s.level > 0.0 && s.level < 1.0) || s.tolerance.is_nan() || s.tolerance <= 0.0 {
         return Err(CalibrationError::Settings("need at least 3 grid points, 0 < level < 1 and a tolerance > 0"));
@@ -264,7 +382,7 @@ pub fn calibrate(
     let values: Vec<f64> = (0..s.grid).map(|i| s.min + (s.max - s.min) * i as f64 / (s.grid - 1) as f64).collect();
     let mut verdicts: Vec<Vec<Verdict>> = Vec::with_capacity(s.grid);
     for &mu in &values {
-        verdicts.push(predict(groups, |sc| with_friction(sc, mu), control)?);
+        verdicts.push(predict(groups, |sc| s.parameter.apply(sc, mu), control)?);
         advance(&mut simulations);
     }
     let mut profile: Vec<ProfilePoint> =
@@ -276,7 +394,7 @@ pub fn calibrate(
 
     // Refine every edge of the confidence set and of the maximum-likelihood set by bisection.
     let evaluate = |mu: f64, simulations: &mut u64| -> Result<ProfilePoint, Cancelled> {
-        let v = predict(groups, |sc| with_friction(sc, mu), control)?;
+        let v = predict(groups, |sc| s.parameter.apply(sc, mu), control)?;
         *simulations += trials as u64;
         Ok(point(mu, &confusion(&v, &observed, |_| true)))
     };
@@ -332,8 +450,8 @@ pub fn calibrate(
         (confidence_set.first().map_or(estimate, |c| c.0), confidence_set.last().map_or(estimate, |c| c.1));
 
     // Agreement before (the model as given) and after (at the estimate).
-    let before_verdicts = predict(groups, |sc| sc.clone(), control)?;
-    let after_verdicts = predict(groups, |sc| with_friction(sc, estimate), control)?;
+    let before_verdicts = predict(groups, |sc| Some(sc.clone()), control)?;
+    let after_verdicts = predict(groups, |sc| s.parameter.apply(sc, estimate), control)?;
     simulations += 2 * trials as u64;
     let before = confusion(&before_verdicts, &observed, |_| true);
     let after = confusion(&after_verdicts, &observed, |_| true);
@@ -358,18 +476,28 @@ pub fn calibrate(
     })
 }
 
-/// Maximal runs of consecutive profile points satisfying `member`, as `[first, last]` values.
+/// Maximal runs of consecutive profile points satisfying `member`, each reaching halfway to the
+/// neighbouring points outside it (the set's true edge lies between them, refined to the tolerance):
+/// a run of one point is then an interval too.
 fn intervals(profile: &[ProfilePoint], member: impl Fn(&ProfilePoint) -> bool) -> Vec<(f64, f64)> {
     let mut out: Vec<(f64, f64)> = Vec::new();
-    let mut open: Option<(f64, f64)> = None;
-    for p in profile {
-        if member(p) {
-            open = Some(open.map_or((p.value, p.value), |(a, _)| (a, p.value)));
-        } else if let Some(run) = open.take() {
-            out.push(run);
+    let mut start: Option<usize> = None;
+    let edge = |i: usize, j: usize| 0.5 * (profile[i].value + profile[j].value);
+    for (i, p) in profile.iter().enumerate() {
+        match (member(p), start) {
+            (true, None) => start = Some(i),
+            (false, Some(a)) => {
+                let lo = if a > 0 { edge(a - 1, a) } else { profile[a].value };
+                out.push((lo, edge(i - 1, i)));
+                start = None;
+            }
+            _ => {}
         }
     }
-    out.extend(open);
+    if let Some(a) = start {
+        let lo = if a > 0 { edge(a - 1, a) } else { profile[a].value };
+        out.push((lo, profile[profile.len() - 1].value));
+    }
     out
 }
 

@@ -120,3 +120,40 @@ fn the_same_pose_reported_both_ways_is_counted_as_contradictory_and_as_label_noi
     assert!(c.label_noise > 0.0);
     assert!(c.confidence.0 <= 0.3 && 0.3 <= c.confidence.1, "{:?}", c.confidence);
 }
+
+#[test]
+fn the_centre_of_pressure_of_a_part_on_three_feet_is_recovered_from_its_bench_trials() {
+    // A disc on three feet whose loads the bench does not know: its weight rests 2 mm right of where
+    // equal loads would put it. Fitting the centre of pressure's X finds it, and the loads follow.
+    use grasplab_search::calibration::{Parameter, three_feet_loads};
+    use grasplab_sim::friction::Support;
+    use grasplab_sim::geometry::Vec2;
+    let feet = [Vec2::new(-0.006, -0.004), Vec2::new(0.006, -0.004), Vec2::new(0.0, 0.006)];
+    let disc = Shape::disc(0.01).unwrap();
+    let support = Support::points(&disc, &feet.map(|p| (p, 1.0))).unwrap();
+    let mut scenario = table1_a();
+    scenario.object = Object::with_support(disc, support);
+    let parameter = Parameter::PressureCentre { axis: 0 };
+    // Equal loads: the centroid of the feet, (0, -2/3 mm); along y = -2/3 mm the triangle spans ±4 mm.
+    let (lo, hi) = parameter.admissible(&scenario).unwrap();
+    assert!((lo + 0.004).abs() < 1e-12 && (hi - 0.004).abs() < 1e-12, "{lo} {hi}");
+    let loads = three_feet_loads(&feet, Vec2::new(0.002, -0.002 / 3.0)).unwrap();
+    assert!((loads.iter().sum::<f64>() - 1.0).abs() < 1e-12 && loads[1] > loads[0]);
+    let truth = parameter.apply(&scenario, 0.002).unwrap();
+    assert!((truth.object.support().centre_of_friction() - Vec2::new(0.002, -0.002 / 3.0)).norm() < 1e-12);
+    let observations: Vec<Observation> = bench_poses(0.016, 0.002)
+        .into_iter()
+        .filter_map(|pose| {
+            let outcome = simulate_at(&truth, pose).outcome;
+            (outcome != Outcome::Interference).then_some(Observation { pose, success: outcome == Outcome::Grasped })
+        })
+        .collect();
+    let settings = Settings { parameter, min: -0.0035, max: 0.0035, grid: 15, tolerance: 7e-6, ..Settings::default() };
+    let c = calibrate(&[Group { scenario, observations }], &settings, &no_control()).unwrap();
+    assert!((c.estimate - 0.002).abs() < 5e-4, "estimate {}", c.estimate);
+    assert!(c.confidence.0 <= 0.002 && 0.002 <= c.confidence.1, "{:?}", c.confidence);
+    // Outside the triangle there is no model: such a range is refused.
+    let wide = Settings { min: -0.005, ..settings };
+    let groups = [Group { scenario: table1_a(), observations: Vec::new() }];
+    assert!(calibrate(&groups, &wide, &no_control()).is_err());
+}
