@@ -395,7 +395,7 @@ test('a region view shows cells by outcome; hover tells a cell, a click replays 
   assert.ok(Number(t1) > Number(t0), `the animation advances (${t0} -> ${t1})`);
   await page.getByRole('button', { name: 'Pause' }).click();
   // Read the time once the pause has rendered: a frame already under way may still move it once.
-  await page.getByRole('button', { name: 'Play' }).waitFor();
+  await page.getByRole('button', { name: 'Play', exact: true }).waitFor();
   const paused = await page.locator('#replay-time').inputValue();
   await page.waitForTimeout(400);
   assert.equal(await page.locator('#replay-time').inputValue(), paused, 'paused');
