@@ -172,6 +172,7 @@ async fn verification_group(
         (CalibrationSpecDoc = "application/json"), (FromVerifications = "application/json"))),
     params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
     responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
+        (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The Idempotency-Key was used with a different request", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
