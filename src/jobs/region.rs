@@ -8,9 +8,8 @@ use crate::db::Db;
 use crate::db::grids::GridRow;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
 use crate::db::units::{self, NewUnit, Unit, UnitKind};
-use crate::spec::{RegionResultDoc, RegionSpec, evaluate_region_spec, parse_region_spec};
-use grasplab_search::coverage::{self, Mode};
-use grasplab_search::{Control, Lattice, Method, Region, RegionStats, evaluate, evaluate_range};
+use crate::spec::{RegionResultDoc, RegionSpec, evaluate_region_spec, parse_region_spec, region_result};
+use grasplab_search::{Control, Lattice, Method, Region, RegionStats, evaluate_range};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
@@ -138,47 +137,31 @@ pub(super) async fn whole(
     let job_id = unit.job_id.clone();
     jobs.compute(move || {
         let control = Control { cancel: &cancel, progress: &|_, _| {} };
-        if !spec.models.is_empty() {
-            let (region, doc) = evaluate_region_spec(&spec, &control).map_err(|_| Failure::Stopped)?;
-            let output = Output::Region {
-                grid: grid_row(&job_id, -1, &region),
-                result: crate::json::to_string(&doc),
-                total: spec.lattice.len() as i64,
-                simulations: doc.stats.simulations as i64,
-            };
-            return Ok((output, doc.stats.simulations));
-        }
-        let region =
-            evaluate(&spec.setup.scenario, &spec.lattice, spec.method, &control).map_err(|_| Failure::Stopped)?;
-        let ran = region.stats.simulated;
-        let (output, more) = complete(&job_id, &spec, region, &cancel)?;
-        Ok((output, ran + more))
+        let (region, doc) = evaluate_region_spec(&spec, &control).map_err(|_| Failure::Stopped)?;
+        let ran = doc.stats.simulations;
+        Ok((output(&job_id, &spec, &region, &doc), ran))
     })
     .await
     .map_err(panicked)?
 }
 
-/// Checks R_a against a region and makes the job's result; returns it with the simulations the
-/// check ran (R_a points off the lattice).
+/// Checks R_a against a region put together from its ranges and makes the job's result; returns it
+/// with the simulations the check ran (R_a points off the lattice).
 fn complete(job_id: &str, spec: &RegionSpec, region: Region, cancel: &AtomicBool) -> Result<(Output, u64), Failure> {
     let control = Control { cancel, progress: &|_, _| {} };
-    let points = spec.ra_points();
-    let covered = match &spec.ra {
-        Some(_) => Some(
-            coverage::check(&spec.setup.scenario, &points, Some(&region), Mode::AllFailures, 256, &control)
-                .map_err(|_| Failure::Stopped)?,
-        ),
-        None => None,
-    };
-    let doc = RegionResultDoc::new(spec, &region, covered.as_ref());
-    let ran = covered.as_ref().map_or(0, |c| c.simulated);
-    let output = Output::Region {
-        grid: grid_row(job_id, -1, &region),
-        result: crate::json::to_string(&doc),
+    let doc = region_result(spec, &region, &control).map_err(|_| Failure::Stopped)?;
+    let ran = doc.stats.simulations - region.stats.simulated;
+    Ok((output(job_id, spec, &region, &doc), ran))
+}
+
+/// A finished region's unit output: its grid and its RegionResult.
+fn output(job_id: &str, spec: &RegionSpec, region: &Region, doc: &RegionResultDoc) -> Output {
+    Output::Region {
+        grid: grid_row(job_id, -1, region),
+        result: crate::json::to_string(doc),
         total: spec.lattice.len() as i64,
         simulations: doc.stats.simulations as i64,
-    };
-    Ok((output, ran))
+    }
 }
 
 /// The stored form of a region's grid.

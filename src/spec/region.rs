@@ -661,17 +661,9 @@ pub fn evaluate_region_spec(
     spec: &RegionSpec,
     control: &grasplab_search::Control<'_>,
 ) -> Result<(Region, RegionResultDoc), grasplab_search::Cancelled> {
-    use grasplab_search::coverage::{self, Mode};
-    let points = spec.ra_points();
     if spec.models.is_empty() {
         let region = grasplab_search::evaluate(&spec.setup.scenario, &spec.lattice, spec.method, control)?;
-        let coverage = match spec.ra {
-            Some(_) => {
-                Some(coverage::check(&spec.setup.scenario, &points, Some(&region), Mode::AllFailures, 256, control)?)
-            }
-            None => None,
-        };
-        let doc = RegionResultDoc::new(spec, &region, coverage.as_ref());
+        let doc = region_result(spec, &region, control)?;
         return Ok((region, doc));
     }
     let robust = grasplab_search::robust::evaluate_models(
@@ -682,12 +674,44 @@ pub fn evaluate_region_spec(
         control,
     )?;
     let coverage = match spec.ra {
-        Some(_) => Some(grasplab_search::robust::coverage_all(&spec.setup.scenario, &robust, &points, 256, control)?),
+        Some(_) => Some(grasplab_search::robust::coverage_all(
+            &spec.setup.scenario,
+            &robust,
+            &spec.ra_points(),
+            COVERAGE_BATCH,
+            control,
+        )?),
         None => None,
     };
     let mut doc = RegionResultDoc::new(spec, &robust.robust, coverage.as_ref());
     doc.model_set = Some(ModelSetResultDoc::new(&robust));
     Ok((robust.robust, doc))
+}
+
+/// R_a points checked per batch (between cancellation checks) when a region's coverage is computed.
+const COVERAGE_BATCH: usize = 256;
+
+/// The RegionResult of an evaluated one-model region, its R_a coverage checked with every failing
+/// point listed: shared by [`evaluate_region_spec`] and the service's unit that puts a region together
+/// from its ranges.
+pub fn region_result(
+    spec: &RegionSpec,
+    region: &Region,
+    control: &grasplab_search::Control<'_>,
+) -> Result<RegionResultDoc, grasplab_search::Cancelled> {
+    use grasplab_search::coverage::{self, Mode};
+    let coverage = match spec.ra {
+        Some(_) => Some(coverage::check(
+            &spec.setup.scenario,
+            &spec.ra_points(),
+            Some(region),
+            Mode::AllFailures,
+            COVERAGE_BATCH,
+            control,
+        )?),
+        None => None,
+    };
+    Ok(RegionResultDoc::new(spec, region, coverage.as_ref()))
 }
 
 /// Parses and validates a RegionSpec document.

@@ -419,8 +419,8 @@ struct Integrator<'a> {
     /// Why the last failed pushing solve failed.
     last_block: Option<Blocked>,
     contacts: Vec<Contact>,
-    /// The velocities of the fingers whose contacts `contacts` holds.
-    finger_velocities: Vec<(usize, Vec2)>,
+    /// The centres and velocities of the fingers whose contacts `contacts` holds.
+    finger_velocities: Vec<(usize, Vec2, Vec2)>,
     constraints: Vec<Constraint>,
     /// Fingers in the contact set (bit j for finger j).
     mode: u32,
@@ -554,7 +554,7 @@ impl<'a> Integrator<'a> {
         for j in 0..self.fingers() {
             if mode & (1 << j) != 0 {
                 let (p, v) = self.finger(j, t);
-                self.finger_velocities.push((j, v));
+                self.finger_velocities.push((j, p, v));
                 finger_contacts(
                     &self.s.object.shape,
                     &pose,
@@ -579,7 +579,8 @@ impl<'a> Integrator<'a> {
         let cof = Vec2::new(y.x, y.y);
         for c in &self.contacts {
             let w = c.wrench(cof);
-            let v_f = self.finger_velocities.iter().find(|(j, _)| *j == c.finger).map_or(Vec2::zeros(), |(_, v)| *v);
+            let v_f =
+                self.finger_velocities.iter().find(|(j, _, _)| *j == c.finger).map_or(Vec2::zeros(), |(_, _, v)| *v);
             self.constraints.push(Constraint { a: Twist::new(w[0], w[1], w[2]), b: c.normal.dot(&v_f) });
         }
         self.evaluations += 1;
@@ -607,8 +608,8 @@ impl<'a> Integrator<'a> {
             let (centre, v_f) = self
                 .finger_velocities
                 .iter()
-                .find(|(j, _)| *j == c.finger)
-                .map_or((Vec2::zeros(), Vec2::zeros()), |(j, v)| (self.finger(*j, t).0, *v));
+                .find(|(j, _, _)| *j == c.finger)
+                .map_or((Vec2::zeros(), Vec2::zeros()), |(_, p, v)| (*p, *v));
             let surface = v_f + perp(c.point - centre) * finger_spin;
             let tangent = perp(c.normal);
             let arm = c.point - cof;
