@@ -19,6 +19,11 @@ pub struct ServeConfig {
     /// Compute threads shared by all jobs and simulations (0: one per core).
     #[arg(long, env = "GRASPLAB_THREADS", default_value_t = 0)]
     pub threads: usize,
+    /// Requests whose answer is computed (a simulation, a replay, an R_g, a plot) that run at once;
+    /// more wait their turn, within the request time (0: half the compute threads, at least one), so
+    /// that reads cannot take every compute thread from the jobs.
+    #[arg(long, env = "GRASPLAB_REQUEST_COMPUTATIONS", default_value_t = 0)]
+    pub request_computations: usize,
     /// Seconds a worker's claim on a unit lasts without a heartbeat; a killed worker's units are
     /// redone by another worker after this.
     #[arg(long, env = "GRASPLAB_LEASE_SECONDS", default_value_t = 30)]

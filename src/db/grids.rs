@@ -54,10 +54,22 @@ fn decode(encoding: &str, bytes: &[u8]) -> String {
 
 /// Stores a grid once per (job, strategy), inside the transaction that stores its unit's result.
 pub async fn insert(tx: &mut Tx, g: &GridRow) -> Result<bool, DbError> {
+    insert_with_role(&mut **tx, g, "robustness").await
+}
+
+/// Stores the R_g of a finished search's optimum, computed for a request, so that later requests
+/// read it (role `optimum`: never replayed into the search as a tie-breaking measure). A grid
+/// already stored for that strategy stays.
+pub async fn insert_optimum(db: &Db, g: &GridRow) -> Result<bool, DbError> {
+    let mut conn = db.pool().acquire().await?;
+    insert_with_role(&mut *conn, g, "optimum").await
+}
+
+async fn insert_with_role(conn: &mut sqlx::AnyConnection, g: &GridRow, role: &str) -> Result<bool, DbError> {
     let (encoding, bytes) = encode(&g.cells);
     let r = sqlx::query(
-        "INSERT INTO grids (id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations, created_at) \
-         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) ON CONFLICT DO NOTHING",
+        "INSERT INTO grids (id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations, created_at, role) \
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11) ON CONFLICT DO NOTHING",
     )
     .bind(&g.id)
     .bind(&g.job_id)
@@ -69,7 +81,8 @@ pub async fn insert(tx: &mut Tx, g: &GridRow) -> Result<bool, DbError> {
     .bind(g.measure)
     .bind(g.simulations)
     .bind(now())
-    .execute(&mut **tx)
+    .bind(role)
+    .execute(conn)
     .await?;
     Ok(r.rows_affected() > 0)
 }
@@ -77,7 +90,8 @@ pub async fn insert(tx: &mut Tx, g: &GridRow) -> Result<bool, DbError> {
 /// The robustness measures of a search's tied strategies: `(strategy, measure, simulations)`.
 pub async fn measures(tx: &mut Tx, job_id: &str) -> Result<Vec<(i64, f64, i64)>, DbError> {
     let rows = sqlx::query(
-        "SELECT strategy, measure, simulations FROM grids WHERE job_id = $1 AND strategy >= 0 ORDER BY strategy",
+        "SELECT strategy, measure, simulations FROM grids WHERE job_id = $1 AND strategy >= 0 AND role = 'robustness' \
+         ORDER BY strategy",
     )
     .bind(job_id)
     .fetch_all(&mut **tx)
@@ -113,11 +127,12 @@ pub async fn get(db: &Db, job_id: &str, strategy: i64) -> Result<Option<GridRow>
     Ok(row.as_ref().map(from_row))
 }
 
-/// Every grid of a job.
+/// Every grid a job made itself (a region's own, a search's tie-breaking R_g), without the stored
+/// answers of requests.
 pub async fn for_job(db: &Db, job_id: &str) -> Result<Vec<GridRow>, DbError> {
     let rows = sqlx::query(
         "SELECT id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations FROM grids \
-         WHERE job_id = $1 ORDER BY strategy",
+         WHERE job_id = $1 AND role = 'robustness' ORDER BY strategy",
     )
     .bind(job_id)
     .fetch_all(db.pool())

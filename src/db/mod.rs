@@ -118,6 +118,21 @@ impl Db {
 }
 
 /// The current time as RFC 3339 text in UTC with milliseconds (how every timestamp is stored).
+/// A `LIKE … ESCAPE '\'` pattern matching every text that contains `text` literally: `%` and `_`
+/// in a name are characters, not wildcards.
+pub fn contains_pattern(text: &str) -> String {
+    let mut pattern = String::with_capacity(text.len() + 2);
+    pattern.push('%');
+    for c in text.chars() {
+        if matches!(c, '%' | '_' | '\\') {
+            pattern.push('\\');
+        }
+        pattern.push(c);
+    }
+    pattern.push('%');
+    pattern
+}
+
 pub fn now() -> String {
     let ts = jiff::Timestamp::now();
     format!("{:.3}", ts)

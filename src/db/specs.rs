@@ -53,9 +53,9 @@ pub async fn get(db: &Db, kind: &str, id: &str) -> Result<Option<StoredSpec>, Db
 
 /// Specifications of `kind` whose name contains `name` (if given), newest first, and how many match.
 pub async fn list(db: &Db, kind: &str, name: Option<&str>, page: Page) -> Result<(Vec<StoredSpec>, i64), DbError> {
-    let pattern = format!("%{}%", name.unwrap_or(""));
+    let pattern = super::contains_pattern(name.unwrap_or(""));
     let rows = sqlx::query(
-        "SELECT id, kind, name, spec, created_at FROM specs WHERE kind = $1 AND name LIKE $2 \
+        "SELECT id, kind, name, spec, created_at FROM specs WHERE kind = $1 AND name LIKE $2 ESCAPE '\\' \
          ORDER BY created_at DESC, id LIMIT $3 OFFSET $4",
     )
     .bind(kind)
@@ -64,7 +64,7 @@ pub async fn list(db: &Db, kind: &str, name: Option<&str>, page: Page) -> Result
     .bind(page.offset)
     .fetch_all(db.pool())
     .await?;
-    let total: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM specs WHERE kind = $1 AND name LIKE $2")
+    let total: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM specs WHERE kind = $1 AND name LIKE $2 ESCAPE '\\'")
         .bind(kind)
         .bind(&pattern)
         .fetch_one(db.pool())

@@ -90,7 +90,7 @@ impl From<Invalid> for ApiError {
 impl ApiError {
     /// A 404 for a missing resource of a kind.
     pub fn not_found(what: &str, id: &str) -> Self {
-        ApiError::NotFound(format!("no {what} with id {id}"))
+        ApiError::NotFound(format!("no {what} with id {}", echo(id)))
     }
 
     /// A 422 for one field.
@@ -142,6 +142,56 @@ impl ApiError {
             errors,
         }
     }
+}
+
+/// Longest piece of a client's text echoed in an error (an id, a path): enough to recognise it.
+const MAX_ECHO: usize = 64;
+
+/// `text` as an error may quote it: cut to [`MAX_ECHO`] characters, with `…` when it was longer.
+pub fn echo(text: &str) -> String {
+    match text.char_indices().nth(MAX_ECHO) {
+        Some((end, _)) => format!("{}…", &text[..end]),
+        None => text.to_string(),
+    }
+}
+
+/// Gives a bare error response (a status without a body: axum's 405, a layer's rejection) the
+/// problem+json body every other error has, keeping its headers (`Allow`, `Retry-After`).
+pub async fn bare_errors_as_problems(request: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    let response = next.run(request).await;
+    let status = response.status();
+    if !(status.is_client_error() || status.is_server_error()) || response.headers().contains_key(header::CONTENT_TYPE)
+    {
+        return response;
+    }
+    let (mut parts, _) = response.into_parts();
+    let detail = match status {
+        StatusCode::METHOD_NOT_ALLOWED => match parts.headers.get(header::ALLOW).and_then(|v| v.to_str().ok()) {
+            Some(allow) => format!("this path answers {allow}"),
+            None => "this path does not answer this method".to_string(),
+        },
+        other => other.canonical_reason().unwrap_or("error").to_lowercase(),
+    };
+    let problem = problem_response(status, &detail);
+    parts.headers.remove(header::CONTENT_LENGTH);
+    parts.headers.insert(header::CONTENT_TYPE, HeaderValue::from_static("application/problem+json"));
+    Response::from_parts(parts, problem.into_body())
+}
+
+/// Longest request target (path and query) answered with more than a 414, in bytes. Longer ones
+/// (up to the 64 KiB hyper itself reads) get a problem+json 414 here.
+pub const MAX_URI_BYTES: usize = 8 * 1024;
+
+/// Answers a request target longer than [`MAX_URI_BYTES`] with a problem+json 414.
+pub async fn uri_length(request: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    let length = request.uri().path_and_query().map_or(0, |p| p.as_str().len());
+    if length > MAX_URI_BYTES {
+        return problem_response(
+            StatusCode::URI_TOO_LONG,
+            &format!("the request target is {length} bytes long; at most {MAX_URI_BYTES} are accepted"),
+        );
+    }
+    next.run(request).await
 }
 
 /// A problem document response with an arbitrary status (for layers outside the handlers).

@@ -101,7 +101,13 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for Query<T> {
         let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(query.as_bytes()));
         serde_path_to_error::deserialize::<_, T>(de).map(Query).map_err(|e| {
             let pointer = crate::spec::pointer_of(e.path());
-            ApiError::Invalid(vec![FieldError { pointer, message: e.inner().to_string() }])
+            // "invalid digit found in string" says nothing about what the field takes.
+            let message = match pointer.as_str() {
+                "/limit" => format!("must be a whole number in [1, {MAX_LIMIT}]"),
+                "/offset" => "must be a whole number >= 0".to_string(),
+                _ => e.inner().to_string(),
+            };
+            ApiError::Invalid(vec![FieldError { pointer, message }])
         })
     }
 }
@@ -150,7 +156,7 @@ impl<S: Send + Sync> FromRequestParts<S> for Id {
             .map_err(|e| ApiError::BadRequest(e.body_text()))?;
         match uuid::Uuid::parse_str(&raw) {
             Ok(u) => Ok(Id(u.hyphenated().to_string())),
-            Err(_) => Err(ApiError::NotFound(format!("no resource with id {raw}"))),
+            Err(_) => Err(ApiError::NotFound(format!("no resource with id {}", super::error::echo(&raw)))),
         }
     }
 }

@@ -137,14 +137,22 @@ async fn admit(state: &AppState, request: &mut Request) -> Result<(), ApiError> 
         AuthMode::Writes => write,
         AuthMode::All => write || !is_public_read(request.uri().path()),
     };
-    let presented = if mode == AuthMode::Off { None } else { bearer(request)? };
+    // A request that needs no token is not refused for a bad one: a malformed, unknown or revoked
+    // token makes it anonymous (it still counts against its address's rate), so a stale token in a
+    // browser cannot lock anyone out of public reads.
+    let presented = match mode {
+        AuthMode::Off => None,
+        _ if needs_token => bearer(request)?,
+        _ => bearer(request).ok().flatten(),
+    };
     let caller = match presented {
-        Some(secret) => {
-            let info = tokens::verify(&state.db, secret)
-                .await?
-                .ok_or_else(|| ApiError::Unauthorized("the API token is unknown or revoked".into()))?;
-            Some(info)
-        }
+        Some(secret) => match tokens::verify(&state.db, secret).await? {
+            Some(info) => Some(info),
+            None if needs_token => {
+                return Err(ApiError::Unauthorized("the API token is unknown or revoked".into()));
+            }
+            None => None,
+        },
         None if needs_token => {
             return Err(ApiError::Unauthorized(
                 "this request needs an API token: send `Authorization: Bearer <token>` (create one with \

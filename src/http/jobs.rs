@@ -741,24 +741,20 @@ pub async fn strategy_plot(
 ) -> Result<Image, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let (search, spec) = replay(&state, &job).await?;
-    let best =
-        search.outcome().optimum.ok_or_else(|| ApiError::Conflict("no feasible strategy has been found yet".into()))?;
-    let stored = grids::get(&state.db, &id, best as i64).await?.and_then(|g| region_from_grid(&g));
+    let optimum = optimum_region(&state, &job, &search).await?;
     let format = q.format();
     let bytes = state
         .jobs
-        .compute_cancellable(move |cancel| {
-            let (scenario, region) = optimum_region(&search, best, stored, cancel)?;
+        .compute_cancellable(move |_| {
             let figure = RegionFigure {
-                region: &region,
-                scenario: &scenario,
+                region: &optimum.region,
+                scenario: &optimum.scenario,
                 ra: Some(&spec.ra),
                 title: "Optimal robust grasping strategy, with R_a and its R_g",
             };
-            Some(region_figure(&figure, format))
+            region_figure(&figure, format)
         })
         .await?
-        .ok_or_else(stopped)?
         .map_err(|e| ApiError::Internal(e.into()))?;
     Ok(Image { content_type: format.content_type(), bytes })
 }
@@ -844,46 +840,58 @@ pub struct OptimumDoc {
 pub async fn optimum(State(state): State<AppState>, Id(id): Id) -> Result<Json<OptimumDoc>, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let (search, spec) = replay(&state, &job).await?;
-    let outcome = search.outcome();
-    let best = outcome.optimum.ok_or_else(|| ApiError::Conflict("no feasible strategy has been found yet".into()))?;
-    let stored = grids::get(&state.db, &id, best as i64).await?.and_then(|g| region_from_grid(&g));
-    let doc = state
+    let optimum = optimum_region(&state, &job, &search).await?;
+    let best = optimum.strategy;
+    let params = serde_json::to_value(crate::spec::ParamsDoc::of(&search, best)).unwrap_or_default();
+    Ok(Json(OptimumDoc {
+        strategy: best as i64,
+        params,
+        time: search.strategies()[best].time,
+        certified: search.outcome().certified,
+        region: RegionResultDoc::of(&optimum.region, grasplab_search::Method::Full, Some(&spec.ra), None),
+        geometry: GeometryDoc::new(&optimum.scenario, Some(&spec.ra)),
+    }))
+}
+
+/// A search's best strategy with its R_g over the robustness lattice.
+struct OptimumRegion {
+    strategy: usize,
+    scenario: grasplab_sim::grasp::Scenario,
+    region: grasplab_search::Region,
+}
+
+/// The best strategy of `search` (the replay of `job`) and its R_g: a stored grid when there is one
+/// (the search's own tie-breaking R_g, or one computed for an earlier request); else computed here,
+/// on the request compute pool, and — once the job has ended, so that its optimum cannot change —
+/// stored, so that anonymous reads cost one R_g per search, not one per request.
+async fn optimum_region(
+    state: &AppState,
+    job: &Job,
+    search: &grasplab_search::search::Search,
+) -> Result<OptimumRegion, ApiError> {
+    let best =
+        search.outcome().optimum.ok_or_else(|| ApiError::Conflict("no feasible strategy has been found yet".into()))?;
+    let scenario = search.strategies()[best].scenario.clone().expect("a feasible strategy has a scenario");
+    if let Some(mut region) = grids::get(&state.db, &job.id, best as i64).await?.and_then(|g| region_from_grid(&g)) {
+        // A robustness lattice is evaluated in full: every point not simulated was settled by the
+        // pre-check (a grid stores only how many were simulated).
+        region.stats.prechecked = region.stats.total - region.stats.simulated;
+        return Ok(OptimumRegion { strategy: best, scenario, region });
+    }
+    let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
+    let (scenario, region) = state
         .jobs
         .compute_cancellable(move |cancel| {
-            let (scenario, region) = optimum_region(&search, best, stored, cancel)?;
-            let params = serde_json::to_value(crate::spec::ParamsDoc::of(&search, best)).unwrap_or_default();
-            Some(OptimumDoc {
-                strategy: best as i64,
-                params,
-                time: search.strategies()[best].time,
-                certified: outcome.certified,
-                region: RegionResultDoc::of(&region, grasplab_search::Method::Full, Some(&spec.ra), None),
-                geometry: GeometryDoc::new(&scenario, Some(&spec.ra)),
-            })
+            let control = grasplab_search::Control { cancel, progress: &|_, _| {} };
+            let region = grasplab_search::evaluate(&scenario, &lattice, grasplab_search::Method::Full, &control).ok();
+            region.map(|r| (scenario, r))
         })
         .await?
         .ok_or_else(stopped)?;
-    Ok(Json(doc))
-}
-
-/// The scenario of strategy `best` and its R_g: the stored grid, else evaluated on the robustness
-/// lattice (`None` when `cancel` stopped that evaluation).
-fn optimum_region(
-    search: &grasplab_search::search::Search,
-    best: usize,
-    stored: Option<grasplab_search::Region>,
-    cancel: &std::sync::atomic::AtomicBool,
-) -> Option<(grasplab_sim::grasp::Scenario, grasplab_search::Region)> {
-    let scenario = search.strategies()[best].scenario.clone().expect("a feasible strategy has a scenario");
-    let region = match stored {
-        Some(region) => region,
-        None => {
-            let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
-            let control = grasplab_search::Control { cancel, progress: &|_, _| {} };
-            grasplab_search::evaluate(&scenario, &lattice, grasplab_search::Method::Full, &control).ok()?
-        }
-    };
-    Some((scenario, region))
+    if matches!(job.status.as_str(), "completed" | "failed" | "cancelled") {
+        grids::insert_optimum(&state.db, &crate::jobs::grid_row(&job.id, best as i64, &region)).await?;
+    }
+    Ok(OptimumRegion { strategy: best, scenario, region })
 }
 
 /// The error of a computation stopped by its cancellation flag: only seen by a request that has

@@ -147,7 +147,7 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 }
 
 async fn not_found(uri: axum::http::Uri) -> error::ApiError {
-    error::ApiError::NotFound(format!("no route {}", uri.path()))
+    error::ApiError::NotFound(format!("no route {}", error::echo(uri.path())))
 }
 
 /// The log span of a request, with its id (`x-request-id`, sent back in the response).
@@ -194,7 +194,7 @@ impl Application {
                 tracing::info!(jobs = n, "queued again the jobs a previous run left running");
             }
         }
-        let jobs = Jobs::new(config.threads)?;
+        let jobs = Jobs::new(config.threads)?.with_request_computations(config.request_computations);
         let listener = TcpListener::bind(config.listen).await.with_context(|| format!("binding {}", config.listen))?;
         let first_token = match config.auth {
             AuthMode::Off => None,
@@ -211,7 +211,9 @@ impl Application {
             // The dashboard at `/` and every other non-API path; unknown `/api/...` paths stay `not_found`.
             .merge(web::router())
             .layer(axum::extract::DefaultBodyLimit::max(state.config.max_body_bytes))
+            .layer(axum::middleware::from_fn(error::bare_errors_as_problems))
             .layer(axum::middleware::from_fn_with_state(state.clone(), guard::guard))
+            .layer(axum::middleware::from_fn(error::uri_length))
             .layer(axum::middleware::from_fn_with_state(metrics, metrics::track))
             .layer(TraceLayer::new_for_http().make_span_with(request_span))
             .layer(PropagateRequestIdLayer::x_request_id())

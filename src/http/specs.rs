@@ -7,7 +7,9 @@ use super::error::ApiError;
 use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
 use super::response::{Created, Json};
 use crate::db::specs::{self, StoredSpec};
-use crate::spec::{ErrorRegionDoc, Errors, FingersDoc, Invalid, MotionDoc, ObjectDoc, ScenarioDoc, SpaceDoc};
+use crate::spec::{
+    ErrorRegionDoc, Errors, FingerList, FingersDoc, Invalid, MotionDoc, MotionKind, ObjectDoc, ScenarioDoc, SpaceDoc,
+};
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
@@ -55,22 +57,26 @@ fn validate_hand(doc: &HandDoc) -> Result<(), Invalid> {
     if r.is_some_and(|r| r > crate::spec::MAX_SIZE) {
         errors.push("/spec/fingers/radius", format!("must be at most {} m", crate::spec::MAX_SIZE));
     }
-    // A hand may leave out the parameters a search fills in, so its motion cannot be built yet:
-    // check what is there field by field.
     let motion = serde_json::to_value(&doc.motion).unwrap_or_default();
     check_numbers(&motion, "/spec/motion", &mut errors);
-    let mut fingers = None;
-    if let Some(n) = motion.get("fingers").and_then(serde_json::Value::as_f64) {
-        let max = grasplab_sim::motion::MAX_FINGERS;
-        if !(1.0..=max as f64).contains(&n) {
-            errors.push("/spec/motion/fingers", format!("must be a whole number in [1, {max}]"));
-        } else {
-            fingers = Some(n as usize);
-        }
+    // The motion's own validation, as a Scenario would run it; a hand may leave out the parameters a
+    // search fills in, so those get harmless stand-ins (never reported: they are not the user's).
+    // Without the object, the checks that need it (l_final's default, the motion's duration) wait
+    // until the hand is used.
+    let mut filled = doc.motion.clone();
+    let l_final = filled.l_final.filter(|v| v.is_finite() && *v >= 0.0);
+    if filled.kind == MotionKind::Chuck {
+        filled.l0.get_or_insert(l_final.map_or(1.0, |f| f + 1.0));
+        filled.l_dot.get_or_insert(-1.0);
+        filled.theta_dot.get_or_insert(0.0);
+    } else {
+        filled.duration.get_or_insert(1.0);
     }
-    if let Some(list) = motion.get("fingers").and_then(serde_json::Value::as_array) {
-        fingers = Some(list.len());
-    }
+    let built = filled.to_motion("/spec/motion", None, r, &mut errors);
+    let fingers = built.as_ref().map(grasplab_sim::motion::Motion::finger_count).or(match &doc.motion.fingers {
+        FingerList::Count(n) => usize::try_from(*n).ok(),
+        FingerList::List(list) => Some(list.len()),
+    });
     let friction = doc.fingers.to_friction("/spec/fingers", fingers, &mut errors);
     errors.finish(r.zip(friction)).map(|_| ())
 }

@@ -65,7 +65,7 @@ async fn fallback(method: Method, uri: Uri, headers: HeaderMap) -> Response {
         }
         // A missing file (the last segment has an extension) is a 404; anything else is a dashboard route.
         if path.rsplit('/').next().is_some_and(|last| last.contains('.')) {
-            return (StatusCode::NOT_FOUND, "not found").into_response();
+            return super::error::problem_response(StatusCode::NOT_FOUND, "no such file in the dashboard");
         }
     }
     match Assets::get("index.html") {

@@ -18,7 +18,7 @@ mod calibration;
 mod region;
 mod search;
 
-pub(crate) use region::region_from_grid;
+pub(crate) use region::{grid_row, region_from_grid};
 pub(crate) use search::outcome_of;
 
 use crate::db::grids::GridRow;
@@ -80,6 +80,9 @@ pub struct Jobs {
 
 struct Inner {
     pool: rayon::ThreadPool,
+    /// Permits of requests' computations (`compute_cancellable`): fewer than the compute threads, so
+    /// that requests, anonymous reads among them, leave threads to the jobs.
+    requests: Arc<tokio::sync::Semaphore>,
     notify: Notify,
     /// The units this process runs, by unit id: their job and cancellation flag (a std mutex: never
     /// held across an await).
@@ -172,6 +175,11 @@ async fn queue_units(db: &Db, job: &crate::db::jobs::Job, new: &[units::NewUnit]
     Ok(Plan::Queued)
 }
 
+/// Requests computing at once by default: half of `threads`, at least one.
+fn default_request_computations(threads: usize) -> usize {
+    (threads / 2).max(1)
+}
+
 /// Why a unit produced no result.
 #[derive(Debug)]
 enum Failure {
@@ -199,9 +207,11 @@ impl Jobs {
             // job fails and its request gets a 500.
             .panic_handler(|_| tracing::error!("a computation panicked"))
             .build()?;
+        let requests = Arc::new(tokio::sync::Semaphore::new(default_request_computations(pool.current_num_threads())));
         Ok(Jobs {
             inner: Arc::new(Inner {
                 pool,
+                requests,
                 notify: Notify::new(),
                 running: Mutex::new(HashMap::new()),
                 simulations: Counter::default(),
@@ -210,6 +220,20 @@ impl Jobs {
                 planners: search::Planners::default(),
             }),
         })
+    }
+
+    /// Lets `n` requests compute at once (0: half the compute threads, at least one). Call it before
+    /// the pool is shared.
+    pub fn with_request_computations(mut self, n: usize) -> Self {
+        let n = if n == 0 { default_request_computations(self.threads()) } else { n };
+        Arc::get_mut(&mut self.inner).expect("configured before it is shared").requests =
+            Arc::new(tokio::sync::Semaphore::new(n));
+        self
+    }
+
+    /// Requests that may compute at once.
+    pub fn request_computations(&self) -> usize {
+        self.inner.requests.available_permits()
     }
 
     /// Compute threads.
@@ -280,18 +304,28 @@ impl Jobs {
         &self,
         work: impl FnOnce(&AtomicBool) -> T + Send + 'static,
     ) -> anyhow::Result<T> {
-        /// Sets the flag when dropped, so that the work learns its request has gone.
-        struct CancelOnDrop(Arc<AtomicBool>);
+        /// Sets the flag when dropped, so that the work learns its request has gone; counts the
+        /// request as cancelled if it went while still waiting for a permit.
+        struct CancelOnDrop(Arc<AtomicBool>, Option<Counter>);
         impl Drop for CancelOnDrop {
             fn drop(&mut self) {
                 self.0.store(true, Ordering::Relaxed);
+                if let Some(waiting) = self.1.take() {
+                    waiting.inc();
+                }
             }
         }
         let flag = Arc::new(AtomicBool::new(false));
-        let _cancel_on_drop = CancelOnDrop(flag.clone());
         let cancelled = self.inner.cancelled.clone();
+        let mut cancel_on_drop = CancelOnDrop(flag.clone(), Some(cancelled.clone()));
+        // Waiting for a permit ends with the request (its future is dropped); the permit is held
+        // until the work ends, even when the request has gone, so the bound holds for CPU, not
+        // only for requests.
+        let permit = self.inner.requests.clone().acquire_owned().await.expect("the semaphore is never closed");
         let (tx, rx) = oneshot::channel();
+        cancel_on_drop.1 = None;
         self.inner.pool.spawn(move || {
+            let _permit = permit;
             if flag.load(Ordering::Relaxed) {
                 cancelled.inc();
                 return;
@@ -584,6 +618,37 @@ fn set_stop(stop: &Mutex<Option<Stop>>, reason: Stop) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn requests_compute_within_their_permits_and_leave_the_other_threads_to_jobs() {
+        // Issue 12, item 4: anonymous reads that each compute an R_g could take every compute thread.
+        let jobs = Jobs::new(2).unwrap();
+        assert_eq!(jobs.request_computations(), 1, "half of two threads");
+        let (started_tx, started_rx) = std::sync::mpsc::channel();
+        let (release_tx, release_rx) = std::sync::mpsc::channel::<()>();
+        let first = {
+            let jobs = jobs.clone();
+            tokio::spawn(async move {
+                jobs.compute_cancellable(move |_| {
+                    let _ = started_tx.send(());
+                    let _ = release_rx.recv_timeout(Duration::from_secs(30));
+                })
+                .await
+            })
+        };
+        tokio::task::spawn_blocking(move || started_rx.recv_timeout(Duration::from_secs(30))).await.unwrap().unwrap();
+        // A second request waits for the permit although a thread is free ...
+        let second = jobs.compute_cancellable(|_| 2);
+        tokio::pin!(second);
+        assert!(tokio::time::timeout(Duration::from_millis(100), &mut second).await.is_err());
+        // ... which a job's unit gets at once.
+        let unit = tokio::time::timeout(Duration::from_secs(10), jobs.compute(|| 3)).await;
+        assert_eq!(unit.expect("a job's unit is not starved").unwrap(), 3);
+        release_tx.send(()).unwrap();
+        first.await.unwrap().unwrap();
+        assert_eq!(tokio::time::timeout(Duration::from_secs(10), second).await.unwrap().unwrap(), 2);
+        assert_eq!(jobs.cancelled_counter().get(), 0);
+    }
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_dropped_request_skips_its_queued_work_and_flags_its_running_work() {

@@ -170,6 +170,10 @@ pub struct ErrorRegionDoc {
     pub theta: Option<[f64; 2]>,
 }
 
+/// Most vertices of a polygonal R_a. R_a is only tested for containment, so it may be a finely sampled
+/// smooth outline (an ellipse of 720 vertices), far beyond the cap of a simulated shape.
+pub const MAX_RA_VERTICES: usize = 4096;
+
 impl ErrorRegionDoc {
     /// Validates R_a.
     pub fn to_region(&self, at: &str, errors: &mut Errors) -> Option<ErrorRegion> {
@@ -232,7 +236,7 @@ impl ErrorRegionDoc {
                     height: None,
                     vertices: self.vertices.clone(),
                 };
-                match doc.to_shape(at, errors)? {
+                match doc.to_shape_capped(at, MAX_RA_VERTICES, errors)? {
                     Shape::Polygon(p) => Some(ErrorRegion::Polygon(p)),
                     Shape::Disc { .. } => None,
                 }

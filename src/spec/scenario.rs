@@ -67,6 +67,11 @@ pub struct ObjectDoc {
 impl ObjectDoc {
     /// Validates the footprint; errors are reported under `at` (the object's pointer).
     pub fn to_shape(&self, at: &str, errors: &mut Errors) -> Option<Shape> {
+        self.to_shape_capped(at, MAX_VERTICES, errors)
+    }
+
+    /// As [`ObjectDoc::to_shape`], with at most `max_vertices` vertices for a polygon.
+    pub fn to_shape_capped(&self, at: &str, max_vertices: usize, errors: &mut Errors) -> Option<Shape> {
         let forbid = |errors: &mut Errors, name: &str, present: bool| {
             if present {
                 errors.push(format!("{at}/{name}"), format!("is not a field of a {}", self.kind_name()));
@@ -98,8 +103,8 @@ impl ObjectDoc {
                     errors.push(format!("{at}/vertices"), "is required for a polygon");
                     return None;
                 };
-                if vertices.len() > MAX_VERTICES {
-                    errors.push(format!("{at}/vertices"), format!("at most {MAX_VERTICES} vertices are supported"));
+                if vertices.len() > max_vertices {
+                    errors.push(format!("{at}/vertices"), format!("at most {max_vertices} vertices are supported"));
                     return None;
                 }
                 let mut ok = true;
@@ -118,7 +123,7 @@ impl ObjectDoc {
                     return None;
                 }
                 let points = vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect();
-                match Polygon::new(points) {
+                match Polygon::with_vertex_cap(points, max_vertices) {
                     Ok(p) => Some(Shape::Polygon(p)),
                     Err(e) => {
                         let pointer = match e {

@@ -68,4 +68,43 @@ async fn a_search_gives_its_optimum_with_its_rg_and_the_optimal_finger_paths() {
     assert!(o["region"]["area"].as_f64().unwrap() > 7e-4, "the optimum's R_g of Fig. 17 is about 7.4e-4 m²");
     assert_eq!(o["geometry"]["finger_paths"].as_array().unwrap().len(), 3);
     assert!(o["geometry"]["ra"].is_array(), "R_a's outline");
+
+    // Fig. 16's optimum ties with three others, so its R_g is the search's own tie-breaking grid.
+    assert!(optimum_grids(&db, &id).await.is_empty());
+
+    // Issue 12, item 4: with one theta_dot there is no tie, and each anonymous read recomputed the
+    // optimum's R_g (about 1 s). The first one stores it, as a grid the search never replays; the
+    // next reads and the plot use it.
+    let mut untied = example("fig16-search.json");
+    untied["space"]["theta_dot"] = json!({"min": 1.5707963268, "max": 1.5707963268, "step": 0.1});
+    let (id, job) = completed(&server, "searches", &untied).await;
+    assert!(job["result"]["ties"].as_array().is_none_or(|t| t.len() <= 1), "{}", job["result"]);
+    let o = server.get_json(&format!("/api/searches/{id}/optimum")).await;
+    assert_eq!(o["params"], job["result"]["optimum"]["params"]);
+    let stored = optimum_grids(&db, &id).await;
+    assert_eq!(stored.len(), 1, "one stored R_g of the optimum: {stored:?}");
+    assert_eq!(stored[0].0, o["strategy"].as_i64().unwrap());
+    let read = server.get_json(&format!("/api/searches/{id}/optimum")).await;
+    for (k, v) in o["region"].as_object().unwrap() {
+        assert_eq!(&read["region"][k], v, "region.{k}");
+    }
+    assert_eq!(read, o);
+    let plot = server.get(&format!("/api/searches/{id}/strategy-plot")).await;
+    assert_eq!(plot.status().as_u16(), 200);
+    assert_eq!(optimum_grids(&db, &id).await, stored, "read again, not computed again");
+    let again = server.get_json(&format!("/api/searches/{id}")).await;
+    assert_eq!(again["result"], job["result"], "the stored R_g is not told to the search's replay");
+}
+
+/// The stored optimum grids of a job: `(strategy, id)`.
+async fn optimum_grids(db: &Database, job: &str) -> Vec<(i64, String)> {
+    use sqlx::Row;
+    let pool = sqlx::SqlitePool::connect(&db.url()).await.unwrap();
+    let rows = sqlx::query("SELECT strategy, id FROM grids WHERE job_id = ? AND role = 'optimum'")
+        .bind(job)
+        .fetch_all(&pool)
+        .await
+        .unwrap();
+    pool.close().await;
+    rows.iter().map(|r| (r.get("strategy"), r.get("id"))).collect()
 }

@@ -511,3 +511,94 @@ async fn connections_past_the_per_address_cap_are_refused_and_the_cap_frees_up()
     drop(held);
     server.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn stored_hands_are_validated_as_the_motions_that_use_them() {
+    // Issue 12, item 9: 0 or 17 fingers, a negative duration or l0 were stored with 201.
+    let db = super::server::Database::new();
+    let server = Server::start(&db).await;
+    let chuck = |motion: Value| json!({"name": "h", "spec": {"fingers": {"radius": 0.005}, "motion": motion}});
+    for (motion, pointer) in [
+        (json!({"kind": "chuck", "fingers": 0}), "/spec/motion/fingers"),
+        (json!({"kind": "chuck", "fingers": 17}), "/spec/motion/fingers"),
+        (json!({"kind": "chuck", "fingers": 3, "l0": -0.05}), "/spec/motion/l0"),
+        (json!({"kind": "chuck", "fingers": 3, "l_dot": 0.002}), "/spec/motion/l_dot"),
+        (json!({"kind": "linear", "fingers": [{"start": [0.05, 0.0], "velocity": [-0.01, 0.0]}], "duration": -2}), "/spec/motion/duration"),
+        (json!({"kind": "linear", "fingers": [], "duration": 2}), "/spec/motion/fingers"),
+        (json!({"kind": "chuck", "fingers": 3, "duration": 2}), "/spec/motion/duration"),
+    ] {
+        let (status, body) = server.post_json("/api/hands", &chuck(motion.clone())).await;
+        assert_eq!(status, 422, "{motion}: {body}");
+        assert_eq!(pointers(&body), [pointer], "{motion}: {body}");
+    }
+    // A hand that leaves the searched parameters out is still a hand.
+    let (status, body) = server.post_json("/api/hands", &chuck(json!({"kind": "chuck", "fingers": 3}))).await;
+    assert_eq!(status, 201, "{body}");
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn smaller_findings_filters_are_literal_ids_are_cut_and_every_error_is_a_problem() {
+    // Issue 12, "Smaller".
+    let db = super::server::Database::new();
+    let server = Server::start(&db).await;
+    // `name=_` matched every object, `%` too: they are characters, not wildcards.
+    for name in ["a_b%", "plain"] {
+        let (status, body) =
+            server.post_json("/api/objects", &json!({"name": name, "spec": {"shape": "disc", "radius": 0.01}})).await;
+        assert_eq!(status, 201, "{body}");
+    }
+    for (filter, expected) in [("_", 1), ("%25", 1), ("a_b", 1), ("lai", 1), ("x_", 0), ("", 2)] {
+        let page = server.get_json(&format!("/api/objects?name={filter}")).await;
+        assert_eq!(page["total"], expected, "name={filter}: {page}");
+    }
+    // An R_a polygon is only a containment test: a sampled ellipse of 720 vertices is fine.
+    let ellipse: Vec<Value> = (0..720)
+        .map(|i| {
+            let a = i as f64 * std::f64::consts::TAU / 720.0;
+            json!([0.01 * a.cos(), 0.005 * a.sin()])
+        })
+        .collect();
+    let (status, body) =
+        server.post_json("/api/error-regions", &json!({"name": "ellipse", "spec": {"shape": "polygon", "vertices": ellipse}})).await;
+    assert_eq!(status, 201, "{body}");
+    // ... while a simulated object keeps the simulator's cap.
+    let (status, body) =
+        server.post_json("/api/objects", &json!({"name": "ellipse", "spec": {"shape": "polygon", "vertices": ellipse}})).await;
+    assert_eq!(status, 422, "{body}");
+    assert!(message_at(&body, "/spec/vertices").contains("256"), "{body}");
+    // Ids echoed in 404s are cut to a sane length.
+    let long = "a".repeat(5000);
+    let r = server.get(&format!("/api/objects/{long}")).await;
+    assert_eq!(r.status().as_u16(), 404);
+    let body: Value = r.json().await.unwrap();
+    assert!(body["detail"].as_str().unwrap().len() < 200, "{body}");
+    // Every error is problem+json: a missing static file, a method a path does not answer, a URI
+    // too long, a limit that is not a whole number.
+    let huge = "a".repeat(20_000);
+    for (method, path, status) in [
+        ("GET", "/missing.js".to_string(), 404),
+        ("PUT", "/api/objects".to_string(), 405),
+        ("GET", format!("/api/objects?name={huge}"), 414),
+        ("GET", "/api/objects?limit=1e9".to_string(), 422),
+    ] {
+        let method = reqwest::Method::from_bytes(method.as_bytes()).unwrap();
+        let r = server.client.request(method.clone(), server.url(&path)).send().await.unwrap();
+        assert_eq!(r.status().as_u16(), status, "{method} {}", &path[..path.len().min(40)]);
+        let content_type = r.headers()["content-type"].to_str().unwrap().to_string();
+        assert_eq!(content_type, "application/problem+json", "{method} {status}");
+        if status == 405 {
+            assert_eq!(r.headers()["allow"], "POST,GET,HEAD");
+        }
+        let body: Value = r.json().await.unwrap();
+        assert_eq!(body["status"], status);
+        if status == 422 {
+            assert_eq!(message_at(&body, "/limit"), "must be a whole number in [1, 500]");
+        }
+    }
+    // A malformed token on a public route is ignored, not a 401.
+    let anonymous = reqwest::Client::new();
+    let r = anonymous.get(server.url("/api/objects")).header("authorization", "Bearer not-a-token").send().await.unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    server.stop().await;
+}

@@ -21,9 +21,9 @@ pub enum ShapeError {
     /// The polygon has fewer than three vertices.
     #[error("a polygon needs at least 3 vertices")]
     TooFewVertices,
-    /// The polygon has more than [`MAX_VERTICES`] vertices.
-    #[error("a polygon may have at most {MAX_VERTICES} vertices")]
-    TooManyVertices,
+    /// The polygon has more vertices than its cap ([`MAX_VERTICES`] for a simulated shape).
+    #[error("a polygon may have at most {0} vertices")]
+    TooManyVertices(usize),
     /// A vertex coordinate is not finite.
     #[error("vertex {0} is not a pair of finite numbers")]
     NonFiniteVertex(usize),
@@ -66,14 +66,22 @@ pub struct Polygon {
 }
 
 impl Polygon {
-    /// Validates `vertices` (counter-clockwise, simple, non-degenerate) into a polygon.
+    /// Validates `vertices` (counter-clockwise, simple, non-degenerate) into a polygon of at most
+    /// [`MAX_VERTICES`] vertices, the cap of a shape the simulator pushes.
     pub fn new(vertices: Vec<Vec2>) -> Result<Self, ShapeError> {
+        Self::with_vertex_cap(vertices, MAX_VERTICES)
+    }
+
+    /// As [`Polygon::new`] with another cap: a polygon only tested for containment (an error region
+    /// sampled from a smooth outline) may have many more vertices than a simulated one. The simplicity
+    /// check costs O(n²).
+    pub fn with_vertex_cap(vertices: Vec<Vec2>, cap: usize) -> Result<Self, ShapeError> {
         let n = vertices.len();
         if n < 3 {
             return Err(ShapeError::TooFewVertices);
         }
-        if n > MAX_VERTICES {
-            return Err(ShapeError::TooManyVertices);
+        if n > cap {
+            return Err(ShapeError::TooManyVertices(cap));
         }
         if let Some(i) = vertices.iter().position(|v| !(v.x.is_finite() && v.y.is_finite())) {
             return Err(ShapeError::NonFiniteVertex(i));
