@@ -5,6 +5,7 @@ use crate::config::ServeConfig;
 use crate::http::Application;
 use anyhow::Context;
 use std::io::Write;
+use std::time::Duration;
 
 /// Arguments of `serve`.
 #[derive(Debug, clap::Args)]
@@ -55,11 +56,27 @@ pub async fn shutdown_signal() {
     tracing::info!("shutting down: no new requests; running jobs go back to the queue");
 }
 
+/// How long past its grace period a stopping process may take before a watchdog thread, which
+/// needs no runtime thread, ends it: the grace holds even when every runtime thread is busy.
+const WATCHDOG_MARGIN: Duration = Duration::from_secs(2);
+
+/// Completes on SIGINT or SIGTERM, like [`shutdown_signal`], and starts a watchdog thread that exits
+/// the process `grace` plus [`WATCHDOG_MARGIN`] later if it has not exited by itself.
+async fn shutdown_with_watchdog(grace: Duration) {
+    shutdown_signal().await;
+    std::thread::spawn(move || {
+        std::thread::sleep(grace + WATCHDOG_MARGIN);
+        tracing::warn!(seconds = grace.as_secs(), "the grace period is over: exiting now");
+        std::process::exit(0);
+    });
+}
+
 /// Runs `serve` until SIGINT or SIGTERM.
 pub fn run(args: Args) -> Result<(), Failure> {
     init_logging(&args.log_format);
+    let grace = Duration::from_secs(args.config.shutdown_grace_seconds);
     let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().context("starting the runtime")?;
-    runtime.block_on(async move {
+    let served = runtime.block_on(async move {
         let app = Application::build(args.config).await?;
         if let Some(token) = app.first_token() {
             log(&format!(
@@ -69,8 +86,11 @@ pub fn run(args: Args) -> Result<(), Failure> {
             ));
         }
         log(&format!("listening on http://{}", app.local_addr()));
-        app.run_until_stopped(shutdown_signal()).await
-    })?;
+        app.run_until_stopped(shutdown_with_watchdog(grace)).await
+    });
+    // Dropping a runtime waits for its blocking tasks (a response being encoded): do not.
+    runtime.shutdown_timeout(Duration::from_millis(500));
+    served?;
     Ok(())
 }
 

@@ -8,7 +8,7 @@ use super::jobs::{
     JobAccepted, JobFilter, JobStatus, ProgressDoc, cancel, enqueue, idempotency_key, progress, take_string,
     within_budget,
 };
-use super::response::{Created, Image, Json};
+use super::response::{Created, Encoded, Image, Json};
 use crate::bench::CheckedOutcome;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
 use crate::db::specs::{self as specs_db, StoredSpec};
@@ -241,8 +241,9 @@ pub async fn list(
 #[utoipa::path(get, path = "/api/calibrations/{id}", tag = "calibrations", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "Found", body = CalibrationJob),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
-pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Json<CalibrationJob>, ApiError> {
-    Ok(Json(job_doc(super::jobs::load(&state, JobKind::Calibration, &id).await?, true)))
+pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
+    let job = super::jobs::load(&state, JobKind::Calibration, &id).await?;
+    Encoded::off_runtime(move || job_doc(job, true)).await
 }
 
 /// Cancels a calibration job: a queued one at once, a running one after its current profile step.

@@ -4,7 +4,7 @@
 use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
-use super::response::{Created, Csv, Image, Json};
+use super::response::{Created, Csv, Encoded, Image, Json};
 use crate::db::jobs::{self as jobs_db, Job, JobKind, NewJob};
 use crate::db::{grids, trials};
 use crate::jobs::region_from_grid;
@@ -432,8 +432,9 @@ pub(super) async fn load(state: &AppState, kind: JobKind, id: &str) -> Result<Jo
 #[utoipa::path(get, path = "/api/regions/{id}", tag = "regions", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "Found", body = RegionJobDoc),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
-pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Json<RegionJobDoc>, ApiError> {
-    Ok(Json(region_doc(load(&state, JobKind::Region, &id).await?)))
+pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
+    let job = load(&state, JobKind::Region, &id).await?;
+    Encoded::off_runtime(move || region_doc(job)).await
 }
 
 pub(super) async fn cancel(
@@ -567,11 +568,15 @@ pub async fn list_searches(
 #[utoipa::path(get, path = "/api/searches/{id}", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "Found", body = SearchJobDoc),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
-pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Json<SearchJobDoc>, ApiError> {
-    let mut doc = search_doc(load(&state, JobKind::Search, &id).await?);
+pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
     let (trials, simulations) = crate::db::units::speculative(&state.db, &id).await?;
-    doc.speculative = Some(SpeculativeDoc { trials, simulations });
-    Ok(Json(doc))
+    Encoded::off_runtime(move || {
+        let mut doc = search_doc(job);
+        doc.speculative = Some(SpeculativeDoc { trials, simulations });
+        doc
+    })
+    .await
 }
 
 /// Cancels a search job (its stored trials stay).
@@ -794,7 +799,7 @@ pub async fn region_replay(
     State(state): State<AppState>,
     Id(id): Id,
     Query(q): Query<ReplayQuery>,
-) -> Result<Json<SimulationResultDoc>, ApiError> {
+) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Region, &id).await?;
     let spec = parse_region_spec(job.spec.as_bytes())?;
     let mut errors = crate::spec::Errors::default();
@@ -811,7 +816,7 @@ pub async fn region_replay(
     let mut setup = spec.setup;
     setup.scenario.initial_pose = pose;
     let sampling = Some(crate::spec::Sampling::capped(interval));
-    Ok(Json(state.jobs.compute_cancellable(move |cancel| run_simulation(&setup, sampling, cancel)).await?))
+    Ok(state.jobs.compute_cancellable(move |cancel| Encoded::of(&run_simulation(&setup, sampling, cancel))).await?)
 }
 
 /// A search's best strategy: its parameters, time, R_g and geometry (for Fig. 17).

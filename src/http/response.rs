@@ -15,6 +15,35 @@ impl<T: Serialize> IntoResponse for Json<T> {
     }
 }
 
+/// A JSON response encoded beforehand, where encoding cannot hold up the async runtime: large
+/// documents (a trajectory of 10,000 samples, a region of millions of cells) are encoded on the
+/// compute pool with the result they carry, or on a blocking thread ([`Encoded::off_runtime`]).
+#[derive(Debug)]
+pub struct Encoded(Vec<u8>);
+
+impl Encoded {
+    /// Encodes `value` here (call it off the runtime: in a computation).
+    pub fn of<T: Serialize>(value: &T) -> Self {
+        Encoded(crate::json::to_vec(value))
+    }
+
+    /// Builds the document with `make` and encodes it on a blocking thread: parsing stored JSON and
+    /// writing it again stays off the threads that serve requests.
+    pub async fn off_runtime<T: Serialize>(
+        make: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<Self, super::error::ApiError> {
+        tokio::task::spawn_blocking(move || Encoded::of(&make()))
+            .await
+            .map_err(|e| super::error::ApiError::Internal(anyhow::anyhow!("encoding a response failed: {e}")))
+    }
+}
+
+impl IntoResponse for Encoded {
+    fn into_response(self) -> Response {
+        ([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], self.0).into_response()
+    }
+}
+
 /// A JSON response with a status and a `Location` header (created or accepted resources).
 #[derive(Debug)]
 pub struct Created<T> {

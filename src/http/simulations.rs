@@ -3,7 +3,7 @@
 use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
-use super::response::Json;
+use super::response::{Encoded, Json};
 use crate::db::simulations::{self as db, SimulationRecord};
 use crate::spec::{DEFAULT_SAMPLE_INTERVAL, Sampling, ScenarioDoc, SimulationResultDoc, run_simulation};
 use axum::extract::State;
@@ -90,7 +90,7 @@ pub async fn simulate(
     State(state): State<AppState>,
     Query(q): Query<SimulateQuery>,
     JsonBody(mut body): JsonBody,
-) -> Result<Json<StoredSimulation>, ApiError> {
+) -> Result<Encoded, ApiError> {
     let interval = match q.sample_interval {
         Some(s) if !(0.001..=10.0).contains(&s) => {
             return Err(ApiError::field("/sample_interval", "must be in [0.001, 10] s"));
@@ -102,20 +102,30 @@ pub async fn simulate(
     let doc: ScenarioDoc = from_value(body)?;
     let setup = doc.validate()?;
     let sampling = q.trajectory.unwrap_or(false).then(|| Sampling::capped(interval));
-    let result = state.jobs.compute_cancellable(move |cancel| run_simulation(&setup, sampling, cancel)).await?;
-    let record = SimulationRecord {
-        id: uuid::Uuid::new_v4().to_string(),
-        spec: crate::json::to_string(&doc),
-        result: crate::json::to_string(&SimulationResultDoc {
-            trajectory: None,
-            trajectory_sampling: None,
-            ..result.clone()
-        }),
-        outcome: result.outcome.to_string(),
-        created_at: crate::db::now(),
-    };
+    let (id, created_at) = (uuid::Uuid::new_v4().to_string(), crate::db::now());
+    let spec = crate::json::to_string(&doc);
+    // The record and the response (with its trajectory, up to the sample cap) are both encoded in
+    // the computation, off the async runtime.
+    let (record, response) = state
+        .jobs
+        .compute_cancellable(move |cancel| {
+            let result = run_simulation(&setup, sampling, cancel);
+            let record = SimulationRecord {
+                id: id.clone(),
+                spec,
+                result: crate::json::to_string(&SimulationResultDoc {
+                    trajectory: None,
+                    trajectory_sampling: None,
+                    ..result.clone()
+                }),
+                outcome: result.outcome.to_string(),
+                created_at: created_at.clone(),
+            };
+            (record, Encoded::of(&StoredSimulation { id, created_at, result }))
+        })
+        .await?;
     db::insert(&state.db, &record).await?;
-    Ok(Json(StoredSimulation { id: record.id, created_at: record.created_at, result }))
+    Ok(response)
 }
 
 fn shape(r: SimulationRecord) -> Result<SimulationRecordDoc, ApiError> {

@@ -523,7 +523,10 @@ async fn stored_hands_are_validated_as_the_motions_that_use_them() {
         (json!({"kind": "chuck", "fingers": 17}), "/spec/motion/fingers"),
         (json!({"kind": "chuck", "fingers": 3, "l0": -0.05}), "/spec/motion/l0"),
         (json!({"kind": "chuck", "fingers": 3, "l_dot": 0.002}), "/spec/motion/l_dot"),
-        (json!({"kind": "linear", "fingers": [{"start": [0.05, 0.0], "velocity": [-0.01, 0.0]}], "duration": -2}), "/spec/motion/duration"),
+        (
+            json!({"kind": "linear", "fingers": [{"start": [0.05, 0.0], "velocity": [-0.01, 0.0]}], "duration": -2}),
+            "/spec/motion/duration",
+        ),
         (json!({"kind": "linear", "fingers": [], "duration": 2}), "/spec/motion/fingers"),
         (json!({"kind": "chuck", "fingers": 3, "duration": 2}), "/spec/motion/duration"),
     ] {
@@ -559,12 +562,14 @@ async fn smaller_findings_filters_are_literal_ids_are_cut_and_every_error_is_a_p
             json!([0.01 * a.cos(), 0.005 * a.sin()])
         })
         .collect();
-    let (status, body) =
-        server.post_json("/api/error-regions", &json!({"name": "ellipse", "spec": {"shape": "polygon", "vertices": ellipse}})).await;
+    let (status, body) = server
+        .post_json("/api/error-regions", &json!({"name": "ellipse", "spec": {"shape": "polygon", "vertices": ellipse}}))
+        .await;
     assert_eq!(status, 201, "{body}");
     // ... while a simulated object keeps the simulator's cap.
-    let (status, body) =
-        server.post_json("/api/objects", &json!({"name": "ellipse", "spec": {"shape": "polygon", "vertices": ellipse}})).await;
+    let (status, body) = server
+        .post_json("/api/objects", &json!({"name": "ellipse", "spec": {"shape": "polygon", "vertices": ellipse}}))
+        .await;
     assert_eq!(status, 422, "{body}");
     assert!(message_at(&body, "/spec/vertices").contains("256"), "{body}");
     // Ids echoed in 404s are cut to a sane length.
@@ -598,7 +603,34 @@ async fn smaller_findings_filters_are_literal_ids_are_cut_and_every_error_is_a_p
     }
     // A malformed token on a public route is ignored, not a 401.
     let anonymous = reqwest::Client::new();
-    let r = anonymous.get(server.url("/api/objects")).header("authorization", "Bearer not-a-token").send().await.unwrap();
+    let r =
+        anonymous.get(server.url("/api/objects")).header("authorization", "Bearer not-a-token").send().await.unwrap();
     assert_eq!(r.status().as_u16(), 200);
     server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_during_heavy_trajectory_requests_exits_within_the_grace_period() {
+    // Issue 12, item 5: a heavy response held the runtime; SIGTERM with a 5 s grace took 25 s.
+    let db = super::server::Database::new();
+    let server = super::server::ChildServer::start_with(
+        &db,
+        &["--auth", "off", "--shutdown-grace-seconds", "1", "--request-timeout-seconds", "120"],
+    );
+    let client = reqwest::Client::new();
+    let mut tasks = Vec::new();
+    for _ in 0..4 {
+        let (client, url) = (client.clone(), server.url("/api/simulations?trajectory=true"));
+        tasks.push(tokio::spawn(async move { client.post(url).json(&heavy_scenario()).send().await.is_ok() }));
+    }
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    let started = Instant::now();
+    let status = tokio::task::spawn_blocking(move || server.terminate()).await.unwrap();
+    let took = started.elapsed();
+    assert!(status.success(), "{status}");
+    // One second of grace, two of watchdog margin, and slack for a loaded machine.
+    assert!(took < Duration::from_secs(8), "took {took:?}");
+    for t in tasks {
+        let _ = t.await;
+    }
 }
