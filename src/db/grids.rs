@@ -54,7 +54,7 @@ fn decode(encoding: &str, bytes: &[u8]) -> String {
 
 /// Stores a grid once per (job, strategy), inside the transaction that stores its unit's result.
 pub async fn insert(tx: &mut Tx, g: &GridRow) -> Result<bool, DbError> {
-    insert_with_role(&mut **tx, g, "robustness").await
+    insert_with_role(tx, g, "robustness").await
 }
 
 /// Stores the R_g of a finished search's optimum, computed for a request, so that later requests
@@ -62,7 +62,7 @@ pub async fn insert(tx: &mut Tx, g: &GridRow) -> Result<bool, DbError> {
 /// already stored for that strategy stays.
 pub async fn insert_optimum(db: &Db, g: &GridRow) -> Result<bool, DbError> {
     let mut conn = db.pool().acquire().await?;
-    insert_with_role(&mut *conn, g, "optimum").await
+    insert_with_role(&mut conn, g, "optimum").await
 }
 
 async fn insert_with_role(conn: &mut sqlx::AnyConnection, g: &GridRow, role: &str) -> Result<bool, DbError> {

@@ -81,6 +81,18 @@ impl From<sqlx::Error> for ApiError {
     }
 }
 
+impl From<crate::spec::JsonError> for ApiError {
+    fn from(e: crate::spec::JsonError) -> Self {
+        match e {
+            crate::spec::JsonError::Syntax(f) => {
+                let at = if f.pointer.is_empty() { String::new() } else { format!(" at {}", f.pointer) };
+                ApiError::BadRequest(format!("the body is not valid JSON{at}: {}", f.message))
+            }
+            duplicate => ApiError::Invalid(Invalid::from(duplicate).0),
+        }
+    }
+}
+
 impl From<Invalid> for ApiError {
     fn from(e: Invalid) -> Self {
         ApiError::Invalid(e.0)

@@ -32,7 +32,7 @@ impl<S: Send + Sync> FromRequest<S> for JsonBody {
             return Err(ApiError::UnsupportedMediaType("the body must be application/json".into()));
         }
         let bytes = Bytes::from_request(req, state).await.map_err(body_error)?;
-        let value = crate::spec::parse_value(&bytes)?;
+        let value = crate::spec::parse_json(&bytes)?;
         Ok(JsonBody(value))
     }
 }
@@ -82,11 +82,8 @@ fn body_error(e: axum::extract::rejection::BytesRejection) -> ApiError {
 }
 
 /// Deserialises a JSON value strictly, naming a failing field by its pointer.
-pub fn from_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, ApiError> {
-    serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
-        let pointer = crate::spec::pointer_of(e.path());
-        ApiError::Invalid(vec![FieldError { pointer, message: e.inner().to_string() }])
-    })
+pub fn from_value<T: DeserializeOwned + utoipa::ToSchema>(value: serde_json::Value) -> Result<T, ApiError> {
+    Ok(crate::spec::from_value(value)?)
 }
 
 /// Query parameters, with each invalid parameter reported at `/name`.

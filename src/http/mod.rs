@@ -132,7 +132,9 @@ fn document_guards(api: utoipa::openapi::OpenApi) -> utoipa::openapi::OpenApi {
                 if write {
                     add("403", "The token may only read");
                 }
+                add("414", "The request target is longer than 8 KiB");
                 if has_body {
+                    add("400", "The body is not valid JSON");
                     add("413", "The body is larger than the limit");
                 }
             }

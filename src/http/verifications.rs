@@ -157,7 +157,7 @@ pub async fn create(
         if q.region_id.is_some() || q.name.is_some() {
             return Err(ApiError::field("/region_id", "a JSON upload names its region and name in the body"));
         }
-        let value = crate::spec::parse_value(&body.bytes)?;
+        let value = crate::spec::parse_json(&body.bytes)?;
         let upload: VerificationUpload = from_value(value)?;
         (region_uuid(&upload.region_id, "/region_id")?, upload.name, upload.outcomes, upload.fingertips)
     } else if body.content_type == "text/csv" {

@@ -7,6 +7,7 @@
 
 mod bench;
 mod calibration;
+mod complete;
 pub mod geometry;
 mod region;
 mod scenario;
@@ -23,8 +24,9 @@ pub use simulation::*;
 use serde::de::DeserializeOwned;
 use std::fmt;
 
-/// One invalid field: where it is and what is wrong with it.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+/// One invalid field: where it is and what is wrong with it (or, in a result's `warnings`, a value
+/// that is valid but implausible).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, utoipa::ToSchema)]
 pub struct FieldError {
     /// RFC 6901 JSON pointer to the field (`""` for the whole document).
     pub pointer: String,
@@ -126,34 +128,52 @@ impl Errors {
     }
 }
 
-/// Parses a JSON document strictly, reporting a syntax, type or unknown-field error at its pointer.
-pub fn parse<T: DeserializeOwned>(text: &[u8]) -> Result<T, Invalid> {
-    let mut de = serde_json::Deserializer::from_slice(text);
-    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let pointer = pointer_of(e.path());
-        Invalid(vec![FieldError { pointer, message: describe(e.inner()) }])
-    })?;
-    // Trailing characters after the document are an error too.
-    de.end().map_err(|e| Invalid(vec![FieldError { pointer: String::new(), message: describe(&e) }]))?;
-    Ok(value)
+pub use complete::from_value;
+
+/// Parses a JSON document strictly: a syntax error or a key named twice at its pointer, else every
+/// required field left out and the first type or unknown-field error ([`from_value`]).
+pub fn parse<T: DeserializeOwned + utoipa::ToSchema>(text: &[u8]) -> Result<T, Invalid> {
+    from_value(parse_value(text)?)
+}
+
+/// Why a text is not a JSON document.
+#[derive(Debug, Clone, PartialEq)]
+pub enum JsonError {
+    /// It is not JSON (a syntax error, trailing characters): the API answers 400.
+    Syntax(FieldError),
+    /// It is JSON that names a key twice in one object: an invalid field (422).
+    Duplicate(FieldError),
+}
+
+impl From<JsonError> for Invalid {
+    fn from(e: JsonError) -> Self {
+        match e {
+            JsonError::Syntax(f) | JsonError::Duplicate(f) => Invalid(vec![f]),
+        }
+    }
 }
 
 /// Parses a JSON document into a value strictly: a syntax error or an object that names a key
 /// twice is reported at its pointer. (`serde_json::Value` keeps the last of two equal keys, so a
 /// document could say `"radius": 0.01, "radius": -1` and mean the second silently.)
 pub fn parse_value(text: &[u8]) -> Result<serde_json::Value, Invalid> {
+    parse_json(text).map_err(Invalid::from)
+}
+
+/// As [`parse_value`], telling a text that is not JSON from JSON that names a key twice.
+pub fn parse_json(text: &[u8]) -> Result<serde_json::Value, JsonError> {
     let duplicate = std::cell::RefCell::new(None);
     let mut track = serde_path_to_error::Track::new();
     let mut de = serde_json::Deserializer::from_slice(text);
     let seed = Strict { at: String::new(), duplicate: &duplicate };
     let value =
         serde::de::DeserializeSeed::deserialize(seed, serde_path_to_error::Deserializer::new(&mut de, &mut track))
-            .map_err(|e| {
-                // A syntax or type error is where the tracker stopped; a duplicate key where it is.
-                let pointer = duplicate.borrow_mut().take().unwrap_or_else(|| pointer_of(&track.path()));
-                Invalid(vec![FieldError { pointer, message: describe(&e) }])
+            .map_err(|e| match duplicate.borrow_mut().take() {
+                // A duplicate key is where it is; a syntax error where the tracker stopped.
+                Some(pointer) => JsonError::Duplicate(FieldError { pointer, message: describe(&e) }),
+                None => JsonError::Syntax(FieldError { pointer: pointer_of(&track.path()), message: describe(&e) }),
             })?;
-    de.end().map_err(|e| Invalid(vec![FieldError { pointer: String::new(), message: describe(&e) }]))?;
+    de.end().map_err(|e| JsonError::Syntax(FieldError { pointer: String::new(), message: describe(&e) }))?;
     Ok(value)
 }
 

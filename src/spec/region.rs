@@ -576,6 +576,10 @@ pub struct RegionResultDoc {
     /// hold the robust R_g, the points every model grasps).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub model_set: Option<ModelSetResultDoc>,
+    /// Valid but implausible values of the spec, each at its pointer (an angular rate that looks
+    /// like degrees per second); absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<super::FieldError>,
 }
 
 /// A region under a model set.
@@ -609,7 +613,10 @@ impl ModelSetResultDoc {
 impl RegionResultDoc {
     /// The document of an evaluated region and its R_a coverage.
     pub fn new(spec: &RegionSpec, region: &Region, coverage: Option<&Coverage>) -> Self {
-        Self::of(region, spec.method, spec.ra.as_ref(), coverage)
+        RegionResultDoc {
+            warnings: spec.setup.warnings.clone(),
+            ..Self::of(region, spec.method, spec.ra.as_ref(), coverage)
+        }
     }
 
     /// The document of a region evaluated by `method`, with the coverage of `ra` if checked.
@@ -654,6 +661,7 @@ impl RegionResultDoc {
                 saved: region.stats.saved(),
             },
             model_set: None,
+            warnings: Vec::new(),
         }
     }
 }

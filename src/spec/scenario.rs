@@ -148,13 +148,62 @@ impl ObjectDoc {
     }
 }
 
+/// The likely slip behind a length too large to be metres: `": the API takes metres; 30 looks like
+/// millimetres (0.03 m)"` when the value read as millimetres would be a valid size, else nothing.
+pub fn millimetre_hint(value: f64) -> String {
+    let metres = value / 1000.0;
+    if (MIN_SIZE..=MAX_SIZE).contains(&metres.abs()) {
+        format!(": the API takes metres; {value} looks like millimetres ({metres} m)")
+    } else {
+        String::new()
+    }
+}
+
+/// Angular rates above this (rad/s, one turn a second) are valid but unlike any gripper's: likely
+/// degrees per second.
+pub const PLAUSIBLE_RATE: f64 = std::f64::consts::TAU;
+
+/// Angles beyond this (rad, one turn) are valid but likely degrees.
+pub const PLAUSIBLE_ANGLE: f64 = std::f64::consts::TAU;
+
+/// Warnings for valid but implausible angles and angular rates of a motion: a chuck turning at 45
+/// "rad/s" was most likely meant as 45 degrees per second.
+fn angle_warnings(motion: &MotionDoc, at: &str) -> Vec<FieldError> {
+    let mut out = Vec::new();
+    if let Some(rate) = motion.theta_dot.filter(|r| r.abs() > PLAUSIBLE_RATE) {
+        out.push(FieldError {
+            pointer: format!("{at}/theta_dot"),
+            message: format!(
+                "{rate} rad/s is {:.1} turns a second: the API takes rad/s ({rate} deg/s would be {:.4} rad/s)",
+                rate.abs() / std::f64::consts::TAU,
+                rate.to_radians()
+            ),
+        });
+    }
+    for (i, a) in motion.theta0.iter().flatten().enumerate().filter(|(_, a)| a.abs() > PLAUSIBLE_ANGLE) {
+        out.push(angle_warning(&format!("{at}/theta0/{i}"), *a));
+    }
+    out
+}
+
+/// The warning of an angle beyond a turn.
+pub fn angle_warning(pointer: &str, angle: f64) -> FieldError {
+    FieldError {
+        pointer: pointer.to_string(),
+        message: format!(
+            "{angle} rad is more than a turn: the API takes radians ({angle} deg would be {:.4} rad)",
+            angle.to_radians()
+        ),
+    }
+}
+
 fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
     if !(value.is_finite() && value > 0.0) {
         errors.push(pointer, "must be a finite number > 0");
         return None;
     }
     if value > MAX_SIZE {
-        errors.push(pointer, format!("must be at most {MAX_SIZE} m"));
+        errors.push(pointer, format!("must be at most {MAX_SIZE} m{}", millimetre_hint(value)));
         return None;
     }
     if value < MIN_SIZE {
@@ -703,6 +752,9 @@ pub struct Setup {
     pub force_unit: f64,
     /// The fingertips' label (`fingers.tip`), if any.
     pub fingertip: Option<String>,
+    /// Valid but implausible values (an angular rate that looks like degrees per second), reported
+    /// in the results.
+    pub warnings: Vec<FieldError>,
 }
 
 impl SetupRef<'_> {
@@ -757,7 +809,11 @@ impl SetupRef<'_> {
             dt: dt?,
         };
         scenario.validate().ok()?;
-        Some(Setup { scenario, force_unit: force_unit?, fingertip: self.fingers.tip.clone() })
+        let mut warnings = angle_warnings(self.motion, "/motion");
+        if let Some(g) = self.goal_pose.filter(|g| g.theta.abs() > PLAUSIBLE_ANGLE) {
+            warnings.push(angle_warning("/goal_pose/theta", g.theta));
+        }
+        Some(Setup { scenario, force_unit: force_unit?, fingertip: self.fingers.tip.clone(), warnings })
     }
 }
 
@@ -808,6 +864,9 @@ impl ScenarioDoc {
         let pose = self.initial_pose.to_pose("/initial_pose", &mut errors);
         let setup = setup.zip(pose).map(|(mut s, p)| {
             s.scenario.initial_pose = p;
+            if p.theta.abs() > PLAUSIBLE_ANGLE {
+                s.warnings.push(angle_warning("/initial_pose/theta", p.theta));
+            }
             s
         });
         errors.finish(setup)

@@ -68,6 +68,10 @@ pub struct SimulationResultDoc {
     /// How the trajectory was sampled and how many samples were left out, with the trajectory.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trajectory_sampling: Option<TrajectorySampling>,
+    /// Valid but implausible values of the scenario, each at its pointer (an angular rate that
+    /// looks like degrees per second); absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<super::FieldError>,
 }
 
 impl SimulationResultDoc {
@@ -85,6 +89,7 @@ impl SimulationResultDoc {
             centre_of_friction: pair(setup.scenario.object.support().centre_of_friction()),
             trajectory,
             trajectory_sampling: None,
+            warnings: setup.warnings.clone(),
         }
     }
 }

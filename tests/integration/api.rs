@@ -198,7 +198,7 @@ async fn invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_50
         .send()
         .await
         .unwrap();
-    assert_eq!(r.status().as_u16(), 422);
+    assert_eq!(r.status().as_u16(), 400, "a body that is not JSON is a bad request");
     assert_eq!(server.get("/api/regions/not-a-uuid").await.status().as_u16(), 404);
     assert_eq!(server.get(&format!("/api/searches/{}", uuid::Uuid::new_v4())).await.status().as_u16(), 404);
     let r = server.get("/api/regions?limit=0&offset=-1").await;

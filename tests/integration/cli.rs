@@ -105,7 +105,7 @@ fn invalid_documents_exit_with_status_2_naming_the_field_by_its_json_pointer() {
         ),
         (format!(r#"{{"object":{{"shape":"disc","radius":0.01}},{HAND},"dt":-1}}"#), "/dt: must be a finite number in"),
         ("{\"object\": ".to_string(), "/object: EOF while parsing"),
-        ("[1, 2]".to_string(), "/0: invalid type"),
+        ("[1, 2]".to_string(), "document: must be an object, not an array"),
     ];
     for (doc, expected) in cases {
         let err = invalid(&doc);
@@ -219,7 +219,10 @@ fn invalid_search_specs_name_the_space_and_motion_fields() {
             "/motion/l_dot: is required",
         ),
         (edit(&|v| v["space"]["l0"]["step"] = serde_json::json!(0)), "/space/l0: needs min <= max and step > 0"),
-        (edit(&|v| v["method"] = serde_json::json!("magic")), "/method: unknown variant"),
+        (
+            edit(&|v| v["method"] = serde_json::json!("magic")),
+            "/method: must be one of `active`, `noda`, `exhaustive`, `random`, not `magic`",
+        ),
     ];
     for (doc, expected) in cases {
         let out = grasplab(&["search", "-"], Some(&doc));

@@ -76,7 +76,8 @@ async fn a_search_gives_its_optimum_with_its_rg_and_the_optimal_finger_paths() {
     // optimum's R_g (about 1 s). The first one stores it, as a grid the search never replays; the
     // next reads and the plot use it.
     let mut untied = example("fig16-search.json");
-    untied["space"]["theta_dot"] = json!({"min": 1.5707963268, "max": 1.5707963268, "step": 0.1});
+    let fastest = untied["space"]["theta_dot"]["max"].clone();
+    untied["space"]["theta_dot"] = json!({"min": fastest, "max": fastest, "step": 0.1});
     let (id, job) = completed(&server, "searches", &untied).await;
     assert!(job["result"]["ties"].as_array().is_none_or(|t| t.len() <= 1), "{}", job["result"]);
     let o = server.get_json(&format!("/api/searches/{id}/optimum")).await;

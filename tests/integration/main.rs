@@ -5,6 +5,7 @@ mod api;
 mod calibration;
 mod cli;
 mod crash;
+mod errors;
 mod figures;
 mod friction;
 mod hardening;
