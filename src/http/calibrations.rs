@@ -167,7 +167,7 @@ async fn verification_group(
 /// Queues a calibration: a CalibrationSpec (with its `bench` trials, and optionally `name`), or
 /// `{"verification_id" | "verification_ids", "fit", "fingertip"?, "level"?, "folds"?, "seed"?}` to fit
 /// the trials of stored verifications with their regions' setups. Formats: docs/formats/calibration.md.
-#[utoipa::path(post, path = "/api/calibrations", tag = "calibrations",
+#[utoipa::path(post, path = "/api/calibrations", operation_id = "create_calibration", tag = "calibrations",
     request_body(description = "A CalibrationSpec, or verifications to fit", content(
         (CalibrationSpecDoc = "application/json"), (FromVerifications = "application/json"))),
     params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
@@ -220,7 +220,7 @@ pub async fn create(
 }
 
 /// Lists calibration jobs, newest first (each with its estimate and confidence set only).
-#[utoipa::path(get, path = "/api/calibrations", tag = "calibrations", params(JobFilter),
+#[utoipa::path(get, path = "/api/calibrations", operation_id = "list_calibrations", tag = "calibrations", params(JobFilter),
     responses((status = 200, description = "A page", body = CalibrationJobList),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn list(
@@ -238,7 +238,7 @@ pub async fn list(
 }
 
 /// One calibration job: status, progress and, once completed, its CalibrationResult.
-#[utoipa::path(get, path = "/api/calibrations/{id}", tag = "calibrations", params(("id" = String, Path, description = "The job's id")),
+#[utoipa::path(get, path = "/api/calibrations/{id}", operation_id = "get_calibration", tag = "calibrations", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "Found", body = CalibrationJob),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
 pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
@@ -268,7 +268,7 @@ async fn completed(state: &AppState, id: &str) -> Result<(Job, CalibrationResult
 }
 
 /// The profile likelihood as a figure.
-#[utoipa::path(get, path = "/api/calibrations/{id}/plot", tag = "calibrations",
+#[utoipa::path(get, path = "/api/calibrations/{id}/plot", operation_id = "calibration_plot", tag = "calibrations",
     params(("id" = String, Path, description = "The job's id"), super::jobs::PlotQuery),
     responses((status = 200, description = "SVG or PNG", content_type = "image/svg+xml"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),

@@ -139,7 +139,7 @@ fn shape(r: SimulationRecord) -> Result<SimulationRecordDoc, ApiError> {
 }
 
 /// Lists past simulations, newest first.
-#[utoipa::path(get, path = "/api/simulations", tag = "simulations", params(SimulationFilter),
+#[utoipa::path(get, path = "/api/simulations", operation_id = "list_simulations", tag = "simulations", params(SimulationFilter),
     responses((status = 200, description = "A page", body = SimulationList),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn list(
@@ -153,7 +153,7 @@ pub async fn list(
 }
 
 /// One past simulation.
-#[utoipa::path(get, path = "/api/simulations/{id}", tag = "simulations", params(("id" = String, Path, description = "Its id")),
+#[utoipa::path(get, path = "/api/simulations/{id}", operation_id = "get_simulation", tag = "simulations", params(("id" = String, Path, description = "Its id")),
     responses((status = 200, description = "Found", body = SimulationRecordDoc),
         (status = 404, description = "No such simulation", body = Problem, content_type = "application/problem+json")))]
 pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Json<SimulationRecordDoc>, ApiError> {

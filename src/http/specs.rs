@@ -216,6 +216,7 @@ macro_rules! stored_spec_resource {
 
             #[doc = concat!("Stores a ", $what, ".")]
             #[utoipa::path(post, path = $collection, tag = "specifications", request_body = $new,
+                operation_id = concat!("create_", $kind), summary = concat!("Stores a ", $what, "."),
                 responses((status = 201, description = "Stored", body = $stored),
                     (status = 415, description = "Not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
                     (status = 422, description = "Invalid", body = crate::http::error::Problem, content_type = "application/problem+json")))]
@@ -228,6 +229,7 @@ macro_rules! stored_spec_resource {
 
             #[doc = concat!("Lists the stored ", $what, "s, newest first.")]
             #[utoipa::path(get, path = $collection, tag = "specifications", params(SpecFilter),
+                operation_id = concat!("list_", $kind, "s"), summary = concat!("Lists the stored ", $what, "s, newest first."),
                 responses((status = 200, description = "A page", body = $list),
                     (status = 422, description = "Invalid query", body = crate::http::error::Problem, content_type = "application/problem+json")))]
             pub async fn list(axum::extract::State(state): axum::extract::State<AppState>, Query(filter): Query<SpecFilter>) -> Result<Json<$list>, ApiError> {
@@ -239,6 +241,7 @@ macro_rules! stored_spec_resource {
 
             #[doc = concat!("One stored ", $what, ".")]
             #[utoipa::path(get, path = $item, tag = "specifications", params(("id" = String, Path, description = "Its id")),
+                operation_id = concat!("get_", $kind), summary = concat!("One stored ", $what, "."),
                 responses((status = 200, description = "Found", body = $stored),
                     (status = 404, description = "No such item", body = crate::http::error::Problem, content_type = "application/problem+json")))]
             pub async fn get(axum::extract::State(state): axum::extract::State<AppState>, Id(id): Id) -> Result<Json<$stored>, ApiError> {
@@ -248,6 +251,7 @@ macro_rules! stored_spec_resource {
 
             #[doc = concat!("Deletes a stored ", $what, " (documents that used it keep their copy).")]
             #[utoipa::path(delete, path = $item, tag = "specifications", params(("id" = String, Path, description = "Its id")),
+                operation_id = concat!("delete_", $kind), summary = concat!("Deletes a stored ", $what, " (documents that used it keep their copy)."),
                 responses((status = 204, description = "Deleted"),
                     (status = 404, description = "No such item", body = crate::http::error::Problem, content_type = "application/problem+json")))]
             pub async fn delete(axum::extract::State(state): axum::extract::State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {

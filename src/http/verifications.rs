@@ -140,7 +140,7 @@ fn region_uuid(raw: &str, pointer: &str) -> Result<String, ApiError> {
 /// CSV (`text/csv`, with `?region_id=`): a header naming `x`, `y`, `success` and optionally `theta`,
 /// `fingertip`, `notes`, each at most once. Each pose at most once, inside the region's lattice window
 /// (half a step of slack); poses off the region's lattice are simulated on their own.
-#[utoipa::path(post, path = "/api/verifications", tag = "verifications", params(UploadQuery),
+#[utoipa::path(post, path = "/api/verifications", operation_id = "create_verification", tag = "verifications", params(UploadQuery),
     request_body(description = "The physical outcomes",
         content((VerificationUpload = "application/json"), (String = "text/csv"))),
     responses((status = 201, description = "Stored; Location names it", body = VerificationDoc),
@@ -236,7 +236,7 @@ fn fingertip_models(
 }
 
 /// Lists verifications, newest first.
-#[utoipa::path(get, path = "/api/verifications", tag = "verifications", params(VerificationFilter),
+#[utoipa::path(get, path = "/api/verifications", operation_id = "list_verifications", tag = "verifications", params(VerificationFilter),
     responses((status = 200, description = "A page", body = VerificationList),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn list(
@@ -255,7 +255,7 @@ async fn load(state: &AppState, id: &str) -> Result<VerificationRow, ApiError> {
 }
 
 /// One verification with every outcome and its simulated counterpart.
-#[utoipa::path(get, path = "/api/verifications/{id}", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
+#[utoipa::path(get, path = "/api/verifications/{id}", operation_id = "get_verification", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
     responses((status = 200, description = "Found", body = VerificationDoc),
         (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json")))]
 pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Json<VerificationDoc>, ApiError> {
@@ -295,7 +295,7 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
 
 /// The verification drawn as Fig. 14: successes and failures over the simulated region's boundary,
 /// one panel per fingertip.
-#[utoipa::path(get, path = "/api/verifications/{id}/plot", tag = "verifications", params(("id" = String, Path, description = "The verification's id"), PlotQuery),
+#[utoipa::path(get, path = "/api/verifications/{id}/plot", operation_id = "verification_plot", tag = "verifications", params(("id" = String, Path, description = "The verification's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
         (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]

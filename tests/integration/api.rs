@@ -691,6 +691,16 @@ async fn the_openapi_document_served_and_generated_matches_the_committed_file(db
     let script = server.get("/api/docs/rapidoc-min.js").await;
     assert_eq!(script.status().as_u16(), 200);
     let doc: Value = serde_json::from_str(&committed).unwrap();
+    // Issue 13, item 5: client generators and /api/docs need a unique operationId and a summary on
+    // every operation (30 shared five names, 20 had no summary).
+    let mut ids = BTreeSet::new();
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            let id = op["operationId"].as_str().unwrap_or_else(|| panic!("{method} {path} has no operationId"));
+            assert!(ids.insert(id.to_string()), "{method} {path}: operationId {id} is used twice");
+            assert!(op["summary"].as_str().is_some_and(|s| !s.is_empty()), "{method} {path} has no summary");
+        }
+    }
     for path in [
         "/api/simulations",
         "/api/regions",
