@@ -26,6 +26,15 @@ impl JobKind {
         }
     }
 
+    /// Its collection in the API (`/api/regions`, …).
+    pub fn collection(self) -> &'static str {
+        match self {
+            JobKind::Region => "regions",
+            JobKind::Search => "searches",
+            JobKind::Calibration => "calibrations",
+        }
+    }
+
     fn parse(s: &str) -> JobKind {
         match s {
             "search" => JobKind::Search,
@@ -183,24 +192,74 @@ pub async fn get(db: &Db, kind: JobKind, id: &str) -> Result<Option<Job>, DbErro
     Ok(row.as_ref().map(from_row))
 }
 
-/// Jobs of a kind, with the given status (if any), newest first, and how many match.
-pub async fn list(db: &Db, kind: JobKind, status: Option<&str>, page: Page) -> Result<(Vec<Job>, i64), DbError> {
+/// Jobs of a kind, with the given status (if any) and a name containing `name` (if given), newest
+/// first, and how many match.
+pub async fn list(
+    db: &Db,
+    kind: JobKind,
+    status: Option<&str>,
+    name: Option<&str>,
+    page: Page,
+) -> Result<(Vec<Job>, i64), DbError> {
     let status = status.unwrap_or("%");
+    let name = super::contains_pattern(name.unwrap_or(""));
+    const FILTER: &str = "kind = $1 AND status LIKE $2 AND name LIKE $3 ESCAPE '\\'";
     let rows = sqlx::query(sqlx::AssertSqlSafe(format!(
-        "SELECT {COLUMNS} FROM jobs WHERE kind = $1 AND status LIKE $2 ORDER BY created_at DESC, id LIMIT $3 OFFSET $4"
+        "SELECT {COLUMNS} FROM jobs WHERE {FILTER} ORDER BY created_at DESC, id LIMIT $4 OFFSET $5"
     )))
     .bind(kind.as_str())
     .bind(status)
+    .bind(&name)
     .bind(page.limit)
     .bind(page.offset)
     .fetch_all(db.pool())
     .await?;
-    let total: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM jobs WHERE kind = $1 AND status LIKE $2")
+    let total: i64 = sqlx::query_scalar(sqlx::AssertSqlSafe(format!("SELECT COUNT(*) FROM jobs WHERE {FILTER}")))
         .bind(kind.as_str())
         .bind(status)
+        .bind(&name)
         .fetch_one(db.pool())
         .await?;
     Ok((rows.iter().map(from_row).collect(), total))
+}
+
+/// What deleting a job did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Deleted {
+    /// It and everything it made (units, trials, grids) are gone.
+    Yes,
+    /// No such job.
+    Missing,
+    /// It is queued or running: it must be cancelled first.
+    Active,
+    /// Verifications compare with it (a region): they must be deleted first. Their ids.
+    Verified(Vec<String>),
+}
+
+/// Deletes a finished job of `kind` with its units, trials and grids (the schema's cascades), unless
+/// it is still queued or running or a verification compares with it: one statement, so that a
+/// verification uploaded meanwhile is never deleted with it.
+pub async fn delete(db: &Db, kind: JobKind, id: &str) -> Result<Deleted, DbError> {
+    let r = sqlx::query(
+        "DELETE FROM jobs WHERE id = $1 AND kind = $2 AND status IN ('completed', 'failed', 'cancelled') \
+         AND NOT EXISTS (SELECT 1 FROM verifications WHERE region_id = $1)",
+    )
+    .bind(id)
+    .bind(kind.as_str())
+    .execute(db.pool())
+    .await?;
+    if r.rows_affected() > 0 {
+        return Ok(Deleted::Yes);
+    }
+    let Some(job) = get(db, kind, id).await? else { return Ok(Deleted::Missing) };
+    if !matches!(job.status.as_str(), "completed" | "failed" | "cancelled") {
+        return Ok(Deleted::Active);
+    }
+    let ids = sqlx::query_scalar("SELECT id FROM verifications WHERE region_id = $1 ORDER BY created_at, id")
+        .bind(id)
+        .fetch_all(db.pool())
+        .await?;
+    Ok(Deleted::Verified(ids))
 }
 
 /// What a worker needs of a job it has locked.

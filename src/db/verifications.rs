@@ -47,6 +47,13 @@ pub async fn insert(db: &Db, v: &VerificationRow) -> Result<(), DbError> {
     Ok(())
 }
 
+/// Deletes a verification; returns whether it existed. Calibrations fitted to it keep their copy of
+/// its outcomes.
+pub async fn delete(db: &Db, id: &str) -> Result<bool, DbError> {
+    let r = sqlx::query("DELETE FROM verifications WHERE id = $1").bind(id).execute(db.pool()).await?;
+    Ok(r.rows_affected() > 0)
+}
+
 /// One verification.
 pub async fn get(db: &Db, id: &str) -> Result<Option<VerificationRow>, DbError> {
     let row =

@@ -228,7 +228,9 @@ pub async fn list(
     Query(f): Query<JobFilter>,
 ) -> Result<Json<CalibrationJobList>, ApiError> {
     let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
-    let (rows, total) = jobs_db::list(&state.db, JobKind::Calibration, f.status.map(JobStatus::as_str), page).await?;
+    let (rows, total) =
+        jobs_db::list(&state.db, JobKind::Calibration, f.status.map(JobStatus::as_str), f.name.as_deref(), page)
+            .await?;
     Ok(Json(CalibrationJobList {
         items: rows.into_iter().map(|j| job_doc(j, false)).collect(),
         total,
@@ -244,6 +246,15 @@ pub async fn list(
 pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = super::jobs::load(&state, JobKind::Calibration, &id).await?;
     Encoded::off_runtime(move || job_doc(job, true)).await
+}
+
+/// Deletes a finished calibration job (hands it applied stay).
+#[utoipa::path(delete, path = "/api/calibrations/{id}", operation_id = "delete_calibration", tag = "calibrations", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 204, description = "Deleted"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Still queued or running", body = Problem, content_type = "application/problem+json")))]
+pub async fn delete_calibration(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
+    super::jobs::delete(&state, JobKind::Calibration, &id).await
 }
 
 /// Cancels a calibration job: a queued one at once, a running one after its current profile step.
@@ -360,7 +371,7 @@ pub async fn apply(
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(create, list))
-        .routes(routes!(get))
+        .routes(routes!(get, delete_calibration))
         .routes(routes!(cancel_calibration))
         .routes(routes!(plot))
         .routes(routes!(apply))

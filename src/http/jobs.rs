@@ -177,6 +177,8 @@ pub struct TrialList {
 pub struct JobFilter {
     /// Only jobs with this status.
     pub status: Option<JobStatus>,
+    /// Only jobs whose name contains this (literally: `%` and `_` are characters).
+    pub name: Option<String>,
     /// Items to skip (default 0).
     #[param(minimum = 0)]
     pub offset: Option<i64>,
@@ -410,7 +412,8 @@ pub async fn list_regions(
     Query(f): Query<JobFilter>,
 ) -> Result<Json<RegionJobList>, ApiError> {
     let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
-    let (rows, total) = jobs_db::list(&state.db, JobKind::Region, f.status.map(JobStatus::as_str), page).await?;
+    let (rows, total) =
+        jobs_db::list(&state.db, JobKind::Region, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
     Ok(Json(RegionJobList {
         items: rows.into_iter().map(region_doc).collect(),
         total,
@@ -446,6 +449,44 @@ pub(super) async fn cancel(
     let status = jobs_db::request_cancel(&state.db, kind, id).await?.unwrap_or_else(|| "cancelled".into());
     state.jobs.cancel_local(id);
     Ok((StatusCode::ACCEPTED, Json(JobAccepted { id: id.to_string(), status })))
+}
+
+/// Deletes a finished job with everything it made; what stays and what refuses is in
+/// docs/formats/jobs.md.
+pub(super) async fn delete(state: &AppState, kind: JobKind, id: &str) -> Result<StatusCode, ApiError> {
+    match jobs_db::delete(&state.db, kind, id).await? {
+        jobs_db::Deleted::Yes => Ok(StatusCode::NO_CONTENT),
+        jobs_db::Deleted::Missing => {
+            Err(load(state, kind, id).await.err().unwrap_or_else(|| ApiError::NotFound(id.into())))
+        }
+        jobs_db::Deleted::Active => Err(ApiError::Conflict(format!(
+            "the job is still queued or running: cancel it first (POST /api/{}/{id}/cancel)",
+            kind.collection()
+        ))),
+        jobs_db::Deleted::Verified(ids) => Err(ApiError::Conflict(format!(
+            "{} verification(s) compare with this region ({}): delete them first",
+            ids.len(),
+            ids.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
+        ))),
+    }
+}
+
+/// Deletes a finished region job with its grid and units; its verifications must be deleted first.
+#[utoipa::path(delete, path = "/api/regions/{id}", operation_id = "delete_region", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 204, description = "Deleted"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Still queued or running, or verifications compare with it", body = Problem, content_type = "application/problem+json")))]
+pub async fn delete_region(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
+    delete(&state, JobKind::Region, &id).await
+}
+
+/// Deletes a finished search job with its trials, grids and units.
+#[utoipa::path(delete, path = "/api/searches/{id}", operation_id = "delete_search", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 204, description = "Deleted"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Still queued or running", body = Problem, content_type = "application/problem+json")))]
+pub async fn delete_search(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
+    delete(&state, JobKind::Search, &id).await
 }
 
 /// Cancels a region job: a queued one at once, a running one within one batch of simulations.
@@ -555,7 +596,8 @@ pub async fn list_searches(
     Query(f): Query<JobFilter>,
 ) -> Result<Json<SearchJobList>, ApiError> {
     let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
-    let (rows, total) = jobs_db::list(&state.db, JobKind::Search, f.status.map(JobStatus::as_str), page).await?;
+    let (rows, total) =
+        jobs_db::list(&state.db, JobKind::Search, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
     Ok(Json(SearchJobList {
         items: rows.into_iter().map(search_doc).collect(),
         total,
@@ -1086,14 +1128,14 @@ pub async fn set_oracle(
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(create_region, list_regions))
-        .routes(routes!(get_region))
+        .routes(routes!(get_region, delete_region))
         .routes(routes!(cancel_region))
         .routes(routes!(region_csv))
         .routes(routes!(region_plot))
         .routes(routes!(region_geometry))
         .routes(routes!(region_replay))
         .routes(routes!(create_search, list_searches))
-        .routes(routes!(get_search))
+        .routes(routes!(get_search, delete_search))
         .routes(routes!(cancel_search))
         .routes(routes!(search_trials))
         .routes(routes!(search_trials_csv))

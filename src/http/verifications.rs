@@ -262,6 +262,19 @@ pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Json<Verif
     Ok(Json(doc(load(&state, &id).await?, true)?))
 }
 
+/// Deletes a verification. Calibrations fitted to it keep their copy of its outcomes; its region may
+/// then be deleted.
+#[utoipa::path(delete, path = "/api/verifications/{id}", operation_id = "delete_verification", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
+    responses((status = 204, description = "Deleted"),
+        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json")))]
+pub async fn delete(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
+    if db::delete(&state.db, &id).await? {
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(ApiError::not_found("verification", &id))
+    }
+}
+
 /// Every outcome as CSV: `x,y,theta,success,fingertip,notes,simulated,on_lattice,agrees`.
 #[utoipa::path(get, path = "/api/verifications/{id}/outcomes.csv", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
     responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
@@ -338,7 +351,7 @@ pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<Plo
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(create, list))
-        .routes(routes!(get))
+        .routes(routes!(get, delete))
         .routes(routes!(outcomes_csv))
         .routes(routes!(plot))
 }

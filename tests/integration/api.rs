@@ -53,6 +53,7 @@ on_both_backends!(
     a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mixes_oracles,
     the_openapi_document_served_and_generated_matches_the_committed_file,
     health_and_metrics_report_the_database_the_jobs_and_the_requests,
+    finished_jobs_and_verifications_are_deleted_unless_something_depends_on_them,
 );
 
 /// Table I (a) on a coarser lattice, for tests that need a region but not its detail.
@@ -738,4 +739,64 @@ async fn health_and_metrics_report_the_database_the_jobs_and_the_requests(db: Da
     let ranges: u64 = lines["grasplab_unit_duration_seconds_count{kind=\"points\"}"].parse().unwrap();
     assert!(ranges >= 1, "{text}");
     assert_eq!(lines.get("grasplab_unit_duration_seconds_count{kind=\"finish\"}"), Some(&"1"));
+}
+
+/// Issue 13, item 5: jobs and verifications could not be deleted; job lists took no `name`.
+async fn finished_jobs_and_verifications_are_deleted_unless_something_depends_on_them(db: Database) {
+    let server = Server::start(&db).await;
+    let mut spec = small_region();
+    spec["name"] = json!("table_1 (a)");
+    let (status, body) = server.post_json("/api/regions", &spec).await;
+    assert_eq!(status, 202, "{body}");
+    let region = body["id"].as_str().unwrap().to_string();
+    // While it is queued or running it cannot be deleted (unless it finished very fast).
+    let r = server.client.delete(server.url(&format!("/api/regions/{region}"))).send().await.unwrap();
+    let early = r.status().as_u16();
+    assert!(early == 409 || early == 204, "{early}");
+    if early == 409 {
+        let body: Value = r.json().await.unwrap();
+        assert!(body["detail"].as_str().unwrap().contains("cancel it first"), "{body}");
+        server.wait_done(&format!("/api/regions/{region}"), JOB_TIMEOUT).await;
+        // The same filters on every list: `name` literally.
+        for (filter, expected) in [("table_1", 1), ("table_2", 0), ("e_1 (", 1), ("%", 0)] {
+            let page = server.get_json(&format!("/api/regions?name={}", filter.replace('%', "%25"))).await;
+            assert_eq!(page["total"], expected, "name={filter}: {page}");
+        }
+        let (status, v) = server
+            .post_json(
+                "/api/verifications",
+                &json!({"region_id": region, "outcomes": [{"x": 0.0, "y": 0.0, "success": true}]}),
+            )
+            .await;
+        assert_eq!(status, 201, "{v}");
+        let verification = v["id"].as_str().unwrap().to_string();
+        // A verification depends on its region: the region stays.
+        let r = server.client.delete(server.url(&format!("/api/regions/{region}"))).send().await.unwrap();
+        assert_eq!(r.status().as_u16(), 409);
+        let body: Value = r.json().await.unwrap();
+        assert!(body["detail"].as_str().unwrap().contains(&verification), "{body}");
+        assert_eq!(server.get(&format!("/api/verifications/{verification}")).await.status().as_u16(), 200);
+        let r = server.client.delete(server.url(&format!("/api/verifications/{verification}"))).send().await.unwrap();
+        assert_eq!(r.status().as_u16(), 204);
+        assert_eq!(server.get(&format!("/api/verifications/{verification}")).await.status().as_u16(), 404);
+        let r = server.client.delete(server.url(&format!("/api/regions/{region}"))).send().await.unwrap();
+        assert_eq!(r.status().as_u16(), 204);
+    }
+    // Gone with everything it made.
+    assert_eq!(server.get(&format!("/api/regions/{region}")).await.status().as_u16(), 404);
+    assert_eq!(server.get(&format!("/api/regions/{region}/cells.csv")).await.status().as_u16(), 404);
+    let r = server.client.delete(server.url(&format!("/api/regions/{region}"))).send().await.unwrap();
+    assert_eq!(r.status().as_u16(), 404);
+
+    // A finished search goes with its trials.
+    let (status, body) = server.post_json("/api/searches", &small_exhaustive_search()).await;
+    assert_eq!(status, 202, "{body}");
+    let search = body["id"].as_str().unwrap().to_string();
+    server.wait_done(&format!("/api/searches/{search}"), JOB_TIMEOUT).await;
+    assert_eq!(server.get(&format!("/api/searches/{search}/trials")).await.status().as_u16(), 200);
+    let r = server.client.delete(server.url(&format!("/api/searches/{search}"))).send().await.unwrap();
+    assert_eq!(r.status().as_u16(), 204);
+    assert_eq!(server.get(&format!("/api/searches/{search}/trials")).await.status().as_u16(), 404);
+    assert_eq!(server.get_json("/api/searches").await["total"], 0);
+    server.stop().await;
 }
