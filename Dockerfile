@@ -11,6 +11,8 @@ WORKDIR /src/web-ui
 COPY web-ui/package.json web-ui/package-lock.json ./
 RUN npm ci --no-audit --no-fund
 COPY web-ui/ ./
+# The paper's example documents, which the dashboard embeds.
+COPY examples/ ../examples/
 RUN npm run build
 
 # --- Rust dependencies, cached apart from the sources (cargo-chef) ----------------------------------

@@ -18,13 +18,15 @@ use std::process::Command;
 use std::time::{Duration, SystemTime};
 
 /// The inputs of the dashboard build.
-const INPUTS: [&str; 6] = [
+const INPUTS: [&str; 7] = [
     "web-ui/src",
     "web-ui/index.html",
     "web-ui/package.json",
     "web-ui/package-lock.json",
     "web-ui/vite.config.ts",
     "web-ui/tsconfig.json",
+    // The paper's example documents the dashboard embeds (web-ui/src/examples.ts).
+    "examples",
 ];
 
 /// Several cargo target directories may build at once (each runs this script): one npm build at a time.

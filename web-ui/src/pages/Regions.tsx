@@ -5,6 +5,7 @@ import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, shortId, when } from '../components/common';
+import { DocumentForm, ModeTabs } from '../components/DocumentForm';
 import { Field, Form, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { ListView } from '../components/ListView';
@@ -123,12 +124,19 @@ export function regionSummary(r: RegionResult | null): string {
 export function RegionsPage() {
   const { route } = useLocation();
   const [refresh] = useState(0);
+  const [mode, setMode] = useState<'form' | 'document'>('form');
+  const created = (id: string) => route(`/regions/${id}`);
   return (
     <>
       <h1>Permissible regions R_g</h1>
       <div class="two-col">
         <section class="card">
-          <RegionForm onCreated={(id) => route(`/regions/${id}`)} />
+          <ModeTabs mode={mode} onMode={setMode} label="How to describe the region job" />
+          {mode === 'form' ? (
+            <RegionForm onCreated={created} />
+          ) : (
+            <DocumentForm kind="RegionSpec" path="/api/regions" submitLabel="Launch region job" onCreated={created} />
+          )}
         </section>
         <ListView<RegionJob>
           title="Region jobs"
