@@ -176,16 +176,17 @@ test('specifications are created through the forms, and a server field error sho
     await page.getByRole('button', { name: 'Save token' }).click();
     await page.getByText('token set').waitFor();
   }
-  // Invalid input: the server's 422 names /spec/radius, shown beside the radius field.
+  // Invalid input: the server's 422 names /spec/radius, shown beside the radius field (typed in mm, the
+  // default unit, sent in metres).
   await page.getByLabel('Name', { exact: true }).fill('e2e disc');
-  await page.getByLabel('Radius [m]').fill('-0.01');
+  await page.getByLabel('Radius [mm]').fill('-10');
   await page.getByRole('button', { name: 'Store object' }).click();
-  const radiusField = page.locator('.field', { has: page.getByLabel('Radius [m]') });
+  const radiusField = page.locator('.field', { has: page.getByLabel('Radius [mm]') });
   await radiusField.locator('.field-error').waitFor();
   assert.match(await radiusField.locator('.field-error').innerText(), /finite number > 0|must be/);
-  assert.equal(await page.getByLabel('Radius [m]').getAttribute('aria-invalid'), 'true');
+  assert.equal(await page.getByLabel('Radius [mm]').getAttribute('aria-invalid'), 'true');
   await shot(page, 'specs-field-error-1280');
-  await page.getByLabel('Radius [m]').fill('0.01');
+  await page.getByLabel('Radius [mm]').fill('10');
   await page.getByRole('button', { name: 'Store object' }).click();
   await page.getByText('Object stored.').waitFor();
   await page.locator('.list td', { hasText: 'e2e disc' }).first().waitFor();
@@ -216,9 +217,9 @@ test('specifications are created through the forms, and a server field error sho
   // A hand whose chuck parameters are left to the search.
   await page.getByRole('tab', { name: 'Hands' }).click();
   await page.getByLabel('Name', { exact: true }).fill('e2e chuck (searched)');
-  await page.getByLabel('l0 [m]').fill('');
-  await page.getByLabel('l_dot [m/s]').fill('');
-  await page.getByLabel('theta_dot [rad/s]').fill('');
+  await page.getByLabel('l0 [mm]').fill('');
+  await page.getByLabel('l_dot [mm/s]').fill('');
+  await page.getByLabel('theta_dot [deg/s]').fill('');
   await page.getByRole('button', { name: 'Store hand' }).click();
   await page.getByText('Hand stored.').waitFor();
 
@@ -237,9 +238,10 @@ test('specifications are created through the forms, and a server field error sho
     await rows.nth(i).getByLabel('max').fill(max);
     await rows.nth(i).getByLabel('step').fill(step);
   };
-  await fill(0, '-0.003', '-0.002', '0.0005');
-  await fill(1, '0', '1.5707963268', '0.3926990817');
-  await fill(2, '0.024', '0.028', '0.002');
+  // In mm/s, deg/s and mm.
+  await fill(0, '-3', '-2', '0.5');
+  await fill(1, '0', '90', '22.5');
+  await fill(2, '24', '28', '2');
   await page.getByRole('button', { name: 'Store space' }).click();
   await page.getByText('Strategy space stored.').waitFor();
   await page.locator('.list td', { hasText: 'e2e space' }).first().waitFor();
@@ -257,6 +259,11 @@ test('specifications are created through the forms, and a server field error sho
     assert.equal(list.total, 1, `${name} is stored`);
     ids[name] = list.items[0].id;
   }
+  // What was typed in mm and deg/s reached the API in metres and radians.
+  assert.equal((await api('GET', `/api/objects/${ids['e2e disc']}`)).spec.radius, 0.01);
+  const space = (await api('GET', `/api/spaces/${ids['e2e space']}`)).spec;
+  assert.deepEqual(space.l_dot, { min: -0.003, max: -0.002, step: 0.0005 });
+  assert.ok(Math.abs(space.theta_dot.max - Math.PI / 2) < 1e-12 && Math.abs(space.theta_dot.step - Math.PI / 8) < 1e-12, JSON.stringify(space.theta_dot));
 });
 
 test('a small search runs to completion and shows its plots', { timeout: 120_000 }, async () => {
@@ -267,7 +274,7 @@ test('a small search runs to completion and shows its plots', { timeout: 120_000
   await page.getByLabel(/^Hand/).selectOption(ids['e2e chuck (searched)']);
   await page.getByLabel('Error region R_a').selectOption(ids['e2e R_a']);
   await page.getByLabel('Strategy space').selectOption(ids['e2e space']);
-  await page.getByLabel('R_a lattice step [m]').fill('0.001');
+  await page.getByLabel('R_a lattice step [mm]').fill('1');
   const started = Date.now();
   await page.getByRole('button', { name: 'Launch search' }).click();
   await page.waitForURL(/\/searches\/[0-9a-f-]{36}$/);
@@ -337,6 +344,84 @@ test('a bench-oracle search proposes a trial and records the outcomes told', { t
   assert.equal(told.oracle, 'bench');
   await page.getByRole('button', { name: `Record trial ${first + 1}` }).or(page.locator('.badge.status-completed')).first().waitFor({ timeout: 30_000 });
   await api('POST', `/api/searches/${job.id}/cancel`);
+  await page.close();
+});
+
+test('a region job pasted as a JSON document shows the server\'s field error at its line, and runs once fixed', { timeout: 60_000 }, async () => {
+  const page = await laptop.newPage();
+  await page.goto(base + '/regions');
+  await page.getByRole('tab', { name: 'JSON document or paper example' }).click();
+  const doc = (radius) =>
+    [
+      '{',
+      '  "name": "e2e pasted region",',
+      `  "object": {"shape": "disc", "radius": ${radius}},`,
+      '  "fingers": {"radius": 0.005},',
+      '  "motion": {"kind": "chuck", "fingers": 3, "l0": 0.03, "l_dot": -0.001875, "theta_dot": 0},',
+      '  "grid": {"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.004}',
+      '}',
+    ].join('\n');
+  const box = page.getByLabel('RegionSpec JSON document');
+  await box.fill(doc(-0.01));
+  await page.getByRole('button', { name: 'Launch region job' }).click();
+  // The 422 names /object/radius: shown with its line and column in the pasted text, and the line itself.
+  const error = page.locator('.doc-error[data-pointer="/object/radius"]');
+  await error.waitFor();
+  const text = await error.innerText();
+  assert.match(text, /at line 3, column \d+/, text);
+  assert.match(text, /finite number > 0|must be/, text);
+  assert.match(await error.locator('.doc-snippet').innerText(), /3 \|\s+"object": \{"shape": "disc", "radius": -0.01\}/);
+  assert.equal(await box.getAttribute('aria-invalid'), 'true');
+  // "Select in the document" selects the offending value in the text area.
+  await error.getByRole('button', { name: 'Select in the document' }).click();
+  const selected = await box.evaluate((el) => el.value.slice(el.selectionStart, el.selectionEnd));
+  assert.equal(selected, '"radius": -0.01');
+  await shot(page, 'region-document-error-1280');
+  // Not JSON at all: the place is told before anything is sent.
+  await box.fill(doc(-0.01).replace('"fingers"', 'fingers'));
+  await page.getByRole('button', { name: 'Launch region job' }).click();
+  assert.match(await page.locator('.doc-errors .doc-error').first().innerText(), /^Line 4, column 3: expected a key in quotes/);
+  await box.fill(doc(0.01));
+  await page.getByRole('button', { name: 'Launch region job' }).click();
+  await page.waitForURL(/\/regions\/[0-9a-f-]{36}$/);
+  const job = await waitForJob('regions', page.url().split('/').pop());
+  assert.equal(job.status, 'completed');
+  assert.equal(job.name, 'e2e pasted region');
+  assert.equal(job.spec.object.radius, 0.01);
+  await page.close();
+});
+
+test('a paper example loads into the document box and runs: Table I (d) as a region job, Fig. 16 as a search document', { timeout: 90_000 }, async () => {
+  const page = await laptop.newPage();
+  await page.goto(base + '/regions');
+  await page.getByRole('tab', { name: 'JSON document or paper example' }).click();
+  const picker = page.getByLabel('Load a paper example');
+  // Scenarios are listed, but cannot be launched as regions.
+  assert.equal(await picker.locator('option[value="fig4-disc.json"]').isDisabled(), true);
+  assert.match(await picker.locator('option[value="fig4-disc.json"]').innerText(), /Scenario \(one grasp\)/);
+  await picker.selectOption('table1-d.json');
+  assert.match(await page.locator('.example-about').innerText(), /Table I \(d\), a RegionSpec: /);
+  const text = await page.getByLabel('RegionSpec JSON document').inputValue();
+  const body = JSON.parse(text);
+  const file = JSON.parse(fs.readFileSync(path.join(ROOT, 'examples/table1-d.json'), 'utf8'));
+  assert.equal(body.name, 'Table I (d) (examples/table1-d.json)');
+  delete body.name;
+  assert.deepEqual(body, file, 'the document is the example file');
+  await page.getByRole('button', { name: 'Launch region job' }).click();
+  await page.waitForURL(/\/regions\/[0-9a-f-]{36}$/);
+  await page.locator('.badge.status-completed').first().waitFor({ timeout: 60_000 });
+  const job = await api('GET', `/api/regions/${page.url().split('/').pop()}`);
+  assert.equal(job.result.total, 121 * 121);
+  assert.equal(await page.locator('.permissible').innerText(), `${job.result.permissible} of ${job.result.total}`);
+  await page.locator('.region-plot svg').first().waitFor();
+  await shot(page, 'region-example-1280');
+  // The search form lists the SearchSpecs.
+  await page.goto(base + '/searches');
+  await page.getByRole('tab', { name: 'JSON document or paper example' }).click();
+  await page.getByLabel('Load a paper example').selectOption('fig16-search.json');
+  const search = JSON.parse(await page.getByLabel('SearchSpec JSON document').inputValue());
+  assert.deepEqual(Object.keys(search.space), ['l_dot', 'theta_dot', 'l0']);
+  assert.equal(await page.getByLabel('Load a paper example').locator('option[value="table1-a.json"]').isDisabled(), true);
   await page.close();
 });
 
@@ -435,6 +520,8 @@ test('a bench CSV uploads by file picker and by drag and drop, and its agreement
   await page.goto(base + `/verifications?region_id=${regionA.id}`);
   await page.getByLabel('Region job', { exact: true }).selectOption(regionA.id);
   await page.getByLabel('Bench file (CSV or JSON)', { exact: true }).setInputFiles({ name: 'bench-picker.csv', mimeType: 'text/csv', buffer: Buffer.from(csv) });
+  await page.locator('.preview-rows', { hasText: String(n) }).waitFor();
+  await page.getByRole('button', { name: 'Submit upload' }).click();
   await page.waitForURL(/\/verifications\/[0-9a-f-]{36}$/);
   await page.locator('.accuracy').waitFor();
   assert.equal(await page.locator('.accuracy').first().innerText(), `${(accuracy * 100).toFixed(1)} %`);
@@ -455,11 +542,73 @@ test('a bench CSV uploads by file picker and by drag and drop, and its agreement
       zone.dispatchEvent(new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt }));
     }
   }, csv.replace('false\n', 'true\n'));
+  await page.locator('.preview-verdict.accepted').waitFor();
+  await page.getByRole('button', { name: 'Submit upload' }).click();
   await page.waitForURL((u) => /\/verifications\/[0-9a-f-]{36}$/.test(u.pathname) && !u.pathname.endsWith(pickerId));
   await page.getByRole('heading', { name: 'Verification e2e dropped' }).waitFor();
   assert.equal(await page.locator('.accuracy').first().innerText(), '100.0 %', 'the dropped file agrees everywhere');
   await page.close();
   await phoneShot(`/verifications/${pickerId}`, 'bench', (p) => p.locator('.bench-plot svg').first().waitFor());
+});
+
+test('a bench CSV is previewed before it is sent: rows, poses off the lattice and duplicates, as the server then answers', { timeout: 60_000 }, async () => {
+  const { x0, y0, step } = regionA.result.grid;
+  const at = (i, k) => [+(x0 + i * step).toFixed(4), +(y0 + k * step).toFixed(4)];
+  const rows = [at(10, 10), at(11, 10), at(12, 12), at(20, 5)].map(([x, y], j) => `${x},${y},${j % 2 ? 'no' : 'yes'}`);
+  // Two poses between lattice points, simulated on their own.
+  rows.push(`${+(x0 + 10.5 * step).toFixed(4)},${at(0, 15)[1]},no`, `${at(15, 0)[0]},${+(y0 + 3.5 * step).toFixed(4)},yes`);
+  const clean = ['x,y,success', ...rows].join('\n') + '\n';
+  // The same with the first pose again, as the sixth data row.
+  const repeated = ['x,y,success', ...rows, rows[0].replace('yes', 'no')].join('\n') + '\n';
+  const page = await laptop.newPage();
+  await page.goto(base + `/verifications?region_id=${regionA.id}`);
+  const picker = page.getByLabel('Region job', { exact: true });
+  // The picker names region jobs with their lattice and result, not "unnamed (id)".
+  const option = await picker.locator(`option[value="${regionA.id}"]`).innerText();
+  assert.equal(option, `e2e Table I (a) — 31 × 31 at 2 mm, ${regionA.result.permissible} of ${regionA.result.total} permissible`);
+  await picker.selectOption(regionA.id);
+  // The list's filter is a choice of region jobs, set from the address.
+  const filter = page.getByLabel('Region', { exact: true });
+  assert.equal(await filter.inputValue(), regionA.id);
+  assert.match(await filter.locator(`option[value="${regionA.id}"]`).innerText(), /^e2e Table I/);
+
+  const file = page.getByLabel('Bench file (CSV or JSON)', { exact: true });
+  await file.setInputFiles({ name: 'bench-repeated.csv', mimeType: 'text/csv', buffer: Buffer.from(repeated) });
+  const preview = page.locator('.bench-preview');
+  await preview.waitFor();
+  assert.equal(await preview.locator('.preview-rows').innerText(), '7');
+  assert.equal(await preview.locator('.preview-off').innerText(), '2');
+  assert.equal(await preview.locator('.preview-on').innerText(), '5');
+  assert.equal(await preview.locator('.preview-duplicates').innerText(), '1');
+  assert.equal(await preview.locator('.preview-outside').innerText(), '0');
+  const verdict = await preview.locator('.preview-verdict').innerText();
+  assert.match(verdict, /will refuse/);
+  assert.match(verdict, /\/outcomes\/6: repeats the pose of \/outcomes\/0/);
+  await shot(page, 'bench-preview-refused-1280');
+  // Nothing was sent; the server says what the preview foretold.
+  assert.equal((await api('GET', `/api/verifications?region_id=${regionA.id}`)).items.filter((v) => v.name === 'bench-repeated.csv').length, 0);
+  const told = await fetch(`${base}/api/verifications?region_id=${regionA.id}`, {
+    method: 'POST',
+    headers: { 'content-type': 'text/csv', ...(token ? { authorization: `Bearer ${token}` } : {}) },
+    body: repeated,
+  });
+  assert.equal(told.status, 422);
+  assert.deepEqual((await told.json()).errors.map((e) => e.pointer), ['/outcomes/6']);
+  await page.getByRole('button', { name: 'Cancel' }).click();
+  assert.equal(await preview.count(), 0);
+
+  // The file without the repeat: accepted, and the verification counts what the preview counted.
+  await file.setInputFiles({ name: 'bench-preview.csv', mimeType: 'text/csv', buffer: Buffer.from(clean) });
+  await preview.locator('.preview-verdict.accepted').waitFor();
+  assert.equal(await preview.locator('.preview-rows').innerText(), '6');
+  assert.equal(await preview.locator('.preview-duplicates').innerText(), '0');
+  await shot(page, 'bench-preview-1280');
+  await page.getByRole('button', { name: 'Submit upload' }).click();
+  await page.waitForURL(/\/verifications\/[0-9a-f-]{36}$/);
+  const v = await api('GET', `/api/verifications/${page.url().split('/').pop()}`);
+  assert.equal(v.agreement.points, 6);
+  assert.equal(v.agreement.simulated_off_lattice, 2);
+  await page.close();
 });
 
 test('two regions compare side by side', { timeout: 90_000 }, async () => {
@@ -505,11 +654,11 @@ test('a frictional hand made in the form wedges in Fig. 4 at mu_c = 0.3, and the
   await page.getByLabel('Name', { exact: true }).fill('e2e Fig. 4 mu_c 0.3');
   await page.getByLabel('Object', { exact: true }).selectOption(ids['e2e disc']);
   await page.getByLabel(/^Hand/).selectOption(hands.items[0].id);
-  await page.getByLabel('x min').fill('-0.02');
-  await page.getByLabel('x max').fill('0.02');
-  await page.getByLabel('y min').fill('-0.02');
-  await page.getByLabel('y max').fill('0.02');
-  await page.getByLabel('step [m]').fill('0.01');
+  await page.getByLabel('x min [mm]').fill('-20');
+  await page.getByLabel('x max [mm]').fill('20');
+  await page.getByLabel('y min [mm]').fill('-20');
+  await page.getByLabel('y max [mm]').fill('20');
+  await page.getByLabel('step [mm]').fill('10');
   await page.getByRole('button', { name: 'Launch region job' }).click();
   await page.waitForURL(/\/regions\/[0-9a-f-]{36}$/);
   const id = page.url().split('/').pop();
@@ -559,8 +708,8 @@ test('a frictional hand made in the form wedges in Fig. 4 at mu_c = 0.3, and the
   await page.getByLabel('Name', { exact: true }).fill('e2e Fig. 4 on feet');
   await page.getByLabel('Object', { exact: true }).selectOption(ids['e2e disc']);
   await page.getByLabel(/^Hand/).selectOption(hands.items[0].id);
-  for (const [f, v] of [['x min', '-0.01'], ['x max', '0.01'], ['y min', '-0.01'], ['y max', '0.01']]) await page.getByLabel(f).fill(v);
-  await page.getByLabel('step [m]').fill('0.005');
+  for (const [f, v] of [['x min [mm]', '-10'], ['x max [mm]', '10'], ['y min [mm]', '-10'], ['y max [mm]', '10']]) await page.getByLabel(f).fill(v);
+  await page.getByLabel('step [mm]').fill('5');
   await page.getByLabel('Pressure under the part').selectOption('points');
   const feet = page.getByLabel(/^Feet/);
   await feet.fill('50, 0, 1');
@@ -588,6 +737,49 @@ test('a frictional hand made in the form wedges in Fig. 4 at mu_c = 0.3, and the
   });
 });
 
+test('the unit choice shows lengths and rates in mm and deg/s, then in m and rad/s, and typed values still reach the API in SI', { timeout: 60_000 }, async () => {
+  const page = await laptop.newPage();
+  try {
+    await page.goto(base + '/specs?tab=objects');
+    const disc = page.locator('.list tr', { hasText: 'e2e disc' });
+    await disc.locator('td', { hasText: 'disc r = 10 mm' }).waitFor();
+    assert.equal(await page.getByLabel('Length unit').inputValue(), 'mm');
+    await page.getByLabel('Length unit').selectOption('m');
+    await disc.locator('td', { hasText: 'disc r = 0.01 m' }).waitFor();
+    // The form follows: its label and the value typed so far, converted.
+    assert.equal(await page.getByLabel('Radius [m]').inputValue(), '0.01');
+    await page.getByLabel('Name', { exact: true }).fill('e2e disc typed in m');
+    await page.getByLabel('Radius [m]').fill('0.012');
+    await page.getByRole('button', { name: 'Store object' }).click();
+    await page.locator('.list td', { hasText: 'disc r = 0.012 m' }).waitFor();
+    const typed = await api('GET', `/api/objects?name=${encodeURIComponent('e2e disc typed in m')}`);
+    assert.equal(typed.items[0].spec.radius, 0.012);
+    await page.getByRole('tab', { name: 'Hands' }).click();
+    const fig4 = page.locator('.list tr', { hasText: 'e2e Fig. 4 normal tips' });
+    await fig4.locator('td', { hasText: 'θ̇ = 45 deg/s' }).waitFor();
+    assert.match(await fig4.innerText(), /l0 = 0\.03 m, l̇ = -0\.001875 m\/s/);
+    await page.getByLabel('Angle unit').selectOption('rad');
+    await fig4.locator('td', { hasText: 'θ̇ = 0.7854 rad/s' }).waitFor();
+    assert.equal(await page.getByLabel('theta_dot [rad/s]').inputValue(), '0.785398163397');
+    // Kept in this browser: a new page starts in m and rad.
+    await page.goto(base + `/regions/${regionA.id}`);
+    await page.locator('.lattice', { hasText: '31 × 31 at 0.002 m' }).waitFor();
+    assert.match(await page.locator('.measure').innerText(), /m²$/);
+    await page.getByLabel('x [m]').fill('0.009');
+    await page.getByLabel('y [m]').fill('0.01');
+    await page.getByRole('button', { name: 'Replay grasp' }).click();
+    await page.getByRole('heading', { name: 'Replay from x = 0.009 m, y = 0.01 m' }).waitFor();
+    await shot(page, 'region-units-m-1280');
+    // Back to mm: the same region in mm, the replay's pose too.
+    await page.getByLabel('Length unit').selectOption('mm');
+    await page.locator('.lattice', { hasText: '31 × 31 at 2 mm' }).waitFor();
+    await page.getByRole('heading', { name: 'Replay from x = 9 mm, y = 10 mm' }).waitFor();
+  } finally {
+    await page.evaluate(() => localStorage.removeItem('grasplab.units')).catch(() => {});
+    await page.close();
+  }
+});
+
 test('a JSON bench upload with a fingertip model shows the agreement by fingertip', { timeout: 120_000 }, async () => {
   // Table I (a): bearing tips judged by the region's frictionless model, normal tips by mu_c = 0.3.
   const { x0, y0, step } = regionA.result.grid;
@@ -612,6 +804,9 @@ test('a JSON bench upload with a fingertip model shows the agreement by fingerti
   await page
     .getByLabel('Bench file (CSV or JSON)', { exact: true })
     .setInputFiles({ name: 'bench-fingertips.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify({ outcomes })) });
+  assert.equal(await page.locator('.preview-rows').innerText(), String(outcomes.length));
+  assert.match(await page.locator('.preview-tips').innerText(), /bearing \(\d+\), normal \(\d+\)|normal \(\d+\), bearing \(\d+\)/);
+  await page.getByRole('button', { name: 'Submit upload' }).click();
   await page.waitForURL(/\/verifications\/[0-9a-f-]{36}$/);
   const vid = page.url().split('/').pop();
   await page.getByRole('heading', { name: 'Verification e2e fingertips' }).waitFor();

@@ -8,6 +8,7 @@ import { RegionPage, RegionsPage } from './pages/Regions';
 import { SearchPage, SearchesPage } from './pages/Searches';
 import { SpecsPage } from './pages/Specs';
 import { VerificationPage, VerificationsPage } from './pages/Verifications';
+import { useUnits } from './units';
 import './style.css';
 
 function NotFound() {
@@ -22,6 +23,8 @@ function NotFound() {
 }
 
 export function App() {
+  // Every page shows lengths and angles in the chosen units: a change renders them all anew.
+  useUnits();
   return (
     <LocationProvider scope={/^\/(?!api(\/|$))/}>
       <Layout>

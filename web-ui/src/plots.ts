@@ -1,11 +1,13 @@
-// The figures, drawn by Observable Plot in millimetres like the paper: region cells by outcome with the
+// The figures, drawn by Observable Plot in the chosen length unit (mm like the paper, or m: units.ts): region cells by outcome with the
 // boundary, R_a and finger paths (Figs. 9, 11, 17), a replay frame, search progress (Fig. 16), the
 // parameter-space scatter, and bench outcomes over the simulated boundary (Fig. 14).
 
 import * as Plot from '@observablehq/plot';
-import type { CalibrationResult, CheckedOutcome, Contact, Geometry, Point, RegionResult, Trial } from './types';
+import type { CalibrationResult, CheckedOutcome, Contact, Geometry, GridResult, Point, RegionResult, Trial } from './types';
+import { factor, label as ul, paramQuantity, toShown, unitOf } from './units';
 
-export const MM = 1000;
+/** Plot units per metre: the chosen length unit, read when a figure is drawn. */
+const L = () => factor('length');
 
 export const OUTCOMES = [
   { letter: 'G', name: 'grasped', color: '#66bb6a' },
@@ -36,7 +38,7 @@ const OUTCOME_BY_LETTER: Record<string, string> = Object.fromEntries(OUTCOMES.ma
 export const outcomeName = (letter: string) => OUTCOME_BY_LETTER[letter] ?? letter;
 
 export interface Cell {
-  /** Centre in mm. */
+  /** Centre in the chosen length unit. */
   x: number;
   y: number;
   /** Centre in m (what the API takes). */
@@ -55,7 +57,7 @@ export function cellsOf(result: RegionResult, layer = 0): Cell[] {
     for (let i = 0; i < row.length; i++) {
       const xm = x0 + i * step;
       const ym = y0 + k * step;
-      cells.push({ x: xm * MM, y: ym * MM, xm, ym, letter: row[i], outcome: outcomeName(row[i]) });
+      cells.push({ x: xm * L(), y: ym * L(), xm, ym, letter: row[i], outcome: outcomeName(row[i]) });
     }
   });
   return cells;
@@ -69,9 +71,9 @@ export function layerTheta(result: RegionResult, layer: number): number {
   return (result.theta0 ?? 0) + layer * (result.theta_step ?? 0);
 }
 
-/** Polylines as rows {x, y, z} in mm for a line mark (z separates the lines). */
+/** Polylines as rows {x, y, z} in plot units for a line mark (z separates the lines). */
 function polylines(lines: Point[][], tag = ''): { x: number; y: number; z: string }[] {
-  return lines.flatMap((line, j) => line.map(([x, y]) => ({ x: x * MM, y: y * MM, z: `${tag}${j}` })));
+  return lines.flatMap((line, j) => line.map(([x, y]) => ({ x: x * L(), y: y * L(), z: `${tag}${j}` })));
 }
 
 function circle(cx: number, cy: number, r: number, n = 48): Point[] {
@@ -114,8 +116,8 @@ export function handMarks(geometry: Geometry, opts: { object?: boolean } = {}): 
       stroke: '#0d47a1',
       strokeWidth: 1.2,
     }),
-    Plot.dot(starts, { x: (p: Point) => p[0] * MM, y: (p: Point) => p[1] * MM, r: 2.5, fill: '#0d47a1' }),
-    Plot.dot(ends, { x: (p: Point) => p[0] * MM, y: (p: Point) => p[1] * MM, r: 2.5, stroke: '#0d47a1', fill: 'white' }),
+    Plot.dot(starts, { x: (p: Point) => p[0] * L(), y: (p: Point) => p[1] * L(), r: 2.5, fill: '#0d47a1' }),
+    Plot.dot(ends, { x: (p: Point) => p[0] * L(), y: (p: Point) => p[1] * L(), r: 2.5, stroke: '#0d47a1', fill: 'white' }),
   ];
 }
 
@@ -139,7 +141,7 @@ export interface RegionPlotOptions {
   /** Show the hand (finger paths, start and end). */
   hand?: boolean;
   title?: string;
-  /** Failing R_a points in mm are marked with crosses. */
+  /** Failing R_a points are marked with crosses. */
   failures?: boolean;
   extra?: Plot.Markish[];
   /** Interactive: a pointer tip over the cells, whose value the plot reports on input. */
@@ -150,7 +152,7 @@ export interface RegionPlotOptions {
 export function regionPlot(o: RegionPlotOptions): (SVGSVGElement | HTMLElement) & Plot.Plot {
   const layer = o.layer ?? 0;
   const cells = cellsOf(o.result, layer);
-  const h = (o.result.grid.step * MM) / 2;
+  const h = (o.result.grid.step * L()) / 2;
   const boundary = o.result.boundaries ? o.result.boundaries[layer] ?? [] : o.result.boundary ?? [];
   const theta = layerTheta(o.result, layer);
   const failures = (o.result.ra_failures ?? []).filter(
@@ -171,8 +173,8 @@ export function regionPlot(o: RegionPlotOptions): (SVGSVGElement | HTMLElement) 
     g && o.hand !== false ? handMarks(g) : null,
     o.failures !== false && failures.length
       ? Plot.dot(failures, {
-          x: (p: number[]) => p[0] * MM,
-          y: (p: number[]) => p[1] * MM,
+          x: (p: number[]) => p[0] * L(),
+          y: (p: number[]) => p[1] * L(),
           symbol: 'times',
           stroke: '#c62828',
           r: 3,
@@ -188,7 +190,7 @@ export function regionPlot(o: RegionPlotOptions): (SVGSVGElement | HTMLElement) 
           x: 'x',
           y: 'y',
           maxRadius: 20,
-          title: (d: Cell) => `${d.outcome}\nx = ${d.x.toFixed(2)} mm\ny = ${d.y.toFixed(2)} mm`,
+          title: (d: Cell) => `${d.outcome}\nx = ${+d.x.toPrecision(6)} ${unitOf('length')}\ny = ${+d.y.toPrecision(6)} ${unitOf('length')}`,
         }),
       ),
     );
@@ -199,8 +201,8 @@ export function regionPlot(o: RegionPlotOptions): (SVGSVGElement | HTMLElement) 
     title: o.title,
     marginLeft: 44,
     marginBottom: 36,
-    x: { label: 'x [mm]', nice: false },
-    y: { label: 'y [mm]', nice: false },
+    x: { label: ul('x', 'length'), nice: false },
+    y: { label: ul('y', 'length'), nice: false },
     color: {
       type: 'ordinal',
       domain: OUTCOMES.map((x) => x.name),
@@ -218,13 +220,13 @@ export function layerIndexOfZero(result: RegionResult): number {
   return Math.max(0, Math.min(result.layers.length - 1, k));
 }
 
-/** The domain in mm that holds the region, the hand and the object, for a stable replay frame. */
+/** The domain in plot units that holds the region, the hand and the object, for a stable replay frame. */
 export function extentOf(result: RegionResult | null, geometry: Geometry): { x: Point; y: Point } {
   const xs: number[] = [];
   const ys: number[] = [];
   const add = (p: Point) => {
-    xs.push(p[0] * MM);
-    ys.push(p[1] * MM);
+    xs.push(p[0] * L());
+    ys.push(p[1] * L());
   };
   geometry.finger_paths.flat().forEach(add);
   geometry.object.forEach(add);
@@ -233,7 +235,7 @@ export function extentOf(result: RegionResult | null, geometry: Geometry): { x: 
     add([x0, y0]);
     add([x0 + (nx - 1) * step, y0 + (ny - 1) * step]);
   }
-  const r = geometry.finger_radius * MM;
+  const r = geometry.finger_radius * L();
   return {
     x: [Math.min(...xs) - r, Math.max(...xs) + r],
     y: [Math.min(...ys) - r, Math.max(...ys) + r],
@@ -294,10 +296,10 @@ function contactMarks(contacts: Contact[], scale: number): Plot.Markish[] {
         ariaDescription: `${mode} friction cones`,
       }),
       Plot.arrow(these, {
-        x1: (c: Contact) => c.point[0] * MM,
-        y1: (c: Contact) => c.point[1] * MM,
-        x2: (c: Contact) => tip(c, c.force, c.tangent_force)[0] * MM,
-        y2: (c: Contact) => tip(c, c.force, c.tangent_force)[1] * MM,
+        x1: (c: Contact) => c.point[0] * L(),
+        y1: (c: Contact) => c.point[1] * L(),
+        x2: (c: Contact) => tip(c, c.force, c.tangent_force)[0] * L(),
+        y2: (c: Contact) => tip(c, c.force, c.tangent_force)[1] * L(),
         stroke: color,
         strokeWidth: 2.2,
         headLength: 9,
@@ -309,8 +311,8 @@ function contactMarks(contacts: Contact[], scale: number): Plot.Markish[] {
   if (apart.length) {
     marks.push(
       Plot.dot(apart, {
-        x: (c: Contact) => c.point[0] * MM,
-        y: (c: Contact) => c.point[1] * MM,
+        x: (c: Contact) => c.point[0] * L(),
+        y: (c: Contact) => c.point[1] * L(),
         r: 3.5,
         stroke: modeColor('separating'),
         strokeWidth: 1.5,
@@ -331,8 +333,8 @@ export function replayFrame(o: FrameOptions): (SVGSVGElement | HTMLElement) & Pl
     aspectRatio: 1,
     marginLeft: 44,
     marginBottom: 36,
-    x: { label: 'x [mm]', domain: o.domain.x },
-    y: { label: 'y [mm]', domain: o.domain.y },
+    x: { label: ul('x', 'length'), domain: o.domain.x },
+    y: { label: ul('y', 'length'), domain: o.domain.y },
     marks: [
       Plot.frame({ stroke: '#cfd8dc' }),
       Plot.line(polylines(o.geometry.finger_paths, 'p'), {
@@ -370,8 +372,8 @@ export function replayFrame(o: FrameOptions): (SVGSVGElement | HTMLElement) & Pl
       o.cof
         ? [
             Plot.dot([o.cof], {
-              x: (p: Point) => p[0] * MM,
-              y: (p: Point) => p[1] * MM,
+              x: (p: Point) => p[0] * L(),
+              y: (p: Point) => p[1] * L(),
               r: 5,
               stroke: COF_COLOR,
               strokeWidth: 1.5,
@@ -379,7 +381,7 @@ export function replayFrame(o: FrameOptions): (SVGSVGElement | HTMLElement) & Pl
               className: 'centre-of-friction',
               ariaDescription: 'centre of friction',
             }),
-            Plot.dot([o.cof], { x: (p: Point) => p[0] * MM, y: (p: Point) => p[1] * MM, r: 5, symbol: 'plus', stroke: COF_COLOR, strokeWidth: 1.5 }),
+            Plot.dot([o.cof], { x: (p: Point) => p[0] * L(), y: (p: Point) => p[1] * L(), r: 5, symbol: 'plus', stroke: COF_COLOR, strokeWidth: 1.5 }),
           ]
         : null,
       Plot.text([`t = ${o.t.toFixed(2)} s`], { frameAnchor: 'top-left', dx: 6, dy: 6, fontSize: 12 }),
@@ -406,8 +408,9 @@ export function objectivePlot(trials: Trial[], width: number): (SVGSVGElement | 
     width,
     height: Math.max(200, Math.min(320, width * 0.5)),
     marginLeft: 50,
-    x: { label: 'trial', grid: true, ticks: trialTicks(trials), tickFormat: 'd' },
-    y: { label: 'objective 1/T [1/s]', grid: true, zero: true },
+    // Inset: the markers of the first and last trials and of the best objective are not cut at the edges.
+    x: { label: 'trial', grid: true, ticks: trialTicks(trials), tickFormat: 'd', inset: 10 },
+    y: { label: 'objective 1/T [1/s]', grid: true, zero: true, nice: true, insetTop: 10 },
     color: { domain: ['feasible', 'infeasible'], range: ['#2e7d32', '#c62828'], legend: true },
     marks: [
       Plot.line(
@@ -451,9 +454,12 @@ export function paramPlot(
   width: number,
   optimum?: Record<string, number> | null,
 ): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  // Each parameter in the chosen unit of its quantity.
+  const qx = paramQuantity(px);
+  const qy = paramQuantity(py);
   const rows = trials.map((t) => ({
-    x: t.params[px],
-    y: t.params[py],
+    x: toShown(qx, t.params[px]),
+    y: toShown(qy, t.params[py]),
     trial: t.index,
     T: t.time,
     status: t.feasible ? 'feasible' : 'infeasible',
@@ -462,8 +468,8 @@ export function paramPlot(
     width,
     height: Math.max(220, Math.min(380, width * 0.7)),
     marginLeft: 60,
-    x: { label: px, grid: true },
-    y: { label: py, grid: true },
+    x: { label: ul(px, qx), grid: true, inset: 14 },
+    y: { label: ul(py, qy), grid: true, inset: 14 },
     color: { domain: ['feasible', 'infeasible'], range: ['#2e7d32', '#c62828'], legend: true },
     symbol: { domain: ['feasible', 'infeasible'], range: ['circle', 'times'] },
     marks: [
@@ -477,7 +483,7 @@ export function paramPlot(
         tip: true,
       }),
       optimum && optimum[px] !== undefined && optimum[py] !== undefined
-        ? Plot.dot([optimum], { x: px, y: py, r: 9, stroke: '#f9a825', strokeWidth: 2.5 })
+        ? Plot.dot([optimum], { x: (o: Record<string, number>) => toShown(qx, o[px]), y: (o: Record<string, number>) => toShown(qy, o[py]), r: 9, stroke: '#f9a825', strokeWidth: 2.5 })
         : null,
     ],
   });
@@ -486,27 +492,55 @@ export function paramPlot(
 /** Fig. 14: bench successes (dots) and failures (crosses) over the simulated boundary. */
 export function benchPlot(o: {
   outcomes: CheckedOutcome[];
+  /** Every pose of the upload (the panels of one verification share their window); default `outcomes`. */
+  all?: { x: number; y: number }[];
+  /** The region's lattice: the window takes it in. */
+  grid?: GridResult | null;
   boundary: Point[][];
   ra?: Point[] | null;
   width: number;
   title?: string;
 }): (SVGSVGElement | HTMLElement) & Plot.Plot {
+  const k = L();
   const rows = o.outcomes.map((c) => ({
-    x: c.x * MM,
-    y: c.y * MM,
+    x: c.x * k,
+    y: c.y * k,
     bench: c.success ? 'success' : 'failure',
     simulated: c.simulated,
     agrees: c.agrees === null ? 'excluded' : c.agrees ? 'agrees' : 'disagrees',
     fingertip: c.fingertip,
   }));
+  // The window: the lattice (half a step beyond its outer points), R_a and every pose, padded so that no
+  // mark is cut at an edge.
+  const xs: number[] = [];
+  const ys: number[] = [];
+  for (const p of o.all ?? o.outcomes) {
+    xs.push(p.x * k);
+    ys.push(p.y * k);
+  }
+  if (o.grid) {
+    const h = o.grid.step / 2;
+    xs.push((o.grid.x0 - h) * k, (o.grid.x0 + (o.grid.nx - 1) * o.grid.step + h) * k);
+    ys.push((o.grid.y0 - h) * k, (o.grid.y0 + (o.grid.ny - 1) * o.grid.step + h) * k);
+  }
+  for (const [x, y] of o.ra ?? []) {
+    xs.push(x * k);
+    ys.push(y * k);
+  }
+  const span = Math.max(Math.max(...xs) - Math.min(...xs), Math.max(...ys) - Math.min(...ys)) || 1;
+  const pad = 0.05 * span;
+  const domain = (v: number[]) => (v.length ? [Math.min(...v) - pad, Math.max(...v) + pad] : undefined);
   return Plot.plot({
     width: o.width,
     aspectRatio: 1,
     title: o.title,
-    marginLeft: 44,
-    marginBottom: 36,
-    x: { label: 'x [mm]' },
-    y: { label: 'y [mm]' },
+    marginLeft: 52,
+    marginBottom: 44,
+    marginTop: 24,
+    marginRight: 24,
+    style: { fontSize: '12px' },
+    x: { label: ul('x', 'length'), domain: domain(xs), grid: true },
+    y: { label: ul('y', 'length'), domain: domain(ys), grid: true },
     symbol: { domain: ['success', 'failure'], range: ['circle', 'times'], legend: true },
     color: {
       domain: ['agrees', 'disagrees', 'excluded'],
@@ -522,7 +556,7 @@ export function benchPlot(o: {
         symbol: 'bench',
         stroke: 'agrees',
         fill: 'agrees',
-        r: 3.5,
+        r: 4,
         channels: { simulated: 'simulated', fingertip: 'fingertip' },
         tip: true,
       }),
@@ -550,17 +584,17 @@ export function dataPoint(plot: Element & Plot.Plot, ev: MouseEvent): { x: numbe
   return Number.isFinite(x) && Number.isFinite(y) ? { x, y } : null;
 }
 
-/** The lattice point of a region nearest to (x, y) in mm, or null off the lattice. */
+/** The lattice point of a region nearest to (x, y) in plot units, or null off the lattice. */
 export function nearestCell(result: RegionResult, layer: number, xmm: number, ymm: number): Cell | null {
   const { x0, y0, step, nx, ny } = result.grid;
-  const i = Math.round((xmm / MM - x0) / step);
-  const k = Math.round((ymm / MM - y0) / step);
+  const i = Math.round((xmm / L() - x0) / step);
+  const k = Math.round((ymm / L() - y0) / step);
   if (i < 0 || i >= nx || k < 0 || k >= ny) return null;
   const rows = result.layers ? result.layers[layer] ?? [] : result.rows ?? [];
   const letter = rows[k]?.[i] ?? '?';
   const xm = x0 + i * step;
   const ym = y0 + k * step;
-  return { x: xm * MM, y: ym * MM, xm, ym, letter, outcome: outcomeName(letter) };
+  return { x: xm * L(), y: ym * L(), xm, ym, letter, outcome: outcomeName(letter) };
 }
 
 /** The standard normal quantile (Acklam's rational approximation, relative error below 1.2e-9). */

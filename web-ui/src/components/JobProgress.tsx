@@ -5,6 +5,7 @@ import { useState } from 'preact/hooks';
 import { messageOf, post } from '../api';
 import type { Progress } from '../types';
 import { StatusBadge, fmt, paramsText } from './common';
+import { useUnits } from '../units';
 
 export function JobProgress({
   kind,
@@ -29,6 +30,7 @@ export function JobProgress({
   startedAt?: string | null;
   finishedAt?: string | null;
 }) {
+  useUnits();
   const [cancelError, setCancelError] = useState<string | null>(null);
   const [busy, setBusy] = useState(false);
   const live = status === 'queued' || status === 'running';

@@ -4,6 +4,7 @@ import type { ComponentChildren } from 'preact';
 import { useEffect, useState } from 'preact/hooks';
 import { useLocation } from 'preact-iso';
 import { ApiError, getToken, onAuthProblem, onTokenChange, setToken } from '../api';
+import { type AngleUnit, type LengthUnit, setUnits, useUnits } from '../units';
 
 const NAV = [
   { href: '/', label: 'Overview' },
@@ -65,6 +66,32 @@ function TokenSettings() {
   );
 }
 
+/** The unit choice (units.ts): kept in this browser, applied to every length, angle and rate shown or typed. */
+function UnitSettings() {
+  const u = useUnits();
+  return (
+    <form class="unit-settings" aria-label="Units" onSubmit={(e) => e.preventDefault()}>
+      <span class="unit-title" aria-hidden="true">
+        Units
+      </span>
+      <label for="unit-length" class="visually-hidden">
+        Length unit
+      </label>
+      <select id="unit-length" value={u.length} onChange={(e) => setUnits({ length: e.currentTarget.value as LengthUnit })} title="Lengths in mm or m (speeds per second)">
+        <option value="mm">mm, mm/s</option>
+        <option value="m">m, m/s</option>
+      </select>
+      <label for="unit-angle" class="visually-hidden">
+        Angle unit
+      </label>
+      <select id="unit-angle" value={u.angle} onChange={(e) => setUnits({ angle: e.currentTarget.value as AngleUnit })} title="Angles in degrees or radians (rates per second)">
+        <option value="deg">deg, deg/s</option>
+        <option value="rad">rad, rad/s</option>
+      </select>
+    </form>
+  );
+}
+
 function AuthBanner() {
   const [problem, setProblem] = useState<ApiError | null>(null);
   useEffect(() => onAuthProblem(setProblem), []);
@@ -112,6 +139,7 @@ export function Layout({ children }: { children: ComponentChildren }) {
             </li>
           </ul>
         </nav>
+        <UnitSettings />
         <TokenSettings />
       </header>
       <AuthBanner />

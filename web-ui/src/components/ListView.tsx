@@ -6,6 +6,7 @@ import { useGet } from '../hooks';
 import type { Page } from '../types';
 import { ErrorNote } from './common';
 import { useId } from './form';
+import { useUnits } from '../units';
 
 export interface Column<T> {
   label: string;
@@ -31,6 +32,7 @@ export function ListView<T extends { id: string }>({
   refresh = 0,
   empty = 'Nothing yet.',
   actions,
+  initial,
 }: {
   title: string;
   path: string;
@@ -41,9 +43,13 @@ export function ListView<T extends { id: string }>({
   refresh?: number;
   empty?: string;
   actions?: (item: T, reload: () => void) => ComponentChildren;
+  /** The filters' values at first. */
+  initial?: Record<string, string>;
 }) {
+  // Cells may show lengths and angles: drawn anew in a new unit choice.
+  useUnits();
   const [offset, setOffset] = useState(0);
-  const [values, setValues] = useState<Record<string, string>>({});
+  const [values, setValues] = useState<Record<string, string>>(initial ?? {});
   const base = useId('list');
   const query: Record<string, string | number> = { offset, limit: pageSize, ...values };
   const { data, error, loading, reload } = useGet<Page<T>>(path, query, refresh);

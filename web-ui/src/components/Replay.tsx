@@ -4,7 +4,8 @@
 
 import { useEffect, useMemo, useRef, useState } from 'preact/hooks';
 import { get, messageOf } from '../api';
-import { CONTACT_MODES, COF_COLOR, MM, extentOf, modeColor, replayFrame } from '../plots';
+import { CONTACT_MODES, COF_COLOR, extentOf, modeColor, replayFrame } from '../plots';
+import { show, toShown, unitOf, useUnits } from '../units';
 import type { Contact, Geometry, Point, Pose, RegionResult, SimulationResult, TrajectoryPoint } from '../types';
 import { PlotBox, fmt } from './common';
 
@@ -151,6 +152,7 @@ export function Replay({
   goal: Pose;
   result: RegionResult | null;
 }) {
+  const units = useUnits();
   const [sim, setSim] = useState<SimulationResult | null>(null);
   const [error, setError] = useState<unknown>(null);
   const [t, setT] = useState(0);
@@ -218,8 +220,8 @@ export function Replay({
   return (
     <section class="card replay" aria-label="Grasp replay">
       <h3>
-        Replay from x = {fmt(pose.x * MM)} mm, y = {fmt(pose.y * MM)} mm
-        {pose.theta ? `, θ = ${fmt((pose.theta * 180) / Math.PI)}°` : ''}
+        Replay from x = {show('length', pose.x, units)}, y = {show('length', pose.y, units)}
+        {pose.theta ? `, θ = ${show('angle', pose.theta, units)}` : ''}
       </h3>
       {error ? (
         <p class="error-note" role="alert">
@@ -247,7 +249,7 @@ export function Replay({
             <div>
               <dt>Centre of friction (object frame)</dt>
               <dd class="cof">
-                ({fmt(cof[0] * MM)}, {fmt(cof[1] * MM)}) mm
+                ({fmt(toShown('length', cof[0], units))}, {fmt(toShown('length', cof[1], units))}) {unitOf('length', units)}
               </dd>
             </div>
             <div>

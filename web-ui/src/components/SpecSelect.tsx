@@ -1,6 +1,7 @@
 import { useGet } from '../hooks';
 import type { Page } from '../types';
 import { shortId } from './common';
+import { useUnits } from '../units';
 
 /** A select over a stored collection (newest first, up to 200), by id. */
 export function SpecSelect({
@@ -22,6 +23,8 @@ export function SpecSelect({
   refresh?: number;
   query?: Record<string, string>;
 }) {
+  // Descriptions may show lengths: drawn anew in a new unit choice.
+  useUnits();
   const { data, error } = useGet<Page<{ id: string; name: string; [k: string]: unknown }>>(
     path,
     { limit: 200, ...query },

@@ -2,6 +2,9 @@ import type { ComponentChildren } from 'preact';
 import { useEffect, useRef } from 'preact/hooks';
 import { messageOf } from '../api';
 import { useWidth } from '../hooks';
+import { fmt, paramsText, useUnits } from '../units';
+
+export { fmt, paramsText };
 
 /** A Plot figure that re-renders when its width or `deps` change; `label` names it for screen readers. */
 export function PlotBox({
@@ -19,6 +22,8 @@ export function PlotBox({
   onPlot?: (el: Element) => void;
 }) {
   const [ref, width] = useWidth<HTMLDivElement>();
+  // Figures are drawn in the chosen length unit: drawn anew when it changes.
+  const units = useUnits();
   const inner = useRef<HTMLDivElement>(null);
   useEffect(() => {
     const host = inner.current;
@@ -27,7 +32,7 @@ export function PlotBox({
     host.replaceChildren(...(el ? [el] : []));
     if (el && onPlot) onPlot(el);
     // eslint-disable-next-line react-hooks/exhaustive-deps
-  }, [width, ...deps]);
+  }, [width, units, ...deps]);
   return (
     <figure class={`plot ${cls ?? ''}`} ref={ref} aria-label={label} role="group">
       <div ref={inner} />
@@ -65,15 +70,6 @@ export function Section({ title, children, id }: { title: ComponentChildren; chi
   );
 }
 
-/** Numbers in SI shown compactly (`fmt(0.000434)` → `4.34e-4`). */
-export function fmt(v: number | null | undefined, digits = 4): string {
-  if (v === null || v === undefined || Number.isNaN(v)) return '—';
-  if (v === 0) return '0';
-  const a = Math.abs(v);
-  if (a >= 1e-3 && a < 1e5) return String(+v.toPrecision(digits));
-  return v.toExponential(digits - 1).replace(/\.?0+e/, 'e');
-}
-
 export function pct(v: number | null | undefined): string {
   if (v === null || v === undefined || Number.isNaN(v)) return '—';
   return `${(v * 100).toFixed(1)} %`;
@@ -87,13 +83,6 @@ export function when(ts: string | null | undefined): string {
   if (!ts) return '—';
   const d = new Date(ts);
   return Number.isNaN(d.getTime()) ? ts : d.toLocaleString();
-}
-
-export function paramsText(p: Record<string, number> | null | undefined): string {
-  if (!p) return '—';
-  return Object.entries(p)
-    .map(([k, v]) => `${k} = ${fmt(v)}`)
-    .join(', ');
 }
 
 /** Export links. */

@@ -5,6 +5,7 @@ import { createContext, type ComponentChildren } from 'preact';
 import { useContext, useState } from 'preact/hooks';
 import { ApiError, messageOf } from '../api';
 import type { FieldError } from '../types';
+import { type Quantity, toSI, unitOf, useUnitText, useUnits } from '../units';
 
 interface FormState {
   error: ApiError | null;
@@ -197,9 +198,6 @@ export function formatPoints(pts: [number, number][]): string {
   return pts.map(([x, y]) => `${+x.toPrecision(6)}, ${+y.toPrecision(6)}`).join('\n');
 }
 
-/** Millimetres per metre: the forms take lengths the API reads in metres in mm where they say so. */
-const MM_PER_M = 1000;
-
 /**
  * Fingertip friction typed as text: blank → undefined (the field is left out: frictionless), one number →
  * mu_c for every finger, numbers separated by commas or spaces → one per finger. Non-numbers become NaN,
@@ -220,7 +218,7 @@ export function formatFriction(f: number | number[] | undefined): string {
   return Array.isArray(f) ? f.join(', ') : String(f);
 }
 
-/** Feet typed as "x, y, w" per line, x and y in mm (object frame): [x, y, w] with x, y in metres. */
+/** Feet typed as "x, y, w" per line, x and y in the chosen length unit (object frame): [x, y, w] with x, y in metres. */
 export function parseFeet(text: string): [number, number, number][] {
   const feet: [number, number, number][] = [];
   const lines = text
@@ -234,12 +232,15 @@ export function parseFeet(text: string): [number, number, number][] {
       .filter(Boolean)
       .map(Number);
     if (v.length !== 3 || v.some((c) => !Number.isFinite(c))) {
-      throw new Error(`foot ${i + 1} (“${line}”) is not “x, y, w” (x, y in mm, w > 0)`);
+      throw new Error(`foot ${i + 1} (“${line}”) is not “x, y, w” (x, y in ${unitOf('length')}, w > 0)`);
     }
-    feet.push([v[0] / MM_PER_M, v[1] / MM_PER_M, v[2]]);
+    feet.push([toSI('length', v[0]), toSI('length', v[1]), v[2]]);
   });
   return feet;
 }
+
+/** The columns of the feet: x, y in the chosen length unit, a weight. */
+const FEET_COLUMNS: Quantity[] = ['length', 'length', 'none'];
 
 /** The state of the support fields, and the `support` document they make (undefined when all are blank). */
 export function useSupport() {
@@ -247,7 +248,7 @@ export function useSupport() {
   const [mass, setMass] = useState('');
   const [gravity, setGravity] = useState('');
   const [pressure, setPressure] = useState<'uniform' | 'points'>('uniform');
-  const [feet, setFeet] = useState('');
+  const [feet, setFeet] = useUnitText(FEET_COLUMNS, '');
   const build = (): Record<string, unknown> | undefined => {
     const doc: Record<string, unknown> = {};
     if (mu.trim()) doc.mu = num(mu);
@@ -261,6 +262,8 @@ export function useSupport() {
 
 /** The floor support of a region or search document: friction, load and where the part stands. */
 export function SupportFields({ s }: { s: ReturnType<typeof useSupport> }) {
+  const L = unitOf('length', useUnits());
+  const placeholder = L === 'mm' ? '5, 0, 1\n-2.5, 4.33, 1\n-2.5, -4.33, 1' : '0.005, 0, 1\n-0.0025, 0.00433, 1\n-0.0025, -0.00433, 1';
   return (
     <fieldset class="support-fields">
       <legend>Floor support (optional)</legend>
@@ -285,7 +288,7 @@ export function SupportFields({ s }: { s: ReturnType<typeof useSupport> }) {
       </Field>
       {s.pressure === 'points' && (
         <Field
-          label="Feet: one “x, y, w” per line, x and y in mm (object frame), weight w > 0"
+          label={`Feet: one “x, y, w” per line, x and y in ${L} (object frame), weight w > 0`}
           pointer="/support/pressure/points"
           deep
           hint="Weights are normalised; the centre of friction is their weighted mean. Sent to the API in metres."
@@ -294,7 +297,7 @@ export function SupportFields({ s }: { s: ReturnType<typeof useSupport> }) {
             <textarea
               {...a}
               rows={4}
-              placeholder={'5, 0, 1\n-2.5, 4.33, 1\n-2.5, -4.33, 1'}
+              placeholder={placeholder}
               value={s.feet}
               onInput={(e) => s.setFeet(e.currentTarget.value)}
             />

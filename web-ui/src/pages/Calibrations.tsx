@@ -333,7 +333,7 @@ function BenchPanel({
         label={label}
         class="bench-plot"
         deps={[result, bench, ra]}
-        render={(w) => benchPlot({ outcomes, boundary: boundaryOf(result), ra, width: Math.min(w, 520), title })}
+        render={(w) => benchPlot({ outcomes, grid: result.grid, boundary: boundaryOf(result), ra, width: Math.min(w, 640), title })}
       />
       <p class="hint panel-count">
         {agree} of {compared} trials agree with this R_g{off ? `; ${off} off its lattice (grey)` : ''}.

@@ -7,8 +7,10 @@ import { useGet } from '../hooks';
 import type { Comparison, Geometry, Page, RegionJob, Verification } from '../types';
 import { RegionFigure, goalOf, regionSummary } from './Regions';
 import { AgreementTable, BenchFigure } from './Verifications';
+import { useUnits } from '../units';
 
 function Picker({ id, label, value, onChange }: { id: string; label: string; value: string; onChange: (v: string) => void }) {
+  useUnits();
   const regions = useGet<Page<RegionJob>>('/api/regions', { status: 'completed', limit: 200 });
   const verifications = useGet<Page<Verification>>('/api/verifications', { limit: 200 });
   return (
@@ -36,6 +38,7 @@ function Picker({ id, label, value, onChange }: { id: string; label: string; val
 }
 
 function SidePanel({ id, kind, label }: { id: string; kind: 'region' | 'verification'; label: string }) {
+  useUnits();
   const region = useGet<RegionJob>(kind === 'region' ? `/api/regions/${id}` : null);
   const geometry = useGet<Geometry>(kind === 'region' ? `/api/regions/${id}/geometry` : null);
   const verification = useGet<Verification>(kind === 'verification' ? `/api/verifications/${id}` : null);

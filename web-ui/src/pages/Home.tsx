@@ -2,6 +2,7 @@ import { StatusBadge, fmt, shortId, when } from '../components/common';
 import { useGet } from '../hooks';
 import type { Page, RegionJob, SearchJob, Verification } from '../types';
 import { regionSummary } from './Regions';
+import { useUnits } from '../units';
 
 function Count({ path, label, href }: { path: string; label: string; href: string }) {
   const { data } = useGet<Page<unknown>>(path, { limit: 1 });
@@ -14,6 +15,7 @@ function Count({ path, label, href }: { path: string; label: string; href: strin
 }
 
 export function Home() {
+  useUnits();
   const regions = useGet<Page<RegionJob>>('/api/regions', { limit: 5 });
   const searches = useGet<Page<SearchJob>>('/api/searches', { limit: 5 });
   const verifications = useGet<Page<Verification>>('/api/verifications', { limit: 5 });

@@ -4,7 +4,7 @@
 import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
-import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, shortId, when } from '../components/common';
+import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, shortId, when } from '../components/common';
 import { DocumentForm, ModeTabs } from '../components/DocumentForm';
 import { Field, Form, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
@@ -13,8 +13,9 @@ import { Replay, type ReplayPose } from '../components/Replay';
 import { SpecSelect } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import type * as Plot from '@observablehq/plot';
-import { MM, type Cell, dataPoint, layerCount, layerTheta, nearestCell, regionPlot } from '../plots';
+import { type Cell, dataPoint, layerCount, layerTheta, nearestCell, regionPlot } from '../plots';
 import type { Geometry, Pose, RegionJob, RegionResult } from '../types';
+import { type Units, getUnits, label as ul, show, siOf, unitOf, useQuantity, useUnitText, useUnits } from '../units';
 
 export const STATUS_OPTIONS = ['queued', 'running', 'completed', 'failed', 'cancelled'].map((s) => ({ value: s, label: s }));
 
@@ -23,19 +24,27 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [objectId, setObjectId] = useState('');
   const [handId, setHandId] = useState('');
   const [raId, setRaId] = useState('');
-  const [x, setX] = useState(['-0.03', '0.03']);
-  const [y, setY] = useState(['-0.03', '0.03']);
-  const [step, setStep] = useState('0.001');
-  const [theta, setTheta] = useState(['', '']);
-  const [thetaStep, setThetaStep] = useState('');
+  const units = useUnits();
+  // Table I's lattice window, at 1 mm.
+  const [xMin, setXMin] = useQuantity('length', -0.03);
+  const [xMax, setXMax] = useQuantity('length', 0.03);
+  const [yMin, setYMin] = useQuantity('length', -0.03);
+  const [yMax, setYMax] = useQuantity('length', 0.03);
+  const [step, setStep] = useQuantity('length', 0.001);
+  const [thetaMin, setThetaMin] = useUnitText(['angle'], '');
+  const [thetaMax, setThetaMax] = useUnitText(['angle'], '');
+  const [thetaStep, setThetaStep] = useUnitText(['angle'], '');
   const [dt, setDt] = useState('0.001');
   const [method, setMethod] = useState<'full' | 'adaptive'>('full');
   const support = useSupport();
+  const L = unitOf('length', units);
+  const A = unitOf('angle', units);
   const submit = async () => {
-    const grid: Record<string, unknown> = { x: x.map(num), y: y.map(num), step: num(step) };
-    if (theta[0].trim() || theta[1].trim() || thetaStep.trim()) {
-      grid.theta = theta.map(num);
-      grid.theta_step = num(thetaStep);
+    const len = (t: string) => siOf('length', t);
+    const grid: Record<string, unknown> = { x: [len(xMin), len(xMax)], y: [len(yMin), len(yMax)], step: len(step) };
+    if (thetaMin.trim() || thetaMax.trim() || thetaStep.trim()) {
+      grid.theta = [siOf('angle', thetaMin), siOf('angle', thetaMax)];
+      grid.theta_step = siOf('angle', thetaStep);
     }
     const body: Record<string, unknown> = {
       name: name || undefined,
@@ -67,23 +76,23 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
         {(a) => <SpecSelect path="/api/error-regions" value={raId} onChange={setRaId} aria={a} optional="none" />}
       </Field>
       <fieldset>
-        <legend>Lattice of initial poses [m]</legend>
+        <legend>Lattice of initial poses [{L}]</legend>
         <div class="row">
-          <Field label="x min" pointer={['/grid/x', '/grid/x/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={x[0]} onInput={(e) => setX([e.currentTarget.value, x[1]])} />}
+          <Field label={`x min [${L}]`} pointer={['/grid/x', '/grid/x/0']}>
+            {(a) => <input {...a} inputMode="decimal" value={xMin} onInput={(e) => setXMin(e.currentTarget.value)} />}
           </Field>
-          <Field label="x max" pointer="/grid/x/1">
-            {(a) => <input {...a} inputMode="decimal" value={x[1]} onInput={(e) => setX([x[0], e.currentTarget.value])} />}
+          <Field label={`x max [${L}]`} pointer="/grid/x/1">
+            {(a) => <input {...a} inputMode="decimal" value={xMax} onInput={(e) => setXMax(e.currentTarget.value)} />}
           </Field>
-          <Field label="y min" pointer={['/grid/y', '/grid/y/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={y[0]} onInput={(e) => setY([e.currentTarget.value, y[1]])} />}
+          <Field label={`y min [${L}]`} pointer={['/grid/y', '/grid/y/0']}>
+            {(a) => <input {...a} inputMode="decimal" value={yMin} onInput={(e) => setYMin(e.currentTarget.value)} />}
           </Field>
-          <Field label="y max" pointer="/grid/y/1">
-            {(a) => <input {...a} inputMode="decimal" value={y[1]} onInput={(e) => setY([y[0], e.currentTarget.value])} />}
+          <Field label={`y max [${L}]`} pointer="/grid/y/1">
+            {(a) => <input {...a} inputMode="decimal" value={yMax} onInput={(e) => setYMax(e.currentTarget.value)} />}
           </Field>
         </div>
         <div class="row">
-          <Field label="step [m]" pointer="/grid/step">
+          <Field label={`step [${L}]`} pointer="/grid/step">
             {(a) => <input {...a} inputMode="decimal" value={step} onInput={(e) => setStep(e.currentTarget.value)} />}
           </Field>
           <Field label="dt [s]" pointer="/dt">
@@ -99,13 +108,13 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
           </Field>
         </div>
         <div class="row">
-          <Field label="θ min [rad] (3-D, optional)" pointer={['/grid/theta', '/grid/theta/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={theta[0]} onInput={(e) => setTheta([e.currentTarget.value, theta[1]])} />}
+          <Field label={`θ min [${A}] (3-D, optional)`} pointer={['/grid/theta', '/grid/theta/0']}>
+            {(a) => <input {...a} inputMode="decimal" value={thetaMin} onInput={(e) => setThetaMin(e.currentTarget.value)} />}
           </Field>
-          <Field label="θ max [rad]" pointer="/grid/theta/1">
-            {(a) => <input {...a} inputMode="decimal" value={theta[1]} onInput={(e) => setTheta([theta[0], e.currentTarget.value])} />}
+          <Field label={`θ max [${A}]`} pointer="/grid/theta/1">
+            {(a) => <input {...a} inputMode="decimal" value={thetaMax} onInput={(e) => setThetaMax(e.currentTarget.value)} />}
           </Field>
-          <Field label="θ step [rad]" pointer="/grid/theta_step">
+          <Field label={`θ step [${A}]`} pointer="/grid/theta_step">
             {(a) => <input {...a} inputMode="decimal" value={thetaStep} onInput={(e) => setThetaStep(e.currentTarget.value)} />}
           </Field>
         </div>
@@ -115,10 +124,20 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
   );
 }
 
-export function regionSummary(r: RegionResult | null): string {
+/** R_g's area (2-D) or volume (3-D) in the chosen units. */
+export function measureText(r: RegionResult, u: Units = getUnits()): string {
+  return r.volume !== undefined ? show('volume', r.volume, u) : show('area', r.area, u);
+}
+
+/** The lattice of a region result: `121 × 121 at 0.5 mm` (× layers at a θ step for 3-D). */
+export function latticeText(r: RegionResult, u: Units = getUnits()): string {
+  const layers = r.layers ? ` × ${r.layers.length} at ${show('angle', r.theta_step ?? 0, u)}` : '';
+  return `${r.grid.nx} × ${r.grid.ny} at ${show('length', r.grid.step, u)}${layers}`;
+}
+
+export function regionSummary(r: RegionResult | null, u: Units = getUnits()): string {
   if (!r) return '—';
-  const measure = r.volume !== undefined ? `${fmt(r.volume)} m²·rad` : `${fmt(r.area)} m²`;
-  return `${r.permissible} / ${r.total} permissible, ${measure}`;
+  return `${r.permissible} / ${r.total} permissible, ${measureText(r, u)}`;
 }
 
 export function RegionsPage() {
@@ -188,6 +207,7 @@ export function RegionFigure({
   const [pose, setPose] = useState<ReplayPose | null>(null);
   const [kx, setKx] = useState('');
   const [ky, setKy] = useState('');
+  const units = useUnits();
   const theta = layerTheta(result, layer);
   const onPlot = (el: Element) => {
     const plot = el as Element & Plot.Plot & { value: Cell | null };
@@ -223,10 +243,10 @@ export function RegionFigure({
             step={1}
             value={layer}
             onInput={(e) => setLayer(Number(e.currentTarget.value))}
-            aria-valuetext={`θ = ${fmt((theta * 180) / Math.PI)} degrees`}
+            aria-valuetext={`θ = ${show('angle', theta, units)}`}
           />
           <output for={`theta-${id}`}>
-            θ = {fmt((theta * 180) / Math.PI)}° (layer {layer + 1} of {layers})
+            θ = {show('angle', theta, units)} (layer {layer + 1} of {layers})
           </output>
         </div>
       )}
@@ -240,7 +260,7 @@ export function RegionFigure({
       <p class="hover-readout" aria-live="polite">
         {hover ? (
           <>
-            Cell at x = {fmt(hover.x)} mm, y = {fmt(hover.y)} mm: <strong class={`outcome-${hover.outcome}`}>{hover.outcome}</strong>
+            Cell at x = {show('length', hover.xm, units)}, y = {show('length', hover.ym, units)}: <strong class={`outcome-${hover.outcome}`}>{hover.outcome}</strong>
             {replay && ' — click to replay this grasp'}
           </>
         ) : (
@@ -258,17 +278,17 @@ export function RegionFigure({
           aria-label="Replay a grasp from a pose"
           onSubmit={(e) => {
             e.preventDefault();
-            const x = Number(kx) / MM;
-            const y = Number(ky) / MM;
+            const x = siOf('length', kx, units);
+            const y = siOf('length', ky, units);
             if (Number.isFinite(x) && Number.isFinite(y) && kx !== '' && ky !== '') setPose({ x, y, theta });
           }}
         >
           <div class="field inline">
-            <label for={`rx-${id}`}>x [mm]</label>
+            <label for={`rx-${id}`}>{ul('x', 'length', units)}</label>
             <input id={`rx-${id}`} inputMode="decimal" value={kx} onInput={(e) => setKx(e.currentTarget.value)} />
           </div>
           <div class="field inline">
-            <label for={`ry-${id}`}>y [mm]</label>
+            <label for={`ry-${id}`}>{ul('y', 'length', units)}</label>
             <input id={`ry-${id}`} inputMode="decimal" value={ky} onInput={(e) => setKy(e.currentTarget.value)} />
           </div>
           <button type="submit" class="secondary">
@@ -284,6 +304,7 @@ export function RegionFigure({
 export function RegionPage({ id }: { id: string }) {
   const job = usePolledJob<RegionJob>(`/api/regions/${id}`);
   const geometry = useGet<Geometry>(`/api/regions/${id}/geometry`);
+  useUnits();
   const j = job.data;
   if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the region job" />;
   const r = j.result;
@@ -324,7 +345,7 @@ export function RegionPage({ id }: { id: string }) {
                 </div>
                 <div>
                   <dt>{r.volume !== undefined ? 'Volume' : 'Area'}</dt>
-                  <dd>{r.volume !== undefined ? `${fmt(r.volume)} m²·rad` : `${fmt(r.area)} m²`}</dd>
+                  <dd class="measure">{measureText(r)}</dd>
                 </div>
                 <div>
                   <dt>R_a ⊆ R_g</dt>
@@ -332,10 +353,7 @@ export function RegionPage({ id }: { id: string }) {
                 </div>
                 <div>
                   <dt>Lattice</dt>
-                  <dd>
-                    {r.grid.nx} × {r.grid.ny}
-                    {r.layers ? ` × ${r.layers.length}` : ''} at {fmt(r.grid.step * MM)} mm
-                  </dd>
+                  <dd class="lattice">{latticeText(r)}</dd>
                 </div>
               </dl>
             )}

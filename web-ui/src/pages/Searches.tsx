@@ -12,7 +12,8 @@ import { JobProgress } from '../components/JobProgress';
 import { ListView } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
-import { MM, objectivePlot, paramPlot, simulationsPlot } from '../plots';
+import { objectivePlot, paramPlot, simulationsPlot } from '../plots';
+import { label as ul, show, siOf, useQuantity, useUnits } from '../units';
 import type { Optimum, Page, Proposal, SearchJob, Trial } from '../types';
 import { RegionFigure, STATUS_OPTIONS } from './Regions';
 
@@ -22,7 +23,8 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [handId, setHandId] = useState('');
   const [raId, setRaId] = useState('');
   const [spaceId, setSpaceId] = useState('');
-  const [gridStep, setGridStep] = useState('0.0005');
+  const units = useUnits();
+  const [gridStep, setGridStep] = useQuantity('length', 0.0005);
   const [method, setMethod] = useState('active');
   const [maxTrials, setMaxTrials] = useState('');
   const [seed, setSeed] = useState('1');
@@ -35,7 +37,7 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
       hand_id: handId || null,
       ra_id: raId || null,
       space_id: spaceId || null,
-      grid_step: num(gridStep),
+      grid_step: siOf('length', gridStep),
       method,
       seed: num(seed),
     };
@@ -65,7 +67,7 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
         {(a) => <SpecSelect path="/api/spaces" value={spaceId} onChange={setSpaceId} aria={a} />}
       </Field>
       <div class="row">
-        <Field label="R_a lattice step [m]" pointer="/grid_step">
+        <Field label={ul('R_a lattice step', 'length', units)} pointer="/grid_step">
           {(a) => <input {...a} inputMode="decimal" value={gridStep} onInput={(e) => setGridStep(e.currentTarget.value)} />}
         </Field>
         <Field label="Method" pointer="/method">
@@ -170,6 +172,7 @@ function useTrials(id: string, done: number): { trials: Trial[]; error: unknown 
 }
 
 function TrialsTable({ trials }: { trials: Trial[] }) {
+  useUnits();
   const [offset, setOffset] = useState(0);
   const [filter, setFilter] = useState<'all' | 'feasible' | 'infeasible'>('all');
   const size = 10;
@@ -284,6 +287,7 @@ function ParamScatter({ trials, optimum }: { trials: Trial[]; optimum: Record<st
 }
 
 function OptimumPanel({ id, done, status }: { id: string; done: number; status: string }) {
+  const units = useUnits();
   // Fetched once the search ends (and again if more trials arrive): computing R_g may take a moment.
   const ended = status !== 'queued' && status !== 'running';
   const opt = useGet<Optimum>(ended ? `/api/searches/${id}/optimum` : null, undefined, done);
@@ -314,7 +318,7 @@ function OptimumPanel({ id, done, status }: { id: string; done: number; status: 
           <dt>R_g</dt>
           <dd>
             {o.region.permissible} points
-            {o.region.area !== undefined ? `, ${fmt(o.region.area)} m²` : ''}
+            {o.region.area !== undefined ? `, ${show('area', o.region.area, units)}` : ''}
           </dd>
         </div>
       </dl>
@@ -331,6 +335,7 @@ function OptimumPanel({ id, done, status }: { id: string; done: number; status: 
 }
 
 function BenchPanel({ job, onChanged }: { job: SearchJob; onChanged: () => void }) {
+  const units = useUnits();
   const p: Proposal | null = job.awaiting_bench;
   const [fails, setFails] = useState<Set<number>>(new Set());
   const [msg, setMsg] = useState<string | null>(null);
@@ -399,8 +404,8 @@ function BenchPanel({ job, onChanged }: { job: SearchJob; onChanged: () => void 
                       setFails(next);
                     }}
                   />{' '}
-                  failed at x = {fmt(pt[0] * MM)} mm, y = {fmt(pt[1] * MM)} mm
-                  {pt.length > 2 ? `, θ = ${fmt(pt[2])} rad` : ''}
+                  failed at x = {show('length', pt[0], units)}, y = {show('length', pt[1], units)}
+                  {pt.length > 2 ? `, θ = ${show('angle', pt[2], units)}` : ''}
                 </label>
               </li>
             ))}
@@ -426,6 +431,7 @@ function trialSimulations(trials: { simulations: number }[]): number {
 }
 
 export function SearchPage({ id }: { id: string }) {
+  useUnits();
   const job = usePolledJob<SearchJob>(`/api/searches/${id}`);
   const j = job.data;
   const { trials, error: trialsError } = useTrials(id, j?.progress.done ?? -1);

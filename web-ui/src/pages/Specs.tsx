@@ -9,15 +9,42 @@ import { dataPoint } from '../plots';
 import { Field, Form, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
 import { ListView } from '../components/ListView';
 import type { ErrorRegionSpec, FingersSpec, HandSpec, ObjectSpec, Point, SpaceSpec, Stored } from '../types';
+import {
+  type Quantity,
+  factor,
+  label as ul,
+  paramQuantity,
+  show,
+  siOf,
+  toSI,
+  toShown,
+  unitOf,
+  useQuantity,
+  useUnitText,
+  useUnits,
+  type Units,
+  convertText,
+  getUnits,
+  inputText,
+} from '../units';
 
-const MM = 1000;
+/** Lengths in the chosen unit: `len(0.01)` → `10 mm`. */
+const len = (v: number) => show('length', v);
+
+/** Points typed in the chosen length unit, in metres. */
+function pointsSI(text: string): Point[] {
+  return parsePoints(text).map(([x, y]) => [toSI('length', x), toSI('length', y)] as Point);
+}
+
+/** Points in metres as text in the chosen length unit. */
+const pointsText = (pts: Point[]) => formatPoints(pts.map(([x, y]) => [toShown('length', x), toShown('length', y)] as Point));
 
 function describeObject(s: ObjectSpec): string {
   switch (s.shape) {
     case 'disc':
-      return `disc r = ${fmt(s.radius * MM)} mm`;
+      return `disc r = ${len(s.radius)}`;
     case 'rectangle':
-      return `rectangle ${fmt(s.width * MM)} × ${fmt(s.height * MM)} mm`;
+      return `rectangle ${fmt(toShown('length', s.width))} × ${len(s.height)}`;
     case 'polygon':
       return `polygon, ${s.vertices.length} vertices`;
     default:
@@ -29,7 +56,7 @@ function describeHand(s: HandSpec): string {
   const m = s.motion;
   const f = s.fingers;
   const r = [
-    `r_F = ${fmt(f.radius * MM)} mm`,
+    `r_F = ${len(f.radius)}`,
     f.friction !== undefined ? `μ_c = ${formatFriction(f.friction)}` : '',
     f.tip ? `${f.tip} tips` : '',
   ]
@@ -37,9 +64,10 @@ function describeHand(s: HandSpec): string {
     .join(', ');
   if (m.kind === 'chuck') {
     const p = [
-      m.l0 !== undefined ? `l0 = ${fmt(m.l0)} m` : 'l0 searched',
-      m.l_dot !== undefined ? `l̇ = ${fmt(m.l_dot)} m/s` : 'l̇ searched',
-      m.theta_dot !== undefined ? `θ̇ = ${fmt(m.theta_dot)} rad/s` : 'θ̇ searched',
+      m.l0 !== undefined ? `l0 = ${len(m.l0)}` : 'l0 searched',
+      m.l_dot !== undefined ? `l̇ = ${show('speed', m.l_dot)}` : 'l̇ searched',
+      m.theta_dot !== undefined ? `θ̇ = ${show('angular-speed', m.theta_dot)}` : 'θ̇ searched',
+      ...(m.l_final !== undefined ? [`l_final = ${len(m.l_final)}`] : []),
     ];
     return `chuck, ${m.fingers} fingers, ${r}; ${p.join(', ')}`;
   }
@@ -49,13 +77,13 @@ function describeHand(s: HandSpec): string {
 function describeRa(s: ErrorRegionSpec): string {
   switch (s.shape) {
     case 'disc':
-      return `disc r = ${fmt(s.radius * MM)} mm at (${fmt(s.center[0] * MM)}, ${fmt(s.center[1] * MM)}) mm`;
+      return `disc r = ${len(s.radius)} at (${fmt(toShown('length', s.center[0]))}, ${len(s.center[1])})`;
     case 'polygon':
       return `polygon, ${s.vertices.length} vertices`;
-    case 'box':
-      return `box x ${s.x.map((v) => fmt(v * MM)).join('…')} mm, y ${s.y.map((v) => fmt(v * MM)).join('…')} mm${
-        s.theta ? `, θ ${s.theta.map((v) => fmt(v)).join('…')} rad` : ''
-      }`;
+    case 'box': {
+      const range = (q: Quantity, r: Point) => `${r.map((v) => fmt(toShown(q, v))).join('…')} ${unitOf(q)}`;
+      return `box x ${range('length', s.x)}, y ${range('length', s.y)}${s.theta ? `, θ ${range('angle', s.theta)}` : ''}`;
+    }
     default:
       return JSON.stringify(s);
   }
@@ -63,7 +91,11 @@ function describeRa(s: ErrorRegionSpec): string {
 
 function describeSpace(s: SpaceSpec): string {
   return Object.entries(s)
-    .map(([k, r]) => `${k} ∈ [${fmt(r.min)}, ${fmt(r.max)}] step ${fmt(r.step)}`)
+    .map(([k, r]) => {
+      const q = paramQuantity(k);
+      const u = unitOf(q);
+      return `${k} ∈ [${fmt(toShown(q, r.min))}, ${fmt(toShown(q, r.max))}]${u ? ` ${u}` : ''} step ${show(q, r.step)}`;
+    })
     .join('; ');
 }
 
@@ -100,16 +132,20 @@ function PolygonDrawer({ points, onChange, label }: { points: Point[]; onChange:
   // Clicks may come faster than the plot re-renders: add to the latest vertices, not a render's copy.
   const latest = useRef(points);
   latest.current = points;
+  const units = useUnits();
+  // The extent is chosen in mm; the plot is drawn in the chosen length unit.
+  const k = factor('length', units);
+  const half = (extent / 1000) * k;
   const render = (width: number) => {
     const w = Math.min(width, 420);
-    const mm = points.map(([x, y]) => ({ x: x * MM, y: y * MM }));
+    const mm = points.map(([x, y]) => ({ x: x * k, y: y * k }));
     const closed = mm.length > 2 ? [...mm, mm[0]] : mm;
     return Plot.plot({
       width: w,
       aspectRatio: 1,
-      marginLeft: 40,
-      x: { domain: [-extent, extent], label: 'x [mm]', grid: true },
-      y: { domain: [-extent, extent], label: 'y [mm]', grid: true },
+      marginLeft: 44,
+      x: { domain: [-half, half], label: ul('x', 'length', units), grid: true },
+      y: { domain: [-half, half], label: ul('y', 'length', units), grid: true },
       marks: [
         Plot.ruleX([0], { stroke: '#b0bec5' }),
         Plot.ruleY([0], { stroke: '#b0bec5' }),
@@ -126,14 +162,16 @@ function PolygonDrawer({ points, onChange, label }: { points: Point[]; onChange:
     (svg as SVGElement).style.cursor = 'crosshair';
     svg.addEventListener('click', (ev) => {
       const p = dataPoint(plot, ev as MouseEvent);
-      if (!p || Math.abs(p.x) > extent || Math.abs(p.y) > extent) return;
-      latest.current = [...latest.current, [Math.round(p.x) / MM, Math.round(p.y) / MM]];
+      if (!p || Math.abs(p.x) > half || Math.abs(p.y) > half) return;
+      // Rounded to 1 mm, in metres.
+      const r = (v: number) => Math.round((v / k) * 1000) / 1000;
+      latest.current = [...latest.current, [r(p.x), r(p.y)]];
       onChange(latest.current);
     });
   };
   return (
     <div class="drawer">
-      <PlotBox label={label} render={render} deps={[points, extent]} onPlot={onPlot} class="draw-plot" />
+      <PlotBox label={label} render={render} deps={[points, extent, k]} onPlot={onPlot} class="draw-plot" />
       <div class="form-actions">
         <button type="button" class="secondary small" disabled={!points.length} onClick={() => onChange(points.slice(0, -1))}>
           Undo vertex
@@ -160,22 +198,30 @@ function PolygonDrawer({ points, onChange, label }: { points: Point[]; onChange:
 function ObjectForm({ onCreated }: { onCreated: () => void }) {
   const [name, setName] = useState('');
   const [shape, setShape] = useState<'disc' | 'rectangle' | 'polygon'>('disc');
-  const [radius, setRadius] = useState('0.01');
-  const [width, setWidth] = useState('0.06');
-  const [height, setHeight] = useState('0.02');
-  const [vertices, setVertices] = useState('-0.02, -0.01\n0.02, -0.01\n0.0, 0.02');
+  const units = useUnits();
+  const [radius, setRadius] = useQuantity('length', 0.01);
+  const [width, setWidth] = useQuantity('length', 0.06);
+  const [height, setHeight] = useQuantity('length', 0.02);
+  const [vertices, setVertices] = useUnitText(['length'], () =>
+    pointsText([
+      [-0.02, -0.01],
+      [0.02, -0.01],
+      [0.0, 0.02],
+    ]),
+  );
   const [drawError, setDrawError] = useState<string | null>(null);
   let drawn: Point[] = [];
   try {
-    drawn = parsePoints(vertices);
+    drawn = pointsSI(vertices);
   } catch {
     drawn = [];
   }
+  const L = unitOf('length', units);
   const submit = async () => {
     let spec: ObjectSpec;
-    if (shape === 'disc') spec = { shape, radius: num(radius) };
-    else if (shape === 'rectangle') spec = { shape, width: num(width), height: num(height) };
-    else spec = { shape, vertices: parsePoints(vertices) };
+    if (shape === 'disc') spec = { shape, radius: siOf('length', radius) };
+    else if (shape === 'rectangle') spec = { shape, width: siOf('length', width), height: siOf('length', height) };
+    else spec = { shape, vertices: pointsSI(vertices) };
     await post('/api/objects', { name: name || undefined, spec });
     onCreated();
   };
@@ -195,16 +241,16 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
         )}
       </Field>
       {shape === 'disc' && (
-        <Field label="Radius [m]" pointer="/spec/radius">
+        <Field label={`Radius [${L}]`} pointer="/spec/radius">
           {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
         </Field>
       )}
       {shape === 'rectangle' && (
         <div class="row">
-          <Field label="Width along X_O [m]" pointer="/spec/width">
+          <Field label={`Width along X_O [${L}]`} pointer="/spec/width">
             {(a) => <input {...a} inputMode="decimal" value={width} onInput={(e) => setWidth(e.currentTarget.value)} />}
           </Field>
-          <Field label="Height [m]" pointer="/spec/height">
+          <Field label={`Height [${L}]`} pointer="/spec/height">
             {(a) => <input {...a} inputMode="decimal" value={height} onInput={(e) => setHeight(e.currentTarget.value)} />}
           </Field>
         </div>
@@ -212,7 +258,7 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
       {shape === 'polygon' && (
         <>
           <Field
-            label="Vertices [m], one “x, y” per line, counter-clockwise"
+            label={`Vertices [${L}], one “x, y” per line, counter-clockwise`}
             pointer="/spec/vertices"
             deep
             hint={drawError ?? undefined}
@@ -238,7 +284,7 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
             label="Polygon drawing area"
             points={drawn}
             onChange={(p) => {
-              setVertices(formatPoints(p));
+              setVertices(pointsText(p));
               setDrawError(null);
             }}
           />
@@ -248,25 +294,38 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
   );
 }
 
+/** The columns of a linear hand's fingers: x, y, vx, vy. */
+const LINEAR_COLUMNS: Quantity[] = ['length', 'length', 'speed', 'speed'];
+
 function HandForm({ onCreated }: { onCreated: () => void }) {
   const [name, setName] = useState('');
-  const [radius, setRadius] = useState('0.005');
+  const units = useUnits();
+  const [radius, setRadius] = useQuantity('length', 0.005);
   const [kind, setKind] = useState<'chuck' | 'linear'>('chuck');
   const [fingers, setFingers] = useState('3');
-  const [l0, setL0] = useState('0.03');
-  const [lDot, setLDot] = useState('-0.001875');
-  const [thetaDot, setThetaDot] = useState('0.785398163');
-  const [lFinal, setLFinal] = useState('');
-  const [linear, setLinear] = useState(
-    '0.03, -0.0225, -0.004, 0.003\n0.0525, -0.0075, -0.007, 0.001\n-0.03, 0.0225, 0.004, -0.003\n-0.0525, 0.0075, 0.007, -0.001',
+  // Fig. 4's chuck.
+  const [l0, setL0] = useQuantity('length', 0.03);
+  const [lDot, setLDot] = useQuantity('speed', -0.001875);
+  const [thetaDot, setThetaDot] = useQuantity('angular-speed', Math.PI / 4);
+  const [lFinal, setLFinal] = useQuantity('length', null);
+  const [linear, setLinear] = useUnitText(LINEAR_COLUMNS, () =>
+    [
+      [0.03, -0.0225, -0.004, 0.003],
+      [0.0525, -0.0075, -0.007, 0.001],
+      [-0.03, 0.0225, 0.004, -0.003],
+      [-0.0525, 0.0075, 0.007, -0.001],
+    ]
+      .map((r) => r.map((v, i) => +toShown(LINEAR_COLUMNS[i], v).toPrecision(12)).join(', '))
+      .join('\n'),
   );
   const [duration, setDuration] = useState('2.5');
   const [friction, setFriction] = useState('');
   const [tip, setTip] = useState('');
-  const opt = (s: string) => (s.trim() === '' ? undefined : num(s));
+  const opt = (q: Quantity, s: string) => (s.trim() === '' ? undefined : siOf(q, s));
+  const L = unitOf('length', units);
   const submit = async () => {
     // Blank friction and label are left out of the document: frictionless, unlabelled tips as before.
-    const fingerDoc: FingersSpec = { radius: num(radius) };
+    const fingerDoc: FingersSpec = { radius: siOf('length', radius) };
     const mu = parseFriction(friction);
     if (mu !== undefined) fingerDoc.friction = mu;
     if (tip.trim()) fingerDoc.tip = tip.trim();
@@ -277,10 +336,10 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
         motion: {
           kind,
           fingers: num(fingers),
-          l0: opt(l0),
-          l_dot: opt(lDot),
-          theta_dot: opt(thetaDot),
-          l_final: opt(lFinal),
+          l0: opt('length', l0),
+          l_dot: opt('speed', lDot),
+          theta_dot: opt('angular-speed', thetaDot),
+          l_final: opt('length', lFinal),
         },
       };
     } else {
@@ -291,9 +350,10 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
         .map((line, i) => {
           const v = line.split(/[,\s]+/).filter(Boolean).map(Number);
           if (v.length !== 4 || v.some((x) => !Number.isFinite(x))) throw new Error(`finger ${i + 1}: type “x, y, vx, vy”`);
-          return { start: [v[0], v[1]] as Point, velocity: [v[2], v[3]] as Point };
+          const [x, y, vx, vy] = v.map((c, j) => toSI(LINEAR_COLUMNS[j], c));
+          return { start: [x, y] as Point, velocity: [vx, vy] as Point };
         });
-      spec = { fingers: fingerDoc, motion: { kind, fingers: rows, duration: opt(duration) } };
+      spec = { fingers: fingerDoc, motion: { kind, fingers: rows, duration: opt('time', duration) } };
     }
     await post('/api/hands', { name: name || undefined, spec });
     onCreated();
@@ -305,7 +365,7 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
         {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
       </Field>
       <div class="row">
-        <Field label="Finger radius r_F [m]" pointer="/spec/fingers/radius">
+        <Field label={`Finger radius r_F [${L}]`} pointer="/spec/fingers/radius">
           {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
         </Field>
         <Field label="Motion" pointer="/spec/motion/kind">
@@ -346,27 +406,27 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
             <Field label="Fingers" pointer="/spec/motion/fingers">
               {(a) => <input {...a} inputMode="numeric" value={fingers} onInput={(e) => setFingers(e.currentTarget.value)} />}
             </Field>
-            <Field label="l0 [m]" pointer="/spec/motion/l0" hint="blank: searched">
+            <Field label={ul('l0', 'length', units)} pointer="/spec/motion/l0" hint="blank: searched">
               {(a) => <input {...a} inputMode="decimal" value={l0} onInput={(e) => setL0(e.currentTarget.value)} />}
             </Field>
           </div>
           <div class="row">
-            <Field label="l_dot [m/s]" pointer="/spec/motion/l_dot" hint="blank: searched">
+            <Field label={ul('l_dot', 'speed', units)} pointer="/spec/motion/l_dot" hint="blank: searched">
               {(a) => <input {...a} inputMode="decimal" value={lDot} onInput={(e) => setLDot(e.currentTarget.value)} />}
             </Field>
-            <Field label="theta_dot [rad/s]" pointer="/spec/motion/theta_dot" hint="blank: searched">
+            <Field label={ul('theta_dot', 'angular-speed', units)} pointer="/spec/motion/theta_dot" hint="blank: searched">
               {(a) => (
                 <input {...a} inputMode="decimal" value={thetaDot} onInput={(e) => setThetaDot(e.currentTarget.value)} />
               )}
             </Field>
           </div>
-          <Field label="l_final [m]" pointer="/spec/motion/l_final" hint="blank: r_O + r_F for a disc">
+          <Field label={ul('l_final', 'length', units)} pointer="/spec/motion/l_final" hint="blank: r_O + r_F for a disc">
             {(a) => <input {...a} inputMode="decimal" value={lFinal} onInput={(e) => setLFinal(e.currentTarget.value)} />}
           </Field>
         </>
       ) : (
         <>
-          <Field label="Fingers [m, m/s]: one “x, y, vx, vy” per line" pointer="/spec/motion/fingers" deep>
+          <Field label={`Fingers [${L}, ${unitOf('speed', units)}]: one “x, y, vx, vy” per line`} pointer="/spec/motion/fingers" deep>
             {(a) => <textarea {...a} rows={5} value={linear} onInput={(e) => setLinear(e.currentTarget.value)} />}
           </Field>
           <Field label="Duration [s]" pointer="/spec/motion/duration">
@@ -382,19 +442,29 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
 function RaForm({ onCreated }: { onCreated: () => void }) {
   const [name, setName] = useState('');
   const [shape, setShape] = useState<'disc' | 'polygon' | 'box'>('disc');
-  const [cx, setCx] = useState('0');
-  const [cy, setCy] = useState('0');
-  const [radius, setRadius] = useState('0.01');
-  const [vertices, setVertices] = useState('-0.005, -0.005\n0.005, -0.005\n0.005, 0.005\n-0.005, 0.005');
-  const [x, setX] = useState('-0.005, 0.005');
-  const [y, setY] = useState('-0.005, 0.005');
-  const [theta, setTheta] = useState('');
-  const pair = (s: string) => s.split(/[,\s]+/).filter(Boolean).map(Number) as Point;
+  const units = useUnits();
+  // Section V-C's R_a: a disc of radius 10 mm about the goal.
+  const [cx, setCx] = useQuantity('length', 0);
+  const [cy, setCy] = useQuantity('length', 0);
+  const [radius, setRadius] = useQuantity('length', 0.01);
+  const [vertices, setVertices] = useUnitText(['length'], () =>
+    pointsText([
+      [-0.005, -0.005],
+      [0.005, -0.005],
+      [0.005, 0.005],
+      [-0.005, 0.005],
+    ]),
+  );
+  const [x, setX] = useUnitText(['length'], () => pointsText([[-0.005, 0.005]]));
+  const [y, setY] = useUnitText(['length'], () => pointsText([[-0.005, 0.005]]));
+  const [theta, setTheta] = useUnitText(['angle'], '');
+  const pair = (q: Quantity, s: string) => s.split(/[,\s]+/).filter(Boolean).map((v) => siOf(q, v)) as Point;
+  const L = unitOf('length', units);
   const submit = async () => {
     let spec: ErrorRegionSpec;
-    if (shape === 'disc') spec = { shape, center: [num(cx), num(cy)], radius: num(radius) };
-    else if (shape === 'polygon') spec = { shape, vertices: parsePoints(vertices) };
-    else spec = { shape, x: pair(x), y: pair(y), ...(theta.trim() ? { theta: pair(theta) } : {}) };
+    if (shape === 'disc') spec = { shape, center: [siOf('length', cx), siOf('length', cy)], radius: siOf('length', radius) };
+    else if (shape === 'polygon') spec = { shape, vertices: pointsSI(vertices) };
+    else spec = { shape, x: pair('length', x), y: pair('length', y), ...(theta.trim() ? { theta: pair('angle', theta) } : {}) };
     await post('/api/error-regions', { name: name || undefined, spec });
     onCreated();
   };
@@ -415,31 +485,31 @@ function RaForm({ onCreated }: { onCreated: () => void }) {
       </Field>
       {shape === 'disc' && (
         <div class="row three">
-          <Field label="Centre x [m]" pointer={['/spec/center', '/spec/center/0']}>
+          <Field label={`Centre x [${L}]`} pointer={['/spec/center', '/spec/center/0']}>
             {(a) => <input {...a} inputMode="decimal" value={cx} onInput={(e) => setCx(e.currentTarget.value)} />}
           </Field>
-          <Field label="Centre y [m]" pointer="/spec/center/1">
+          <Field label={`Centre y [${L}]`} pointer="/spec/center/1">
             {(a) => <input {...a} inputMode="decimal" value={cy} onInput={(e) => setCy(e.currentTarget.value)} />}
           </Field>
-          <Field label="Radius [m]" pointer="/spec/radius">
+          <Field label={`Radius [${L}]`} pointer="/spec/radius">
             {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
           </Field>
         </div>
       )}
       {shape === 'polygon' && (
-        <Field label="Vertices [m], one “x, y” per line" pointer="/spec/vertices" deep>
+        <Field label={`Vertices [${L}], one “x, y” per line`} pointer="/spec/vertices" deep>
           {(a) => <textarea {...a} rows={5} value={vertices} onInput={(e) => setVertices(e.currentTarget.value)} />}
         </Field>
       )}
       {shape === 'box' && (
         <div class="row three">
-          <Field label="x range “min, max” [m]" pointer="/spec/x" deep>
+          <Field label={`x range “min, max” [${L}]`} pointer="/spec/x" deep>
             {(a) => <input {...a} value={x} onInput={(e) => setX(e.currentTarget.value)} />}
           </Field>
-          <Field label="y range [m]" pointer="/spec/y" deep>
+          <Field label={`y range [${L}]`} pointer="/spec/y" deep>
             {(a) => <input {...a} value={y} onInput={(e) => setY(e.currentTarget.value)} />}
           </Field>
-          <Field label="θ range [rad] (optional)" pointer="/spec/theta" deep>
+          <Field label={`θ range [${unitOf('angle', units)}] (optional)`} pointer="/spec/theta" deep>
             {(a) => <input {...a} value={theta} onInput={(e) => setTheta(e.currentTarget.value)} />}
           </Field>
         </div>
@@ -452,22 +522,40 @@ const PARAMS = ['l0', 'l_dot', 'theta_dot', 'l_final', 'speed_scale', 'approach'
 
 interface SpaceRow {
   param: string;
+  /** Typed in `units`, in the parameter's quantity. */
   min: string;
   max: string;
   step: string;
+  units: Units;
+}
+
+/** A row of SI values as typed in the current units. */
+function spaceRow(param: string, min: number, max: number, step: number): SpaceRow {
+  const q = paramQuantity(param);
+  return { param, min: inputText(q, min), max: inputText(q, max), step: inputText(q, step), units: getUnits() };
 }
 
 function SpaceForm({ onCreated }: { onCreated: () => void }) {
+  const units = useUnits();
   const [name, setName] = useState('');
-  const [rows, setRows] = useState<SpaceRow[]>([
-    { param: 'l_dot', min: '-0.003', max: '-0.001', step: '0.0002' },
-    { param: 'theta_dot', min: '0', max: '1.5707963268', step: '0.2617993878' },
-    { param: 'l0', min: '0.02', max: '0.04', step: '0.002' },
+  // Fig. 16's space.
+  const [stored, setRows] = useState<SpaceRow[]>(() => [
+    spaceRow('l_dot', -0.003, -0.001, 0.0002),
+    spaceRow('theta_dot', 0, Math.PI / 2, Math.PI / 12),
+    spaceRow('l0', 0.02, 0.04, 0.002),
   ]);
+  // As typed, shown in the current units.
+  const rows = stored.map((r) => {
+    const c = (t: string) => convertText(t, [paramQuantity(r.param)], r.units, units);
+    return { ...r, min: c(r.min), max: c(r.max), step: c(r.step), units };
+  });
   const update = (i: number, patch: Partial<SpaceRow>) => setRows(rows.map((r, k) => (k === i ? { ...r, ...patch } : r)));
   const submit = async () => {
     const spec: SpaceSpec = {};
-    for (const r of rows) spec[r.param] = { min: num(r.min), max: num(r.max), step: num(r.step) };
+    for (const r of rows) {
+      const q = paramQuantity(r.param);
+      spec[r.param] = { min: siOf(q, r.min), max: siOf(q, r.max), step: siOf(q, r.step) };
+    }
     await post('/api/spaces', { name: name || undefined, spec });
     onCreated();
   };
@@ -491,13 +579,13 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
               </select>
             )}
           </Field>
-          <Field label="min">
+          <Field label="min" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
             {(a) => <input {...a} inputMode="decimal" value={r.min} onInput={(e) => update(i, { min: e.currentTarget.value })} />}
           </Field>
-          <Field label="max">
+          <Field label="max" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
             {(a) => <input {...a} inputMode="decimal" value={r.max} onInput={(e) => update(i, { max: e.currentTarget.value })} />}
           </Field>
-          <Field label="step">
+          <Field label="step" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
             {(a) => (
               <input {...a} inputMode="decimal" value={r.step} onInput={(e) => update(i, { step: e.currentTarget.value })} />
             )}
@@ -515,11 +603,16 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
       <button
         type="button"
         class="secondary small"
-        onClick={() => setRows([...rows, { param: PARAMS.find((p) => !rows.some((r) => r.param === p)) ?? 'l0', min: '', max: '', step: '' }])}
+        onClick={() =>
+          setRows([...rows, { param: PARAMS.find((p) => !rows.some((r) => r.param === p)) ?? 'l0', min: '', max: '', step: '', units }])
+        }
       >
         Add parameter
       </button>
-      <p class="hint">Units: l0, l_final in m; l_dot in m/s; theta_dot in rad/s; speed_scale and approach as the hand defines them.</p>
+      <p class="hint">
+        Units: l0, l_final in {unitOf('length', units)}; l_dot in {unitOf('speed', units)}; theta_dot in{' '}
+        {unitOf('angular-speed', units)}; approach in s; speed_scale a factor. Changing a row's parameter keeps its numbers.
+      </p>
     </Form>
   );
 }

@@ -4,15 +4,26 @@
 // and the view compares each fingertip with its own model (by_fingertip).
 
 import { useLocation } from 'preact-iso';
-import { useState } from 'preact/hooks';
+import { useMemo, useState } from 'preact/hooks';
 import { ApiError, messageOf, post } from '../api';
+import { previewBench } from '../benchPreview';
 import { ErrorNote, Exports, Loading, PlotBox, fmt, pct, shortId, when } from '../components/common';
 import { num, parseFriction } from '../components/form';
 import { ListView } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
 import { useGet } from '../hooks';
 import { benchPlot } from '../plots';
-import type { AgreementCounts, FingertipModel, Geometry, RegionJob, Verification } from '../types';
+import type { AgreementCounts, FingertipModel, Geometry, Page, RegionJob, Verification } from '../types';
+import { show, toShown, unitOf, useUnits } from '../units';
+import { latticeText } from './Regions';
+
+/** A region job in a picker: its name (or when it was made) and its lattice and result, not its id. */
+export function describeRegionJob(item: { id: string; name: string; [k: string]: unknown }): string {
+  const j = item as unknown as RegionJob;
+  const name = j.name || `unnamed region job of ${when(j.created_at)}`;
+  const r = j.result;
+  return r ? `${name} — ${latticeText(r)}, ${r.permissible} of ${r.total} permissible` : `${name} (${j.status})`;
+}
 
 interface ModelRow {
   label: string;
@@ -53,30 +64,140 @@ function jsonBody(text: string, regionId: string, name: string, models: Record<s
   };
 }
 
+interface Pending {
+  file: File;
+  text: string;
+  json: boolean;
+}
+
+/** What the file holds and what the service will answer, before anything is sent. */
+function PreviewPanel({
+  pending,
+  region,
+  busy,
+  onSubmit,
+  onCancel,
+}: {
+  pending: Pending;
+  region: RegionJob | null;
+  busy: boolean;
+  onSubmit: () => void;
+  onCancel: () => void;
+}) {
+  const p = useMemo(() => previewBench(pending.text, pending.json, region?.result ?? null), [pending, region]);
+  const tips = Object.entries(p.fingertips);
+  return (
+    <section class="bench-preview" aria-label="Preview of the bench file" aria-live="polite">
+      <h3>
+        Preview of <code>{pending.file.name}</code> ({pending.json ? 'JSON' : 'CSV'}, not sent yet)
+      </h3>
+      <dl class="facts preview-facts">
+        <div>
+          <dt>Rows (outcomes)</dt>
+          <dd class="preview-rows">{p.rows}</dd>
+        </div>
+        <div>
+          <dt>Successes · failures</dt>
+          <dd class="preview-split">
+            {p.successes} · {p.failures}
+          </dd>
+        </div>
+        <div>
+          <dt>On the region's lattice</dt>
+          <dd class="preview-on">{region?.result ? p.onLattice : '—'}</dd>
+        </div>
+        <div>
+          <dt>Off the lattice (simulated on their own)</dt>
+          <dd class="preview-off">{region?.result ? p.offLattice : '—'}</dd>
+        </div>
+        <div>
+          <dt>Duplicate poses</dt>
+          <dd class={`preview-duplicates ${p.duplicates.length ? 'bad' : ''}`}>{p.duplicates.length}</dd>
+        </div>
+        <div>
+          <dt>Outside the region's window</dt>
+          <dd class={`preview-outside ${p.outside ? 'bad' : ''}`}>{region?.result ? p.outside : '—'}</dd>
+        </div>
+        {tips.length > 0 && (
+          <div class="wide">
+            <dt>Fingertips</dt>
+            <dd class="preview-tips">{tips.map(([t, n]) => `${t} (${n})`).join(', ')}</dd>
+          </div>
+        )}
+      </dl>
+      {p.duplicates.length > 0 && (
+        <p class="hint preview-duplicate-list">
+          Repeated: {p.duplicates.slice(0, 5).map(([k, j]) => `row ${k + 1} repeats row ${j + 1}`).join('; ')}
+          {p.duplicates.length > 5 ? `; and ${p.duplicates.length - 5} more` : ''} (rows counted from 1 after the header).
+        </p>
+      )}
+      {!region?.result ? (
+        <p class="preview-verdict">Choose a completed region job to check the poses against its lattice.</p>
+      ) : p.errors.length ? (
+        <div class="form-error preview-verdict refused" role="alert">
+          <strong>The service will refuse this upload (422):</strong>
+          <ul>
+            {p.errors.slice(0, 8).map((e) => (
+              <li key={e.pointer + e.message}>
+                <code>{e.pointer || '/'}</code>: {e.message}
+              </li>
+            ))}
+            {p.errors.length > 8 && <li>and {p.errors.length - 8} more</li>}
+          </ul>
+        </div>
+      ) : (
+        <p class="preview-verdict accepted">
+          The service will accept it: {p.onLattice} poses judged by the region's cells
+          {p.offLattice ? `, ${p.offLattice} simulated on their own` : ''}.
+        </p>
+      )}
+      <div class="form-actions">
+        <button type="button" onClick={onSubmit} disabled={busy}>
+          {busy ? 'Uploading…' : 'Submit upload'}
+        </button>
+        <button type="button" class="secondary" onClick={onCancel} disabled={busy}>
+          Cancel
+        </button>
+      </div>
+    </section>
+  );
+}
+
 function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUploaded: (v: Verification) => void }) {
   const [regionId, setRegionId] = useState(initialRegion);
   const [name, setName] = useState('');
-  const [file, setFile] = useState<File | null>(null);
+  const [pending, setPending] = useState<Pending | null>(null);
   const [over, setOver] = useState(false);
   const [busy, setBusy] = useState(false);
   const [error, setError] = useState<ApiError | string | null>(null);
   const [models, setModels] = useState<ModelRow[]>([]);
+  const region = useGet<RegionJob>(regionId ? `/api/regions/${regionId}` : null);
   const updateModel = (i: number, patch: Partial<ModelRow>) => setModels(models.map((m, k) => (k === i ? { ...m, ...patch } : m)));
-  const send = async (f: File) => {
-    setFile(f);
+  /** A file picked or dropped: read and previewed, not sent. */
+  const pick = async (f: File) => {
+    setError(null);
+    try {
+      setPending({ file: f, text: await f.text(), json: isJson(f) });
+    } catch (e) {
+      setError(`the file could not be read: ${messageOf(e)}`);
+    }
+  };
+  const send = async () => {
+    if (!pending) return;
+    const f = pending.file;
     if (!regionId) {
       setError('Choose the region job the bench outcomes check first.');
       return;
     }
     const given = modelsOf(models);
-    if (!isJson(f) && Object.keys(given).length) {
+    if (!pending.json && Object.keys(given).length) {
       setError('Fingertip models go with a JSON upload: give the outcomes as a .json file, or remove the models.');
       return;
     }
     setBusy(true);
     try {
-      const text = await f.text();
-      const v = isJson(f)
+      const text = pending.text;
+      const v = pending.json
         ? await post<Verification>('/api/verifications', jsonBody(text, regionId, name || f.name, given))
         : await post<Verification>('/api/verifications', undefined, {
             query: { region_id: regionId, name: name || f.name },
@@ -101,6 +222,7 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
           value={regionId}
           onChange={setRegionId}
           aria={{ id: 'up-region' }}
+          describe={describeRegionJob}
         />
       </div>
       <div class="field">
@@ -167,7 +289,9 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
           aria-describedby="up-hint"
           onChange={(e) => {
             const f = e.currentTarget.files?.[0];
-            if (f) send(f);
+            if (f) pick(f);
+            // Picking the same file again after Cancel reads it again.
+            e.currentTarget.value = '';
           }}
         />
       </div>
@@ -189,7 +313,7 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
           e.preventDefault();
           setOver(false);
           const f = e.dataTransfer?.files?.[0];
-          if (f) send(f);
+          if (f) pick(f);
         }}
         onKeyDown={(e) => {
           if (e.key === 'Enter' || e.key === ' ') {
@@ -198,12 +322,25 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
           }
         }}
       >
-        {busy ? 'Uploading…' : file ? `Last file: ${file.name}. Drop another CSV or JSON file here.` : 'Drop a CSV or JSON file here'}
+        {pending ? `${pending.file.name} is previewed below. Drop another CSV or JSON file here.` : 'Drop a CSV or JSON file here'}
       </div>
+      {pending && (
+        <PreviewPanel
+          pending={pending}
+          region={region.data}
+          busy={busy}
+          onSubmit={send}
+          onCancel={() => {
+            setPending(null);
+            setError(null);
+          }}
+        />
+      )}
       <small id="up-hint" class="hint">
         CSV: columns <code>x,y[,theta],success[,fingertip][,notes]</code> in metres and radians; success as true/false, 1/0 or
         yes/no. JSON: <code>[{'{'}"x", "y", "theta"?, "success", "fingertip"?, "notes"?{'}'}, …]</code> or{' '}
-        <code>{'{'}"outcomes": [...]{'}'}</code>, same units. Poses off the region's lattice are simulated on their own.
+        <code>{'{'}"outcomes": [...]{'}'}</code>, same units (files are always in SI, whatever the unit choice). The file is
+        previewed before it is sent; poses off the region's lattice are simulated on their own.
       </small>
       {error && (
         <div class="form-error" role="alert">
@@ -235,6 +372,10 @@ function Upload({ initialRegion, onUploaded }: { initialRegion: string; onUpload
 export function VerificationsPage() {
   const { route, query } = useLocation();
   const [regionFilter] = useState(query.region_id ?? '');
+  // The region jobs by id: the filter's choice and the list's names.
+  const regions = useGet<Page<RegionJob>>('/api/regions', { status: 'completed', limit: 200 });
+  const byId = new Map((regions.data?.items ?? []).map((j) => [j.id, j]));
+  const regionName = (id: string) => byId.get(id)?.name || shortId(id);
   return (
     <>
       <h1>Bench verification</h1>
@@ -243,10 +384,17 @@ export function VerificationsPage() {
         <ListView<Verification>
           title="Verifications"
           path="/api/verifications"
-          filters={[{ param: 'region_id', label: 'Region job id', placeholder: 'uuid' }]}
+          initial={regionFilter ? { region_id: regionFilter } : undefined}
+          filters={[
+            {
+              param: 'region_id',
+              label: 'Region',
+              options: (regions.data?.items ?? []).map((j) => ({ value: j.id, label: describeRegionJob(j as unknown as { id: string; name: string }) })),
+            },
+          ]}
           columns={[
             { label: 'Verification', cell: (v) => <a href={`/verifications/${v.id}`}>{v.name || shortId(v.id)}</a> },
-            { label: 'Region', cell: (v) => <a href={`/regions/${v.region_id}`}>{shortId(v.region_id)}</a> },
+            { label: 'Region', cell: (v) => <a href={`/regions/${v.region_id}`}>{regionName(v.region_id)}</a> },
             { label: 'Points', cell: (v) => v.agreement.points },
             { label: 'Accuracy', cell: (v) => pct(v.agreement.accuracy) },
             { label: 'IoU', cell: (v) => pct(v.agreement.iou) },
@@ -363,13 +511,14 @@ export function FingertipTable({ v }: { v: Verification }) {
   );
 }
 
-/** Fig. 14 for one verification: its outcomes over the boundary of its region job. */
+/** Fig. 14 for one verification: its outcomes over the boundary of its region job, a panel per fingertip. */
 export function BenchFigure({ v, title }: { v: Verification; title?: string }) {
   const region = useGet<RegionJob>(`/api/regions/${v.region_id}`);
   const geometry = useGet<Geometry>(`/api/regions/${v.region_id}/geometry`);
   const outcomes = v.outcomes ?? [];
   const tips = [...new Set(outcomes.map((o) => o.fingertip))];
-  const boundary = region.data?.result?.boundary ?? region.data?.result?.boundaries?.[0] ?? [];
+  const result = region.data?.result ?? null;
+  const boundary = result?.boundary ?? result?.boundaries?.[0] ?? [];
   return (
     <div class={`bench-panels ${tips.length > 1 ? 'multi' : ''}`}>
       {tips.map((tip) => (
@@ -377,14 +526,17 @@ export function BenchFigure({ v, title }: { v: Verification; title?: string }) {
           key={tip}
           label={`Bench outcomes${tip ? ` with the ${tip} fingertip` : ''} over the simulated boundary`}
           class="bench-plot"
-          deps={[v, boundary, geometry.data, tip]}
+          deps={[v, boundary, geometry.data, tip, result]}
           render={(w) =>
             benchPlot({
               outcomes: outcomes.filter((o) => o.fingertip === tip),
+              // Every panel over the same window: the region's lattice and every pose of the upload.
+              all: outcomes,
+              grid: result?.grid ?? null,
               boundary,
               ra: geometry.data?.ra,
-              width: Math.min(w, 560),
-              title: tip ? `${title ?? ''} fingertip: ${tip}` : title,
+              width: Math.min(w, 720),
+              title: tip ? `${title ? `${title}, ` : ''}fingertip: ${tip}` : title,
             })
           }
         />
@@ -395,36 +547,45 @@ export function BenchFigure({ v, title }: { v: Verification; title?: string }) {
 
 export function VerificationPage({ id }: { id: string }) {
   const { data: v, error } = useGet<Verification>(`/api/verifications/${id}`);
+  const region = useGet<RegionJob>(v ? `/api/regions/${v.region_id}` : null);
+  const units = useUnits();
   if (!v) return error ? <ErrorNote error={error} /> : <Loading what="the verification" />;
   const a = v.agreement;
+  const pose = (p: number[]) =>
+    `(${fmt(toShown('length', p[0], units))}, ${fmt(toShown('length', p[1], units))}) ${unitOf('length', units)}${
+      p.length > 2 ? `, θ = ${show('angle', p[2], units)}` : ''
+    }`;
   return (
     <>
       <h1>Verification {v.name || shortId(v.id)}</h1>
-      <div class="two-col wide-left">
-        <section class="card" aria-labelledby="bf-h">
-          <h2 id="bf-h">Bench outcomes over the simulated boundary (Fig. 14)</h2>
-          <BenchFigure v={v} />
-          <p class="hint">
-            Dots: bench successes; crosses: failures. Green where the simulation agrees, red where it does not, grey where
-            the simulation excludes the pose (interference at t = 0). The black line is the simulated boundary of R_g, the dashed
-            pink line R_a.
+      <section class="card bench-figure-card" aria-labelledby="bf-h">
+        <h2 id="bf-h">Bench outcomes over the simulated boundary (Fig. 14)</h2>
+        <BenchFigure v={v} />
+        <p class="hint">
+          Dots: bench successes; crosses: failures. Green where the simulation agrees, red where it does not, grey where the
+          simulation excludes the pose (interference at t = 0). The black line is the simulated boundary of R_g, the dashed pink
+          line R_a (as in the exported figures).
+        </p>
+      </section>
+      <div class="two-col">
+        <section class="card" aria-labelledby="ag-h">
+          <h2 id="ag-h">Agreement</h2>
+          <p>
+            {a.points} poses uploaded ({a.simulated_off_lattice} off the region's lattice, simulated on their own), for region{' '}
+            <a href={`/regions/${v.region_id}`}>{region.data?.name || shortId(v.region_id)}</a>.
           </p>
+          <AgreementTable a={a} caption="All fingertips" />
         </section>
         <div class="stack">
-          <section class="card" aria-labelledby="ag-h">
-            <h2 id="ag-h">Agreement</h2>
-            <p>
-              {a.points} poses uploaded ({a.simulated_off_lattice} off the region's lattice, simulated on their own), for region{' '}
-              <a href={`/regions/${v.region_id}`}>{shortId(v.region_id)}</a>.
-            </p>
-            <AgreementTable a={a} caption="All fingertips" />
+          <section class="card" aria-labelledby="tips-h">
+            <h2 id="tips-h">By fingertip, disagreements and exports</h2>
             <FingertipTable v={v} />
             {a.disagreements.length > 0 && (
               <details>
                 <summary>{a.disagreements.length} poses where they disagree</summary>
                 <ul class="points">
                   {a.disagreements.map((p, i) => (
-                    <li key={i}>({p.map((c) => fmt(c)).join(', ')})</li>
+                    <li key={i}>{pose(p)}</li>
                   ))}
                 </ul>
               </details>
