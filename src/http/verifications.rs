@@ -301,7 +301,8 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<PlotQuery>) -> Result<Image, ApiError> {
     let d = doc(load(&state, &id).await?, true)?;
-    let (_, region) = region_grid(&state, &d.region_id).await?;
+    let (job, region) = region_grid(&state, &d.region_id).await?;
+    let ra = parse_region_spec(job.spec.as_bytes()).ok().and_then(|s| s.ra);
     let format = q.format();
     let title = if d.name.is_empty() { "Bench verification".to_string() } else { d.name.clone() };
     let outcomes = d.outcomes.unwrap_or_default();
@@ -324,10 +325,11 @@ pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<Plo
                     layer: layer_of(o),
                     success: o.success,
                     excluded: o.agrees.is_none(),
+                    agrees: o.agrees == Some(true),
                     fingertip: &o.fingertip,
                 })
                 .collect();
-            verification_figure(&VerificationFigure { region: &region, points: &points, title: &title }, format)
+            verification_figure(&VerificationFigure { region: &region, points: &points, ra: ra.as_ref(), title: &title }, format)
         })
         .await?
         .map_err(|e| ApiError::Internal(e.into()))?;

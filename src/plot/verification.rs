@@ -1,10 +1,12 @@
 //! The bench verification figure of Fig. 14: each physical grasp as a dot (success) or a cross
-//! (failure) over the simulated region and its boundary, one panel per fingertip (and per orientation
-//! layer for a 3-D region). Poses where the simulation finds interference are left out, as in the paper.
+//! (failure) over the simulated region, its boundary and R_a, one panel per fingertip (and per
+//! orientation layer for a 3-D region). Poses where the simulation finds interference are left out, as
+//! in the paper. The colours are the dashboard's (`benchPlot` in `web-ui/src/plots.ts`): green where the
+//! simulation agrees with the bench, red where it does not, R_a dashed pink.
 
-use super::region::{MM, MmChart, draw_boundary, draw_cells};
-use super::{FAIL_RED, Figure, Format, PATH_BLUE, PlotError, err, render};
-use grasplab_search::Region;
+use super::region::{MM, MmChart, draw_boundary, draw_cells, ra_outline};
+use super::{FAIL_RED, Figure, Format, OK_GREEN, PlotError, RA_PINK, err, render};
+use grasplab_search::{ErrorRegion, Region};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -24,6 +26,8 @@ pub struct BenchPoint<'a> {
     pub success: bool,
     /// Whether the simulation excludes it (interference at t = 0).
     pub excluded: bool,
+    /// Whether the simulation agrees with it (false when excluded).
+    pub agrees: bool,
     /// Its fingertip label.
     pub fingertip: &'a str,
 }
@@ -35,6 +39,8 @@ pub struct VerificationFigure<'a> {
     pub region: &'a Region,
     /// The physical grasps.
     pub points: &'a [BenchPoint<'a>],
+    /// The region's R_a, drawn where its layer has one.
+    pub ra: Option<&'a ErrorRegion>,
     /// A title.
     pub title: &'a str,
 }
@@ -82,7 +88,7 @@ impl Figure for VerificationFigure<'_> {
             }
             let points: Vec<&BenchPoint<'_>> =
                 self.points.iter().filter(|p| p.fingertip == tip && p.layer == layer && !p.excluded).collect();
-            draw_panel(area, self.region, layer, &caption, &points)?;
+            draw_panel(area, self.region, self.ra, layer, &caption, &points)?;
         }
         Ok(())
     }
@@ -91,6 +97,7 @@ impl Figure for VerificationFigure<'_> {
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     region: &Region,
+    ra: Option<&ErrorRegion>,
     layer: usize,
     caption: &str,
     points: &[&BenchPoint<'_>],
@@ -126,19 +133,43 @@ fn draw_panel<DB: DrawingBackend>(
     // The simulated cells faintly, so that the marks and the boundary stand out.
     draw_cells(&mut chart, region, layer, 0.25)?;
     draw_boundary(&mut chart, region, layer)?;
-    let (blue, red) = (PATH_BLUE, FAIL_RED);
-    chart
-        .draw_series(points.iter().filter(|p| p.success).map(|p| Circle::new((p.x * MM, p.y * MM), 5, blue.filled())))
-        .map_err(err)?
-        .label("success")
-        .legend(move |(x, y)| Circle::new((x, y), 4, blue.filled()));
+    let theta = l.theta.map_or(0.0, |t| t.value(layer));
+    if let Some(outline) = ra.and_then(|ra| ra_outline(ra, theta)) {
+        chart
+            .draw_series(DashedLineSeries::new(outline, 8, 5, RA_PINK.stroke_width(2)))
+            .map_err(err)?
+            .label("R_a")
+            .legend(move |(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], RA_PINK.stroke_width(2)));
+    }
+    // Shape by the bench (dot: success, cross: failure), colour by agreement with the simulation.
+    let colour = |p: &BenchPoint<'_>| if p.agrees { OK_GREEN } else { FAIL_RED };
     chart
         .draw_series(
-            points.iter().filter(|p| !p.success).map(|p| Cross::new((p.x * MM, p.y * MM), 6, red.stroke_width(2))),
+            points.iter().filter(|p| p.success).map(|p| Circle::new((p.x * MM, p.y * MM), 5, colour(p).filled())),
         )
         .map_err(err)?
-        .label("failure")
-        .legend(move |(x, y)| Cross::new((x, y), 5, red.stroke_width(2)));
+        .label("bench success")
+        .legend(|(x, y)| Circle::new((x, y), 4, BLACK.filled()));
+    chart
+        .draw_series(
+            points
+                .iter()
+                .filter(|p| !p.success)
+                .map(|p| Cross::new((p.x * MM, p.y * MM), 6, colour(p).stroke_width(2))),
+        )
+        .map_err(err)?
+        .label("bench failure")
+        .legend(|(x, y)| Cross::new((x, y), 5, BLACK.stroke_width(2)));
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(err)?
+        .label("agrees with the simulation")
+        .legend(|(x, y)| Rectangle::new([(x - 6, y - 5), (x + 6, y + 5)], OK_GREEN.filled()));
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(err)?
+        .label("disagrees")
+        .legend(|(x, y)| Rectangle::new([(x - 6, y - 5), (x + 6, y + 5)], FAIL_RED.filled()));
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
