@@ -329,7 +329,10 @@ pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<Plo
                     fingertip: &o.fingertip,
                 })
                 .collect();
-            verification_figure(&VerificationFigure { region: &region, points: &points, ra: ra.as_ref(), title: &title }, format)
+            verification_figure(
+                &VerificationFigure { region: &region, points: &points, ra: ra.as_ref(), title: &title },
+                format,
+            )
         })
         .await?
         .map_err(|e| ApiError::Internal(e.into()))?;

@@ -468,8 +468,9 @@ export function paramPlot(
     width,
     height: Math.max(220, Math.min(380, width * 0.7)),
     marginLeft: 60,
-    x: { label: ul(px, qx), grid: true, inset: 14 },
-    y: { label: ul(py, qy), grid: true, inset: 14 },
+    // Ticks as plain numbers (a lone value would read "−3.000000").
+    x: { label: ul(px, qx), grid: true, inset: 14, tickFormat: (v: number) => String(+v.toPrecision(6)) },
+    y: { label: ul(py, qy), grid: true, inset: 14, tickFormat: (v: number) => String(+v.toPrecision(6)) },
     color: { domain: ['feasible', 'infeasible'], range: ['#2e7d32', '#c62828'], legend: true },
     symbol: { domain: ['feasible', 'infeasible'], range: ['circle', 'times'] },
     marks: [

@@ -2,7 +2,7 @@
 // the poses they share.
 
 import { useLocation } from 'preact-iso';
-import { ErrorNote, Loading, pct, shortId } from '../components/common';
+import { ErrorNote, Loading, pct, shortId, when } from '../components/common';
 import { useGet } from '../hooks';
 import type { Comparison, Geometry, Page, RegionJob, Verification } from '../types';
 import { RegionFigure, goalOf, regionSummary } from './Regions';
@@ -21,14 +21,14 @@ function Picker({ id, label, value, onChange }: { id: string; label: string; val
         <optgroup label="Region jobs">
           {regions.data?.items.map((r) => (
             <option key={r.id} value={r.id}>
-              {r.name || shortId(r.id)} — {regionSummary(r.result)}
+              {r.name || `unnamed region job of ${when(r.created_at)}`} — {regionSummary(r.result)}
             </option>
           ))}
         </optgroup>
         <optgroup label="Verifications">
           {verifications.data?.items.map((v) => (
             <option key={v.id} value={v.id}>
-              {v.name || shortId(v.id)} — {v.agreement.points} poses
+              {v.name || `unnamed verification of ${when(v.created_at)}`} — {v.agreement.points} poses, accuracy {pct(v.agreement.accuracy)}
             </option>
           ))}
         </optgroup>
