@@ -453,6 +453,12 @@ test('a region view shows cells by outcome; hover tells a cell, a click replays 
   const cells = page.locator('.region-plot svg g[aria-label="rect"] rect');
   await cells.first().waitFor();
   assert.equal(await cells.count(), regionA.result.total, 'a rect per lattice point');
+  // R_a is drawn as in the exported figure: dashed pink, over the object's dark solid outline.
+  const ra = page.locator('.region-plot svg g.ra-outline');
+  assert.equal(await ra.getAttribute('stroke'), '#d81b60');
+  assert.equal(await ra.getAttribute('stroke-dasharray'), '8,5');
+  const exported = await (await fetch(`${base}/api/regions/${regionA.id}/plot`, { headers: token ? { authorization: `Bearer ${token}` } : {} })).text();
+  assert.match(exported, /stroke="#D81B60"/, 'the exported figure draws R_a in the same pink');
   assert.match(await page.locator('.permissible').innerText(), new RegExp(`^${regionA.result.permissible} of ${regionA.result.total}`));
   // Hover a grasped (green) cell: the read-out names its outcome.
   const green = page.locator('.region-plot svg g[aria-label="rect"] rect[fill="#66bb6a"]');

@@ -121,15 +121,23 @@ export function handMarks(geometry: Geometry, opts: { object?: boolean } = {}): 
   ];
 }
 
+/**
+ * R_a: dashed pink, as in the exported figures (RA_PINK in src/plot/mod.rs, dashes of 8 and 5), drawn over
+ * the object's dark solid outline so that the two stay apart where they coincide.
+ */
+export const RA_COLOR = '#d81b60';
+
 export function raMark(ra: Point[] | null | undefined): Plot.Markish {
   if (!ra) return null;
   return Plot.line(polylines([ra], 'ra'), {
     x: 'x',
     y: 'y',
     z: 'z',
-    stroke: '#d81b60',
-    strokeWidth: 2,
-    strokeDasharray: '6,4',
+    stroke: RA_COLOR,
+    strokeWidth: 2.5,
+    strokeDasharray: '8,5',
+    className: 'ra-outline',
+    ariaDescription: 'R_a',
   });
 }
 
@@ -169,8 +177,8 @@ export function regionPlot(o: RegionPlotOptions): (SVGSVGElement | HTMLElement) 
       inset: 0,
     }),
     Plot.line(polylines(boundary, 'b'), { x: 'x', y: 'y', z: 'z', stroke: 'black', strokeWidth: 1.5 }),
-    g && layer === layerIndexOfZero(o.result) ? raMark(g.ra) : null,
     g && o.hand !== false ? handMarks(g) : null,
+    g && layer === layerIndexOfZero(o.result) ? raMark(g.ra) : null,
     o.failures !== false && failures.length
       ? Plot.dot(failures, {
           x: (p: number[]) => p[0] * L(),
