@@ -2,13 +2,15 @@
 // the poses they share.
 
 import { useLocation } from 'preact-iso';
-import { ErrorNote, Loading, pct, shortId } from '../components/common';
+import { ErrorNote, Loading, pct, shortId, when } from '../components/common';
 import { useGet } from '../hooks';
 import type { Comparison, Geometry, Page, RegionJob, Verification } from '../types';
 import { RegionFigure, goalOf, regionSummary } from './Regions';
 import { AgreementTable, BenchFigure } from './Verifications';
+import { useUnits } from '../units';
 
 function Picker({ id, label, value, onChange }: { id: string; label: string; value: string; onChange: (v: string) => void }) {
+  useUnits();
   const regions = useGet<Page<RegionJob>>('/api/regions', { status: 'completed', limit: 200 });
   const verifications = useGet<Page<Verification>>('/api/verifications', { limit: 200 });
   return (
@@ -19,14 +21,14 @@ function Picker({ id, label, value, onChange }: { id: string; label: string; val
         <optgroup label="Region jobs">
           {regions.data?.items.map((r) => (
             <option key={r.id} value={r.id}>
-              {r.name || shortId(r.id)} — {regionSummary(r.result)}
+              {r.name || `unnamed region job of ${when(r.created_at)}`} — {regionSummary(r.result)}
             </option>
           ))}
         </optgroup>
         <optgroup label="Verifications">
           {verifications.data?.items.map((v) => (
             <option key={v.id} value={v.id}>
-              {v.name || shortId(v.id)} — {v.agreement.points} poses
+              {v.name || `unnamed verification of ${when(v.created_at)}`} — {v.agreement.points} poses, accuracy {pct(v.agreement.accuracy)}
             </option>
           ))}
         </optgroup>
@@ -36,6 +38,7 @@ function Picker({ id, label, value, onChange }: { id: string; label: string; val
 }
 
 function SidePanel({ id, kind, label }: { id: string; kind: 'region' | 'verification'; label: string }) {
+  useUnits();
   const region = useGet<RegionJob>(kind === 'region' ? `/api/regions/${id}` : null);
   const geometry = useGet<Geometry>(kind === 'region' ? `/api/regions/${id}/geometry` : null);
   const verification = useGet<Verification>(kind === 'verification' ? `/api/verifications/${id}` : null);
