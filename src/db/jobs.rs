@@ -35,13 +35,103 @@ impl JobKind {
         }
     }
 
-    fn parse(s: &str) -> JobKind {
-        match s {
-            "search" => JobKind::Search,
-            "calibration" => JobKind::Calibration,
-            _ => JobKind::Region,
+    /// The kind stored as `s`, if any.
+    pub fn parse(s: &str) -> Option<JobKind> {
+        [JobKind::Region, JobKind::Search, JobKind::Calibration].into_iter().find(|k| k.as_str() == s)
+    }
+}
+
+/// Where a job is in its life (stored as its lowercase name; docs/formats/jobs.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum JobStatus {
+    /// Waiting for a worker.
+    Queued,
+    /// Claimed by a worker (or waiting for bench outcomes).
+    Running,
+    /// Ended with a result.
+    Completed,
+    /// Ended with an error.
+    Failed,
+    /// Cancelled.
+    Cancelled,
+}
+
+impl JobStatus {
+    const ALL: [JobStatus; 5] =
+        [JobStatus::Queued, JobStatus::Running, JobStatus::Completed, JobStatus::Failed, JobStatus::Cancelled];
+
+    /// The stored name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Completed => "completed",
+            JobStatus::Failed => "failed",
+            JobStatus::Cancelled => "cancelled",
         }
     }
+
+    /// The status stored as `s`, if any.
+    pub fn parse(s: &str) -> Option<JobStatus> {
+        Self::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+
+    /// Whether the job still has work to do (queued or running).
+    pub fn is_active(self) -> bool {
+        matches!(self, JobStatus::Queued | JobStatus::Running)
+    }
+}
+
+impl std::fmt::Display for JobStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Who answers a search's trials: the simulator, or people at a bench (stored as its lowercase name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Oracle {
+    /// Simulated trials.
+    Simulation,
+    /// Outcomes told by people at a bench.
+    Bench,
+}
+
+impl Oracle {
+    /// The stored name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Oracle::Simulation => "simulation",
+            Oracle::Bench => "bench",
+        }
+    }
+
+    /// The oracle stored as `s`, if any.
+    pub fn parse(s: &str) -> Option<Oracle> {
+        [Oracle::Simulation, Oracle::Bench].into_iter().find(|o| o.as_str() == s)
+    }
+}
+
+impl From<Oracle> for grasplab_search::search::Oracle {
+    fn from(o: Oracle) -> Self {
+        match o {
+            Oracle::Simulation => grasplab_search::search::Oracle::Simulation,
+            Oracle::Bench => grasplab_search::search::Oracle::Bench,
+        }
+    }
+}
+
+/// A stored name that names nothing: the database holds a row this build did not write.
+fn unknown(column: &str, value: &str) -> DbError {
+    sqlx::Error::ColumnDecode { index: column.to_string(), source: format!("unknown value {value:?}").into() }
+}
+
+/// Reads a stored enum column.
+fn decode<T>(r: &sqlx::any::AnyRow, column: &str, parse: impl Fn(&str) -> Option<T>) -> Result<T, DbError> {
+    let text: String = r.try_get(column)?;
+    parse(&text).ok_or_else(|| unknown(column, &text))
 }
 
 /// A stored job.
@@ -53,12 +143,12 @@ pub struct Job {
     pub kind: JobKind,
     /// A name for people.
     pub name: String,
-    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
-    pub status: String,
+    /// Where it is in its life.
+    pub status: JobStatus,
     /// The validated specification document (JSON).
     pub spec: String,
-    /// `simulation` or `bench`.
-    pub oracle: String,
+    /// Who answers its trials.
+    pub oracle: Oracle,
     /// Created (RFC 3339).
     pub created_at: String,
     /// Last changed.
@@ -90,28 +180,28 @@ pub struct Job {
 const COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, updated_at, started_at, finished_at, \
     attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, best, result, error";
 
-fn from_row(r: &sqlx::any::AnyRow) -> Job {
-    Job {
-        id: r.get("id"),
-        kind: JobKind::parse(&r.get::<String, _>("kind")),
-        name: r.get("name"),
-        status: r.get("status"),
-        spec: r.get("spec"),
-        oracle: r.get("oracle"),
-        created_at: r.get("created_at"),
-        updated_at: r.get("updated_at"),
-        started_at: r.get("started_at"),
-        finished_at: r.get("finished_at"),
-        attempts: r.get("attempts"),
-        cancel_requested: r.get::<i64, _>("cancel_requested") != 0,
-        awaiting: r.get("awaiting"),
-        progress_done: r.get("progress_done"),
-        progress_total: r.get("progress_total"),
-        simulations: r.get("simulations"),
-        best: r.get("best"),
-        result: r.get("result"),
-        error: r.get("error"),
-    }
+fn from_row(r: &sqlx::any::AnyRow) -> Result<Job, DbError> {
+    Ok(Job {
+        id: r.try_get("id")?,
+        kind: decode(r, "kind", JobKind::parse)?,
+        name: r.try_get("name")?,
+        status: decode(r, "status", JobStatus::parse)?,
+        spec: r.try_get("spec")?,
+        oracle: decode(r, "oracle", Oracle::parse)?,
+        created_at: r.try_get("created_at")?,
+        updated_at: r.try_get("updated_at")?,
+        started_at: r.try_get("started_at")?,
+        finished_at: r.try_get("finished_at")?,
+        attempts: r.try_get("attempts")?,
+        cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
+        awaiting: r.try_get("awaiting")?,
+        progress_done: r.try_get("progress_done")?,
+        progress_total: r.try_get("progress_total")?,
+        simulations: r.try_get("simulations")?,
+        best: r.try_get("best")?,
+        result: r.try_get("result")?,
+        error: r.try_get("error")?,
+    })
 }
 
 /// A job to enqueue.
@@ -126,7 +216,7 @@ pub struct NewJob<'a> {
     /// The validated specification (JSON).
     pub spec: &'a str,
     /// `simulation` or `bench`.
-    pub oracle: &'a str,
+    pub oracle: Oracle,
     /// Units in all, for progress.
     pub total: i64,
     /// An idempotency key: the same key makes one job.
@@ -156,7 +246,7 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<Inserted, DbError> {
     .bind(j.kind.as_str())
     .bind(j.name)
     .bind(j.spec)
-    .bind(j.oracle)
+    .bind(j.oracle.as_str())
     .bind(&t)
     .bind(j.total)
     .bind(j.idempotency_key)
@@ -176,7 +266,7 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<Inserted, DbError> {
             // The stored spec is the validated document, written the one way `json::to_string` writes it.
             let same = existing.get::<String, _>("name") == j.name
                 && existing.get::<String, _>("spec") == j.spec
-                && existing.get::<String, _>("oracle") == j.oracle;
+                && existing.get::<String, _>("oracle") == j.oracle.as_str();
             Ok(if same { Inserted::Existing(id) } else { Inserted::Conflict(id) })
         }
     }
@@ -189,7 +279,7 @@ pub async fn get(db: &Db, kind: JobKind, id: &str) -> Result<Option<Job>, DbErro
         .bind(kind.as_str())
         .fetch_optional(db.pool())
         .await?;
-    Ok(row.as_ref().map(from_row))
+    row.as_ref().map(from_row).transpose()
 }
 
 /// Jobs of a kind, with the given status (if any) and a name containing `name` (if given), newest
@@ -220,7 +310,7 @@ pub async fn list(
         .bind(&name)
         .fetch_one(db.pool())
         .await?;
-    Ok((rows.iter().map(from_row).collect(), total))
+    Ok((rows.iter().map(from_row).collect::<Result<_, _>>()?, total))
 }
 
 /// What deleting a job did.
@@ -252,7 +342,7 @@ pub async fn delete(db: &Db, kind: JobKind, id: &str) -> Result<Deleted, DbError
         return Ok(Deleted::Yes);
     }
     let Some(job) = get(db, kind, id).await? else { return Ok(Deleted::Missing) };
-    if !matches!(job.status.as_str(), "completed" | "failed" | "cancelled") {
+    if job.status.is_active() {
         return Ok(Deleted::Active);
     }
     let ids = sqlx::query_scalar("SELECT id FROM verifications WHERE region_id = $1 ORDER BY created_at, id")
@@ -268,13 +358,13 @@ pub struct Locked {
     /// Its kind.
     pub kind: JobKind,
     /// Its status.
-    pub status: String,
+    pub status: JobStatus,
     /// Whether a cancellation was asked for.
     pub cancel_requested: bool,
     /// Whether it waits for bench outcomes.
     pub awaiting: bool,
-    /// `simulation` or `bench`.
-    pub oracle: String,
+    /// Who answers its trials.
+    pub oracle: Oracle,
 }
 
 /// Locks a job's row until the transaction ends: `SELECT … FOR UPDATE` on PostgreSQL; on SQLite a
@@ -291,19 +381,22 @@ pub async fn lock(tx: &mut Tx, backend: Backend, id: &str) -> Result<Option<Lock
         }
     };
     let row = sqlx::query(sql).bind(id).fetch_optional(&mut **tx).await?;
-    Ok(row.map(|r| Locked {
-        kind: JobKind::parse(&r.get::<String, _>("kind")),
-        status: r.get("status"),
-        cancel_requested: r.get::<i64, _>("cancel_requested") != 0,
-        awaiting: r.get::<Option<String>, _>("awaiting").is_some(),
-        oracle: r.get("oracle"),
-    }))
+    row.map(|r| {
+        Ok(Locked {
+            kind: decode(&r, "kind", JobKind::parse)?,
+            status: decode(&r, "status", JobStatus::parse)?,
+            cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
+            awaiting: r.try_get::<Option<String>, _>("awaiting")?.is_some(),
+            oracle: decode(&r, "oracle", Oracle::parse)?,
+        })
+    })
+    .transpose()
 }
 
 impl Locked {
     /// Whether a worker may plan it: it runs (or waits to), and needs no bench outcome.
     pub fn plannable(&self) -> bool {
-        !self.cancel_requested && !self.awaiting && (self.status == "queued" || self.status == "running")
+        !self.cancel_requested && !self.awaiting && self.status.is_active()
     }
 }
 
@@ -322,7 +415,7 @@ pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
     .bind(PLANNABLE_LIMIT)
     .fetch_all(db.pool())
     .await?;
-    Ok(rows.iter().map(from_row).collect())
+    rows.iter().map(from_row).collect()
 }
 
 /// Marks a locked queued job running (its first start, or a resumption, counted in `attempts`).
@@ -414,13 +507,10 @@ pub async fn await_bench(tx: &mut Tx, id: &str, proposal: &str) -> Result<(), Db
 /// claimed, and its running units stop within one batch (at their next heartbeat, or at once in
 /// this process through [`crate::jobs::Jobs::cancel_local`]) and store nothing. Returns the status
 /// after the request, or `None` for no such job.
-pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<String>, DbError> {
+pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<JobStatus>, DbError> {
     let t = now();
     let mut tx = db.begin().await?;
-    if lock(&mut tx, db.backend(), id)
-        .await?
-        .is_some_and(|j| j.kind == kind && (j.status == "queued" || j.status == "running"))
-    {
+    if lock(&mut tx, db.backend(), id).await?.is_some_and(|j| j.kind == kind && j.status.is_active()) {
         sqlx::query(
             "UPDATE jobs SET status = 'cancelled', cancel_requested = 1, awaiting = NULL, finished_at = $1, \
              updated_at = $1, lease_owner = NULL, lease_expires = NULL WHERE id = $2",
@@ -437,7 +527,7 @@ pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<S
         .bind(kind.as_str())
         .fetch_optional(db.pool())
         .await?;
-    Ok(status)
+    status.map(|s| JobStatus::parse(&s).ok_or_else(|| unknown("status", &s))).transpose()
 }
 
 /// Asks the workers running a search's trials to stop after their current batch and drop them (it
@@ -447,10 +537,10 @@ pub async fn request_interrupt(db: &Db, id: &str) -> Result<(), DbError> {
 }
 
 /// Sets a search's oracle and, if it was waiting for bench outcomes, queues it again.
-pub async fn set_oracle(db: &Db, id: &str, oracle: &str) -> Result<(), DbError> {
+pub async fn set_oracle(db: &Db, id: &str, oracle: Oracle) -> Result<(), DbError> {
     let t = now();
     sqlx::query("UPDATE jobs SET oracle = $1, updated_at = $2 WHERE id = $3")
-        .bind(oracle)
+        .bind(oracle.as_str())
         .bind(&t)
         .bind(id)
         .execute(db.pool())
@@ -461,7 +551,7 @@ pub async fn set_oracle(db: &Db, id: &str, oracle: &str) -> Result<(), DbError> 
     )
     .bind(&t)
     .bind(id)
-    .bind(oracle)
+    .bind(oracle.as_str())
     .execute(db.pool())
     .await?;
     wake(db).await

@@ -2,6 +2,7 @@
 //! search's planner stores them under the job's lock as its search asks for them, from the answers
 //! of trial units ([`super::units::trial_answers`]) or a bench.
 
+use super::jobs::Oracle;
 use super::{Db, DbError, Page, Tx, now};
 use sqlx::Row;
 
@@ -24,22 +25,26 @@ pub struct TrialRow {
     pub simulations: i64,
     /// Wall time (s).
     pub seconds: f64,
-    /// `simulation` or `bench`.
-    pub oracle: String,
+    /// Who answered it.
+    pub oracle: Oracle,
 }
 
-fn from_row(r: &sqlx::any::AnyRow) -> TrialRow {
-    TrialRow {
-        trial_index: r.get("trial_index"),
-        strategy: r.get("strategy"),
-        params: r.get("params"),
-        feasible: r.get::<i64, _>("feasible") != 0,
-        time: r.get("time"),
-        failed_points: r.get("failed_points"),
-        simulations: r.get("simulations"),
-        seconds: r.get("seconds"),
-        oracle: r.get("oracle"),
-    }
+fn from_row(r: &sqlx::any::AnyRow) -> Result<TrialRow, DbError> {
+    let oracle: String = r.try_get("oracle")?;
+    Ok(TrialRow {
+        trial_index: r.try_get("trial_index")?,
+        strategy: r.try_get("strategy")?,
+        params: r.try_get("params")?,
+        feasible: r.try_get::<i64, _>("feasible")? != 0,
+        time: r.try_get("time")?,
+        failed_points: r.try_get("failed_points")?,
+        simulations: r.try_get("simulations")?,
+        seconds: r.try_get("seconds")?,
+        oracle: Oracle::parse(&oracle).ok_or_else(|| sqlx::Error::ColumnDecode {
+            index: "oracle".into(),
+            source: format!("unknown value {oracle:?}").into(),
+        })?,
+    })
 }
 
 /// Stores a bench trial of job `job_id` under the index of its proposal, if the job is waiting for
@@ -61,7 +66,7 @@ pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, D
     .bind(&t.failed_points)
     .bind(t.simulations)
     .bind(t.seconds)
-    .bind(&t.oracle)
+    .bind(t.oracle.as_str())
     .bind(now())
     .execute(db.pool())
     .await?;
@@ -87,7 +92,7 @@ pub async fn insert_next(tx: &mut Tx, job_id: &str, t: &TrialRow) -> Result<bool
     .bind(&t.failed_points)
     .bind(t.simulations)
     .bind(t.seconds)
-    .bind(&t.oracle)
+    .bind(t.oracle.as_str())
     .bind(now())
     .execute(&mut **tx)
     .await?;
@@ -104,7 +109,7 @@ pub async fn after(tx: &mut Tx, job_id: &str, index: i64) -> Result<Vec<TrialRow
     .bind(index)
     .fetch_all(&mut **tx)
     .await?;
-    Ok(rows.iter().map(from_row).collect())
+    rows.iter().map(from_row).collect()
 }
 
 /// Every trial of a job, in order.
@@ -116,7 +121,7 @@ pub async fn all(db: &Db, job_id: &str) -> Result<Vec<TrialRow>, DbError> {
     .bind(job_id)
     .fetch_all(db.pool())
     .await?;
-    Ok(rows.iter().map(from_row).collect())
+    rows.iter().map(from_row).collect()
 }
 
 /// A page of a job's trials, optionally only feasible or infeasible ones, and how many match.
@@ -142,5 +147,5 @@ pub async fn page(db: &Db, job_id: &str, feasible: Option<bool>, page: Page) -> 
         .bind(hi)
         .fetch_one(db.pool())
         .await?;
-    Ok((rows.iter().map(from_row).collect(), total))
+    Ok((rows.iter().map(from_row).collect::<Result<_, _>>()?, total))
 }

@@ -379,7 +379,7 @@ pub enum Stored {
 async fn fence(db: &Db, unit: &Unit, result: Option<&str>, simulations: i64) -> Result<Result<Tx, Stored>, DbError> {
     let mut tx = db.begin().await?;
     let job = super::jobs::lock(&mut tx, db.backend(), &unit.job_id).await?;
-    if job.is_none_or(|j| j.status != "running") {
+    if job.is_none_or(|j| j.status != super::jobs::JobStatus::Running) {
         tx.rollback().await?;
         return Ok(Err(Stored::JobEnded));
     }

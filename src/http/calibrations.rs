@@ -64,7 +64,7 @@ pub struct CalibrationJob {
     /// Its name.
     pub name: String,
     /// `queued`, `running`, `completed`, `failed` or `cancelled`.
-    pub status: String,
+    pub status: JobStatus,
     /// Progress: profile steps done of the grid's points plus two.
     pub progress: ProgressDoc,
     /// The CalibrationResult once completed.
@@ -216,7 +216,16 @@ pub async fn create(
     let trials: u64 = spec.groups.iter().map(|g| g.observations.len() as u64).sum();
     within_budget(&state, "/bench", trials * (spec.settings.grid as u64 + REFINEMENT_STEPS), "trials × profile steps")?;
     let text = crate::json::to_string(&job);
-    enqueue(&state, JobKind::Calibration, &name, &text, "simulation", spec.settings.grid as i64 + 2, key).await
+    enqueue(
+        &state,
+        JobKind::Calibration,
+        &name,
+        &text,
+        crate::db::jobs::Oracle::Simulation,
+        spec.settings.grid as i64 + 2,
+        key,
+    )
+    .await
 }
 
 /// Lists calibration jobs, newest first (each with its estimate and confidence set only).

@@ -5,7 +5,8 @@ use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
 use super::response::{Created, Csv, Encoded, Image, Json};
-use crate::db::jobs::{self as jobs_db, Job, JobKind, NewJob};
+pub use crate::db::jobs::JobStatus;
+use crate::db::jobs::{self as jobs_db, Job, JobKind, NewJob, Oracle};
 use crate::db::{grids, trials};
 use crate::jobs::region_from_grid;
 use crate::json::coordinate;
@@ -32,7 +33,7 @@ pub struct JobAccepted {
     /// Its id.
     pub id: String,
     /// `queued` (or its current status, for a repeated idempotency key).
-    pub status: String,
+    pub status: JobStatus,
 }
 
 /// A job's progress (docs/formats/jobs.md).
@@ -68,7 +69,7 @@ pub struct RegionJobDoc {
     /// Its name.
     pub name: String,
     /// `queued`, `running`, `completed`, `failed` or `cancelled`.
-    pub status: String,
+    pub status: JobStatus,
     /// Progress.
     pub progress: ProgressDoc,
     /// The RegionResult once completed.
@@ -99,9 +100,9 @@ pub struct SearchJobDoc {
     /// Its name.
     pub name: String,
     /// `queued`, `running`, `completed`, `failed` or `cancelled`.
-    pub status: String,
+    pub status: JobStatus,
     /// `simulation` or `bench`: who answers its trials.
-    pub oracle: String,
+    pub oracle: Oracle,
     /// Progress.
     pub progress: ProgressDoc,
     /// The proposal waiting for bench outcomes, if any.
@@ -185,34 +186,6 @@ pub struct JobFilter {
     /// Most items to return (default 50, at most 500).
     #[param(minimum = 1, maximum = 500)]
     pub limit: Option<i64>,
-}
-
-/// A job status.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "lowercase")]
-pub enum JobStatus {
-    /// Waiting for a worker.
-    Queued,
-    /// Claimed by a worker (or waiting for bench outcomes).
-    Running,
-    /// Ended with a result.
-    Completed,
-    /// Ended with an error.
-    Failed,
-    /// Cancelled.
-    Cancelled,
-}
-
-impl JobStatus {
-    pub(super) fn as_str(self) -> &'static str {
-        match self {
-            JobStatus::Queued => "queued",
-            JobStatus::Running => "running",
-            JobStatus::Completed => "completed",
-            JobStatus::Failed => "failed",
-            JobStatus::Cancelled => "cancelled",
-        }
-    }
 }
 
 /// `?offset=&limit=&feasible=` of a search's trials.
@@ -347,7 +320,7 @@ pub(super) async fn enqueue(
     kind: JobKind,
     name: &str,
     spec: &str,
-    oracle: &str,
+    oracle: Oracle,
     total: i64,
     key: Option<String>,
 ) -> Result<Created<JobAccepted>, ApiError> {
@@ -366,7 +339,7 @@ pub(super) async fn enqueue(
         }
     };
     state.jobs.notify();
-    let status = jobs_db::get(&state.db, kind, &stored).await?.map_or_else(|| "queued".into(), |j| j.status);
+    let status = jobs_db::get(&state.db, kind, &stored).await?.map_or(JobStatus::Queued, |j| j.status);
     let collection = match kind {
         JobKind::Region => "regions",
         JobKind::Search => "searches",
@@ -400,7 +373,7 @@ pub async fn create_region(
     let spec = doc.validate()?;
     within_budget(&state, "/lattice", spec.lattice.len() as u64, "lattice points")?;
     let text = crate::json::to_string(&doc);
-    enqueue(&state, JobKind::Region, &name, &text, "simulation", spec.lattice.len() as i64, key).await
+    enqueue(&state, JobKind::Region, &name, &text, Oracle::Simulation, spec.lattice.len() as i64, key).await
 }
 
 /// Lists region jobs, newest first.
@@ -446,7 +419,7 @@ pub(super) async fn cancel(
     id: &str,
 ) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     load(state, kind, id).await?;
-    let status = jobs_db::request_cancel(&state.db, kind, id).await?.unwrap_or_else(|| "cancelled".into());
+    let status = jobs_db::request_cancel(&state.db, kind, id).await?.unwrap_or(JobStatus::Cancelled);
     state.jobs.cancel_local(id);
     Ok((StatusCode::ACCEPTED, Json(JobAccepted { id: id.to_string(), status })))
 }
@@ -573,10 +546,11 @@ pub async fn create_search(
 ) -> Result<Created<JobAccepted>, ApiError> {
     let key = idempotency_key(&headers, JobKind::Search)?;
     let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
-    let oracle = take_string(&mut body, "oracle", 20)?.unwrap_or_else(|| "simulation".into());
-    if oracle != "simulation" && oracle != "bench" {
-        return Err(ApiError::field("/oracle", "must be simulation or bench"));
-    }
+    let oracle = match take_string(&mut body, "oracle", 20)? {
+        None => Oracle::Simulation,
+        Some(text) => Oracle::parse(&text)
+            .ok_or_else(|| ApiError::field("/oracle", format!("must be `simulation` or `bench`, not `{text}`")))?,
+    };
     super::refs::resolve(&state.db, &mut body).await?;
     let doc: SearchSpecDoc = from_value(body)?;
     let spec = doc.validate()?;
@@ -584,7 +558,7 @@ pub async fn create_search(
     let cost = (total as u64).saturating_mul(spec.problem.ra_points.len().max(1) as u64);
     within_budget(&state, "/space", cost, "trials times R_a points")?;
     let text = crate::json::to_string(&doc);
-    enqueue(&state, JobKind::Search, &name, &text, &oracle, total, key).await
+    enqueue(&state, JobKind::Search, &name, &text, oracle, total, key).await
 }
 
 /// Lists search jobs, newest first.
@@ -664,7 +638,7 @@ fn trial_doc(t: &trials::TrialRow, spec: &crate::spec::SearchSpec) -> TrialDoc {
             .collect(),
         simulations: t.simulations as u64,
         seconds: t.seconds,
-        oracle: if t.oracle == "bench" { "bench" } else { "simulation" },
+        oracle: t.oracle.as_str(),
     }
 }
 
@@ -1075,7 +1049,7 @@ pub async fn bench_trial(
         failed_points: crate::json::to_string(&failed),
         simulations: doc.outcomes.len() as i64,
         seconds: 0.0,
-        oracle: "bench".into(),
+        oracle: Oracle::Bench,
     };
     if !trials::insert_bench(&state.db, &id, &row).await? {
         return Err(ApiError::Conflict(format!("trial {} is already stored", doc.trial_index)));
@@ -1094,7 +1068,7 @@ pub async fn bench_trial(
 #[serde(deny_unknown_fields)]
 pub struct OracleDoc {
     /// `simulation` or `bench`.
-    pub oracle: String,
+    pub oracle: Oracle,
 }
 
 /// Switches a search between simulated and bench trials; it continues from its stored trials.
@@ -1110,12 +1084,9 @@ pub async fn set_oracle(
     JsonBody(body): JsonBody,
 ) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     let doc: OracleDoc = from_value(body)?;
-    if doc.oracle != "simulation" && doc.oracle != "bench" {
-        return Err(ApiError::field("/oracle", "must be simulation or bench"));
-    }
     let job = load(&state, JobKind::Search, &id).await?;
-    jobs_db::set_oracle(&state.db, &id, &doc.oracle).await?;
-    if doc.oracle == "bench" && job.status == "running" {
+    jobs_db::set_oracle(&state.db, &id, doc.oracle).await?;
+    if doc.oracle == Oracle::Bench && job.status == JobStatus::Running {
         // The running worker stops after its current batch; the next claim stops at a proposal.
         jobs_db::request_interrupt(&state.db, &id).await?;
     }

@@ -237,7 +237,7 @@ fn trial_row(s: &Search, strategy: usize, outcome: &TrialOutcome) -> TrialRow {
         failed_points: crate::json::to_string(&outcome.failed_points),
         simulations: outcome.simulations as i64,
         seconds: outcome.seconds,
-        oracle: "simulation".into(),
+        oracle: crate::db::jobs::Oracle::Simulation,
     }
 }
 
@@ -292,7 +292,7 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
         };
     }
     let answered = units::trial_answers(&mut tx, &job.id).await?;
-    let bench = locked.oracle == "bench";
+    let bench = locked.oracle == crate::db::jobs::Oracle::Bench;
     let (mut planner, adopted, decision, progress) = jobs
         .compute(move || {
             let mut p = planner;
@@ -429,7 +429,7 @@ pub(crate) fn outcome_of(t: &TrialRow) -> TrialOutcome {
         failed_points: serde_json::from_str(&t.failed_points).unwrap_or_default(),
         simulations: t.simulations as u64,
         seconds: t.seconds,
-        oracle: if t.oracle == "bench" { Oracle::Bench } else { Oracle::Simulation },
+        oracle: t.oracle.into(),
     }
 }
 
