@@ -8,6 +8,7 @@ use super::response::{Created, Csv, Encoded, Image, Json};
 pub use crate::db::jobs::JobStatus;
 use crate::db::jobs::{self as jobs_db, Job, JobKind, NewJob, Oracle};
 use crate::db::{grids, trials};
+use crate::jobs::model::Proposal;
 use crate::jobs::region_from_grid;
 use crate::json::coordinate;
 use crate::plot::{Format, RegionFigure, region_figure, search_figure};
@@ -106,8 +107,7 @@ pub struct SearchJobDoc {
     /// Progress.
     pub progress: ProgressDoc,
     /// The proposal waiting for bench outcomes, if any.
-    #[schema(value_type = Option<Object>)]
-    pub awaiting_bench: Option<serde_json::Value>,
+    pub awaiting_bench: Option<ProposalDoc>,
     /// Trials run speculatively by idle workers that the search's own order did not take (in a job's
     /// detail, not in lists): never in `trials`, `progress` or the result's counts.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -264,7 +264,7 @@ fn region_doc(j: Job) -> RegionJobDoc {
 fn search_doc(j: Job) -> SearchJobDoc {
     SearchJobDoc {
         progress: progress(&j),
-        awaiting_bench: parse_json(&j.awaiting),
+        awaiting_bench: Proposal::stored(j.awaiting.as_deref()).map(ProposalDoc::from),
         speculative: None,
         result: parse_json(&j.result),
         spec: serde_json::from_str(&j.spec).unwrap_or_default(),
@@ -941,15 +941,27 @@ pub struct ProposalDoc {
 #[utoipa::path(get, path = "/api/searches/{id}/proposal", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "The proposal", body = ProposalDoc),
         (status = 404, description = "No such job, or it waits for no bench outcomes", body = Problem, content_type = "application/problem+json")))]
-pub async fn proposal(State(state): State<AppState>, Id(id): Id) -> Result<Json<serde_json::Value>, ApiError> {
+pub async fn proposal(State(state): State<AppState>, Id(id): Id) -> Result<Json<ProposalDoc>, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
-    let p = parse_json(&job.awaiting)
-        .ok_or_else(|| ApiError::NotFound(format!("search job {id} waits for no bench outcomes")))?;
-    let mut p = p;
-    if let Some(m) = p.as_object_mut() {
-        m.remove("point_indices");
+    Ok(Json(awaited(&job)?.into()))
+}
+
+impl From<Proposal> for ProposalDoc {
+    fn from(p: Proposal) -> Self {
+        ProposalDoc {
+            trial_index: p.trial_index,
+            strategy: p.strategy as i64,
+            params: p.params,
+            time: p.time,
+            points: p.points,
+        }
     }
-    Ok(Json(p))
+}
+
+/// The proposal a bench search waits for (404 when it waits for none).
+fn awaited(job: &Job) -> Result<Proposal, ApiError> {
+    Proposal::stored(job.awaiting.as_deref())
+        .ok_or_else(|| ApiError::NotFound(format!("search job {} waits for no bench outcomes", job.id)))
 }
 
 /// Physical outcomes for the proposed trial.
@@ -991,13 +1003,12 @@ pub async fn bench_trial(
 ) -> Result<Created<TrialDoc>, ApiError> {
     let doc: BenchTrialDoc = from_value(body)?;
     let job = load(&state, JobKind::Search, &id).await?;
-    let p = parse_json(&job.awaiting)
-        .ok_or_else(|| ApiError::NotFound(format!("search job {id} waits for no bench outcomes")))?;
-    if p["trial_index"].as_i64() != Some(doc.trial_index) {
-        return Err(ApiError::Conflict(format!("the proposal is for trial {}", p["trial_index"])));
+    let p = awaited(&job)?;
+    if p.trial_index != doc.trial_index {
+        return Err(ApiError::Conflict(format!("the proposal is for trial {}", p.trial_index)));
     }
     let spec = parse_search_spec(job.spec.as_bytes())?;
-    let indices: Vec<usize> = serde_json::from_value(p["point_indices"].clone()).unwrap_or_default();
+    let indices = &p.point_indices;
     let tol = 1e-9;
     for (k, o) in doc.outcomes.iter().enumerate() {
         if !(o.x.is_finite() && o.y.is_finite() && o.theta.is_none_or(f64::is_finite)) {
@@ -1022,7 +1033,7 @@ pub async fn bench_trial(
     };
     let mut failed = Vec::new();
     let mut missing = None;
-    for &i in &indices {
+    for &i in indices {
         let pose = spec.problem.ra_points[i].1;
         match outcome_at(pose) {
             Some(o) if !o.success => failed.push(i),
@@ -1042,10 +1053,10 @@ pub async fn bench_trial(
     }
     let row = trials::TrialRow {
         trial_index: doc.trial_index,
-        strategy: p["strategy"].as_i64().unwrap_or(-1),
-        params: crate::json::to_string(&p["params"]),
+        strategy: p.strategy as i64,
+        params: crate::json::to_string(&p.params),
         feasible: failed.is_empty(),
-        time: p["time"].as_f64().unwrap_or(f64::NAN),
+        time: p.time,
         failed_points: crate::json::to_string(&failed),
         simulations: doc.outcomes.len() as i64,
         seconds: 0.0,

@@ -6,7 +6,7 @@
 use super::{Failure, Jobs, Output, Plan};
 use crate::db::Db;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
-use crate::db::units::{NewUnit, Unit, UnitKind};
+use crate::db::units::{Unit, UnitKind};
 use crate::spec::{CalibrationJobSpec, CalibrationResultDoc};
 use grasplab_search::Control;
 use grasplab_search::calibration::{CalibrationError, calibrate};
@@ -23,7 +23,7 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
         jobs_db::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
         return Ok(Plan::Nothing);
     }
-    let unit = NewUnit { kind: UnitKind::Calibration, seq: 0, payload: "{}".into() };
+    let unit = super::model::UnitPayload::Whole.unit(UnitKind::Calibration, 0);
     super::queue_units(db, job, &[unit]).await
 }
 

@@ -15,6 +15,7 @@
 //! the queue, and [`Jobs::start`]'s tasks end.
 
 mod calibration;
+pub mod model;
 mod region;
 mod search;
 

@@ -3,6 +3,7 @@
 //! puts the grid together, checks R_a and stores the grid and the RegionResult. Adaptive evaluation
 //! refines sequentially, so an adaptive region is one unit.
 
+use super::model::UnitPayload;
 use super::{Failure, Jobs, Output, Plan};
 use crate::db::Db;
 use crate::db::grids::GridRow;
@@ -37,19 +38,15 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
     let n = spec.lattice.len();
     let new: Vec<NewUnit> = match spec.method {
         // A model set evaluates one region per model: one whole unit (its models run one after another).
-        _ if !spec.models.is_empty() => vec![NewUnit { kind: UnitKind::Region, seq: 0, payload: "{}".into() }],
+        _ if !spec.models.is_empty() => vec![UnitPayload::Whole.unit(UnitKind::Region, 0)],
         Method::Full if n > 0 => (0..n.div_ceil(POINTS_PER_UNIT))
             .map(|k| {
-                let range = k * POINTS_PER_UNIT..((k + 1) * POINTS_PER_UNIT).min(n);
-                NewUnit {
-                    kind: UnitKind::Points,
-                    seq: k as i64,
-                    payload: serde_json::json!({"start": range.start, "end": range.end}).to_string(),
-                }
+                let (start, end) = (k * POINTS_PER_UNIT, ((k + 1) * POINTS_PER_UNIT).min(n));
+                UnitPayload::Points { start, end }.unit(UnitKind::Points, k as i64)
             })
             .collect(),
-        Method::Full => vec![NewUnit { kind: UnitKind::Finish, seq: 0, payload: "{}".into() }],
-        Method::Adaptive { .. } => vec![NewUnit { kind: UnitKind::Region, seq: 0, payload: "{}".into() }],
+        Method::Full => vec![UnitPayload::Whole.unit(UnitKind::Finish, 0)],
+        Method::Adaptive { .. } => vec![UnitPayload::Whole.unit(UnitKind::Region, 0)],
     };
     let plan = super::queue_units(db, job, &new).await?;
     tracing::info!(job = %job.id, units = new.len(), "region cut into units");
@@ -73,9 +70,9 @@ pub(super) async fn points(
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
     let spec = spec_of(db, unit).await?;
-    let range: serde_json::Value =
-        serde_json::from_str(&unit.payload).map_err(|e| Failure::Job(format!("a corrupt unit: {e}")))?;
-    let (start, end) = (range["start"].as_u64().unwrap_or(0) as usize, range["end"].as_u64().unwrap_or(0) as usize);
+    let UnitPayload::Points { start, end } = UnitPayload::of(unit).map_err(Failure::Job)? else {
+        return Err(Failure::Job("a points unit without a range".into()));
+    };
     let evaluated = jobs
         .compute(move || {
             let control = Control { cancel: &cancel, progress: &|_, _| {} };

@@ -15,6 +15,7 @@
 //! exactly the command line. With a bench oracle the question becomes a proposal (once no simulated
 //! question is out) and the job waits for its outcomes.
 
+use super::model::{Proposal, UnitPayload, params};
 use super::region::grid_row;
 use super::{Failure, Jobs, Output, Plan};
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
@@ -155,7 +156,7 @@ impl Planner {
                 },
                 Ask::Trial { strategy, points } if bench => {
                     if pending.trials.is_empty() && pending.robustness.is_empty() {
-                        Decision::Propose(proposal(s, strategy, &points))
+                        Decision::Propose(crate::json::to_string(&Proposal::new(s, strategy, &points)))
                     } else {
                         Decision::Wait
                     }
@@ -209,21 +210,12 @@ impl Planner {
 }
 
 fn trial_unit(s: &Search, strategy: usize, points: &[usize]) -> NewUnit {
-    NewUnit {
-        kind: UnitKind::Trial,
-        seq: strategy as i64,
-        payload: crate::json::to_string(
-            &serde_json::json!({"strategy": strategy, "params": params(s, strategy), "points": points}),
-        ),
-    }
+    UnitPayload::Trial { strategy, params: params(s, strategy), points: points.to_vec() }
+        .unit(UnitKind::Trial, strategy as i64)
 }
 
 fn robustness_unit(strategy: usize) -> NewUnit {
-    NewUnit {
-        kind: UnitKind::Robustness,
-        seq: strategy as i64,
-        payload: serde_json::json!({"strategy": strategy}).to_string(),
-    }
+    UnitPayload::Robustness { strategy }.unit(UnitKind::Robustness, strategy as i64)
 }
 
 /// A trial taken over, as stored (numbered when stored).
@@ -245,7 +237,7 @@ fn trial_row(s: &Search, strategy: usize, outcome: &TrialOutcome) -> TrialRow {
 fn answers_of(rows: Vec<(i64, String, String)>) -> HashMap<usize, Answered> {
     rows.into_iter()
         .filter_map(|(strategy, payload, result)| {
-            let asked: TrialPayload = serde_json::from_str(&payload).ok()?;
+            let asked: TrialAsked = serde_json::from_str(&payload).ok()?;
             let a: Answer = serde_json::from_str(&result).ok()?;
             let outcome = TrialOutcome {
                 feasible: a.feasible,
@@ -351,10 +343,9 @@ async fn spec_of(db: &Db, unit: &Unit) -> Result<SearchSpec, Failure> {
     parse_search_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
 }
 
-/// What a trial unit asks.
+/// The R_a points a done trial unit asked (its payload, read beside its stored answer).
 #[derive(Debug, serde::Deserialize)]
-struct TrialPayload {
-    strategy: usize,
+struct TrialAsked {
     points: Vec<usize>,
 }
 
@@ -366,21 +357,22 @@ pub(super) async fn trial(
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
     let spec = spec_of(db, unit).await?;
-    let p: TrialPayload =
-        serde_json::from_str(&unit.payload).map_err(|e| Failure::Job(format!("a corrupt unit: {e}")))?;
+    let UnitPayload::Trial { strategy, points, .. } = UnitPayload::of(unit).map_err(Failure::Job)? else {
+        return Err(Failure::Job("a trial unit without a trial".into()));
+    };
     let n = spec.problem.ra_points.len();
-    if p.strategy >= spec.problem.space.len() || p.points.iter().any(|&i| i >= n) {
+    if strategy >= spec.problem.space.len() || points.iter().any(|&i| i >= n) {
         return Err(Failure::Job("a corrupt unit: no such strategy or R_a point".into()));
     }
     let answer = jobs
         .compute(move || {
-            let st = build_strategy(&spec.problem, p.strategy);
+            let st = build_strategy(&spec.problem, strategy);
             if st.scenario.is_none() {
                 return Err(Failure::Job("an invalid strategy was proposed".into()));
             }
             let control = Control { cancel: &cancel, progress: &|_, _| {} };
             let started = Instant::now();
-            let outcome = simulate_trial(&spec.problem, &st, &p.points, &control).map_err(|_| Failure::Stopped)?;
+            let outcome = simulate_trial(&spec.problem, &st, &points, &control).map_err(|_| Failure::Stopped)?;
             Ok(Answer {
                 feasible: outcome.feasible,
                 failed_points: outcome.failed_points,
@@ -431,37 +423,4 @@ pub(crate) fn outcome_of(t: &TrialRow) -> TrialOutcome {
         seconds: t.seconds,
         oracle: t.oracle.into(),
     }
-}
-
-/// A strategy's parameters as a JSON object, in the space's order.
-fn params(search: &Search, strategy: usize) -> serde_json::Value {
-    let st = &search.strategies()[strategy];
-    let map: serde_json::Map<String, serde_json::Value> =
-        st.params.iter().map(|(p, v)| (p.name().to_string(), serde_json::json!(v))).collect();
-    serde_json::Value::Object(map)
-}
-
-/// The bench proposal: the strategy to try and the R_a points, in order (JSON).
-fn proposal(search: &Search, strategy: usize, points: &[usize]) -> String {
-    let st = &search.strategies()[strategy];
-    let with_theta = search.problem().theta_step.is_some();
-    let pts: Vec<serde_json::Value> = points
-        .iter()
-        .map(|&p| {
-            let pose = search.problem().ra_points[p].1;
-            if with_theta {
-                serde_json::json!([pose.x, pose.y, pose.theta])
-            } else {
-                serde_json::json!([pose.x, pose.y])
-            }
-        })
-        .collect();
-    crate::json::to_string(&serde_json::json!({
-        "trial_index": search.trials().len() + 1,
-        "strategy": strategy,
-        "params": params(search, strategy),
-        "time": st.time,
-        "point_indices": points,
-        "points": pts,
-    }))
 }
