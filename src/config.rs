@@ -9,25 +9,18 @@ pub struct ServeConfig {
     /// Address to listen on (port 0 picks a free port).
     #[arg(long, env = "GRASPLAB_LISTEN", default_value = "127.0.0.1:8080")]
     pub listen: SocketAddr,
-    /// Database URL: `sqlite://PATH` (the embedded default, created if missing) or `postgres://…`.
-    #[arg(long, env = "GRASPLAB_DATABASE_URL", default_value = "sqlite://grasplab.db")]
-    pub database_url: String,
-    /// Units of jobs (trials, ranges of lattice points) this process runs at once; 0 runs none, for
-    /// a server whose work is done by `grasplab worker` processes.
-    #[arg(long, env = "GRASPLAB_WORKERS", default_value_t = 2)]
-    pub workers: usize,
-    /// Compute threads shared by all jobs and simulations (0: one per core).
-    #[arg(long, env = "GRASPLAB_THREADS", default_value_t = 0)]
-    pub threads: usize,
+    /// The database.
+    #[command(flatten)]
+    pub database: DatabaseConfig,
+    /// How this process runs job units (`--workers 0`: none, for a server whose work is done by
+    /// `grasplab worker` processes).
+    #[command(flatten)]
+    pub units: UnitConfig,
     /// Requests whose answer is computed (a simulation, a replay, an R_g, a plot) that run at once;
     /// more wait their turn, within the request time (0: half the compute threads, at least one), so
     /// that reads cannot take every compute thread from the jobs.
     #[arg(long, env = "GRASPLAB_REQUEST_COMPUTATIONS", default_value_t = 0)]
     pub request_computations: usize,
-    /// Seconds a worker's claim on a unit lasts without a heartbeat; a killed worker's units are
-    /// redone by another worker after this.
-    #[arg(long, env = "GRASPLAB_LEASE_SECONDS", default_value_t = 30)]
-    pub lease_seconds: u64,
     /// Largest request body accepted (bytes).
     #[arg(long, env = "GRASPLAB_MAX_BODY_BYTES", default_value_t = 4 * 1024 * 1024)]
     pub max_body_bytes: usize,
@@ -96,11 +89,6 @@ impl ServeConfig {
         Duration::try_from_secs_f64(self.request_timeout_seconds).unwrap_or(Duration::from_secs(30))
     }
 
-    /// The lease as a duration.
-    pub fn lease(&self) -> Duration {
-        Duration::from_secs(self.lease_seconds.max(1))
-    }
-
     /// The header-read timeout and the connection caps.
     pub fn connection_limits(&self) -> crate::http::conn::ConnectionLimits {
         crate::http::conn::ConnectionLimits {
@@ -121,7 +109,7 @@ impl ServeConfig {
         }
         let mut config = Wrapper::parse_from(["grasplab"]).config;
         config.listen = SocketAddr::from(([127, 0, 0, 1], 0));
-        config.database_url = database_url.to_string();
+        config.database.database_url = database_url.to_string();
         config
     }
 }
@@ -130,20 +118,13 @@ impl ServeConfig {
 /// and any number of other workers, on any machines, sharing one database.
 #[derive(Debug, Clone, clap::Args)]
 pub struct WorkerConfig {
-    /// Database URL: `postgres://…` (shared by every process), or `sqlite://PATH` for a worker on the
-    /// one machine of an embedded database.
-    #[arg(long, env = "GRASPLAB_DATABASE_URL", default_value = "sqlite://grasplab.db")]
-    pub database_url: String,
-    /// Units (trials, ranges of lattice points) this process runs at once.
-    #[arg(long, env = "GRASPLAB_WORKERS", default_value_t = 2)]
-    pub workers: usize,
-    /// Compute threads shared by this process's units (0: one per core).
-    #[arg(long, env = "GRASPLAB_THREADS", default_value_t = 0)]
-    pub threads: usize,
-    /// Seconds a claim on a unit lasts without a heartbeat; a killed worker's units are redone by
-    /// another worker after this.
-    #[arg(long, env = "GRASPLAB_LEASE_SECONDS", default_value_t = 30)]
-    pub lease_seconds: u64,
+    /// The database: `postgres://…` (shared by every process), or `sqlite://PATH` for a worker on
+    /// the one machine of an embedded database.
+    #[command(flatten)]
+    pub database: DatabaseConfig,
+    /// How this process runs job units (at least one).
+    #[command(flatten)]
+    pub units: UnitConfig,
     /// Database connections in the pool (about one per unit at once, plus two).
     #[arg(long, env = "GRASPLAB_DB_CONNECTIONS", default_value_t = 4)]
     pub db_connections: u32,
@@ -153,7 +134,42 @@ pub struct WorkerConfig {
     pub poll_ms: u64,
 }
 
-impl WorkerConfig {
+/// Where the data lives (`serve`, `worker` and `token` share it).
+#[derive(Debug, Clone, clap::Args)]
+pub struct DatabaseConfig {
+    /// Database URL: `sqlite://PATH` (the embedded default, created if missing) or `postgres://…`
+    /// (shared by a server and its workers on many machines).
+    #[arg(long, env = "GRASPLAB_DATABASE_URL", default_value = "sqlite://grasplab.db")]
+    pub database_url: String,
+}
+
+impl DatabaseConfig {
+    /// Opens the database with a pool of `connections`, applying the migrations.
+    pub async fn connect(&self, connections: u32) -> anyhow::Result<crate::db::Db> {
+        use anyhow::Context;
+        crate::db::Db::connect(&self.database_url, connections)
+            .await
+            .with_context(|| format!("opening the database {}", self.database_url))
+    }
+}
+
+/// How a process runs the units of jobs (`serve` and `worker` share it).
+#[derive(Debug, Clone, clap::Args)]
+pub struct UnitConfig {
+    /// Units of jobs (trials, ranges of lattice points) this process runs at once (`serve --workers
+    /// 0` runs none, leaving them to `grasplab worker` processes; a worker runs at least one).
+    #[arg(long, env = "GRASPLAB_WORKERS", default_value_t = 2)]
+    pub workers: usize,
+    /// Compute threads shared by this process's units and requests (0: one per core).
+    #[arg(long, env = "GRASPLAB_THREADS", default_value_t = 0)]
+    pub threads: usize,
+    /// Seconds a claim on a unit lasts without a heartbeat; a killed process's units are redone by
+    /// another after this.
+    #[arg(long, env = "GRASPLAB_LEASE_SECONDS", default_value_t = 30)]
+    pub lease_seconds: u64,
+}
+
+impl UnitConfig {
     /// The lease as a duration.
     pub fn lease(&self) -> Duration {
         Duration::from_secs(self.lease_seconds.max(1))

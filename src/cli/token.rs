@@ -1,7 +1,6 @@
 //! `grasplab token create | list | revoke`: the service's API tokens, managed on its database.
 
 use super::Failure;
-use crate::db::Db;
 use crate::db::tokens::{self, Scope};
 use anyhow::Context;
 use std::io::Write;
@@ -42,9 +41,8 @@ pub enum Action {
 pub fn run(args: &Args) -> Result<(), Failure> {
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().context("starting the runtime")?;
     runtime.block_on(async {
-        let db = Db::connect(&args.database_url, 1)
-            .await
-            .with_context(|| format!("opening the database {}", args.database_url))?;
+        let database = crate::config::DatabaseConfig { database_url: args.database_url.clone() };
+        let db = database.connect(1).await?;
         let mut out = std::io::stdout().lock();
         match &args.action {
             Action::Create { name, scope } => {

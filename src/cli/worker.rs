@@ -5,7 +5,6 @@
 use super::Failure;
 use super::serve::{init_logging, shutdown_signal};
 use crate::config::WorkerConfig;
-use crate::db::Db;
 use crate::jobs::{JobConfig, Jobs};
 use anyhow::Context;
 use std::time::Duration;
@@ -31,14 +30,12 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let config = args.config;
     let runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().context("starting the runtime")?;
     runtime.block_on(async move {
-        let db = Db::connect(&config.database_url, config.db_connections)
-            .await
-            .with_context(|| format!("opening the database {}", config.database_url))?;
-        let jobs = Jobs::new(config.threads)?;
+        let db = config.database.connect(config.db_connections).await?;
+        let jobs = Jobs::new(config.units.threads)?;
         let (stop_tx, stop_rx) = watch::channel(false);
         let job_config = JobConfig {
-            workers: config.workers.max(1),
-            lease: config.lease(),
+            workers: config.units.workers.max(1),
+            lease: config.units.lease(),
             poll: Duration::from_millis(config.poll_ms.max(10)),
         };
         let tasks = jobs.start(db, job_config, stop_rx);

@@ -187,16 +187,14 @@ impl Application {
     /// Connects to the database (applying migrations), binds the listener and builds the router.
     pub async fn build(config: ServeConfig) -> anyhow::Result<Application> {
         use anyhow::Context;
-        let db = Db::connect(&config.database_url, config.db_connections)
-            .await
-            .with_context(|| format!("opening the database {}", config.database_url))?;
+        let db = config.database.connect(config.db_connections).await?;
         if db.backend() == crate::db::Backend::Sqlite {
             let n = crate::db::jobs::requeue_orphans(&db).await?;
             if n > 0 {
                 tracing::info!(jobs = n, "queued again the jobs a previous run left running");
             }
         }
-        let jobs = Jobs::new(config.threads)?.with_request_computations(config.request_computations);
+        let jobs = Jobs::new(config.units.threads)?.with_request_computations(config.request_computations);
         let listener = TcpListener::bind(config.listen).await.with_context(|| format!("binding {}", config.listen))?;
         let first_token = match config.auth {
             AuthMode::Off => None,
@@ -245,7 +243,8 @@ impl Application {
     pub async fn run_until_stopped(self, shutdown: impl Future<Output = ()> + Send + 'static) -> anyhow::Result<()> {
         let (stop_tx, stop_rx) = watch::channel(false);
         let config = &self.state.config;
-        let job_config = JobConfig { workers: config.workers, lease: config.lease(), poll: Duration::from_millis(500) };
+        let job_config =
+            JobConfig { workers: config.units.workers, lease: config.units.lease(), poll: Duration::from_millis(500) };
         let workers = self.state.jobs.start(self.state.db.clone(), job_config, stop_rx.clone());
         let mut server_stop = stop_rx.clone();
         let grace = Duration::from_secs(config.shutdown_grace_seconds);

@@ -157,7 +157,7 @@ async fn wait_cancelled(server: &Server, n: f64) {
 async fn a_timed_out_or_abandoned_request_stops_its_computation() {
     let db = super::server::Database::new();
     let mut c = config(&db.url());
-    c.threads = 1;
+    c.units.threads = 1;
     c.request_timeout_seconds = 0.2;
     let server = Server::start_with(c).await;
     // Three heavy trajectories at once on one compute thread: all three requests time out; the
@@ -177,7 +177,7 @@ async fn a_timed_out_or_abandoned_request_stops_its_computation() {
 
     // A client that sends its request and goes away: the server notices and stops too.
     let mut c = config(&db.url());
-    c.threads = 1;
+    c.units.threads = 1;
     c.auth = grasplab::config::AuthMode::Off;
     let server = Server::start_with(c).await;
     let body = heavy_scenario().to_string();

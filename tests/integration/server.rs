@@ -126,8 +126,8 @@ pub(crate) struct Server {
 
 pub(crate) fn config(url: &str) -> ServeConfig {
     let mut c = ServeConfig::local(url);
-    c.workers = 2;
-    c.threads = 2;
+    c.units.workers = 2;
+    c.units.threads = 2;
     c.db_connections = 4;
     // The suite sends requests faster than any person would.
     c.rate_limit = 0;
@@ -153,7 +153,7 @@ impl Server {
     }
 
     pub(crate) async fn start_with(config: ServeConfig) -> Server {
-        let client = authorized_client(&config.database_url).await;
+        let client = authorized_client(&config.database.database_url).await;
         let app = Application::build(config).await.expect("the server starts");
         let base = format!("http://{}", app.local_addr());
         let (tx, rx) = oneshot::channel::<()>();

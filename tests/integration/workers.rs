@@ -109,7 +109,7 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     let db = Database::postgres().await;
     let started = Instant::now();
     let mut c = config(&db.url());
-    c.workers = 0;
+    c.units.workers = 0;
     let server = Server::start_with(c).await;
     let spec = exhaustive_search();
     let reference = command_line_search(&spec).await;
@@ -173,7 +173,7 @@ fn eprintln_took(what: &str, took: Duration) {
 /// SQLite (a worker beside the server on the same file) and on PostgreSQL.
 async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db: Database) {
     let mut c = config(&db.url());
-    c.workers = 0;
+    c.units.workers = 0;
     let server = Server::start_with(c).await;
     // Fig. 11's 65,025 points: 32 units of about a second each on one thread.
     let id = submit(&server, "regions", &example("fig11-rectangle.json")).await;
@@ -224,7 +224,7 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on
 async fn two_workers_spread_one_region_and_find_the_command_lines_cells() {
     let db = Database::postgres().await;
     let mut c = config(&db.url());
-    c.workers = 0;
+    c.units.workers = 0;
     let server = Server::start_with(c).await;
     let id = submit(&server, "regions", &example("table1-a.json")).await;
     let _workers: Vec<Worker> = (0..2).map(|_| Worker::start(&db, 5)).collect();
