@@ -124,7 +124,7 @@ impl From<Oracle> for grasplab_search::search::Oracle {
 }
 
 /// A stored name that names nothing: the database holds a row this build did not write.
-fn unknown(column: &str, value: &str) -> DbError {
+pub(super) fn unknown(column: &str, value: &str) -> DbError {
     sqlx::Error::ColumnDecode { index: column.to_string(), source: format!("unknown value {value:?}").into() }
 }
 
@@ -482,16 +482,6 @@ async fn end(tx: &mut Tx, id: &str, status: &str, result: Option<&str>, error: O
     Ok(())
 }
 
-/// Fails a job that cannot be planned (its stored spec is invalid).
-pub async fn fail_unplannable(db: &Db, id: &str, error: &str) -> Result<(), DbError> {
-    let mut tx = db.begin().await?;
-    if lock(&mut tx, db.backend(), id).await?.is_some_and(|j| j.plannable()) {
-        fail(&mut tx, id, error).await?;
-        super::units::cancel_open(&mut tx, id).await?;
-    }
-    tx.commit().await
-}
-
 /// Makes a locked search wait for bench outcomes on `proposal` (JSON).
 pub async fn await_bench(tx: &mut Tx, id: &str, proposal: &str) -> Result<(), DbError> {
     sqlx::query("UPDATE jobs SET status = 'running', awaiting = $1, updated_at = $2 WHERE id = $3")
@@ -501,39 +491,6 @@ pub async fn await_bench(tx: &mut Tx, id: &str, proposal: &str) -> Result<(), Db
         .execute(&mut **tx)
         .await?;
     Ok(())
-}
-
-/// Cancels a job: a queued, running or bench-waiting one at once. Its queued units are never
-/// claimed, and its running units stop within one batch (at their next heartbeat, or at once in
-/// this process through [`crate::jobs::Jobs::cancel_local`]) and store nothing. Returns the status
-/// after the request, or `None` for no such job.
-pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<JobStatus>, DbError> {
-    let t = now();
-    let mut tx = db.begin().await?;
-    if lock(&mut tx, db.backend(), id).await?.is_some_and(|j| j.kind == kind && j.status.is_active()) {
-        sqlx::query(
-            "UPDATE jobs SET status = 'cancelled', cancel_requested = 1, awaiting = NULL, finished_at = $1, \
-             updated_at = $1, lease_owner = NULL, lease_expires = NULL WHERE id = $2",
-        )
-        .bind(&t)
-        .bind(id)
-        .execute(&mut *tx)
-        .await?;
-        super::units::cancel_open(&mut tx, id).await?;
-    }
-    tx.commit().await?;
-    let status: Option<String> = sqlx::query_scalar("SELECT status FROM jobs WHERE id = $1 AND kind = $2")
-        .bind(id)
-        .bind(kind.as_str())
-        .fetch_optional(db.pool())
-        .await?;
-    status.map(|s| JobStatus::parse(&s).ok_or_else(|| unknown("status", &s))).transpose()
-}
-
-/// Asks the workers running a search's trials to stop after their current batch and drop them (it
-/// switched to bench trials: the next question becomes a proposal); the trials stored stay.
-pub async fn request_interrupt(db: &Db, id: &str) -> Result<(), DbError> {
-    super::units::interrupt_trials(db, id).await
 }
 
 /// Sets a search's oracle and, if it was waiting for bench outcomes, queues it again.
@@ -573,21 +530,6 @@ pub async fn resume_after_bench(db: &Db, id: &str) -> Result<(), DbError> {
     .execute(db.pool())
     .await?;
     wake(db).await
-}
-
-/// With an embedded database no other process can be running its jobs: at start-up every unit left
-/// running by a killed server is queued again at once (rather than after its lease expires), and
-/// every job it left running counts another attempt. Returns how many jobs.
-pub async fn requeue_orphans(db: &Db) -> Result<u64, DbError> {
-    super::units::requeue_all(db).await?;
-    let r = sqlx::query(
-        "UPDATE jobs SET attempts = attempts + 1, lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
-         WHERE status = 'running' AND awaiting IS NULL",
-    )
-    .bind(now())
-    .execute(db.pool())
-    .await?;
-    Ok(r.rows_affected())
 }
 
 /// Jobs by kind and state, for metrics: their status, except that a search waiting for bench

@@ -18,6 +18,7 @@
 //! other in opposite orders.
 
 use super::grids::GridRow;
+use super::jobs::{JobKind, JobStatus};
 use super::{Backend, Db, DbError, Tx, notify_work, now};
 use sqlx::Row;
 
@@ -530,4 +531,64 @@ pub async fn fail(db: &Db, unit: &Unit, error: &str) -> Result<Stored, DbError> 
     super::jobs::fail(&mut tx, &unit.job_id, error).await?;
     cancel_open(&mut tx, &unit.job_id).await?;
     commit(db, tx).await
+}
+
+// Operations on a job that reach its units: this module depends on `jobs`, never the other way.
+
+/// Fails a job that cannot be planned (its stored spec is invalid).
+pub async fn fail_unplannable(db: &Db, id: &str, error: &str) -> Result<(), DbError> {
+    let mut tx = db.begin().await?;
+    if super::jobs::lock(&mut tx, db.backend(), id).await?.is_some_and(|j| j.plannable()) {
+        super::jobs::fail(&mut tx, id, error).await?;
+        cancel_open(&mut tx, id).await?;
+    }
+    tx.commit().await
+}
+
+/// Cancels a job: a queued, running or bench-waiting one at once. Its queued units are never
+/// claimed, and its running units stop within one batch (at their next heartbeat, or at once in
+/// this process through [`crate::jobs::Jobs::cancel_local`]) and store nothing. Returns the status
+/// after the request, or `None` for no such job.
+pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<JobStatus>, DbError> {
+    let t = now();
+    let mut tx = db.begin().await?;
+    if super::jobs::lock(&mut tx, db.backend(), id).await?.is_some_and(|j| j.kind == kind && j.status.is_active()) {
+        sqlx::query(
+            "UPDATE jobs SET status = 'cancelled', cancel_requested = 1, awaiting = NULL, finished_at = $1, \
+             updated_at = $1, lease_owner = NULL, lease_expires = NULL WHERE id = $2",
+        )
+        .bind(&t)
+        .bind(id)
+        .execute(&mut *tx)
+        .await?;
+        cancel_open(&mut tx, id).await?;
+    }
+    tx.commit().await?;
+    let status: Option<String> = sqlx::query_scalar("SELECT status FROM jobs WHERE id = $1 AND kind = $2")
+        .bind(id)
+        .bind(kind.as_str())
+        .fetch_optional(db.pool())
+        .await?;
+    status.map(|s| JobStatus::parse(&s).ok_or_else(|| super::jobs::unknown("status", &s))).transpose()
+}
+
+/// Asks the workers running a search's trials to stop after their current batch and drop them (it
+/// switched to bench trials: the next question becomes a proposal); the trials stored stay.
+pub async fn request_interrupt(db: &Db, id: &str) -> Result<(), DbError> {
+    interrupt_trials(db, id).await
+}
+
+/// With an embedded database no other process can be running its jobs: at start-up every unit left
+/// running by a killed server is queued again at once (rather than after its lease expires), and
+/// every job it left running counts another attempt. Returns how many jobs.
+pub async fn requeue_orphans(db: &Db) -> Result<u64, DbError> {
+    requeue_all(db).await?;
+    let r = sqlx::query(
+        "UPDATE jobs SET attempts = attempts + 1, lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
+         WHERE status = 'running' AND awaiting IS NULL",
+    )
+    .bind(now())
+    .execute(db.pool())
+    .await?;
+    Ok(r.rows_affected())
 }

@@ -419,7 +419,7 @@ pub(super) async fn cancel(
     id: &str,
 ) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     load(state, kind, id).await?;
-    let status = jobs_db::request_cancel(&state.db, kind, id).await?.unwrap_or(JobStatus::Cancelled);
+    let status = crate::db::units::request_cancel(&state.db, kind, id).await?.unwrap_or(JobStatus::Cancelled);
     state.jobs.cancel_local(id);
     Ok((StatusCode::ACCEPTED, Json(JobAccepted { id: id.to_string(), status })))
 }
@@ -1099,7 +1099,7 @@ pub async fn set_oracle(
     jobs_db::set_oracle(&state.db, &id, doc.oracle).await?;
     if doc.oracle == Oracle::Bench && job.status == JobStatus::Running {
         // The running worker stops after its current batch; the next claim stops at a proposal.
-        jobs_db::request_interrupt(&state.db, &id).await?;
+        crate::db::units::request_interrupt(&state.db, &id).await?;
     }
     state.jobs.notify();
     let status = load(&state, JobKind::Search, &id).await?.status;

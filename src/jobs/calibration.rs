@@ -20,7 +20,7 @@ const PROGRESS_INTERVAL: Duration = Duration::from_millis(500);
 /// Queues a calibration's one unit.
 pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
     if let Err(e) = CalibrationJobSpec::parse(job.spec.as_bytes()) {
-        jobs_db::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+        crate::db::units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
         return Ok(Plan::Nothing);
     }
     let unit = super::model::UnitPayload::Whole.unit(UnitKind::Calibration, 0);

@@ -31,7 +31,7 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
     let spec = match parse_region_spec(job.spec.as_bytes()) {
         Ok(s) => s,
         Err(e) => {
-            jobs_db::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+            units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
             return Ok(Plan::Nothing);
         }
     };

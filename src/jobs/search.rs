@@ -261,7 +261,7 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
         None => match parse_search_spec(job.spec.as_bytes()) {
             Ok(spec) => jobs.compute(move || Planner::new(&spec)).await?,
             Err(e) => {
-                jobs_db::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+                units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
                 planners.forget(&job.id);
                 return Ok(Plan::Nothing);
             }
