@@ -1,0 +1,82 @@
+//! Runs one benchmark scenario N times (for instruction counts under callgrind).
+//! `cargo run --release -p grasplab-sim --example profile_friction -- <fig4|fig7> <mu> <n>`
+use grasplab_sim::geometry::{Pose, Vec2};
+use grasplab_sim::grasp::{FingerFriction, Object, Scenario, simulate};
+use grasplab_sim::motion::{Chuck, Linear, LinearFinger, Motion};
+use grasplab_sim::shape::{Polygon, Shape};
+
+fn fig4() -> Scenario {
+    let chuck = Chuck::new(3, 0.03, -1.875e-3, std::f64::consts::FRAC_PI_4, 0.015).unwrap();
+    Scenario::new(Object::new(Shape::disc(0.01).unwrap()), 0.005, Motion::Chuck(chuck), Pose::new(0.009, 0.01, 0.0))
+        .unwrap()
+}
+
+fn fig7() -> Scenario {
+    let f1 = LinearFinger { start: Vec2::new(0.03, -0.0225), velocity: Vec2::new(-0.004, 0.003) };
+    let f2 = LinearFinger { start: Vec2::new(0.0525, -0.0075), velocity: Vec2::new(-0.007, 0.001) };
+    let f3 = LinearFinger { start: -f1.start, velocity: -f1.velocity };
+    let f4 = LinearFinger { start: -f2.start, velocity: -f2.velocity };
+    let hand = Motion::Linear(Linear::new(vec![f1, f2, f3, f4], 2.5).unwrap());
+    let rect = Object::new(Shape::Polygon(Polygon::rectangle(0.06, 0.02).unwrap()));
+    let mut s = Scenario::new(rect, 0.005, hand, Pose::new(0.008, -0.002, -std::f64::consts::PI / 18.0)).unwrap();
+    s.dt = 2e-3;
+    s
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let mu: f64 = args[2].parse().unwrap();
+    let n: usize = args[3].parse().unwrap();
+    if args[1] == "table1a" {
+        // A coarse sample of the Table I(a) lattice (every 3rd point of the Fig. 9 one).
+        let chuck = Chuck::new(3, 0.03, -1.875e-3, 0.0, 0.015).unwrap();
+        let mut s = Scenario::new(Object::new(Shape::disc(0.01).unwrap()), 0.005, Motion::Chuck(chuck), Pose::IDENTITY)
+            .unwrap();
+        if mu > 0.0 {
+            s.finger_friction = FingerFriction::uniform(mu);
+        }
+        let mut counts = std::collections::BTreeMap::new();
+        let mut digest = 0.0;
+        for _ in 0..n {
+            counts.clear();
+            digest = 0.0;
+            for i in 0..41 {
+                for j in 0..41 {
+                    let pose = Pose::new(-0.03 + 0.0015 * i as f64, -0.03 + 0.0015 * j as f64, 0.0);
+                    let r = grasplab_sim::grasp::simulate_at(std::hint::black_box(&s), pose);
+                    *counts.entry(format!("{:?}", r.outcome)).or_insert(0) += 1;
+                    digest += r.final_pose.x + 2.0 * r.final_pose.y + 3.0 * r.final_pose.theta + r.time;
+                }
+            }
+        }
+        #[allow(clippy::print_stdout)]
+        {
+            println!("{counts:?} digest={digest:?}");
+        }
+        return;
+    }
+    let mut s = if args[1] == "fig7" { fig7() } else { fig4() };
+    if mu > 0.0 {
+        s.finger_friction = FingerFriction::uniform(mu);
+    }
+    let mut last = None;
+    for _ in 0..n {
+        last = Some(simulate(std::hint::black_box(&s)));
+    }
+    let r = last.unwrap();
+    #[allow(clippy::print_stdout)]
+    {
+        println!(
+            "{:?} t={:?} pose=({:?},{:?},{:?}) steps={} evals={} ambiguous={} wedged={}",
+            r.outcome,
+            r.time,
+            r.final_pose.x,
+            r.final_pose.y,
+            r.final_pose.theta,
+            r.steps,
+            r.evaluations,
+            r.ambiguous,
+            r.wedged
+        );
+    }
+}
