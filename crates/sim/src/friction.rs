@@ -171,6 +171,25 @@ impl Support {
         self.world_inner(theta, q_world, skip, false)
     }
 
+    /// `(D, ∇D)` for a twist in the world frame, leaving out foot `skip`: the same numbers as
+    /// [`Support::gradient_world_without`] without carrying a Hessian (a uniform disc forms none).
+    pub fn value_gradient_world_without(
+        &self,
+        theta: f64,
+        q_world: Twist,
+        skip: Option<usize>,
+    ) -> Option<(f64, Twist)> {
+        if let Support::Disc(d) = self {
+            if q_world.x == 0.0 && q_world.y == 0.0 && q_world.z == 0.0 {
+                return None;
+            }
+            let g = d.gradient_only(q_world);
+            // As in DiscSupport::evaluate_gradient: D = q · ∇D (Euler).
+            return Some((q_world.dot(&g), g));
+        }
+        self.gradient_world_without(theta, q_world, skip).map(|d| (d.value, d.gradient))
+    }
+
     fn world_inner(&self, theta: f64, q_world: Twist, skip: Option<usize>, hessian: bool) -> Option<Dissipation> {
         if let Support::Disc(_) = self {
             // A uniform disc is the same in every orientation: no rotation into the body frame.

@@ -238,25 +238,17 @@ impl Problem<'_> {
     }
 
     fn evaluate(&self, q: Twist, skip: Option<usize>) -> Evaluation {
-        self.evaluate_with(q, skip, true)
-    }
-
-    /// `(D, ∇D)` with the Hessian only where it is free.
-    fn gradient(&self, q: Twist, skip: Option<usize>) -> Evaluation {
-        self.evaluate_with(q, skip, false)
-    }
-
-    fn evaluate_with(&self, q: Twist, skip: Option<usize>, hessian: bool) -> Evaluation {
-        let q = self.unscale(q);
-        let d = if hessian {
-            self.support.evaluate_world_without(self.theta, q, skip)?
-        } else {
-            self.support.gradient_world_without(self.theta, q, skip)?
-        };
+        let d = self.support.evaluate_world_without(self.theta, self.unscale(q), skip)?;
         let l = self.length;
         let g = Twist::new(d.gradient.x, d.gradient.y, d.gradient.z / l);
         let w = Matrix3::from_diagonal(&Twist::new(1.0, 1.0, 1.0 / l));
         Some((d.value, g, w * d.hessian * w))
+    }
+
+    /// `(D, ∇D)` alone (no Hessian is formed or scaled: the root finding and the checks need none).
+    fn gradient(&self, q: Twist, skip: Option<usize>) -> Option<(f64, Twist)> {
+        let (value, g) = self.support.value_gradient_world_without(self.theta, self.unscale(q), skip)?;
+        Some((value, Twist::new(g.x, g.y, g.z / self.length)))
     }
 
     /// The pivot rows of foot `k`: the velocity of the foot, scaled.
@@ -393,7 +385,7 @@ impl Problem<'_> {
             return;
         }
         let (z, u) = (z.normalize(), u.normalize());
-        let g0 = |s: f64| self.gradient(q0 + z * s, modes.pivot).map(|(_, grad, _)| (u.dot(&grad), grad.norm()));
+        let g0 = |s: f64| self.gradient(q0 + z * s, modes.pivot).map(|(_, grad)| (u.dot(&grad), grad.norm()));
         let scale = q0.norm().max(f64::MIN_POSITIVE);
         if first_root_only || !r.sliding_friction {
             let start = warm.map_or(0.0, |w| z.dot(&(w - q0)));
@@ -426,7 +418,7 @@ impl Problem<'_> {
 
     /// The forces of a twist that satisfies a mode's equations, if the mode is consistent.
     fn check(&self, r: &Rows, modes: &Modes, q: Twist) -> Option<Candidate> {
-        let (value, grad, _) = self.gradient(q, modes.pivot)?;
+        let (value, grad) = self.gradient(q, modes.pivot)?;
         // λ from W λ = ∇D in the least-squares sense, then the residual.
         let rhs: [f64; 3] = std::array::from_fn(|i| if i < r.k { r.w[i].dot(&grad) } else { 0.0 });
         let lambda = gram_solve(&r.w[..r.k], &rhs[..r.k])?;
