@@ -55,6 +55,36 @@ fn a_disc_rotating_about_a_point_on_its_rim_resists_with_force_eight_over_three_
 }
 
 #[test]
+fn the_disc_gradient_matches_fifty_digit_values_of_its_elliptic_integral_form() {
+    // ∇D of a unit disc at q = (0.6, 0.8, kappa), from K(m) and E(m) evaluated to 50 digits (mpmath)
+    // in the closed form of `friction::disc_integrals`: what the double-precision AGM should reproduce
+    // to rounding: within 2e-14 of |∇D| near the rim (kappa = 1, where E = K − m (K − E)/m cancels
+    // by ln(4 / sqrt(1 − m))), and towards the series switch (kappa = 1e-3) the closed form's
+    // cancellation grows like 5e-16 / kappa² (a sweep of 948 kappas found 3e-14 at 0.11 and 1.2e-10
+    // just above 1e-3).
+    let reference = [
+        (0.1, [0.59924905955742743, 0.7989987460765699, 0.025020892172477348]),
+        (0.5, [0.58061250675615098, 0.77415000900820131, 0.12780919828415109]),
+        (0.9, [0.53050620593329933, 0.70734160791106578, 0.24579548460812028]),
+        (0.999999, [0.50929607253941577, 0.67906143005255436, 0.28294169664312834]),
+        (1.000001, [0.50929556324359788, 0.67906075099146385, 0.28294254546949148]),
+        (1.5, [0.37632775019955965, 0.50177033359941287, 0.46431702423863491]),
+        (3.0, [0.19718223319793774, 0.26290964426391698, 0.61228706556670752]),
+        (30.0, [0.019997221836285729, 0.026662962448380972, 0.66611122686971959]),
+        (1000.0, [0.00059999992499999062, 0.0007999998999999875, 0.66666616666676042]),
+        (-2.0, [0.29030625337807549, 0.38707500450410065, -0.54774835477220136]),
+    ];
+    for (kappa, g) in reference {
+        let expected = Twist::new(g[0], g[1], g[2]);
+        let q = Twist::new(0.6, 0.8, kappa);
+        for got in [disc(1.0).evaluate(q).unwrap().gradient, disc(1.0).gradient_without(q, None).unwrap().gradient] {
+            let error = (got - expected).norm() / expected.norm();
+            assert!(error < 2e-14 + 5e-16 / (kappa * kappa), "kappa {kappa}: {got:?} vs {expected:?} ({error:e})");
+        }
+    }
+}
+
+#[test]
 fn a_rectangle_spinning_about_its_centre_matches_the_closed_form_moment() {
     // m = [2d + (a²/b) ln((b + d)/a) + (b²/a) ln((a + d)/b)] / 12, d = sqrt(a² + b²).
     for (a, b) in [(0.06, 0.02), (1.0, 1.0), (0.01, 0.3)] {
