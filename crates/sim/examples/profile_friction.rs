@@ -59,11 +59,26 @@ fn main() {
     if mu > 0.0 {
         s.finger_friction = FingerFriction::uniform(mu);
     }
+    // n simulations in 10 batches; the fastest batch's mean time per simulation is reported (the least
+    // disturbed by other load on the machine).
     let mut last = None;
-    for _ in 0..n {
-        last = Some(simulate(std::hint::black_box(&s)));
+    let mut best = f64::INFINITY;
+    let batch = n.div_ceil(10);
+    let mut done = 0;
+    while done < n {
+        let start = std::time::Instant::now();
+        let k = batch.min(n - done);
+        for _ in 0..k {
+            last = Some(simulate(std::hint::black_box(&s)));
+        }
+        best = best.min(start.elapsed().as_secs_f64() / k as f64);
+        done += k;
     }
     let r = last.unwrap();
+    #[allow(clippy::print_stderr)]
+    {
+        eprintln!("{:.2} us per simulation (fastest of 10 batches)", best * 1e6);
+    }
     #[allow(clippy::print_stdout)]
     {
         println!(
