@@ -9,8 +9,12 @@ const AGM_TOLERANCE: f64 = 1e-9;
 /// iterations of one square root each, against some twenty of Carlson's duplication. `(K − E)/m` is
 /// returned directly (`K Σ 2^(n−1) c_n² / m`, with `c_(n+1) = c_n² / (4 a_(n+1))` free of the
 /// cancellation of `a_n − b_n`), because forming it from K and E cancels for small m.
-pub(crate) fn complete(m: f64) -> (f64, f64, f64) {
-    let (mut a, mut b) = (1.0, (1.0 - m).sqrt());
+///
+/// The AGM starts from the complementary modulus `complement = sqrt(1 − m)`, which callers often know
+/// exactly (for a disc about a point at distance `a` it is `|r − a| / (r + a)`, free of the
+/// cancellation in `1 − m` near `m = 1`).
+pub(crate) fn complete(m: f64, complement: f64) -> (f64, f64, f64) {
+    let (mut a, mut b) = (1.0, complement);
     // c_0² = m; the sum Σ 2^(n−1) c_n² is kept divided by m.
     let mut c2_over_m = 1.0;
     let mut sum_over_m = 0.5;
@@ -43,15 +47,15 @@ mod tests {
     #[test]
     fn complete_integrals_match_reference_values() {
         // m = 0: K = E = pi/2. m = 0.5: K = 1.8540746773013719, E = 1.3506438810476755 (DLMF 19.6, A&S table 17.1).
-        let (k, e, _) = complete(0.0);
+        let (k, e, _) = complete(0.0, 1.0);
         assert_relative_eq!(k, FRAC_PI_2, max_relative = 1e-15);
         assert_relative_eq!(e, FRAC_PI_2, max_relative = 1e-15);
-        let (k, e, d) = complete(0.5);
+        let (k, e, d) = complete(0.5, 0.5_f64.sqrt());
         assert_relative_eq!(k, 1.854_074_677_301_371_9, max_relative = 1e-15);
         assert_relative_eq!(e, 1.350_643_881_047_675_5, max_relative = 1e-15);
         assert_relative_eq!(d, (k - e) / 0.5, max_relative = 1e-14);
         // m = 0.99: K = 3.6956373629898747, E = 1.0159935450252240.
-        let (k, e, _) = complete(0.99);
+        let (k, e, _) = complete(0.99, 0.1);
         assert_relative_eq!(k, 3.695_637_362_989_874_7, max_relative = 1e-14);
         assert_relative_eq!(e, 1.015_993_545_025_224, max_relative = 1e-14);
     }

@@ -377,21 +377,26 @@ impl DiscSupport {
         0.5 * (h + h.transpose())
     }
 
+    /// `∇D` in closed form. About the instantaneous centre, at distance `a = |v| / |omega|` from the
+    /// centre, `∇_v D = −v̂ r J1 / A` and `∂D/∂omega = sign(omega) (I0 + r J1 a) / A` (see
+    /// [`disc_integrals`]). Written for a short chain of dependent divisions and square roots (the
+    /// frictional solver's root finding waits on each evaluation): the reciprocals of `|v|` and of the
+    /// area are formed beside the elliptic integrals, not after them.
     fn gradient_only(&self, q: Twist) -> Twist {
         let r = self.radius;
         let v = Vec2::new(q.x, q.y);
         let omega = q.z;
-        if omega.abs() * r < KAPPA_SERIES * v.norm() {
+        let speed = v.norm();
+        if omega.abs() * r < KAPPA_SERIES * speed {
             return series_dissipation(v, omega, [r * r / 8.0, 0.0, r.powi(4) / 192.0], [0.0; 3]).gradient;
         }
-        let c = perp(v) / omega;
-        let a = c.norm();
+        let inv_area = 1.0 / (std::f64::consts::PI * r * r);
+        let inv_speed = if speed > 0.0 { 1.0 / speed } else { 0.0 };
+        let a = speed / omega.abs();
         let (i0, j1) = disc_integrals(r, a);
-        let area = std::f64::consts::PI * r * r;
-        let i1 = if a > 0.0 { c * (r * j1 / a) } else { Vec2::zeros() };
-        let sign = omega.signum();
-        let g = perp(i1) * (sign / area);
-        Twist::new(g.x, g.y, sign * (i0 + i1.dot(&c)) / area)
+        let along = r * j1 * inv_area;
+        let g = v * (-along * inv_speed);
+        Twist::new(g.x, g.y, omega.signum() * (i0 * inv_area + along * a))
     }
 }
 
@@ -402,17 +407,22 @@ fn disc_integrals(r: f64, a: f64) -> (f64, f64) {
     // With rho(phi)² = r² + a² − 2 a r cos(phi) and m = 4 a r / (r + a)²:
     //   J0 = ∫ rho dphi = 4 (r + a) E(m),  J1 = 4 (r + a) (2 S − E),
     //   S = ∫_0^{pi/2} sin²(psi) sqrt(1 − m sin²(psi)) dpsi,  I0 = (r/3)(r J0 − a J1).
+    // The complementary modulus sqrt(1 − m) = |r − a| / (r + a) is taken exactly (no square root, and
+    // no cancellation in 1 − m near the rim); 1 / (3 m) is formed while the AGM runs.
     let sum = r + a;
-    let m = (4.0 * a * r / (sum * sum)).min(1.0);
+    let inv_sum = 1.0 / sum;
+    let m = (4.0 * a * r * inv_sum * inv_sum).min(1.0);
+    let complement = (r - a).abs() * inv_sum;
     let (e, s) = if 1.0 - m <= f64::EPSILON {
         // The rim: K diverges but (1 − m) K -> 0.
         (1.0, 1.0 / 3.0)
     } else {
-        let (k, e, k_minus_e_over_m) = elliptic::complete(m);
+        let inv_3m = sum * sum / (12.0 * a * r);
+        let (k, e, k_minus_e_over_m) = elliptic::complete(m, complement);
         let s = if m <= 0.5 {
-            k_minus_e_over_m / 3.0 - (k - 2.0 * e) / 3.0
+            (k_minus_e_over_m - (k - 2.0 * e)) * (1.0 / 3.0)
         } else {
-            ((1.0 - m) * k + (2.0 * m - 1.0) * e) / (3.0 * m)
+            (complement * complement * k + (2.0 * m - 1.0) * e) * inv_3m
         };
         (e, s)
     };
