@@ -183,9 +183,10 @@ pub struct FrictionalSolver {
 /// Storage reused between calls (no allocation per solve).
 #[derive(Debug, Clone, Default)]
 struct Buffers {
-    /// `(moment-to-force ratio, minimiser for a unit force along +x)` of a uniform disc.
-    disc_cache: Vec<(f64, Twist)>,
-    twists: Vec<Twist>,
+    /// `(moment-to-force ratio, minimiser for a unit force along +x, ∇D there)` of a uniform disc.
+    disc_cache: Vec<(f64, Twist, Twist)>,
+    /// A mode's twists, each with `∇D` there when it is already known (scaled coordinates).
+    twists: Vec<(Twist, Option<Twist>)>,
     found: Vec<Candidate>,
 }
 
@@ -317,8 +318,8 @@ impl Problem<'_> {
         modes: &Modes,
         warm: Option<Twist>,
         first_root_only: bool,
-        cache: &mut Vec<(f64, Twist)>,
-        out: &mut Vec<Twist>,
+        cache: &mut Vec<(f64, Twist, Twist)>,
+        out: &mut Vec<(Twist, Option<Twist>)>,
     ) {
         if r.k == 0 || r.c[..r.k].iter().all(|&c| c == 0.0) {
             return;
@@ -326,7 +327,7 @@ impl Problem<'_> {
         if r.k == 3 {
             let e = Matrix3::from_rows(&[r.e[0].transpose(), r.e[1].transpose(), r.e[2].transpose()]);
             if independent(&r.e) {
-                out.extend(e.try_inverse().map(|inv| inv * Vector3::new(r.c[0], r.c[1], r.c[2])));
+                out.extend(e.try_inverse().map(|inv| (inv * Vector3::new(r.c[0], r.c[1], r.c[2]), None)));
             }
             return;
         }
@@ -335,49 +336,60 @@ impl Problem<'_> {
         }
         if !r.sliding_friction {
             let Some(q0) = self.particular(r, warm.unwrap_or_else(Twist::zeros)) else { return };
-            out.extend(newton_on_affine(|q| self.evaluate(q, modes.pivot), &r.e[..r.k], q0));
+            out.extend(newton_on_affine(|q| self.evaluate(q, modes.pivot), &r.e[..r.k], q0).map(|q| (q, None)));
             return;
         }
         // One sliding contact, ∇D(q) ∥ w: the minimiser of D on w · q = 1, scaled onto a_n · q = b_n.
-        let Some(q_hat) = self.along_wrench(r.w[0], cache) else { return };
+        let Some((q_hat, gradient)) = self.along_wrench(r.w[0], cache) else { return };
         let alpha = r.c[0] / r.e[0].dot(&q_hat);
         if alpha.is_finite() && alpha > 0.0 {
-            out.push(q_hat * alpha);
+            // ∇D is homogeneous of degree 0: the same at q_hat alpha.
+            out.push((q_hat * alpha, gradient));
         }
     }
 
-    /// `argmin D(q) s.t. w · q = 1`; for a uniform disc from the cache of moment-to-force ratios.
-    fn along_wrench(&self, w: Twist, cache: &mut Vec<(f64, Twist)>) -> Option<Twist> {
+    /// `argmin D(q) s.t. w · q = 1`; for a uniform disc from the cache of moment-to-force ratios, which
+    /// also gives `∇D` there (rotated from the cached one: the disc's `∇D` turns with the twist).
+    fn along_wrench(&self, w: Twist, cache: &mut Vec<(f64, Twist, Twist)>) -> Option<(Twist, Option<Twist>)> {
         let solve = |w: Twist| newton_on_affine(|q| self.evaluate(q, None), &[w], w / w.norm_squared());
-        let Support::Disc(_) = self.support else { return solve(w) };
+        let Support::Disc(_) = self.support else { return solve(w).map(|q| (q, None)) };
         // D is invariant under rotations about the disc's centre: solve for the force along +x.
         let force = w.xy().norm();
         if force == 0.0 {
-            return solve(w);
+            return solve(w).map(|q| (q, None));
         }
         let ratio = w.z / force;
         // The ratio of one fingertip's cone edge is the same at every call but for rounding in the
         // moment arm: ratios this close share an answer (its sensitivity to the ratio is O(1)).
         let close = |cached: f64| (cached - ratio).abs() <= SAME_RATIO * (1.0 + ratio.abs());
-        let canonical = match cache.iter().find(|(k, _)| close(*k)) {
-            Some(&(_, q)) => q,
+        let (canonical, gradient) = match cache.iter().find(|(k, _, _)| close(*k)) {
+            Some(&(_, q, g)) => (q, g),
             None => {
                 let q = solve(Twist::new(1.0, 0.0, ratio))?;
+                let (_, g) = self.gradient(q, None)?;
                 if cache.len() == DISC_CACHE {
                     cache.remove(0);
                 }
-                cache.push((ratio, q));
-                q
+                cache.push((ratio, q, g));
+                (q, g)
             }
         };
         let (c, s) = (w.x / force, w.y / force);
-        Some(Twist::new(c * canonical.x - s * canonical.y, s * canonical.x + c * canonical.y, canonical.z) / force)
+        let turn = |q: Twist| Twist::new(c * q.x - s * q.y, s * q.x + c * q.y, q.z);
+        Some((turn(canonical) / force, Some(turn(gradient))))
     }
 
     /// The roots of `u · ∇D(q0 + s z) = 0` on the line `E q = c` of a two-row mode, `u ⊥ W`. Without
     /// sliding friction `u = z` and the function is the derivative of the convex `D` along the line:
     /// monotone, with one root, found by the secant method from `warm`.
-    fn line_roots(&self, r: &Rows, modes: &Modes, warm: Option<Twist>, first_root_only: bool, roots: &mut Vec<Twist>) {
+    fn line_roots(
+        &self,
+        r: &Rows,
+        modes: &Modes,
+        warm: Option<Twist>,
+        first_root_only: bool,
+        roots: &mut Vec<(Twist, Option<Twist>)>,
+    ) {
         let Some(q0) = self.particular(r, Twist::zeros()) else { return };
         let z = r.e[0].cross(&r.e[1]);
         let u = r.w[0].cross(&r.w[1]);
@@ -390,7 +402,7 @@ impl Problem<'_> {
         if first_root_only || !r.sliding_friction {
             let start = warm.map_or(0.0, |w| z.dot(&(w - q0)));
             if let Some(s) = secant(&g0, start, scale) {
-                roots.push(q0 + z * s);
+                roots.push((q0 + z * s, None));
                 return;
             }
         }
@@ -406,10 +418,10 @@ impl Problem<'_> {
                 continue;
             };
             if gs.abs() <= STATIONARITY_TOLERANCE * norm {
-                roots.push(q0 + z * (scale * phi.tan()));
+                roots.push((q0 + z * (scale * phi.tan()), None));
             } else if let Some((phi_a, ga)) = previous.filter(|(_, ga)| ga.signum() != gs.signum() && *ga != 0.0) {
                 if let Some(phi_root) = illinois(&at, phi_a, ga, phi, gs) {
-                    roots.push(q0 + z * (scale * phi_root.tan()));
+                    roots.push((q0 + z * (scale * phi_root.tan()), None));
                 }
             }
             previous = Some((phi, gs));
@@ -417,8 +429,13 @@ impl Problem<'_> {
     }
 
     /// The forces of a twist that satisfies a mode's equations, if the mode is consistent.
-    fn check(&self, r: &Rows, modes: &Modes, q: Twist) -> Option<Candidate> {
-        let (value, grad) = self.gradient(q, modes.pivot)?;
+    /// `known` is `∇D(q)` when the twist's solver already has it.
+    fn check(&self, r: &Rows, modes: &Modes, q: Twist, known: Option<Twist>) -> Option<Candidate> {
+        let (value, grad) = match known {
+            // D = q · ∇D (Euler), as the disc's own evaluation forms it.
+            Some(g) => (q.dot(&g), g),
+            None => self.gradient(q, modes.pivot)?,
+        };
         // λ from W λ = ∇D in the least-squares sense, then the residual.
         let rhs: [f64; 3] = std::array::from_fn(|i| if i < r.k { r.w[i].dot(&grad) } else { 0.0 });
         let lambda = gram_solve(&r.w[..r.k], &rhs[..r.k])?;
@@ -485,8 +502,8 @@ impl Problem<'_> {
         let Some(r) = self.rows(modes) else { return };
         buffers.twists.clear();
         self.twists(&r, modes, warm, first_root_only, &mut buffers.disc_cache, &mut buffers.twists);
-        for &q in &buffers.twists {
-            buffers.found.extend(self.check(&r, modes, q));
+        for &(q, known) in &buffers.twists {
+            buffers.found.extend(self.check(&r, modes, q, known));
         }
     }
 
