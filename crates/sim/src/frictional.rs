@@ -196,6 +196,8 @@ struct Problem<'a> {
     support: &'a Support,
     theta: f64,
     length: f64,
+    /// `1 / length`: every evaluation scales by it twice, and a product does not wait like a division.
+    inv_length: f64,
     b_scale: f64,
 }
 
@@ -231,11 +233,11 @@ struct Candidate {
 
 impl Problem<'_> {
     fn scale(&self, a: Twist) -> Twist {
-        Twist::new(a.x, a.y, a.z / self.length)
+        Twist::new(a.x, a.y, a.z * self.inv_length)
     }
 
     fn unscale(&self, q: Twist) -> Twist {
-        Twist::new(q.x, q.y, q.z / self.length)
+        Twist::new(q.x, q.y, q.z * self.inv_length)
     }
 
     fn evaluate(&self, q: Twist, skip: Option<usize>) -> Evaluation {
@@ -249,7 +251,7 @@ impl Problem<'_> {
     /// `(D, ∇D)` alone (no Hessian is formed or scaled: the root finding and the checks need none).
     fn gradient(&self, q: Twist, skip: Option<usize>) -> Option<(f64, Twist)> {
         let (value, g) = self.support.value_gradient_world_without(self.theta, self.unscale(q), skip)?;
-        Some((value, Twist::new(g.x, g.y, g.z / self.length)))
+        Some((value, Twist::new(g.x, g.y, g.z * self.inv_length)))
     }
 
     /// The pivot rows of foot `k`: the velocity of the foot, scaled.
@@ -567,6 +569,7 @@ impl FrictionalSolver {
             support,
             theta,
             length: support.radius(),
+            inv_length: 1.0 / support.radius(),
             b_scale: contacts.iter().map(|c| c.normal_speed.abs().max(c.tangent_speed.abs())).fold(0.0, f64::max),
         };
         if contacts.iter().all(|c| c.normal_speed <= 0.0) {
