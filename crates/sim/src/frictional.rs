@@ -671,8 +671,27 @@ fn independent(rows: &[Twist; 3]) -> bool {
 }
 
 /// Solves `G x = rhs` for the Gram matrix of `rows` (one to three), `None` when they are dependent.
+///
+/// One and two rows are solved in closed form with the very operations (and roundings) of the 3 × 3
+/// cofactor inverse of `G` padded with the identity, without forming the padding.
 fn gram_solve(rows: &[Twist], rhs: &[f64]) -> Option<[f64; 3]> {
     let k = rows.len();
+    if k == 1 {
+        let g00 = rows[0].dot(&rows[0]);
+        if g00.is_nan() || g00 <= INDEPENDENCE_TOLERANCE * g00 {
+            return None;
+        }
+        return Some([(1.0 / g00) * rhs[0], 0.0, 0.0]);
+    }
+    if k == 2 {
+        let (g00, g01, g11) = (rows[0].dot(&rows[0]), rows[0].dot(&rows[1]), rows[1].dot(&rows[1]));
+        let det = g00 * g11 - g01 * g01;
+        if det.is_nan() || det <= INDEPENDENCE_TOLERANCE * (g00 * g11) {
+            return None;
+        }
+        let (i00, i01, i11) = (g11 / det, -g01 / det, g00 / det);
+        return Some([i00 * rhs[0] + i01 * rhs[1], i01 * rhs[0] + i11 * rhs[1], 0.0]);
+    }
     let mut g = Matrix3::identity();
     for a in 0..k {
         for b in 0..k {
