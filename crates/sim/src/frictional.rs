@@ -709,15 +709,17 @@ fn gram_solve(rows: &[Twist], rhs: &[f64]) -> Option<[f64; 3]> {
 }
 
 /// The secant method on `g(s) = 0` from `start` (first step `1e-3 scale`): the root once a step moves
-/// `s` by less than [`ROOT_STEP_TOLERANCE`] of the line's scale (the residual alone can be small
-/// along a flat direction of `D` while `s` is still off), or `None` when it does not get there within
-/// [`ROOT_ITERATIONS`] steps.
+/// `s` by less than [`ROOT_STEP_TOLERANCE`] of the line's scale, or once the error the step leaves is
+/// predicted to be ten times below that (the residual alone can be small along a flat direction of `D`
+/// while `s` is still off), or `None` when it does not get there within [`ROOT_ITERATIONS`] steps.
 fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64) -> Option<f64> {
     let (mut s0, (mut g0, _)) = (start, g(start)?);
     if g0 == 0.0 {
         return Some(s0);
     }
     let mut s1 = start + 1e-3 * scale;
+    // The last two secant steps (not the first probe).
+    let mut steps: [Option<f64>; 2] = [None, None];
     for _ in 0..ROOT_ITERATIONS {
         let (g1, norm) = g(s1)?;
         if g1 == 0.0 {
@@ -731,9 +733,20 @@ fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64) -> Opt
         if !next.is_finite() || (next - s1).abs() > 1e3 * scale {
             return None;
         }
-        if (next - s1).abs() <= ROOT_STEP_TOLERANCE * (scale + s1.abs()) {
+        let step = (next - s1).abs();
+        let tolerance = ROOT_STEP_TOLERANCE * (scale + s1.abs());
+        if step <= tolerance {
             return Some(next);
         }
+        // The secant's error obeys e_(n+1) ~ C e_n e_(n-1); with the steps standing in for the errors
+        // (superlinear convergence), what this step leaves is about step² / (the step two before). Once
+        // that is ten times below the tolerance the next evaluation would only confirm it.
+        if let [Some(before), Some(previous)] = steps {
+            if step < previous && previous < before && 10.0 * step * step <= tolerance * before {
+                return Some(next);
+            }
+        }
+        steps = [steps[1], Some(step)];
         (s0, g0, s1) = (s1, g1, next);
     }
     None
