@@ -153,6 +153,20 @@ pub struct FrictionalSolution {
     pub ambiguous: bool,
 }
 
+impl FrictionalSolution {
+    /// The object at rest with every contact separating (what no pushing finger gives).
+    pub const AT_REST: FrictionalSolution = FrictionalSolution {
+        twist: Twist::new(0.0, 0.0, 0.0),
+        normal_forces: [0.0; MAX_CONTACTS],
+        tangent_forces: [0.0; MAX_CONTACTS],
+        modes: [ContactMode::Separating; MAX_CONTACTS],
+        pivot: None,
+        floor_dissipation: 0.0,
+        contact_dissipation: 0.0,
+        ambiguous: false,
+    };
+}
+
 /// Why the hand cannot move as commanded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum Blocked {
@@ -563,6 +577,20 @@ impl FrictionalSolver {
         support: &Support,
         theta: f64,
     ) -> Result<FrictionalSolution, Blocked> {
+        let mut out = FrictionalSolution::AT_REST;
+        self.solve_into(contacts, support, theta, &mut out).map(|()| out)
+    }
+
+    /// [`FrictionalSolver::solve`] writing the solution into `out` (a solution is a few hundred bytes:
+    /// a caller that solves in a loop keeps one instead of moving each through a `Result`). `out` is
+    /// left as it was when the hand is blocked.
+    pub fn solve_into(
+        &mut self,
+        contacts: &[FingerContact],
+        support: &Support,
+        theta: f64,
+        out: &mut FrictionalSolution,
+    ) -> Result<(), Blocked> {
         assert!(contacts.len() <= MAX_CONTACTS, "at most {MAX_CONTACTS} contacts per solve");
         let problem = Problem {
             contacts,
@@ -575,16 +603,8 @@ impl FrictionalSolver {
         if contacts.iter().all(|c| c.normal_speed <= 0.0) {
             // No finger pushes: standing still is consistent with every contact separating.
             self.warm = None;
-            return Ok(FrictionalSolution {
-                twist: Twist::zeros(),
-                normal_forces: [0.0; MAX_CONTACTS],
-                tangent_forces: [0.0; MAX_CONTACTS],
-                modes: [ContactMode::Separating; MAX_CONTACTS],
-                pivot: None,
-                floor_dissipation: 0.0,
-                contact_dissipation: 0.0,
-                ambiguous: false,
-            });
+            *out = FrictionalSolution::AT_REST;
+            return Ok(());
         }
         let warm_twist = self.warm.as_ref().map(|w| w.2);
         if let Some((previous, pivot, q)) = &self.warm {
@@ -596,7 +616,8 @@ impl FrictionalSolver {
             problem.solve_modes(&modes, Some(*q), true, &mut self.buffers);
             if let Some(c) = self.buffers.found.first().copied() {
                 self.remember(contacts, &c);
-                return Ok(problem.solution(&c, false));
+                *out = problem.solution(&c, false);
+                return Ok(());
             }
         }
         self.enumerations += 1;
@@ -625,7 +646,8 @@ impl FrictionalSolver {
             self.ambiguous += 1;
         }
         self.remember(contacts, &best);
-        Ok(problem.solution(&best, ambiguous))
+        *out = problem.solution(&best, ambiguous);
+        Ok(())
     }
 
     fn remember(&mut self, contacts: &[FingerContact], c: &Candidate) {

@@ -415,6 +415,8 @@ struct Integrator<'a> {
     /// Whether the frictional solver is needed (friction at some fingertip, or a point support).
     frictional: bool,
     frictional_contacts: Vec<FingerContact>,
+    /// The last frictional solution, also the frictional solver's output slot (a solution is a few
+    /// hundred bytes: it is written in place, not moved through a `Result`). Read only by observers.
     last_frictional: Option<FrictionalSolution>,
     /// Why the last failed pushing solve failed.
     last_block: Option<Blocked>,
@@ -625,21 +627,19 @@ impl<'a> Integrator<'a> {
             });
         }
         self.evaluations += 1;
-        let solution = match self.frictional_solver.solve(&self.frictional_contacts, &self.s.object.support, y.z) {
-            Ok(s) => s,
-            Err(blocked) => {
-                self.last_block = Some(blocked);
-                return Err(Squeezed);
-            }
-        };
+        // A blocked solve leaves the slot as it was: the last solution stays the last one.
+        let solution = self.last_frictional.get_or_insert(FrictionalSolution::AT_REST);
+        if let Err(blocked) =
+            self.frictional_solver.solve_into(&self.frictional_contacts, &self.s.object.support, y.z, solution)
+        {
+            self.last_block = Some(blocked);
+            return Err(Squeezed);
+        }
         self.pushing_fingers = self
             .contacts
             .iter()
             .zip(&solution.normal_forces)
             .fold(0, |m, (c, &f)| if f > 0.0 { m | (1 << c.finger) } else { m });
-        if self.keep_solution {
-            self.last_frictional = Some(solution);
-        }
         Ok(solution.twist)
     }
 
