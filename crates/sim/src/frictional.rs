@@ -201,6 +201,9 @@ struct Buffers {
     disc_cache: Vec<(f64, Twist, Twist)>,
     /// A mode's twists, each with `∇D` there when it is already known (scaled coordinates).
     twists: Vec<(Twist, Option<Twist>)>,
+    /// The secant slope `dg/ds` at the last continuity solve's root of a two-row mode: the next
+    /// continuity solve of that mode takes its first step as a Newton step with it.
+    slope: Option<f64>,
     found: Vec<Candidate>,
 }
 
@@ -335,6 +338,7 @@ impl Problem<'_> {
         warm: Option<Twist>,
         first_root_only: bool,
         cache: &mut Vec<(f64, Twist, Twist)>,
+        slope: &mut Option<f64>,
         out: &mut Vec<(Twist, Option<Twist>)>,
     ) {
         if r.k == 0 || r.c[..r.k].iter().all(|&c| c == 0.0) {
@@ -348,7 +352,7 @@ impl Problem<'_> {
             return;
         }
         if r.k == 2 {
-            return self.line_roots(r, modes, warm, first_root_only, out);
+            return self.line_roots(r, modes, warm, first_root_only, slope, out);
         }
         if !r.sliding_friction {
             let Some(q0) = self.particular(r, warm.unwrap_or_else(Twist::zeros)) else { return };
@@ -404,6 +408,7 @@ impl Problem<'_> {
         modes: &Modes,
         warm: Option<Twist>,
         first_root_only: bool,
+        slope: &mut Option<f64>,
         roots: &mut Vec<(Twist, Option<Twist>)>,
     ) {
         let Some(q0) = self.particular(r, Twist::zeros()) else { return };
@@ -417,7 +422,12 @@ impl Problem<'_> {
         let scale = q0.norm().max(f64::MIN_POSITIVE);
         if first_root_only || !r.sliding_friction {
             let start = warm.map_or(0.0, |w| z.dot(&(w - q0)));
-            if let Some(s) = secant(&g0, start, scale) {
+            // Continuity: the same mode as the last solve, whose slope along its line is a good guess.
+            let hint = if first_root_only { slope.take() } else { None };
+            if let Some((s, last_slope)) = secant(&g0, start, scale, hint) {
+                if first_root_only {
+                    *slope = Some(last_slope);
+                }
                 roots.push((q0 + z * s, None));
                 return;
             }
@@ -517,7 +527,7 @@ impl Problem<'_> {
     fn solve_modes(&self, modes: &Modes, warm: Option<Twist>, first_root_only: bool, buffers: &mut Buffers) {
         let Some(r) = self.rows(modes) else { return };
         buffers.twists.clear();
-        self.twists(&r, modes, warm, first_root_only, &mut buffers.disc_cache, &mut buffers.twists);
+        self.twists(&r, modes, warm, first_root_only, &mut buffers.disc_cache, &mut buffers.slope, &mut buffers.twists);
         for &(q, known) in &buffers.twists {
             buffers.found.extend(self.check(&r, modes, q, known));
         }
@@ -621,6 +631,8 @@ impl FrictionalSolver {
             }
         }
         self.enumerations += 1;
+        // The next continuity solve may be of another mode than the last one.
+        self.buffers.slope = None;
         self.buffers.found.clear();
         let mut modes = Modes { modes: [ContactMode::Separating; MAX_CONTACTS], pivot: None };
         let pivots = support.feet().len();
@@ -730,26 +742,30 @@ fn gram_solve(rows: &[Twist], rhs: &[f64]) -> Option<[f64; 3]> {
     Some([x[0], if k > 1 { x[1] } else { 0.0 }, if k > 2 { x[2] } else { 0.0 }])
 }
 
-/// The secant method on `g(s) = 0` from `start` (first step `1e-3 scale`): the root once a step moves
-/// `s` by less than [`ROOT_STEP_TOLERANCE`] of the line's scale, or once the error the step leaves is
-/// predicted to be ten times below that (the residual alone can be small along a flat direction of `D`
-/// while `s` is still off), or `None` when it does not get there within [`ROOT_ITERATIONS`] steps.
-fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64) -> Option<f64> {
+/// The secant method on `g(s) = 0` from `start`, first stepping by `−g(start) / slope` for a `slope`
+/// hint (a Newton step: continuity from the last solve) or else by `1e-3 scale`: the root and the last
+/// secant slope once a step moves `s` by less than [`ROOT_STEP_TOLERANCE`] of the line's scale, or
+/// once the error the step leaves is predicted to be ten times below that (the residual alone can be
+/// small along a flat direction of `D` while `s` is still off), or `None` when it does not get there
+/// within [`ROOT_ITERATIONS`] steps.
+fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64, slope: Option<f64>) -> Option<(f64, f64)> {
     let (mut s0, (mut g0, _)) = (start, g(start)?);
     if g0 == 0.0 {
-        return Some(s0);
+        return Some((s0, slope.unwrap_or(0.0)));
     }
-    let mut s1 = start + 1e-3 * scale;
-    // The last two secant steps (not the first probe).
+    let newton = slope.map(|d| -g0 / d).filter(|step| step.is_finite() && *step != 0.0 && step.abs() <= 0.1 * scale);
+    let mut s1 = start + newton.unwrap_or(1e-3 * scale);
+    // The last two secant steps (not the first one).
     let mut steps: [Option<f64>; 2] = [None, None];
     for _ in 0..ROOT_ITERATIONS {
         let (g1, norm) = g(s1)?;
+        let slope = (g1 - g0) / (s1 - s0);
         if g1 == 0.0 {
-            return Some(s1);
+            return Some((s1, slope));
         }
         let change = g1 - g0;
         if change == 0.0 {
-            return (g1.abs() <= STATIONARITY_TOLERANCE * norm).then_some(s1);
+            return (g1.abs() <= STATIONARITY_TOLERANCE * norm).then_some((s1, slope));
         }
         let next = s1 - g1 * (s1 - s0) / change;
         if !next.is_finite() || (next - s1).abs() > 1e3 * scale {
@@ -758,14 +774,14 @@ fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64) -> Opt
         let step = (next - s1).abs();
         let tolerance = ROOT_STEP_TOLERANCE * (scale + s1.abs());
         if step <= tolerance {
-            return Some(next);
+            return Some((next, slope));
         }
         // The secant's error obeys e_(n+1) ~ C e_n e_(n-1); with the steps standing in for the errors
         // (superlinear convergence), what this step leaves is about step² / (the step two before). Once
         // that is ten times below the tolerance the next evaluation would only confirm it.
         if let [Some(before), Some(previous)] = steps {
             if step < previous && previous < before && 10.0 * step * step <= tolerance * before {
-                return Some(next);
+                return Some((next, slope));
             }
         }
         steps = [steps[1], Some(step)];
