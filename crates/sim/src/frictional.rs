@@ -330,17 +330,10 @@ impl Problem<'_> {
 
     /// Every twist that satisfies a mode's equations (before the inequality checks).
     /// With `first_root_only`, a two-row mode returns the root reached from `warm` when there is one
-    /// (continuity); otherwise every root on its line.
-    fn twists(
-        &self,
-        r: &Rows,
-        modes: &Modes,
-        warm: Option<Twist>,
-        first_root_only: bool,
-        cache: &mut Vec<(f64, Twist, Twist)>,
-        slope: &mut Option<f64>,
-        out: &mut Vec<(Twist, Option<Twist>)>,
-    ) {
+    /// (continuity); otherwise every root on its line. Into `buffers.twists`, with the disc cache and
+    /// the continuity slope of `buffers`.
+    fn twists(&self, r: &Rows, modes: &Modes, warm: Option<Twist>, first_root_only: bool, buffers: &mut Buffers) {
+        let Buffers { disc_cache: cache, slope, twists: out, .. } = buffers;
         if r.k == 0 || r.c[..r.k].iter().all(|&c| c == 0.0) {
             return;
         }
@@ -527,7 +520,7 @@ impl Problem<'_> {
     fn solve_modes(&self, modes: &Modes, warm: Option<Twist>, first_root_only: bool, buffers: &mut Buffers) {
         let Some(r) = self.rows(modes) else { return };
         buffers.twists.clear();
-        self.twists(&r, modes, warm, first_root_only, &mut buffers.disc_cache, &mut buffers.slope, &mut buffers.twists);
+        self.twists(&r, modes, warm, first_root_only, buffers);
         for &(q, known) in &buffers.twists {
             buffers.found.extend(self.check(&r, modes, q, known));
         }
