@@ -526,18 +526,17 @@ impl Problem<'_> {
         }
     }
 
-    fn solution(&self, c: &Candidate, ambiguous: bool) -> FrictionalSolution {
+    /// Writes the solution of candidate `c` into `s` field by field (no temporary to copy).
+    fn write_solution(&self, c: &Candidate, ambiguous: bool, s: &mut FrictionalSolution) {
         let twist = self.unscale(c.q);
-        let mut s = FrictionalSolution {
-            twist,
-            normal_forces: [0.0; MAX_CONTACTS],
-            tangent_forces: [0.0; MAX_CONTACTS],
-            modes: c.modes.modes,
-            pivot: c.modes.pivot,
-            floor_dissipation: c.value,
-            contact_dissipation: 0.0,
-            ambiguous,
-        };
+        s.twist = twist;
+        s.normal_forces = [0.0; MAX_CONTACTS];
+        s.tangent_forces = [0.0; MAX_CONTACTS];
+        s.modes = c.modes.modes;
+        s.pivot = c.modes.pivot;
+        s.floor_dissipation = c.value;
+        s.contact_dissipation = 0.0;
+        s.ambiguous = ambiguous;
         for (i, tag) in c.tags[..c.k].iter().enumerate() {
             match *tag {
                 Generator::Normal(j) => s.normal_forces[j] = c.lambda[i].max(0.0),
@@ -557,7 +556,6 @@ impl Problem<'_> {
                 }
             }
         }
-        s
     }
 }
 
@@ -619,7 +617,7 @@ impl FrictionalSolver {
             problem.solve_modes(&modes, Some(*q), true, &mut self.buffers);
             if let Some(c) = self.buffers.found.first().copied() {
                 self.remember(contacts, &c);
-                *out = problem.solution(&c, false);
+                problem.write_solution(&c, false, out);
                 return Ok(());
             }
         }
@@ -651,7 +649,7 @@ impl FrictionalSolver {
             self.ambiguous += 1;
         }
         self.remember(contacts, &best);
-        *out = problem.solution(&best, ambiguous);
+        problem.write_solution(&best, ambiguous, out);
         Ok(())
     }
 
