@@ -218,10 +218,11 @@ struct Problem<'a> {
     b_scale: f64,
 }
 
+/// What a multiplier is; contacts by index (`u8`: a candidate stays small enough to copy inline).
 #[derive(Debug, Clone, Copy)]
 enum Generator {
-    Normal(usize),
-    Tangent(usize),
+    Normal(u8),
+    Tangent(u8),
     PivotX,
     PivotY,
 }
@@ -303,13 +304,13 @@ impl Problem<'_> {
             match modes.modes[i] {
                 ContactMode::Separating => {}
                 ContactMode::Sticking => {
-                    push(&mut r, an, contact.normal_speed, an, Generator::Normal(i))?;
-                    push(&mut r, at, contact.tangent_speed, at, Generator::Tangent(i))?;
+                    push(&mut r, an, contact.normal_speed, an, Generator::Normal(i as u8))?;
+                    push(&mut r, at, contact.tangent_speed, at, Generator::Tangent(i as u8))?;
                 }
                 mode => {
                     let w = an - at * (mode.slip_sign() * contact.mu);
                     r.sliding_friction |= contact.mu > 0.0;
-                    push(&mut r, an, contact.normal_speed, w, Generator::Normal(i))?;
+                    push(&mut r, an, contact.normal_speed, w, Generator::Normal(i as u8))?;
                 }
             }
         }
@@ -473,7 +474,7 @@ impl Problem<'_> {
                     if lambda[i] < -dual {
                         return None;
                     }
-                    normal[c] = lambda[i].max(0.0);
+                    normal[c as usize] = lambda[i].max(0.0);
                 }
                 Generator::Tangent(_) => {}
                 Generator::PivotX => pivot_force.x = lambda[i],
@@ -483,6 +484,7 @@ impl Problem<'_> {
         let mut power = 0.0;
         for (i, tag) in r.tags[..r.k].iter().enumerate() {
             if let Generator::Tangent(c) = *tag {
+                let c = c as usize;
                 let contact = &self.contacts[c];
                 if lambda[i].abs() > contact.mu * normal[c] + dual {
                     return None;
@@ -539,8 +541,8 @@ impl Problem<'_> {
         s.ambiguous = ambiguous;
         for (i, tag) in c.tags[..c.k].iter().enumerate() {
             match *tag {
-                Generator::Normal(j) => s.normal_forces[j] = c.lambda[i].max(0.0),
-                Generator::Tangent(j) => s.tangent_forces[j] = c.lambda[i],
+                Generator::Normal(j) => s.normal_forces[j as usize] = c.lambda[i].max(0.0),
+                Generator::Tangent(j) => s.tangent_forces[j as usize] = c.lambda[i],
                 _ => {}
             }
         }
