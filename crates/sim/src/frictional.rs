@@ -153,6 +153,20 @@ pub struct FrictionalSolution {
     pub ambiguous: bool,
 }
 
+impl FrictionalSolution {
+    /// The object at rest with every contact separating (what no pushing finger gives).
+    pub const AT_REST: FrictionalSolution = FrictionalSolution {
+        twist: Twist::new(0.0, 0.0, 0.0),
+        normal_forces: [0.0; MAX_CONTACTS],
+        tangent_forces: [0.0; MAX_CONTACTS],
+        modes: [ContactMode::Separating; MAX_CONTACTS],
+        pivot: None,
+        floor_dissipation: 0.0,
+        contact_dissipation: 0.0,
+        ambiguous: false,
+    };
+}
+
 /// Why the hand cannot move as commanded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum Blocked {
@@ -183,9 +197,13 @@ pub struct FrictionalSolver {
 /// Storage reused between calls (no allocation per solve).
 #[derive(Debug, Clone, Default)]
 struct Buffers {
-    /// `(moment-to-force ratio, minimiser for a unit force along +x)` of a uniform disc.
-    disc_cache: Vec<(f64, Twist)>,
-    twists: Vec<Twist>,
+    /// `(moment-to-force ratio, minimiser for a unit force along +x, ∇D there)` of a uniform disc.
+    disc_cache: Vec<(f64, Twist, Twist)>,
+    /// A mode's twists, each with `∇D` there when it is already known (scaled coordinates).
+    twists: Vec<(Twist, Option<Twist>)>,
+    /// The secant slope `dg/ds` at the last continuity solve's root of a two-row mode: the next
+    /// continuity solve of that mode takes its first step as a Newton step with it.
+    slope: Option<f64>,
     found: Vec<Candidate>,
 }
 
@@ -195,13 +213,16 @@ struct Problem<'a> {
     support: &'a Support,
     theta: f64,
     length: f64,
+    /// `1 / length`: every evaluation scales by it twice, and a product does not wait like a division.
+    inv_length: f64,
     b_scale: f64,
 }
 
+/// What a multiplier is; contacts by index (`u8`: a candidate stays small enough to copy inline).
 #[derive(Debug, Clone, Copy)]
 enum Generator {
-    Normal(usize),
-    Tangent(usize),
+    Normal(u8),
+    Tangent(u8),
     PivotX,
     PivotY,
 }
@@ -230,33 +251,25 @@ struct Candidate {
 
 impl Problem<'_> {
     fn scale(&self, a: Twist) -> Twist {
-        Twist::new(a.x, a.y, a.z / self.length)
+        Twist::new(a.x, a.y, a.z * self.inv_length)
     }
 
     fn unscale(&self, q: Twist) -> Twist {
-        Twist::new(q.x, q.y, q.z / self.length)
+        Twist::new(q.x, q.y, q.z * self.inv_length)
     }
 
     fn evaluate(&self, q: Twist, skip: Option<usize>) -> Evaluation {
-        self.evaluate_with(q, skip, true)
-    }
-
-    /// `(D, ∇D)` with the Hessian only where it is free.
-    fn gradient(&self, q: Twist, skip: Option<usize>) -> Evaluation {
-        self.evaluate_with(q, skip, false)
-    }
-
-    fn evaluate_with(&self, q: Twist, skip: Option<usize>, hessian: bool) -> Evaluation {
-        let q = self.unscale(q);
-        let d = if hessian {
-            self.support.evaluate_world_without(self.theta, q, skip)?
-        } else {
-            self.support.gradient_world_without(self.theta, q, skip)?
-        };
+        let d = self.support.evaluate_world_without(self.theta, self.unscale(q), skip)?;
         let l = self.length;
         let g = Twist::new(d.gradient.x, d.gradient.y, d.gradient.z / l);
         let w = Matrix3::from_diagonal(&Twist::new(1.0, 1.0, 1.0 / l));
         Some((d.value, g, w * d.hessian * w))
+    }
+
+    /// `(D, ∇D)` alone (no Hessian is formed or scaled: the root finding and the checks need none).
+    fn gradient(&self, q: Twist, skip: Option<usize>) -> Option<(f64, Twist)> {
+        let (value, g) = self.support.value_gradient_world_without(self.theta, self.unscale(q), skip)?;
+        Some((value, Twist::new(g.x, g.y, g.z * self.inv_length)))
     }
 
     /// The pivot rows of foot `k`: the velocity of the foot, scaled.
@@ -291,13 +304,13 @@ impl Problem<'_> {
             match modes.modes[i] {
                 ContactMode::Separating => {}
                 ContactMode::Sticking => {
-                    push(&mut r, an, contact.normal_speed, an, Generator::Normal(i))?;
-                    push(&mut r, at, contact.tangent_speed, at, Generator::Tangent(i))?;
+                    push(&mut r, an, contact.normal_speed, an, Generator::Normal(i as u8))?;
+                    push(&mut r, at, contact.tangent_speed, at, Generator::Tangent(i as u8))?;
                 }
                 mode => {
                     let w = an - at * (mode.slip_sign() * contact.mu);
                     r.sliding_friction |= contact.mu > 0.0;
-                    push(&mut r, an, contact.normal_speed, w, Generator::Normal(i))?;
+                    push(&mut r, an, contact.normal_speed, w, Generator::Normal(i as u8))?;
                 }
             }
         }
@@ -318,74 +331,80 @@ impl Problem<'_> {
 
     /// Every twist that satisfies a mode's equations (before the inequality checks).
     /// With `first_root_only`, a two-row mode returns the root reached from `warm` when there is one
-    /// (continuity); otherwise every root on its line.
-    fn twists(
-        &self,
-        r: &Rows,
-        modes: &Modes,
-        warm: Option<Twist>,
-        first_root_only: bool,
-        cache: &mut Vec<(f64, Twist)>,
-        out: &mut Vec<Twist>,
-    ) {
+    /// (continuity); otherwise every root on its line. Into `buffers.twists`, with the disc cache and
+    /// the continuity slope of `buffers`.
+    fn twists(&self, r: &Rows, modes: &Modes, warm: Option<Twist>, first_root_only: bool, buffers: &mut Buffers) {
+        let Buffers { disc_cache: cache, slope, twists: out, .. } = buffers;
         if r.k == 0 || r.c[..r.k].iter().all(|&c| c == 0.0) {
             return;
         }
         if r.k == 3 {
             let e = Matrix3::from_rows(&[r.e[0].transpose(), r.e[1].transpose(), r.e[2].transpose()]);
             if independent(&r.e) {
-                out.extend(e.try_inverse().map(|inv| inv * Vector3::new(r.c[0], r.c[1], r.c[2])));
+                out.extend(e.try_inverse().map(|inv| (inv * Vector3::new(r.c[0], r.c[1], r.c[2]), None)));
             }
             return;
         }
         if r.k == 2 {
-            return self.line_roots(r, modes, warm, first_root_only, out);
+            return self.line_roots(r, modes, warm, first_root_only, slope, out);
         }
         if !r.sliding_friction {
             let Some(q0) = self.particular(r, warm.unwrap_or_else(Twist::zeros)) else { return };
-            out.extend(newton_on_affine(|q| self.evaluate(q, modes.pivot), &r.e[..r.k], q0));
+            out.extend(newton_on_affine(|q| self.evaluate(q, modes.pivot), &r.e[..r.k], q0).map(|q| (q, None)));
             return;
         }
         // One sliding contact, ∇D(q) ∥ w: the minimiser of D on w · q = 1, scaled onto a_n · q = b_n.
-        let Some(q_hat) = self.along_wrench(r.w[0], cache) else { return };
+        let Some((q_hat, gradient)) = self.along_wrench(r.w[0], cache) else { return };
         let alpha = r.c[0] / r.e[0].dot(&q_hat);
         if alpha.is_finite() && alpha > 0.0 {
-            out.push(q_hat * alpha);
+            // ∇D is homogeneous of degree 0: the same at q_hat alpha.
+            out.push((q_hat * alpha, gradient));
         }
     }
 
-    /// `argmin D(q) s.t. w · q = 1`; for a uniform disc from the cache of moment-to-force ratios.
-    fn along_wrench(&self, w: Twist, cache: &mut Vec<(f64, Twist)>) -> Option<Twist> {
+    /// `argmin D(q) s.t. w · q = 1`; for a uniform disc from the cache of moment-to-force ratios, which
+    /// also gives `∇D` there (rotated from the cached one: the disc's `∇D` turns with the twist).
+    fn along_wrench(&self, w: Twist, cache: &mut Vec<(f64, Twist, Twist)>) -> Option<(Twist, Option<Twist>)> {
         let solve = |w: Twist| newton_on_affine(|q| self.evaluate(q, None), &[w], w / w.norm_squared());
-        let Support::Disc(_) = self.support else { return solve(w) };
+        let Support::Disc(_) = self.support else { return solve(w).map(|q| (q, None)) };
         // D is invariant under rotations about the disc's centre: solve for the force along +x.
         let force = w.xy().norm();
         if force == 0.0 {
-            return solve(w);
+            return solve(w).map(|q| (q, None));
         }
         let ratio = w.z / force;
         // The ratio of one fingertip's cone edge is the same at every call but for rounding in the
         // moment arm: ratios this close share an answer (its sensitivity to the ratio is O(1)).
         let close = |cached: f64| (cached - ratio).abs() <= SAME_RATIO * (1.0 + ratio.abs());
-        let canonical = match cache.iter().find(|(k, _)| close(*k)) {
-            Some(&(_, q)) => q,
+        let (canonical, gradient) = match cache.iter().find(|(k, _, _)| close(*k)) {
+            Some(&(_, q, g)) => (q, g),
             None => {
                 let q = solve(Twist::new(1.0, 0.0, ratio))?;
+                let (_, g) = self.gradient(q, None)?;
                 if cache.len() == DISC_CACHE {
                     cache.remove(0);
                 }
-                cache.push((ratio, q));
-                q
+                cache.push((ratio, q, g));
+                (q, g)
             }
         };
         let (c, s) = (w.x / force, w.y / force);
-        Some(Twist::new(c * canonical.x - s * canonical.y, s * canonical.x + c * canonical.y, canonical.z) / force)
+        let turn = |q: Twist| Twist::new(c * q.x - s * q.y, s * q.x + c * q.y, q.z);
+        Some((turn(canonical) / force, Some(turn(gradient))))
     }
 
     /// The roots of `u · ∇D(q0 + s z) = 0` on the line `E q = c` of a two-row mode, `u ⊥ W`. Without
     /// sliding friction `u = z` and the function is the derivative of the convex `D` along the line:
     /// monotone, with one root, found by the secant method from `warm`.
-    fn line_roots(&self, r: &Rows, modes: &Modes, warm: Option<Twist>, first_root_only: bool, roots: &mut Vec<Twist>) {
+    fn line_roots(
+        &self,
+        r: &Rows,
+        modes: &Modes,
+        warm: Option<Twist>,
+        first_root_only: bool,
+        slope: &mut Option<f64>,
+        roots: &mut Vec<(Twist, Option<Twist>)>,
+    ) {
         let Some(q0) = self.particular(r, Twist::zeros()) else { return };
         let z = r.e[0].cross(&r.e[1]);
         let u = r.w[0].cross(&r.w[1]);
@@ -393,12 +412,17 @@ impl Problem<'_> {
             return;
         }
         let (z, u) = (z.normalize(), u.normalize());
-        let g0 = |s: f64| self.gradient(q0 + z * s, modes.pivot).map(|(_, grad, _)| (u.dot(&grad), grad.norm()));
+        let g0 = |s: f64| self.gradient(q0 + z * s, modes.pivot).map(|(_, grad)| (u.dot(&grad), grad.norm()));
         let scale = q0.norm().max(f64::MIN_POSITIVE);
         if first_root_only || !r.sliding_friction {
             let start = warm.map_or(0.0, |w| z.dot(&(w - q0)));
-            if let Some(s) = secant(&g0, start, scale) {
-                roots.push(q0 + z * s);
+            // Continuity: the same mode as the last solve, whose slope along its line is a good guess.
+            let hint = if first_root_only { slope.take() } else { None };
+            if let Some((s, last_slope)) = secant(&g0, start, scale, hint) {
+                if first_root_only {
+                    *slope = Some(last_slope);
+                }
+                roots.push((q0 + z * s, None));
                 return;
             }
         }
@@ -414,10 +438,10 @@ impl Problem<'_> {
                 continue;
             };
             if gs.abs() <= STATIONARITY_TOLERANCE * norm {
-                roots.push(q0 + z * (scale * phi.tan()));
+                roots.push((q0 + z * (scale * phi.tan()), None));
             } else if let Some((phi_a, ga)) = previous.filter(|(_, ga)| ga.signum() != gs.signum() && *ga != 0.0) {
                 if let Some(phi_root) = illinois(&at, phi_a, ga, phi, gs) {
-                    roots.push(q0 + z * (scale * phi_root.tan()));
+                    roots.push((q0 + z * (scale * phi_root.tan()), None));
                 }
             }
             previous = Some((phi, gs));
@@ -425,8 +449,13 @@ impl Problem<'_> {
     }
 
     /// The forces of a twist that satisfies a mode's equations, if the mode is consistent.
-    fn check(&self, r: &Rows, modes: &Modes, q: Twist) -> Option<Candidate> {
-        let (value, grad, _) = self.gradient(q, modes.pivot)?;
+    /// `known` is `∇D(q)` when the twist's solver already has it.
+    fn check(&self, r: &Rows, modes: &Modes, q: Twist, known: Option<Twist>) -> Option<Candidate> {
+        let (value, grad) = match known {
+            // D = q · ∇D (Euler), as the disc's own evaluation forms it.
+            Some(g) => (q.dot(&g), g),
+            None => self.gradient(q, modes.pivot)?,
+        };
         // λ from W λ = ∇D in the least-squares sense, then the residual.
         let rhs: [f64; 3] = std::array::from_fn(|i| if i < r.k { r.w[i].dot(&grad) } else { 0.0 });
         let lambda = gram_solve(&r.w[..r.k], &rhs[..r.k])?;
@@ -445,7 +474,7 @@ impl Problem<'_> {
                     if lambda[i] < -dual {
                         return None;
                     }
-                    normal[c] = lambda[i].max(0.0);
+                    normal[c as usize] = lambda[i].max(0.0);
                 }
                 Generator::Tangent(_) => {}
                 Generator::PivotX => pivot_force.x = lambda[i],
@@ -455,6 +484,7 @@ impl Problem<'_> {
         let mut power = 0.0;
         for (i, tag) in r.tags[..r.k].iter().enumerate() {
             if let Generator::Tangent(c) = *tag {
+                let c = c as usize;
                 let contact = &self.contacts[c];
                 if lambda[i].abs() > contact.mu * normal[c] + dual {
                     return None;
@@ -492,28 +522,27 @@ impl Problem<'_> {
     fn solve_modes(&self, modes: &Modes, warm: Option<Twist>, first_root_only: bool, buffers: &mut Buffers) {
         let Some(r) = self.rows(modes) else { return };
         buffers.twists.clear();
-        self.twists(&r, modes, warm, first_root_only, &mut buffers.disc_cache, &mut buffers.twists);
-        for &q in &buffers.twists {
-            buffers.found.extend(self.check(&r, modes, q));
+        self.twists(&r, modes, warm, first_root_only, buffers);
+        for &(q, known) in &buffers.twists {
+            buffers.found.extend(self.check(&r, modes, q, known));
         }
     }
 
-    fn solution(&self, c: &Candidate, ambiguous: bool) -> FrictionalSolution {
+    /// Writes the solution of candidate `c` into `s` field by field (no temporary to copy).
+    fn write_solution(&self, c: &Candidate, ambiguous: bool, s: &mut FrictionalSolution) {
         let twist = self.unscale(c.q);
-        let mut s = FrictionalSolution {
-            twist,
-            normal_forces: [0.0; MAX_CONTACTS],
-            tangent_forces: [0.0; MAX_CONTACTS],
-            modes: c.modes.modes,
-            pivot: c.modes.pivot,
-            floor_dissipation: c.value,
-            contact_dissipation: 0.0,
-            ambiguous,
-        };
+        s.twist = twist;
+        s.normal_forces = [0.0; MAX_CONTACTS];
+        s.tangent_forces = [0.0; MAX_CONTACTS];
+        s.modes = c.modes.modes;
+        s.pivot = c.modes.pivot;
+        s.floor_dissipation = c.value;
+        s.contact_dissipation = 0.0;
+        s.ambiguous = ambiguous;
         for (i, tag) in c.tags[..c.k].iter().enumerate() {
             match *tag {
-                Generator::Normal(j) => s.normal_forces[j] = c.lambda[i].max(0.0),
-                Generator::Tangent(j) => s.tangent_forces[j] = c.lambda[i],
+                Generator::Normal(j) => s.normal_forces[j as usize] = c.lambda[i].max(0.0),
+                Generator::Tangent(j) => s.tangent_forces[j as usize] = c.lambda[i],
                 _ => {}
             }
         }
@@ -529,7 +558,6 @@ impl Problem<'_> {
                 }
             }
         }
-        s
     }
 }
 
@@ -552,27 +580,34 @@ impl FrictionalSolver {
         support: &Support,
         theta: f64,
     ) -> Result<FrictionalSolution, Blocked> {
+        let mut out = FrictionalSolution::AT_REST;
+        self.solve_into(contacts, support, theta, &mut out).map(|()| out)
+    }
+
+    /// [`FrictionalSolver::solve`] writing the solution into `out` (a solution is a few hundred bytes:
+    /// a caller that solves in a loop keeps one instead of moving each through a `Result`). `out` is
+    /// left as it was when the hand is blocked.
+    pub fn solve_into(
+        &mut self,
+        contacts: &[FingerContact],
+        support: &Support,
+        theta: f64,
+        out: &mut FrictionalSolution,
+    ) -> Result<(), Blocked> {
         assert!(contacts.len() <= MAX_CONTACTS, "at most {MAX_CONTACTS} contacts per solve");
         let problem = Problem {
             contacts,
             support,
             theta,
             length: support.radius(),
+            inv_length: 1.0 / support.radius(),
             b_scale: contacts.iter().map(|c| c.normal_speed.abs().max(c.tangent_speed.abs())).fold(0.0, f64::max),
         };
         if contacts.iter().all(|c| c.normal_speed <= 0.0) {
             // No finger pushes: standing still is consistent with every contact separating.
             self.warm = None;
-            return Ok(FrictionalSolution {
-                twist: Twist::zeros(),
-                normal_forces: [0.0; MAX_CONTACTS],
-                tangent_forces: [0.0; MAX_CONTACTS],
-                modes: [ContactMode::Separating; MAX_CONTACTS],
-                pivot: None,
-                floor_dissipation: 0.0,
-                contact_dissipation: 0.0,
-                ambiguous: false,
-            });
+            *out = FrictionalSolution::AT_REST;
+            return Ok(());
         }
         let warm_twist = self.warm.as_ref().map(|w| w.2);
         if let Some((previous, pivot, q)) = &self.warm {
@@ -584,10 +619,13 @@ impl FrictionalSolver {
             problem.solve_modes(&modes, Some(*q), true, &mut self.buffers);
             if let Some(c) = self.buffers.found.first().copied() {
                 self.remember(contacts, &c);
-                return Ok(problem.solution(&c, false));
+                problem.write_solution(&c, false, out);
+                return Ok(());
             }
         }
         self.enumerations += 1;
+        // The next continuity solve may be of another mode than the last one.
+        self.buffers.slope = None;
         self.buffers.found.clear();
         let mut modes = Modes { modes: [ContactMode::Separating; MAX_CONTACTS], pivot: None };
         let pivots = support.feet().len();
@@ -613,7 +651,8 @@ impl FrictionalSolver {
             self.ambiguous += 1;
         }
         self.remember(contacts, &best);
-        Ok(problem.solution(&best, ambiguous))
+        problem.write_solution(&best, ambiguous, out);
+        Ok(())
     }
 
     fn remember(&mut self, contacts: &[FingerContact], c: &Candidate) {
@@ -659,8 +698,27 @@ fn independent(rows: &[Twist; 3]) -> bool {
 }
 
 /// Solves `G x = rhs` for the Gram matrix of `rows` (one to three), `None` when they are dependent.
+///
+/// One and two rows are solved in closed form with the very operations (and roundings) of the 3 × 3
+/// cofactor inverse of `G` padded with the identity, without forming the padding.
 fn gram_solve(rows: &[Twist], rhs: &[f64]) -> Option<[f64; 3]> {
     let k = rows.len();
+    if k == 1 {
+        let g00 = rows[0].dot(&rows[0]);
+        if g00.is_nan() || g00 <= INDEPENDENCE_TOLERANCE * g00 {
+            return None;
+        }
+        return Some([(1.0 / g00) * rhs[0], 0.0, 0.0]);
+    }
+    if k == 2 {
+        let (g00, g01, g11) = (rows[0].dot(&rows[0]), rows[0].dot(&rows[1]), rows[1].dot(&rows[1]));
+        let det = g00 * g11 - g01 * g01;
+        if det.is_nan() || det <= INDEPENDENCE_TOLERANCE * (g00 * g11) {
+            return None;
+        }
+        let (i00, i01, i11) = (g11 / det, -g01 / det, g00 / det);
+        return Some([i00 * rhs[0] + i01 * rhs[1], i01 * rhs[0] + i11 * rhs[1], 0.0]);
+    }
     let mut g = Matrix3::identity();
     for a in 0..k {
         for b in 0..k {
@@ -677,32 +735,49 @@ fn gram_solve(rows: &[Twist], rhs: &[f64]) -> Option<[f64; 3]> {
     Some([x[0], if k > 1 { x[1] } else { 0.0 }, if k > 2 { x[2] } else { 0.0 }])
 }
 
-/// The secant method on `g(s) = 0` from `start` (first step `1e-3 scale`): the root once a step moves
-/// `s` by less than [`ROOT_STEP_TOLERANCE`] of the line's scale (the residual alone can be small
-/// along a flat direction of `D` while `s` is still off), or `None` when it does not get there within
-/// [`ROOT_ITERATIONS`] steps.
-fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64) -> Option<f64> {
+/// The secant method on `g(s) = 0` from `start`, first stepping by `−g(start) / slope` for a `slope`
+/// hint (a Newton step: continuity from the last solve) or else by `1e-3 scale`: the root and the last
+/// secant slope once a step moves `s` by less than [`ROOT_STEP_TOLERANCE`] of the line's scale, or
+/// once the error the step leaves is predicted to be ten times below that (the residual alone can be
+/// small along a flat direction of `D` while `s` is still off), or `None` when it does not get there
+/// within [`ROOT_ITERATIONS`] steps.
+fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64, slope: Option<f64>) -> Option<(f64, f64)> {
     let (mut s0, (mut g0, _)) = (start, g(start)?);
     if g0 == 0.0 {
-        return Some(s0);
+        return Some((s0, slope.unwrap_or(0.0)));
     }
-    let mut s1 = start + 1e-3 * scale;
+    let newton = slope.map(|d| -g0 / d).filter(|step| step.is_finite() && *step != 0.0 && step.abs() <= 0.1 * scale);
+    let mut s1 = start + newton.unwrap_or(1e-3 * scale);
+    // The last two secant steps (not the first one).
+    let mut steps: [Option<f64>; 2] = [None, None];
     for _ in 0..ROOT_ITERATIONS {
         let (g1, norm) = g(s1)?;
+        let slope = (g1 - g0) / (s1 - s0);
         if g1 == 0.0 {
-            return Some(s1);
+            return Some((s1, slope));
         }
         let change = g1 - g0;
         if change == 0.0 {
-            return (g1.abs() <= STATIONARITY_TOLERANCE * norm).then_some(s1);
+            return (g1.abs() <= STATIONARITY_TOLERANCE * norm).then_some((s1, slope));
         }
         let next = s1 - g1 * (s1 - s0) / change;
         if !next.is_finite() || (next - s1).abs() > 1e3 * scale {
             return None;
         }
-        if (next - s1).abs() <= ROOT_STEP_TOLERANCE * (scale + s1.abs()) {
-            return Some(next);
+        let step = (next - s1).abs();
+        let tolerance = ROOT_STEP_TOLERANCE * (scale + s1.abs());
+        if step <= tolerance {
+            return Some((next, slope));
         }
+        // The secant's error obeys e_(n+1) ~ C e_n e_(n-1); with the steps standing in for the errors
+        // (superlinear convergence), what this step leaves is about step² / (the step two before). Once
+        // that is ten times below the tolerance the next evaluation would only confirm it.
+        if let [Some(before), Some(previous)] = steps {
+            if step < previous && previous < before && 10.0 * step * step <= tolerance * before {
+                return Some((next, slope));
+            }
+        }
+        steps = [steps[1], Some(step)];
         (s0, g0, s1) = (s1, g1, next);
     }
     None

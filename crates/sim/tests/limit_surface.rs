@@ -55,6 +55,36 @@ fn a_disc_rotating_about_a_point_on_its_rim_resists_with_force_eight_over_three_
 }
 
 #[test]
+fn the_disc_gradient_matches_fifty_digit_values_of_its_elliptic_integral_form() {
+    // ∇D of a unit disc at q = (0.6, 0.8, kappa), from K(m) and E(m) evaluated to 50 digits (mpmath)
+    // in the closed form of `friction::disc_integrals`: what the double-precision AGM should reproduce
+    // to rounding: within 2e-14 of |∇D| near the rim (kappa = 1, where E = K − m (K − E)/m cancels
+    // by ln(4 / sqrt(1 − m))), and towards the series switch (kappa = 1e-3) the closed form's
+    // cancellation grows like 5e-16 / kappa² (a sweep of 948 kappas found 3e-14 at 0.11 and 1.2e-10
+    // just above 1e-3).
+    let reference = [
+        (0.1, [0.5992490595574275, 0.79899874607657, 0.025020892172477348]),
+        (0.5, [0.580612506756151, 0.7741500090082013, 0.12780919828415108]),
+        (0.9, [0.5305062059332993, 0.7073416079110658, 0.24579548460812028]),
+        (0.999999, [0.5092960725394158, 0.6790614300525544, 0.28294169664312835]),
+        (1.000001, [0.5092955632435979, 0.6790607509914638, 0.2829425454694915]),
+        (1.5, [0.37632775019955966, 0.5017703335994129, 0.4643170242386349]),
+        (3.0, [0.19718223319793773, 0.262909644263917, 0.6122870655667075]),
+        (30.0, [0.019997221836285727, 0.026662962448380973, 0.6661112268697196]),
+        (1000.0, [0.0005999999249999906, 0.0007999998999999875, 0.6666661666667604]),
+        (-2.0, [0.2903062533780755, 0.38707500450410065, -0.5477483547722014]),
+    ];
+    for (kappa, g) in reference {
+        let expected = Twist::new(g[0], g[1], g[2]);
+        let q = Twist::new(0.6, 0.8, kappa);
+        for got in [disc(1.0).evaluate(q).unwrap().gradient, disc(1.0).gradient_without(q, None).unwrap().gradient] {
+            let error = (got - expected).norm() / expected.norm();
+            assert!(error < 2e-14 + 5e-16 / (kappa * kappa), "kappa {kappa}: {got:?} vs {expected:?} ({error:e})");
+        }
+    }
+}
+
+#[test]
 fn a_rectangle_spinning_about_its_centre_matches_the_closed_form_moment() {
     // m = [2d + (a²/b) ln((b + d)/a) + (b²/a) ln((a + d)/b)] / 12, d = sqrt(a² + b²).
     for (a, b) in [(0.06, 0.02), (1.0, 1.0), (0.01, 0.3)] {
