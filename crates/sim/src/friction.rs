@@ -12,11 +12,14 @@
 //! Two regimes keep every formula free of cancellation:
 //! - rotation about an instantaneous centre `c = J v / omega` (`kappa = |omega| r / |v| >= KAPPA_SERIES`):
 //!   polygon integrals as sums over edges of closed-form fan-triangle integrals; disc integrals through
-//!   Carlson's elliptic integrals;
+//!   complete elliptic integrals (by the arithmetic-geometric mean);
 //! - near-translation (`kappa < KAPPA_SERIES`, including `omega = 0`): the Taylor series of
 //!   `||v + omega J xi||` in `s = omega / |v|` through fourth order, whose terms are area moments.
-//!   At the switch both regimes agree to about 1e-13 relative (the truncation error ~ kappa^5 and
-//!   the closed form's rounding ~ 1e-16 / kappa).
+//!   At the switch a polygon's two regimes agree to about 1e-13 relative (the truncation error
+//!   ~ kappa^5 and the closed form's rounding ~ 1e-16 / kappa). The disc's closed form cancels more:
+//!   its gradient is within about 2e-14 + 5e-16 / kappa² of 50-digit values, so up to about 1e-10
+//!   relative just above the switch (`tests/limit_surface.rs`); a higher-order series or a later
+//!   switch for discs would balance the two errors near 1e-11.
 
 use crate::elliptic;
 use crate::geometry::{Twist, Vec2, cross, perp, rotation};
