@@ -45,7 +45,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     })
     .map_err(|_| progress.cancelled())?;
     progress.finish();
-    let doc = SearchResultDoc::new(&search);
+    let doc = SearchResultDoc::new(&search).with_warnings(&spec.warnings);
     super::log(&format!(
         "search: {} trials, {} simulations in {:.3} s; optimum {}",
         doc.trials.len(),

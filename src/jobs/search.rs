@@ -84,6 +84,8 @@ pub(super) struct Planner {
     total: i64,
     /// The progress last written.
     reported: Option<Progress>,
+    /// The spec's warnings, for the result.
+    warnings: Vec<crate::spec::FieldError>,
 }
 
 /// What a trial unit found, stored on the unit until the canonical search asks for it.
@@ -122,7 +124,7 @@ impl Planner {
     fn new(spec: &SearchSpec) -> Planner {
         let search = spec.search();
         let total = spec.max_trials.min(search.strategies().len()) as i64;
-        Planner { search, applied: 0, total, reported: None }
+        Planner { search, applied: 0, total, reported: None, warnings: spec.warnings.clone() }
     }
 
     fn tell(&mut self, new: &[TrialRow], measures: &[(i64, f64, i64)]) {
@@ -148,7 +150,9 @@ impl Planner {
         loop {
             let s = &self.search;
             let decision = match s.ask() {
-                Ask::Done => Decision::Done(crate::json::to_string(&SearchResultDoc::new(s))),
+                Ask::Done => {
+                    Decision::Done(crate::json::to_string(&SearchResultDoc::new(s).with_warnings(&self.warnings)))
+                }
                 // Only the certified search asks these, and its ties are final: any order will do.
                 Ask::Robustness { .. } => match s.ask_excluding(pending) {
                     Some(Ask::Robustness { strategy }) => Decision::Unit(robustness_unit(strategy)),

@@ -160,6 +160,9 @@ pub struct SearchSpec {
     pub max_trials: usize,
     /// `mu m g` (N).
     pub force_unit: f64,
+    /// Valid but implausible values (an angular rate that looks like degrees per second), reported
+    /// in the result.
+    pub warnings: Vec<super::FieldError>,
 }
 
 impl SearchSpec {
@@ -266,9 +269,30 @@ impl SearchSpecDoc {
                 seed: self.seed,
                 max_trials: max_trials?,
                 force_unit: setup.force_unit,
+                warnings: [setup.warnings, self.space_warnings()].concat(),
             })
         })();
         errors.finish(spec)
+    }
+
+    /// Warnings for a searched angular rate beyond one turn a second (likely degrees per second).
+    fn space_warnings(&self) -> Vec<super::FieldError> {
+        let mut out = Vec::new();
+        for (name, r) in self.space.0.iter().filter(|(name, _)| name.as_str() == "theta_dot") {
+            for (end, v) in [("min", r.min), ("max", r.max)] {
+                if v.abs() > super::PLAUSIBLE_RATE {
+                    out.push(super::FieldError {
+                        pointer: format!("/space/{name}/{end}"),
+                        message: format!(
+                            "{v} rad/s is {:.1} turns a second: the API takes rad/s ({v} deg/s would be {:.4} rad/s)",
+                            v.abs() / std::f64::consts::TAU,
+                            v.to_radians()
+                        ),
+                    });
+                }
+            }
+        }
+        out
     }
 
     /// Refuses a space whose slowest strategy moves the hand for longer than [`MAX_MOTION_SECONDS`],
@@ -545,6 +569,9 @@ pub struct SearchResultDoc {
     /// R_a's lattice points at `grid_step`, checked in every feasible trial: the resolution to judge
     /// the result by.
     pub ra_points: usize,
+    /// Valid but implausible values of the spec, each at its pointer; absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<super::FieldError>,
 }
 
 impl SearchResultDoc {
@@ -592,6 +619,13 @@ impl SearchResultDoc {
             space_size: search.strategies().len(),
             grid_step: problem.step,
             ra_points: problem.ra_points.len(),
+            warnings: Vec::new(),
         }
+    }
+
+    /// The document with its spec's warnings.
+    pub fn with_warnings(mut self, warnings: &[super::FieldError]) -> Self {
+        self.warnings = warnings.to_vec();
+        self
     }
 }

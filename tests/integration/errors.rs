@@ -111,3 +111,25 @@ fn the_command_line_lists_every_missing_field_and_warns_of_degrees() {
     let result: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(result["warnings"][0]["pointer"], "/motion/theta_dot");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_searched_rate_in_degrees_warns_in_the_search_result_of_the_api_and_the_command_line() {
+    let mut spec = super::server::example("fig16-search.json");
+    spec["space"] = json!({
+        "l_dot": {"min": -0.003, "max": -0.003, "step": 0.001},
+        "theta_dot": {"min": 45.0, "max": 45.0, "step": 1.0},
+        "l0": {"min": 0.026, "max": 0.026, "step": 0.002}
+    });
+    let cli = super::server::command_line_search(&spec).await;
+    assert_eq!(cli["warnings"][0]["pointer"], "/space/theta_dot/min", "{cli}");
+    assert_eq!(cli["warnings"][1]["pointer"], "/space/theta_dot/max", "{cli}");
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let (status, body) = server.post_json("/api/searches", &spec).await;
+    assert_eq!(status, 202, "{body}");
+    let job = server
+        .wait_done(&format!("/api/searches/{}", body["id"].as_str().unwrap()), std::time::Duration::from_secs(120))
+        .await;
+    assert_eq!(job["result"]["warnings"], cli["warnings"], "{}", job["result"]);
+    server.stop().await;
+}
