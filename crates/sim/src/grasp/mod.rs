@@ -1,0 +1,159 @@
+//! The grasp simulation of section III-C: the hand follows its motion, the object moves by the
+//! quasi-static pushing solution, and the run ends in one of the outcomes of [`Outcome`].
+//!
+//! # Time stepping
+//!
+//! The object's pose obeys the ODE `d(x_cof, y_cof, theta)/dt = q(pose, t)`, with `q` the pushing
+//! solution ([`crate::pushing`]). Between contact events `q` is a smooth function of the pose and time,
+//! so the simulator integrates it with an error-controlled Dormand–Prince 5(4) method rather than the
+//! paper's fixed first-order step, and handles the non-smooth moments as events:
+//!
+//! - **free phases** (no finger touches): the object stands still, so the simulator jumps straight to
+//!   the next contact, located by conservative advancement on the analytic finger trajectories (a
+//!   finger cannot close a gap g faster than its speed bound allows) accelerated by Newton steps;
+//! - **contact onset** during a contact phase: after each step the gaps of the other fingers are
+//!   checked at the step's midpoint and end (cubic Hermite dense output); a crossing is located by
+//!   the Illinois method and the step is retaken up to it;
+//! - **separation**: the pushing solution lets a force fall to zero continuously; the error control
+//!   shortens steps around the kink and the finger leaves the contact set once its gap opens;
+//! - **squeezing**: when the contacts admit no motion the hand is blocked and stops.
+//!
+//! After every step the pose is projected back onto the active contacts (one Gauss–Newton step on the
+//! gaps), so penetration never accumulates. Steps are also capped so that no finger travels more than
+//! a quarter of the smaller of the finger and object radii in one step, which keeps the midpoint and
+//! end checks from stepping over a contact.
+//!
+//! The nominal time step `dt` of the scenario sets the accuracy: every step's local error estimate is
+//! at most `dt × LOCAL_ERROR_RATE` (1e-9 m at the default dt = 1e-3 s), and the contact tolerances
+//! scale with it, so results converge as `dt -> 0`.
+
+mod events;
+mod integrator;
+mod types;
+
+pub use types::*;
+
+use crate::contact::{
+    Contact, EdgeSet, Reach, finger_contacts, finger_gap, free_flight, gap_to_other_edges, touched_edges,
+};
+use crate::friction::Support;
+use crate::frictional::{Blocked, ContactMode, FingerContact, FrictionalSolution, FrictionalSolver};
+use crate::geometry::{Pose, Twist, Vec2, perp, rotation};
+use crate::motion::{MAX_FINGERS, Motion};
+use crate::pushing::{Constraint, MAX_CONTACTS, ROTATION_FREE_TOLERANCE, Solution, Solver, Squeezed};
+use crate::shape::Shape;
+use nalgebra::{Matrix3, Vector3};
+
+/// Local error allowed per step, per second of nominal time step (m/s): `dt = 1e-3 s` allows 1e-9 m.
+pub const LOCAL_ERROR_RATE: f64 = 1e-6;
+/// A finger whose gap is within this many local tolerances of the object is in contact.
+const CONTACT_REACH_FACTOR: f64 = 10.0;
+/// A finger overlapping the object by more than this at t = 0 (m) is interference.
+pub const INTERFERENCE_TOLERANCE: f64 = 1e-12;
+/// The largest fraction of min(r_F, r_O) a finger may travel relative to the object between two onset
+/// samples of a step.
+const TRAVEL_FRACTION: f64 = 0.25;
+/// The largest factor by which the step may grow after an accepted step.
+const MAX_GROWTH: f64 = 5.0;
+/// Angles (rad) up to which the hand's phase is rotated from its anchor by a series instead of computed
+/// in full; the series below is exact to rounding there.
+const SMALL_PHASE: f64 = 0.5;
+/// Secant corrections of a located onset on the integrated state.
+const MAX_ONSET_REFINEMENTS: usize = 3;
+/// Points along a step at which fingers that could reach the object are checked for onset.
+const ONSET_SAMPLES: usize = 8;
+/// Free-flight advancement steps before a grazing finger is handed to the integrator.
+const MAX_FREE_ITERATIONS: usize = 10_000;
+/// A step shorter than this fraction of the motion's duration means the hand cannot proceed.
+const MIN_STEP_FRACTION: f64 = 1e-13;
+
+/// Runs one grasp simulation.
+pub fn simulate(scenario: &Scenario) -> SimResult {
+    simulate_observed(scenario, &Params::default(), &mut NoObserver)
+}
+
+/// Runs one grasp simulation from `initial_pose` instead of the scenario's own (no copy of the
+/// scenario: the form used over lattices of initial poses).
+pub fn simulate_at(scenario: &Scenario, initial_pose: Pose) -> SimResult {
+    Integrator::new(scenario, &Params::default()).run_from(initial_pose, &mut NoObserver)
+}
+
+/// Runs one grasp simulation, reporting its progress to `observer`.
+pub fn simulate_observed(scenario: &Scenario, params: &Params, observer: &mut impl Observer) -> SimResult {
+    Integrator::new(scenario, params).run_from(scenario.initial_pose, observer)
+}
+
+/// Whether a finger overlaps the object at t = 0 (the pre-check that needs no simulation).
+pub fn interferes_at_start(scenario: &Scenario) -> bool {
+    interferes_at(scenario, scenario.initial_pose)
+}
+
+/// Whether a finger overlaps the object placed at `pose` at t = 0.
+pub fn interferes_at(scenario: &Scenario, pose: Pose) -> bool {
+    (0..scenario.motion.finger_count()).any(|j| {
+        let p = scenario.motion.finger(j, 0.0).0;
+        finger_gap(&scenario.object.shape, &pose, p, scenario.finger_radius) < -INTERFERENCE_TOLERANCE
+    })
+}
+
+/// The object state integrated: the centre of friction's world position and the orientation.
+type State = Vector3<f64>;
+
+/// An instant of a step for onset checks: its time, the object's pose and the hand's phase.
+type Instant = (f64, Pose, (f64, f64));
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum End {
+    Finished,
+    Blocked,
+    Timeout,
+}
+
+struct Integrator<'a> {
+    s: &'a Scenario,
+    params: &'a Params,
+    solver: Solver,
+    /// The solver for frictional fingertips or point supports.
+    frictional_solver: FrictionalSolver,
+    /// Whether the frictional solver is needed (friction at some fingertip, or a point support).
+    frictional: bool,
+    frictional_contacts: Vec<FingerContact>,
+    /// The last frictional solution, also the frictional solver's output slot (a solution is a few
+    /// hundred bytes: it is written in place, not moved through a `Result`). Read only by observers.
+    last_frictional: Option<FrictionalSolution>,
+    /// Why the last failed pushing solve failed.
+    last_block: Option<Blocked>,
+    contacts: Vec<Contact>,
+    /// The centres and velocities of the fingers whose contacts `contacts` holds.
+    finger_velocities: Vec<(usize, Vec2, Vec2)>,
+    constraints: Vec<Constraint>,
+    /// Fingers in the contact set (bit j for finger j).
+    mode: u32,
+    /// Centre of friction in the object frame (the centroid under uniform pressure).
+    centroid: Vec2,
+    /// Characteristic length for angle errors: the object radius (m).
+    length: f64,
+    tol: f64,
+    reach: f64,
+    t_end: f64,
+    evaluations: u64,
+    steps: u64,
+    last: Option<Solution>,
+    /// Fingers whose force was positive in the last pushing solution.
+    pushing_fingers: u32,
+    /// Whether the object is convex (a disc or a convex polygon).
+    convex: bool,
+    /// Whether to keep each pushing solution (its forces are reported to an observer).
+    keep_solution: bool,
+    /// The phase anchor `(t bits, sin, cos)`: the last instant whose phase was computed in full.
+    phase: std::cell::Cell<(u64, f64, f64)>,
+    /// The phase at the last instant asked for (many queries share an instant).
+    last_phase: std::cell::Cell<(u64, f64, f64)>,
+}
+
+/// An angle wrapped into (−pi, pi].
+pub fn wrap_angle(a: f64) -> f64 {
+    let two_pi = std::f64::consts::TAU;
+    let w = a - two_pi * (a / two_pi).round();
+    if w <= -std::f64::consts::PI { w + two_pi } else { w }
+}
