@@ -131,8 +131,8 @@ async fn verification_group(
     let region = jobs_db::get(&state.db, JobKind::Region, &v.region_id)
         .await?
         .ok_or_else(|| ApiError::not_found("region job", &v.region_id))?;
-    let r: RegionSpecDoc = serde_json::from_str(&region.spec).map_err(|e| ApiError::Internal(e.into()))?;
-    let outcomes: Vec<CheckedOutcome> = serde_json::from_str(&v.outcomes).map_err(|e| ApiError::Internal(e.into()))?;
+    let r: RegionSpecDoc = serde_json::from_str(&region.spec)?;
+    let outcomes: Vec<CheckedOutcome> = serde_json::from_str(&v.outcomes)?;
     let bench: Vec<BenchOutcomeDoc> = outcomes
         .iter()
         .filter(|o| q.fingertip.as_deref().is_none_or(|t| o.fingertip == t.trim()))
@@ -283,7 +283,7 @@ async fn completed(state: &AppState, id: &str) -> Result<(Job, CalibrationResult
         .result
         .as_deref()
         .ok_or_else(|| ApiError::Conflict(format!("calibration job {id} has no result yet (status {})", job.status)))?;
-    let result = serde_json::from_str(text).map_err(|e| ApiError::Internal(e.into()))?;
+    let result = serde_json::from_str(text)?;
     Ok((job, result))
 }
 
@@ -304,8 +304,7 @@ pub async fn plot(
         .jobs
         .compute_cancellable(move |_| calibration_figure(&result, format))
         .await
-        .map_err(ApiError::Internal)?
-        .map_err(|e| ApiError::Internal(e.into()))?;
+        .map_err(ApiError::Internal)??;
     Ok(Image { content_type: format.content_type(), bytes })
 }
 
@@ -344,7 +343,7 @@ pub async fn apply(
 ) -> Result<Created<Applied>, ApiError> {
     let request: ApplyRequest = if body.is_null() { ApplyRequest::default() } else { from_value(body)? };
     let (job, result) = completed(&state, &id).await?;
-    let doc: CalibrationJobDoc = serde_json::from_str(&job.spec).map_err(|e| ApiError::Internal(e.into()))?;
+    let doc: CalibrationJobDoc = serde_json::from_str(&job.spec)?;
     let group =
         doc.groups.first().ok_or_else(|| ApiError::Internal(anyhow::anyhow!("a calibration without groups")))?;
     let Some(mu) = result.parameters.finger_friction else {

@@ -75,7 +75,7 @@ async fn side(state: &AppState, raw: &str, pointer: &str) -> Result<(SideDoc, Si
     let Some(v) = verifications::get(&state.db, &id).await? else {
         return Err(ApiError::field(pointer, format!("no region job or verification with id {id}")));
     };
-    let outcomes: Vec<CheckedOutcome> = serde_json::from_str(&v.outcomes).map_err(|e| ApiError::Internal(e.into()))?;
+    let outcomes: Vec<CheckedOutcome> = serde_json::from_str(&v.outcomes)?;
     let with_theta = outcomes.iter().any(|o| o.theta != 0.0);
     let side = Side::of_bench(&outcomes, with_theta);
     let doc = SideDoc {

@@ -81,6 +81,33 @@ impl From<sqlx::Error> for ApiError {
     }
 }
 
+// The service's own data that does not read back (a stored document, an export being written) is
+// an internal error: input from a request never takes these paths (it goes through `spec`, whose
+// errors are `Invalid`).
+impl From<serde_json::Error> for ApiError {
+    fn from(e: serde_json::Error) -> Self {
+        ApiError::Internal(anyhow::Error::new(e).context("a stored document"))
+    }
+}
+
+impl From<csv::Error> for ApiError {
+    fn from(e: csv::Error) -> Self {
+        ApiError::Internal(anyhow::Error::new(e).context("writing CSV"))
+    }
+}
+
+impl From<std::string::FromUtf8Error> for ApiError {
+    fn from(e: std::string::FromUtf8Error) -> Self {
+        ApiError::Internal(anyhow::Error::new(e).context("text that is not UTF-8"))
+    }
+}
+
+impl From<crate::plot::PlotError> for ApiError {
+    fn from(e: crate::plot::PlotError) -> Self {
+        ApiError::Internal(anyhow::Error::new(e).context("drawing a figure"))
+    }
+}
+
 impl From<crate::spec::JsonError> for ApiError {
     fn from(e: crate::spec::JsonError) -> Self {
         match e {

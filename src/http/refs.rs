@@ -26,7 +26,7 @@ pub async fn resolve(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiErro
         let Some(stored) = specs::get(db, kind, &id.hyphenated().to_string()).await? else {
             return Err(ApiError::field(pointer, format!("no stored {} with this id", kind.replace('_', " "))));
         };
-        let value: serde_json::Value = serde_json::from_str(&stored.spec).map_err(|e| ApiError::Internal(e.into()))?;
+        let value: serde_json::Value = serde_json::from_str(&stored.spec)?;
         for f in fields {
             if map.contains_key(*f) {
                 return Err(ApiError::field(format!("/{f}"), format!("is given both here and by /{field}")));

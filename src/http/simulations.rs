@@ -130,8 +130,8 @@ pub async fn simulate(
 
 fn shape(r: SimulationRecord) -> Result<SimulationRecordDoc, ApiError> {
     Ok(SimulationRecordDoc {
-        scenario: serde_json::from_str(&r.spec).map_err(|e| ApiError::Internal(e.into()))?,
-        result: serde_json::from_str(&r.result).map_err(|e| ApiError::Internal(e.into()))?,
+        scenario: serde_json::from_str(&r.spec)?,
+        result: serde_json::from_str(&r.result)?,
         id: r.id,
         created_at: r.created_at,
         outcome: r.outcome,

@@ -210,7 +210,7 @@ macro_rules! stored_spec_resource {
             }
 
             fn shape(s: StoredSpec) -> Result<$stored, ApiError> {
-                let spec = serde_json::from_str(&s.spec).map_err(|e| ApiError::Internal(e.into()))?;
+                let spec = serde_json::from_str(&s.spec)?;
                 Ok($stored { id: s.id, name: s.name, spec, created_at: s.created_at })
             }
 

@@ -112,12 +112,8 @@ pub struct VerificationFilter {
 }
 
 fn doc(row: VerificationRow, with_outcomes: bool) -> Result<VerificationDoc, ApiError> {
-    let agreement: AgreementDoc = serde_json::from_str(&row.agreement).map_err(|e| ApiError::Internal(e.into()))?;
-    let outcomes = if with_outcomes {
-        Some(serde_json::from_str::<Vec<CheckedOutcome>>(&row.outcomes).map_err(|e| ApiError::Internal(e.into()))?)
-    } else {
-        None
-    };
+    let agreement: AgreementDoc = serde_json::from_str(&row.agreement)?;
+    let outcomes = if with_outcomes { Some(serde_json::from_str::<Vec<CheckedOutcome>>(&row.outcomes)?) } else { None };
     Ok(VerificationDoc {
         id: row.id,
         region_id: row.region_id,
@@ -282,9 +278,7 @@ pub async fn delete(State(state): State<AppState>, Id(id): Id) -> Result<StatusC
 pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
     let d = doc(load(&state, &id).await?, true)?;
     let mut w = csv::Writer::from_writer(Vec::new());
-    let internal = |e: csv::Error| ApiError::Internal(e.into());
-    w.write_record(["x", "y", "theta", "success", "fingertip", "notes", "simulated", "on_lattice", "agrees"])
-        .map_err(internal)?;
+    w.write_record(["x", "y", "theta", "success", "fingertip", "notes", "simulated", "on_lattice", "agrees"])?;
     for o in d.outcomes.unwrap_or_default() {
         w.write_record([
             crate::json::coordinate(o.x),
@@ -296,14 +290,10 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
             o.simulated,
             o.on_lattice.to_string(),
             o.agrees.map_or(String::new(), |a| a.to_string()),
-        ])
-        .map_err(internal)?;
+        ])?;
     }
     let bytes = w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?;
-    Ok(Csv {
-        filename: format!("verification-{id}.csv"),
-        text: String::from_utf8(bytes).map_err(|e| ApiError::Internal(e.into()))?,
-    })
+    Ok(Csv { filename: format!("verification-{id}.csv"), text: String::from_utf8(bytes)? })
 }
 
 /// The verification drawn as Fig. 14: successes and failures over the simulated region's boundary,
@@ -347,8 +337,7 @@ pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<Plo
                 format,
             )
         })
-        .await?
-        .map_err(|e| ApiError::Internal(e.into()))?;
+        .await??;
     Ok(Image { content_type: format.content_type(), bytes })
 }
 
