@@ -254,7 +254,7 @@ pub async fn list(
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
 pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = super::jobs::load(&state, JobKind::Calibration, &id).await?;
-    Encoded::off_runtime(move || job_doc(job, true)).await
+    Encoded::off_runtime(super::jobs::stored_bytes(&job), move || job_doc(job, true)).await
 }
 
 /// Deletes a finished calibration job (hands it applied stay).

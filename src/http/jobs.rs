@@ -231,6 +231,11 @@ impl PlotQuery {
     }
 }
 
+/// The stored text a job's document is made from.
+pub(super) fn stored_bytes(job: &Job) -> usize {
+    job.spec.len() + job.result.as_ref().map_or(0, String::len)
+}
+
 pub(super) fn parse_json(text: &Option<String>) -> Option<serde_json::Value> {
     text.as_deref().and_then(|t| serde_json::from_str(t).ok())
 }
@@ -410,7 +415,7 @@ pub(super) async fn load(state: &AppState, kind: JobKind, id: &str) -> Result<Jo
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
 pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Region, &id).await?;
-    Encoded::off_runtime(move || region_doc(job)).await
+    Encoded::off_runtime(stored_bytes(&job), move || region_doc(job)).await
 }
 
 pub(super) async fn cancel(
@@ -587,7 +592,7 @@ pub async fn list_searches(
 pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let (trials, simulations) = crate::db::units::speculative(&state.db, &id).await?;
-    Encoded::off_runtime(move || {
+    Encoded::off_runtime(stored_bytes(&job), move || {
         let mut doc = search_doc(job);
         doc.speculative = Some(SpeculativeDoc { trials, simulations });
         doc

@@ -15,6 +15,10 @@ impl<T: Serialize> IntoResponse for Json<T> {
     }
 }
 
+/// Stored text above this many bytes is parsed and encoded again off the async runtime (about a
+/// millisecond of work).
+pub const LARGE_BODY: usize = 256 * 1024;
+
 /// A JSON response encoded beforehand, where encoding cannot hold up the async runtime: large
 /// documents (a trajectory of 10,000 samples, a region of millions of cells) are encoded on the
 /// compute pool with the result they carry, or on a blocking thread ([`Encoded::off_runtime`]).
@@ -27,11 +31,17 @@ impl Encoded {
         Encoded(crate::json::to_vec(value))
     }
 
-    /// Builds the document with `make` and encodes it on a blocking thread: parsing stored JSON and
-    /// writing it again stays off the threads that serve requests.
+    /// Builds the document with `make` and encodes it: on a blocking thread when the stored text it
+    /// is made from is `stored_bytes` long or more than [`LARGE_BODY`] (parsing stored JSON and writing
+    /// it again then stays off the threads that serve requests), here otherwise (a handoff to a
+    /// blocking thread costs more than encoding a few kilobytes).
     pub async fn off_runtime<T: Serialize>(
+        stored_bytes: usize,
         make: impl FnOnce() -> T + Send + 'static,
     ) -> Result<Self, super::error::ApiError> {
+        if stored_bytes <= LARGE_BODY {
+            return Ok(Encoded::of(&make()));
+        }
         tokio::task::spawn_blocking(move || Encoded::of(&make()))
             .await
             .map_err(|e| super::error::ApiError::Internal(anyhow::anyhow!("encoding a response failed: {e}")))
