@@ -935,7 +935,7 @@ pub struct ProposalDoc {
     pub strategy: i64,
     /// Its parameters.
     #[schema(value_type = std::collections::BTreeMap<String, f64>)]
-    pub params: serde_json::Value,
+    pub params: crate::spec::ParamsDoc,
     /// Its time T (s).
     pub time: f64,
     /// The R_a points to try, in order: `[x, y]` or `[x, y, theta]`. Stop at the first failure.

@@ -4,6 +4,7 @@
 //! The JSON shapes are the ones stored before the types existed, so a database keeps working.
 
 use crate::db::units::{NewUnit, Unit, UnitKind};
+use crate::spec::ParamsDoc;
 use grasplab_search::search::Search;
 use serde::{Deserialize, Serialize};
 
@@ -23,7 +24,7 @@ pub enum UnitPayload {
         /// The strategy's index in the space.
         strategy: usize,
         /// Its parameters, by name in the space's order.
-        params: serde_json::Value,
+        params: ParamsDoc,
         /// The R_a points to try.
         points: Vec<usize>,
     },
@@ -47,8 +48,7 @@ struct Range {
 #[serde(deny_unknown_fields)]
 struct Trial {
     strategy: usize,
-    #[serde(default)]
-    params: serde_json::Value,
+    params: ParamsDoc,
     points: Vec<usize>,
 }
 
@@ -123,7 +123,7 @@ pub struct Proposal {
     /// The strategy's index in the space.
     pub strategy: usize,
     /// Its parameters, by name in the space's order.
-    pub params: serde_json::Value,
+    pub params: ParamsDoc,
     /// Its time T (s).
     pub time: f64,
     /// The R_a points to try, by index, in order.
@@ -146,7 +146,7 @@ impl Proposal {
         Proposal {
             trial_index: search.trials().len() as i64 + 1,
             strategy,
-            params: params(search, strategy),
+            params: ParamsDoc::of(search, strategy),
             time: search.strategies()[strategy].time,
             point_indices: points.to_vec(),
             points: poses,
@@ -157,14 +157,6 @@ impl Proposal {
     pub fn stored(text: Option<&str>) -> Option<Self> {
         serde_json::from_str(text?).ok()
     }
-}
-
-/// A strategy's parameters as a JSON object, in the space's order.
-pub fn params(search: &Search, strategy: usize) -> serde_json::Value {
-    let st = &search.strategies()[strategy];
-    let map: serde_json::Map<String, serde_json::Value> =
-        st.params.iter().map(|(p, v)| (p.name().to_string(), serde_json::json!(v))).collect();
-    serde_json::Value::Object(map)
 }
 
 #[cfg(test)]
@@ -182,7 +174,7 @@ mod tests {
             (UnitKind::Points, UnitPayload::Points { start: 3, end: 9 }, r#"{"start":3,"end":9}"#),
             (
                 UnitKind::Trial,
-                UnitPayload::Trial { strategy: 4, params: serde_json::json!({"l0": 0.03}), points: vec![1, 2] },
+                UnitPayload::Trial { strategy: 4, params: ParamsDoc(vec![("l0", 0.03)]), points: vec![1, 2] },
                 r#"{"strategy":4,"params":{"l0":0.03},"points":[1,2]}"#,
             ),
             (UnitKind::Robustness, UnitPayload::Robustness { strategy: 7 }, r#"{"strategy":7}"#),

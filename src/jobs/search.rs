@@ -15,7 +15,7 @@
 //! exactly the command line. With a bench oracle the question becomes a proposal (once no simulated
 //! question is out) and the job waits for its outcomes.
 
-use super::model::{Proposal, UnitPayload, params};
+use super::model::{Proposal, UnitPayload};
 use super::region::grid_row;
 use super::{Failure, Jobs, Output, Plan};
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
@@ -206,7 +206,9 @@ impl Planner {
         let s = &self.search;
         let o = s.outcome();
         let best = o.optimum.map(|i| {
-            crate::json::to_string(&serde_json::json!({"params": params(s, i), "time": s.strategies()[i].time}))
+            crate::json::to_string(
+                &serde_json::json!({"params": crate::spec::ParamsDoc::of(s, i), "time": s.strategies()[i].time}),
+            )
         });
         let trials = s.trials().len() as i64;
         (trials, if done { trials } else { self.total }, o.evaluations as i64, best)
@@ -214,7 +216,7 @@ impl Planner {
 }
 
 fn trial_unit(s: &Search, strategy: usize, points: &[usize]) -> NewUnit {
-    UnitPayload::Trial { strategy, params: params(s, strategy), points: points.to_vec() }
+    UnitPayload::Trial { strategy, params: crate::spec::ParamsDoc::of(s, strategy), points: points.to_vec() }
         .unit(UnitKind::Trial, strategy as i64)
 }
 
@@ -227,7 +229,7 @@ fn trial_row(s: &Search, strategy: usize, outcome: &TrialOutcome) -> TrialRow {
     TrialRow {
         trial_index: 0,
         strategy: strategy as i64,
-        params: crate::json::to_string(&params(s, strategy)),
+        params: crate::json::to_string(&crate::spec::ParamsDoc::of(s, strategy)),
         feasible: outcome.feasible,
         time: s.strategies()[strategy].time,
         failed_points: crate::json::to_string(&outcome.failed_points),

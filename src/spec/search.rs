@@ -496,6 +496,30 @@ impl Serialize for ParamsDoc {
     }
 }
 
+/// Read back from a stored record (a unit's payload, a bench proposal): every name must be a
+/// searchable parameter.
+impl<'de> serde::Deserialize<'de> for ParamsDoc {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = ParamsDoc;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an object of strategy parameters")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<ParamsDoc, A::Error> {
+                let mut out = Vec::new();
+                while let Some((name, value)) = map.next_entry::<String, f64>()? {
+                    let param = grasplab_search::strategy::Param::from_name(&name)
+                        .ok_or_else(|| serde::de::Error::custom(format!("`{name}` is not a strategy parameter")))?;
+                    out.push((param.name(), value));
+                }
+                Ok(ParamsDoc(out))
+            }
+        }
+        deserializer.deserialize_map(Visitor)
+    }
+}
+
 impl ParamsDoc {
     /// The parameters of `strategy` in the space's order.
     pub fn of(search: &Search, strategy: usize) -> Self {
