@@ -3,7 +3,7 @@
 use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::Query;
-use super::jobs::region_grid;
+use super::regions::region_grid;
 use super::response::Json;
 use crate::bench::{CheckedOutcome, ComparisonCounts, Side, compare};
 use crate::db::jobs::{self as jobs_db, JobKind};

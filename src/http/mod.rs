@@ -11,6 +11,7 @@ pub mod guard;
 pub mod metrics;
 pub mod response;
 
+pub mod bench;
 pub mod calibrations;
 pub mod compare;
 pub mod conn;
@@ -18,6 +19,8 @@ pub mod docs;
 pub mod health;
 pub mod jobs;
 pub mod refs;
+pub mod regions;
+pub mod searches;
 pub mod simulations;
 pub mod specs;
 pub mod verifications;
@@ -82,7 +85,9 @@ pub fn api_router() -> (Router<AppState>, utoipa::openapi::OpenApi) {
     let (router, api) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(specs::router())
         .merge(simulations::router())
-        .merge(jobs::router())
+        .merge(regions::router())
+        .merge(searches::router())
+        .merge(bench::router())
         .merge(verifications::router())
         .merge(calibrations::router())
         .merge(compare::router())

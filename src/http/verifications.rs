@@ -4,7 +4,8 @@
 use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::{Id, PageQuery, Query, RawBody, from_value};
-use super::jobs::{PlotQuery, region_grid};
+use super::jobs::PlotQuery;
+use super::regions::region_grid;
 use super::response::{Created, Csv, Image, Json, csv_text};
 use crate::bench::{AgreementDoc, CheckedOutcome, agreement, check, lattice_point};
 use crate::db::verifications::{self as db, VerificationRow};

@@ -1,0 +1,210 @@
+//! The bench protocol of a search: a search whose oracle is `bench` stops at a proposal (a strategy
+//! and the R_a points to try), the bench answers it with physical grasps (`bench-trials`), and the
+//! search goes on; `oracle` switches a search between simulated and bench trials.
+
+use super::AppState;
+use super::error::{ApiError, Problem};
+use super::extract::{Id, JsonBody, from_value};
+use super::jobs::{JobAccepted, JobStatus, load};
+use super::response::{Created, Json};
+use super::searches::trial_doc;
+use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
+use crate::db::trials;
+use crate::jobs::model::Proposal;
+use crate::spec::{TrialDoc, parse_search_spec};
+use axum::extract::State;
+use axum::http::StatusCode;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+/// The trial a bench search waits for: the strategy and the R_a points to try, in order.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ProposalDoc {
+    /// The trial's number.
+    pub trial_index: i64,
+    /// The strategy's index in the space.
+    pub strategy: i64,
+    /// Its parameters.
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
+    pub params: serde_json::Value,
+    /// Its time T (s).
+    pub time: f64,
+    /// The R_a points to try, in order: `[x, y]` or `[x, y, theta]`. Stop at the first failure.
+    pub points: Vec<Vec<f64>>,
+}
+
+impl From<Proposal> for ProposalDoc {
+    fn from(p: Proposal) -> Self {
+        ProposalDoc {
+            trial_index: p.trial_index,
+            strategy: p.strategy as i64,
+            params: p.params,
+            time: p.time,
+            points: p.points,
+        }
+    }
+}
+
+/// The proposal a bench search waits for.
+#[utoipa::path(get, path = "/api/searches/{id}/proposal", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "The proposal", body = ProposalDoc),
+        (status = 404, description = "No such job, or it waits for no bench outcomes", body = Problem, content_type = "application/problem+json")))]
+pub async fn proposal(State(state): State<AppState>, Id(id): Id) -> Result<Json<ProposalDoc>, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    Ok(Json(awaited(&job)?.into()))
+}
+
+/// The proposal a bench search waits for (404 when it waits for none).
+fn awaited(job: &Job) -> Result<Proposal, ApiError> {
+    Proposal::stored(job.awaiting.as_deref())
+        .ok_or_else(|| ApiError::NotFound(format!("search job {} waits for no bench outcomes", job.id)))
+}
+
+/// Physical outcomes for the proposed trial.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BenchTrialDoc {
+    /// The proposal's trial number (guards against answering a stale proposal).
+    pub trial_index: i64,
+    /// One outcome per point tried, in any order, each point once.
+    pub outcomes: Vec<BenchOutcome>,
+}
+
+/// One physical grasp.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BenchOutcome {
+    /// X of the initial position (m).
+    pub x: f64,
+    /// Y of the initial position (m).
+    pub y: f64,
+    /// Initial orientation (rad), for a 3-D R_a.
+    pub theta: Option<f64>,
+    /// Whether the planned grasp was reached.
+    pub success: bool,
+}
+
+/// Records bench outcomes for the proposed trial; the search then continues (it proposes the next).
+#[utoipa::path(post, path = "/api/searches/{id}/bench-trials", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    request_body = BenchTrialDoc,
+    responses((status = 201, description = "Stored", body = TrialDoc),
+        (status = 404, description = "No such job, or no proposal", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not the proposal's trial", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid outcomes", body = Problem, content_type = "application/problem+json")))]
+pub async fn bench_trial(
+    State(state): State<AppState>,
+    Id(id): Id,
+    JsonBody(body): JsonBody,
+) -> Result<Created<TrialDoc>, ApiError> {
+    let doc: BenchTrialDoc = from_value(body)?;
+    let job = load(&state, JobKind::Search, &id).await?;
+    let p = awaited(&job)?;
+    if p.trial_index != doc.trial_index {
+        return Err(ApiError::Conflict(format!("the proposal is for trial {}", p.trial_index)));
+    }
+    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let indices = &p.point_indices;
+    let tol = 1e-9;
+    for (k, o) in doc.outcomes.iter().enumerate() {
+        if !(o.x.is_finite() && o.y.is_finite() && o.theta.is_none_or(f64::is_finite)) {
+            return Err(ApiError::field(format!("/outcomes/{k}"), "coordinates must be finite numbers"));
+        }
+    }
+    // A pose listed twice (a success, then a failure) would let one outcome hide the other.
+    let poses = doc.outcomes.iter().map(|o| grasplab_sim::geometry::Pose::new(o.x, o.y, o.theta.unwrap_or(0.0)));
+    let repeats: Vec<_> = crate::spec::repeated_poses(poses)
+        .into_iter()
+        .map(|(k, j)| crate::spec::repeated_pose_error("/outcomes", k, j))
+        .collect();
+    if !repeats.is_empty() {
+        return Err(ApiError::Invalid(repeats));
+    }
+    let outcome_at = |pose: grasplab_sim::geometry::Pose| {
+        doc.outcomes.iter().find(|o| {
+            (o.x - pose.x).abs() <= tol
+                && (o.y - pose.y).abs() <= tol
+                && (o.theta.unwrap_or(0.0) - pose.theta).abs() <= tol
+        })
+    };
+    let mut failed = Vec::new();
+    let mut missing = None;
+    for &i in indices {
+        let pose = spec.problem.ra_points[i].1;
+        match outcome_at(pose) {
+            Some(o) if !o.success => failed.push(i),
+            Some(_) => {}
+            None => {
+                missing.get_or_insert(pose);
+            }
+        }
+    }
+    if failed.is_empty() {
+        if let Some(pose) = missing {
+            return Err(ApiError::field(
+                "/outcomes",
+                format!("every proposed point must be tried unless one fails; ({}, {}) is missing", pose.x, pose.y),
+            ));
+        }
+    }
+    let row = trials::TrialRow {
+        trial_index: doc.trial_index,
+        strategy: p.strategy as i64,
+        params: crate::json::to_string(&p.params),
+        feasible: failed.is_empty(),
+        time: p.time,
+        failed_points: crate::json::to_string(&failed),
+        simulations: doc.outcomes.len() as i64,
+        seconds: 0.0,
+        oracle: Oracle::Bench,
+    };
+    if !trials::insert_bench(&state.db, &id, &row).await? {
+        return Err(ApiError::Conflict(format!("trial {} is already stored", doc.trial_index)));
+    }
+    jobs_db::resume_after_bench(&state.db, &id).await?;
+    state.jobs.notify();
+    Ok(Created {
+        status: StatusCode::CREATED,
+        location: format!("/api/searches/{id}/trials"),
+        body: trial_doc(&row, &spec),
+    })
+}
+
+/// Who answers a search's trials.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct OracleDoc {
+    /// `simulation` or `bench`.
+    pub oracle: Oracle,
+}
+
+/// Switches a search between simulated and bench trials; it continues from its stored trials.
+#[utoipa::path(post, path = "/api/searches/{id}/oracle", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    request_body = OracleDoc,
+    responses((status = 202, description = "Switched", body = JobAccepted),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid oracle", body = Problem, content_type = "application/problem+json")))]
+pub async fn set_oracle(
+    State(state): State<AppState>,
+    Id(id): Id,
+    JsonBody(body): JsonBody,
+) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
+    let doc: OracleDoc = from_value(body)?;
+    let job = load(&state, JobKind::Search, &id).await?;
+    jobs_db::set_oracle(&state.db, &id, doc.oracle).await?;
+    if doc.oracle == Oracle::Bench && job.status == JobStatus::Running {
+        // The running worker stops after its current batch; the next claim stops at a proposal.
+        jobs_db::request_interrupt(&state.db, &id).await?;
+    }
+    state.jobs.notify();
+    let status = load(&state, JobKind::Search, &id).await?.status;
+    Ok((StatusCode::ACCEPTED, Json(JobAccepted { id, status })))
+}
+
+/// The routes.
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new().routes(routes!(proposal)).routes(routes!(bench_trial)).routes(routes!(set_oracle))
+}

@@ -1,0 +1,284 @@
+//! Region jobs (`/api/regions`): the permissible initial pose error region R_g of a scenario, with
+//! its cells as CSV, its plot, the geometry around it and replays of single grasps.
+
+use super::AppState;
+use super::error::{ApiError, Problem};
+use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::jobs::{
+    JobAccepted, JobFilter, JobStatus, PlotQuery, ProgressDoc, cancel, delete, enqueue, idempotency_key, load,
+    parse_json, progress, take_string, within_budget,
+};
+use super::response::{Created, Csv, Encoded, Image, Json};
+use crate::db::grids;
+use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
+use crate::jobs::region_from_grid;
+use crate::json::coordinate;
+use crate::plot::{RegionFigure, region_figure};
+use crate::spec::geometry::GeometryDoc;
+use crate::spec::{
+    DEFAULT_SAMPLE_INTERVAL, RegionResultDoc, RegionSpecDoc, SimulationResultDoc, parse_region_spec, run_simulation,
+};
+use axum::extract::State;
+use axum::http::{HeaderMap, StatusCode};
+use grasplab_sim::geometry::Pose;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+/// A region job: status, progress and its RegionResult (docs/formats/jobs.md).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RegionJobDoc {
+    /// Its id.
+    pub id: String,
+    /// Its name.
+    pub name: String,
+    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
+    pub status: JobStatus,
+    /// Progress.
+    pub progress: ProgressDoc,
+    /// The RegionResult once completed.
+    #[schema(value_type = Option<RegionResultDoc>)]
+    pub result: Option<serde_json::Value>,
+    /// The RegionSpec.
+    #[schema(value_type = Object)]
+    pub spec: serde_json::Value,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// Times claimed by a worker.
+    pub attempts: i64,
+    /// Created (RFC 3339).
+    pub created_at: String,
+    /// Last changed.
+    pub updated_at: String,
+    /// First started.
+    pub started_at: Option<String>,
+    /// Ended.
+    pub finished_at: Option<String>,
+}
+
+/// A page of region jobs.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RegionJobList {
+    /// This page, newest first.
+    pub items: Vec<RegionJobDoc>,
+    /// How many match.
+    pub total: i64,
+    /// Items skipped.
+    pub offset: i64,
+    /// Page size.
+    pub limit: i64,
+}
+
+fn region_doc(j: Job) -> RegionJobDoc {
+    RegionJobDoc {
+        progress: progress(&j),
+        result: parse_json(&j.result),
+        spec: serde_json::from_str(&j.spec).unwrap_or_default(),
+        id: j.id,
+        name: j.name,
+        status: j.status,
+        error: j.error,
+        attempts: j.attempts,
+        created_at: j.created_at,
+        updated_at: j.updated_at,
+        started_at: j.started_at,
+        finished_at: j.finished_at,
+    }
+}
+
+/// Queues a region job (a RegionSpec, optionally with `name`, whose object, hand and R_a may be given
+/// by id). Send an `Idempotency-Key` header to make retries safe: the same key makes one job.
+#[utoipa::path(post, path = "/api/regions", tag = "regions", request_body = RegionSpecDoc,
+    params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
+    responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
+        (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The Idempotency-Key was used with a different request", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid RegionSpec", body = Problem, content_type = "application/problem+json")))]
+pub async fn create_region(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    JsonBody(mut body): JsonBody,
+) -> Result<Created<JobAccepted>, ApiError> {
+    let key = idempotency_key(&headers, JobKind::Region)?;
+    let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
+    super::refs::resolve(&state.db, &mut body).await?;
+    let doc: RegionSpecDoc = from_value(body)?;
+    let spec = doc.validate()?;
+    within_budget(&state, "/lattice", spec.lattice.len() as u64, "lattice points")?;
+    let text = crate::json::to_string(&doc);
+    enqueue(&state, JobKind::Region, &name, &text, Oracle::Simulation, spec.lattice.len() as i64, key).await
+}
+
+/// Lists region jobs, newest first.
+#[utoipa::path(get, path = "/api/regions", tag = "regions", params(JobFilter),
+    responses((status = 200, description = "A page", body = RegionJobList),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn list_regions(
+    State(state): State<AppState>,
+    Query(f): Query<JobFilter>,
+) -> Result<Json<RegionJobList>, ApiError> {
+    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    let (rows, total) =
+        jobs_db::list(&state.db, JobKind::Region, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
+    Ok(Json(RegionJobList {
+        items: rows.into_iter().map(region_doc).collect(),
+        total,
+        offset: page.offset,
+        limit: page.limit,
+    }))
+}
+
+/// One region job: status, progress and, once completed, its RegionResult.
+#[utoipa::path(get, path = "/api/regions/{id}", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "Found", body = RegionJobDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
+    let job = load(&state, JobKind::Region, &id).await?;
+    Encoded::off_runtime(move || region_doc(job)).await
+}
+
+/// Deletes a finished region job with its grid and units; its verifications must be deleted first.
+#[utoipa::path(delete, path = "/api/regions/{id}", operation_id = "delete_region", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 204, description = "Deleted"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Still queued or running, or verifications compare with it", body = Problem, content_type = "application/problem+json")))]
+pub async fn delete_region(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
+    delete(&state, JobKind::Region, &id).await
+}
+
+/// Cancels a region job: a queued one at once, a running one within one batch of simulations.
+#[utoipa::path(post, path = "/api/regions/{id}/cancel", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 202, description = "Cancellation requested", body = JobAccepted),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn cancel_region(
+    State(state): State<AppState>,
+    Id(id): Id,
+) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
+    cancel(&state, JobKind::Region, &id).await
+}
+
+pub(super) async fn region_grid(state: &AppState, id: &str) -> Result<(Job, grasplab_search::Region), ApiError> {
+    let job = load(state, JobKind::Region, id).await?;
+    let grid = grids::get(&state.db, id, -1)
+        .await?
+        .ok_or_else(|| ApiError::Conflict(format!("region job {id} has no grid yet (status {})", job.status)))?;
+    let region = region_from_grid(&grid)
+        .ok_or_else(|| ApiError::Internal(anyhow::anyhow!("the stored grid of {id} is unreadable")))?;
+    Ok((job, region))
+}
+
+/// The region's cells as CSV: `x,y,theta,outcome` (one row per lattice point).
+#[utoipa::path(get, path = "/api/regions/{id}/cells.csv", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not computed yet", body = Problem, content_type = "application/problem+json")))]
+pub async fn region_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
+    let (_, region) = region_grid(&state, &id).await?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["x", "y", "theta", "outcome"]).map_err(|e| ApiError::Internal(e.into()))?;
+    for (i, c) in region.cells.iter().enumerate() {
+        let p = region.lattice.pose(i);
+        w.write_record([coordinate(p.x), coordinate(p.y), coordinate(p.theta), c.name().to_string()])
+            .map_err(|e| ApiError::Internal(e.into()))?;
+    }
+    let text = String::from_utf8(w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?)
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Csv { filename: format!("region-{id}.csv"), text })
+}
+
+/// The region drawn as Fig. 9 (2-D) or Fig. 11 (3-D).
+#[utoipa::path(get, path = "/api/regions/{id}/plot", tag = "regions", params(("id" = String, Path, description = "The job's id"), PlotQuery),
+    responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not computed yet", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn region_plot(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(q): Query<PlotQuery>,
+) -> Result<Image, ApiError> {
+    let (job, region) = region_grid(&state, &id).await?;
+    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let format = q.format();
+    let title =
+        if job.name.is_empty() { "Permissible initial pose error region".to_string() } else { job.name.clone() };
+    let bytes = state
+        .jobs
+        .compute_cancellable(move |_| {
+            let figure =
+                RegionFigure { region: &region, scenario: &spec.setup.scenario, ra: spec.ra.as_ref(), title: &title };
+            region_figure(&figure, format)
+        })
+        .await?
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Image { content_type: format.content_type(), bytes })
+}
+
+/// What the dashboard draws around a region: the object's outline, the finger paths and R_a.
+#[utoipa::path(get, path = "/api/regions/{id}/geometry", tag = "regions", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "The geometry", body = GeometryDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn region_geometry(State(state): State<AppState>, Id(id): Id) -> Result<Json<GeometryDoc>, ApiError> {
+    let job = load(&state, JobKind::Region, &id).await?;
+    let spec = parse_region_spec(job.spec.as_bytes())?;
+    Ok(Json(GeometryDoc::new(&spec.setup.scenario, spec.ra.as_ref())))
+}
+
+/// `?x=&y=&theta=&sample_interval=`: the initial pose of a replayed grasp.
+#[derive(Debug, Clone, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct ReplayQuery {
+    /// Initial x (m).
+    pub x: f64,
+    /// Initial y (m).
+    pub y: f64,
+    /// Initial theta (rad, default 0).
+    pub theta: Option<f64>,
+    /// Spacing of trajectory samples (s, default 0.01).
+    #[param(minimum = 0.001, maximum = 10.0)]
+    pub sample_interval: Option<f64>,
+}
+
+/// Replays the grasp of a region's scenario from one initial pose, with its trajectory (not stored).
+#[utoipa::path(get, path = "/api/regions/{id}/replay", tag = "regions", params(("id" = String, Path, description = "The job's id"), ReplayQuery),
+    responses((status = 200, description = "The SimulationResult with its trajectory", body = SimulationResultDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid pose", body = Problem, content_type = "application/problem+json")))]
+pub async fn region_replay(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(q): Query<ReplayQuery>,
+) -> Result<Encoded, ApiError> {
+    let job = load(&state, JobKind::Region, &id).await?;
+    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let mut errors = crate::spec::Errors::default();
+    // A replay starts near the lattice: a pose farther than a metre from the goal is a typo.
+    let x = errors.within("/x", q.x, -1.0, 1.0);
+    let y = errors.within("/y", q.y, -1.0, 1.0);
+    let theta = errors.within("/theta", q.theta.unwrap_or(0.0), -std::f64::consts::TAU, std::f64::consts::TAU);
+    let interval = errors.within("/sample_interval", q.sample_interval.unwrap_or(DEFAULT_SAMPLE_INTERVAL), 0.001, 10.0);
+    let valid = match (x, y, theta, interval) {
+        (Some(x), Some(y), Some(t), Some(i)) => Some((Pose::new(x, y, t), i)),
+        _ => None,
+    };
+    let (pose, interval) = errors.finish(valid)?;
+    let mut setup = spec.setup;
+    setup.scenario.initial_pose = pose;
+    let sampling = Some(crate::spec::Sampling::capped(interval));
+    Ok(state.jobs.compute_cancellable(move |cancel| Encoded::of(&run_simulation(&setup, sampling, cancel))).await?)
+}
+
+/// The routes.
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(create_region, list_regions))
+        .routes(routes!(get_region, delete_region))
+        .routes(routes!(cancel_region))
+        .routes(routes!(region_csv))
+        .routes(routes!(region_plot))
+        .routes(routes!(region_geometry))
+        .routes(routes!(region_replay))
+}

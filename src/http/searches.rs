@@ -1,0 +1,492 @@
+//! Search jobs (`/api/searches`): the fastest strategy whose R_g contains R_a, with its trials (as
+//! JSON and CSV), its plots and its optimum with the optimum's R_g.
+
+use super::AppState;
+use super::bench::ProposalDoc;
+use super::error::{ApiError, Problem};
+use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::jobs::{
+    JobAccepted, JobFilter, JobStatus, PlotQuery, ProgressDoc, cancel, delete, enqueue, idempotency_key, load,
+    parse_json, progress, take_string, within_budget,
+};
+use super::response::{Created, Csv, Encoded, Image, Json};
+use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
+use crate::db::{grids, trials};
+use crate::jobs::model::Proposal;
+use crate::jobs::region_from_grid;
+use crate::plot::{RegionFigure, region_figure, search_figure};
+use crate::spec::geometry::GeometryDoc;
+use crate::spec::{RegionResultDoc, SearchResultDoc, SearchSpecDoc, TrialDoc, parse_search_spec};
+use axum::extract::State;
+use axum::http::{HeaderMap, StatusCode};
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+/// A search's speculative trials: run in parallel, not needed by the search's own order.
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+pub struct SpeculativeDoc {
+    /// Trials.
+    pub trials: i64,
+    /// Their grasp simulations.
+    pub simulations: i64,
+}
+
+/// A search job: status, progress and its SearchResult (docs/formats/jobs.md).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SearchJobDoc {
+    /// Its id.
+    pub id: String,
+    /// Its name.
+    pub name: String,
+    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
+    pub status: JobStatus,
+    /// `simulation` or `bench`: who answers its trials.
+    pub oracle: Oracle,
+    /// Progress.
+    pub progress: ProgressDoc,
+    /// The proposal waiting for bench outcomes, if any.
+    pub awaiting_bench: Option<ProposalDoc>,
+    /// Trials run speculatively by idle workers that the search's own order did not take (in a job's
+    /// detail, not in lists): never in `trials`, `progress` or the result's counts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speculative: Option<SpeculativeDoc>,
+    /// The SearchResult once completed.
+    #[schema(value_type = Option<SearchResultDoc>)]
+    pub result: Option<serde_json::Value>,
+    /// The SearchSpec.
+    #[schema(value_type = Object)]
+    pub spec: serde_json::Value,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// Times claimed by a worker.
+    pub attempts: i64,
+    /// Created (RFC 3339).
+    pub created_at: String,
+    /// Last changed.
+    pub updated_at: String,
+    /// First started.
+    pub started_at: Option<String>,
+    /// Ended.
+    pub finished_at: Option<String>,
+}
+
+/// A page of search jobs.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SearchJobList {
+    /// This page, newest first.
+    pub items: Vec<SearchJobDoc>,
+    /// How many match.
+    pub total: i64,
+    /// Items skipped.
+    pub offset: i64,
+    /// Page size.
+    pub limit: i64,
+}
+
+/// A page of trials.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TrialList {
+    /// This page, in trial order.
+    pub items: Vec<TrialDoc>,
+    /// How many match.
+    pub total: i64,
+    /// Items skipped.
+    pub offset: i64,
+    /// Page size.
+    pub limit: i64,
+}
+
+/// `?offset=&limit=&feasible=` of a search's trials.
+#[derive(Debug, Clone, Default, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct TrialFilter {
+    /// Only feasible (true) or infeasible (false) trials.
+    pub feasible: Option<bool>,
+    /// Items to skip (default 0).
+    #[param(minimum = 0)]
+    pub offset: Option<i64>,
+    /// Most items to return (default 50, at most 500).
+    #[param(minimum = 1, maximum = 500)]
+    pub limit: Option<i64>,
+}
+
+fn search_doc(j: Job) -> SearchJobDoc {
+    SearchJobDoc {
+        progress: progress(&j),
+        awaiting_bench: Proposal::stored(j.awaiting.as_deref()).map(ProposalDoc::from),
+        speculative: None,
+        result: parse_json(&j.result),
+        spec: serde_json::from_str(&j.spec).unwrap_or_default(),
+        id: j.id,
+        name: j.name,
+        status: j.status,
+        oracle: j.oracle,
+        error: j.error,
+        attempts: j.attempts,
+        created_at: j.created_at,
+        updated_at: j.updated_at,
+        started_at: j.started_at,
+        finished_at: j.finished_at,
+    }
+}
+
+/// Queues a search job (a SearchSpec, optionally with `name` and `oracle`: `simulation`, the default, or
+/// `bench` to answer each trial with physical grasps).
+#[utoipa::path(post, path = "/api/searches", tag = "searches", request_body = SearchSpecDoc,
+    params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
+    responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
+        (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The Idempotency-Key was used with a different request", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid SearchSpec", body = Problem, content_type = "application/problem+json")))]
+pub async fn create_search(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    JsonBody(mut body): JsonBody,
+) -> Result<Created<JobAccepted>, ApiError> {
+    let key = idempotency_key(&headers, JobKind::Search)?;
+    let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
+    let oracle = match take_string(&mut body, "oracle", 20)? {
+        None => Oracle::Simulation,
+        Some(text) => Oracle::parse(&text)
+            .ok_or_else(|| ApiError::field("/oracle", format!("must be `simulation` or `bench`, not `{text}`")))?,
+    };
+    super::refs::resolve(&state.db, &mut body).await?;
+    let doc: SearchSpecDoc = from_value(body)?;
+    let spec = doc.validate()?;
+    let total = spec.max_trials.min(spec.problem.space.len()) as i64;
+    let cost = (total as u64).saturating_mul(spec.problem.ra_points.len().max(1) as u64);
+    within_budget(&state, "/space", cost, "trials times R_a points")?;
+    let text = crate::json::to_string(&doc);
+    enqueue(&state, JobKind::Search, &name, &text, oracle, total, key).await
+}
+
+/// Lists search jobs, newest first.
+#[utoipa::path(get, path = "/api/searches", tag = "searches", params(JobFilter),
+    responses((status = 200, description = "A page", body = SearchJobList),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn list_searches(
+    State(state): State<AppState>,
+    Query(f): Query<JobFilter>,
+) -> Result<Json<SearchJobList>, ApiError> {
+    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    let (rows, total) =
+        jobs_db::list(&state.db, JobKind::Search, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
+    Ok(Json(SearchJobList {
+        items: rows.into_iter().map(search_doc).collect(),
+        total,
+        offset: page.offset,
+        limit: page.limit,
+    }))
+}
+
+/// One search job: status, progress with the best strategy so far, and once completed its SearchResult.
+#[utoipa::path(get, path = "/api/searches/{id}", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "Found", body = SearchJobDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let (trials, simulations) = crate::db::units::speculative(&state.db, &id).await?;
+    Encoded::off_runtime(move || {
+        let mut doc = search_doc(job);
+        doc.speculative = Some(SpeculativeDoc { trials, simulations });
+        doc
+    })
+    .await
+}
+
+/// Deletes a finished search job with its trials, grids and units.
+#[utoipa::path(delete, path = "/api/searches/{id}", operation_id = "delete_search", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 204, description = "Deleted"),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Still queued or running", body = Problem, content_type = "application/problem+json")))]
+pub async fn delete_search(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
+    delete(&state, JobKind::Search, &id).await
+}
+
+/// Cancels a search job (its stored trials stay).
+#[utoipa::path(post, path = "/api/searches/{id}/cancel", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 202, description = "Cancellation requested", body = JobAccepted),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn cancel_search(
+    State(state): State<AppState>,
+    Id(id): Id,
+) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
+    cancel(&state, JobKind::Search, &id).await
+}
+
+pub(super) fn trial_doc(t: &trials::TrialRow, spec: &crate::spec::SearchSpec) -> TrialDoc {
+    let failed: Vec<usize> = serde_json::from_str(&t.failed_points).unwrap_or_default();
+    let with_theta = spec.problem.theta_step.is_some();
+    let stored: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&t.params).unwrap_or_default();
+    // In the space's order, as the command line prints them.
+    let params: Vec<(String, f64)> = spec
+        .problem
+        .space
+        .dims
+        .iter()
+        .filter_map(|d| {
+            stored.get(d.param.name()).map(|v| (d.param.name().to_string(), v.as_f64().unwrap_or(f64::NAN)))
+        })
+        .collect();
+    TrialDoc {
+        index: t.trial_index as usize,
+        params: crate::spec::ParamsDoc(
+            params
+                .into_iter()
+                .filter_map(|(k, v)| grasplab_search::strategy::Param::from_name(&k).map(|p| (p.name(), v)))
+                .collect(),
+        ),
+        feasible: t.feasible,
+        time: t.time,
+        failed_points: failed.len(),
+        failures: failed
+            .iter()
+            .filter_map(|&p| spec.problem.ra_points.get(p))
+            .map(|(_, pose)| if with_theta { vec![pose.x, pose.y, pose.theta] } else { vec![pose.x, pose.y] })
+            .collect(),
+        simulations: t.simulations as u64,
+        seconds: t.seconds,
+        oracle: t.oracle.as_str(),
+    }
+}
+
+/// A page of a search's trials, in order.
+#[utoipa::path(get, path = "/api/searches/{id}/trials", tag = "searches", params(("id" = String, Path, description = "The job's id"), TrialFilter),
+    responses((status = 200, description = "A page", body = TrialList),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn search_trials(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(f): Query<TrialFilter>,
+) -> Result<Json<TrialList>, ApiError> {
+    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    let job = load(&state, JobKind::Search, &id).await?;
+    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let (rows, total) = trials::page(&state.db, &id, f.feasible, page).await?;
+    Ok(Json(TrialList {
+        items: rows.iter().map(|t| trial_doc(t, &spec)).collect(),
+        total,
+        offset: page.offset,
+        limit: page.limit,
+    }))
+}
+
+/// Every trial of a search as CSV.
+#[utoipa::path(get, path = "/api/searches/{id}/trials.csv", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+pub async fn search_trials_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let rows = trials::all(&state.db, &id).await?;
+    let names: Vec<&str> = spec.problem.space.dims.iter().map(|d| d.param.name()).collect();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["index"];
+    header.extend(&names);
+    header.extend(["feasible", "time", "failed_points", "simulations", "seconds", "oracle"]);
+    w.write_record(&header).map_err(|e| ApiError::Internal(e.into()))?;
+    for t in &rows {
+        let d = trial_doc(t, &spec);
+        let mut record = vec![d.index.to_string()];
+        for n in &names {
+            record.push(d.params.0.iter().find(|(k, _)| k == n).map_or(String::new(), |(_, v)| v.to_string()));
+        }
+        record.extend([
+            d.feasible.to_string(),
+            d.time.to_string(),
+            d.failed_points.to_string(),
+            d.simulations.to_string(),
+            d.seconds.to_string(),
+            d.oracle.to_string(),
+        ]);
+        w.write_record(&record).map_err(|e| ApiError::Internal(e.into()))?;
+    }
+    let text = String::from_utf8(w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?)
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Csv { filename: format!("search-{id}-trials.csv"), text })
+}
+
+/// Rebuilds a search from its stored trials and tie-breaking regions (for documents and plots of
+/// running searches), on the compute pool.
+async fn replay(
+    state: &AppState,
+    job: &Job,
+) -> Result<(grasplab_search::search::Search, crate::spec::SearchSpec), ApiError> {
+    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let stored = trials::all(&state.db, &job.id).await?;
+    let ties = grids::for_job(&state.db, &job.id).await?;
+    state
+        .jobs
+        .compute_cancellable(move |_| {
+            let mut search = spec.search();
+            for t in &stored {
+                search.tell_trial(t.strategy as usize, crate::jobs::outcome_of(t));
+            }
+            for g in ties.iter().filter(|g| g.strategy >= 0) {
+                search.tell_robustness(g.strategy as usize, g.measure, g.simulations as u64);
+            }
+            (search, spec)
+        })
+        .await
+        .map_err(ApiError::Internal)
+}
+
+/// The search's progress drawn as Fig. 16 (objective of the best strategy and simulations per trial).
+#[utoipa::path(get, path = "/api/searches/{id}/plot", tag = "searches", params(("id" = String, Path, description = "The job's id"), PlotQuery),
+    responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn search_plot(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(q): Query<PlotQuery>,
+) -> Result<Image, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let (search, _) = replay(&state, &job).await?;
+    let format = q.format();
+    let title = format!("Search by the {} method", search.method().name());
+    let bytes = state
+        .jobs
+        .compute_cancellable(move |_| {
+            let optimum = search.outcome().optimum.and_then(|o| search.strategies()[o].scenario.as_ref());
+            search_figure(&SearchResultDoc::new(&search), optimum.map(|s| &s.motion), &title, format)
+        })
+        .await?
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Image { content_type: format.content_type(), bytes })
+}
+
+/// The best strategy's finger paths with R_a and its R_g, as Fig. 17.
+#[utoipa::path(get, path = "/api/searches/{id}/strategy-plot", tag = "searches", params(("id" = String, Path, description = "The job's id"), PlotQuery),
+    responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "No feasible strategy yet", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+pub async fn strategy_plot(
+    State(state): State<AppState>,
+    Id(id): Id,
+    Query(q): Query<PlotQuery>,
+) -> Result<Image, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let (search, spec) = replay(&state, &job).await?;
+    let optimum = optimum_region(&state, &job, &search).await?;
+    let format = q.format();
+    let bytes = state
+        .jobs
+        .compute_cancellable(move |_| {
+            let figure = RegionFigure {
+                region: &optimum.region,
+                scenario: &optimum.scenario,
+                ra: Some(&spec.ra),
+                title: "Optimal robust grasping strategy, with R_a and its R_g",
+            };
+            region_figure(&figure, format)
+        })
+        .await?
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Image { content_type: format.content_type(), bytes })
+}
+
+/// A search's best strategy: its parameters, time, R_g and geometry (for Fig. 17).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct OptimumDoc {
+    /// The strategy's index in the space.
+    pub strategy: i64,
+    /// Its parameters.
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
+    pub params: serde_json::Value,
+    /// Its time T (s).
+    pub time: f64,
+    /// Whether no untried strategy can beat it.
+    pub certified: bool,
+    /// Its R_g over the robustness lattice.
+    pub region: RegionResultDoc,
+    /// The object's outline, the finger paths and R_a.
+    pub geometry: GeometryDoc,
+}
+
+/// The best strategy found so far, with its R_g (from the stored grid, or computed once).
+#[utoipa::path(get, path = "/api/searches/{id}/optimum", tag = "searches", params(("id" = String, Path, description = "The job's id")),
+    responses((status = 200, description = "The best strategy", body = OptimumDoc),
+        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "No feasible strategy yet", body = Problem, content_type = "application/problem+json")))]
+pub async fn optimum(State(state): State<AppState>, Id(id): Id) -> Result<Json<OptimumDoc>, ApiError> {
+    let job = load(&state, JobKind::Search, &id).await?;
+    let (search, spec) = replay(&state, &job).await?;
+    let optimum = optimum_region(&state, &job, &search).await?;
+    let best = optimum.strategy;
+    let params = serde_json::to_value(crate::spec::ParamsDoc::of(&search, best)).unwrap_or_default();
+    Ok(Json(OptimumDoc {
+        strategy: best as i64,
+        params,
+        time: search.strategies()[best].time,
+        certified: search.outcome().certified,
+        region: RegionResultDoc::of(&optimum.region, grasplab_search::Method::Full, Some(&spec.ra), None),
+        geometry: GeometryDoc::new(&optimum.scenario, Some(&spec.ra)),
+    }))
+}
+
+/// A search's best strategy with its R_g over the robustness lattice.
+struct OptimumRegion {
+    strategy: usize,
+    scenario: grasplab_sim::grasp::Scenario,
+    region: grasplab_search::Region,
+}
+
+/// The best strategy of `search` (the replay of `job`) and its R_g: a stored grid when there is one
+/// (the search's own tie-breaking R_g, or one computed for an earlier request); else computed here,
+/// on the request compute pool, and — once the job has ended, so that its optimum cannot change —
+/// stored, so that anonymous reads cost one R_g per search, not one per request.
+async fn optimum_region(
+    state: &AppState,
+    job: &Job,
+    search: &grasplab_search::search::Search,
+) -> Result<OptimumRegion, ApiError> {
+    let best =
+        search.outcome().optimum.ok_or_else(|| ApiError::Conflict("no feasible strategy has been found yet".into()))?;
+    let scenario = search.strategies()[best].scenario.clone().expect("a feasible strategy has a scenario");
+    if let Some(mut region) = grids::get(&state.db, &job.id, best as i64).await?.and_then(|g| region_from_grid(&g)) {
+        // A robustness lattice is evaluated in full: every point not simulated was settled by the
+        // pre-check (a grid stores only how many were simulated).
+        region.stats.prechecked = region.stats.total - region.stats.simulated;
+        return Ok(OptimumRegion { strategy: best, scenario, region });
+    }
+    let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
+    let (scenario, region) = state
+        .jobs
+        .compute_cancellable(move |cancel| {
+            let control = grasplab_search::Control { cancel, progress: &|_, _| {} };
+            let region = grasplab_search::evaluate(&scenario, &lattice, grasplab_search::Method::Full, &control).ok();
+            region.map(|r| (scenario, r))
+        })
+        .await?
+        .ok_or_else(stopped)?;
+    if matches!(job.status.as_str(), "completed" | "failed" | "cancelled") {
+        grids::insert_optimum(&state.db, &crate::jobs::grid_row(&job.id, best as i64, &region)).await?;
+    }
+    Ok(OptimumRegion { strategy: best, scenario, region })
+}
+
+/// The error of a computation stopped by its cancellation flag: only seen by a request that has
+/// gone (its future is dropped), so it is never sent.
+fn stopped() -> ApiError {
+    ApiError::Internal(anyhow::anyhow!("the computation was cancelled"))
+}
+
+/// The routes.
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(create_search, list_searches))
+        .routes(routes!(get_search, delete_search))
+        .routes(routes!(cancel_search))
+        .routes(routes!(search_trials))
+        .routes(routes!(search_trials_csv))
+        .routes(routes!(search_plot))
+        .routes(routes!(strategy_plot))
+        .routes(routes!(optimum))
+}
