@@ -3,11 +3,12 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem};
-use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{
     JobAccepted, JobFilter, JobStatus, ProgressDoc, cancel, enqueue, idempotency_key, progress, take_string,
     within_budget,
 };
+use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Encoded, Image, Json};
 use crate::bench::CheckedOutcome;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
@@ -81,19 +82,6 @@ pub struct CalibrationJob {
     pub created_at: String,
     /// Last changed.
     pub updated_at: String,
-}
-
-/// A page of calibration jobs (summaries: no spec, result reduced to its estimate).
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct CalibrationJobList {
-    /// This page, newest first.
-    pub items: Vec<CalibrationJob>,
-    /// How many match.
-    pub total: i64,
-    /// Items skipped.
-    pub offset: i64,
-    /// Page size.
-    pub limit: i64,
 }
 
 fn job_doc(j: Job, full: bool) -> CalibrationJob {
@@ -229,23 +217,17 @@ pub async fn create(
 }
 
 /// Lists calibration jobs, newest first (each with its estimate and confidence set only).
-#[utoipa::path(get, path = "/api/calibrations", operation_id = "list_calibrations", tag = "calibrations", params(JobFilter),
-    responses((status = 200, description = "A page", body = CalibrationJobList),
+#[utoipa::path(get, path = "/api/calibrations", operation_id = "list_calibrations", tag = "calibrations", params(JobFilter, PageQuery),
+    responses((status = 200, description = "A page", body = Page<CalibrationJob>),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn list(
     State(state): State<AppState>,
-    Query(f): Query<JobFilter>,
-) -> Result<Json<CalibrationJobList>, ApiError> {
-    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    Paged(page, f): Paged<JobFilter>,
+) -> Result<Json<Page<CalibrationJob>>, ApiError> {
     let (rows, total) =
         jobs_db::list(&state.db, JobKind::Calibration, f.status.map(JobStatus::as_str), f.name.as_deref(), page)
             .await?;
-    Ok(Json(CalibrationJobList {
-        items: rows.into_iter().map(|j| job_doc(j, false)).collect(),
-        total,
-        offset: page.offset,
-        limit: page.limit,
-    }))
+    Ok(Json(Page::new(rows.into_iter().map(|j| job_doc(j, false)).collect(), total, page)))
 }
 
 /// One calibration job: status, progress and, once completed, its CalibrationResult.

@@ -1,18 +1,13 @@
 //! Request extractors that report every failure in the API's one error shape.
 
 use super::error::ApiError;
-use crate::db::Page;
-use crate::spec::{FieldError, Invalid};
+use super::page::MAX_LIMIT;
+use crate::spec::FieldError;
 use axum::body::Bytes;
 use axum::extract::{FromRequest, FromRequestParts, Request};
 use axum::http::header::CONTENT_TYPE;
 use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
-
-/// Default page size of every list.
-pub const DEFAULT_LIMIT: i64 = 50;
-/// Largest page size.
-pub const MAX_LIMIT: i64 = 500;
 
 /// A JSON request body as a `serde_json::Value`, with syntax errors reported at their JSON pointer.
 #[derive(Debug)]
@@ -94,50 +89,23 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequestParts<S> for Query<T> {
     type Rejection = ApiError;
 
     async fn from_request_parts(parts: &mut Parts, _state: &S) -> Result<Self, Self::Rejection> {
-        let query = parts.uri.query().unwrap_or("");
-        let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(query.as_bytes()));
-        serde_path_to_error::deserialize::<_, T>(de).map(Query).map_err(|e| {
-            let pointer = crate::spec::pointer_of(e.path());
-            // "invalid digit found in string" says nothing about what the field takes.
-            let message = match pointer.as_str() {
-                "/limit" => format!("must be a whole number in [1, {MAX_LIMIT}]"),
-                "/offset" => "must be a whole number >= 0".to_string(),
-                _ => e.inner().to_string(),
-            };
-            ApiError::Invalid(vec![FieldError { pointer, message }])
-        })
+        parse_query(parts.uri.query().unwrap_or("")).map(Query)
     }
 }
 
-/// `?offset=&limit=` of every list.
-#[derive(Debug, Clone, Copy, Default, serde::Deserialize, utoipa::IntoParams)]
-#[into_params(parameter_in = Query)]
-pub struct PageQuery {
-    /// Items to skip (default 0).
-    #[param(minimum = 0)]
-    pub offset: Option<i64>,
-    /// Most items to return (default 50, at most 500).
-    #[param(minimum = 1, maximum = 500)]
-    pub limit: Option<i64>,
-}
-
-impl PageQuery {
-    /// The validated page.
-    pub fn page(&self) -> Result<Page, ApiError> {
-        let mut errors = Vec::new();
-        let offset = self.offset.unwrap_or(0);
-        let limit = self.limit.unwrap_or(DEFAULT_LIMIT);
-        if offset < 0 {
-            errors.push(FieldError { pointer: "/offset".into(), message: "must be a whole number >= 0".into() });
-        }
-        if !(1..=MAX_LIMIT).contains(&limit) {
-            errors.push(FieldError {
-                pointer: "/limit".into(),
-                message: format!("must be a whole number in [1, {MAX_LIMIT}]"),
-            });
-        }
-        if errors.is_empty() { Ok(Page { offset, limit }) } else { Err(Invalid(errors).into()) }
-    }
+/// Parses a query string into `T`, reporting an invalid parameter at `/name`.
+pub fn parse_query<T: DeserializeOwned>(query: &str) -> Result<T, ApiError> {
+    let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(query.as_bytes()));
+    serde_path_to_error::deserialize::<_, T>(de).map_err(|e| {
+        let pointer = crate::spec::pointer_of(e.path());
+        // "invalid digit found in string" says nothing about what the field takes.
+        let message = match pointer.as_str() {
+            "/limit" => format!("must be a whole number in [1, {MAX_LIMIT}]"),
+            "/offset" => "must be a whole number >= 0".to_string(),
+            _ => e.inner().to_string(),
+        };
+        ApiError::Invalid(vec![FieldError { pointer, message }])
+    })
 }
 
 /// A resource id from the path; an id that is not a UUID names no resource (404).

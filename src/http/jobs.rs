@@ -40,7 +40,7 @@ pub struct ProgressDoc {
     pub best: Option<serde_json::Value>,
 }
 
-/// `?status=` filter and page of job lists.
+/// `?status=&name=` filter of job lists (paged by [`PageQuery`](super::page::PageQuery)).
 #[derive(Debug, Clone, Default, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
 #[into_params(parameter_in = Query)]
@@ -49,12 +49,6 @@ pub struct JobFilter {
     pub status: Option<JobStatus>,
     /// Only jobs whose name contains this (literally: `%` and `_` are characters).
     pub name: Option<String>,
-    /// Items to skip (default 0).
-    #[param(minimum = 0)]
-    pub offset: Option<i64>,
-    /// Most items to return (default 50, at most 500).
-    #[param(minimum = 1, maximum = 500)]
-    pub limit: Option<i64>,
 }
 
 /// `?format=` of plots.

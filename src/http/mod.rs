@@ -9,6 +9,7 @@ pub mod error;
 pub mod extract;
 pub mod guard;
 pub mod metrics;
+pub mod page;
 pub mod response;
 
 pub mod bench;
@@ -93,14 +94,36 @@ pub fn api_router() -> (Router<AppState>, utoipa::openapi::OpenApi) {
         .merge(compare::router())
         .merge(health::router())
         .split_for_parts();
-    (router, document_guards(api))
+    (router, finish_document(api))
+}
+
+/// What the handlers' annotations cannot say: [`document_guards`] and [`reference_page_items`].
+fn finish_document(api: utoipa::openapi::OpenApi) -> utoipa::openapi::OpenApi {
+    let mut doc = serde_json::to_value(&api).expect("an OpenAPI document is JSON");
+    document_guards(&mut doc);
+    reference_page_items(&mut doc);
+    serde_json::from_value(doc).expect("the document stays an OpenAPI document")
+}
+
+/// Makes the items of every `Page_X` component a reference to the component `X`: utoipa inlines the
+/// schema of a generic type's parameter (`Vec<T>`), which would copy each item schema into its page.
+fn reference_page_items(doc: &mut serde_json::Value) {
+    let Some(schemas) = doc["components"]["schemas"].as_object_mut() else { return };
+    let pages: Vec<(String, String)> =
+        schemas.keys().filter_map(|name| Some((name.clone(), name.strip_prefix("Page_")?.to_string()))).collect();
+    for (page, item) in pages {
+        let Some(component) = schemas.get(&item).cloned() else { continue };
+        let items = &mut schemas[&page]["properties"]["items"]["items"];
+        if *items == component {
+            *items = serde_json::json!({"$ref": format!("#/components/schemas/{item}")});
+        }
+    }
 }
 
 /// Adds what the guards of every request can answer to the document: the bearer token scheme (on
 /// every write; optional on reads, which need it only with `--auth all`), 401, 403, 408, 413 and 429.
-fn document_guards(api: utoipa::openapi::OpenApi) -> utoipa::openapi::OpenApi {
+fn document_guards(doc: &mut serde_json::Value) {
     use serde_json::json;
-    let mut doc = serde_json::to_value(&api).expect("an OpenAPI document is JSON");
     doc["components"]["securitySchemes"]["token"] = json!({
         "type": "http",
         "scheme": "bearer",
@@ -145,7 +168,6 @@ fn document_guards(api: utoipa::openapi::OpenApi) -> utoipa::openapi::OpenApi {
             }
         }
     }
-    serde_json::from_value(doc).expect("the document stays an OpenAPI document")
 }
 
 /// The OpenAPI document of the API (what `api/openapi.json` holds).

@@ -3,11 +3,12 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem};
-use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{
     JobAccepted, JobFilter, JobStatus, PlotQuery, ProgressDoc, cancel, delete, enqueue, idempotency_key, load,
     parse_json, progress, take_string, within_budget,
 };
+use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
 use crate::db::grids;
 use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
@@ -57,19 +58,6 @@ pub struct RegionJobDoc {
     pub finished_at: Option<String>,
 }
 
-/// A page of region jobs.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct RegionJobList {
-    /// This page, newest first.
-    pub items: Vec<RegionJobDoc>,
-    /// How many match.
-    pub total: i64,
-    /// Items skipped.
-    pub offset: i64,
-    /// Page size.
-    pub limit: i64,
-}
-
 fn region_doc(j: Job) -> RegionJobDoc {
     RegionJobDoc {
         progress: progress(&j),
@@ -112,22 +100,16 @@ pub async fn create_region(
 }
 
 /// Lists region jobs, newest first.
-#[utoipa::path(get, path = "/api/regions", tag = "regions", params(JobFilter),
-    responses((status = 200, description = "A page", body = RegionJobList),
+#[utoipa::path(get, path = "/api/regions", tag = "regions", params(JobFilter, PageQuery),
+    responses((status = 200, description = "A page", body = Page<RegionJobDoc>),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn list_regions(
     State(state): State<AppState>,
-    Query(f): Query<JobFilter>,
-) -> Result<Json<RegionJobList>, ApiError> {
-    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    Paged(page, f): Paged<JobFilter>,
+) -> Result<Json<Page<RegionJobDoc>>, ApiError> {
     let (rows, total) =
         jobs_db::list(&state.db, JobKind::Region, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
-    Ok(Json(RegionJobList {
-        items: rows.into_iter().map(region_doc).collect(),
-        total,
-        offset: page.offset,
-        limit: page.limit,
-    }))
+    Ok(Json(Page::new(rows.into_iter().map(region_doc).collect(), total, page)))
 }
 
 /// One region job: status, progress and, once completed, its RegionResult.

@@ -4,11 +4,12 @@
 use super::AppState;
 use super::bench::ProposalDoc;
 use super::error::{ApiError, Problem};
-use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{
     JobAccepted, JobFilter, JobStatus, PlotQuery, ProgressDoc, cancel, delete, enqueue, idempotency_key, load,
     parse_json, progress, take_string, within_budget,
 };
+use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
 use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
 use crate::db::{grids, trials};
@@ -72,45 +73,13 @@ pub struct SearchJobDoc {
     pub finished_at: Option<String>,
 }
 
-/// A page of search jobs.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct SearchJobList {
-    /// This page, newest first.
-    pub items: Vec<SearchJobDoc>,
-    /// How many match.
-    pub total: i64,
-    /// Items skipped.
-    pub offset: i64,
-    /// Page size.
-    pub limit: i64,
-}
-
-/// A page of trials.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct TrialList {
-    /// This page, in trial order.
-    pub items: Vec<TrialDoc>,
-    /// How many match.
-    pub total: i64,
-    /// Items skipped.
-    pub offset: i64,
-    /// Page size.
-    pub limit: i64,
-}
-
-/// `?offset=&limit=&feasible=` of a search's trials.
+/// `?feasible=` filter of a search's trials (paged by [`PageQuery`]).
 #[derive(Debug, Clone, Default, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
 #[into_params(parameter_in = Query)]
 pub struct TrialFilter {
     /// Only feasible (true) or infeasible (false) trials.
     pub feasible: Option<bool>,
-    /// Items to skip (default 0).
-    #[param(minimum = 0)]
-    pub offset: Option<i64>,
-    /// Most items to return (default 50, at most 500).
-    #[param(minimum = 1, maximum = 500)]
-    pub limit: Option<i64>,
 }
 
 fn search_doc(j: Job) -> SearchJobDoc {
@@ -165,22 +134,16 @@ pub async fn create_search(
 }
 
 /// Lists search jobs, newest first.
-#[utoipa::path(get, path = "/api/searches", tag = "searches", params(JobFilter),
-    responses((status = 200, description = "A page", body = SearchJobList),
+#[utoipa::path(get, path = "/api/searches", tag = "searches", params(JobFilter, PageQuery),
+    responses((status = 200, description = "A page", body = Page<SearchJobDoc>),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn list_searches(
     State(state): State<AppState>,
-    Query(f): Query<JobFilter>,
-) -> Result<Json<SearchJobList>, ApiError> {
-    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    Paged(page, f): Paged<JobFilter>,
+) -> Result<Json<Page<SearchJobDoc>>, ApiError> {
     let (rows, total) =
         jobs_db::list(&state.db, JobKind::Search, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
-    Ok(Json(SearchJobList {
-        items: rows.into_iter().map(search_doc).collect(),
-        total,
-        offset: page.offset,
-        limit: page.limit,
-    }))
+    Ok(Json(Page::new(rows.into_iter().map(search_doc).collect(), total, page)))
 }
 
 /// One search job: status, progress with the best strategy so far, and once completed its SearchResult.
@@ -255,25 +218,19 @@ pub(super) fn trial_doc(t: &trials::TrialRow, spec: &crate::spec::SearchSpec) ->
 }
 
 /// A page of a search's trials, in order.
-#[utoipa::path(get, path = "/api/searches/{id}/trials", tag = "searches", params(("id" = String, Path, description = "The job's id"), TrialFilter),
-    responses((status = 200, description = "A page", body = TrialList),
+#[utoipa::path(get, path = "/api/searches/{id}/trials", tag = "searches", params(("id" = String, Path, description = "The job's id"), TrialFilter, PageQuery),
+    responses((status = 200, description = "A page", body = Page<TrialDoc>),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn search_trials(
     State(state): State<AppState>,
     Id(id): Id,
-    Query(f): Query<TrialFilter>,
-) -> Result<Json<TrialList>, ApiError> {
-    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    Paged(page, f): Paged<TrialFilter>,
+) -> Result<Json<Page<TrialDoc>>, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let spec = parse_search_spec(job.spec.as_bytes())?;
     let (rows, total) = trials::page(&state.db, &id, f.feasible, page).await?;
-    Ok(Json(TrialList {
-        items: rows.iter().map(|t| trial_doc(t, &spec)).collect(),
-        total,
-        offset: page.offset,
-        limit: page.limit,
-    }))
+    Ok(Json(Page::new(rows.iter().map(|t| trial_doc(t, &spec)).collect(), total, page)))
 }
 
 /// Every trial of a search as CSV.

@@ -2,7 +2,8 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem};
-use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::extract::{Id, JsonBody, Query, from_value};
+use super::page::{Page, PageQuery, Paged};
 use super::response::{Encoded, Json};
 use crate::db::simulations::{self as db, SimulationRecord};
 use crate::spec::{DEFAULT_SAMPLE_INTERVAL, Sampling, ScenarioDoc, SimulationResultDoc, run_simulation};
@@ -53,32 +54,13 @@ pub struct SimulationRecordDoc {
     pub result: serde_json::Value,
 }
 
-/// A page of past simulations.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct SimulationList {
-    /// This page, newest first.
-    pub items: Vec<SimulationRecordDoc>,
-    /// How many match.
-    pub total: i64,
-    /// Items skipped.
-    pub offset: i64,
-    /// Page size.
-    pub limit: i64,
-}
-
-/// `?outcome=` filter and page.
+/// `?outcome=` filter of past simulations (paged by [`PageQuery`]).
 #[derive(Debug, Clone, Default, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
 #[into_params(parameter_in = Query)]
 pub struct SimulationFilter {
     /// Only this outcome (`grasped`, `escaped`, `interference`, `jammed`, `timeout`).
     pub outcome: Option<String>,
-    /// Items to skip (default 0).
-    #[param(minimum = 0)]
-    pub offset: Option<i64>,
-    /// Most items to return (default 50, at most 500).
-    #[param(minimum = 1, maximum = 500)]
-    pub limit: Option<i64>,
 }
 
 /// Simulates one grasp (a Scenario, whose object, hand and R_a may be given by id).
@@ -139,17 +121,16 @@ fn shape(r: SimulationRecord) -> Result<SimulationRecordDoc, ApiError> {
 }
 
 /// Lists past simulations, newest first.
-#[utoipa::path(get, path = "/api/simulations", operation_id = "list_simulations", tag = "simulations", params(SimulationFilter),
-    responses((status = 200, description = "A page", body = SimulationList),
+#[utoipa::path(get, path = "/api/simulations", operation_id = "list_simulations", tag = "simulations", params(SimulationFilter, PageQuery),
+    responses((status = 200, description = "A page", body = Page<SimulationRecordDoc>),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn list(
     State(state): State<AppState>,
-    Query(f): Query<SimulationFilter>,
-) -> Result<Json<SimulationList>, ApiError> {
-    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    Paged(page, f): Paged<SimulationFilter>,
+) -> Result<Json<Page<SimulationRecordDoc>>, ApiError> {
     let (rows, total) = db::list(&state.db, f.outcome.as_deref(), page).await?;
     let items = rows.into_iter().map(shape).collect::<Result<Vec<_>, _>>()?;
-    Ok(Json(SimulationList { items, total, offset: page.offset, limit: page.limit }))
+    Ok(Json(Page::new(items, total, page)))
 }
 
 /// One past simulation.

@@ -4,7 +4,8 @@
 
 use super::AppState;
 use super::error::ApiError;
-use super::extract::{Id, JsonBody, PageQuery, Query, from_value};
+use super::extract::{Id, JsonBody, from_value};
+use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Json};
 use crate::db::specs::{self, StoredSpec};
 use crate::spec::{
@@ -26,19 +27,13 @@ pub struct HandDoc {
     pub motion: MotionDoc,
 }
 
-/// `?name=` filter of the specification lists.
+/// `?name=` filter of the specification lists (paged by [`PageQuery`]).
 #[derive(Debug, Clone, Default, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
 #[into_params(parameter_in = Query)]
 pub struct SpecFilter {
     /// Only specifications whose name contains this.
     pub name: Option<String>,
-    /// Items to skip (default 0).
-    #[param(minimum = 0)]
-    pub offset: Option<i64>,
-    /// Most items to return (default 50, at most 500).
-    #[param(minimum = 1, maximum = 500)]
-    pub limit: Option<i64>,
 }
 
 fn validate_object(doc: &ObjectDoc) -> Result<(), Invalid> {
@@ -168,7 +163,7 @@ macro_rules! stored_spec_resource {
     (
         $module:ident, kind = $kind:literal, what = $what:literal, collection = $collection:literal,
         item = $item:literal, doc = $doc:ty, validate = $validate:path,
-        new = $new:ident, stored = $stored:ident, list = $list:ident
+        new = $new:ident, stored = $stored:ident
     ) => {
         pub mod $module {
             use super::*;
@@ -196,19 +191,6 @@ macro_rules! stored_spec_resource {
                 pub created_at: String,
             }
 
-            #[doc = concat!("A page of ", $what, "s.")]
-            #[derive(Debug, Clone, Serialize, ToSchema)]
-            pub struct $list {
-                /// The items of this page, newest first.
-                pub items: Vec<$stored>,
-                /// How many match in all.
-                pub total: i64,
-                /// Items skipped.
-                pub offset: i64,
-                /// Page size.
-                pub limit: i64,
-            }
-
             fn shape(s: StoredSpec) -> Result<$stored, ApiError> {
                 let spec = serde_json::from_str(&s.spec).map_err(|e| ApiError::Internal(e.into()))?;
                 Ok($stored { id: s.id, name: s.name, spec, created_at: s.created_at })
@@ -228,15 +210,14 @@ macro_rules! stored_spec_resource {
             }
 
             #[doc = concat!("Lists the stored ", $what, "s, newest first.")]
-            #[utoipa::path(get, path = $collection, tag = "specifications", params(SpecFilter),
+            #[utoipa::path(get, path = $collection, tag = "specifications", params(SpecFilter, PageQuery),
                 operation_id = concat!("list_", $kind, "s"), summary = concat!("Lists the stored ", $what, "s, newest first."),
-                responses((status = 200, description = "A page", body = $list),
+                responses((status = 200, description = "A page", body = Page<$stored>),
                     (status = 422, description = "Invalid query", body = crate::http::error::Problem, content_type = "application/problem+json")))]
-            pub async fn list(axum::extract::State(state): axum::extract::State<AppState>, Query(filter): Query<SpecFilter>) -> Result<Json<$list>, ApiError> {
-                let page = PageQuery { offset: filter.offset, limit: filter.limit }.page()?;
+            pub async fn list(axum::extract::State(state): axum::extract::State<AppState>, Paged(page, filter): Paged<SpecFilter>) -> Result<Json<Page<$stored>>, ApiError> {
                 let (rows, total) = specs::list(&state.db, $kind, filter.name.as_deref(), page).await?;
                 let items = rows.into_iter().map(shape).collect::<Result<Vec<_>, _>>()?;
-                Ok(Json($list { items, total, offset: page.offset, limit: page.limit }))
+                Ok(Json(Page::new(items, total, page)))
             }
 
             #[doc = concat!("One stored ", $what, ".")]
@@ -274,8 +255,7 @@ stored_spec_resource!(
     doc = ObjectDoc,
     validate = validate_object,
     new = NewObject,
-    stored = StoredObject,
-    list = ObjectList
+    stored = StoredObject
 );
 stored_spec_resource!(
     hands,
@@ -286,8 +266,7 @@ stored_spec_resource!(
     doc = HandDoc,
     validate = validate_hand,
     new = NewHand,
-    stored = StoredHand,
-    list = HandList
+    stored = StoredHand
 );
 stored_spec_resource!(
     error_regions,
@@ -298,8 +277,7 @@ stored_spec_resource!(
     doc = ErrorRegionDoc,
     validate = validate_region,
     new = NewErrorRegion,
-    stored = StoredErrorRegion,
-    list = ErrorRegionList
+    stored = StoredErrorRegion
 );
 stored_spec_resource!(
     scenarios,
@@ -310,8 +288,7 @@ stored_spec_resource!(
     doc = ScenarioDoc,
     validate = validate_scenario,
     new = NewScenario,
-    stored = StoredScenario,
-    list = ScenarioList
+    stored = StoredScenario
 );
 stored_spec_resource!(
     spaces,
@@ -322,8 +299,7 @@ stored_spec_resource!(
     doc = SpaceSchema,
     validate = validate_space_schema,
     new = NewSpace,
-    stored = StoredSpace,
-    list = SpaceList
+    stored = StoredSpace
 );
 
 /// A strategy space as a stored document: parameter name to `{min, max, step}`.

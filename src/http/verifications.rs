@@ -3,8 +3,9 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem};
-use super::extract::{Id, PageQuery, Query, RawBody, from_value};
+use super::extract::{Id, Query, RawBody, from_value};
 use super::jobs::PlotQuery;
+use super::page::{Page, PageQuery, Paged};
 use super::regions::region_grid;
 use super::response::{Created, Csv, Image, Json, csv_text};
 use crate::bench::{AgreementDoc, CheckedOutcome, agreement, check, lattice_point};
@@ -83,20 +84,7 @@ pub struct VerificationDoc {
     pub outcomes: Option<Vec<CheckedOutcome>>,
 }
 
-/// A page of verifications.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct VerificationList {
-    /// This page, newest first.
-    pub items: Vec<VerificationDoc>,
-    /// How many match.
-    pub total: i64,
-    /// Items skipped.
-    pub offset: i64,
-    /// Page size.
-    pub limit: i64,
-}
-
-/// `?region_id=` filter and page.
+/// `?region_id=` filter of verifications (paged by [`PageQuery`]).
 #[derive(Debug, Clone, Default, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
 #[into_params(parameter_in = Query)]
@@ -104,12 +92,6 @@ pub struct VerificationFilter {
     /// Only verifications of this region job.
     #[param(value_type = Option<uuid::Uuid>)]
     pub region_id: Option<String>,
-    /// Items to skip (default 0).
-    #[param(minimum = 0)]
-    pub offset: Option<i64>,
-    /// Most items to return (default 50, at most 500).
-    #[param(minimum = 1, maximum = 500)]
-    pub limit: Option<i64>,
 }
 
 fn doc(row: VerificationRow, with_outcomes: bool) -> Result<VerificationDoc, ApiError> {
@@ -237,18 +219,17 @@ fn fingertip_models(
 }
 
 /// Lists verifications, newest first.
-#[utoipa::path(get, path = "/api/verifications", operation_id = "list_verifications", tag = "verifications", params(VerificationFilter),
-    responses((status = 200, description = "A page", body = VerificationList),
+#[utoipa::path(get, path = "/api/verifications", operation_id = "list_verifications", tag = "verifications", params(VerificationFilter, PageQuery),
+    responses((status = 200, description = "A page", body = Page<VerificationDoc>),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
 pub async fn list(
     State(state): State<AppState>,
-    Query(f): Query<VerificationFilter>,
-) -> Result<Json<VerificationList>, ApiError> {
-    let page = PageQuery { offset: f.offset, limit: f.limit }.page()?;
+    Paged(page, f): Paged<VerificationFilter>,
+) -> Result<Json<Page<VerificationDoc>>, ApiError> {
     let region = f.region_id.as_deref().map(|r| region_uuid(r, "/region_id")).transpose()?;
     let (rows, total) = db::list(&state.db, region.as_deref(), page).await?;
     let items = rows.into_iter().map(|r| doc(r, false)).collect::<Result<_, _>>()?;
-    Ok(Json(VerificationList { items, total, offset: page.offset, limit: page.limit }))
+    Ok(Json(Page::new(items, total, page)))
 }
 
 async fn load(state: &AppState, id: &str) -> Result<VerificationRow, ApiError> {
