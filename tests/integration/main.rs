@@ -5,6 +5,7 @@ mod api;
 mod calibration;
 mod cli;
 mod crash;
+mod dashboard_types;
 mod errors;
 mod figures;
 mod friction;

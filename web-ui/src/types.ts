@@ -1,5 +1,7 @@
 // The documents of the grasplab API, written by hand after api/openapi.json (which `grasplab openapi`
-// regenerates; the dashboard has no generated types) and docs/formats/. All quantities SI.
+// regenerates) and docs/formats/. All quantities SI. The Rust test tests/integration/dashboard_types.rs
+// holds each interface to the OpenAPI components it mirrors (its MIRRORS table): every field is a
+// property of them, every property they require is a field.
 
 export type Point = [number, number];
 
@@ -152,6 +154,18 @@ export interface SearchResult {
   ties: Record<string, number>[];
   trials_to_optimum: number | null;
   evaluations: number;
+  /** Strategies the geometric pre-check found infeasible without a trial. */
+  prechecked: number;
+  /** Strategies settled infeasible without a trial by a failed strategy along the same hand path. */
+  inferred: number;
+  /** Whether no untried strategy can beat the optimum. */
+  certified: boolean;
+  /** Strategies in the space. */
+  space_size: number;
+  /** The lattice step on which R_a ⊆ R_g was checked (m). */
+  grid_step: number;
+  /** R_a's lattice points at `grid_step`, checked in every feasible trial. */
+  ra_points: number;
 }
 
 export interface Proposal {
