@@ -159,7 +159,7 @@ impl ApiError {
 /// Longest piece of a client's text echoed in an error (an id, a path): enough to recognise it.
 const MAX_ECHO: usize = 64;
 
-/// `text` as an error may quote it: cut to [`MAX_ECHO`] characters, with `…` when it was longer.
+/// `text` as an error may quote it: cut to `MAX_ECHO` (64) characters, with `…` when it was longer.
 pub fn echo(text: &str) -> String {
     match text.char_indices().nth(MAX_ECHO) {
         Some((end, _)) => format!("{}…", &text[..end]),
