@@ -159,6 +159,23 @@ async fn create_spec<T: Serialize>(
     Ok((stored, location))
 }
 
+/// Longest name of a stored specification.
+const MAX_NAME: usize = 200;
+
+/// Field errors of a specification sent as the body itself: its pointers without the `/spec` of
+/// the `{"name", "spec"}` form.
+fn unnest(errors: Vec<crate::spec::FieldError>) -> Vec<crate::spec::FieldError> {
+    errors
+        .into_iter()
+        .map(|mut f| {
+            if let Some(rest) = f.pointer.strip_prefix("/spec") {
+                f.pointer = rest.to_string();
+            }
+            f
+        })
+        .collect()
+}
+
 macro_rules! stored_spec_resource {
     (
         $module:ident, kind = $kind:literal, what = $what:literal, collection = $collection:literal,
@@ -202,9 +219,19 @@ macro_rules! stored_spec_resource {
                 responses((status = 201, description = "Stored", body = $stored),
                     (status = 415, description = "Not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
                     (status = 422, description = "Invalid", body = crate::http::error::Problem, content_type = "application/problem+json")))]
-            pub async fn create(axum::extract::State(state): axum::extract::State<AppState>, JsonBody(body): JsonBody) -> Result<Created<$stored>, ApiError> {
-                let new: $new = from_value(body)?;
-                $validate(&new.spec)?;
+            pub async fn create(axum::extract::State(state): axum::extract::State<AppState>, JsonBody(mut body): JsonBody) -> Result<Created<$stored>, ApiError> {
+                // The document itself with `name` beside its fields, as jobs are created; or
+                // `{"name", "spec"}` (no specification has a field called `spec`).
+                let new: $new = if body.get("spec").is_some() {
+                    let new: $new = from_value(body)?;
+                    $validate(&new.spec)?;
+                    new
+                } else {
+                    let name = super::super::jobs::take_string(&mut body, "name", MAX_NAME)?;
+                    let spec: $doc = from_value(body)?;
+                    $validate(&spec).map_err(|e| ApiError::Invalid(unnest(e.0)))?;
+                    $new { name, spec }
+                };
                 let (stored, location) = create_spec(&state, $kind, $collection, new.name, &new.spec).await?;
                 Ok(Created { status: StatusCode::CREATED, location, body: shape(stored)? })
             }

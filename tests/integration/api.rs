@@ -54,6 +54,7 @@ on_both_backends!(
     the_openapi_document_served_and_generated_matches_the_committed_file,
     health_and_metrics_report_the_database_the_jobs_and_the_requests,
     finished_jobs_and_verifications_are_deleted_unless_something_depends_on_them,
+    specifications_are_created_in_the_shape_jobs_are,
 );
 
 /// Table I (a) on a coarser lattice, for tests that need a region but not its detail.
@@ -798,5 +799,37 @@ async fn finished_jobs_and_verifications_are_deleted_unless_something_depends_on
     assert_eq!(r.status().as_u16(), 204);
     assert_eq!(server.get(&format!("/api/searches/{search}/trials")).await.status().as_u16(), 404);
     assert_eq!(server.get_json("/api/searches").await["total"], 0);
+    server.stop().await;
+}
+
+/// Issue 13, item 5: objects needed `{"name", "spec"}` while regions take `name` beside the spec's own
+/// fields. Both create a stored specification now; the older shape stays.
+async fn specifications_are_created_in_the_shape_jobs_are(db: Database) {
+    let server = Server::start(&db).await;
+    let (status, flat) =
+        server.post_json("/api/objects", &json!({"name": "disc", "shape": "disc", "radius": 0.01})).await;
+    assert_eq!(status, 201, "{flat}");
+    let (status, nested) =
+        server.post_json("/api/objects", &json!({"name": "disc", "spec": {"shape": "disc", "radius": 0.01}})).await;
+    assert_eq!(status, 201, "{nested}");
+    assert_eq!((&flat["name"], &flat["spec"]), (&nested["name"], &nested["spec"]));
+    // Errors point into the document as sent.
+    let (status, body) = server.post_json("/api/objects", &json!({"shape": "disc", "radius": -1})).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["errors"][0]["pointer"], "/radius", "{body}");
+    let (status, body) = server
+        .post_json("/api/hands", &json!({"fingers": {"radius": 0.005}, "motion": {"kind": "chuck", "fingers": 0}}))
+        .await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["errors"][0]["pointer"], "/motion/fingers", "{body}");
+    let (status, body) = server.post_json("/api/objects", &json!({"name": 7, "shape": "disc", "radius": 0.01})).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["errors"][0]["pointer"], "/name", "{body}");
+    // A stored space, flat: its parameters beside its name.
+    let (status, body) = server
+        .post_json("/api/spaces", &json!({"name": "fig16", "l0": {"min": 0.02, "max": 0.04, "step": 0.002}}))
+        .await;
+    assert_eq!(status, 201, "{body}");
+    assert_eq!(body["spec"]["l0"]["step"], 0.002);
     server.stop().await;
 }
