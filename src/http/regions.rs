@@ -75,6 +75,22 @@ fn region_doc(j: Job) -> RegionJobDoc {
     }
 }
 
+/// The fields of a RegionResult a list leaves out: the cells and boundaries, which GET of the job
+/// (or its `cells.csv`) gives. A list of completed Fig. 11 regions would otherwise carry 65,025
+/// cells each.
+const LEFT_OUT_OF_LISTS: [&str; 4] = ["rows", "layers", "boundary", "boundaries"];
+
+/// A region job as a list shows it: its result without [`LEFT_OUT_OF_LISTS`].
+fn region_summary(j: Job) -> RegionJobDoc {
+    let mut doc = region_doc(j);
+    if let Some(result) = doc.result.as_mut().and_then(serde_json::Value::as_object_mut) {
+        for field in LEFT_OUT_OF_LISTS {
+            result.remove(field);
+        }
+    }
+    doc
+}
+
 /// Queues a region job (a RegionSpec, optionally with `name`, whose object, hand and R_a may be given
 /// by id). Send an `Idempotency-Key` header to make retries safe: the same key makes one job.
 #[utoipa::path(post, path = "/api/regions", tag = "regions", request_body = RegionSpecDoc,
@@ -99,7 +115,8 @@ pub async fn create_region(
     enqueue(&state, JobKind::Region, &name, &text, Oracle::Simulation, spec.lattice.len() as i64, key).await
 }
 
-/// Lists region jobs, newest first.
+/// Lists region jobs, newest first, each result without its cells and boundaries (`rows`, `layers`,
+/// `boundary`, `boundaries`: GET the job for them).
 #[utoipa::path(get, path = "/api/regions", tag = "regions", params(JobFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<RegionJobDoc>),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
@@ -109,7 +126,7 @@ pub async fn list_regions(
 ) -> Result<Json<Page<RegionJobDoc>>, ApiError> {
     let (rows, total) =
         jobs_db::list(&state.db, JobKind::Region, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
-    Ok(Json(Page::new(rows.into_iter().map(region_doc).collect(), total, page)))
+    Ok(Json(Page::new(rows.into_iter().map(region_summary).collect(), total, page)))
 }
 
 /// One region job: status, progress and, once completed, its RegionResult.

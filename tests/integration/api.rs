@@ -226,7 +226,14 @@ async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot(db: 
     assert_eq!(result["ra_covered"], false);
     assert!(!result["ra_failures"].as_array().unwrap().is_empty());
     assert_eq!((job["progress"]["done"].as_i64(), job["progress"]["total"].as_i64()), (Some(14641), Some(14641)));
-    assert_eq!(listed(&server, "regions", &id).await["progress"], job["progress"]);
+    let item = listed(&server, "regions", &id).await;
+    assert_eq!(item["progress"], job["progress"]);
+    // Issue 13, item 5: a list carries summaries: the result's numbers, not its 14,641 cells.
+    assert!(result["rows"].is_array() && result["boundary"].is_array());
+    assert!(item["result"].get("rows").is_none() && item["result"].get("boundary").is_none(), "{}", item["result"]);
+    for field in ["grid", "permissible", "total", "area", "ra_covered", "ra_points", "stats"] {
+        assert_eq!(item["result"][field], result[field], "{field}");
+    }
 
     let csv = server.get(&format!("/api/regions/{id}/cells.csv")).await.text().await.unwrap();
     let lines: Vec<&str> = csv.lines().collect();

@@ -131,7 +131,9 @@ export function measureText(r: RegionResult, u: Units = getUnits()): string {
 
 /** The lattice of a region result: `121 × 121 at 0.5 mm` (× layers at a θ step for 3-D). */
 export function latticeText(r: RegionResult, u: Units = getUnits()): string {
-  const layers = r.layers ? ` × ${r.layers.length} at ${show('angle', r.theta_step ?? 0, u)}` : '';
+  // List items leave the cells out: the layer count is `ntheta` there.
+  const count = r.ntheta ?? r.layers?.length;
+  const layers = count ? ` × ${count} at ${show('angle', r.theta_step ?? 0, u)}` : '';
   return `${r.grid.nx} × ${r.grid.ny} at ${show('length', r.grid.step, u)}${layers}`;
 }
 
