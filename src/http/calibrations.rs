@@ -224,10 +224,7 @@ pub async fn list(
     State(state): State<AppState>,
     Paged(page, f): Paged<JobFilter>,
 ) -> Result<Json<Page<CalibrationJob>>, ApiError> {
-    let (rows, total) =
-        jobs_db::list(&state.db, JobKind::Calibration, f.status.map(JobStatus::as_str), f.name.as_deref(), page)
-            .await?;
-    Ok(Json(Page::new(rows.into_iter().map(|j| job_doc(j, false)).collect(), total, page)))
+    super::jobs::list(&state, JobKind::Calibration, page, &f, |j| job_doc(j, false)).await
 }
 
 /// One calibration job: status, progress and, once completed, its CalibrationResult.

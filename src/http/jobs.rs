@@ -79,6 +79,19 @@ impl PlotQuery {
     }
 }
 
+/// A page of the jobs of `kind` that `filter` matches, each shown by `doc`.
+pub(super) async fn list<T>(
+    state: &AppState,
+    kind: JobKind,
+    page: crate::db::Page,
+    filter: &JobFilter,
+    doc: impl Fn(Job) -> T,
+) -> Result<Json<super::page::Page<T>>, ApiError> {
+    let status = filter.status.map(JobStatus::as_str);
+    let (rows, total) = jobs_db::list(&state.db, kind, status, filter.name.as_deref(), page).await?;
+    Ok(Json(super::page::Page::new(rows.into_iter().map(doc).collect(), total, page)))
+}
+
 /// The stored text a job's document is made from.
 pub(super) fn stored_bytes(job: &Job) -> usize {
     job.spec.len() + job.result.as_ref().map_or(0, String::len)

@@ -11,7 +11,7 @@ use super::jobs::{
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
 use crate::db::grids;
-use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
+use crate::db::jobs::{Job, JobKind, Oracle};
 use crate::jobs::region_from_grid;
 use crate::json::coordinate;
 use crate::plot::{RegionFigure, region_figure};
@@ -124,9 +124,7 @@ pub async fn list_regions(
     State(state): State<AppState>,
     Paged(page, f): Paged<JobFilter>,
 ) -> Result<Json<Page<RegionJobDoc>>, ApiError> {
-    let (rows, total) =
-        jobs_db::list(&state.db, JobKind::Region, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
-    Ok(Json(Page::new(rows.into_iter().map(region_summary).collect(), total, page)))
+    super::jobs::list(&state, JobKind::Region, page, &f, region_summary).await
 }
 
 /// One region job: status, progress and, once completed, its RegionResult.

@@ -11,7 +11,7 @@ use super::jobs::{
 };
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
-use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
+use crate::db::jobs::{Job, JobKind, Oracle};
 use crate::db::{grids, trials};
 use crate::jobs::model::Proposal;
 use crate::jobs::region_from_grid;
@@ -141,9 +141,7 @@ pub async fn list_searches(
     State(state): State<AppState>,
     Paged(page, f): Paged<JobFilter>,
 ) -> Result<Json<Page<SearchJobDoc>>, ApiError> {
-    let (rows, total) =
-        jobs_db::list(&state.db, JobKind::Search, f.status.map(JobStatus::as_str), f.name.as_deref(), page).await?;
-    Ok(Json(Page::new(rows.into_iter().map(search_doc).collect(), total, page)))
+    super::jobs::list(&state, JobKind::Search, page, &f, search_doc).await
 }
 
 /// One search job: status, progress with the best strategy so far, and once completed its SearchResult.
