@@ -47,10 +47,28 @@ fn from_row(r: &sqlx::any::AnyRow) -> Result<TrialRow, DbError> {
     })
 }
 
+/// Binds a trial's fields, from its strategy to its creation time, after the placeholders a query
+/// has bound already (the job, and a bench trial's number).
+fn bind_trial<'q>(
+    query: sqlx::query::Query<'q, sqlx::Any, sqlx::any::AnyArguments>,
+    t: &'q TrialRow,
+) -> sqlx::query::Query<'q, sqlx::Any, sqlx::any::AnyArguments> {
+    query
+        .bind(t.strategy)
+        .bind(&t.params)
+        .bind(i64::from(t.feasible))
+        .bind(t.time)
+        .bind(&t.failed_points)
+        .bind(t.simulations)
+        .bind(t.seconds)
+        .bind(t.oracle.as_str())
+        .bind(now())
+}
+
 /// Stores a bench trial of job `job_id` under the index of its proposal, if the job is waiting for
 /// bench outcomes and that trial is not stored yet. Returns whether it was stored.
 pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
-    let r = sqlx::query(
+    let query = sqlx::query(
         "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
              seconds, oracle, created_at) \
          SELECT $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11 \
@@ -58,18 +76,8 @@ pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, D
          ON CONFLICT DO NOTHING",
     )
     .bind(job_id)
-    .bind(t.trial_index)
-    .bind(t.strategy)
-    .bind(&t.params)
-    .bind(i64::from(t.feasible))
-    .bind(t.time)
-    .bind(&t.failed_points)
-    .bind(t.simulations)
-    .bind(t.seconds)
-    .bind(t.oracle.as_str())
-    .bind(now())
-    .execute(db.pool())
-    .await?;
+    .bind(t.trial_index);
+    let r = bind_trial(query, t).execute(db.pool()).await?;
     Ok(r.rows_affected() > 0)
 }
 
@@ -77,25 +85,15 @@ pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, D
 /// says), unless its strategy is stored already; inside the transaction that holds the job's lock,
 /// so that numbers never collide. Returns whether it was stored.
 pub async fn insert_next(tx: &mut Tx, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
-    let r = sqlx::query(
+    let query = sqlx::query(
         "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
              seconds, oracle, created_at) \
          SELECT $1, COALESCE(MAX(trial_index), 0) + 1, $2, $3, $4, $5, $6, $7, $8, $9, $10 \
          FROM trials WHERE job_id = $1 \
          ON CONFLICT DO NOTHING",
     )
-    .bind(job_id)
-    .bind(t.strategy)
-    .bind(&t.params)
-    .bind(i64::from(t.feasible))
-    .bind(t.time)
-    .bind(&t.failed_points)
-    .bind(t.simulations)
-    .bind(t.seconds)
-    .bind(t.oracle.as_str())
-    .bind(now())
-    .execute(&mut **tx)
-    .await?;
+    .bind(job_id);
+    let r = bind_trial(query, t).execute(&mut **tx).await?;
     Ok(r.rows_affected() > 0)
 }
 
