@@ -18,6 +18,7 @@ mod calibration;
 pub mod model;
 mod region;
 mod search;
+mod specs;
 
 pub(crate) use region::{grid_row, region_from_grid};
 pub(crate) use search::outcome_of;
@@ -98,6 +99,9 @@ struct Inner {
     /// Each active search's planner, by job id, behind an async lock so that this process's
     /// workers plan one search one at a time.
     planners: search::Planners,
+    /// The parsed specs of recent jobs, shared by their units.
+    region_specs: specs::SpecCache<crate::spec::RegionSpec>,
+    search_specs: specs::SpecCache<crate::spec::SearchSpec>,
 }
 
 impl std::fmt::Debug for Jobs {
@@ -219,6 +223,8 @@ impl Jobs {
                 cancelled: Counter::default(),
                 unit_seconds: UnitDurations::new_with_constructor(unit_histogram),
                 planners: search::Planners::default(),
+                region_specs: specs::SpecCache::default(),
+                search_specs: specs::SpecCache::default(),
             }),
         })
     }

@@ -53,9 +53,17 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
     Ok(plan)
 }
 
-async fn spec_of(db: &Db, unit: &Unit) -> Result<RegionSpec, Failure> {
-    let job = jobs_db::get(db, JobKind::Region, &unit.job_id).await?.ok_or(Failure::Job("the job vanished".into()))?;
-    parse_region_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
+/// The job's validated spec, parsed once per process ([`super::specs`]).
+async fn spec_of(jobs: &Jobs, db: &Db, unit: &Unit) -> Result<Arc<RegionSpec>, Failure> {
+    jobs.inner
+        .region_specs
+        .get(&unit.job_id, || async {
+            let job = jobs_db::get(db, JobKind::Region, &unit.job_id)
+                .await?
+                .ok_or(Failure::Job("the job vanished".into()))?;
+            parse_region_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
+        })
+        .await
 }
 
 fn panicked(e: anyhow::Error) -> Failure {
@@ -69,7 +77,7 @@ pub(super) async fn points(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(db, unit).await?;
+    let spec = spec_of(jobs, db, unit).await?;
     let UnitPayload::Points { start, end } = UnitPayload::of(unit).map_err(Failure::Job)? else {
         return Err(Failure::Job("a points unit without a range".into()));
     };
@@ -101,7 +109,7 @@ pub(super) async fn finish(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(db, unit).await?;
+    let spec = spec_of(jobs, db, unit).await?;
     let parts = units::results(db, &unit.job_id, UnitKind::Points).await?;
     let mut cells = Vec::with_capacity(spec.lattice.len());
     let mut stats = RegionStats { total: spec.lattice.len() as u64, ..RegionStats::default() };
@@ -130,7 +138,7 @@ pub(super) async fn whole(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(db, unit).await?;
+    let spec = spec_of(jobs, db, unit).await?;
     let job_id = unit.job_id.clone();
     jobs.compute(move || {
         let control = Control { cancel: &cancel, progress: &|_, _| {} };

@@ -344,9 +344,17 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
     Ok(plan)
 }
 
-async fn spec_of(db: &Db, unit: &Unit) -> Result<SearchSpec, Failure> {
-    let job = jobs_db::get(db, JobKind::Search, &unit.job_id).await?.ok_or(Failure::Job("the job vanished".into()))?;
-    parse_search_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
+/// The job's validated spec, parsed once per process ([`super::specs`]).
+async fn spec_of(jobs: &Jobs, db: &Db, unit: &Unit) -> Result<Arc<SearchSpec>, Failure> {
+    jobs.inner
+        .search_specs
+        .get(&unit.job_id, || async {
+            let job = jobs_db::get(db, JobKind::Search, &unit.job_id)
+                .await?
+                .ok_or(Failure::Job("the job vanished".into()))?;
+            parse_search_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
+        })
+        .await
 }
 
 /// The R_a points a done trial unit asked (its payload, read beside its stored answer).
@@ -362,7 +370,7 @@ pub(super) async fn trial(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(db, unit).await?;
+    let spec = spec_of(jobs, db, unit).await?;
     let UnitPayload::Trial { strategy, points, .. } = UnitPayload::of(unit).map_err(Failure::Job)? else {
         return Err(Failure::Job("a trial unit without a trial".into()));
     };
@@ -399,7 +407,7 @@ pub(super) async fn robustness(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(db, unit).await?;
+    let spec = spec_of(jobs, db, unit).await?;
     let strategy = unit.seq as usize;
     if strategy >= spec.problem.space.len() {
         return Err(Failure::Job("a corrupt unit: no such strategy".into()));
