@@ -3,29 +3,13 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use grasplab_sim::geometry::{Pose, Twist, Vec2, cross};
-use grasplab_sim::grasp::{FingerFriction, Object, Outcome, Scenario, simulate};
-use grasplab_sim::motion::{Chuck, Linear, LinearFinger, Motion};
+use grasplab_sim::grasp::{FingerFriction, Outcome, simulate};
 use grasplab_sim::pushing::{Constraint, Solver};
 use grasplab_sim::shape::{Polygon, Shape};
 use std::hint::black_box;
 
-fn fig4() -> Scenario {
-    let chuck = Chuck::new(3, 0.03, -1.875e-3, std::f64::consts::FRAC_PI_4, 0.015).unwrap();
-    Scenario::new(Object::new(Shape::disc(0.01).unwrap()), 0.005, Motion::Chuck(chuck), Pose::new(0.009, 0.01, 0.0))
-        .unwrap()
-}
-
-fn fig7() -> Scenario {
-    let f1 = LinearFinger { start: Vec2::new(0.03, -0.0225), velocity: Vec2::new(-0.004, 0.003) };
-    let f2 = LinearFinger { start: Vec2::new(0.0525, -0.0075), velocity: Vec2::new(-0.007, 0.001) };
-    let f3 = LinearFinger { start: -f1.start, velocity: -f1.velocity };
-    let f4 = LinearFinger { start: -f2.start, velocity: -f2.velocity };
-    let hand = Motion::Linear(Linear::new(vec![f1, f2, f3, f4], 2.5).unwrap());
-    let rect = Object::new(Shape::Polygon(Polygon::rectangle(0.06, 0.02).unwrap()));
-    let mut s = Scenario::new(rect, 0.005, hand, Pose::new(0.008, -0.002, -std::f64::consts::PI / 18.0)).unwrap();
-    s.dt = 2e-3;
-    s
-}
+mod common;
+use common::{fig4, fig7};
 
 /// Four contacts on the rectangle at the Fig. 5 grasp points, two pushing and two receding, with the
 /// object turned by 0.1 rad: a feasible problem whose optimum needs the full Newton path.
