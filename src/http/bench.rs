@@ -11,7 +11,7 @@ use super::searches::trial_doc;
 use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
 use crate::db::trials;
 use crate::jobs::model::Proposal;
-use crate::spec::{TrialDoc, parse_search_spec};
+use crate::spec::{SearchSpec, TrialDoc};
 use axum::extract::State;
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
@@ -105,7 +105,7 @@ pub async fn bench_trial(
     if p.trial_index != doc.trial_index {
         return Err(ApiError::Conflict(format!("the proposal is for trial {}", p.trial_index)));
     }
-    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let spec = state.jobs.spec::<SearchSpec>(&job).await?;
     let indices = &p.point_indices;
     let tol = 1e-9;
     for (k, o) in doc.outcomes.iter().enumerate() {

@@ -4,10 +4,7 @@
 use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::{Id, JsonBody, Query, from_value};
-use super::jobs::{
-    JobAccepted, JobFilter, JobStatus, ProgressDoc, cancel, enqueue, idempotency_key, progress, take_string,
-    within_budget,
-};
+use super::jobs::{JobAccepted, JobFields, JobFilter, cancel, enqueue, idempotency_key, take_string, within_budget};
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Encoded, Image, Json};
 use crate::bench::CheckedOutcome;
@@ -57,31 +54,19 @@ pub struct FromVerifications {
     pub seed: Option<u64>,
 }
 
-/// A calibration job.
+/// A calibration job (docs/formats/jobs.md); its progress counts profile steps done of the grid's
+/// points plus two.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct CalibrationJob {
-    /// Its id.
-    pub id: String,
-    /// Its name.
-    pub name: String,
-    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
-    pub status: JobStatus,
-    /// Progress: profile steps done of the grid's points plus two.
-    pub progress: ProgressDoc,
+    /// What every job says.
+    #[serde(flatten)]
+    pub job: JobFields,
     /// The CalibrationResult once completed.
     #[schema(value_type = Option<CalibrationResultDoc>)]
     pub result: Option<serde_json::Value>,
     /// The stored job: its groups of trials with their setups.
     #[schema(value_type = Object)]
     pub spec: serde_json::Value,
-    /// Why it failed.
-    pub error: Option<String>,
-    /// Times claimed by a worker.
-    pub attempts: i64,
-    /// Created (RFC 3339).
-    pub created_at: String,
-    /// Last changed.
-    pub updated_at: String,
 }
 
 fn job_doc(j: Job, full: bool) -> CalibrationJob {
@@ -92,16 +77,9 @@ fn job_doc(j: Job, full: bool) -> CalibrationJob {
         result.map(|r| serde_json::json!({"parameters": r["parameters"], "confidence": r["confidence"]}))
     };
     CalibrationJob {
-        progress: progress(&j),
+        job: JobFields::of(&j),
         result,
         spec: if full { serde_json::from_str(&j.spec).unwrap_or_default() } else { serde_json::Value::Null },
-        id: j.id,
-        name: j.name,
-        status: j.status,
-        error: j.error,
-        attempts: j.attempts,
-        created_at: j.created_at,
-        updated_at: j.updated_at,
     }
 }
 

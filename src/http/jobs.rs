@@ -40,6 +40,50 @@ pub struct ProgressDoc {
     pub best: Option<serde_json::Value>,
 }
 
+/// What every job's document says of it, whatever its kind: region, search and calibration documents
+/// flatten it beside their own `result` and `spec` (docs/formats/jobs.md).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct JobFields {
+    /// Its id.
+    pub id: String,
+    /// Its name.
+    pub name: String,
+    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
+    pub status: JobStatus,
+    /// Progress: lattice points for a region, trials for a search, profile steps for a calibration.
+    pub progress: ProgressDoc,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// Times claimed by a worker.
+    pub attempts: i64,
+    /// Created (RFC 3339).
+    pub created_at: String,
+    /// Last changed.
+    pub updated_at: String,
+    /// First started.
+    pub started_at: Option<String>,
+    /// Ended.
+    pub finished_at: Option<String>,
+}
+
+impl JobFields {
+    /// The shared fields of a stored job.
+    pub(super) fn of(j: &Job) -> Self {
+        JobFields {
+            id: j.id.clone(),
+            name: j.name.clone(),
+            status: j.status,
+            progress: progress(j),
+            error: j.error.clone(),
+            attempts: j.attempts,
+            created_at: j.created_at.clone(),
+            updated_at: j.updated_at.clone(),
+            started_at: j.started_at.clone(),
+            finished_at: j.finished_at.clone(),
+        }
+    }
+}
+
 /// `?status=&name=` filter of job lists (paged by [`PageQuery`](super::page::PageQuery)).
 #[derive(Debug, Clone, Default, Deserialize, IntoParams)]
 #[serde(deny_unknown_fields)]
@@ -101,7 +145,7 @@ pub(super) fn parse_json(text: &Option<String>) -> Option<serde_json::Value> {
     text.as_deref().and_then(|t| serde_json::from_str(t).ok())
 }
 
-pub(super) fn progress(j: &Job) -> ProgressDoc {
+fn progress(j: &Job) -> ProgressDoc {
     ProgressDoc {
         done: j.progress_done,
         total: j.progress_total,

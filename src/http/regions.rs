@@ -5,8 +5,8 @@ use super::AppState;
 use super::error::{ApiError, Problem};
 use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{
-    JobAccepted, JobFilter, JobStatus, PlotQuery, ProgressDoc, cancel, delete, enqueue, idempotency_key, load,
-    parse_json, progress, take_string, within_budget,
+    JobAccepted, JobFields, JobFilter, PlotQuery, cancel, delete, enqueue, idempotency_key, load, parse_json,
+    take_string, within_budget,
 };
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
@@ -17,7 +17,7 @@ use crate::json::coordinate;
 use crate::plot::{RegionFigure, region_figure};
 use crate::spec::geometry::GeometryDoc;
 use crate::spec::{
-    DEFAULT_SAMPLE_INTERVAL, RegionResultDoc, RegionSpecDoc, SimulationResultDoc, parse_region_spec, run_simulation,
+    DEFAULT_SAMPLE_INTERVAL, RegionResultDoc, RegionSpec, RegionSpecDoc, SimulationResultDoc, run_simulation,
 };
 use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
@@ -30,48 +30,22 @@ use utoipa_axum::routes;
 /// A region job: status, progress and its RegionResult (docs/formats/jobs.md).
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct RegionJobDoc {
-    /// Its id.
-    pub id: String,
-    /// Its name.
-    pub name: String,
-    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
-    pub status: JobStatus,
-    /// Progress.
-    pub progress: ProgressDoc,
+    /// What every job says.
+    #[serde(flatten)]
+    pub job: JobFields,
     /// The RegionResult once completed.
     #[schema(value_type = Option<RegionResultDoc>)]
     pub result: Option<serde_json::Value>,
     /// The RegionSpec.
     #[schema(value_type = Object)]
     pub spec: serde_json::Value,
-    /// Why it failed.
-    pub error: Option<String>,
-    /// Times claimed by a worker.
-    pub attempts: i64,
-    /// Created (RFC 3339).
-    pub created_at: String,
-    /// Last changed.
-    pub updated_at: String,
-    /// First started.
-    pub started_at: Option<String>,
-    /// Ended.
-    pub finished_at: Option<String>,
 }
 
 fn region_doc(j: Job) -> RegionJobDoc {
     RegionJobDoc {
-        progress: progress(&j),
+        job: JobFields::of(&j),
         result: parse_json(&j.result),
         spec: serde_json::from_str(&j.spec).unwrap_or_default(),
-        id: j.id,
-        name: j.name,
-        status: j.status,
-        error: j.error,
-        attempts: j.attempts,
-        created_at: j.created_at,
-        updated_at: j.updated_at,
-        started_at: j.started_at,
-        finished_at: j.finished_at,
     }
 }
 
@@ -195,7 +169,7 @@ pub async fn region_plot(
     Query(q): Query<PlotQuery>,
 ) -> Result<Image, ApiError> {
     let (job, region) = region_grid(&state, &id).await?;
-    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let spec = state.jobs.spec::<RegionSpec>(&job).await?;
     let format = q.format();
     let title =
         if job.name.is_empty() { "Permissible initial pose error region".to_string() } else { job.name.clone() };
@@ -216,7 +190,7 @@ pub async fn region_plot(
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
 pub async fn region_geometry(State(state): State<AppState>, Id(id): Id) -> Result<Json<GeometryDoc>, ApiError> {
     let job = load(&state, JobKind::Region, &id).await?;
-    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let spec = state.jobs.spec::<RegionSpec>(&job).await?;
     Ok(Json(GeometryDoc::new(&spec.setup.scenario, spec.ra.as_ref())))
 }
 
@@ -247,7 +221,7 @@ pub async fn region_replay(
     Query(q): Query<ReplayQuery>,
 ) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Region, &id).await?;
-    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let spec = state.jobs.spec::<RegionSpec>(&job).await?;
     let mut errors = crate::spec::Errors::default();
     // A replay starts near the lattice: a pose farther than a metre from the goal is a typo.
     let x = errors.within("/x", q.x, -1.0, 1.0);
@@ -259,7 +233,7 @@ pub async fn region_replay(
         _ => None,
     };
     let (pose, interval) = errors.finish(valid)?;
-    let mut setup = spec.setup;
+    let mut setup = spec.setup.clone();
     setup.scenario.initial_pose = pose;
     let sampling = Some(crate::spec::Sampling::capped(interval));
     Ok(state.jobs.compute_cancellable(move |cancel| Encoded::of(&run_simulation(&setup, sampling, cancel))).await?)

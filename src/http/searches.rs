@@ -6,8 +6,8 @@ use super::bench::ProposalDoc;
 use super::error::{ApiError, Problem};
 use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{
-    JobAccepted, JobFilter, JobStatus, PlotQuery, ProgressDoc, cancel, delete, enqueue, idempotency_key, load,
-    parse_json, progress, take_string, within_budget,
+    JobAccepted, JobFields, JobFilter, PlotQuery, cancel, delete, enqueue, idempotency_key, load, parse_json,
+    take_string, within_budget,
 };
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
@@ -17,10 +17,11 @@ use crate::jobs::model::Proposal;
 use crate::jobs::region_from_grid;
 use crate::plot::{RegionFigure, region_figure, search_figure};
 use crate::spec::geometry::GeometryDoc;
-use crate::spec::{RegionResultDoc, SearchResultDoc, SearchSpecDoc, TrialDoc, parse_search_spec};
+use crate::spec::{RegionResultDoc, SearchResultDoc, SearchSpec, SearchSpecDoc, TrialDoc};
 use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
@@ -37,16 +38,11 @@ pub struct SpeculativeDoc {
 /// A search job: status, progress and its SearchResult (docs/formats/jobs.md).
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct SearchJobDoc {
-    /// Its id.
-    pub id: String,
-    /// Its name.
-    pub name: String,
-    /// `queued`, `running`, `completed`, `failed` or `cancelled`.
-    pub status: JobStatus,
+    /// What every job says.
+    #[serde(flatten)]
+    pub job: JobFields,
     /// `simulation` or `bench`: who answers its trials.
     pub oracle: Oracle,
-    /// Progress.
-    pub progress: ProgressDoc,
     /// The proposal waiting for bench outcomes, if any.
     pub awaiting_bench: Option<ProposalDoc>,
     /// Trials run speculatively by idle workers that the search's own order did not take (in a job's
@@ -59,18 +55,6 @@ pub struct SearchJobDoc {
     /// The SearchSpec.
     #[schema(value_type = Object)]
     pub spec: serde_json::Value,
-    /// Why it failed.
-    pub error: Option<String>,
-    /// Times claimed by a worker.
-    pub attempts: i64,
-    /// Created (RFC 3339).
-    pub created_at: String,
-    /// Last changed.
-    pub updated_at: String,
-    /// First started.
-    pub started_at: Option<String>,
-    /// Ended.
-    pub finished_at: Option<String>,
 }
 
 /// `?feasible=` filter of a search's trials (paged by [`PageQuery`]).
@@ -84,21 +68,12 @@ pub struct TrialFilter {
 
 fn search_doc(j: Job) -> SearchJobDoc {
     SearchJobDoc {
-        progress: progress(&j),
+        job: JobFields::of(&j),
+        oracle: j.oracle,
         awaiting_bench: Proposal::stored(j.awaiting.as_deref()).map(ProposalDoc::from),
         speculative: None,
         result: parse_json(&j.result),
         spec: serde_json::from_str(&j.spec).unwrap_or_default(),
-        id: j.id,
-        name: j.name,
-        status: j.status,
-        oracle: j.oracle,
-        error: j.error,
-        attempts: j.attempts,
-        created_at: j.created_at,
-        updated_at: j.updated_at,
-        started_at: j.started_at,
-        finished_at: j.finished_at,
     }
 }
 
@@ -226,7 +201,7 @@ pub async fn search_trials(
     Paged(page, f): Paged<TrialFilter>,
 ) -> Result<Json<Page<TrialDoc>>, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
-    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let spec = state.jobs.spec::<SearchSpec>(&job).await?;
     let (rows, total) = trials::page(&state.db, &id, f.feasible, page).await?;
     Ok(Json(Page::new(rows.iter().map(|t| trial_doc(t, &spec)).collect(), total, page)))
 }
@@ -237,7 +212,7 @@ pub async fn search_trials(
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
 pub async fn search_trials_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
-    let spec = parse_search_spec(job.spec.as_bytes())?;
+    let spec = state.jobs.spec::<SearchSpec>(&job).await?;
     let rows = trials::all(&state.db, &id).await?;
     let names: Vec<&str> = spec.problem.space.dims.iter().map(|d| d.param.name()).collect();
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -267,11 +242,8 @@ pub async fn search_trials_csv(State(state): State<AppState>, Id(id): Id) -> Res
 
 /// Rebuilds a search from its stored trials and tie-breaking regions (for documents and plots of
 /// running searches), on the compute pool.
-async fn replay(
-    state: &AppState,
-    job: &Job,
-) -> Result<(grasplab_search::search::Search, crate::spec::SearchSpec), ApiError> {
-    let spec = parse_search_spec(job.spec.as_bytes())?;
+async fn replay(state: &AppState, job: &Job) -> Result<(grasplab_search::search::Search, Arc<SearchSpec>), ApiError> {
+    let spec = state.jobs.spec::<SearchSpec>(job).await?;
     let stored = trials::all(&state.db, &job.id).await?;
     let ties = grids::for_job(&state.db, &job.id).await?;
     state
@@ -418,7 +390,7 @@ async fn optimum_region(
         })
         .await?
         .ok_or_else(stopped)?;
-    if matches!(job.status.as_str(), "completed" | "failed" | "cancelled") {
+    if !job.status.is_active() {
         grids::insert_optimum(&state.db, &crate::jobs::grid_row(&job.id, best as i64, &region)).await?;
     }
     Ok(OptimumRegion { strategy: best, scenario, region })

@@ -12,8 +12,8 @@ use crate::bench::{AgreementDoc, CheckedOutcome, agreement, check, lattice_point
 use crate::db::verifications::{self as db, VerificationRow};
 use crate::plot::{BenchPoint, VerificationFigure, verification_figure};
 use crate::spec::{
-    BenchOutcomeDoc, Errors, FingersDoc, FrictionDoc, Setup, Window, check_window, parse_outcomes_csv,
-    parse_region_spec, validate_outcomes,
+    BenchOutcomeDoc, Errors, FingersDoc, FrictionDoc, RegionSpec, Setup, Window, check_window, parse_outcomes_csv,
+    validate_outcomes,
 };
 use axum::extract::State;
 use axum::http::StatusCode;
@@ -151,7 +151,7 @@ pub async fn create(
     }
     let outcomes = validate_outcomes(&docs, "/outcomes")?;
     let (job, region) = region_grid(&state, &region_id).await?;
-    let spec = parse_region_spec(job.spec.as_bytes())?;
+    let spec = state.jobs.spec::<RegionSpec>(&job).await?;
     // A pose far off the region (1e300, 100 km, millimetres by mistake) says nothing about it.
     check_window(&outcomes, &Window::of(&region.lattice), "/outcomes")?;
     let with_theta = region.lattice.theta.is_some();
@@ -287,7 +287,7 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
 pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<PlotQuery>) -> Result<Image, ApiError> {
     let d = doc(load(&state, &id).await?, true)?;
     let (job, region) = region_grid(&state, &d.region_id).await?;
-    let ra = parse_region_spec(job.spec.as_bytes()).ok().and_then(|s| s.ra);
+    let ra = state.jobs.spec::<RegionSpec>(&job).await.ok().and_then(|s| s.ra.clone());
     let format = q.format();
     let title = if d.name.is_empty() { "Bench verification".to_string() } else { d.name.clone() };
     let outcomes = d.outcomes.unwrap_or_default();

@@ -7,7 +7,7 @@ use super::model::UnitPayload;
 use super::{Failure, Jobs, Output, Plan};
 use crate::db::Db;
 use crate::db::grids::GridRow;
-use crate::db::jobs::{self as jobs_db, Job, JobKind};
+use crate::db::jobs::Job;
 use crate::db::units::{self, NewUnit, Unit, UnitKind};
 use crate::spec::{RegionResultDoc, RegionSpec, evaluate_region_spec, parse_region_spec, region_result};
 use grasplab_search::{Control, Lattice, Method, Region, RegionStats, evaluate_range};
@@ -53,19 +53,6 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
     Ok(plan)
 }
 
-/// The job's validated spec, parsed once per process ([`super::specs`]).
-async fn spec_of(jobs: &Jobs, db: &Db, unit: &Unit) -> Result<Arc<RegionSpec>, Failure> {
-    jobs.inner
-        .region_specs
-        .get(&unit.job_id, || async {
-            let job = jobs_db::get(db, JobKind::Region, &unit.job_id)
-                .await?
-                .ok_or(Failure::Job("the job vanished".into()))?;
-            parse_region_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
-        })
-        .await
-}
-
 fn panicked(e: anyhow::Error) -> Failure {
     Failure::Job(format!("{e:#}"))
 }
@@ -77,7 +64,7 @@ pub(super) async fn points(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(jobs, db, unit).await?;
+    let spec = jobs.unit_spec::<RegionSpec>(db, &unit.job_id).await?;
     let UnitPayload::Points { start, end } = UnitPayload::of(unit).map_err(Failure::Job)? else {
         return Err(Failure::Job("a points unit without a range".into()));
     };
@@ -109,7 +96,7 @@ pub(super) async fn finish(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(jobs, db, unit).await?;
+    let spec = jobs.unit_spec::<RegionSpec>(db, &unit.job_id).await?;
     let parts = units::results(db, &unit.job_id, UnitKind::Points).await?;
     let mut cells = Vec::with_capacity(spec.lattice.len());
     let mut stats = RegionStats { total: spec.lattice.len() as u64, ..RegionStats::default() };
@@ -138,7 +125,7 @@ pub(super) async fn whole(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(jobs, db, unit).await?;
+    let spec = jobs.unit_spec::<RegionSpec>(db, &unit.job_id).await?;
     let job_id = unit.job_id.clone();
     jobs.compute(move || {
         let control = Control { cancel: &cancel, progress: &|_, _| {} };

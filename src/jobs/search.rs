@@ -18,7 +18,7 @@
 use super::model::{Proposal, UnitPayload};
 use super::region::grid_row;
 use super::{Failure, Jobs, Output, Plan};
-use crate::db::jobs::{self as jobs_db, Job, JobKind};
+use crate::db::jobs::{self as jobs_db, Job};
 use crate::db::trials::TrialRow;
 use crate::db::units::{self, NewUnit, Unit, UnitKind};
 use crate::db::{Db, grids, trials};
@@ -344,19 +344,6 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
     Ok(plan)
 }
 
-/// The job's validated spec, parsed once per process ([`super::specs`]).
-async fn spec_of(jobs: &Jobs, db: &Db, unit: &Unit) -> Result<Arc<SearchSpec>, Failure> {
-    jobs.inner
-        .search_specs
-        .get(&unit.job_id, || async {
-            let job = jobs_db::get(db, JobKind::Search, &unit.job_id)
-                .await?
-                .ok_or(Failure::Job("the job vanished".into()))?;
-            parse_search_spec(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
-        })
-        .await
-}
-
 /// The R_a points a done trial unit asked (its payload, read beside its stored answer).
 #[derive(Debug, serde::Deserialize)]
 struct TrialAsked {
@@ -370,7 +357,7 @@ pub(super) async fn trial(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(jobs, db, unit).await?;
+    let spec = jobs.unit_spec::<SearchSpec>(db, &unit.job_id).await?;
     let UnitPayload::Trial { strategy, points, .. } = UnitPayload::of(unit).map_err(Failure::Job)? else {
         return Err(Failure::Job("a trial unit without a trial".into()));
     };
@@ -407,7 +394,7 @@ pub(super) async fn robustness(
     unit: &Unit,
     cancel: Arc<AtomicBool>,
 ) -> Result<(Output, u64), Failure> {
-    let spec = spec_of(jobs, db, unit).await?;
+    let spec = jobs.unit_spec::<SearchSpec>(db, &unit.job_id).await?;
     let strategy = unit.seq as usize;
     if strategy >= spec.problem.space.len() {
         return Err(Failure::Job("a corrupt unit: no such strategy".into()));

@@ -2,15 +2,67 @@
 //! lattice points and a search's trials read the same stored text, which never changes once the job
 //! is stored (only its oracle, status and progress do).
 
+use super::{Failure, Jobs};
+use crate::db::Db;
+use crate::db::jobs::{self as jobs_db, Job, JobKind};
+use crate::spec::{Invalid, RegionSpec, SearchSpec, parse_region_spec, parse_search_spec};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 /// Specs kept at once; the least recently used goes first.
 const SPECS_KEPT: usize = 32;
 
+/// A kind of job whose validated spec is kept once parsed: its parser and its cache in [`Jobs`].
+pub(crate) trait KeptSpec: Sized + Send + Sync + 'static {
+    /// The jobs whose spec this is.
+    const KIND: JobKind;
+    /// Parses and validates a stored spec.
+    fn parse(text: &[u8]) -> Result<Self, Invalid>;
+    /// Where [`Jobs`] keeps them.
+    fn cache(jobs: &Jobs) -> &SpecCache<Self>;
+}
+
+impl KeptSpec for RegionSpec {
+    const KIND: JobKind = JobKind::Region;
+    fn parse(text: &[u8]) -> Result<Self, Invalid> {
+        parse_region_spec(text)
+    }
+    fn cache(jobs: &Jobs) -> &SpecCache<Self> {
+        &jobs.inner.region_specs
+    }
+}
+
+impl KeptSpec for SearchSpec {
+    const KIND: JobKind = JobKind::Search;
+    fn parse(text: &[u8]) -> Result<Self, Invalid> {
+        parse_search_spec(text)
+    }
+    fn cache(jobs: &Jobs) -> &SpecCache<Self> {
+        &jobs.inner.search_specs
+    }
+}
+
+impl Jobs {
+    /// The validated spec of a loaded job, parsed once per process: the handlers that read a job's
+    /// spec (its plots, geometry, replays, trials and bench proposals) share what its units parsed.
+    pub(crate) async fn spec<T: KeptSpec>(&self, job: &Job) -> Result<Arc<T>, Invalid> {
+        T::cache(self).get(&job.id, || async { T::parse(job.spec.as_bytes()) }).await
+    }
+
+    /// The validated spec of the job a unit belongs to, read from the database only when not kept.
+    pub(super) async fn unit_spec<T: KeptSpec>(&self, db: &Db, job_id: &str) -> Result<Arc<T>, Failure> {
+        T::cache(self)
+            .get(job_id, || async {
+                let job = jobs_db::get(db, T::KIND, job_id).await?.ok_or(Failure::Job("the job vanished".into()))?;
+                T::parse(job.spec.as_bytes()).map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))
+            })
+            .await
+    }
+}
+
 /// The parsed specs of recent jobs, by job id.
 #[derive(Debug)]
-pub(super) struct SpecCache<T> {
+pub(crate) struct SpecCache<T> {
     specs: Mutex<HashMap<String, (Arc<T>, u64)>>,
     /// A use counter: the stamp of each entry's last use.
     clock: std::sync::atomic::AtomicU64,

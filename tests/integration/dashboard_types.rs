@@ -25,6 +25,7 @@ const MIRRORS: &[(&str, &[&str])] = &[
     ("Progress", &["ProgressDoc"]),
     ("GridResult", &["GridResultDoc"]),
     ("RegionResult", &["RegionResultDoc"]),
+    ("JobFields", &["JobFields"]),
     ("RegionJob", &["RegionJobDoc"]),
     ("Trial", &["TrialDoc"]),
     ("SearchResult", &["SearchResultDoc"]),

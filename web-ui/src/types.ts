@@ -120,19 +120,24 @@ export interface RegionResult {
   stats?: Record<string, unknown>;
 }
 
-export interface RegionJob {
+/** What every job's document says of it, whatever its kind. */
+export interface JobFields {
   id: string;
   name: string;
   status: JobStatus;
+  /** Lattice points for a region, trials for a search, profile steps for a calibration. */
   progress: Progress;
-  result: RegionResult | null;
-  spec: Record<string, unknown>;
   error: string | null;
   attempts: number;
   created_at: string;
   updated_at: string;
   started_at: string | null;
   finished_at: string | null;
+}
+
+export interface RegionJob extends JobFields {
+  result: RegionResult | null;
+  spec: Record<string, unknown>;
 }
 
 export interface Trial {
@@ -176,10 +181,11 @@ export interface Proposal {
   points: number[][];
 }
 
-export interface SearchJob extends Omit<RegionJob, 'result'> {
+export interface SearchJob extends JobFields {
   oracle: string;
   awaiting_bench: Proposal | null;
   result: SearchResult | null;
+  spec: Record<string, unknown>;
 }
 
 export interface Geometry {
@@ -376,20 +382,11 @@ export interface CalibrationResult {
   simulations: number;
 }
 
-export interface CalibrationJob {
-  id: string;
-  name: string;
-  status: JobStatus;
-  /** Profile steps done of the grid's points plus two. */
-  progress: Progress;
+export interface CalibrationJob extends JobFields {
   /** The full result from GET /api/calibrations/{id}; the list reduces it to parameters and confidence. */
   result: CalibrationResult | Pick<CalibrationResult, 'parameters' | 'confidence'> | null;
   /** The stored job (null in the list). */
   spec: { groups: CalibrationSpec[]; verification_ids: string[] } | null;
-  error: string | null;
-  attempts: number;
-  created_at: string;
-  updated_at: string;
 }
 
 /** `POST /api/calibrations/{id}/apply` answers the stored hand. */
