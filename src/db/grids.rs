@@ -87,57 +87,54 @@ async fn insert_with_role(conn: &mut sqlx::AnyConnection, g: &GridRow, role: &st
     Ok(r.rows_affected() > 0)
 }
 
+const COLUMNS: &str = "id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations";
+
 /// The robustness measures of a search's tied strategies: `(strategy, measure, simulations)`.
 pub async fn measures(tx: &mut Tx, job_id: &str) -> Result<Vec<(i64, f64, i64)>, DbError> {
-    let rows = sqlx::query(
+    sqlx::query_as(
         "SELECT strategy, measure, simulations FROM grids WHERE job_id = $1 AND strategy >= 0 AND role = 'robustness' \
          ORDER BY strategy",
     )
     .bind(job_id)
     .fetch_all(&mut **tx)
-    .await?;
-    Ok(rows.iter().map(|r| (r.get("strategy"), r.get("measure"), r.get("simulations"))).collect())
+    .await
 }
 
-fn from_row(r: &sqlx::any::AnyRow) -> GridRow {
-    let encoding: String = r.get("encoding");
-    let bytes: Vec<u8> = r.get("cells");
-    GridRow {
-        id: r.get("id"),
-        job_id: r.get("job_id"),
-        strategy: r.get("strategy"),
-        lattice: r.get("lattice"),
-        cells: decode(&encoding, &bytes),
-        permissible: r.get("permissible"),
-        measure: r.get("measure"),
-        simulations: r.get("simulations"),
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for GridRow {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        let encoding: String = r.try_get("encoding")?;
+        let bytes: Vec<u8> = r.try_get("cells")?;
+        Ok(GridRow {
+            id: r.try_get("id")?,
+            job_id: r.try_get("job_id")?,
+            strategy: r.try_get("strategy")?,
+            lattice: r.try_get("lattice")?,
+            cells: decode(&encoding, &bytes),
+            permissible: r.try_get("permissible")?,
+            measure: r.try_get("measure")?,
+            simulations: r.try_get("simulations")?,
+        })
     }
 }
 
 /// The grid of a job and strategy (−1 for a region job's own).
 pub async fn get(db: &Db, job_id: &str, strategy: i64) -> Result<Option<GridRow>, DbError> {
-    let row = sqlx::query(
-        "SELECT id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations FROM grids \
-         WHERE job_id = $1 AND strategy = $2",
-    )
-    .bind(job_id)
-    .bind(strategy)
-    .fetch_optional(db.pool())
-    .await?;
-    Ok(row.as_ref().map(from_row))
+    sqlx::query_as(sqlx::AssertSqlSafe(format!("SELECT {COLUMNS} FROM grids WHERE job_id = $1 AND strategy = $2")))
+        .bind(job_id)
+        .bind(strategy)
+        .fetch_optional(db.pool())
+        .await
 }
 
 /// Every grid a job made itself (a region's own, a search's tie-breaking R_g), without the stored
 /// answers of requests.
 pub async fn for_job(db: &Db, job_id: &str) -> Result<Vec<GridRow>, DbError> {
-    let rows = sqlx::query(
-        "SELECT id, job_id, strategy, lattice, encoding, cells, permissible, measure, simulations FROM grids \
-         WHERE job_id = $1 AND role = 'robustness' ORDER BY strategy",
-    )
+    sqlx::query_as(sqlx::AssertSqlSafe(format!(
+        "SELECT {COLUMNS} FROM grids WHERE job_id = $1 AND role = 'robustness' ORDER BY strategy"
+    )))
     .bind(job_id)
     .fetch_all(db.pool())
-    .await?;
-    Ok(rows.iter().map(from_row).collect())
+    .await
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //! whole jobs: they claim the job's units ([`super::units`]), and lock the job's row only while they
 //! plan a unit or store a result.
 
-use super::{Backend, Db, DbError, Page, Tx, notify_work, now};
+use super::{Arg, Backend, Db, DbError, List, Page, Tx, notify_work, now};
 use sqlx::Row;
 
 /// A job's kind.
@@ -16,16 +16,9 @@ pub enum JobKind {
     Calibration,
 }
 
-impl JobKind {
-    /// The stored name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            JobKind::Region => "region",
-            JobKind::Search => "search",
-            JobKind::Calibration => "calibration",
-        }
-    }
+super::stored_names!(JobKind { Region => "region", Search => "search", Calibration => "calibration" });
 
+impl JobKind {
     /// Its collection in the API (`/api/regions`, …).
     pub fn collection(self) -> &'static str {
         match self {
@@ -33,11 +26,6 @@ impl JobKind {
             JobKind::Search => "searches",
             JobKind::Calibration => "calibrations",
         }
-    }
-
-    /// The kind stored as `s`, if any.
-    pub fn parse(s: &str) -> Option<JobKind> {
-        [JobKind::Region, JobKind::Search, JobKind::Calibration].into_iter().find(|k| k.as_str() == s)
     }
 }
 
@@ -57,35 +45,18 @@ pub enum JobStatus {
     Cancelled,
 }
 
+super::stored_names!(JobStatus {
+    Queued => "queued",
+    Running => "running",
+    Completed => "completed",
+    Failed => "failed",
+    Cancelled => "cancelled",
+});
+
 impl JobStatus {
-    const ALL: [JobStatus; 5] =
-        [JobStatus::Queued, JobStatus::Running, JobStatus::Completed, JobStatus::Failed, JobStatus::Cancelled];
-
-    /// The stored name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            JobStatus::Queued => "queued",
-            JobStatus::Running => "running",
-            JobStatus::Completed => "completed",
-            JobStatus::Failed => "failed",
-            JobStatus::Cancelled => "cancelled",
-        }
-    }
-
-    /// The status stored as `s`, if any.
-    pub fn parse(s: &str) -> Option<JobStatus> {
-        Self::ALL.into_iter().find(|k| k.as_str() == s)
-    }
-
     /// Whether the job still has work to do (queued or running).
     pub fn is_active(self) -> bool {
         matches!(self, JobStatus::Queued | JobStatus::Running)
-    }
-}
-
-impl std::fmt::Display for JobStatus {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
     }
 }
 
@@ -99,20 +70,7 @@ pub enum Oracle {
     Bench,
 }
 
-impl Oracle {
-    /// The stored name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Oracle::Simulation => "simulation",
-            Oracle::Bench => "bench",
-        }
-    }
-
-    /// The oracle stored as `s`, if any.
-    pub fn parse(s: &str) -> Option<Oracle> {
-        [Oracle::Simulation, Oracle::Bench].into_iter().find(|o| o.as_str() == s)
-    }
-}
+super::stored_names!(Oracle { Simulation => "simulation", Bench => "bench" });
 
 impl From<Oracle> for grasplab_search::search::Oracle {
     fn from(o: Oracle) -> Self {
@@ -128,10 +86,10 @@ pub(super) fn unknown(column: &str, value: &str) -> DbError {
     sqlx::Error::ColumnDecode { index: column.to_string(), source: format!("unknown value {value:?}").into() }
 }
 
-/// Reads a stored enum column.
-fn decode<T>(r: &sqlx::any::AnyRow, column: &str, parse: impl Fn(&str) -> Option<T>) -> Result<T, DbError> {
+/// Reads a stored enum column ([`super::stored_names`]).
+pub(super) fn decode<T: TryFrom<String>>(r: &sqlx::any::AnyRow, column: &str) -> Result<T, DbError> {
     let text: String = r.try_get(column)?;
-    parse(&text).ok_or_else(|| unknown(column, &text))
+    T::try_from(text.clone()).map_err(|_| unknown(column, &text))
 }
 
 /// A stored job.
@@ -180,28 +138,30 @@ pub struct Job {
 const COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, updated_at, started_at, finished_at, \
     attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, best, result, error";
 
-fn from_row(r: &sqlx::any::AnyRow) -> Result<Job, DbError> {
-    Ok(Job {
-        id: r.try_get("id")?,
-        kind: decode(r, "kind", JobKind::parse)?,
-        name: r.try_get("name")?,
-        status: decode(r, "status", JobStatus::parse)?,
-        spec: r.try_get("spec")?,
-        oracle: decode(r, "oracle", Oracle::parse)?,
-        created_at: r.try_get("created_at")?,
-        updated_at: r.try_get("updated_at")?,
-        started_at: r.try_get("started_at")?,
-        finished_at: r.try_get("finished_at")?,
-        attempts: r.try_get("attempts")?,
-        cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
-        awaiting: r.try_get("awaiting")?,
-        progress_done: r.try_get("progress_done")?,
-        progress_total: r.try_get("progress_total")?,
-        simulations: r.try_get("simulations")?,
-        best: r.try_get("best")?,
-        result: r.try_get("result")?,
-        error: r.try_get("error")?,
-    })
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        Ok(Job {
+            id: r.try_get("id")?,
+            kind: decode(r, "kind")?,
+            name: r.try_get("name")?,
+            status: decode(r, "status")?,
+            spec: r.try_get("spec")?,
+            oracle: decode(r, "oracle")?,
+            created_at: r.try_get("created_at")?,
+            updated_at: r.try_get("updated_at")?,
+            started_at: r.try_get("started_at")?,
+            finished_at: r.try_get("finished_at")?,
+            attempts: r.try_get("attempts")?,
+            cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
+            awaiting: r.try_get("awaiting")?,
+            progress_done: r.try_get("progress_done")?,
+            progress_total: r.try_get("progress_total")?,
+            simulations: r.try_get("simulations")?,
+            best: r.try_get("best")?,
+            result: r.try_get("result")?,
+            error: r.try_get("error")?,
+        })
+    }
 }
 
 /// A job to enqueue.
@@ -255,18 +215,16 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<Inserted, DbError> {
     match inserted {
         Some(row) => {
             wake(db).await?;
-            Ok(Inserted::New(row.get("id")))
+            Ok(Inserted::New(row.try_get("id")?))
         }
         None => {
-            let existing = sqlx::query("SELECT id, name, spec, oracle FROM jobs WHERE idempotency_key = $1")
-                .bind(j.idempotency_key)
-                .fetch_one(db.pool())
-                .await?;
-            let id: String = existing.get("id");
+            let (id, name, spec, oracle): (String, String, String, String) =
+                sqlx::query_as("SELECT id, name, spec, oracle FROM jobs WHERE idempotency_key = $1")
+                    .bind(j.idempotency_key)
+                    .fetch_one(db.pool())
+                    .await?;
             // The stored spec is the validated document, written the one way `json::to_string` writes it.
-            let same = existing.get::<String, _>("name") == j.name
-                && existing.get::<String, _>("spec") == j.spec
-                && existing.get::<String, _>("oracle") == j.oracle.as_str();
+            let same = name == j.name && spec == j.spec && oracle == j.oracle.as_str();
             Ok(if same { Inserted::Existing(id) } else { Inserted::Conflict(id) })
         }
     }
@@ -274,12 +232,11 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<Inserted, DbError> {
 
 /// One job of a kind.
 pub async fn get(db: &Db, kind: JobKind, id: &str) -> Result<Option<Job>, DbError> {
-    let row = sqlx::query(sqlx::AssertSqlSafe(format!("SELECT {COLUMNS} FROM jobs WHERE id = $1 AND kind = $2")))
+    sqlx::query_as(sqlx::AssertSqlSafe(format!("SELECT {COLUMNS} FROM jobs WHERE id = $1 AND kind = $2")))
         .bind(id)
         .bind(kind.as_str())
         .fetch_optional(db.pool())
-        .await?;
-    row.as_ref().map(from_row).transpose()
+        .await
 }
 
 /// Jobs of a kind, with the given status (if any) and a name containing `name` (if given), newest
@@ -291,26 +248,15 @@ pub async fn list(
     name: Option<&str>,
     page: Page,
 ) -> Result<(Vec<Job>, i64), DbError> {
-    let status = status.unwrap_or("%");
     let name = super::contains_pattern(name.unwrap_or(""));
-    const FILTER: &str = "kind = $1 AND status LIKE $2 AND name LIKE $3 ESCAPE '\\'";
-    let rows = sqlx::query(sqlx::AssertSqlSafe(format!(
-        "SELECT {COLUMNS} FROM jobs WHERE {FILTER} ORDER BY created_at DESC, id LIMIT $4 OFFSET $5"
-    )))
-    .bind(kind.as_str())
-    .bind(status)
-    .bind(&name)
-    .bind(page.limit)
-    .bind(page.offset)
-    .fetch_all(db.pool())
-    .await?;
-    let total: i64 = sqlx::query_scalar(sqlx::AssertSqlSafe(format!("SELECT COUNT(*) FROM jobs WHERE {FILTER}")))
-        .bind(kind.as_str())
-        .bind(status)
-        .bind(&name)
-        .fetch_one(db.pool())
-        .await?;
-    Ok((rows.iter().map(from_row).collect::<Result<_, _>>()?, total))
+    let list = List {
+        columns: COLUMNS,
+        table: "jobs",
+        filter: "kind = $1 AND status LIKE $2 AND name LIKE $3 ESCAPE '\\'",
+        order: "created_at DESC, id",
+    };
+    let args = [Arg::Text(kind.as_str()), Arg::Text(status.unwrap_or("%")), Arg::Text(&name)];
+    list.page(db, &args, page).await
 }
 
 /// What deleting a job did.
@@ -383,11 +329,11 @@ pub async fn lock(tx: &mut Tx, backend: Backend, id: &str) -> Result<Option<Lock
     let row = sqlx::query(sql).bind(id).fetch_optional(&mut **tx).await?;
     row.map(|r| {
         Ok(Locked {
-            kind: decode(&r, "kind", JobKind::parse)?,
-            status: decode(&r, "status", JobStatus::parse)?,
+            kind: decode(&r, "kind")?,
+            status: decode(&r, "status")?,
             cancel_requested: r.try_get::<i64, _>("cancel_requested")? != 0,
             awaiting: r.try_get::<Option<String>, _>("awaiting")?.is_some(),
-            oracle: decode(&r, "oracle", Oracle::parse)?,
+            oracle: decode(&r, "oracle")?,
         })
     })
     .transpose()
@@ -406,7 +352,7 @@ const PLANNABLE_LIMIT: i64 = 32;
 /// Jobs that may need a worker to plan units, oldest first: searches that run or wait to run (they
 /// hand out one unit per question), and regions not cut into units yet.
 pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
-    let rows = sqlx::query(sqlx::AssertSqlSafe(format!(
+    sqlx::query_as(sqlx::AssertSqlSafe(format!(
         "SELECT {COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
              AND status IN ('queued', 'running') \
              AND (kind = 'search' OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
@@ -414,8 +360,7 @@ pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
     )))
     .bind(PLANNABLE_LIMIT)
     .fetch_all(db.pool())
-    .await?;
-    rows.iter().map(from_row).collect()
+    .await
 }
 
 /// Marks a locked queued job running (its first start, or a resumption, counted in `attempts`).
@@ -536,13 +481,12 @@ pub async fn resume_after_bench(db: &Db, id: &str) -> Result<(), DbError> {
 /// outcomes (status `running`, with a proposal out) counts as `waiting`, not `running`: it waits for
 /// people, and no worker runs it.
 pub async fn counts(db: &Db) -> Result<Vec<(String, String, i64)>, DbError> {
-    let rows = sqlx::query(
+    sqlx::query_as(
         "SELECT kind, state, COUNT(*) AS n FROM \
              (SELECT kind, CASE WHEN status = 'running' AND awaiting IS NOT NULL THEN 'waiting' ELSE status END AS state \
               FROM jobs) AS j \
          GROUP BY kind, state",
     )
     .fetch_all(db.pool())
-    .await?;
-    Ok(rows.iter().map(|r| (r.get("kind"), r.get("state"), r.get("n"))).collect())
+    .await
 }

@@ -117,7 +117,6 @@ impl Db {
     }
 }
 
-/// The current time as RFC 3339 text in UTC with milliseconds (how every timestamp is stored).
 /// A `LIKE … ESCAPE '\'` pattern matching every text that contains `text` literally: `%` and `_`
 /// in a name are characters, not wildcards.
 pub fn contains_pattern(text: &str) -> String {
@@ -133,6 +132,7 @@ pub fn contains_pattern(text: &str) -> String {
     pattern
 }
 
+/// The current time as RFC 3339 text in UTC with milliseconds (how every timestamp is stored).
 pub fn now() -> String {
     let ts = jiff::Timestamp::now();
     format!("{:.3}", ts)
@@ -150,6 +150,87 @@ pub struct Page {
     pub offset: i64,
     /// Most items returned.
     pub limit: i64,
+}
+
+/// Gives an enum stored as its name in a text column its names: `as_str`, `parse` (none for a name
+/// it does not have, never a default) and `TryFrom<String>`, whose error names the stored value, so
+/// that a row holding a name this build did not write is a decode error, and rows can derive
+/// `sqlx::FromRow` with `#[sqlx(try_from = "String")]`.
+macro_rules! stored_names {
+    ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
+        impl $ty {
+            /// The stored name.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $name,)+
+                }
+            }
+
+            /// The value stored as `s`, if any.
+            pub fn parse(s: &str) -> Option<$ty> {
+                match s {
+                    $($name => Some($ty::$variant),)+
+                    _ => None,
+                }
+            }
+        }
+
+        impl TryFrom<String> for $ty {
+            type Error = String;
+
+            fn try_from(s: String) -> Result<Self, String> {
+                Self::parse(&s).ok_or_else(|| format!("unknown value {s:?}"))
+            }
+        }
+
+        impl std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    };
+}
+pub(crate) use stored_names;
+
+/// A value a list's filter binds.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Arg<'a> {
+    Text(&'a str),
+    Int(i64),
+}
+
+/// A list query: `SELECT {columns} FROM {table} WHERE {filter} ORDER BY {order}`. Every part is SQL
+/// written here (`'static`); the filter's values are bound as `$1`, `$2`, … in the order given.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct List {
+    pub columns: &'static str,
+    pub table: &'static str,
+    pub filter: &'static str,
+    pub order: &'static str,
+}
+
+impl List {
+    /// One page of the rows the filter matches, and how many it matches.
+    pub(crate) async fn page<T>(self, db: &Db, args: &[Arg<'_>], page: Page) -> Result<(Vec<T>, i64), DbError>
+    where
+        T: for<'r> sqlx::FromRow<'r, sqlx::any::AnyRow> + Send + Unpin,
+    {
+        let List { columns, table, filter, order } = self;
+        let (limit, offset) = (args.len() + 1, args.len() + 2);
+        let select =
+            format!("SELECT {columns} FROM {table} WHERE {filter} ORDER BY {order} LIMIT ${limit} OFFSET ${offset}");
+        let mut rows = sqlx::query_as::<_, T>(sqlx::AssertSqlSafe(select));
+        let count = format!("SELECT COUNT(*) FROM {table} WHERE {filter}");
+        let mut total = sqlx::query_scalar::<_, i64>(sqlx::AssertSqlSafe(count));
+        for arg in args {
+            (rows, total) = match *arg {
+                Arg::Text(t) => (rows.bind(t), total.bind(t)),
+                Arg::Int(i) => (rows.bind(i), total.bind(i)),
+            };
+        }
+        let rows = rows.bind(page.limit).bind(page.offset).fetch_all(db.pool()).await?;
+        Ok((rows, total.fetch_one(db.pool()).await?))
+    }
 }
 
 /// Wakes the idle workers of every process: on PostgreSQL a `NOTIFY` on [`WORK_CHANNEL`] (delivered

@@ -1,10 +1,9 @@
 //! Stored specifications (objects, hands, error regions, scenarios, strategy spaces).
 
-use super::{Db, DbError, Page};
-use sqlx::Row;
+use super::{Arg, Db, DbError, List, Page};
 
 /// A stored specification.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
 pub struct StoredSpec {
     /// Its id.
     pub id: String,
@@ -18,15 +17,7 @@ pub struct StoredSpec {
     pub created_at: String,
 }
 
-fn from_row(r: &sqlx::any::AnyRow) -> StoredSpec {
-    StoredSpec {
-        id: r.get("id"),
-        kind: r.get("kind"),
-        name: r.get("name"),
-        spec: r.get("spec"),
-        created_at: r.get("created_at"),
-    }
-}
+const COLUMNS: &str = "id, kind, name, spec, created_at";
 
 /// Stores a specification.
 pub async fn insert(db: &Db, s: &StoredSpec) -> Result<(), DbError> {
@@ -43,33 +34,23 @@ pub async fn insert(db: &Db, s: &StoredSpec) -> Result<(), DbError> {
 
 /// The specification of `kind` with `id`.
 pub async fn get(db: &Db, kind: &str, id: &str) -> Result<Option<StoredSpec>, DbError> {
-    let row = sqlx::query("SELECT id, kind, name, spec, created_at FROM specs WHERE id = $1 AND kind = $2")
+    sqlx::query_as(sqlx::AssertSqlSafe(format!("SELECT {COLUMNS} FROM specs WHERE id = $1 AND kind = $2")))
         .bind(id)
         .bind(kind)
         .fetch_optional(db.pool())
-        .await?;
-    Ok(row.as_ref().map(from_row))
+        .await
 }
 
 /// Specifications of `kind` whose name contains `name` (if given), newest first, and how many match.
 pub async fn list(db: &Db, kind: &str, name: Option<&str>, page: Page) -> Result<(Vec<StoredSpec>, i64), DbError> {
     let pattern = super::contains_pattern(name.unwrap_or(""));
-    let rows = sqlx::query(
-        "SELECT id, kind, name, spec, created_at FROM specs WHERE kind = $1 AND name LIKE $2 ESCAPE '\\' \
-         ORDER BY created_at DESC, id LIMIT $3 OFFSET $4",
-    )
-    .bind(kind)
-    .bind(&pattern)
-    .bind(page.limit)
-    .bind(page.offset)
-    .fetch_all(db.pool())
-    .await?;
-    let total: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM specs WHERE kind = $1 AND name LIKE $2 ESCAPE '\\'")
-        .bind(kind)
-        .bind(&pattern)
-        .fetch_one(db.pool())
-        .await?;
-    Ok((rows.iter().map(from_row).collect(), total))
+    let list = List {
+        columns: COLUMNS,
+        table: "specs",
+        filter: "kind = $1 AND name LIKE $2 ESCAPE '\\'",
+        order: "created_at DESC, id",
+    };
+    list.page(db, &[Arg::Text(kind), Arg::Text(&pattern)], page).await
 }
 
 /// Deletes a specification; returns whether it existed.

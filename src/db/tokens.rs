@@ -4,7 +4,6 @@
 use super::{Db, DbError, now};
 use base64::Engine;
 use sha2::{Digest, Sha256};
-use sqlx::Row;
 use subtle::ConstantTimeEq;
 
 /// What every token starts with, so that leaked tokens are easy to find in logs and code.
@@ -24,22 +23,10 @@ pub enum Scope {
     Write,
 }
 
-impl Scope {
-    /// The stored name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Scope::Read => "read",
-            Scope::Write => "write",
-        }
-    }
-
-    fn parse(s: &str) -> Scope {
-        if s == "write" { Scope::Write } else { Scope::Read }
-    }
-}
+super::stored_names!(Scope { Read => "read", Write => "write" });
 
 /// A stored token (never its secret).
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, sqlx::FromRow)]
 pub struct TokenInfo {
     /// Its id.
     pub id: String,
@@ -48,6 +35,7 @@ pub struct TokenInfo {
     /// The public lookup prefix (`glt_` and 8 characters).
     pub prefix: String,
     /// What it may do.
+    #[sqlx(try_from = "String")]
     pub scope: Scope,
     /// Created (RFC 3339).
     pub created_at: String,
@@ -84,16 +72,12 @@ fn lookup_of(token: &str) -> Option<&str> {
     ok.then(|| &token[..TOKEN_PREFIX.len() + LOOKUP_LEN])
 }
 
-fn from_row(r: &sqlx::any::AnyRow) -> TokenInfo {
-    TokenInfo {
-        id: r.get("id"),
-        name: r.get("name"),
-        prefix: r.get("prefix"),
-        scope: Scope::parse(&r.get::<String, _>("scope")),
-        created_at: r.get("created_at"),
-        last_used_at: r.get("last_used_at"),
-        revoked_at: r.get("revoked_at"),
-    }
+/// A stored token with its hash, which only [`verify`] reads.
+#[derive(sqlx::FromRow)]
+struct Hashed {
+    hash: String,
+    #[sqlx(flatten)]
+    info: TokenInfo,
 }
 
 const COLUMNS: &str = "id, name, prefix, scope, created_at, last_used_at, revoked_at";
@@ -127,14 +111,12 @@ pub async fn create(db: &Db, name: &str, scope: Scope) -> Result<NewToken, DbErr
 /// Every token, newest first, revoked ones too.
 pub async fn list(db: &Db) -> Result<Vec<TokenInfo>, DbError> {
     let sql = format!("SELECT {COLUMNS} FROM api_tokens ORDER BY created_at DESC, id");
-    let rows = sqlx::query(sqlx::AssertSqlSafe(sql)).fetch_all(db.pool()).await?;
-    Ok(rows.iter().map(from_row).collect())
+    sqlx::query_as(sqlx::AssertSqlSafe(sql)).fetch_all(db.pool()).await
 }
 
 /// How many tokens can still be used.
 pub async fn active_count(db: &Db) -> Result<i64, DbError> {
-    let row = sqlx::query("SELECT COUNT(*) AS n FROM api_tokens WHERE revoked_at IS NULL").fetch_one(db.pool()).await?;
-    Ok(row.get("n"))
+    sqlx::query_scalar("SELECT COUNT(*) FROM api_tokens WHERE revoked_at IS NULL").fetch_one(db.pool()).await
 }
 
 /// Revokes the token whose id or lookup prefix is `key`; false if there is none or it was revoked.
@@ -153,11 +135,10 @@ pub async fn revoke(db: &Db, key: &str) -> Result<bool, DbError> {
 pub async fn verify(db: &Db, presented: &str) -> Result<Option<TokenInfo>, DbError> {
     let Some(lookup) = lookup_of(presented) else { return Ok(None) };
     let sql = format!("SELECT {COLUMNS}, hash FROM api_tokens WHERE prefix = $1 AND revoked_at IS NULL");
-    let row = sqlx::query(sqlx::AssertSqlSafe(sql)).bind(lookup).fetch_optional(db.pool()).await?;
-    let Some(row) = row else { return Ok(None) };
-    let stored: String = row.get("hash");
-    let matches: bool = digest(presented).as_bytes().ct_eq(stored.as_bytes()).into();
-    Ok(matches.then(|| from_row(&row)))
+    let row: Option<Hashed> = sqlx::query_as(sqlx::AssertSqlSafe(sql)).bind(lookup).fetch_optional(db.pool()).await?;
+    let Some(Hashed { hash, info }) = row else { return Ok(None) };
+    let matches: bool = digest(presented).as_bytes().ct_eq(hash.as_bytes()).into();
+    Ok(matches.then_some(info))
 }
 
 /// Records that a token was used (callers limit how often).

@@ -3,7 +3,7 @@
 //! of trial units ([`super::units::trial_answers`]) or a bench.
 
 use super::jobs::Oracle;
-use super::{Db, DbError, Page, Tx, now};
+use super::{Arg, Db, DbError, List, Page, Tx, now};
 use sqlx::Row;
 
 /// A stored trial.
@@ -29,23 +29,23 @@ pub struct TrialRow {
     pub oracle: Oracle,
 }
 
-fn from_row(r: &sqlx::any::AnyRow) -> Result<TrialRow, DbError> {
-    let oracle: String = r.try_get("oracle")?;
-    Ok(TrialRow {
-        trial_index: r.try_get("trial_index")?,
-        strategy: r.try_get("strategy")?,
-        params: r.try_get("params")?,
-        feasible: r.try_get::<i64, _>("feasible")? != 0,
-        time: r.try_get("time")?,
-        failed_points: r.try_get("failed_points")?,
-        simulations: r.try_get("simulations")?,
-        seconds: r.try_get("seconds")?,
-        oracle: Oracle::parse(&oracle).ok_or_else(|| sqlx::Error::ColumnDecode {
-            index: "oracle".into(),
-            source: format!("unknown value {oracle:?}").into(),
-        })?,
-    })
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for TrialRow {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        Ok(TrialRow {
+            trial_index: r.try_get("trial_index")?,
+            strategy: r.try_get("strategy")?,
+            params: r.try_get("params")?,
+            feasible: r.try_get::<i64, _>("feasible")? != 0,
+            time: r.try_get("time")?,
+            failed_points: r.try_get("failed_points")?,
+            simulations: r.try_get("simulations")?,
+            seconds: r.try_get("seconds")?,
+            oracle: super::jobs::decode(r, "oracle")?,
+        })
+    }
 }
+
+const COLUMNS: &str = "trial_index, strategy, params, feasible, time, failed_points, simulations, seconds, oracle";
 
 /// Binds a trial's fields, from its strategy to its creation time, after the placeholders a query
 /// has bound already (the job, and a bench trial's number).
@@ -99,27 +99,21 @@ pub async fn insert_next(tx: &mut Tx, job_id: &str, t: &TrialRow) -> Result<bool
 
 /// The trials of a job numbered after `index`, in order.
 pub async fn after(tx: &mut Tx, job_id: &str, index: i64) -> Result<Vec<TrialRow>, DbError> {
-    let rows = sqlx::query(
-        "SELECT trial_index, strategy, params, feasible, time, failed_points, simulations, seconds, oracle \
-         FROM trials WHERE job_id = $1 AND trial_index > $2 ORDER BY trial_index",
-    )
+    sqlx::query_as(sqlx::AssertSqlSafe(format!(
+        "SELECT {COLUMNS} FROM trials WHERE job_id = $1 AND trial_index > $2 ORDER BY trial_index"
+    )))
     .bind(job_id)
     .bind(index)
     .fetch_all(&mut **tx)
-    .await?;
-    rows.iter().map(from_row).collect()
+    .await
 }
 
 /// Every trial of a job, in order.
 pub async fn all(db: &Db, job_id: &str) -> Result<Vec<TrialRow>, DbError> {
-    let rows = sqlx::query(
-        "SELECT trial_index, strategy, params, feasible, time, failed_points, simulations, seconds, oracle \
-         FROM trials WHERE job_id = $1 ORDER BY trial_index",
-    )
-    .bind(job_id)
-    .fetch_all(db.pool())
-    .await?;
-    rows.iter().map(from_row).collect()
+    sqlx::query_as(sqlx::AssertSqlSafe(format!("SELECT {COLUMNS} FROM trials WHERE job_id = $1 ORDER BY trial_index")))
+        .bind(job_id)
+        .fetch_all(db.pool())
+        .await
 }
 
 /// A page of a job's trials, optionally only feasible or infeasible ones, and how many match.
@@ -128,22 +122,11 @@ pub async fn page(db: &Db, job_id: &str, feasible: Option<bool>, page: Page) -> 
         None => (0, 1),
         Some(f) => (i64::from(f), i64::from(f)),
     };
-    let rows = sqlx::query(
-        "SELECT trial_index, strategy, params, feasible, time, failed_points, simulations, seconds, oracle \
-         FROM trials WHERE job_id = $1 AND feasible BETWEEN $2 AND $3 ORDER BY trial_index LIMIT $4 OFFSET $5",
-    )
-    .bind(job_id)
-    .bind(lo)
-    .bind(hi)
-    .bind(page.limit)
-    .bind(page.offset)
-    .fetch_all(db.pool())
-    .await?;
-    let total: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM trials WHERE job_id = $1 AND feasible BETWEEN $2 AND $3")
-        .bind(job_id)
-        .bind(lo)
-        .bind(hi)
-        .fetch_one(db.pool())
-        .await?;
-    Ok((rows.iter().map(from_row).collect::<Result<_, _>>()?, total))
+    let list = List {
+        columns: COLUMNS,
+        table: "trials",
+        filter: "job_id = $1 AND feasible BETWEEN $2 AND $3",
+        order: "trial_index",
+    };
+    list.page(db, &[Arg::Text(job_id), Arg::Int(lo), Arg::Int(hi)], page).await
 }

@@ -20,7 +20,6 @@
 use super::grids::GridRow;
 use super::jobs::{JobKind, JobStatus};
 use super::{Backend, Db, DbError, Tx, notify_work, now};
-use sqlx::Row;
 
 /// What a unit computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -39,39 +38,24 @@ pub enum UnitKind {
     Calibration,
 }
 
-impl UnitKind {
-    /// The stored name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            UnitKind::Points => "points",
-            UnitKind::Finish => "finish",
-            UnitKind::Region => "region",
-            UnitKind::Trial => "trial",
-            UnitKind::Robustness => "robustness",
-            UnitKind::Calibration => "calibration",
-        }
-    }
-
-    fn parse(s: &str) -> UnitKind {
-        match s {
-            "points" => UnitKind::Points,
-            "finish" => UnitKind::Finish,
-            "trial" => UnitKind::Trial,
-            "robustness" => UnitKind::Robustness,
-            "calibration" => UnitKind::Calibration,
-            _ => UnitKind::Region,
-        }
-    }
-}
+super::stored_names!(UnitKind {
+    Points => "points",
+    Finish => "finish",
+    Region => "region",
+    Trial => "trial",
+    Robustness => "robustness",
+    Calibration => "calibration",
+});
 
 /// A claimed unit.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
 pub struct Unit {
     /// Its id.
     pub id: String,
     /// Its job.
     pub job_id: String,
     /// What it computes.
+    #[sqlx(try_from = "String")]
     pub kind: UnitKind,
     /// The range's number, or the strategy.
     pub seq: i64,
@@ -94,17 +78,6 @@ pub struct NewUnit {
 
 const COLUMNS: &str = "id, job_id, kind, seq, payload, attempt";
 
-fn from_row(r: &sqlx::any::AnyRow) -> Unit {
-    Unit {
-        id: r.get("id"),
-        job_id: r.get("job_id"),
-        kind: UnitKind::parse(&r.get::<String, _>("kind")),
-        seq: r.get("seq"),
-        payload: r.get("payload"),
-        attempt: r.get("attempt"),
-    }
-}
-
 /// The database's clock in milliseconds since the epoch, as SQL: leases are set and judged by this
 /// one clock, whatever the workers' machines' clocks say.
 fn clock_ms(backend: Backend) -> &'static str {
@@ -121,7 +94,7 @@ pub async fn claim(db: &Db, owner: &str, lease_ms: i64) -> Result<Option<Unit>, 
         Backend::Sqlite => "",
     };
     let clock = clock_ms(db.backend());
-    let row = sqlx::query(sqlx::AssertSqlSafe(format!(
+    sqlx::query_as(sqlx::AssertSqlSafe(format!(
         "UPDATE job_units SET status = 'running', lease_owner = $1, lease_expires = {clock} + $2, \
              attempt = attempt + 1, interrupt = 0, updated_at = $3 \
          WHERE id = (SELECT id FROM job_units WHERE status = 'queued' ORDER BY created_at, job_id, seq LIMIT 1 {lock}) \
@@ -132,8 +105,7 @@ pub async fn claim(db: &Db, owner: &str, lease_ms: i64) -> Result<Option<Unit>, 
     .bind(lease_ms)
     .bind(now())
     .fetch_optional(db.pool())
-    .await?;
-    Ok(row.as_ref().map(from_row))
+    .await
 }
 
 /// Queues units of a job (inside the transaction that holds the job's lock).
@@ -170,7 +142,7 @@ pub async fn insert_claimed(
 ) -> Result<Option<Unit>, DbError> {
     let t = now();
     let clock = clock_ms(backend);
-    let row = sqlx::query(sqlx::AssertSqlSafe(format!(
+    sqlx::query_as(sqlx::AssertSqlSafe(format!(
         "INSERT INTO job_units (id, job_id, kind, seq, payload, status, attempt, lease_owner, lease_expires, \
              created_at, updated_at) \
          VALUES ($1, $2, $3, $4, $5, 'running', 1, $6, {clock} + $7, $8, $8) \
@@ -189,8 +161,7 @@ pub async fn insert_claimed(
     .bind(lease_ms)
     .bind(&t)
     .fetch_optional(&mut **tx)
-    .await?;
-    Ok(row.as_ref().map(from_row))
+    .await
 }
 
 /// What a heartbeat learns.
@@ -205,7 +176,7 @@ pub struct Signals {
 /// Extends the lease of a claim. `None` when the claim no longer holds the unit (it expired and was
 /// taken over, or the unit was cancelled).
 pub async fn heartbeat(db: &Db, unit: &Unit, lease_ms: i64) -> Result<Option<Signals>, DbError> {
-    let row = sqlx::query(sqlx::AssertSqlSafe(format!(
+    let interrupt: Option<i64> = sqlx::query_scalar(sqlx::AssertSqlSafe(format!(
         "UPDATE job_units SET lease_expires = {} + $1 WHERE id = $2 AND attempt = $3 AND status = 'running' \
          RETURNING interrupt",
         clock_ms(db.backend())
@@ -215,14 +186,13 @@ pub async fn heartbeat(db: &Db, unit: &Unit, lease_ms: i64) -> Result<Option<Sig
     .bind(unit.attempt)
     .fetch_optional(db.pool())
     .await?;
-    let Some(row) = row else { return Ok(None) };
-    let job = sqlx::query("SELECT status, cancel_requested FROM jobs WHERE id = $1")
+    let Some(interrupt) = interrupt else { return Ok(None) };
+    let job: Option<(String, i64)> = sqlx::query_as("SELECT status, cancel_requested FROM jobs WHERE id = $1")
         .bind(&unit.job_id)
         .fetch_optional(db.pool())
         .await?;
-    let cancel =
-        job.is_none_or(|j| j.get::<String, _>("status") != "running" || j.get::<i64, _>("cancel_requested") != 0);
-    Ok(Some(Signals { interrupt: row.get::<i64, _>("interrupt") != 0, cancel }))
+    let cancel = job.is_none_or(|(status, cancel_requested)| status != "running" || cancel_requested != 0);
+    Ok(Some(Signals { interrupt: interrupt != 0, cancel }))
 }
 
 /// Gives a claimed unit back to the queue (its worker is stopping); it counts as another attempt
@@ -272,7 +242,7 @@ async fn count_attempt(db: &Db, job_id: &str) -> Result<(), DbError> {
 /// The reaper: returns every unit whose lease expired to the queue (each counts as another attempt
 /// of its job) and wakes the workers. Returns how many.
 pub async fn reap(db: &Db) -> Result<u64, DbError> {
-    let rows = sqlx::query(sqlx::AssertSqlSafe(format!(
+    let mut jobs: Vec<String> = sqlx::query_scalar(sqlx::AssertSqlSafe(format!(
         "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
          WHERE status = 'running' AND lease_expires < {} RETURNING job_id",
         clock_ms(db.backend())
@@ -280,17 +250,17 @@ pub async fn reap(db: &Db) -> Result<u64, DbError> {
     .bind(now())
     .fetch_all(db.pool())
     .await?;
-    let mut jobs: Vec<String> = rows.iter().map(|r| r.get("job_id")).collect();
+    let reaped = jobs.len();
     jobs.sort();
     jobs.dedup();
     for job in &jobs {
         count_attempt(db, job).await?;
     }
-    if !rows.is_empty() {
+    if reaped > 0 {
         let mut conn = db.pool().acquire().await?;
         notify_work(&mut conn, db.backend()).await?;
     }
-    Ok(rows.len() as u64)
+    Ok(reaped as u64)
 }
 
 /// Returns every running unit to the queue: at the start of the one process of an embedded
@@ -308,11 +278,14 @@ pub async fn requeue_all(db: &Db) -> Result<u64, DbError> {
 
 /// The open (queued or running) units of a job: `(kind, seq)`.
 pub async fn open(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64)>, DbError> {
-    let rows = sqlx::query("SELECT kind, seq FROM job_units WHERE job_id = $1 AND status IN ('queued', 'running')")
-        .bind(job_id)
-        .fetch_all(&mut **tx)
-        .await?;
-    Ok(rows.iter().map(|r| (UnitKind::parse(&r.get::<String, _>("kind")), r.get("seq"))).collect())
+    let rows: Vec<(String, i64)> =
+        sqlx::query_as("SELECT kind, seq FROM job_units WHERE job_id = $1 AND status IN ('queued', 'running')")
+            .bind(job_id)
+            .fetch_all(&mut **tx)
+            .await?;
+    rows.into_iter()
+        .map(|(kind, seq)| Ok((UnitKind::parse(&kind).ok_or_else(|| super::jobs::unknown("kind", &kind))?, seq)))
+        .collect()
 }
 
 /// How many units a job has, in any state.
@@ -354,14 +327,14 @@ pub async fn interrupt_trials(db: &Db, job_id: &str) -> Result<(), DbError> {
 
 /// The results of a job's done units of a kind, by number.
 pub async fn results(db: &Db, job_id: &str, kind: UnitKind) -> Result<Vec<(i64, String)>, DbError> {
-    let rows = sqlx::query(
+    let rows: Vec<(i64, Option<String>)> = sqlx::query_as(
         "SELECT seq, result FROM job_units WHERE job_id = $1 AND kind = $2 AND status = 'done' ORDER BY seq",
     )
     .bind(job_id)
     .bind(kind.as_str())
     .fetch_all(db.pool())
     .await?;
-    Ok(rows.iter().map(|r| (r.get("seq"), r.get::<Option<String>, _>("result").unwrap_or_default())).collect())
+    Ok(rows.into_iter().map(|(seq, result)| (seq, result.unwrap_or_default())).collect())
 }
 
 /// Whether a result was stored.
@@ -420,7 +393,7 @@ pub async fn store_trial(db: &Db, unit: &Unit, answer: &str, simulations: i64) -
 /// The answers of a job's done trial units whose strategy is not a stored trial yet: `(strategy,
 /// payload, answer)`, both JSON (inside the transaction that holds the job's lock).
 pub async fn trial_answers(tx: &mut Tx, job_id: &str) -> Result<Vec<(i64, String, String)>, DbError> {
-    let rows = sqlx::query(
+    sqlx::query_as(
         "SELECT u.seq, u.payload, u.result FROM job_units u WHERE u.job_id = $1 AND u.kind = 'trial' \
              AND u.status = 'done' AND u.result IS NOT NULL \
              AND NOT EXISTS (SELECT 1 FROM trials t WHERE t.job_id = u.job_id AND t.strategy = u.seq) \
@@ -428,22 +401,20 @@ pub async fn trial_answers(tx: &mut Tx, job_id: &str) -> Result<Vec<(i64, String
     )
     .bind(job_id)
     .fetch_all(&mut **tx)
-    .await?;
-    Ok(rows.iter().map(|r| (r.get("seq"), r.get("payload"), r.get("result"))).collect())
+    .await
 }
 
 /// A job's done trial units whose answer never became a trial, and their simulations: a search's
 /// speculative trials that its own order did not need (or needed in another order).
 pub async fn speculative(db: &Db, job_id: &str) -> Result<(i64, i64), DbError> {
-    let row = sqlx::query(
+    sqlx::query_as(
         "SELECT COUNT(*) AS n, CAST(COALESCE(SUM(u.simulations), 0) AS BIGINT) AS simulations FROM job_units u \
          WHERE u.job_id = $1 AND u.kind = 'trial' AND u.status = 'done' AND u.result IS NOT NULL \
              AND NOT EXISTS (SELECT 1 FROM trials t WHERE t.job_id = u.job_id AND t.strategy = u.seq)",
     )
     .bind(job_id)
     .fetch_one(db.pool())
-    .await?;
-    Ok((row.get("n"), row.get("simulations")))
+    .await
 }
 
 /// Stores a robustness unit's grid.

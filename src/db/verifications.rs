@@ -1,10 +1,9 @@
 //! Bench verifications.
 
-use super::{Db, DbError, Page};
-use sqlx::Row;
+use super::{Arg, Db, DbError, List, Page};
 
 /// A stored verification.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
 pub struct VerificationRow {
     /// Its id.
     pub id: String,
@@ -20,16 +19,7 @@ pub struct VerificationRow {
     pub created_at: String,
 }
 
-fn from_row(r: &sqlx::any::AnyRow) -> VerificationRow {
-    VerificationRow {
-        id: r.get("id"),
-        region_id: r.get("region_id"),
-        name: r.get("name"),
-        outcomes: r.get("outcomes"),
-        agreement: r.get("agreement"),
-        created_at: r.get("created_at"),
-    }
-}
+const COLUMNS: &str = "id, region_id, name, outcomes, agreement, created_at";
 
 /// Stores a verification.
 pub async fn insert(db: &Db, v: &VerificationRow) -> Result<(), DbError> {
@@ -56,29 +46,15 @@ pub async fn delete(db: &Db, id: &str) -> Result<bool, DbError> {
 
 /// One verification.
 pub async fn get(db: &Db, id: &str) -> Result<Option<VerificationRow>, DbError> {
-    let row =
-        sqlx::query("SELECT id, region_id, name, outcomes, agreement, created_at FROM verifications WHERE id = $1")
-            .bind(id)
-            .fetch_optional(db.pool())
-            .await?;
-    Ok(row.as_ref().map(from_row))
+    sqlx::query_as(sqlx::AssertSqlSafe(format!("SELECT {COLUMNS} FROM verifications WHERE id = $1")))
+        .bind(id)
+        .fetch_optional(db.pool())
+        .await
 }
 
 /// Verifications, of one region if given, newest first, and how many match.
 pub async fn list(db: &Db, region_id: Option<&str>, page: Page) -> Result<(Vec<VerificationRow>, i64), DbError> {
-    let region = region_id.unwrap_or("%");
-    let rows = sqlx::query(
-        "SELECT id, region_id, name, outcomes, agreement, created_at FROM verifications WHERE region_id LIKE $1 \
-         ORDER BY created_at DESC, id LIMIT $2 OFFSET $3",
-    )
-    .bind(region)
-    .bind(page.limit)
-    .bind(page.offset)
-    .fetch_all(db.pool())
-    .await?;
-    let total: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM verifications WHERE region_id LIKE $1")
-        .bind(region)
-        .fetch_one(db.pool())
-        .await?;
-    Ok((rows.iter().map(from_row).collect(), total))
+    let list =
+        List { columns: COLUMNS, table: "verifications", filter: "region_id LIKE $1", order: "created_at DESC, id" };
+    list.page(db, &[Arg::Text(region_id.unwrap_or("%"))], page).await
 }
