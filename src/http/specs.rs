@@ -176,13 +176,14 @@ fn unnest(errors: Vec<crate::spec::FieldError>) -> Vec<crate::spec::FieldError> 
         .collect()
 }
 
-macro_rules! stored_spec_resource {
-    (
-        $module:ident, kind = $kind:literal, what = $what:literal, collection = $collection:literal,
-        item = $item:literal, doc = $doc:ty, validate = $validate:path,
-        new = $new:ident, stored = $stored:ident
-    ) => {
-        pub mod $module {
+/// One module per kind of stored specification, each with its create, list, get and delete routes,
+/// and [`router`] merging them: a row of the table names the module, the stored kind, what people
+/// call it, the collection's and an item's paths, the document, its validation, and the names of the
+/// creation and stored components.
+macro_rules! stored_spec_resources {
+    ($($module:ident: $kind:literal, $what:literal, $collection:literal, $item:literal, $doc:ty, $validate:path,
+        $new:ident, $stored:ident;)+) => {
+        $(pub mod $module {
             use super::*;
 
             #[doc = concat!("A new ", $what, ".")]
@@ -269,65 +270,26 @@ macro_rules! stored_spec_resource {
             pub fn router() -> OpenApiRouter<AppState> {
                 OpenApiRouter::new().routes(routes!(create, list)).routes(routes!(get, delete))
             }
+        })+
+
+        /// The routes of every stored specification.
+        pub fn router() -> OpenApiRouter<AppState> {
+            OpenApiRouter::new()$(.merge($module::router()))+
         }
     };
 }
 
-stored_spec_resource!(
-    objects,
-    kind = "object",
-    what = "object",
-    collection = "/api/objects",
-    item = "/api/objects/{id}",
-    doc = ObjectDoc,
-    validate = validate_object,
-    new = NewObject,
-    stored = StoredObject
-);
-stored_spec_resource!(
-    hands,
-    kind = "hand",
-    what = "hand",
-    collection = "/api/hands",
-    item = "/api/hands/{id}",
-    doc = HandDoc,
-    validate = validate_hand,
-    new = NewHand,
-    stored = StoredHand
-);
-stored_spec_resource!(
-    error_regions,
-    kind = "error_region",
-    what = "error region",
-    collection = "/api/error-regions",
-    item = "/api/error-regions/{id}",
-    doc = ErrorRegionDoc,
-    validate = validate_region,
-    new = NewErrorRegion,
-    stored = StoredErrorRegion
-);
-stored_spec_resource!(
-    scenarios,
-    kind = "scenario",
-    what = "scenario",
-    collection = "/api/scenarios",
-    item = "/api/scenarios/{id}",
-    doc = ScenarioDoc,
-    validate = validate_scenario,
-    new = NewScenario,
-    stored = StoredScenario
-);
-stored_spec_resource!(
-    spaces,
-    kind = "space",
-    what = "strategy space",
-    collection = "/api/spaces",
-    item = "/api/spaces/{id}",
-    doc = SpaceSchema,
-    validate = validate_space_schema,
-    new = NewSpace,
-    stored = StoredSpace
-);
+stored_spec_resources! {
+    objects: "object", "object", "/api/objects", "/api/objects/{id}", ObjectDoc, validate_object,
+        NewObject, StoredObject;
+    hands: "hand", "hand", "/api/hands", "/api/hands/{id}", HandDoc, validate_hand, NewHand, StoredHand;
+    error_regions: "error_region", "error region", "/api/error-regions", "/api/error-regions/{id}", ErrorRegionDoc,
+        validate_region, NewErrorRegion, StoredErrorRegion;
+    scenarios: "scenario", "scenario", "/api/scenarios", "/api/scenarios/{id}", ScenarioDoc, validate_scenario,
+        NewScenario, StoredScenario;
+    spaces: "space", "strategy space", "/api/spaces", "/api/spaces/{id}", SpaceSchema, validate_space_schema,
+        NewSpace, StoredSpace;
+}
 
 /// A strategy space as a stored document: parameter name to `{min, max, step}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -337,13 +299,4 @@ pub struct SpaceSchema(pub SpaceDoc);
 
 fn validate_space_schema(doc: &SpaceSchema) -> Result<(), Invalid> {
     validate_space(&doc.0)
-}
-
-/// The routes of every stored specification.
-pub fn router() -> OpenApiRouter<AppState> {
-    objects::router()
-        .merge(hands::router())
-        .merge(error_regions::router())
-        .merge(scenarios::router())
-        .merge(spaces::router())
 }
