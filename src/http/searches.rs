@@ -77,6 +77,17 @@ fn search_doc(j: Job) -> SearchJobDoc {
     }
 }
 
+/// A search job as a list shows it: its result without its `trials`, which
+/// `GET /api/searches/{id}/trials` pages (a list of exhaustive searches would otherwise carry every
+/// strategy of their spaces).
+fn search_summary(j: Job) -> SearchJobDoc {
+    let mut doc = search_doc(j);
+    if let Some(result) = doc.result.as_mut().and_then(serde_json::Value::as_object_mut) {
+        result.remove("trials");
+    }
+    doc
+}
+
 /// Queues a search job (a SearchSpec, optionally with `name` and `oracle`: `simulation`, the default, or
 /// `bench` to answer each trial with physical grasps).
 #[utoipa::path(post, path = "/api/searches", tag = "searches", request_body = SearchSpecDoc,
@@ -108,7 +119,8 @@ pub async fn create_search(
     enqueue(&state, JobKind::Search, &name, &text, oracle, total, key).await
 }
 
-/// Lists search jobs, newest first.
+/// Lists search jobs, newest first, each result without its `trials` (page them with
+/// `GET /api/searches/{id}/trials`).
 #[utoipa::path(get, path = "/api/searches", tag = "searches", params(JobFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<SearchJobDoc>),
         (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
@@ -116,7 +128,7 @@ pub async fn list_searches(
     State(state): State<AppState>,
     Paged(page, f): Paged<JobFilter>,
 ) -> Result<Json<Page<SearchJobDoc>>, ApiError> {
-    super::jobs::list(&state, JobKind::Search, page, &f, search_doc).await
+    super::jobs::list(&state, JobKind::Search, page, &f, search_summary).await
 }
 
 /// One search job: status, progress with the best strategy so far, and once completed its SearchResult.

@@ -571,7 +571,8 @@ pub struct SearchResultDoc {
     pub method: &'static str,
     /// The optimum, or null when no feasible strategy was found.
     pub optimum: Option<OptimumDoc>,
-    /// Every trial, in order.
+    /// Every trial, in order (left out of the API's search lists: its job's `trials` route pages them).
+    #[schema(required = false)]
     pub trials: Vec<TrialDoc>,
     /// The parameters of every feasible strategy tied with the optimum's time.
     #[schema(value_type = Vec<std::collections::BTreeMap<String, f64>>)]

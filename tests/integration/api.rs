@@ -265,7 +265,13 @@ async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database
     // Issue 14: a completed search's progress adds up (it said done 9 of total 847, the trial budget),
     // and the list says what the detail says.
     assert_eq!(job["progress"]["total"].as_u64(), Some(n as u64), "{}", job["progress"]);
-    assert_eq!(listed(&server, "searches", &id).await["progress"], job["progress"]);
+    let item = listed(&server, "searches", &id).await;
+    assert_eq!(item["progress"], job["progress"]);
+    // Issue 13, item 5: the list leaves the trials out (they are paged below) and keeps the rest.
+    assert!(item["result"].get("trials").is_none(), "{}", item["result"]);
+    for field in ["method", "optimum", "ties", "evaluations", "certified", "space_size", "ra_points"] {
+        assert_eq!(item["result"][field], result[field], "{field}");
+    }
 
     // Pages of stored trials add up to the result's trials, in order.
     let mut paged = Vec::new();
