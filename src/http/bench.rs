@@ -3,7 +3,7 @@
 //! search goes on; `oracle` switches a search between simulated and bench trials.
 
 use super::AppState;
-use super::error::{ApiError, Problem};
+use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, from_value};
 use super::jobs::{JobAccepted, JobStatus, load};
 use super::response::{Created, Json};
@@ -92,8 +92,8 @@ pub struct BenchOutcome {
     responses((status = 201, description = "Stored", body = TrialDoc),
         (status = 404, description = "No such job, or no proposal", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Not the proposal's trial", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid outcomes", body = Problem, content_type = "application/problem+json")))]
+        problems::NotJson,
+        problems::InvalidOutcomes))]
 pub async fn bench_trial(
     State(state): State<AppState>,
     Id(id): Id,
@@ -184,8 +184,7 @@ pub struct OracleDoc {
 #[utoipa::path(post, path = "/api/searches/{id}/oracle", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     request_body = OracleDoc,
     responses((status = 202, description = "Switched", body = JobAccepted),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        problems::NoSuchJob, problems::NotJson,
         (status = 422, description = "Invalid oracle", body = Problem, content_type = "application/problem+json")))]
 pub async fn set_oracle(
     State(state): State<AppState>,

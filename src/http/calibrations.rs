@@ -2,7 +2,7 @@
 //! and a Location), follow their progress, cancel them, and apply a result as a calibrated hand.
 
 use super::AppState;
-use super::error::{ApiError, Problem};
+use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{JobAccepted, JobFields, JobFilter, cancel, enqueue, idempotency_key, take_string, within_budget};
 use super::page::{Page, PageQuery, Paged};
@@ -138,10 +138,7 @@ async fn verification_group(
         (CalibrationSpecDoc = "application/json"), (FromVerifications = "application/json"))),
     params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
     responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
-        (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The Idempotency-Key was used with a different request", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        problems::BadHeader, problems::NoSuchVerification, problems::IdempotencyConflict, problems::NotJson,
         (status = 422, description = "Invalid document", body = Problem, content_type = "application/problem+json")))]
 pub async fn create(
     State(state): State<AppState>,
@@ -197,7 +194,7 @@ pub async fn create(
 /// Lists calibration jobs, newest first (each with its estimate and confidence set only).
 #[utoipa::path(get, path = "/api/calibrations", operation_id = "list_calibrations", tag = "calibrations", params(JobFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<CalibrationJob>),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::InvalidQuery))]
 pub async fn list(
     State(state): State<AppState>,
     Paged(page, f): Paged<JobFilter>,
@@ -208,7 +205,7 @@ pub async fn list(
 /// One calibration job: status, progress and, once completed, its CalibrationResult.
 #[utoipa::path(get, path = "/api/calibrations/{id}", operation_id = "get_calibration", tag = "calibrations", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "Found", body = CalibrationJob),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob))]
 pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = super::jobs::load(&state, JobKind::Calibration, &id).await?;
     Encoded::off_runtime(super::jobs::stored_bytes(&job), move || job_doc(job, true)).await
@@ -217,8 +214,8 @@ pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, A
 /// Deletes a finished calibration job (hands it applied stay).
 #[utoipa::path(delete, path = "/api/calibrations/{id}", operation_id = "delete_calibration", tag = "calibrations", params(("id" = String, Path, description = "The job's id")),
     responses((status = 204, description = "Deleted"),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Still queued or running", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob,
+        problems::StillActive))]
 pub async fn delete_calibration(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
     super::jobs::delete(&state, JobKind::Calibration, &id).await
 }
@@ -226,7 +223,7 @@ pub async fn delete_calibration(State(state): State<AppState>, Id(id): Id) -> Re
 /// Cancels a calibration job: a queued one at once, a running one after its current profile step.
 #[utoipa::path(post, path = "/api/calibrations/{id}/cancel", tag = "calibrations", params(("id" = String, Path, description = "The job's id")),
     responses((status = 202, description = "Cancellation requested", body = JobAccepted),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob))]
 pub async fn cancel_calibration(
     State(state): State<AppState>,
     Id(id): Id,
@@ -248,8 +245,8 @@ async fn completed(state: &AppState, id: &str) -> Result<(Job, CalibrationResult
 #[utoipa::path(get, path = "/api/calibrations/{id}/plot", operation_id = "calibration_plot", tag = "calibrations",
     params(("id" = String, Path, description = "The job's id"), super::jobs::PlotQuery),
     responses((status = 200, description = "SVG or PNG", content_type = "image/svg+xml"),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Not computed yet", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob,
+        problems::NotComputedYet))]
 pub async fn plot(
     State(state): State<AppState>,
     Id(id): Id,
@@ -291,8 +288,8 @@ pub struct Applied {
 #[utoipa::path(post, path = "/api/calibrations/{id}/apply", tag = "calibrations",
     params(("id" = String, Path, description = "The job's id")), request_body = ApplyRequest,
     responses((status = 201, description = "Stored; Location names the hand", body = Applied),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Not computed yet", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob,
+        problems::NotComputedYet))]
 pub async fn apply(
     State(state): State<AppState>,
     Id(id): Id,

@@ -268,3 +268,37 @@ impl IntoResponse for ApiError {
         response
     }
 }
+
+/// The problem responses many operations share, each with the status and description it documents,
+/// named for their `responses(...)`: `problems::NoSuchJob` there stands for `(status = 404,
+/// description = "No such job", body = Problem, content_type = "application/problem+json")`, and
+/// the OpenAPI document is the same.
+pub mod problems {
+    use super::Problem;
+    use utoipa::IntoResponses;
+
+    macro_rules! problem_responses {
+        ($($name:ident: $status:tt, $description:tt;)+) => {
+            $(
+                #[doc = $description]
+                #[derive(Debug, IntoResponses)]
+                #[response(status = $status, description = $description, content_type = "application/problem+json")]
+                pub struct $name(#[allow(dead_code)] Problem);
+            )+
+        };
+    }
+
+    problem_responses! {
+        BadHeader: 400, "Bad header";
+        NoSuchJob: 404, "No such job";
+        NoSuchVerification: 404, "No such verification";
+        NoSuchItem: 404, "No such item";
+        IdempotencyConflict: 409, "The Idempotency-Key was used with a different request";
+        NotComputedYet: 409, "Not computed yet";
+        NoFeasibleYet: 409, "No feasible strategy yet";
+        StillActive: 409, "Still queued or running";
+        NotJson: 415, "Not JSON";
+        InvalidQuery: 422, "Invalid query";
+        InvalidOutcomes: 422, "Invalid outcomes";
+    }
+}

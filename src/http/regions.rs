@@ -2,7 +2,7 @@
 //! its cells as CSV, its plot, the geometry around it and replays of single grasps.
 
 use super::AppState;
-use super::error::{ApiError, Problem};
+use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{
     JobAccepted, JobFields, JobFilter, PlotQuery, cancel, delete, enqueue, idempotency_key, load, parse_json,
@@ -70,9 +70,7 @@ fn region_summary(j: Job) -> RegionJobDoc {
 #[utoipa::path(post, path = "/api/regions", tag = "regions", request_body = RegionSpecDoc,
     params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
     responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
-        (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The Idempotency-Key was used with a different request", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        problems::BadHeader, problems::IdempotencyConflict, problems::NotJson,
         (status = 422, description = "Invalid RegionSpec", body = Problem, content_type = "application/problem+json")))]
 pub async fn create_region(
     State(state): State<AppState>,
@@ -93,7 +91,7 @@ pub async fn create_region(
 /// `boundary`, `boundaries`: GET the job for them).
 #[utoipa::path(get, path = "/api/regions", tag = "regions", params(JobFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<RegionJobDoc>),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::InvalidQuery))]
 pub async fn list_regions(
     State(state): State<AppState>,
     Paged(page, f): Paged<JobFilter>,
@@ -104,7 +102,7 @@ pub async fn list_regions(
 /// One region job: status, progress and, once completed, its RegionResult.
 #[utoipa::path(get, path = "/api/regions/{id}", tag = "regions", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "Found", body = RegionJobDoc),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob))]
 pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Region, &id).await?;
     Encoded::off_runtime(super::jobs::stored_bytes(&job), move || region_doc(job)).await
@@ -113,7 +111,7 @@ pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Enc
 /// Deletes a finished region job with its grid and units; its verifications must be deleted first.
 #[utoipa::path(delete, path = "/api/regions/{id}", operation_id = "delete_region", tag = "regions", params(("id" = String, Path, description = "The job's id")),
     responses((status = 204, description = "Deleted"),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        problems::NoSuchJob,
         (status = 409, description = "Still queued or running, or verifications compare with it", body = Problem, content_type = "application/problem+json")))]
 pub async fn delete_region(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
     delete(&state, JobKind::Region, &id).await
@@ -122,7 +120,7 @@ pub async fn delete_region(State(state): State<AppState>, Id(id): Id) -> Result<
 /// Cancels a region job: a queued one at once, a running one within one batch of simulations.
 #[utoipa::path(post, path = "/api/regions/{id}/cancel", tag = "regions", params(("id" = String, Path, description = "The job's id")),
     responses((status = 202, description = "Cancellation requested", body = JobAccepted),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob))]
 pub async fn cancel_region(
     State(state): State<AppState>,
     Id(id): Id,
@@ -143,8 +141,8 @@ pub(super) async fn region_grid(state: &AppState, id: &str) -> Result<(Job, gras
 /// The region's cells as CSV: `x,y,theta,outcome` (one row per lattice point).
 #[utoipa::path(get, path = "/api/regions/{id}/cells.csv", tag = "regions", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Not computed yet", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob,
+        problems::NotComputedYet))]
 pub async fn region_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
     let (_, region) = region_grid(&state, &id).await?;
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -160,9 +158,8 @@ pub async fn region_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv
 /// The region drawn as Fig. 9 (2-D) or Fig. 11 (3-D).
 #[utoipa::path(get, path = "/api/regions/{id}/plot", tag = "regions", params(("id" = String, Path, description = "The job's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Not computed yet", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob, problems::NotComputedYet,
+        problems::InvalidQuery))]
 pub async fn region_plot(
     State(state): State<AppState>,
     Id(id): Id,
@@ -186,8 +183,7 @@ pub async fn region_plot(
 
 /// What the dashboard draws around a region: the object's outline, the finger paths and R_a.
 #[utoipa::path(get, path = "/api/regions/{id}/geometry", tag = "regions", params(("id" = String, Path, description = "The job's id")),
-    responses((status = 200, description = "The geometry", body = GeometryDoc),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+    responses((status = 200, description = "The geometry", body = GeometryDoc), problems::NoSuchJob))]
 pub async fn region_geometry(State(state): State<AppState>, Id(id): Id) -> Result<Json<GeometryDoc>, ApiError> {
     let job = load(&state, JobKind::Region, &id).await?;
     let spec = state.jobs.spec::<RegionSpec>(&job).await?;
@@ -213,7 +209,7 @@ pub struct ReplayQuery {
 /// Replays the grasp of a region's scenario from one initial pose, with its trajectory (not stored).
 #[utoipa::path(get, path = "/api/regions/{id}/replay", tag = "regions", params(("id" = String, Path, description = "The job's id"), ReplayQuery),
     responses((status = 200, description = "The SimulationResult with its trajectory", body = SimulationResultDoc),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        problems::NoSuchJob,
         (status = 422, description = "Invalid pose", body = Problem, content_type = "application/problem+json")))]
 pub async fn region_replay(
     State(state): State<AppState>,

@@ -3,7 +3,7 @@
 
 use super::AppState;
 use super::bench::ProposalDoc;
-use super::error::{ApiError, Problem};
+use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{
     JobAccepted, JobFields, JobFilter, PlotQuery, cancel, delete, enqueue, idempotency_key, load, parse_json,
@@ -93,9 +93,7 @@ fn search_summary(j: Job) -> SearchJobDoc {
 #[utoipa::path(post, path = "/api/searches", tag = "searches", request_body = SearchSpecDoc,
     params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
     responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
-        (status = 400, description = "Bad header", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The Idempotency-Key was used with a different request", body = Problem, content_type = "application/problem+json"),
-        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        problems::BadHeader, problems::IdempotencyConflict, problems::NotJson,
         (status = 422, description = "Invalid SearchSpec", body = Problem, content_type = "application/problem+json")))]
 pub async fn create_search(
     State(state): State<AppState>,
@@ -123,7 +121,7 @@ pub async fn create_search(
 /// `GET /api/searches/{id}/trials`).
 #[utoipa::path(get, path = "/api/searches", tag = "searches", params(JobFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<SearchJobDoc>),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::InvalidQuery))]
 pub async fn list_searches(
     State(state): State<AppState>,
     Paged(page, f): Paged<JobFilter>,
@@ -134,7 +132,7 @@ pub async fn list_searches(
 /// One search job: status, progress with the best strategy so far, and once completed its SearchResult.
 #[utoipa::path(get, path = "/api/searches/{id}", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "Found", body = SearchJobDoc),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob))]
 pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let (trials, simulations) = crate::db::units::speculative(&state.db, &id).await?;
@@ -149,8 +147,8 @@ pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Enc
 /// Deletes a finished search job with its trials, grids and units.
 #[utoipa::path(delete, path = "/api/searches/{id}", operation_id = "delete_search", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 204, description = "Deleted"),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "Still queued or running", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob,
+        problems::StillActive))]
 pub async fn delete_search(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
     delete(&state, JobKind::Search, &id).await
 }
@@ -158,7 +156,7 @@ pub async fn delete_search(State(state): State<AppState>, Id(id): Id) -> Result<
 /// Cancels a search job (its stored trials stay).
 #[utoipa::path(post, path = "/api/searches/{id}/cancel", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 202, description = "Cancellation requested", body = JobAccepted),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob))]
 pub async fn cancel_search(
     State(state): State<AppState>,
     Id(id): Id,
@@ -205,8 +203,8 @@ pub(super) fn trial_doc(t: &trials::TrialRow, spec: &crate::spec::SearchSpec) ->
 /// A page of a search's trials, in order.
 #[utoipa::path(get, path = "/api/searches/{id}/trials", tag = "searches", params(("id" = String, Path, description = "The job's id"), TrialFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<TrialDoc>),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob,
+        problems::InvalidQuery))]
 pub async fn search_trials(
     State(state): State<AppState>,
     Id(id): Id,
@@ -221,7 +219,7 @@ pub async fn search_trials(
 /// Every trial of a search as CSV.
 #[utoipa::path(get, path = "/api/searches/{id}/trials.csv", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob))]
 pub async fn search_trials_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let spec = state.jobs.spec::<SearchSpec>(&job).await?;
@@ -277,8 +275,8 @@ async fn replay(state: &AppState, job: &Job) -> Result<(grasplab_search::search:
 /// The search's progress drawn as Fig. 16 (objective of the best strategy and simulations per trial).
 #[utoipa::path(get, path = "/api/searches/{id}/plot", tag = "searches", params(("id" = String, Path, description = "The job's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob,
+        problems::InvalidQuery))]
 pub async fn search_plot(
     State(state): State<AppState>,
     Id(id): Id,
@@ -301,9 +299,8 @@ pub async fn search_plot(
 /// The best strategy's finger paths with R_a and its R_g, as Fig. 17.
 #[utoipa::path(get, path = "/api/searches/{id}/strategy-plot", tag = "searches", params(("id" = String, Path, description = "The job's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "No feasible strategy yet", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob, problems::NoFeasibleYet,
+        problems::InvalidQuery))]
 pub async fn strategy_plot(
     State(state): State<AppState>,
     Id(id): Id,
@@ -349,8 +346,8 @@ pub struct OptimumDoc {
 /// The best strategy found so far, with its R_g (from the stored grid, or computed once).
 #[utoipa::path(get, path = "/api/searches/{id}/optimum", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "The best strategy", body = OptimumDoc),
-        (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "No feasible strategy yet", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchJob,
+        problems::NoFeasibleYet))]
 pub async fn optimum(State(state): State<AppState>, Id(id): Id) -> Result<Json<OptimumDoc>, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let (search, spec) = replay(&state, &job).await?;

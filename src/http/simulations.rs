@@ -1,7 +1,7 @@
 //! Single grasp simulations, answered synchronously and kept for comparison.
 
 use super::AppState;
-use super::error::{ApiError, Problem};
+use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, from_value};
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Encoded, Json};
@@ -66,7 +66,7 @@ pub struct SimulationFilter {
 /// Simulates one grasp (a Scenario, whose object, hand and R_a may be given by id).
 #[utoipa::path(post, path = "/api/simulations", tag = "simulations", params(SimulateQuery), request_body = ScenarioDoc,
     responses((status = 200, description = "The SimulationResult", body = StoredSimulation),
-        (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        problems::NotJson,
         (status = 422, description = "Invalid scenario", body = Problem, content_type = "application/problem+json")))]
 pub async fn simulate(
     State(state): State<AppState>,
@@ -123,7 +123,7 @@ fn shape(r: SimulationRecord) -> Result<SimulationRecordDoc, ApiError> {
 /// Lists past simulations, newest first.
 #[utoipa::path(get, path = "/api/simulations", operation_id = "list_simulations", tag = "simulations", params(SimulationFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<SimulationRecordDoc>),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::InvalidQuery))]
 pub async fn list(
     State(state): State<AppState>,
     Paged(page, f): Paged<SimulationFilter>,

@@ -218,7 +218,7 @@ macro_rules! stored_spec_resources {
             #[utoipa::path(post, path = $collection, tag = "specifications", request_body = $new,
                 operation_id = concat!("create_", $kind), summary = concat!("Stores a ", $what, "."),
                 responses((status = 201, description = "Stored", body = $stored),
-                    (status = 415, description = "Not JSON", body = crate::http::error::Problem, content_type = "application/problem+json"),
+                    crate::http::error::problems::NotJson,
                     (status = 422, description = "Invalid", body = crate::http::error::Problem, content_type = "application/problem+json")))]
             pub async fn create(axum::extract::State(state): axum::extract::State<AppState>, JsonBody(mut body): JsonBody) -> Result<Created<$stored>, ApiError> {
                 // The document itself with `name` beside its fields, as jobs are created; or
@@ -241,7 +241,7 @@ macro_rules! stored_spec_resources {
             #[utoipa::path(get, path = $collection, tag = "specifications", params(SpecFilter, PageQuery),
                 operation_id = concat!("list_", $kind, "s"), summary = concat!("Lists the stored ", $what, "s, newest first."),
                 responses((status = 200, description = "A page", body = Page<$stored>),
-                    (status = 422, description = "Invalid query", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+                    crate::http::error::problems::InvalidQuery))]
             pub async fn list(axum::extract::State(state): axum::extract::State<AppState>, Paged(page, filter): Paged<SpecFilter>) -> Result<Json<Page<$stored>>, ApiError> {
                 let (rows, total) = specs::list(&state.db, $kind, filter.name.as_deref(), page).await?;
                 let items = rows.into_iter().map(shape).collect::<Result<Vec<_>, _>>()?;
@@ -252,7 +252,7 @@ macro_rules! stored_spec_resources {
             #[utoipa::path(get, path = $item, tag = "specifications", params(("id" = String, Path, description = "Its id")),
                 operation_id = concat!("get_", $kind), summary = concat!("One stored ", $what, "."),
                 responses((status = 200, description = "Found", body = $stored),
-                    (status = 404, description = "No such item", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+                    crate::http::error::problems::NoSuchItem))]
             pub async fn get(axum::extract::State(state): axum::extract::State<AppState>, Id(id): Id) -> Result<Json<$stored>, ApiError> {
                 let s = specs::get(&state.db, $kind, &id).await?.ok_or_else(|| ApiError::not_found($what, &id))?;
                 Ok(Json(shape(s)?))
@@ -262,7 +262,7 @@ macro_rules! stored_spec_resources {
             #[utoipa::path(delete, path = $item, tag = "specifications", params(("id" = String, Path, description = "Its id")),
                 operation_id = concat!("delete_", $kind), summary = concat!("Deletes a stored ", $what, " (documents that used it keep their copy)."),
                 responses((status = 204, description = "Deleted"),
-                    (status = 404, description = "No such item", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+                    crate::http::error::problems::NoSuchItem))]
             pub async fn delete(axum::extract::State(state): axum::extract::State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
                 if specs::delete(&state.db, $kind, &id).await? { Ok(StatusCode::NO_CONTENT) } else { Err(ApiError::not_found($what, &id)) }
             }

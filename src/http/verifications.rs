@@ -2,7 +2,7 @@
 //! checked against its simulated R_g and stored with their agreement; exports and the Fig. 14 plot.
 
 use super::AppState;
-use super::error::{ApiError, Problem};
+use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, Query, RawBody, from_value};
 use super::jobs::PlotQuery;
 use super::page::{Page, PageQuery, Paged};
@@ -126,7 +126,7 @@ fn region_uuid(raw: &str, pointer: &str) -> Result<String, ApiError> {
         (status = 404, description = "No such region job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "The region is not computed yet", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Neither JSON nor CSV", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid outcomes", body = Problem, content_type = "application/problem+json")))]
+        problems::InvalidOutcomes))]
 pub async fn create(
     State(state): State<AppState>,
     Query(q): Query<UploadQuery>,
@@ -217,7 +217,7 @@ fn fingertip_models(
 /// Lists verifications, newest first.
 #[utoipa::path(get, path = "/api/verifications", operation_id = "list_verifications", tag = "verifications", params(VerificationFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<VerificationDoc>),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::InvalidQuery))]
 pub async fn list(
     State(state): State<AppState>,
     Paged(page, f): Paged<VerificationFilter>,
@@ -235,7 +235,7 @@ async fn load(state: &AppState, id: &str) -> Result<VerificationRow, ApiError> {
 /// One verification with every outcome and its simulated counterpart.
 #[utoipa::path(get, path = "/api/verifications/{id}", operation_id = "get_verification", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
     responses((status = 200, description = "Found", body = VerificationDoc),
-        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchVerification))]
 pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Json<VerificationDoc>, ApiError> {
     Ok(Json(doc(load(&state, &id).await?, true)?))
 }
@@ -244,7 +244,7 @@ pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Json<Verif
 /// then be deleted.
 #[utoipa::path(delete, path = "/api/verifications/{id}", operation_id = "delete_verification", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
     responses((status = 204, description = "Deleted"),
-        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchVerification))]
 pub async fn delete(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
     if db::delete(&state.db, &id).await? {
         Ok(StatusCode::NO_CONTENT)
@@ -256,7 +256,7 @@ pub async fn delete(State(state): State<AppState>, Id(id): Id) -> Result<StatusC
 /// Every outcome as CSV: `x,y,theta,success,fingertip,notes,simulated,on_lattice,agrees`.
 #[utoipa::path(get, path = "/api/verifications/{id}/outcomes.csv", tag = "verifications", params(("id" = String, Path, description = "The verification's id")),
     responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
-        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchVerification))]
 pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
     let d = doc(load(&state, &id).await?, true)?;
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -282,8 +282,8 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
 /// one panel per fingertip.
 #[utoipa::path(get, path = "/api/verifications/{id}/plot", operation_id = "verification_plot", tag = "verifications", params(("id" = String, Path, description = "The verification's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
-        (status = 404, description = "No such verification", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid query", body = Problem, content_type = "application/problem+json")))]
+        problems::NoSuchVerification,
+        problems::InvalidQuery))]
 pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<PlotQuery>) -> Result<Image, ApiError> {
     let d = doc(load(&state, &id).await?, true)?;
     let (job, region) = region_grid(&state, &d.region_id).await?;
