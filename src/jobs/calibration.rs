@@ -3,15 +3,15 @@
 //! mid-fit loses its lease; another claims the unit and fits again from the stored trials, so a
 //! calibration survives SIGKILL as regions and searches do.
 
-use super::{Failure, Jobs, Output, Plan};
+use super::{Failure, Output, Plan, UnitRun};
 use crate::db::Db;
-use crate::db::jobs::{self as jobs_db, Job, JobKind};
-use crate::db::units::{Unit, UnitKind};
+use crate::db::jobs::{self as jobs_db, Job};
+use crate::db::units::UnitKind;
 use crate::spec::{CalibrationJobSpec, CalibrationResultDoc};
 use grasplab_search::Control;
 use grasplab_search::calibration::{CalibrationError, calibrate};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 /// How often a running calibration writes its progress.
@@ -28,16 +28,14 @@ pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
 }
 
 /// Fits the calibration, writing its progress every [`PROGRESS_INTERVAL`].
-pub(super) async fn run(jobs: &Jobs, db: &Db, unit: &Unit, cancel: Arc<AtomicBool>) -> Result<(Output, u64), Failure> {
-    let job =
-        jobs_db::get(db, JobKind::Calibration, &unit.job_id).await?.ok_or(Failure::Job("the job vanished".into()))?;
-    let spec = CalibrationJobSpec::parse(job.spec.as_bytes())
-        .map_err(|e| Failure::Job(format!("the stored spec is invalid: {e}")))?;
+pub(super) async fn run(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let spec = run.spec::<CalibrationJobSpec>().await?;
+    let UnitRun { jobs, db, unit, cancel } = run;
     let total = spec.settings.grid as i64 + 2;
     let trials: usize = spec.groups.iter().map(|g| g.observations.len()).sum();
     let done = Arc::new(AtomicU64::new(0));
     let work = {
-        let done = done.clone();
+        let (done, spec) = (done.clone(), spec.clone());
         jobs.compute(move || {
             let progress = |d: u64, _: u64| done.store(d, Ordering::Relaxed);
             let control = Control { cancel: &cancel, progress: &progress };

@@ -102,11 +102,28 @@ struct Inner {
     /// The parsed specs of recent jobs, shared by their units.
     region_specs: specs::SpecCache<crate::spec::RegionSpec>,
     search_specs: specs::SpecCache<crate::spec::SearchSpec>,
+    calibration_specs: specs::SpecCache<crate::spec::CalibrationJobSpec>,
 }
 
 impl std::fmt::Debug for Jobs {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Jobs").field("threads", &self.inner.pool.current_num_threads()).finish_non_exhaustive()
+    }
+}
+
+/// What a unit's computation is given: this process's jobs, the database, the claimed unit and its
+/// cancellation flag.
+struct UnitRun<'a> {
+    jobs: &'a Jobs,
+    db: &'a Db,
+    unit: &'a Unit,
+    cancel: Arc<AtomicBool>,
+}
+
+impl UnitRun<'_> {
+    /// The validated spec of the unit's job (parsed once per process).
+    async fn spec<T: specs::KeptSpec>(&self) -> Result<Arc<T>, Failure> {
+        self.jobs.unit_spec::<T>(self.db, &self.unit.job_id).await
     }
 }
 
@@ -225,6 +242,7 @@ impl Jobs {
                 planners: search::Planners::default(),
                 region_specs: specs::SpecCache::default(),
                 search_specs: specs::SpecCache::default(),
+                calibration_specs: specs::SpecCache::default(),
             }),
         })
     }
@@ -475,13 +493,14 @@ impl Jobs {
             })
         };
         let computing = std::time::Instant::now();
+        let run = UnitRun { jobs: self, db, unit: &unit, cancel: flag.clone() };
         let outcome = match unit.kind {
-            UnitKind::Points => region::points(self, db, &unit, flag.clone()).await,
-            UnitKind::Finish => region::finish(self, db, &unit, flag.clone()).await,
-            UnitKind::Region => region::whole(self, db, &unit, flag.clone()).await,
-            UnitKind::Trial => search::trial(self, db, &unit, flag.clone()).await,
-            UnitKind::Robustness => search::robustness(self, db, &unit, flag.clone()).await,
-            UnitKind::Calibration => calibration::run(self, db, &unit, flag.clone()).await,
+            UnitKind::Points => region::points(run).await,
+            UnitKind::Finish => region::finish(run).await,
+            UnitKind::Region => region::whole(run).await,
+            UnitKind::Trial => search::trial(run).await,
+            UnitKind::Robustness => search::robustness(run).await,
+            UnitKind::Calibration => calibration::run(run).await,
         };
         heartbeat.abort();
         if let Ok(mut m) = self.inner.running.lock() {

@@ -4,14 +4,13 @@
 //! refines sequentially, so an adaptive region is one unit.
 
 use super::model::UnitPayload;
-use super::{Failure, Jobs, Output, Plan};
+use super::{Failure, Output, Plan, UnitRun};
 use crate::db::Db;
 use crate::db::grids::GridRow;
 use crate::db::jobs::Job;
-use crate::db::units::{self, NewUnit, Unit, UnitKind};
+use crate::db::units::{self, NewUnit, UnitKind};
 use crate::spec::{RegionResultDoc, RegionSpec, evaluate_region_spec, parse_region_spec, region_result};
 use grasplab_search::{Control, Lattice, Method, Region, RegionStats, evaluate_range};
-use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 /// Lattice points per unit of a full region: Table I's 14,641 points make 8 units of a few tens of
@@ -58,13 +57,9 @@ fn panicked(e: anyhow::Error) -> Failure {
 }
 
 /// Evaluates a range of lattice points.
-pub(super) async fn points(
-    jobs: &Jobs,
-    db: &Db,
-    unit: &Unit,
-    cancel: Arc<AtomicBool>,
-) -> Result<(Output, u64), Failure> {
-    let spec = jobs.unit_spec::<RegionSpec>(db, &unit.job_id).await?;
+pub(super) async fn points(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let spec = run.spec::<RegionSpec>().await?;
+    let UnitRun { jobs, unit, cancel, .. } = run;
     let UnitPayload::Points { start, end } = UnitPayload::of(unit).map_err(Failure::Job)? else {
         return Err(Failure::Job("a points unit without a range".into()));
     };
@@ -90,13 +85,9 @@ pub(super) async fn points(
 }
 
 /// Puts a full region together from its ranges and finishes it.
-pub(super) async fn finish(
-    jobs: &Jobs,
-    db: &Db,
-    unit: &Unit,
-    cancel: Arc<AtomicBool>,
-) -> Result<(Output, u64), Failure> {
-    let spec = jobs.unit_spec::<RegionSpec>(db, &unit.job_id).await?;
+pub(super) async fn finish(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let spec = run.spec::<RegionSpec>().await?;
+    let UnitRun { jobs, db, unit, cancel } = run;
     let parts = units::results(db, &unit.job_id, UnitKind::Points).await?;
     let mut cells = Vec::with_capacity(spec.lattice.len());
     let mut stats = RegionStats { total: spec.lattice.len() as u64, ..RegionStats::default() };
@@ -119,13 +110,9 @@ pub(super) async fn finish(
 }
 
 /// Evaluates a whole (adaptive) region and finishes it.
-pub(super) async fn whole(
-    jobs: &Jobs,
-    db: &Db,
-    unit: &Unit,
-    cancel: Arc<AtomicBool>,
-) -> Result<(Output, u64), Failure> {
-    let spec = jobs.unit_spec::<RegionSpec>(db, &unit.job_id).await?;
+pub(super) async fn whole(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let spec = run.spec::<RegionSpec>().await?;
+    let UnitRun { jobs, unit, cancel, .. } = run;
     let job_id = unit.job_id.clone();
     jobs.compute(move || {
         let control = Control { cancel: &cancel, progress: &|_, _| {} };

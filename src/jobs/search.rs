@@ -17,10 +17,10 @@
 
 use super::model::{Proposal, UnitPayload};
 use super::region::grid_row;
-use super::{Failure, Jobs, Output, Plan};
+use super::{Failure, Jobs, Output, Plan, UnitRun};
 use crate::db::jobs::{self as jobs_db, Job};
 use crate::db::trials::TrialRow;
-use crate::db::units::{self, NewUnit, Unit, UnitKind};
+use crate::db::units::{self, NewUnit, UnitKind};
 use crate::db::{Db, grids, trials};
 use crate::spec::{SearchResultDoc, SearchSpec, parse_search_spec};
 use grasplab_search::search::{
@@ -28,7 +28,6 @@ use grasplab_search::search::{
 };
 use grasplab_search::{Control, Method, evaluate};
 use std::collections::HashMap;
-use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -351,13 +350,9 @@ struct TrialAsked {
 }
 
 /// Runs a trial by simulation.
-pub(super) async fn trial(
-    jobs: &Jobs,
-    db: &Db,
-    unit: &Unit,
-    cancel: Arc<AtomicBool>,
-) -> Result<(Output, u64), Failure> {
-    let spec = jobs.unit_spec::<SearchSpec>(db, &unit.job_id).await?;
+pub(super) async fn trial(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let spec = run.spec::<SearchSpec>().await?;
+    let UnitRun { jobs, unit, cancel, .. } = run;
     let UnitPayload::Trial { strategy, points, .. } = UnitPayload::of(unit).map_err(Failure::Job)? else {
         return Err(Failure::Job("a trial unit without a trial".into()));
     };
@@ -388,13 +383,9 @@ pub(super) async fn trial(
 }
 
 /// Measures a tied strategy's whole R_g.
-pub(super) async fn robustness(
-    jobs: &Jobs,
-    db: &Db,
-    unit: &Unit,
-    cancel: Arc<AtomicBool>,
-) -> Result<(Output, u64), Failure> {
-    let spec = jobs.unit_spec::<SearchSpec>(db, &unit.job_id).await?;
+pub(super) async fn robustness(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let spec = run.spec::<SearchSpec>().await?;
+    let UnitRun { jobs, unit, cancel, .. } = run;
     let strategy = unit.seq as usize;
     if strategy >= spec.problem.space.len() {
         return Err(Failure::Job("a corrupt unit: no such strategy".into()));

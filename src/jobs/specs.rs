@@ -5,7 +5,7 @@
 use super::{Failure, Jobs};
 use crate::db::Db;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
-use crate::spec::{Invalid, RegionSpec, SearchSpec, parse_region_spec, parse_search_spec};
+use crate::spec::{CalibrationJobSpec, Invalid, RegionSpec, SearchSpec, parse_region_spec, parse_search_spec};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
@@ -39,6 +39,16 @@ impl KeptSpec for SearchSpec {
     }
     fn cache(jobs: &Jobs) -> &SpecCache<Self> {
         &jobs.inner.search_specs
+    }
+}
+
+impl KeptSpec for CalibrationJobSpec {
+    const KIND: JobKind = JobKind::Calibration;
+    fn parse(text: &[u8]) -> Result<Self, Invalid> {
+        CalibrationJobSpec::parse(text)
+    }
+    fn cache(jobs: &Jobs) -> &SpecCache<Self> {
+        &jobs.inner.calibration_specs
     }
 }
 
