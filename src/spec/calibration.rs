@@ -1,10 +1,7 @@
 //! The CalibrationSpec document (fit the model to bench trials) and the CalibrationResult it gives.
 //! The format is described in docs/formats/calibration.md.
 
-use super::{
-    BenchOutcomeDoc, Errors, FingersDoc, Invalid, MotionDoc, ObjectDoc, PoseDoc, Setup, SetupRef, SupportDoc,
-    ToleranceDoc, validate_trials,
-};
+use super::{BenchOutcomeDoc, Errors, Invalid, Setup, grasp_document, validate_trials};
 use crate::bench::AgreementCounts;
 use grasplab_search::calibration::{Calibration, Group, Observation, Parameter, Settings};
 use serde::{Deserialize, Serialize};
@@ -84,43 +81,29 @@ macro_rules! by_parameter {
     };
 }
 
-/// A CalibrationSpec: a setup (object, fingers, motion, support; no lattice), the bench trials made
-/// with it and the parameters to fit.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct CalibrationSpecDoc {
-    /// The object.
-    pub object: ObjectDoc,
-    /// Floor friction and load (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<SupportDoc>,
-    /// The fingers (their `friction` is the model "before" calibration; default 0).
-    pub fingers: FingersDoc,
-    /// The grasping strategy the trials were made with.
-    pub motion: MotionDoc,
-    /// The planned grasp pose (default: the world origin, theta 0).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal_pose: Option<PoseDoc>,
-    /// The success tolerance.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<ToleranceDoc>,
-    /// Nominal time step (default: 1e-3 s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dt: Option<f64>,
-    /// The bench trials `{"x", "y", "theta"?, "success"}` (or `--bench FILE.csv`). A pose may repeat.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bench: Option<Vec<BenchOutcomeDoc>>,
-    /// What to fit.
-    pub fit: FitDoc,
-    /// Confidence level of the confidence set (default 0.95).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub level: Option<f64>,
-    /// Cross-validation folds (default 5; 0 or 1 for none).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub folds: Option<usize>,
-    /// Seed of the folds (default 1).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seed: Option<u64>,
+grasp_document! {
+    /// A CalibrationSpec: a setup (object, fingers, motion, support; no lattice), the bench trials made
+    /// with it and the parameters to fit.
+    pub struct CalibrationSpecDoc {
+        /// The fingers (their `friction` is the model "before" calibration; default 0).
+        fingers,
+        /// The grasping strategy the trials were made with.
+        motion,
+        /// The bench trials `{"x", "y", "theta"?, "success"}` (or `--bench FILE.csv`). A pose may repeat.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub bench: Option<Vec<BenchOutcomeDoc>>,
+        /// What to fit.
+        pub fit: FitDoc,
+        /// Confidence level of the confidence set (default 0.95).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub level: Option<f64>,
+        /// Cross-validation folds (default 5; 0 or 1 for none).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub folds: Option<usize>,
+        /// Seed of the folds (default 1).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub seed: Option<u64>,
+    }
 }
 
 /// A validated CalibrationSpec.
@@ -135,19 +118,6 @@ pub struct CalibrationSpec {
 }
 
 impl CalibrationSpecDoc {
-    /// The shared fields.
-    pub fn setup(&self) -> SetupRef<'_> {
-        SetupRef {
-            object: &self.object,
-            support: self.support.as_ref(),
-            fingers: &self.fingers,
-            motion: &self.motion,
-            goal_pose: self.goal_pose.as_ref(),
-            tolerance: self.tolerance.as_ref(),
-            dt: self.dt,
-        }
-    }
-
     /// Validates the document, with `csv_trials` (from `--bench FILE.csv`) standing in for `bench`.
     pub fn validate(&self, csv_trials: Option<&[BenchOutcomeDoc]>) -> Result<CalibrationSpec, Invalid> {
         let mut errors = Errors::default();

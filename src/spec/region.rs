@@ -1,8 +1,6 @@
 //! RegionSpec and RegionResult (docs/formats/region.md): the permissible initial pose error region R_g.
 
-use super::{
-    Errors, FingersDoc, Invalid, MAX_SIZE, MotionDoc, ObjectDoc, PoseDoc, Setup, SetupRef, SupportDoc, ToleranceDoc,
-};
+use super::{Errors, Invalid, MAX_SIZE, ObjectDoc, Setup, grasp_document};
 use grasplab_search::coverage::Coverage;
 use grasplab_search::{Axis, ErrorRegion, Lattice, Method, Region};
 use grasplab_sim::geometry::Vec2;
@@ -316,40 +314,26 @@ impl EvaluationDoc {
     }
 }
 
-/// A RegionSpec: a Scenario without `initial_pose`, plus the lattice and optionally R_a
-/// (docs/formats/region.md).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RegionSpecDoc {
-    /// The object.
-    pub object: ObjectDoc,
-    /// Floor friction and load (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<SupportDoc>,
-    /// The fingers.
-    pub fingers: FingersDoc,
-    /// The grasping strategy.
-    pub motion: MotionDoc,
-    /// The planned grasp pose (default: the world origin, theta 0).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal_pose: Option<PoseDoc>,
-    /// The success tolerance.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<ToleranceDoc>,
-    /// Nominal time step (default: 1e-3 s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dt: Option<f64>,
-    /// The lattice of initial poses.
-    pub grid: GridDoc,
-    /// The error region to absorb (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ra: Option<ErrorRegionDoc>,
-    /// How to evaluate the lattice (default full).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub evaluation: Option<EvaluationDoc>,
-    /// Evaluate under every model of a set (e.g. a calibration's confidence set) instead of one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub model_set: Option<ModelSetDoc>,
+grasp_document! {
+    /// A RegionSpec: a Scenario without `initial_pose`, plus the lattice and optionally R_a
+    /// (docs/formats/region.md).
+    pub struct RegionSpecDoc {
+        /// The fingers.
+        fingers,
+        /// The grasping strategy.
+        motion,
+        /// The lattice of initial poses.
+        pub grid: GridDoc,
+        /// The error region to absorb (optional).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub ra: Option<ErrorRegionDoc>,
+        /// How to evaluate the lattice (default full).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub evaluation: Option<EvaluationDoc>,
+        /// Evaluate under every model of a set (e.g. a calibration's confidence set) instead of one.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub model_set: Option<ModelSetDoc>,
+    }
 }
 
 /// Most models of a model set.
@@ -440,19 +424,6 @@ impl RegionSpec {
 }
 
 impl RegionSpecDoc {
-    /// The fields shared with a Scenario.
-    pub fn setup(&self) -> SetupRef<'_> {
-        SetupRef {
-            object: &self.object,
-            support: self.support.as_ref(),
-            fingers: &self.fingers,
-            motion: &self.motion,
-            goal_pose: self.goal_pose.as_ref(),
-            tolerance: self.tolerance.as_ref(),
-            dt: self.dt,
-        }
-    }
-
     /// Validates the document.
     pub fn validate(&self) -> Result<RegionSpec, Invalid> {
         let mut errors = Errors::default();

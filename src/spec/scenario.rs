@@ -817,46 +817,86 @@ impl SetupRef<'_> {
     }
 }
 
-/// A Scenario document: one grasp simulation (docs/formats/scenario.md).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ScenarioDoc {
-    /// The object.
-    pub object: ObjectDoc,
-    /// Floor friction and load (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<SupportDoc>,
-    /// The fingers.
-    pub fingers: FingersDoc,
-    /// The grasping strategy.
-    pub motion: MotionDoc,
-    /// The object frame's pose at t = 0.
-    pub initial_pose: PoseDoc,
-    /// The planned grasp pose (default: the world origin, theta 0).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal_pose: Option<PoseDoc>,
-    /// The success tolerance.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<ToleranceDoc>,
-    /// Nominal time step (default: 1e-3 s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dt: Option<f64>,
+/// Declares a document that describes a grasp: the struct with the fields every such document
+/// shares, their types, serde attributes and docs written once here, and its `setup()`. A call gives
+/// the docs of `fingers` and `motion` (each document says what they mean to it) and the document's
+/// own fields, which follow the shared ones; fields in `before goal_pose { .. }` stand between
+/// `motion` and `goal_pose` instead. The order matters: serde lists the fields in it when it refuses
+/// an unknown one, and the schema lists the required ones in it.
+///
+/// The shared fields are declared, not flattened from a struct of their own: serde refuses
+/// `deny_unknown_fields` beside `flatten`, and the schema would change.
+macro_rules! grasp_document {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $(#[$fingers:meta])+
+            fingers,
+            $(#[$motion:meta])+
+            motion,
+            $(before goal_pose { $($(#[$before_meta:meta])* pub $before:ident: $before_ty:ty,)* })?
+            $($(#[$own_meta:meta])* pub $own:ident: $own_ty:ty,)*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// The object.
+            pub object: $crate::spec::ObjectDoc,
+            /// Floor friction and load (optional).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub support: Option<$crate::spec::SupportDoc>,
+            $(#[$fingers])+
+            pub fingers: $crate::spec::FingersDoc,
+            $(#[$motion])+
+            pub motion: $crate::spec::MotionDoc,
+            $($($(#[$before_meta])* pub $before: $before_ty,)*)?
+            /// The planned grasp pose (default: the world origin, theta 0).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub goal_pose: Option<$crate::spec::PoseDoc>,
+            /// The success tolerance.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub tolerance: Option<$crate::spec::ToleranceDoc>,
+            /// Nominal time step (default: 1e-3 s).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub dt: Option<f64>,
+            $($(#[$own_meta])* pub $own: $own_ty,)*
+        }
+
+        impl $name {
+            /// The fields shared with every document that describes a grasp.
+            pub fn setup(&self) -> $crate::spec::SetupRef<'_> {
+                $crate::spec::SetupRef {
+                    object: &self.object,
+                    support: self.support.as_ref(),
+                    fingers: &self.fingers,
+                    motion: &self.motion,
+                    goal_pose: self.goal_pose.as_ref(),
+                    tolerance: self.tolerance.as_ref(),
+                    dt: self.dt,
+                }
+            }
+        }
+    };
+}
+pub(crate) use grasp_document;
+
+grasp_document! {
+    /// A Scenario document: one grasp simulation (docs/formats/scenario.md).
+    pub struct ScenarioDoc {
+        /// The fingers.
+        fingers,
+        /// The grasping strategy.
+        motion,
+        before goal_pose {
+            /// The object frame's pose at t = 0.
+            pub initial_pose: PoseDoc,
+        }
+    }
 }
 
 impl ScenarioDoc {
-    /// The shared fields.
-    pub fn setup(&self) -> SetupRef<'_> {
-        SetupRef {
-            object: &self.object,
-            support: self.support.as_ref(),
-            fingers: &self.fingers,
-            motion: &self.motion,
-            goal_pose: self.goal_pose.as_ref(),
-            tolerance: self.tolerance.as_ref(),
-            dt: self.dt,
-        }
-    }
-
     /// Validates the document into a simulator scenario and the force unit (N).
     pub fn validate(&self) -> Result<Setup, Invalid> {
         let mut errors = Errors::default();

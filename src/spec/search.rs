@@ -1,9 +1,6 @@
 //! SearchSpec and SearchResult (docs/formats/search.md): the optimal robust grasping strategy.
 
-use super::{
-    ErrorRegionDoc, Errors, FingerList, FingersDoc, Invalid, MotionDoc, MotionKind, ObjectDoc, PoseDoc, Setup,
-    SetupRef, SupportDoc, ToleranceDoc,
-};
+use super::{ErrorRegionDoc, Errors, FingerList, Invalid, MotionKind, Setup, grasp_document};
 use grasplab_search::ErrorRegion;
 use grasplab_search::search::{MethodKind, Oracle, Problem, Search, SearchOutcome};
 use grasplab_search::strategy::{Dimension, MotionTemplate, Param, Space};
@@ -95,50 +92,36 @@ impl From<MethodDoc> for MethodKind {
     }
 }
 
-/// A SearchSpec: the setup, R_a and the strategy space to search (docs/formats/search.md).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SearchSpecDoc {
-    /// The object.
-    pub object: ObjectDoc,
-    /// Floor friction and load (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<SupportDoc>,
-    /// The fingers.
-    pub fingers: FingersDoc,
-    /// The motion, with the searched parameters left out.
-    pub motion: MotionDoc,
-    /// The planned grasp pose (default: the world origin, theta 0).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal_pose: Option<PoseDoc>,
-    /// The success tolerance.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<ToleranceDoc>,
-    /// Nominal time step (default: 1e-3 s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dt: Option<f64>,
-    /// The error region to absorb.
-    pub ra: ErrorRegionDoc,
-    /// The lattice step on which R_a ⊆ R_g is checked (m).
-    pub grid_step: f64,
-    /// The orientation step for an R_a with an orientation range (rad).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub theta_step: Option<f64>,
-    /// The strategy space: parameter name to `{min, max, step}`, in the document's order.
-    #[schema(value_type = std::collections::BTreeMap<String, RangeDoc>)]
-    pub space: SpaceDoc,
-    /// The search method (default `active`).
-    #[serde(default)]
-    pub method: MethodDoc,
-    /// Seed of the random method (default 1).
-    #[serde(default = "default_seed")]
-    pub seed: u64,
-    /// Most trials to run (default: the size of the space).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_trials: Option<usize>,
-    /// Require R_a ⊆ R_g under every model of this set (e.g. a calibration's confidence set).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub model_set: Option<super::ModelSetDoc>,
+grasp_document! {
+    /// A SearchSpec: the setup, R_a and the strategy space to search (docs/formats/search.md).
+    pub struct SearchSpecDoc {
+        /// The fingers.
+        fingers,
+        /// The motion, with the searched parameters left out.
+        motion,
+        /// The error region to absorb.
+        pub ra: ErrorRegionDoc,
+        /// The lattice step on which R_a ⊆ R_g is checked (m).
+        pub grid_step: f64,
+        /// The orientation step for an R_a with an orientation range (rad).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub theta_step: Option<f64>,
+        /// The strategy space: parameter name to `{min, max, step}`, in the document's order.
+        #[schema(value_type = std::collections::BTreeMap<String, RangeDoc>)]
+        pub space: SpaceDoc,
+        /// The search method (default `active`).
+        #[serde(default)]
+        pub method: MethodDoc,
+        /// Seed of the random method (default 1).
+        #[serde(default = "default_seed")]
+        pub seed: u64,
+        /// Most trials to run (default: the size of the space).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub max_trials: Option<usize>,
+        /// Require R_a ⊆ R_g under every model of this set (e.g. a calibration's confidence set).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub model_set: Option<super::ModelSetDoc>,
+    }
 }
 
 fn default_seed() -> u64 {
@@ -173,18 +156,6 @@ impl SearchSpec {
 }
 
 impl SearchSpecDoc {
-    fn setup(&self) -> SetupRef<'_> {
-        SetupRef {
-            object: &self.object,
-            support: self.support.as_ref(),
-            fingers: &self.fingers,
-            motion: &self.motion,
-            goal_pose: self.goal_pose.as_ref(),
-            tolerance: self.tolerance.as_ref(),
-            dt: self.dt,
-        }
-    }
-
     /// Validates the document.
     pub fn validate(&self) -> Result<SearchSpec, Invalid> {
         let mut errors = Errors::default();
