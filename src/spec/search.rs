@@ -34,36 +34,58 @@ pub struct SpaceDoc(pub Vec<(String, RangeDoc)>);
 
 impl Serialize for SpaceDoc {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeMap;
-        let mut map = serializer.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            map.serialize_entry(k, v)?;
-        }
-        map.end()
+        serializer.collect_map(self.0.iter().map(|(k, v)| (k, v)))
     }
 }
 
 impl<'de> Deserialize<'de> for SpaceDoc {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct Visit;
-        impl<'de> serde::de::Visitor<'de> for Visit {
-            type Value = SpaceDoc;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("an object of parameter ranges")
+        let entry = |before: &[(String, RangeDoc)], name: String, range| {
+            if before.iter().any(|(n, _)| *n == name) {
+                return Err(format!("duplicate parameter `{name}`"));
             }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<SpaceDoc, A::Error> {
-                let mut out = Vec::new();
-                while let Some((k, v)) = map.next_entry::<String, RangeDoc>()? {
-                    if out.iter().any(|(name, _): &(String, RangeDoc)| *name == k) {
-                        return Err(serde::de::Error::custom(format!("duplicate parameter `{k}`")));
-                    }
-                    out.push((k, v));
-                }
-                Ok(SpaceDoc(out))
-            }
-        }
-        deserializer.deserialize_map(Visit)
+            Ok((name, range))
+        };
+        ordered_entries(deserializer, "an object of parameter ranges", entry).map(SpaceDoc)
     }
+}
+
+/// Reads a JSON object as its entries in the document's order (which a map type would lose), each
+/// made an item by `entry` from the items before it, its name and its value, or refused with a
+/// message.
+fn ordered_entries<'de, D, V, T>(
+    deserializer: D,
+    expecting: &'static str,
+    entry: impl Fn(&[T], String, V) -> Result<T, String>,
+) -> Result<Vec<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    V: Deserialize<'de>,
+{
+    struct Entries<F, V, T> {
+        expecting: &'static str,
+        entry: F,
+        types: std::marker::PhantomData<fn(V) -> T>,
+    }
+    impl<'de, F, V, T> serde::de::Visitor<'de> for Entries<F, V, T>
+    where
+        F: Fn(&[T], String, V) -> Result<T, String>,
+        V: Deserialize<'de>,
+    {
+        type Value = Vec<T>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str(self.expecting)
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Vec<T>, A::Error> {
+            let mut out = Vec::new();
+            while let Some((name, value)) = map.next_entry::<String, V>()? {
+                let item = (self.entry)(&out, name, value).map_err(serde::de::Error::custom)?;
+                out.push(item);
+            }
+            Ok(out)
+        }
+    }
+    deserializer.deserialize_map(Entries { expecting, entry, types: std::marker::PhantomData })
 }
 
 /// The search method.
@@ -458,12 +480,7 @@ pub struct ParamsDoc(pub Vec<(&'static str, f64)>);
 
 impl Serialize for ParamsDoc {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeMap;
-        let mut map = serializer.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            map.serialize_entry(k, v)?;
-        }
-        map.end()
+        serializer.collect_map(self.0.iter().copied())
     }
 }
 
@@ -471,23 +488,11 @@ impl Serialize for ParamsDoc {
 /// searchable parameter.
 impl<'de> serde::Deserialize<'de> for ParamsDoc {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct Visitor;
-        impl<'de> serde::de::Visitor<'de> for Visitor {
-            type Value = ParamsDoc;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("an object of strategy parameters")
-            }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<ParamsDoc, A::Error> {
-                let mut out = Vec::new();
-                while let Some((name, value)) = map.next_entry::<String, f64>()? {
-                    let param = grasplab_search::strategy::Param::from_name(&name)
-                        .ok_or_else(|| serde::de::Error::custom(format!("`{name}` is not a strategy parameter")))?;
-                    out.push((param.name(), value));
-                }
-                Ok(ParamsDoc(out))
-            }
-        }
-        deserializer.deserialize_map(Visitor)
+        let entry = |_: &[_], name: String, value: f64| match Param::from_name(&name) {
+            Some(param) => Ok((param.name(), value)),
+            None => Err(format!("`{name}` is not a strategy parameter")),
+        };
+        ordered_entries(deserializer, "an object of strategy parameters", entry).map(ParamsDoc)
     }
 }
 
