@@ -112,12 +112,8 @@ fn validate(docs: &[BenchOutcomeDoc], at: &str, repeats: bool) -> Result<Vec<Ben
             Some(t) => errors.finite(&format!("{p}/theta"), t),
             None => Some(0.0),
         };
-        if d.fingertip.as_ref().is_some_and(|f| f.chars().count() > MAX_FINGERTIP) {
-            errors.push(format!("{p}/fingertip"), format!("must be at most {MAX_FINGERTIP} characters"));
-        }
-        if d.notes.as_ref().is_some_and(|n| n.chars().count() > MAX_NOTES) {
-            errors.push(format!("{p}/notes"), format!("must be at most {MAX_NOTES} characters"));
-        }
+        errors.at_most_chars(&format!("{p}/fingertip"), d.fingertip.as_deref(), MAX_FINGERTIP);
+        errors.at_most_chars(&format!("{p}/notes"), d.notes.as_deref(), MAX_NOTES);
         if let (Some(x), Some(y), Some(theta)) = (x, y, theta) {
             out.push(BenchOutcome {
                 pose: Pose::new(x, y, theta),

@@ -140,15 +140,7 @@ impl CalibrationSpecDoc {
                 errors.push(at, format!("must hold at most {MAX_TRIALS} trials"));
                 return None;
             }
-            match validate_trials(d, at) {
-                Ok(t) => Some(t),
-                Err(Invalid(list)) => {
-                    for e in list {
-                        errors.push(e.pointer, e.message);
-                    }
-                    None
-                }
-            }
+            errors.absorb(validate_trials(d, at))
         });
         if let Some(trials) = &trials {
             for (k, t) in trials.iter().enumerate() {

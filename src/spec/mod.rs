@@ -93,6 +93,29 @@ impl Errors {
         }
     }
 
+    /// Refuses, as "not a field of `kind`", each field of a tagged object that is given (`given`
+    /// holds every kind-specific field's name and whether it is present) but that `kind` does not
+    /// take; errors under `at`, in the order of `given`.
+    pub fn foreign_fields(&mut self, at: &str, given: &[(&str, bool)], takes: &[&str], kind: &str) {
+        for (name, present) in given {
+            if *present && !takes.contains(name) {
+                self.push(format!("{at}/{name}"), format!("is not a field of {kind}"));
+            }
+        }
+    }
+
+    /// Refuses a text of more than `max` characters (an absent one is fine).
+    pub fn at_most_chars(&mut self, pointer: &str, text: Option<&str>, max: usize) {
+        if text.is_some_and(|t| t.chars().count() > max) {
+            self.push(pointer, format!("must be at most {max} characters"));
+        }
+    }
+
+    /// The value of a part validated on its own, or `None` with its errors recorded here.
+    pub fn absorb<T>(&mut self, result: Result<T, Invalid>) -> Option<T> {
+        result.map_err(|Invalid(list)| self.0.extend(list)).ok()
+    }
+
     /// A required field, or an error naming it.
     pub fn required<T: Copy>(&mut self, pointer: &str, value: Option<T>, what: &str) -> Option<T> {
         if value.is_none() {

@@ -175,14 +175,6 @@ pub const MAX_RA_VERTICES: usize = 4096;
 impl ErrorRegionDoc {
     /// Validates R_a.
     pub fn to_region(&self, at: &str, errors: &mut Errors) -> Option<ErrorRegion> {
-        let forbid = |errors: &mut Errors, name: &str, present: bool| {
-            if present {
-                errors.push(
-                    format!("{at}/{name}"),
-                    format!("is not a field of a {:?} region", self.shape).to_lowercase(),
-                );
-            }
-        };
         let range = |errors: &mut Errors, name: &str, r: [f64; 2], bound: f64| -> Option<[f64; 2]> {
             if r.iter().all(|v| v.is_finite() && v.abs() <= bound) && r[0] <= r[1] {
                 Some(r)
@@ -194,16 +186,22 @@ impl ErrorRegionDoc {
                 None
             }
         };
+        let given = [
+            ("center", self.center.is_some()),
+            ("radius", self.radius.is_some()),
+            ("vertices", self.vertices.is_some()),
+            ("x", self.x.is_some()),
+            ("y", self.y.is_some()),
+            ("theta", self.theta.is_some()),
+        ];
+        let (takes, kind): (&[&str], _) = match self.shape {
+            RegionKind::Disc => (&["center", "radius"], "a disc region"),
+            RegionKind::Polygon => (&["vertices"], "a polygon region"),
+            RegionKind::Box => (&["x", "y", "theta"], "a box region"),
+        };
+        errors.foreign_fields(at, &given, takes, kind);
         match self.shape {
             RegionKind::Disc => {
-                for (n, p) in [
-                    ("vertices", self.vertices.is_some()),
-                    ("x", self.x.is_some()),
-                    ("y", self.y.is_some()),
-                    ("theta", self.theta.is_some()),
-                ] {
-                    forbid(errors, n, p);
-                }
                 let c = errors.required(&format!("{at}/center"), self.center, "for a disc region").and_then(|c| {
                     let ok = c.iter().all(|v| v.is_finite() && v.abs() <= MAX_SIZE);
                     if !ok {
@@ -218,15 +216,6 @@ impl ErrorRegionDoc {
                 Some(ErrorRegion::Disc { center: Vec2::new(c?[0], c?[1]), radius: r? })
             }
             RegionKind::Polygon => {
-                for (n, p) in [
-                    ("center", self.center.is_some()),
-                    ("radius", self.radius.is_some()),
-                    ("x", self.x.is_some()),
-                    ("y", self.y.is_some()),
-                    ("theta", self.theta.is_some()),
-                ] {
-                    forbid(errors, n, p);
-                }
                 let doc = ObjectDoc {
                     shape: super::ShapeKind::Polygon,
                     radius: None,
@@ -240,13 +229,6 @@ impl ErrorRegionDoc {
                 }
             }
             RegionKind::Box => {
-                for (n, p) in [
-                    ("center", self.center.is_some()),
-                    ("radius", self.radius.is_some()),
-                    ("vertices", self.vertices.is_some()),
-                ] {
-                    forbid(errors, n, p);
-                }
                 let x = errors
                     .required(&format!("{at}/x"), self.x, "for a box region")
                     .and_then(|r| range(errors, "x", r, MAX_SIZE));

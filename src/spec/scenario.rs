@@ -72,23 +72,25 @@ impl ObjectDoc {
 
     /// As [`ObjectDoc::to_shape`], with at most `max_vertices` vertices for a polygon.
     pub fn to_shape_capped(&self, at: &str, max_vertices: usize, errors: &mut Errors) -> Option<Shape> {
-        let forbid = |errors: &mut Errors, name: &str, present: bool| {
-            if present {
-                errors.push(format!("{at}/{name}"), format!("is not a field of a {}", self.kind_name()));
-            }
+        let given = [
+            ("radius", self.radius.is_some()),
+            ("width", self.width.is_some()),
+            ("height", self.height.is_some()),
+            ("vertices", self.vertices.is_some()),
+        ];
+        let (takes, kind): (&[&str], _) = match self.shape {
+            ShapeKind::Disc => (&["radius"], "a disc"),
+            ShapeKind::Rectangle => (&["width", "height"], "a rectangle"),
+            ShapeKind::Polygon => (&["vertices"], "a polygon"),
         };
+        errors.foreign_fields(at, &given, takes, kind);
         match self.shape {
             ShapeKind::Disc => {
-                forbid(errors, "width", self.width.is_some());
-                forbid(errors, "height", self.height.is_some());
-                forbid(errors, "vertices", self.vertices.is_some());
                 let pointer = format!("{at}/radius");
                 let r = errors.required(&pointer, self.radius, "for a disc")?;
                 Shape::disc(size(errors, &pointer, r)?).ok()
             }
             ShapeKind::Rectangle => {
-                forbid(errors, "radius", self.radius.is_some());
-                forbid(errors, "vertices", self.vertices.is_some());
                 let w = errors.required(&format!("{at}/width"), self.width, "for a rectangle");
                 let h = errors.required(&format!("{at}/height"), self.height, "for a rectangle");
                 let w = w.and_then(|w| size(errors, &format!("{at}/width"), w));
@@ -96,9 +98,6 @@ impl ObjectDoc {
                 Some(Shape::Polygon(Polygon::rectangle(w?, h?).ok()?))
             }
             ShapeKind::Polygon => {
-                forbid(errors, "radius", self.radius.is_some());
-                forbid(errors, "width", self.width.is_some());
-                forbid(errors, "height", self.height.is_some());
                 let Some(vertices) = &self.vertices else {
                     errors.push(format!("{at}/vertices"), "is required for a polygon");
                     return None;
@@ -136,14 +135,6 @@ impl ObjectDoc {
                     }
                 }
             }
-        }
-    }
-
-    fn kind_name(&self) -> &'static str {
-        match self.shape {
-            ShapeKind::Disc => "disc",
-            ShapeKind::Rectangle => "rectangle",
-            ShapeKind::Polygon => "polygon",
         }
     }
 }
@@ -380,9 +371,7 @@ impl FingersDoc {
     /// Validates the fingertip friction for `fingers` fingers (when known); errors under `at` (the
     /// fingers' pointer).
     pub fn to_friction(&self, at: &str, fingers: Option<usize>, errors: &mut Errors) -> Option<FingerFriction> {
-        if self.tip.as_ref().is_some_and(|t| t.chars().count() > MAX_TIP_LABEL) {
-            errors.push(format!("{at}/tip"), format!("must be at most {MAX_TIP_LABEL} characters"));
-        }
+        errors.at_most_chars(&format!("{at}/tip"), self.tip.as_deref(), MAX_TIP_LABEL);
         let check = |errors: &mut Errors, pointer: &str, mu: f64| errors.within(pointer, mu, 0.0, MAX_FINGER_FRICTION);
         match &self.friction {
             None => Some(FingerFriction::default()),
@@ -518,16 +507,23 @@ impl MotionDoc {
         errors: &mut Errors,
     ) -> Option<Motion> {
         let p = |name: &str| format!("{at}/{name}");
-        let forbid = |errors: &mut Errors, name: &str, present: bool, kind: &str| {
-            if present {
-                errors.push(p(name), format!("is not a field of a {kind} motion"));
-            }
+        let given = [
+            ("l0", self.l0.is_some()),
+            ("l_dot", self.l_dot.is_some()),
+            ("theta_dot", self.theta_dot.is_some()),
+            ("theta0", self.theta0.is_some()),
+            ("l_final", self.l_final.is_some()),
+            ("duration", self.duration.is_some()),
+            ("speed_scale", self.speed_scale.is_some()),
+            ("approach", self.approach.is_some()),
+        ];
+        let (takes, kind): (&[&str], _) = match self.kind {
+            MotionKind::Chuck => (&["l0", "l_dot", "theta_dot", "theta0", "l_final"], "a chuck motion"),
+            MotionKind::Linear => (&["duration", "speed_scale", "approach"], "a linear motion"),
         };
+        errors.foreign_fields(at, &given, takes, kind);
         match self.kind {
             MotionKind::Chuck => {
-                forbid(errors, "duration", self.duration.is_some(), "chuck");
-                forbid(errors, "speed_scale", self.speed_scale.is_some(), "chuck");
-                forbid(errors, "approach", self.approach.is_some(), "chuck");
                 let n = match self.fingers {
                     FingerList::Count(n) if (1..=MAX_FINGERS as u64).contains(&n) => Some(n as usize),
                     FingerList::Count(_) => {
@@ -603,15 +599,6 @@ impl MotionDoc {
                 }
             }
             MotionKind::Linear => {
-                for (name, present) in [
-                    ("l0", self.l0.is_some()),
-                    ("l_dot", self.l_dot.is_some()),
-                    ("theta_dot", self.theta_dot.is_some()),
-                    ("theta0", self.theta0.is_some()),
-                    ("l_final", self.l_final.is_some()),
-                ] {
-                    forbid(errors, name, present, "linear");
-                }
                 let scale = self.speed_scale.map_or(Some(1.0), |s| errors.positive(&p("speed_scale"), s));
                 let lead =
                     self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, MAX_MOTION_SECONDS));
