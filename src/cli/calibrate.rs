@@ -3,7 +3,6 @@
 use super::{Failure, Progress, print_json, read_document};
 use crate::plot::calibration_figure;
 use crate::spec::{CalibrationResultDoc, parse_calibration_spec, parse_outcomes_csv};
-use anyhow::Context;
 use grasplab_search::Control;
 use grasplab_search::calibration::{CalibrationError, calibrate};
 use std::path::PathBuf;
@@ -53,8 +52,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         100.0 * calibration.level
     ));
     if let (Some(path), Some(format)) = (&args.plot, format) {
-        let bytes = calibration_figure(&doc, format).map_err(anyhow::Error::from)?;
-        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+        super::write_figure(path, calibration_figure(&doc, format))?;
     }
     print_json(&doc)?;
     Ok(())

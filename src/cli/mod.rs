@@ -17,7 +17,7 @@ pub mod worker;
 use crate::spec::Invalid;
 use clap::{Parser, Subcommand};
 use std::io::{Read, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Design robust grasping strategies under initial object pose errors.
@@ -166,6 +166,12 @@ pub fn plot_format(plot: &Option<PathBuf>) -> anyhow::Result<Option<crate::plot:
             crate::plot::Format::from_path(p).with_context(|| format!("{}: the plot must be .svg or .png", p.display()))
         })
         .transpose()
+}
+
+/// Writes a drawn figure to the file its `--plot` option names.
+pub fn write_figure(path: &Path, figure: Result<Vec<u8>, crate::plot::PlotError>) -> anyhow::Result<()> {
+    use anyhow::Context;
+    std::fs::write(path, figure?).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Reads a document from `path`, or standard input for `-`.

@@ -3,7 +3,6 @@
 use super::{Failure, Progress, print_json, read_document};
 use crate::plot::{RegionFigure, region_figure};
 use crate::spec::{evaluate_region_spec, parse_region_spec};
-use anyhow::Context;
 use grasplab_search::Control;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -47,8 +46,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
                 "Fig. 9: permissible initial pose error region R_g"
             },
         };
-        let bytes = region_figure(&figure, format).map_err(anyhow::Error::from)?;
-        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+        super::write_figure(path, region_figure(&figure, format))?;
     }
     print_json(&doc)?;
     Ok(())

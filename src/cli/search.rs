@@ -64,8 +64,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     if let (Some(path), Some(format)) = (&args.plot_progress, progress_format) {
         let title = format!("Fig. 16: search by the {} method", doc.method);
         let optimum = search.outcome().optimum.and_then(|o| search.strategies()[o].scenario.as_ref());
-        let bytes = search_figure(&doc, optimum.map(|s| &s.motion), &title, format).map_err(anyhow::Error::from)?;
-        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+        super::write_figure(path, search_figure(&doc, optimum.map(|s| &s.motion), &title, format))?;
     }
     if let (Some(path), Some(format)) = (&args.plot_strategy, strategy_format) {
         let optimum = search.outcome().optimum.context("no feasible strategy to draw")?;
@@ -78,8 +77,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             ra: Some(&spec.ra),
             title: "Fig. 17: optimal robust grasping strategy, with R_a and its R_g",
         };
-        let bytes = region_figure(&figure, format).map_err(anyhow::Error::from)?;
-        std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))?;
+        super::write_figure(path, region_figure(&figure, format))?;
     }
     print_json(&doc)?;
     Ok(())
