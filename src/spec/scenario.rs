@@ -108,15 +108,7 @@ impl ObjectDoc {
                 }
                 let mut ok = true;
                 for (i, v) in vertices.iter().enumerate() {
-                    for (k, c) in v.iter().enumerate() {
-                        if !(c.is_finite() && c.abs() <= MAX_SIZE) {
-                            errors.push(
-                                format!("{at}/vertices/{i}/{k}"),
-                                format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}]"),
-                            );
-                            ok = false;
-                        }
-                    }
+                    ok &= coordinates(errors, &format!("{at}/vertices/{i}"), v, "");
                 }
                 if !ok {
                     return None;
@@ -188,6 +180,19 @@ pub fn angle_warning(pointer: &str, angle: f64) -> FieldError {
     }
 }
 
+/// Whether every coordinate of `point` is a finite number within [`MAX_SIZE`] of the origin;
+/// each that is not is refused at `{at}/{k}`, its index, with `unit` (`" (m)"` or nothing) ending the message.
+fn coordinates(errors: &mut Errors, at: &str, point: &[f64], unit: &str) -> bool {
+    let mut ok = true;
+    for (k, c) in point.iter().enumerate() {
+        if !(c.is_finite() && c.abs() <= MAX_SIZE) {
+            errors.push(format!("{at}/{k}"), format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}]{unit}"));
+            ok = false;
+        }
+    }
+    ok
+}
+
 fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
     if !(value.is_finite() && value > 0.0) {
         errors.push(pointer, "must be a finite number > 0");
@@ -249,15 +254,7 @@ impl PressureDoc {
                 }
                 let mut ok = true;
                 for (i, [x, y, w]) in points.iter().copied().enumerate() {
-                    for (k, c) in [x, y].into_iter().enumerate() {
-                        if !(c.is_finite() && c.abs() <= MAX_SIZE) {
-                            errors.push(
-                                format!("{at}/points/{i}/{k}"),
-                                format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}] (m)"),
-                            );
-                            ok = false;
-                        }
-                    }
+                    ok &= coordinates(errors, &format!("{at}/points/{i}"), &[x, y], " (m)");
                     if !(w.is_finite() && w > 0.0 && w <= 1e9) {
                         errors.push(format!("{at}/points/{i}/2"), "the weight must be a finite number in (0, 1e9]");
                         ok = false;
@@ -608,15 +605,7 @@ impl MotionDoc {
                         let mut out = Vec::new();
                         for (i, f) in list.iter().enumerate() {
                             for (name, v) in [("start", f.start), ("velocity", f.velocity)] {
-                                for (k, c) in v.iter().enumerate() {
-                                    if !(c.is_finite() && c.abs() <= MAX_SIZE) {
-                                        errors.push(
-                                            format!("{at}/fingers/{i}/{name}/{k}"),
-                                            format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}]"),
-                                        );
-                                        ok = false;
-                                    }
-                                }
+                                ok &= coordinates(errors, &format!("{at}/fingers/{i}/{name}"), &v, "");
                             }
                             out.push((Vec2::new(f.start[0], f.start[1]), Vec2::new(f.velocity[0], f.velocity[1])));
                         }
