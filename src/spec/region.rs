@@ -1,8 +1,6 @@
 //! RegionSpec and RegionResult (docs/formats/region.md): the permissible initial pose error region R_g.
 
-use super::{
-    Errors, FingersDoc, Invalid, MAX_SIZE, MotionDoc, ObjectDoc, PoseDoc, Setup, SetupRef, SupportDoc, ToleranceDoc,
-};
+use super::{Errors, Invalid, MAX_SIZE, ObjectDoc, Setup, grasp_document};
 use grasplab_search::coverage::Coverage;
 use grasplab_search::{Axis, ErrorRegion, Lattice, Method, Region};
 use grasplab_sim::geometry::Vec2;
@@ -177,14 +175,6 @@ pub const MAX_RA_VERTICES: usize = 4096;
 impl ErrorRegionDoc {
     /// Validates R_a.
     pub fn to_region(&self, at: &str, errors: &mut Errors) -> Option<ErrorRegion> {
-        let forbid = |errors: &mut Errors, name: &str, present: bool| {
-            if present {
-                errors.push(
-                    format!("{at}/{name}"),
-                    format!("is not a field of a {:?} region", self.shape).to_lowercase(),
-                );
-            }
-        };
         let range = |errors: &mut Errors, name: &str, r: [f64; 2], bound: f64| -> Option<[f64; 2]> {
             if r.iter().all(|v| v.is_finite() && v.abs() <= bound) && r[0] <= r[1] {
                 Some(r)
@@ -196,16 +186,22 @@ impl ErrorRegionDoc {
                 None
             }
         };
+        let given = [
+            ("center", self.center.is_some()),
+            ("radius", self.radius.is_some()),
+            ("vertices", self.vertices.is_some()),
+            ("x", self.x.is_some()),
+            ("y", self.y.is_some()),
+            ("theta", self.theta.is_some()),
+        ];
+        let (takes, kind): (&[&str], _) = match self.shape {
+            RegionKind::Disc => (&["center", "radius"], "a disc region"),
+            RegionKind::Polygon => (&["vertices"], "a polygon region"),
+            RegionKind::Box => (&["x", "y", "theta"], "a box region"),
+        };
+        errors.foreign_fields(at, &given, takes, kind);
         match self.shape {
             RegionKind::Disc => {
-                for (n, p) in [
-                    ("vertices", self.vertices.is_some()),
-                    ("x", self.x.is_some()),
-                    ("y", self.y.is_some()),
-                    ("theta", self.theta.is_some()),
-                ] {
-                    forbid(errors, n, p);
-                }
                 let c = errors.required(&format!("{at}/center"), self.center, "for a disc region").and_then(|c| {
                     let ok = c.iter().all(|v| v.is_finite() && v.abs() <= MAX_SIZE);
                     if !ok {
@@ -220,15 +216,6 @@ impl ErrorRegionDoc {
                 Some(ErrorRegion::Disc { center: Vec2::new(c?[0], c?[1]), radius: r? })
             }
             RegionKind::Polygon => {
-                for (n, p) in [
-                    ("center", self.center.is_some()),
-                    ("radius", self.radius.is_some()),
-                    ("x", self.x.is_some()),
-                    ("y", self.y.is_some()),
-                    ("theta", self.theta.is_some()),
-                ] {
-                    forbid(errors, n, p);
-                }
                 let doc = ObjectDoc {
                     shape: super::ShapeKind::Polygon,
                     radius: None,
@@ -242,13 +229,6 @@ impl ErrorRegionDoc {
                 }
             }
             RegionKind::Box => {
-                for (n, p) in [
-                    ("center", self.center.is_some()),
-                    ("radius", self.radius.is_some()),
-                    ("vertices", self.vertices.is_some()),
-                ] {
-                    forbid(errors, n, p);
-                }
                 let x = errors
                     .required(&format!("{at}/x"), self.x, "for a box region")
                     .and_then(|r| range(errors, "x", r, MAX_SIZE));
@@ -316,40 +296,26 @@ impl EvaluationDoc {
     }
 }
 
-/// A RegionSpec: a Scenario without `initial_pose`, plus the lattice and optionally R_a
-/// (docs/formats/region.md).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct RegionSpecDoc {
-    /// The object.
-    pub object: ObjectDoc,
-    /// Floor friction and load (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<SupportDoc>,
-    /// The fingers.
-    pub fingers: FingersDoc,
-    /// The grasping strategy.
-    pub motion: MotionDoc,
-    /// The planned grasp pose (default: the world origin, theta 0).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal_pose: Option<PoseDoc>,
-    /// The success tolerance.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<ToleranceDoc>,
-    /// Nominal time step (default: 1e-3 s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dt: Option<f64>,
-    /// The lattice of initial poses.
-    pub grid: GridDoc,
-    /// The error region to absorb (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ra: Option<ErrorRegionDoc>,
-    /// How to evaluate the lattice (default full).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub evaluation: Option<EvaluationDoc>,
-    /// Evaluate under every model of a set (e.g. a calibration's confidence set) instead of one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub model_set: Option<ModelSetDoc>,
+grasp_document! {
+    /// A RegionSpec: a Scenario without `initial_pose`, plus the lattice and optionally R_a
+    /// (docs/formats/region.md).
+    pub struct RegionSpecDoc {
+        /// The fingers.
+        fingers,
+        /// The grasping strategy.
+        motion,
+        /// The lattice of initial poses.
+        pub grid: GridDoc,
+        /// The error region to absorb (optional).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub ra: Option<ErrorRegionDoc>,
+        /// How to evaluate the lattice (default full).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub evaluation: Option<EvaluationDoc>,
+        /// Evaluate under every model of a set (e.g. a calibration's confidence set) instead of one.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub model_set: Option<ModelSetDoc>,
+    }
 }
 
 /// Most models of a model set.
@@ -440,19 +406,6 @@ impl RegionSpec {
 }
 
 impl RegionSpecDoc {
-    /// The fields shared with a Scenario.
-    pub fn setup(&self) -> SetupRef<'_> {
-        SetupRef {
-            object: &self.object,
-            support: self.support.as_ref(),
-            fingers: &self.fingers,
-            motion: &self.motion,
-            goal_pose: self.goal_pose.as_ref(),
-            tolerance: self.tolerance.as_ref(),
-            dt: self.dt,
-        }
-    }
-
     /// Validates the document.
     pub fn validate(&self) -> Result<RegionSpec, Invalid> {
         let mut errors = Errors::default();

@@ -72,23 +72,25 @@ impl ObjectDoc {
 
     /// As [`ObjectDoc::to_shape`], with at most `max_vertices` vertices for a polygon.
     pub fn to_shape_capped(&self, at: &str, max_vertices: usize, errors: &mut Errors) -> Option<Shape> {
-        let forbid = |errors: &mut Errors, name: &str, present: bool| {
-            if present {
-                errors.push(format!("{at}/{name}"), format!("is not a field of a {}", self.kind_name()));
-            }
+        let given = [
+            ("radius", self.radius.is_some()),
+            ("width", self.width.is_some()),
+            ("height", self.height.is_some()),
+            ("vertices", self.vertices.is_some()),
+        ];
+        let (takes, kind): (&[&str], _) = match self.shape {
+            ShapeKind::Disc => (&["radius"], "a disc"),
+            ShapeKind::Rectangle => (&["width", "height"], "a rectangle"),
+            ShapeKind::Polygon => (&["vertices"], "a polygon"),
         };
+        errors.foreign_fields(at, &given, takes, kind);
         match self.shape {
             ShapeKind::Disc => {
-                forbid(errors, "width", self.width.is_some());
-                forbid(errors, "height", self.height.is_some());
-                forbid(errors, "vertices", self.vertices.is_some());
                 let pointer = format!("{at}/radius");
                 let r = errors.required(&pointer, self.radius, "for a disc")?;
                 Shape::disc(size(errors, &pointer, r)?).ok()
             }
             ShapeKind::Rectangle => {
-                forbid(errors, "radius", self.radius.is_some());
-                forbid(errors, "vertices", self.vertices.is_some());
                 let w = errors.required(&format!("{at}/width"), self.width, "for a rectangle");
                 let h = errors.required(&format!("{at}/height"), self.height, "for a rectangle");
                 let w = w.and_then(|w| size(errors, &format!("{at}/width"), w));
@@ -96,9 +98,6 @@ impl ObjectDoc {
                 Some(Shape::Polygon(Polygon::rectangle(w?, h?).ok()?))
             }
             ShapeKind::Polygon => {
-                forbid(errors, "radius", self.radius.is_some());
-                forbid(errors, "width", self.width.is_some());
-                forbid(errors, "height", self.height.is_some());
                 let Some(vertices) = &self.vertices else {
                     errors.push(format!("{at}/vertices"), "is required for a polygon");
                     return None;
@@ -109,15 +108,7 @@ impl ObjectDoc {
                 }
                 let mut ok = true;
                 for (i, v) in vertices.iter().enumerate() {
-                    for (k, c) in v.iter().enumerate() {
-                        if !(c.is_finite() && c.abs() <= MAX_SIZE) {
-                            errors.push(
-                                format!("{at}/vertices/{i}/{k}"),
-                                format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}]"),
-                            );
-                            ok = false;
-                        }
-                    }
+                    ok &= coordinates(errors, &format!("{at}/vertices/{i}"), v, "");
                 }
                 if !ok {
                     return None;
@@ -136,14 +127,6 @@ impl ObjectDoc {
                     }
                 }
             }
-        }
-    }
-
-    fn kind_name(&self) -> &'static str {
-        match self.shape {
-            ShapeKind::Disc => "disc",
-            ShapeKind::Rectangle => "rectangle",
-            ShapeKind::Polygon => "polygon",
         }
     }
 }
@@ -195,6 +178,19 @@ pub fn angle_warning(pointer: &str, angle: f64) -> FieldError {
             angle.to_radians()
         ),
     }
+}
+
+/// Whether every coordinate of `point` is a finite number within [`MAX_SIZE`] of the origin;
+/// each that is not is refused at `{at}/{k}`, its index, with `unit` (`" (m)"` or nothing) ending the message.
+fn coordinates(errors: &mut Errors, at: &str, point: &[f64], unit: &str) -> bool {
+    let mut ok = true;
+    for (k, c) in point.iter().enumerate() {
+        if !(c.is_finite() && c.abs() <= MAX_SIZE) {
+            errors.push(format!("{at}/{k}"), format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}]{unit}"));
+            ok = false;
+        }
+    }
+    ok
 }
 
 fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
@@ -258,15 +254,7 @@ impl PressureDoc {
                 }
                 let mut ok = true;
                 for (i, [x, y, w]) in points.iter().copied().enumerate() {
-                    for (k, c) in [x, y].into_iter().enumerate() {
-                        if !(c.is_finite() && c.abs() <= MAX_SIZE) {
-                            errors.push(
-                                format!("{at}/points/{i}/{k}"),
-                                format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}] (m)"),
-                            );
-                            ok = false;
-                        }
-                    }
+                    ok &= coordinates(errors, &format!("{at}/points/{i}"), &[x, y], " (m)");
                     if !(w.is_finite() && w > 0.0 && w <= 1e9) {
                         errors.push(format!("{at}/points/{i}/2"), "the weight must be a finite number in (0, 1e9]");
                         ok = false;
@@ -380,9 +368,7 @@ impl FingersDoc {
     /// Validates the fingertip friction for `fingers` fingers (when known); errors under `at` (the
     /// fingers' pointer).
     pub fn to_friction(&self, at: &str, fingers: Option<usize>, errors: &mut Errors) -> Option<FingerFriction> {
-        if self.tip.as_ref().is_some_and(|t| t.chars().count() > MAX_TIP_LABEL) {
-            errors.push(format!("{at}/tip"), format!("must be at most {MAX_TIP_LABEL} characters"));
-        }
+        errors.at_most_chars(&format!("{at}/tip"), self.tip.as_deref(), MAX_TIP_LABEL);
         let check = |errors: &mut Errors, pointer: &str, mu: f64| errors.within(pointer, mu, 0.0, MAX_FINGER_FRICTION);
         match &self.friction {
             None => Some(FingerFriction::default()),
@@ -518,16 +504,23 @@ impl MotionDoc {
         errors: &mut Errors,
     ) -> Option<Motion> {
         let p = |name: &str| format!("{at}/{name}");
-        let forbid = |errors: &mut Errors, name: &str, present: bool, kind: &str| {
-            if present {
-                errors.push(p(name), format!("is not a field of a {kind} motion"));
-            }
+        let given = [
+            ("l0", self.l0.is_some()),
+            ("l_dot", self.l_dot.is_some()),
+            ("theta_dot", self.theta_dot.is_some()),
+            ("theta0", self.theta0.is_some()),
+            ("l_final", self.l_final.is_some()),
+            ("duration", self.duration.is_some()),
+            ("speed_scale", self.speed_scale.is_some()),
+            ("approach", self.approach.is_some()),
+        ];
+        let (takes, kind): (&[&str], _) = match self.kind {
+            MotionKind::Chuck => (&["l0", "l_dot", "theta_dot", "theta0", "l_final"], "a chuck motion"),
+            MotionKind::Linear => (&["duration", "speed_scale", "approach"], "a linear motion"),
         };
+        errors.foreign_fields(at, &given, takes, kind);
         match self.kind {
             MotionKind::Chuck => {
-                forbid(errors, "duration", self.duration.is_some(), "chuck");
-                forbid(errors, "speed_scale", self.speed_scale.is_some(), "chuck");
-                forbid(errors, "approach", self.approach.is_some(), "chuck");
                 let n = match self.fingers {
                     FingerList::Count(n) if (1..=MAX_FINGERS as u64).contains(&n) => Some(n as usize),
                     FingerList::Count(_) => {
@@ -603,15 +596,6 @@ impl MotionDoc {
                 }
             }
             MotionKind::Linear => {
-                for (name, present) in [
-                    ("l0", self.l0.is_some()),
-                    ("l_dot", self.l_dot.is_some()),
-                    ("theta_dot", self.theta_dot.is_some()),
-                    ("theta0", self.theta0.is_some()),
-                    ("l_final", self.l_final.is_some()),
-                ] {
-                    forbid(errors, name, present, "linear");
-                }
                 let scale = self.speed_scale.map_or(Some(1.0), |s| errors.positive(&p("speed_scale"), s));
                 let lead =
                     self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, MAX_MOTION_SECONDS));
@@ -621,15 +605,7 @@ impl MotionDoc {
                         let mut out = Vec::new();
                         for (i, f) in list.iter().enumerate() {
                             for (name, v) in [("start", f.start), ("velocity", f.velocity)] {
-                                for (k, c) in v.iter().enumerate() {
-                                    if !(c.is_finite() && c.abs() <= MAX_SIZE) {
-                                        errors.push(
-                                            format!("{at}/fingers/{i}/{name}/{k}"),
-                                            format!("must be a finite number in [-{MAX_SIZE}, {MAX_SIZE}]"),
-                                        );
-                                        ok = false;
-                                    }
-                                }
+                                ok &= coordinates(errors, &format!("{at}/fingers/{i}/{name}"), &v, "");
                             }
                             out.push((Vec2::new(f.start[0], f.start[1]), Vec2::new(f.velocity[0], f.velocity[1])));
                         }
@@ -817,46 +793,86 @@ impl SetupRef<'_> {
     }
 }
 
-/// A Scenario document: one grasp simulation (docs/formats/scenario.md).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ScenarioDoc {
-    /// The object.
-    pub object: ObjectDoc,
-    /// Floor friction and load (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<SupportDoc>,
-    /// The fingers.
-    pub fingers: FingersDoc,
-    /// The grasping strategy.
-    pub motion: MotionDoc,
-    /// The object frame's pose at t = 0.
-    pub initial_pose: PoseDoc,
-    /// The planned grasp pose (default: the world origin, theta 0).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal_pose: Option<PoseDoc>,
-    /// The success tolerance.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<ToleranceDoc>,
-    /// Nominal time step (default: 1e-3 s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dt: Option<f64>,
+/// Declares a document that describes a grasp: the struct with the fields every such document
+/// shares, their types, serde attributes and docs written once here, and its `setup()`. A call gives
+/// the docs of `fingers` and `motion` (each document says what they mean to it) and the document's
+/// own fields, which follow the shared ones; fields in `before goal_pose { .. }` stand between
+/// `motion` and `goal_pose` instead. The order matters: serde lists the fields in it when it refuses
+/// an unknown one, and the schema lists the required ones in it.
+///
+/// The shared fields are declared, not flattened from a struct of their own: serde refuses
+/// `deny_unknown_fields` beside `flatten`, and the schema would change.
+macro_rules! grasp_document {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $(#[$fingers:meta])+
+            fingers,
+            $(#[$motion:meta])+
+            motion,
+            $(before goal_pose { $($(#[$before_meta:meta])* pub $before:ident: $before_ty:ty,)* })?
+            $($(#[$own_meta:meta])* pub $own:ident: $own_ty:ty,)*
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// The object.
+            pub object: $crate::spec::ObjectDoc,
+            /// Floor friction and load (optional).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub support: Option<$crate::spec::SupportDoc>,
+            $(#[$fingers])+
+            pub fingers: $crate::spec::FingersDoc,
+            $(#[$motion])+
+            pub motion: $crate::spec::MotionDoc,
+            $($($(#[$before_meta])* pub $before: $before_ty,)*)?
+            /// The planned grasp pose (default: the world origin, theta 0).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub goal_pose: Option<$crate::spec::PoseDoc>,
+            /// The success tolerance.
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub tolerance: Option<$crate::spec::ToleranceDoc>,
+            /// Nominal time step (default: 1e-3 s).
+            #[serde(default, skip_serializing_if = "Option::is_none")]
+            pub dt: Option<f64>,
+            $($(#[$own_meta])* pub $own: $own_ty,)*
+        }
+
+        impl $name {
+            /// The fields shared with every document that describes a grasp.
+            pub fn setup(&self) -> $crate::spec::SetupRef<'_> {
+                $crate::spec::SetupRef {
+                    object: &self.object,
+                    support: self.support.as_ref(),
+                    fingers: &self.fingers,
+                    motion: &self.motion,
+                    goal_pose: self.goal_pose.as_ref(),
+                    tolerance: self.tolerance.as_ref(),
+                    dt: self.dt,
+                }
+            }
+        }
+    };
+}
+pub(crate) use grasp_document;
+
+grasp_document! {
+    /// A Scenario document: one grasp simulation (docs/formats/scenario.md).
+    pub struct ScenarioDoc {
+        /// The fingers.
+        fingers,
+        /// The grasping strategy.
+        motion,
+        before goal_pose {
+            /// The object frame's pose at t = 0.
+            pub initial_pose: PoseDoc,
+        }
+    }
 }
 
 impl ScenarioDoc {
-    /// The shared fields.
-    pub fn setup(&self) -> SetupRef<'_> {
-        SetupRef {
-            object: &self.object,
-            support: self.support.as_ref(),
-            fingers: &self.fingers,
-            motion: &self.motion,
-            goal_pose: self.goal_pose.as_ref(),
-            tolerance: self.tolerance.as_ref(),
-            dt: self.dt,
-        }
-    }
-
     /// Validates the document into a simulator scenario and the force unit (N).
     pub fn validate(&self) -> Result<Setup, Invalid> {
         let mut errors = Errors::default();

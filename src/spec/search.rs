@@ -1,9 +1,6 @@
 //! SearchSpec and SearchResult (docs/formats/search.md): the optimal robust grasping strategy.
 
-use super::{
-    ErrorRegionDoc, Errors, FingerList, FingersDoc, Invalid, MotionDoc, MotionKind, ObjectDoc, PoseDoc, Setup,
-    SetupRef, SupportDoc, ToleranceDoc,
-};
+use super::{ErrorRegionDoc, Errors, FingerList, Invalid, MotionKind, Setup, grasp_document};
 use grasplab_search::ErrorRegion;
 use grasplab_search::search::{MethodKind, Oracle, Problem, Search, SearchOutcome};
 use grasplab_search::strategy::{Dimension, MotionTemplate, Param, Space};
@@ -37,36 +34,58 @@ pub struct SpaceDoc(pub Vec<(String, RangeDoc)>);
 
 impl Serialize for SpaceDoc {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeMap;
-        let mut map = serializer.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            map.serialize_entry(k, v)?;
-        }
-        map.end()
+        serializer.collect_map(self.0.iter().map(|(k, v)| (k, v)))
     }
 }
 
 impl<'de> Deserialize<'de> for SpaceDoc {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct Visit;
-        impl<'de> serde::de::Visitor<'de> for Visit {
-            type Value = SpaceDoc;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("an object of parameter ranges")
+        let entry = |before: &[(String, RangeDoc)], name: String, range| {
+            if before.iter().any(|(n, _)| *n == name) {
+                return Err(format!("duplicate parameter `{name}`"));
             }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<SpaceDoc, A::Error> {
-                let mut out = Vec::new();
-                while let Some((k, v)) = map.next_entry::<String, RangeDoc>()? {
-                    if out.iter().any(|(name, _): &(String, RangeDoc)| *name == k) {
-                        return Err(serde::de::Error::custom(format!("duplicate parameter `{k}`")));
-                    }
-                    out.push((k, v));
-                }
-                Ok(SpaceDoc(out))
-            }
-        }
-        deserializer.deserialize_map(Visit)
+            Ok((name, range))
+        };
+        ordered_entries(deserializer, "an object of parameter ranges", entry).map(SpaceDoc)
     }
+}
+
+/// Reads a JSON object as its entries in the document's order (which a map type would lose), each
+/// made an item by `entry` from the items before it, its name and its value, or refused with a
+/// message.
+fn ordered_entries<'de, D, V, T>(
+    deserializer: D,
+    expecting: &'static str,
+    entry: impl Fn(&[T], String, V) -> Result<T, String>,
+) -> Result<Vec<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    V: Deserialize<'de>,
+{
+    struct Entries<F, V, T> {
+        expecting: &'static str,
+        entry: F,
+        types: std::marker::PhantomData<fn(V) -> T>,
+    }
+    impl<'de, F, V, T> serde::de::Visitor<'de> for Entries<F, V, T>
+    where
+        F: Fn(&[T], String, V) -> Result<T, String>,
+        V: Deserialize<'de>,
+    {
+        type Value = Vec<T>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str(self.expecting)
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Vec<T>, A::Error> {
+            let mut out = Vec::new();
+            while let Some((name, value)) = map.next_entry::<String, V>()? {
+                let item = (self.entry)(&out, name, value).map_err(serde::de::Error::custom)?;
+                out.push(item);
+            }
+            Ok(out)
+        }
+    }
+    deserializer.deserialize_map(Entries { expecting, entry, types: std::marker::PhantomData })
 }
 
 /// The search method.
@@ -95,50 +114,36 @@ impl From<MethodDoc> for MethodKind {
     }
 }
 
-/// A SearchSpec: the setup, R_a and the strategy space to search (docs/formats/search.md).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SearchSpecDoc {
-    /// The object.
-    pub object: ObjectDoc,
-    /// Floor friction and load (optional).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub support: Option<SupportDoc>,
-    /// The fingers.
-    pub fingers: FingersDoc,
-    /// The motion, with the searched parameters left out.
-    pub motion: MotionDoc,
-    /// The planned grasp pose (default: the world origin, theta 0).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal_pose: Option<PoseDoc>,
-    /// The success tolerance.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<ToleranceDoc>,
-    /// Nominal time step (default: 1e-3 s).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dt: Option<f64>,
-    /// The error region to absorb.
-    pub ra: ErrorRegionDoc,
-    /// The lattice step on which R_a ⊆ R_g is checked (m).
-    pub grid_step: f64,
-    /// The orientation step for an R_a with an orientation range (rad).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub theta_step: Option<f64>,
-    /// The strategy space: parameter name to `{min, max, step}`, in the document's order.
-    #[schema(value_type = std::collections::BTreeMap<String, RangeDoc>)]
-    pub space: SpaceDoc,
-    /// The search method (default `active`).
-    #[serde(default)]
-    pub method: MethodDoc,
-    /// Seed of the random method (default 1).
-    #[serde(default = "default_seed")]
-    pub seed: u64,
-    /// Most trials to run (default: the size of the space).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_trials: Option<usize>,
-    /// Require R_a ⊆ R_g under every model of this set (e.g. a calibration's confidence set).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub model_set: Option<super::ModelSetDoc>,
+grasp_document! {
+    /// A SearchSpec: the setup, R_a and the strategy space to search (docs/formats/search.md).
+    pub struct SearchSpecDoc {
+        /// The fingers.
+        fingers,
+        /// The motion, with the searched parameters left out.
+        motion,
+        /// The error region to absorb.
+        pub ra: ErrorRegionDoc,
+        /// The lattice step on which R_a ⊆ R_g is checked (m).
+        pub grid_step: f64,
+        /// The orientation step for an R_a with an orientation range (rad).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub theta_step: Option<f64>,
+        /// The strategy space: parameter name to `{min, max, step}`, in the document's order.
+        #[schema(value_type = std::collections::BTreeMap<String, RangeDoc>)]
+        pub space: SpaceDoc,
+        /// The search method (default `active`).
+        #[serde(default)]
+        pub method: MethodDoc,
+        /// Seed of the random method (default 1).
+        #[serde(default = "default_seed")]
+        pub seed: u64,
+        /// Most trials to run (default: the size of the space).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub max_trials: Option<usize>,
+        /// Require R_a ⊆ R_g under every model of this set (e.g. a calibration's confidence set).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub model_set: Option<super::ModelSetDoc>,
+    }
 }
 
 fn default_seed() -> u64 {
@@ -173,18 +178,6 @@ impl SearchSpec {
 }
 
 impl SearchSpecDoc {
-    fn setup(&self) -> SetupRef<'_> {
-        SetupRef {
-            object: &self.object,
-            support: self.support.as_ref(),
-            fingers: &self.fingers,
-            motion: &self.motion,
-            goal_pose: self.goal_pose.as_ref(),
-            tolerance: self.tolerance.as_ref(),
-            dt: self.dt,
-        }
-    }
-
     /// Validates the document.
     pub fn validate(&self) -> Result<SearchSpec, Invalid> {
         let mut errors = Errors::default();
@@ -487,12 +480,7 @@ pub struct ParamsDoc(pub Vec<(&'static str, f64)>);
 
 impl Serialize for ParamsDoc {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeMap;
-        let mut map = serializer.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            map.serialize_entry(k, v)?;
-        }
-        map.end()
+        serializer.collect_map(self.0.iter().copied())
     }
 }
 
@@ -500,23 +488,11 @@ impl Serialize for ParamsDoc {
 /// searchable parameter.
 impl<'de> serde::Deserialize<'de> for ParamsDoc {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct Visitor;
-        impl<'de> serde::de::Visitor<'de> for Visitor {
-            type Value = ParamsDoc;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("an object of strategy parameters")
-            }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<ParamsDoc, A::Error> {
-                let mut out = Vec::new();
-                while let Some((name, value)) = map.next_entry::<String, f64>()? {
-                    let param = grasplab_search::strategy::Param::from_name(&name)
-                        .ok_or_else(|| serde::de::Error::custom(format!("`{name}` is not a strategy parameter")))?;
-                    out.push((param.name(), value));
-                }
-                Ok(ParamsDoc(out))
-            }
-        }
-        deserializer.deserialize_map(Visitor)
+        let entry = |_: &[_], name: String, value: f64| match Param::from_name(&name) {
+            Some(param) => Ok((param.name(), value)),
+            None => Err(format!("`{name}` is not a strategy parameter")),
+        };
+        ordered_entries(deserializer, "an object of strategy parameters", entry).map(ParamsDoc)
     }
 }
 
