@@ -2,7 +2,7 @@
 //! `2 (L_max − L(mu_c))`, the chi-squared threshold that bounds the confidence set, the set shaded,
 //! and the estimate marked.
 
-use super::{Figure, Format, PlotError, err, render};
+use super::{Figure, Format, PlotError, draw_series_legend, err, render};
 use crate::spec::CalibrationResultDoc;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -86,14 +86,6 @@ impl Figure for CalibrationFigure<'_> {
             .map_err(err)?
             .label("estimate")
             .legend(move |(x, y)| Cross::new((x, y), 5, red.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(err)?;
-        Ok(())
+        draw_series_legend(&mut chart, 14)
     }
 }

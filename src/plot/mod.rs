@@ -196,6 +196,21 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
 }
 
 /// Draws a title and a subtitle at the top of `root` and returns the area below them.
+/// The legend of a chart's labelled series, boxed in its upper right corner, in every figure's style.
+pub(crate) fn draw_series_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font_size: u32,
+) -> Result<(), PlotError> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font_size))
+        .draw()
+        .map_err(err)
+}
+
 pub(crate) fn titled<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,

@@ -11,6 +11,7 @@ use grasplab_sim::geometry::Pose;
 use grasplab_sim::grasp::{Outcome, Scenario};
 use grasplab_sim::shape::Shape;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// Metres to millimetres: figures are labelled in mm.
@@ -180,15 +181,9 @@ fn draw_layer<DB: DrawingBackend>(
         .y_label_area_size(labels.1)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x [mm]")
-        .y_desc("y [mm]")
+    millimetre_axes(&mut chart)
         .x_labels(if hand { 10 } else { 6 })
         .y_labels(if hand { 10 } else { 5 })
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
         .label_style(("sans-serif", if hand { 15 } else { 12 }))
         .axis_desc_style(("sans-serif", if hand { 16 } else { 13 }))
         .draw()
@@ -212,8 +207,25 @@ fn draw_layer<DB: DrawingBackend>(
 }
 
 /// A chart in millimetres.
-pub(super) type MmChart<'a, DB> =
-    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+pub(super) type MmChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A millimetre chart's axes as every region figure draws them: no grid, `x [mm]` and `y [mm]`,
+/// labelled in whole millimetres; the caller sets the sizes and draws.
+pub(super) fn millimetre_axes<'a, 'b, DB: DrawingBackend>(
+    chart: &'a mut MmChart<'b, DB>,
+) -> plotters::chart::MeshStyle<'b, 'a, RangedCoordf64, RangedCoordf64, DB> {
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh()
+        .x_desc("x [mm]")
+        .y_desc("y [mm]")
+        .x_label_formatter(&whole_millimetres)
+        .y_label_formatter(&whole_millimetres);
+    mesh
+}
+
+fn whole_millimetres(v: &f64) -> String {
+    format!("{v:.0}")
+}
 
 /// The cells of layer `m` coloured by outcome (run-length merged along each row), at `opacity`.
 pub(super) fn draw_cells<DB: DrawingBackend>(

@@ -4,8 +4,8 @@
 //! in the paper. The colours are the dashboard's (`benchPlot` in `web-ui/src/plots.ts`): green where the
 //! simulation agrees with the bench, red where it does not, R_a dashed pink.
 
-use super::region::{MM, MmChart, draw_boundary, draw_cells, ra_outline};
-use super::{FAIL_RED, Figure, Format, OK_GREEN, PlotError, RA_PINK, err, render};
+use super::region::{MM, MmChart, draw_boundary, draw_cells, millimetre_axes, ra_outline};
+use super::{FAIL_RED, Figure, Format, OK_GREEN, PlotError, RA_PINK, draw_series_legend, err, render};
 use grasplab_search::{ErrorRegion, Region};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -119,13 +119,7 @@ fn draw_panel<DB: DrawingBackend>(
         .y_label_area_size(60)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x [mm]")
-        .y_desc("y [mm]")
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.0}"))
+    millimetre_axes(&mut chart)
         .label_style(("sans-serif", 16))
         .axis_desc_style(("sans-serif", 17))
         .draw()
@@ -170,13 +164,5 @@ fn draw_panel<DB: DrawingBackend>(
         .map_err(err)?
         .label("disagrees")
         .legend(|(x, y)| Rectangle::new([(x - 6, y - 5), (x + 6, y + 5)], FAIL_RED.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(err)?;
-    Ok(())
+    draw_series_legend(&mut chart, 16)
 }
