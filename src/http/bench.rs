@@ -92,8 +92,7 @@ pub struct BenchOutcome {
     responses((status = 201, description = "Stored", body = TrialDoc),
         (status = 404, description = "No such job, or no proposal", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Not the proposal's trial", body = Problem, content_type = "application/problem+json"),
-        problems::NotJson,
-        problems::InvalidOutcomes))]
+        problems::NotJson, problems::InvalidOutcomes))]
 pub async fn bench_trial(
     State(state): State<AppState>,
     Id(id): Id,

@@ -214,8 +214,7 @@ pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, A
 /// Deletes a finished calibration job (hands it applied stay).
 #[utoipa::path(delete, path = "/api/calibrations/{id}", operation_id = "delete_calibration", tag = "calibrations", params(("id" = String, Path, description = "The job's id")),
     responses((status = 204, description = "Deleted"),
-        problems::NoSuchJob,
-        problems::StillActive))]
+        problems::NoSuchJob, problems::StillActive))]
 pub async fn delete_calibration(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
     super::jobs::delete(&state, JobKind::Calibration, &id).await
 }
@@ -245,21 +244,14 @@ async fn completed(state: &AppState, id: &str) -> Result<(Job, CalibrationResult
 #[utoipa::path(get, path = "/api/calibrations/{id}/plot", operation_id = "calibration_plot", tag = "calibrations",
     params(("id" = String, Path, description = "The job's id"), super::jobs::PlotQuery),
     responses((status = 200, description = "SVG or PNG", content_type = "image/svg+xml"),
-        problems::NoSuchJob,
-        problems::NotComputedYet))]
+        problems::NoSuchJob, problems::NotComputedYet))]
 pub async fn plot(
     State(state): State<AppState>,
     Id(id): Id,
     Query(q): Query<super::jobs::PlotQuery>,
 ) -> Result<Image, ApiError> {
     let (_, result) = completed(&state, &id).await?;
-    let format = q.format();
-    let bytes = state
-        .jobs
-        .compute_cancellable(move |_| calibration_figure(&result, format))
-        .await
-        .map_err(ApiError::Internal)??;
-    Ok(Image { content_type: format.content_type(), bytes })
+    q.draw(&state, move |format| calibration_figure(&result, format)).await
 }
 
 /// `{"name"?}` of an apply.
@@ -288,8 +280,7 @@ pub struct Applied {
 #[utoipa::path(post, path = "/api/calibrations/{id}/apply", tag = "calibrations",
     params(("id" = String, Path, description = "The job's id")), request_body = ApplyRequest,
     responses((status = 201, description = "Stored; Location names the hand", body = Applied),
-        problems::NoSuchJob,
-        problems::NotComputedYet))]
+        problems::NoSuchJob, problems::NotComputedYet))]
 pub async fn apply(
     State(state): State<AppState>,
     Id(id): Id,

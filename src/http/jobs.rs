@@ -4,7 +4,7 @@
 
 use super::AppState;
 use super::error::ApiError;
-use super::response::{Created, Json};
+use super::response::{Created, Image, Json};
 pub use crate::db::jobs::JobStatus;
 use crate::db::jobs::{self as jobs_db, Job, JobKind, NewJob, Oracle};
 use crate::plot::Format;
@@ -115,11 +115,22 @@ pub enum PlotFormat {
 }
 
 impl PlotQuery {
-    pub(super) fn format(&self) -> Format {
+    fn format(&self) -> Format {
         match self.format {
             Some(PlotFormat::Png) => Format::Png,
             _ => Format::Svg,
         }
+    }
+
+    /// Draws `figure` in the asked format on the compute pool, within the request's permits.
+    pub(super) async fn draw(
+        &self,
+        state: &AppState,
+        figure: impl FnOnce(Format) -> Result<Vec<u8>, crate::plot::PlotError> + Send + 'static,
+    ) -> Result<Image, ApiError> {
+        let format = self.format();
+        let bytes = state.jobs.compute_cancellable(move |_| figure(format)).await??;
+        Ok(Image { content_type: format.content_type(), bytes })
     }
 }
 

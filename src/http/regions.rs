@@ -141,8 +141,7 @@ pub(super) async fn region_grid(state: &AppState, id: &str) -> Result<(Job, gras
 /// The region's cells as CSV: `x,y,theta,outcome` (one row per lattice point).
 #[utoipa::path(get, path = "/api/regions/{id}/cells.csv", tag = "regions", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "CSV", content_type = "text/csv", body = String),
-        problems::NoSuchJob,
-        problems::NotComputedYet))]
+        problems::NoSuchJob, problems::NotComputedYet))]
 pub async fn region_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv, ApiError> {
     let (_, region) = region_grid(&state, &id).await?;
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -158,8 +157,7 @@ pub async fn region_csv(State(state): State<AppState>, Id(id): Id) -> Result<Csv
 /// The region drawn as Fig. 9 (2-D) or Fig. 11 (3-D).
 #[utoipa::path(get, path = "/api/regions/{id}/plot", tag = "regions", params(("id" = String, Path, description = "The job's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
-        problems::NoSuchJob, problems::NotComputedYet,
-        problems::InvalidQuery))]
+        problems::NoSuchJob, problems::NotComputedYet, problems::InvalidQuery))]
 pub async fn region_plot(
     State(state): State<AppState>,
     Id(id): Id,
@@ -167,18 +165,14 @@ pub async fn region_plot(
 ) -> Result<Image, ApiError> {
     let (job, region) = region_grid(&state, &id).await?;
     let spec = state.jobs.spec::<RegionSpec>(&job).await?;
-    let format = q.format();
     let title =
         if job.name.is_empty() { "Permissible initial pose error region".to_string() } else { job.name.clone() };
-    let bytes = state
-        .jobs
-        .compute_cancellable(move |_| {
-            let figure =
-                RegionFigure { region: &region, scenario: &spec.setup.scenario, ra: spec.ra.as_ref(), title: &title };
-            region_figure(&figure, format)
-        })
-        .await??;
-    Ok(Image { content_type: format.content_type(), bytes })
+    q.draw(&state, move |format| {
+        let figure =
+            RegionFigure { region: &region, scenario: &spec.setup.scenario, ra: spec.ra.as_ref(), title: &title };
+        region_figure(&figure, format)
+    })
+    .await
 }
 
 /// What the dashboard draws around a region: the object's outline, the finger paths and R_a.

@@ -147,8 +147,7 @@ pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Enc
 /// Deletes a finished search job with its trials, grids and units.
 #[utoipa::path(delete, path = "/api/searches/{id}", operation_id = "delete_search", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 204, description = "Deleted"),
-        problems::NoSuchJob,
-        problems::StillActive))]
+        problems::NoSuchJob, problems::StillActive))]
 pub async fn delete_search(State(state): State<AppState>, Id(id): Id) -> Result<StatusCode, ApiError> {
     delete(&state, JobKind::Search, &id).await
 }
@@ -203,8 +202,7 @@ pub(super) fn trial_doc(t: &trials::TrialRow, spec: &crate::spec::SearchSpec) ->
 /// A page of a search's trials, in order.
 #[utoipa::path(get, path = "/api/searches/{id}/trials", tag = "searches", params(("id" = String, Path, description = "The job's id"), TrialFilter, PageQuery),
     responses((status = 200, description = "A page", body = Page<TrialDoc>),
-        problems::NoSuchJob,
-        problems::InvalidQuery))]
+        problems::NoSuchJob, problems::InvalidQuery))]
 pub async fn search_trials(
     State(state): State<AppState>,
     Id(id): Id,
@@ -275,8 +273,7 @@ async fn replay(state: &AppState, job: &Job) -> Result<(grasplab_search::search:
 /// The search's progress drawn as Fig. 16 (objective of the best strategy and simulations per trial).
 #[utoipa::path(get, path = "/api/searches/{id}/plot", tag = "searches", params(("id" = String, Path, description = "The job's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
-        problems::NoSuchJob,
-        problems::InvalidQuery))]
+        problems::NoSuchJob, problems::InvalidQuery))]
 pub async fn search_plot(
     State(state): State<AppState>,
     Id(id): Id,
@@ -284,23 +281,18 @@ pub async fn search_plot(
 ) -> Result<Image, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let (search, _) = replay(&state, &job).await?;
-    let format = q.format();
     let title = format!("Search by the {} method", search.method().name());
-    let bytes = state
-        .jobs
-        .compute_cancellable(move |_| {
-            let optimum = search.outcome().optimum.and_then(|o| search.strategies()[o].scenario.as_ref());
-            search_figure(&SearchResultDoc::new(&search), optimum.map(|s| &s.motion), &title, format)
-        })
-        .await??;
-    Ok(Image { content_type: format.content_type(), bytes })
+    q.draw(&state, move |format| {
+        let optimum = search.outcome().optimum.and_then(|o| search.strategies()[o].scenario.as_ref());
+        search_figure(&SearchResultDoc::new(&search), optimum.map(|s| &s.motion), &title, format)
+    })
+    .await
 }
 
 /// The best strategy's finger paths with R_a and its R_g, as Fig. 17.
 #[utoipa::path(get, path = "/api/searches/{id}/strategy-plot", tag = "searches", params(("id" = String, Path, description = "The job's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
-        problems::NoSuchJob, problems::NoFeasibleYet,
-        problems::InvalidQuery))]
+        problems::NoSuchJob, problems::NoFeasibleYet, problems::InvalidQuery))]
 pub async fn strategy_plot(
     State(state): State<AppState>,
     Id(id): Id,
@@ -309,20 +301,16 @@ pub async fn strategy_plot(
     let job = load(&state, JobKind::Search, &id).await?;
     let (search, spec) = replay(&state, &job).await?;
     let optimum = optimum_region(&state, &job, &search).await?;
-    let format = q.format();
-    let bytes = state
-        .jobs
-        .compute_cancellable(move |_| {
-            let figure = RegionFigure {
-                region: &optimum.region,
-                scenario: &optimum.scenario,
-                ra: Some(&spec.ra),
-                title: "Optimal robust grasping strategy, with R_a and its R_g",
-            };
-            region_figure(&figure, format)
-        })
-        .await??;
-    Ok(Image { content_type: format.content_type(), bytes })
+    q.draw(&state, move |format| {
+        let figure = RegionFigure {
+            region: &optimum.region,
+            scenario: &optimum.scenario,
+            ra: Some(&spec.ra),
+            title: "Optimal robust grasping strategy, with R_a and its R_g",
+        };
+        region_figure(&figure, format)
+    })
+    .await
 }
 
 /// A search's best strategy: its parameters, time, R_g and geometry (for Fig. 17).
@@ -346,8 +334,7 @@ pub struct OptimumDoc {
 /// The best strategy found so far, with its R_g (from the stored grid, or computed once).
 #[utoipa::path(get, path = "/api/searches/{id}/optimum", tag = "searches", params(("id" = String, Path, description = "The job's id")),
     responses((status = 200, description = "The best strategy", body = OptimumDoc),
-        problems::NoSuchJob,
-        problems::NoFeasibleYet))]
+        problems::NoSuchJob, problems::NoFeasibleYet))]
 pub async fn optimum(State(state): State<AppState>, Id(id): Id) -> Result<Json<OptimumDoc>, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let (search, spec) = replay(&state, &job).await?;

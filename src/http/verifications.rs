@@ -282,45 +282,40 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
 /// one panel per fingertip.
 #[utoipa::path(get, path = "/api/verifications/{id}/plot", operation_id = "verification_plot", tag = "verifications", params(("id" = String, Path, description = "The verification's id"), PlotQuery),
     responses((status = 200, description = "The figure", content_type = "image/svg+xml", body = String),
-        problems::NoSuchVerification,
-        problems::InvalidQuery))]
+        problems::NoSuchVerification, problems::InvalidQuery))]
 pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<PlotQuery>) -> Result<Image, ApiError> {
     let d = doc(load(&state, &id).await?, true)?;
     let (job, region) = region_grid(&state, &d.region_id).await?;
     let ra = state.jobs.spec::<RegionSpec>(&job).await.ok().and_then(|s| s.ra.clone());
-    let format = q.format();
     let title = if d.name.is_empty() { "Bench verification".to_string() } else { d.name.clone() };
     let outcomes = d.outcomes.unwrap_or_default();
-    let bytes = state
-        .jobs
-        .compute_cancellable(move |_| {
-            let layer_of = |o: &CheckedOutcome| {
-                let pose = grasplab_sim::geometry::Pose::new(o.x, o.y, o.theta);
-                let m = region.lattice.theta.map_or(0, |t| {
-                    let a = (o.theta / t.step).round() as i64 - t.first;
-                    a.clamp(0, t.count as i64 - 1) as usize
-                });
-                lattice_point(&region.lattice, &pose).map_or(m, |i| region.lattice.coordinates(i).2)
-            };
-            let points: Vec<BenchPoint<'_>> = outcomes
-                .iter()
-                .map(|o| BenchPoint {
-                    x: o.x,
-                    y: o.y,
-                    layer: layer_of(o),
-                    success: o.success,
-                    excluded: o.agrees.is_none(),
-                    agrees: o.agrees == Some(true),
-                    fingertip: &o.fingertip,
-                })
-                .collect();
-            verification_figure(
-                &VerificationFigure { region: &region, points: &points, ra: ra.as_ref(), title: &title },
-                format,
-            )
-        })
-        .await??;
-    Ok(Image { content_type: format.content_type(), bytes })
+    q.draw(&state, move |format| {
+        let layer_of = |o: &CheckedOutcome| {
+            let pose = grasplab_sim::geometry::Pose::new(o.x, o.y, o.theta);
+            let m = region.lattice.theta.map_or(0, |t| {
+                let a = (o.theta / t.step).round() as i64 - t.first;
+                a.clamp(0, t.count as i64 - 1) as usize
+            });
+            lattice_point(&region.lattice, &pose).map_or(m, |i| region.lattice.coordinates(i).2)
+        };
+        let points: Vec<BenchPoint<'_>> = outcomes
+            .iter()
+            .map(|o| BenchPoint {
+                x: o.x,
+                y: o.y,
+                layer: layer_of(o),
+                success: o.success,
+                excluded: o.agrees.is_none(),
+                agrees: o.agrees == Some(true),
+                fingertip: &o.fingertip,
+            })
+            .collect();
+        verification_figure(
+            &VerificationFigure { region: &region, points: &points, ra: ra.as_ref(), title: &title },
+            format,
+        )
+    })
+    .await
 }
 
 /// The routes.
