@@ -78,6 +78,57 @@ export function Field({ label, pointer, deep, hint, children, class: cls }: Fiel
   );
 }
 
+/** A Field of one text input, kept as typed: `onInput` gets the text of each edit. */
+export function TextField({
+  value,
+  onInput,
+  inputMode,
+  placeholder,
+  ...field
+}: Omit<FieldProps, 'children'> & {
+  value: string;
+  onInput: (text: string) => void;
+  /** The keyboard a touch screen offers (numbers stay text until the request is built). */
+  inputMode?: 'decimal' | 'numeric';
+  placeholder?: string;
+}) {
+  return (
+    <Field {...field}>
+      {(a) => (
+        <input
+          {...a}
+          inputMode={inputMode}
+          placeholder={placeholder}
+          value={value}
+          onInput={(e) => onInput(e.currentTarget.value)}
+        />
+      )}
+    </Field>
+  );
+}
+
+/** A Field choosing one of fixed `options` (value → what the option reads), in their order. */
+export function SelectField<V extends string>({
+  value,
+  onChange,
+  options,
+  ...field
+}: Omit<FieldProps, 'children'> & { value: V; onChange: (value: V) => void; options: Record<V, string> }) {
+  return (
+    <Field {...field}>
+      {(a) => (
+        <select {...a} value={value} onChange={(e) => onChange(e.currentTarget.value as V)}>
+          {(Object.entries(options) as [V, string][]).map(([v, label]) => (
+            <option key={v} value={v}>
+              {label}
+            </option>
+          ))}
+        </select>
+      )}
+    </Field>
+  );
+}
+
 function claims(claimed: Set<string>, pointer: string): boolean {
   if (claimed.has(pointer)) return true;
   for (const c of claimed) {
@@ -268,24 +319,17 @@ export function SupportFields({ s }: { s: ReturnType<typeof useSupport> }) {
     <fieldset class="support-fields">
       <legend>Floor support (optional)</legend>
       <div class="row three">
-        <Field label="Floor friction μ" pointer="/support/mu" hint="blank: 0.3">
-          {(a) => <input {...a} inputMode="decimal" value={s.mu} onInput={(e) => s.setMu(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Mass [kg]" pointer="/support/mass" hint="blank: 0.0195">
-          {(a) => <input {...a} inputMode="decimal" value={s.mass} onInput={(e) => s.setMass(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Gravity [m/s²]" pointer="/support/gravity" hint="blank: 9.81">
-          {(a) => <input {...a} inputMode="decimal" value={s.gravity} onInput={(e) => s.setGravity(e.currentTarget.value)} />}
-        </Field>
+        <TextField label="Floor friction μ" pointer="/support/mu" hint="blank: 0.3" inputMode="decimal" value={s.mu} onInput={s.setMu} />
+        <TextField label="Mass [kg]" pointer="/support/mass" hint="blank: 0.0195" inputMode="decimal" value={s.mass} onInput={s.setMass} />
+        <TextField label="Gravity [m/s²]" pointer="/support/gravity" hint="blank: 9.81" inputMode="decimal" value={s.gravity} onInput={s.setGravity} />
       </div>
-      <Field label="Pressure under the part" pointer={['/support/pressure', '/support/pressure/kind']}>
-        {(a) => (
-          <select {...a} value={s.pressure} onChange={(e) => s.setPressure(e.currentTarget.value as 'uniform' | 'points')}>
-            <option value="uniform">uniform over the footprint</option>
-            <option value="points">on feet (support points)</option>
-          </select>
-        )}
-      </Field>
+      <SelectField
+        label="Pressure under the part"
+        pointer={['/support/pressure', '/support/pressure/kind']}
+        value={s.pressure}
+        onChange={s.setPressure}
+        options={{ uniform: 'uniform over the footprint', points: 'on feet (support points)' }}
+      />
       {s.pressure === 'points' && (
         <Field
           label={`Feet: one “x, y, w” per line, x and y in ${L} (object frame), weight w > 0`}

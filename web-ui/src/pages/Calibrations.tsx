@@ -7,7 +7,7 @@ import { useLocation } from 'preact-iso';
 import { useEffect, useState } from 'preact/hooks';
 import { messageOf, post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, pct, shortId, when } from '../components/common';
-import { Field, Form, formatFriction, num } from '../components/form';
+import { Field, Form, TextField, formatFriction, num } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { ListView } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
@@ -66,9 +66,7 @@ function StartForm({ initialVerification }: { initialVerification: string }) {
           Fits the fingertip friction μ_c that best explains a verification's outcomes, with a label-noise term, and tells how
           sure that is (profile likelihood).
         </p>
-        <Field label="Name" pointer="/name">
-          {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} placeholder="optional" />}
-        </Field>
+        <TextField label="Name" pointer="/name" placeholder="optional" value={name} onInput={setName} />
         <Field label="Verification" pointer={['/verification_id', '/bench']} hint="Its region's setup (object, fingers, motion, support) is the model fitted.">
           {(a) => (
             <SpecSelect
@@ -94,19 +92,18 @@ function StartForm({ initialVerification }: { initialVerification: string }) {
         </Field>
         <fieldset class="row cal-range">
           <legend>Range of μ_c</legend>
-          <Field label="μ_c min" pointer="/fit/finger_friction/min">
-            {(a) => <input {...a} inputMode="decimal" value={min} onInput={(e) => setMin(e.currentTarget.value)} />}
-          </Field>
-          <Field label="μ_c max" pointer="/fit/finger_friction/max">
-            {(a) => <input {...a} inputMode="decimal" value={max} onInput={(e) => setMax(e.currentTarget.value)} />}
-          </Field>
-          <Field label="steps" pointer="/fit/finger_friction/steps">
-            {(a) => <input {...a} inputMode="numeric" value={steps} onInput={(e) => setSteps(e.currentTarget.value)} />}
-          </Field>
+          <TextField label="μ_c min" pointer="/fit/finger_friction/min" inputMode="decimal" value={min} onInput={setMin} />
+          <TextField label="μ_c max" pointer="/fit/finger_friction/max" inputMode="decimal" value={max} onInput={setMax} />
+          <TextField label="steps" pointer="/fit/finger_friction/steps" inputMode="numeric" value={steps} onInput={setSteps} />
         </fieldset>
-        <Field label="Confidence level" pointer="/level" hint="Between 0.5 and 0.9999; the set is where 2 (L_max − L) ≤ χ²₁(level).">
-          {(a) => <input {...a} inputMode="decimal" value={level} onInput={(e) => setLevel(e.currentTarget.value)} />}
-        </Field>
+        <TextField
+          label="Confidence level"
+          pointer="/level"
+          hint="Between 0.5 and 0.9999; the set is where 2 (L_max − L) ≤ χ²₁(level)."
+          inputMode="decimal"
+          value={level}
+          onInput={setLevel}
+        />
       </Form>
     </section>
   );
@@ -443,9 +440,14 @@ function Apply({ id }: { id: string }) {
   return (
     <>
       <Form label="Apply the calibration" submitLabel="Apply: store the calibrated hand" onSubmit={submit}>
-        <Field label="Hand name" pointer="/name" hint="Default: “calibrated” and the fingertip label.">
-          {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} placeholder="optional" />}
-        </Field>
+        <TextField
+          label="Hand name"
+          pointer="/name"
+          hint="Default: “calibrated” and the fingertip label."
+          placeholder="optional"
+          value={name}
+          onInput={setName}
+        />
       </Form>
       {applied && (
         <p class="cal-applied" role="status">

@@ -6,7 +6,7 @@ import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, shortId, when } from '../components/common';
 import { DocumentForm, ModeTabs } from '../components/DocumentForm';
-import { Field, Form, SupportFields, num, useSupport } from '../components/form';
+import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { ListView } from '../components/ListView';
 import { Replay, type ReplayPose } from '../components/Replay';
@@ -63,9 +63,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
   return (
     <Form label="New region job" submitLabel="Launch region job" onSubmit={submit}>
       <h3>Map a permissible region R_g</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
       <Field label="Object" pointer={['/object_id', '/object']} deep>
         {(a) => <SpecSelect path="/api/objects" value={objectId} onChange={setObjectId} aria={a} />}
       </Field>
@@ -78,45 +76,33 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
       <fieldset>
         <legend>Lattice of initial poses [{L}]</legend>
         <div class="row">
-          <Field label={`x min [${L}]`} pointer={['/grid/x', '/grid/x/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={xMin} onInput={(e) => setXMin(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`x max [${L}]`} pointer="/grid/x/1">
-            {(a) => <input {...a} inputMode="decimal" value={xMax} onInput={(e) => setXMax(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`y min [${L}]`} pointer={['/grid/y', '/grid/y/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={yMin} onInput={(e) => setYMin(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`y max [${L}]`} pointer="/grid/y/1">
-            {(a) => <input {...a} inputMode="decimal" value={yMax} onInput={(e) => setYMax(e.currentTarget.value)} />}
-          </Field>
+          <TextField label={`x min [${L}]`} pointer={['/grid/x', '/grid/x/0']} inputMode="decimal" value={xMin} onInput={setXMin} />
+          <TextField label={`x max [${L}]`} pointer="/grid/x/1" inputMode="decimal" value={xMax} onInput={setXMax} />
+          <TextField label={`y min [${L}]`} pointer={['/grid/y', '/grid/y/0']} inputMode="decimal" value={yMin} onInput={setYMin} />
+          <TextField label={`y max [${L}]`} pointer="/grid/y/1" inputMode="decimal" value={yMax} onInput={setYMax} />
         </div>
         <div class="row">
-          <Field label={`step [${L}]`} pointer="/grid/step">
-            {(a) => <input {...a} inputMode="decimal" value={step} onInput={(e) => setStep(e.currentTarget.value)} />}
-          </Field>
-          <Field label="dt [s]" pointer="/dt">
-            {(a) => <input {...a} inputMode="decimal" value={dt} onInput={(e) => setDt(e.currentTarget.value)} />}
-          </Field>
-          <Field label="Evaluation" pointer="/evaluation" deep>
-            {(a) => (
-              <select {...a} value={method} onChange={(e) => setMethod(e.currentTarget.value as typeof method)}>
-                <option value="full">full lattice</option>
-                <option value="adaptive">adaptive (refine where outcomes differ)</option>
-              </select>
-            )}
-          </Field>
+          <TextField label={`step [${L}]`} pointer="/grid/step" inputMode="decimal" value={step} onInput={setStep} />
+          <TextField label="dt [s]" pointer="/dt" inputMode="decimal" value={dt} onInput={setDt} />
+          <SelectField
+            label="Evaluation"
+            pointer="/evaluation"
+            deep
+            value={method}
+            onChange={setMethod}
+            options={{ full: 'full lattice', adaptive: 'adaptive (refine where outcomes differ)' }}
+          />
         </div>
         <div class="row">
-          <Field label={`θ min [${A}] (3-D, optional)`} pointer={['/grid/theta', '/grid/theta/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={thetaMin} onInput={(e) => setThetaMin(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`θ max [${A}]`} pointer="/grid/theta/1">
-            {(a) => <input {...a} inputMode="decimal" value={thetaMax} onInput={(e) => setThetaMax(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`θ step [${A}]`} pointer="/grid/theta_step">
-            {(a) => <input {...a} inputMode="decimal" value={thetaStep} onInput={(e) => setThetaStep(e.currentTarget.value)} />}
-          </Field>
+          <TextField
+            label={`θ min [${A}] (3-D, optional)`}
+            pointer={['/grid/theta', '/grid/theta/0']}
+            inputMode="decimal"
+            value={thetaMin}
+            onInput={setThetaMin}
+          />
+          <TextField label={`θ max [${A}]`} pointer="/grid/theta/1" inputMode="decimal" value={thetaMax} onInput={setThetaMax} />
+          <TextField label={`θ step [${A}]`} pointer="/grid/theta_step" inputMode="decimal" value={thetaStep} onInput={setThetaStep} />
         </div>
       </fieldset>
       <SupportFields s={support} />

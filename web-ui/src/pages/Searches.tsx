@@ -7,7 +7,7 @@ import { useEffect, useMemo, useState } from 'preact/hooks';
 import { get, messageOf, post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, paramsText, shortId, when } from '../components/common';
 import { DocumentForm, ModeTabs } from '../components/DocumentForm';
-import { Field, Form, SupportFields, num, useSupport } from '../components/form';
+import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { ListView } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
@@ -51,9 +51,7 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
   return (
     <Form label="New search" submitLabel="Launch search" onSubmit={submit}>
       <h3>Search the optimal robust strategy</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
       <Field label="Object" pointer={['/object_id', '/object']} deep>
         {(a) => <SpecSelect path="/api/objects" value={objectId} onChange={setObjectId} aria={a} />}
       </Field>
@@ -67,35 +65,38 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
         {(a) => <SpecSelect path="/api/spaces" value={spaceId} onChange={setSpaceId} aria={a} />}
       </Field>
       <div class="row">
-        <Field label={ul('R_a lattice step', 'length', units)} pointer="/grid_step">
-          {(a) => <input {...a} inputMode="decimal" value={gridStep} onInput={(e) => setGridStep(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Method" pointer="/method">
-          {(a) => (
-            <select {...a} value={method} onChange={(e) => setMethod(e.currentTarget.value)}>
-              <option value="active">active</option>
-              <option value="noda">noda (eq. 10)</option>
-              <option value="random">random</option>
-              <option value="exhaustive">exhaustive</option>
-            </select>
-          )}
-        </Field>
+        <TextField
+          label={ul('R_a lattice step', 'length', units)}
+          pointer="/grid_step"
+          inputMode="decimal"
+          value={gridStep}
+          onInput={setGridStep}
+        />
+        <SelectField
+          label="Method"
+          pointer="/method"
+          value={method}
+          onChange={setMethod}
+          options={{ active: 'active', noda: 'noda (eq. 10)', random: 'random', exhaustive: 'exhaustive' }}
+        />
       </div>
       <div class="row">
-        <Field label="Max trials" pointer="/max_trials" hint="blank: the whole space">
-          {(a) => <input {...a} inputMode="numeric" value={maxTrials} onInput={(e) => setMaxTrials(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Seed" pointer="/seed">
-          {(a) => <input {...a} inputMode="numeric" value={seed} onInput={(e) => setSeed(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Trials answered by" pointer="/oracle">
-          {(a) => (
-            <select {...a} value={oracle} onChange={(e) => setOracle(e.currentTarget.value)}>
-              <option value="simulation">the simulator</option>
-              <option value="bench">the bench (ask/tell)</option>
-            </select>
-          )}
-        </Field>
+        <TextField
+          label="Max trials"
+          pointer="/max_trials"
+          hint="blank: the whole space"
+          inputMode="numeric"
+          value={maxTrials}
+          onInput={setMaxTrials}
+        />
+        <TextField label="Seed" pointer="/seed" inputMode="numeric" value={seed} onInput={setSeed} />
+        <SelectField
+          label="Trials answered by"
+          pointer="/oracle"
+          value={oracle}
+          onChange={setOracle}
+          options={{ simulation: 'the simulator', bench: 'the bench (ask/tell)' }}
+        />
       </div>
       <SupportFields s={support} />
     </Form>

@@ -6,7 +6,7 @@ import { useRef, useState } from 'preact/hooks';
 import { del, post } from '../api';
 import { PlotBox, fmt, shortId, when } from '../components/common';
 import { dataPoint } from '../plots';
-import { Field, Form, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
+import { Field, Form, SelectField, TextField, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
 import { ListView } from '../components/ListView';
 import type { ErrorRegionSpec, FingersSpec, HandSpec, ObjectSpec, Point, SpaceSpec, Stored } from '../types';
 import {
@@ -228,31 +228,21 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
   return (
     <Form label="New object" submitLabel="Store object" onSubmit={submit} success="Object stored.">
       <h3>New object</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
-      <Field label="Shape" pointer="/spec/shape">
-        {(a) => (
-          <select {...a} value={shape} onChange={(e) => setShape(e.currentTarget.value as typeof shape)}>
-            <option value="disc">disc</option>
-            <option value="rectangle">rectangle</option>
-            <option value="polygon">polygon</option>
-          </select>
-        )}
-      </Field>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+      <SelectField
+        label="Shape"
+        pointer="/spec/shape"
+        value={shape}
+        onChange={setShape}
+        options={{ disc: 'disc', rectangle: 'rectangle', polygon: 'polygon' }}
+      />
       {shape === 'disc' && (
-        <Field label={`Radius [${L}]`} pointer="/spec/radius">
-          {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
-        </Field>
+        <TextField label={`Radius [${L}]`} pointer="/spec/radius" inputMode="decimal" value={radius} onInput={setRadius} />
       )}
       {shape === 'rectangle' && (
         <div class="row">
-          <Field label={`Width along X_O [${L}]`} pointer="/spec/width">
-            {(a) => <input {...a} inputMode="decimal" value={width} onInput={(e) => setWidth(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`Height [${L}]`} pointer="/spec/height">
-            {(a) => <input {...a} inputMode="decimal" value={height} onInput={(e) => setHeight(e.currentTarget.value)} />}
-          </Field>
+          <TextField label={`Width along X_O [${L}]`} pointer="/spec/width" inputMode="decimal" value={width} onInput={setWidth} />
+          <TextField label={`Height [${L}]`} pointer="/spec/height" inputMode="decimal" value={height} onInput={setHeight} />
         </div>
       )}
       {shape === 'polygon' && (
@@ -361,33 +351,34 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
   return (
     <Form label="New hand" submitLabel="Store hand" onSubmit={submit} success="Hand stored.">
       <h3>New hand</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
       <div class="row">
-        <Field label={`Finger radius r_F [${L}]`} pointer="/spec/fingers/radius">
-          {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Motion" pointer="/spec/motion/kind">
-          {(a) => (
-            <select {...a} value={kind} onChange={(e) => setKind(e.currentTarget.value as typeof kind)}>
-              <option value="chuck">chuck (closing spiral)</option>
-              <option value="linear">linear (straight lines)</option>
-            </select>
-          )}
-        </Field>
+        <TextField
+          label={`Finger radius r_F [${L}]`}
+          pointer="/spec/fingers/radius"
+          inputMode="decimal"
+          value={radius}
+          onInput={setRadius}
+        />
+        <SelectField
+          label="Motion"
+          pointer="/spec/motion/kind"
+          value={kind}
+          onChange={setKind}
+          options={{ chuck: 'chuck (closing spiral)', linear: 'linear (straight lines)' }}
+        />
       </div>
       <div class="row">
-        <Field
+        <TextField
           label="Fingertip friction μ_c"
           pointer="/spec/fingers/friction"
           deep
           hint="blank: 0 (frictionless); one number, or one per finger separated by commas"
-        >
-          {(a) => (
-            <input {...a} inputMode="decimal" placeholder="0" value={friction} onInput={(e) => setFriction(e.currentTarget.value)} />
-          )}
-        </Field>
+          inputMode="decimal"
+          placeholder="0"
+          value={friction}
+          onInput={setFriction}
+        />
         <Field label="Fingertip label" pointer="/spec/fingers/tip" hint="free text, e.g. bearing or normal (Fig. 14)">
           {(a) => (
             <>
@@ -403,35 +394,49 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
       {kind === 'chuck' ? (
         <>
           <div class="row">
-            <Field label="Fingers" pointer="/spec/motion/fingers">
-              {(a) => <input {...a} inputMode="numeric" value={fingers} onInput={(e) => setFingers(e.currentTarget.value)} />}
-            </Field>
-            <Field label={ul('l0', 'length', units)} pointer="/spec/motion/l0" hint="blank: searched">
-              {(a) => <input {...a} inputMode="decimal" value={l0} onInput={(e) => setL0(e.currentTarget.value)} />}
-            </Field>
+            <TextField label="Fingers" pointer="/spec/motion/fingers" inputMode="numeric" value={fingers} onInput={setFingers} />
+            <TextField
+              label={ul('l0', 'length', units)}
+              pointer="/spec/motion/l0"
+              hint="blank: searched"
+              inputMode="decimal"
+              value={l0}
+              onInput={setL0}
+            />
           </div>
           <div class="row">
-            <Field label={ul('l_dot', 'speed', units)} pointer="/spec/motion/l_dot" hint="blank: searched">
-              {(a) => <input {...a} inputMode="decimal" value={lDot} onInput={(e) => setLDot(e.currentTarget.value)} />}
-            </Field>
-            <Field label={ul('theta_dot', 'angular-speed', units)} pointer="/spec/motion/theta_dot" hint="blank: searched">
-              {(a) => (
-                <input {...a} inputMode="decimal" value={thetaDot} onInput={(e) => setThetaDot(e.currentTarget.value)} />
-              )}
-            </Field>
+            <TextField
+              label={ul('l_dot', 'speed', units)}
+              pointer="/spec/motion/l_dot"
+              hint="blank: searched"
+              inputMode="decimal"
+              value={lDot}
+              onInput={setLDot}
+            />
+            <TextField
+              label={ul('theta_dot', 'angular-speed', units)}
+              pointer="/spec/motion/theta_dot"
+              hint="blank: searched"
+              inputMode="decimal"
+              value={thetaDot}
+              onInput={setThetaDot}
+            />
           </div>
-          <Field label={ul('l_final', 'length', units)} pointer="/spec/motion/l_final" hint="blank: r_O + r_F for a disc">
-            {(a) => <input {...a} inputMode="decimal" value={lFinal} onInput={(e) => setLFinal(e.currentTarget.value)} />}
-          </Field>
+          <TextField
+            label={ul('l_final', 'length', units)}
+            pointer="/spec/motion/l_final"
+            hint="blank: r_O + r_F for a disc"
+            inputMode="decimal"
+            value={lFinal}
+            onInput={setLFinal}
+          />
         </>
       ) : (
         <>
           <Field label={`Fingers [${L}, ${unitOf('speed', units)}]: one “x, y, vx, vy” per line`} pointer="/spec/motion/fingers" deep>
             {(a) => <textarea {...a} rows={5} value={linear} onInput={(e) => setLinear(e.currentTarget.value)} />}
           </Field>
-          <Field label="Duration [s]" pointer="/spec/motion/duration">
-            {(a) => <input {...a} inputMode="decimal" value={duration} onInput={(e) => setDuration(e.currentTarget.value)} />}
-          </Field>
+          <TextField label="Duration [s]" pointer="/spec/motion/duration" inputMode="decimal" value={duration} onInput={setDuration} />
         </>
       )}
       <p class="hint">Leave chuck parameters blank to search over them in a strategy space.</p>
@@ -471,29 +476,25 @@ function RaForm({ onCreated }: { onCreated: () => void }) {
   return (
     <Form label="New error region" submitLabel="Store R_a" onSubmit={submit} success="Error region stored.">
       <h3>New error region R_a</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
-      <Field label="Shape" pointer="/spec/shape">
-        {(a) => (
-          <select {...a} value={shape} onChange={(e) => setShape(e.currentTarget.value as typeof shape)}>
-            <option value="disc">disc</option>
-            <option value="polygon">polygon</option>
-            <option value="box">box (x, y, optional θ)</option>
-          </select>
-        )}
-      </Field>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+      <SelectField
+        label="Shape"
+        pointer="/spec/shape"
+        value={shape}
+        onChange={setShape}
+        options={{ disc: 'disc', polygon: 'polygon', box: 'box (x, y, optional θ)' }}
+      />
       {shape === 'disc' && (
         <div class="row three">
-          <Field label={`Centre x [${L}]`} pointer={['/spec/center', '/spec/center/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={cx} onInput={(e) => setCx(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`Centre y [${L}]`} pointer="/spec/center/1">
-            {(a) => <input {...a} inputMode="decimal" value={cy} onInput={(e) => setCy(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`Radius [${L}]`} pointer="/spec/radius">
-            {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
-          </Field>
+          <TextField
+            label={`Centre x [${L}]`}
+            pointer={['/spec/center', '/spec/center/0']}
+            inputMode="decimal"
+            value={cx}
+            onInput={setCx}
+          />
+          <TextField label={`Centre y [${L}]`} pointer="/spec/center/1" inputMode="decimal" value={cy} onInput={setCy} />
+          <TextField label={`Radius [${L}]`} pointer="/spec/radius" inputMode="decimal" value={radius} onInput={setRadius} />
         </div>
       )}
       {shape === 'polygon' && (
@@ -503,15 +504,9 @@ function RaForm({ onCreated }: { onCreated: () => void }) {
       )}
       {shape === 'box' && (
         <div class="row three">
-          <Field label={`x range “min, max” [${L}]`} pointer="/spec/x" deep>
-            {(a) => <input {...a} value={x} onInput={(e) => setX(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`y range [${L}]`} pointer="/spec/y" deep>
-            {(a) => <input {...a} value={y} onInput={(e) => setY(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`θ range [${unitOf('angle', units)}] (optional)`} pointer="/spec/theta" deep>
-            {(a) => <input {...a} value={theta} onInput={(e) => setTheta(e.currentTarget.value)} />}
-          </Field>
+          <TextField label={`x range “min, max” [${L}]`} pointer="/spec/x" deep value={x} onInput={setX} />
+          <TextField label={`y range [${L}]`} pointer="/spec/y" deep value={y} onInput={setY} />
+          <TextField label={`θ range [${unitOf('angle', units)}] (optional)`} pointer="/spec/theta" deep value={theta} onInput={setTheta} />
         </div>
       )}
     </Form>
@@ -519,6 +514,9 @@ function RaForm({ onCreated }: { onCreated: () => void }) {
 }
 
 const PARAMS = ['l0', 'l_dot', 'theta_dot', 'l_final', 'speed_scale', 'approach'];
+
+/** The numbers of a row of a strategy space, in the order typed. */
+const SPACE_BOUNDS = ['min', 'max', 'step'] as const;
 
 interface SpaceRow {
   param: string;
@@ -562,9 +560,7 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
   return (
     <Form label="New strategy space" submitLabel="Store space" onSubmit={submit} success="Strategy space stored.">
       <h3>New strategy space</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
       {rows.map((r, i) => (
         <fieldset key={i} class="row space-row">
           <legend class="visually-hidden">Parameter {i + 1}</legend>
@@ -579,17 +575,16 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
               </select>
             )}
           </Field>
-          <Field label="min" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
-            {(a) => <input {...a} inputMode="decimal" value={r.min} onInput={(e) => update(i, { min: e.currentTarget.value })} />}
-          </Field>
-          <Field label="max" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
-            {(a) => <input {...a} inputMode="decimal" value={r.max} onInput={(e) => update(i, { max: e.currentTarget.value })} />}
-          </Field>
-          <Field label="step" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
-            {(a) => (
-              <input {...a} inputMode="decimal" value={r.step} onInput={(e) => update(i, { step: e.currentTarget.value })} />
-            )}
-          </Field>
+          {SPACE_BOUNDS.map((k) => (
+            <TextField
+              key={k}
+              label={k}
+              hint={unitOf(paramQuantity(r.param), units) || 'no unit'}
+              inputMode="decimal"
+              value={r[k]}
+              onInput={(text) => update(i, { [k]: text })}
+            />
+          ))}
           <button
             type="button"
             class="secondary small remove"
