@@ -68,60 +68,50 @@ export function parseLocated(text: string): Located {
     i++;
     return out;
   };
+  /** Reads the comma-separated entries of an object or a list, each with `entry`, from its opening bracket past `close`. */
+  const entries = (close: '}' | ']', what: string, entry: () => void) => {
+    i++;
+    ws();
+    if (text[i] === close) {
+      i++;
+      return;
+    }
+    for (;;) {
+      entry();
+      ws();
+      if (text[i] === ',') {
+        i++;
+        continue;
+      }
+      if (text[i] === close) {
+        i++;
+        return;
+      }
+      fail(`expected “,” or “${close}” in ${what}`);
+    }
+  };
   const value = (pointer: string, key?: [number, number]): unknown => {
     ws();
     const start = i;
     let v: unknown;
     const c = text[i];
     if (c === '{') {
-      i++;
       const obj: Record<string, unknown> = {};
-      ws();
-      if (text[i] === '}') i++;
-      else {
-        for (;;) {
-          ws();
-          if (text[i] !== '"') fail('expected a key in quotes');
-          const ks = i;
-          const k = str();
-          const ke = i;
-          ws();
-          if (text[i] !== ':') fail('expected “:” after a key');
-          i++;
-          obj[k] = value(`${pointer}/${escapeToken(k)}`, [ks, ke]);
-          ws();
-          if (text[i] === ',') {
-            i++;
-            continue;
-          }
-          if (text[i] === '}') {
-            i++;
-            break;
-          }
-          fail('expected “,” or “}” in an object');
-        }
-      }
+      entries('}', 'an object', () => {
+        ws();
+        if (text[i] !== '"') fail('expected a key in quotes');
+        const ks = i;
+        const k = str();
+        const ke = i;
+        ws();
+        if (text[i] !== ':') fail('expected “:” after a key');
+        i++;
+        obj[k] = value(`${pointer}/${escapeToken(k)}`, [ks, ke]);
+      });
       v = obj;
     } else if (c === '[') {
-      i++;
       const arr: unknown[] = [];
-      ws();
-      if (text[i] === ']') i++;
-      else {
-        for (;;) {
-          arr.push(value(`${pointer}/${arr.length}`));
-          ws();
-          if (text[i] === ',') {
-            i++;
-            continue;
-          }
-          if (text[i] === ']') {
-            i++;
-            break;
-          }
-          fail('expected “,” or “]” in a list');
-        }
-      }
+      entries(']', 'a list', () => arr.push(value(`${pointer}/${arr.length}`)));
       v = arr;
     } else if (c === '"') {
       v = str();
