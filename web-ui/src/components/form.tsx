@@ -224,25 +224,34 @@ export function num(s: string): number {
   return t === '' ? NaN : Number(t);
 }
 
-/** Parses "x, y" pairs (one per line or separated by ;) into points; throws a labelled Error. */
-export function parsePoints(text: string): [number, number][] {
-  const pts: [number, number][] = [];
-  const parts = text
+/**
+ * The numbers of text typed as rows (one per line or separated by ;), each row as typed and its numbers;
+ * brackets and parentheses are ignored, and whatever is not a number is NaN.
+ */
+function numberRows(text: string): { row: string; values: number[] }[] {
+  return text
     .split(/[\n;]+/)
     .map((s) => s.trim())
-    .filter(Boolean);
-  for (const p of parts) {
-    const xy = p
-      .replace(/[[\]()]/g, '')
-      .split(/[,\s]+/)
-      .filter(Boolean)
-      .map(Number);
-    if (xy.length !== 2 || xy.some((v) => !Number.isFinite(v))) {
-      throw new Error(`"${p}" is not a vertex "x, y"`);
-    }
-    pts.push([xy[0], xy[1]]);
-  }
-  return pts;
+    .filter(Boolean)
+    .map((row) => ({
+      row,
+      values: row
+        .replace(/[[\]()]/g, '')
+        .split(/[,\s]+/)
+        .filter(Boolean)
+        .map(Number),
+    }));
+}
+
+/** Whether a row holds `n` finite numbers. */
+const holds = (values: number[], n: number) => values.length === n && values.every((v) => Number.isFinite(v));
+
+/** Parses "x, y" pairs (one per line or separated by ;) into points; throws a labelled Error. */
+export function parsePoints(text: string): [number, number][] {
+  return numberRows(text).map(({ row, values }): [number, number] => {
+    if (!holds(values, 2)) throw new Error(`"${row}" is not a vertex "x, y"`);
+    return [values[0], values[1]];
+  });
 }
 
 export function formatPoints(pts: [number, number][]): string {
@@ -271,23 +280,10 @@ export function formatFriction(f: number | number[] | undefined): string {
 
 /** Feet typed as "x, y, w" per line, x and y in the chosen length unit (object frame): [x, y, w] with x, y in metres. */
 export function parseFeet(text: string): [number, number, number][] {
-  const feet: [number, number, number][] = [];
-  const lines = text
-    .split(/[\n;]+/)
-    .map((s) => s.trim())
-    .filter(Boolean);
-  lines.forEach((line, i) => {
-    const v = line
-      .replace(/[[\]()]/g, '')
-      .split(/[,\s]+/)
-      .filter(Boolean)
-      .map(Number);
-    if (v.length !== 3 || v.some((c) => !Number.isFinite(c))) {
-      throw new Error(`foot ${i + 1} (“${line}”) is not “x, y, w” (x, y in ${unitOf('length')}, w > 0)`);
-    }
-    feet.push([toSI('length', v[0]), toSI('length', v[1]), v[2]]);
+  return numberRows(text).map(({ row, values }, i): [number, number, number] => {
+    if (!holds(values, 3)) throw new Error(`foot ${i + 1} (“${row}”) is not “x, y, w” (x, y in ${unitOf('length')}, w > 0)`);
+    return [toSI('length', values[0]), toSI('length', values[1]), values[2]];
   });
-  return feet;
 }
 
 /** The columns of the feet: x, y in the chosen length unit, a weight. */
