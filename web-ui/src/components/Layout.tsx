@@ -1,10 +1,10 @@
 // The page frame: the navigation, the API token setting, and the banner for 401/403 answers.
 
-import type { ComponentChildren } from 'preact';
+import { Fragment, type ComponentChildren } from 'preact';
 import { useEffect, useState } from 'preact/hooks';
 import { useLocation } from 'preact-iso';
 import { ApiError, getToken, onAuthProblem, onTokenChange, setToken } from '../api';
-import { type AngleUnit, type LengthUnit, setUnits, useUnits } from '../units';
+import { type Units, setUnits, useUnits } from '../units';
 
 const NAV = [
   { href: '/', label: 'Overview' },
@@ -66,6 +66,12 @@ function TokenSettings() {
   );
 }
 
+/** The header's unit pickers: the quantity, what its select is named, its tooltip and its choices. */
+const UNIT_PICKERS: { quantity: keyof Units; name: string; title: string; options: Record<string, string> }[] = [
+  { quantity: 'length', name: 'Length unit', title: 'Lengths in mm or m (speeds per second)', options: { mm: 'mm, mm/s', m: 'm, m/s' } },
+  { quantity: 'angle', name: 'Angle unit', title: 'Angles in degrees or radians (rates per second)', options: { deg: 'deg, deg/s', rad: 'rad, rad/s' } },
+];
+
 /** The unit choice (units.ts): kept in this browser, applied to every length, angle and rate shown or typed. */
 function UnitSettings() {
   const u = useUnits();
@@ -74,20 +80,25 @@ function UnitSettings() {
       <span class="unit-title" aria-hidden="true">
         Units
       </span>
-      <label for="unit-length" class="visually-hidden">
-        Length unit
-      </label>
-      <select id="unit-length" value={u.length} onChange={(e) => setUnits({ length: e.currentTarget.value as LengthUnit })} title="Lengths in mm or m (speeds per second)">
-        <option value="mm">mm, mm/s</option>
-        <option value="m">m, m/s</option>
-      </select>
-      <label for="unit-angle" class="visually-hidden">
-        Angle unit
-      </label>
-      <select id="unit-angle" value={u.angle} onChange={(e) => setUnits({ angle: e.currentTarget.value as AngleUnit })} title="Angles in degrees or radians (rates per second)">
-        <option value="deg">deg, deg/s</option>
-        <option value="rad">rad, rad/s</option>
-      </select>
+      {UNIT_PICKERS.map(({ quantity, name, title, options }) => (
+        <Fragment key={quantity}>
+          <label for={`unit-${quantity}`} class="visually-hidden">
+            {name}
+          </label>
+          <select
+            id={`unit-${quantity}`}
+            value={u[quantity]}
+            onChange={(e) => setUnits({ [quantity]: e.currentTarget.value } as Partial<Units>)}
+            title={title}
+          >
+            {Object.entries(options).map(([value, label]) => (
+              <option key={value} value={value}>
+                {label}
+              </option>
+            ))}
+          </select>
+        </Fragment>
+      ))}
     </form>
   );
 }
