@@ -2,6 +2,7 @@
 // filterable, paged list.
 
 import * as Plot from '@observablehq/plot';
+import type { ComponentType } from 'preact';
 import { useRef, useState } from 'preact/hooks';
 import { del, post } from '../api';
 import { PlotBox, fmt, shortId, when } from '../components/common';
@@ -612,20 +613,54 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
   );
 }
 
-const TABS = [
-  { key: 'objects', label: 'Objects' },
-  { key: 'hands', label: 'Hands' },
-  { key: 'error-regions', label: 'Error regions R_a' },
-  { key: 'spaces', label: 'Strategy spaces' },
-] as const;
+type Tab = 'objects' | 'hands' | 'error-regions' | 'spaces';
 
-type Tab = (typeof TABS)[number]['key'];
+/** A kind of stored specification: its tab, the form that stores one, and the list of them. */
+interface SpecKind<S> {
+  /** The collection in the API (`/api/{key}`), and the tab's `?tab=`. */
+  key: Tab;
+  label: string;
+  /** The list's title, when it is not the tab's label. */
+  title?: string;
+  /** What a Delete button calls one. */
+  noun: string;
+  Form: ComponentType<{ onCreated: () => void }>;
+  /** A method, so that a kind of any specification fits the list of kinds. */
+  describe(s: S): string;
+}
+
+const TABS: SpecKind<unknown>[] = [
+  { key: 'objects', label: 'Objects', noun: 'object', Form: ObjectForm, describe: describeObject },
+  { key: 'hands', label: 'Hands', noun: 'hand', Form: HandForm, describe: describeHand },
+  { key: 'error-regions', label: 'Error regions R_a', title: 'Error regions', noun: 'error region', Form: RaForm, describe: describeRa },
+  { key: 'spaces', label: 'Strategy spaces', noun: 'space', Form: SpaceForm, describe: describeSpace },
+];
+
+/** A kind's form beside its list, the list reloaded when the form stores one. */
+function SpecPanel<S>({ kind }: { kind: SpecKind<S> }) {
+  const [refresh, setRefresh] = useState(0);
+  return (
+    <>
+      <section class="card">
+        <kind.Form onCreated={() => setRefresh((r) => r + 1)} />
+      </section>
+      <ListView<Stored<S>>
+        title={kind.title ?? kind.label}
+        path={`/api/${kind.key}`}
+        refresh={refresh}
+        filters={[{ param: 'name', label: 'Name contains' }]}
+        columns={specColumns(kind.describe)}
+        actions={(i, reload) => (
+          <DeleteButton path={`/api/${kind.key}/${i.id}`} reload={reload} what={`${kind.noun} ${i.name || shortId(i.id)}`} />
+        )}
+      />
+    </>
+  );
+}
 
 export function SpecsPage() {
   const initial = (new URLSearchParams(location.search).get('tab') as Tab) || 'objects';
   const [tab, setTab] = useState<Tab>(TABS.some((t) => t.key === initial) ? initial : 'objects');
-  const [refresh, setRefresh] = useState(0);
-  const bump = () => setRefresh((r) => r + 1);
   const select = (t: Tab) => {
     setTab(t);
     history.replaceState(null, '', `/specs?tab=${t}`);
@@ -640,7 +675,6 @@ export function SpecsPage() {
     select(TABS[j].key);
     document.getElementById(`tab-${TABS[j].key}`)?.focus();
   };
-  const nameFilter = [{ param: 'name', label: 'Name contains' }];
   return (
     <>
       <h1>Specifications</h1>
@@ -661,68 +695,8 @@ export function SpecsPage() {
         ))}
       </div>
       <div role="tabpanel" id={`panel-${tab}`} aria-labelledby={`tab-${tab}`} class="two-col">
-        {tab === 'objects' && (
-          <>
-            <section class="card">
-              <ObjectForm onCreated={bump} />
-            </section>
-            <ListView<Stored<ObjectSpec>>
-              title="Objects"
-              path="/api/objects"
-              refresh={refresh}
-              filters={nameFilter}
-              columns={specColumns(describeObject)}
-              actions={(i, reload) => <DeleteButton path={`/api/objects/${i.id}`} reload={reload} what={`object ${i.name || shortId(i.id)}`} />}
-            />
-          </>
-        )}
-        {tab === 'hands' && (
-          <>
-            <section class="card">
-              <HandForm onCreated={bump} />
-            </section>
-            <ListView<Stored<HandSpec>>
-              title="Hands"
-              path="/api/hands"
-              refresh={refresh}
-              filters={nameFilter}
-              columns={specColumns(describeHand)}
-              actions={(i, reload) => <DeleteButton path={`/api/hands/${i.id}`} reload={reload} what={`hand ${i.name || shortId(i.id)}`} />}
-            />
-          </>
-        )}
-        {tab === 'error-regions' && (
-          <>
-            <section class="card">
-              <RaForm onCreated={bump} />
-            </section>
-            <ListView<Stored<ErrorRegionSpec>>
-              title="Error regions"
-              path="/api/error-regions"
-              refresh={refresh}
-              filters={nameFilter}
-              columns={specColumns(describeRa)}
-              actions={(i, reload) => (
-                <DeleteButton path={`/api/error-regions/${i.id}`} reload={reload} what={`error region ${i.name || shortId(i.id)}`} />
-              )}
-            />
-          </>
-        )}
-        {tab === 'spaces' && (
-          <>
-            <section class="card">
-              <SpaceForm onCreated={bump} />
-            </section>
-            <ListView<Stored<SpaceSpec>>
-              title="Strategy spaces"
-              path="/api/spaces"
-              refresh={refresh}
-              filters={nameFilter}
-              columns={specColumns(describeSpace)}
-              actions={(i, reload) => <DeleteButton path={`/api/spaces/${i.id}`} reload={reload} what={`space ${i.name || shortId(i.id)}`} />}
-            />
-          </>
-        )}
+        {/* Keyed by the tab: a list's page and filter are its own, not carried to the next kind. */}
+        <SpecPanel key={tab} kind={TABS.find((t) => t.key === tab) ?? TABS[0]} />
       </div>
     </>
   );
