@@ -2,7 +2,7 @@
 // filterable, paged list.
 
 import * as Plot from '@observablehq/plot';
-import type { ComponentType } from 'preact';
+import type { ComponentChildren, ComponentType } from 'preact';
 import { useRef, useState } from 'preact/hooks';
 import { del, post } from '../api';
 import { PlotBox, fmt, shortId, when } from '../components/common';
@@ -39,6 +39,9 @@ function pointsSI(text: string): Point[] {
 
 /** Points in metres as text in the chosen length unit. */
 const pointsText = (pts: Point[]) => formatPoints(pts.map(([x, y]) => [toShown('length', x), toShown('length', y)] as Point));
+
+/** Points typed in the chosen length unit, first `initial` (in metres). */
+const usePointsText = (initial: Point[]) => useUnitText(['length'], () => pointsText(initial));
 
 function describeObject(s: ObjectSpec): string {
   switch (s.shape) {
@@ -127,6 +130,41 @@ function DeleteButton({ path, reload, what }: { path: string; reload: () => void
   );
 }
 
+/** A form that stores a named specification: the name, then `children`, from which `build` makes the document. */
+function StoreForm<S>({
+  path,
+  label,
+  heading,
+  submitLabel,
+  success,
+  build,
+  onCreated,
+  children,
+}: {
+  path: string;
+  label: string;
+  heading: string;
+  submitLabel: string;
+  success: string;
+  /** Throws a labelled Error for text that does not parse. */
+  build: () => S;
+  onCreated: () => void;
+  children: ComponentChildren;
+}) {
+  const [name, setName] = useState('');
+  const submit = async () => {
+    await post(path, { name: name || undefined, spec: build() });
+    onCreated();
+  };
+  return (
+    <Form label={label} submitLabel={submitLabel} onSubmit={submit} success={success}>
+      <h3>{heading}</h3>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+      {children}
+    </Form>
+  );
+}
+
 /** A polygon drawn by clicking on a plot in mm: each click adds a vertex. */
 function PolygonDrawer({ points, onChange, label }: { points: Point[]; onChange: (p: Point[]) => void; label: string }) {
   const [extent, setExtent] = useState(50);
@@ -197,19 +235,16 @@ function PolygonDrawer({ points, onChange, label }: { points: Point[]; onChange:
 }
 
 function ObjectForm({ onCreated }: { onCreated: () => void }) {
-  const [name, setName] = useState('');
   const [shape, setShape] = useState<'disc' | 'rectangle' | 'polygon'>('disc');
   const units = useUnits();
   const [radius, setRadius] = useQuantity('length', 0.01);
   const [width, setWidth] = useQuantity('length', 0.06);
   const [height, setHeight] = useQuantity('length', 0.02);
-  const [vertices, setVertices] = useUnitText(['length'], () =>
-    pointsText([
-      [-0.02, -0.01],
-      [0.02, -0.01],
-      [0.0, 0.02],
-    ]),
-  );
+  const [vertices, setVertices] = usePointsText([
+    [-0.02, -0.01],
+    [0.02, -0.01],
+    [0.0, 0.02],
+  ]);
   const [drawError, setDrawError] = useState<string | null>(null);
   let drawn: Point[] = [];
   try {
@@ -218,18 +253,21 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
     drawn = [];
   }
   const L = unitOf('length', units);
-  const submit = async () => {
-    let spec: ObjectSpec;
-    if (shape === 'disc') spec = { shape, radius: siOf('length', radius) };
-    else if (shape === 'rectangle') spec = { shape, width: siOf('length', width), height: siOf('length', height) };
-    else spec = { shape, vertices: pointsSI(vertices) };
-    await post('/api/objects', { name: name || undefined, spec });
-    onCreated();
+  const build = (): ObjectSpec => {
+    if (shape === 'disc') return { shape, radius: siOf('length', radius) };
+    if (shape === 'rectangle') return { shape, width: siOf('length', width), height: siOf('length', height) };
+    return { shape, vertices: pointsSI(vertices) };
   };
   return (
-    <Form label="New object" submitLabel="Store object" onSubmit={submit} success="Object stored.">
-      <h3>New object</h3>
-      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+    <StoreForm
+      path="/api/objects"
+      label="New object"
+      heading="New object"
+      submitLabel="Store object"
+      success="Object stored."
+      build={build}
+      onCreated={onCreated}
+    >
       <SelectField
         label="Shape"
         pointer="/spec/shape"
@@ -281,7 +319,7 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
           />
         </>
       )}
-    </Form>
+    </StoreForm>
   );
 }
 
@@ -289,7 +327,6 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
 const LINEAR_COLUMNS: Quantity[] = ['length', 'length', 'speed', 'speed'];
 
 function HandForm({ onCreated }: { onCreated: () => void }) {
-  const [name, setName] = useState('');
   const units = useUnits();
   const [radius, setRadius] = useQuantity('length', 0.005);
   const [kind, setKind] = useState<'chuck' | 'linear'>('chuck');
@@ -314,7 +351,7 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
   const [tip, setTip] = useState('');
   const opt = (q: Quantity, s: string) => (s.trim() === '' ? undefined : siOf(q, s));
   const L = unitOf('length', units);
-  const submit = async () => {
+  const build = (): HandSpec => {
     // Blank friction and label are left out of the document: frictionless, unlabelled tips as before.
     const fingerDoc: FingersSpec = { radius: siOf('length', radius) };
     const mu = parseFriction(friction);
@@ -346,13 +383,10 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
         });
       spec = { fingers: fingerDoc, motion: { kind, fingers: rows, duration: opt('time', duration) } };
     }
-    await post('/api/hands', { name: name || undefined, spec });
-    onCreated();
+    return spec;
   };
   return (
-    <Form label="New hand" submitLabel="Store hand" onSubmit={submit} success="Hand stored.">
-      <h3>New hand</h3>
-      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+    <StoreForm path="/api/hands" label="New hand" heading="New hand" submitLabel="Store hand" success="Hand stored." build={build} onCreated={onCreated}>
       <div class="row">
         <TextField
           label={`Finger radius r_F [${L}]`}
@@ -441,43 +475,43 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
         </>
       )}
       <p class="hint">Leave chuck parameters blank to search over them in a strategy space.</p>
-    </Form>
+    </StoreForm>
   );
 }
 
 function RaForm({ onCreated }: { onCreated: () => void }) {
-  const [name, setName] = useState('');
   const [shape, setShape] = useState<'disc' | 'polygon' | 'box'>('disc');
   const units = useUnits();
   // Section V-C's R_a: a disc of radius 10 mm about the goal.
   const [cx, setCx] = useQuantity('length', 0);
   const [cy, setCy] = useQuantity('length', 0);
   const [radius, setRadius] = useQuantity('length', 0.01);
-  const [vertices, setVertices] = useUnitText(['length'], () =>
-    pointsText([
-      [-0.005, -0.005],
-      [0.005, -0.005],
-      [0.005, 0.005],
-      [-0.005, 0.005],
-    ]),
-  );
-  const [x, setX] = useUnitText(['length'], () => pointsText([[-0.005, 0.005]]));
-  const [y, setY] = useUnitText(['length'], () => pointsText([[-0.005, 0.005]]));
+  const [vertices, setVertices] = usePointsText([
+    [-0.005, -0.005],
+    [0.005, -0.005],
+    [0.005, 0.005],
+    [-0.005, 0.005],
+  ]);
+  const [x, setX] = usePointsText([[-0.005, 0.005]]);
+  const [y, setY] = usePointsText([[-0.005, 0.005]]);
   const [theta, setTheta] = useUnitText(['angle'], '');
   const pair = (q: Quantity, s: string) => s.split(/[,\s]+/).filter(Boolean).map((v) => siOf(q, v)) as Point;
   const L = unitOf('length', units);
-  const submit = async () => {
-    let spec: ErrorRegionSpec;
-    if (shape === 'disc') spec = { shape, center: [siOf('length', cx), siOf('length', cy)], radius: siOf('length', radius) };
-    else if (shape === 'polygon') spec = { shape, vertices: pointsSI(vertices) };
-    else spec = { shape, x: pair('length', x), y: pair('length', y), ...(theta.trim() ? { theta: pair('angle', theta) } : {}) };
-    await post('/api/error-regions', { name: name || undefined, spec });
-    onCreated();
+  const build = (): ErrorRegionSpec => {
+    if (shape === 'disc') return { shape, center: [siOf('length', cx), siOf('length', cy)], radius: siOf('length', radius) };
+    if (shape === 'polygon') return { shape, vertices: pointsSI(vertices) };
+    return { shape, x: pair('length', x), y: pair('length', y), ...(theta.trim() ? { theta: pair('angle', theta) } : {}) };
   };
   return (
-    <Form label="New error region" submitLabel="Store R_a" onSubmit={submit} success="Error region stored.">
-      <h3>New error region R_a</h3>
-      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+    <StoreForm
+      path="/api/error-regions"
+      label="New error region"
+      heading="New error region R_a"
+      submitLabel="Store R_a"
+      success="Error region stored."
+      build={build}
+      onCreated={onCreated}
+    >
       <SelectField
         label="Shape"
         pointer="/spec/shape"
@@ -510,7 +544,7 @@ function RaForm({ onCreated }: { onCreated: () => void }) {
           <TextField label={`θ range [${unitOf('angle', units)}] (optional)`} pointer="/spec/theta" deep value={theta} onInput={setTheta} />
         </div>
       )}
-    </Form>
+    </StoreForm>
   );
 }
 
@@ -536,7 +570,6 @@ function spaceRow(param: string, min: number, max: number, step: number): SpaceR
 
 function SpaceForm({ onCreated }: { onCreated: () => void }) {
   const units = useUnits();
-  const [name, setName] = useState('');
   // Fig. 16's space.
   const [stored, setRows] = useState<SpaceRow[]>(() => [
     spaceRow('l_dot', -0.003, -0.001, 0.0002),
@@ -549,19 +582,24 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
     return { ...r, min: c(r.min), max: c(r.max), step: c(r.step), units };
   });
   const update = (i: number, patch: Partial<SpaceRow>) => setRows(rows.map((r, k) => (k === i ? { ...r, ...patch } : r)));
-  const submit = async () => {
+  const build = (): SpaceSpec => {
     const spec: SpaceSpec = {};
     for (const r of rows) {
       const q = paramQuantity(r.param);
       spec[r.param] = { min: siOf(q, r.min), max: siOf(q, r.max), step: siOf(q, r.step) };
     }
-    await post('/api/spaces', { name: name || undefined, spec });
-    onCreated();
+    return spec;
   };
   return (
-    <Form label="New strategy space" submitLabel="Store space" onSubmit={submit} success="Strategy space stored.">
-      <h3>New strategy space</h3>
-      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+    <StoreForm
+      path="/api/spaces"
+      label="New strategy space"
+      heading="New strategy space"
+      submitLabel="Store space"
+      success="Strategy space stored."
+      build={build}
+      onCreated={onCreated}
+    >
       {rows.map((r, i) => (
         <fieldset key={i} class="row space-row">
           <legend class="visually-hidden">Parameter {i + 1}</legend>
@@ -609,7 +647,7 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
         Units: l0, l_final in {unitOf('length', units)}; l_dot in {unitOf('speed', units)}; theta_dot in{' '}
         {unitOf('angular-speed', units)}; approach in s; speed_scale a factor. Changing a row's parameter keeps its numbers.
       </p>
-    </Form>
+    </StoreForm>
   );
 }
 
