@@ -49,7 +49,9 @@ export function ErrorNote({ error }: { error: unknown }) {
   );
 }
 
-export function Loading({ what }: { what: string }) {
+/** Says that `what` is loading, or the error that stopped it. */
+export function Loading({ what, error }: { what: string; error?: unknown }) {
+  if (error) return <ErrorNote error={error} />;
   return (
     <p class="loading" aria-live="polite">
       Loading {what}…

@@ -343,7 +343,7 @@ function BenchPanel({
 function AfterPanel({ regionJobId, bench, ra, mu }: { regionJobId: string; bench: CalibrationSpec['bench']; ra?: Geometry['ra']; mu: number }) {
   const job = usePolledJob<RegionJob>(`/api/regions/${regionJobId}`);
   const j = job.data;
-  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the calibrated region" />;
+  if (!j) return <Loading what="the calibrated region" error={job.error} />;
   if (j.status !== 'completed' || !j.result) {
     return (
       <div class="cal-panel after pending" aria-live="polite">
@@ -591,7 +591,7 @@ function Fitted({ job }: { job: CalibrationJob }) {
 export function CalibrationPage({ id }: { id: string }) {
   const job = usePolledJob<CalibrationJob>(`/api/calibrations/${id}`);
   const j = job.data;
-  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the calibration" />;
+  if (!j) return <Loading what="the calibration" error={job.error} />;
   return (
     <>
       <h1>Calibration {j.name || shortId(j.id)}</h1>

@@ -44,7 +44,7 @@ function SidePanel({ id, kind, label }: { id: string; kind: 'region' | 'verifica
   const verification = useGet<Verification>(kind === 'verification' ? `/api/verifications/${id}` : null);
   if (kind === 'region') {
     const r = region.data;
-    if (!r) return region.error ? <ErrorNote error={region.error} /> : <Loading what="the region" />;
+    if (!r) return <Loading what="the region" error={region.error} />;
     return (
       <section class="card side" aria-label={label}>
         <h2>
@@ -58,7 +58,7 @@ function SidePanel({ id, kind, label }: { id: string; kind: 'region' | 'verifica
     );
   }
   const v = verification.data;
-  if (!v) return verification.error ? <ErrorNote error={verification.error} /> : <Loading what="the verification" />;
+  if (!v) return <Loading what="the verification" error={verification.error} />;
   return (
     <section class="card side" aria-label={label}>
       <h2>

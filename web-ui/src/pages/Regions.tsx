@@ -4,7 +4,7 @@
 import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
-import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, shortId, when } from '../components/common';
+import { Exports, Loading, PlotBox, StatusBadge, shortId, when } from '../components/common';
 import { DocumentForm, ModeTabs } from '../components/DocumentForm';
 import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
@@ -294,7 +294,7 @@ export function RegionPage({ id }: { id: string }) {
   const geometry = useGet<Geometry>(`/api/regions/${id}/geometry`);
   useUnits();
   const j = job.data;
-  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the region job" />;
+  if (!j) return <Loading what="the region job" error={job.error} />;
   const r = j.result;
   return (
     <>

@@ -436,7 +436,7 @@ export function SearchPage({ id }: { id: string }) {
   const job = usePolledJob<SearchJob>(`/api/searches/${id}`);
   const j = job.data;
   const { trials, error: trialsError } = useTrials(id, j?.progress.done ?? -1);
-  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the search" />;
+  if (!j) return <Loading what="the search" error={job.error} />;
   const best = j.result?.optimum?.params ?? j.progress.best?.params ?? null;
   return (
     <>

@@ -7,7 +7,7 @@ import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
 import { ApiError, messageOf, post } from '../api';
 import { previewBench } from '../benchPreview';
-import { ErrorNote, Exports, Loading, PlotBox, fmt, pct, shortId, when } from '../components/common';
+import { Exports, Loading, PlotBox, fmt, pct, shortId, when } from '../components/common';
 import { num, parseFriction } from '../components/form';
 import { ListView } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
@@ -549,7 +549,7 @@ export function VerificationPage({ id }: { id: string }) {
   const { data: v, error } = useGet<Verification>(`/api/verifications/${id}`);
   const region = useGet<RegionJob>(v ? `/api/regions/${v.region_id}` : null);
   const units = useUnits();
-  if (!v) return error ? <ErrorNote error={error} /> : <Loading what="the verification" />;
+  if (!v) return <Loading what="the verification" error={error} />;
   const a = v.agreement;
   const pose = (p: number[]) =>
     `(${fmt(toShown('length', p[0], units))}, ${fmt(toShown('length', p[1], units))}) ${unitOf('length', units)}${
