@@ -7,29 +7,30 @@ import type { Progress } from '../types';
 import { StatusBadge, fmt, paramsText } from './common';
 import { useUnits } from '../units';
 
-export function JobProgress({
-  kind,
-  id,
-  status,
-  progress,
-  perSecond,
-  error,
-  onChanged,
-  unit,
-  startedAt,
-  finishedAt,
-}: {
-  kind: 'regions' | 'searches' | 'calibrations';
+/** What the panel reads of a job document (without start and end times, an ended job shows no average rate). */
+interface JobState {
   id: string;
   status: string;
   progress: Progress;
-  perSecond: number | null;
   error: string | null;
+  started_at?: string | null;
+  finished_at?: string | null;
+}
+
+export function JobProgress({
+  kind,
+  job,
+  perSecond,
+  onChanged,
+  unit,
+}: {
+  kind: 'regions' | 'searches' | 'calibrations';
+  job: JobState;
+  perSecond: number | null;
   onChanged: () => void;
   unit: string;
-  startedAt?: string | null;
-  finishedAt?: string | null;
 }) {
+  const { id, status, progress, error, started_at: startedAt, finished_at: finishedAt } = job;
   useUnits();
   const [cancelError, setCancelError] = useState<string | null>(null);
   const [busy, setBusy] = useState(false);

@@ -597,16 +597,7 @@ export function CalibrationPage({ id }: { id: string }) {
       <h1>Calibration {j.name || shortId(j.id)}</h1>
       <section class="card" aria-labelledby="prog-h">
         <h2 id="prog-h">Job</h2>
-        <JobProgress
-          kind="calibrations"
-          id={j.id}
-          status={j.status}
-          progress={j.progress}
-          perSecond={job.perSecond}
-          error={j.error}
-          onChanged={job.reload}
-          unit="profile steps"
-        />
+        <JobProgress kind="calibrations" job={j} perSecond={job.perSecond} onChanged={job.reload} unit="profile steps" />
         <Fitted job={j} />
       </section>
       {j.status === 'completed' && j.result && 'profile' in j.result && <ResultView job={j} />}

@@ -311,18 +311,7 @@ export function RegionPage({ id }: { id: string }) {
         <div class="stack">
           <section class="card" aria-labelledby="job-h">
             <h2 id="job-h">Job</h2>
-            <JobProgress
-              kind="regions"
-              id={j.id}
-              status={j.status}
-              progress={j.progress}
-              perSecond={job.perSecond}
-              error={j.error}
-              onChanged={job.reload}
-              startedAt={j.started_at}
-              finishedAt={j.finished_at}
-              unit="lattice points"
-            />
+            <JobProgress kind="regions" job={j} perSecond={job.perSecond} onChanged={job.reload} unit="lattice points" />
             {r && (
               <dl class="facts">
                 <div>

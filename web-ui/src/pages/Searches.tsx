@@ -444,18 +444,7 @@ export function SearchPage({ id }: { id: string }) {
       <div class="two-col">
         <section class="card" aria-labelledby="sj-h">
           <h2 id="sj-h">Job</h2>
-          <JobProgress
-            kind="searches"
-            id={j.id}
-            status={j.status}
-            progress={j.progress}
-            perSecond={job.perSecond}
-            error={j.error}
-            onChanged={job.reload}
-            startedAt={j.started_at}
-            finishedAt={j.finished_at}
-            unit="trials"
-          />
+          <JobProgress kind="searches" job={j} perSecond={job.perSecond} onChanged={job.reload} unit="trials" />
           {j.result && (
             <dl class="facts">
               <div>
