@@ -4,7 +4,7 @@ import type { ComponentChildren } from 'preact';
 import { useEffect, useState } from 'preact/hooks';
 import { useGet } from '../hooks';
 import type { Page } from '../types';
-import { ErrorNote } from './common';
+import { ErrorNote, StatusBadge, shortId, when } from './common';
 import { useId } from './form';
 import { useUnits } from '../units';
 
@@ -166,5 +166,40 @@ export function ListView<T extends { id: string }>({
         </button>
       </div>
     </section>
+  );
+}
+
+/** The statuses a job list can be filtered by. */
+const STATUS_OPTIONS = ['queued', 'running', 'completed', 'failed', 'cancelled'].map((s) => ({ value: s, label: s }));
+
+/**
+ * A list of one kind of job, filterable by status: each job by its name, linked to its page, its status,
+ * `columns`, and when it was created.
+ */
+export function JobList<J extends { id: string; name: string; status: string; created_at: string }>({
+  title,
+  kind,
+  label,
+  columns,
+}: {
+  title: string;
+  /** The collection: `/api/{kind}` in the API, `/{kind}/{id}` a job's page. */
+  kind: 'regions' | 'searches' | 'calibrations';
+  /** The heading of the column of names. */
+  label: string;
+  columns: Column<J>[];
+}) {
+  return (
+    <ListView<J>
+      title={title}
+      path={`/api/${kind}`}
+      filters={[{ param: 'status', label: 'Status', options: STATUS_OPTIONS }]}
+      columns={[
+        { label, cell: (j) => <a href={`/${kind}/${j.id}`}>{j.name || shortId(j.id)}</a> },
+        { label: 'Status', cell: (j) => <StatusBadge status={j.status} /> },
+        ...columns,
+        { label: 'Created', cell: (j) => when(j.created_at) },
+      ]}
+    />
   );
 }

@@ -6,10 +6,10 @@
 import { useLocation } from 'preact-iso';
 import { useEffect, useState } from 'preact/hooks';
 import { messageOf, post } from '../api';
-import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, pct, shortId, when } from '../components/common';
+import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, pct, shortId } from '../components/common';
 import { Field, Form, TextField, formatFriction, num } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
-import { ListView } from '../components/ListView';
+import { JobList } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import { CALIBRATION_COLORS, benchPlot, chiSquared1, profilePlot } from '../plots';
@@ -118,26 +118,17 @@ export function CalibrationsPage() {
       <h1>Calibration</h1>
       <div class="two-col">
         <StartForm initialVerification={query.verification_id ?? ''} />
-        <ListView<CalibrationJob>
+        <JobList<CalibrationJob>
           title="Calibrations"
-          path="/api/calibrations"
-          filters={[
-            {
-              param: 'status',
-              label: 'Status',
-              options: ['queued', 'running', 'completed', 'failed', 'cancelled'].map((s) => ({ value: s, label: s })),
-            },
-          ]}
+          kind="calibrations"
+          label="Calibration"
           columns={[
-            { label: 'Calibration', cell: (c) => <a href={`/calibrations/${c.id}`}>{c.name || shortId(c.id)}</a> },
-            { label: 'Status', cell: (c) => <StatusBadge status={c.status} /> },
             { label: 'μ_c', cell: (c) => (c.result ? fmt(c.result.parameters.finger_friction) : '—') },
             {
               label: 'Confidence set',
               cell: (c) =>
                 c.result ? `${setText(c.result.confidence.sets.finger_friction)} (${c.result.confidence.level * 100} %)` : '—',
             },
-            { label: 'Created', cell: (c) => when(c.created_at) },
           ]}
         />
       </div>

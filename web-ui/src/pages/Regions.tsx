@@ -4,11 +4,11 @@
 import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
-import { Exports, Loading, PlotBox, StatusBadge, shortId, when } from '../components/common';
+import { Exports, Loading, PlotBox, shortId, when } from '../components/common';
 import { DocumentForm, ModeTabs } from '../components/DocumentForm';
 import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
-import { ListView } from '../components/ListView';
+import { JobList } from '../components/ListView';
 import { Replay, type ReplayPose } from '../components/Replay';
 import { SpecSelect } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
@@ -16,8 +16,6 @@ import type * as Plot from '@observablehq/plot';
 import { type Cell, dataPoint, layerCount, layerTheta, nearestCell, regionPlot } from '../plots';
 import type { Geometry, Pose, RegionJob, RegionResult } from '../types';
 import { type Units, getUnits, label as ul, show, siOf, unitOf, useQuantity, useUnitText, useUnits } from '../units';
-
-export const STATUS_OPTIONS = ['queued', 'running', 'completed', 'failed', 'cancelled'].map((s) => ({ value: s, label: s }));
 
 function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [name, setName] = useState('');
@@ -130,7 +128,6 @@ export function regionSummary(r: RegionResult | null, u: Units = getUnits()): st
 
 export function RegionsPage() {
   const { route } = useLocation();
-  const [refresh] = useState(0);
   const [mode, setMode] = useState<'form' | 'document'>('form');
   const created = (id: string) => route(`/regions/${id}`);
   return (
@@ -145,17 +142,13 @@ export function RegionsPage() {
             <DocumentForm kind="RegionSpec" path="/api/regions" submitLabel="Launch region job" onCreated={created} />
           )}
         </section>
-        <ListView<RegionJob>
+        <JobList<RegionJob>
           title="Region jobs"
-          path="/api/regions"
-          refresh={refresh}
-          filters={[{ param: 'status', label: 'Status', options: STATUS_OPTIONS }]}
+          kind="regions"
+          label="Job"
           columns={[
-            { label: 'Job', cell: (j) => <a href={`/regions/${j.id}`}>{j.name || shortId(j.id)}</a> },
-            { label: 'Status', cell: (j) => <StatusBadge status={j.status} /> },
             { label: 'Progress', cell: (j) => `${j.progress.done} / ${j.progress.total}` },
             { label: 'Result', cell: (j) => regionSummary(j.result) },
-            { label: 'Created', cell: (j) => when(j.created_at) },
           ]}
         />
       </div>

@@ -5,17 +5,17 @@
 import { useLocation } from 'preact-iso';
 import { useEffect, useMemo, useState } from 'preact/hooks';
 import { get, messageOf, post } from '../api';
-import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, paramsText, shortId, when } from '../components/common';
+import { ErrorNote, Exports, Loading, PlotBox, fmt, paramsText, shortId, when } from '../components/common';
 import { DocumentForm, ModeTabs } from '../components/DocumentForm';
 import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
-import { ListView } from '../components/ListView';
+import { JobList } from '../components/ListView';
 import { SpecSelect } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import { objectivePlot, paramPlot, simulationsPlot } from '../plots';
 import { label as ul, show, siOf, useQuantity, useUnits } from '../units';
 import type { Optimum, Page, Proposal, SearchJob, Trial } from '../types';
-import { RegionFigure, STATUS_OPTIONS } from './Regions';
+import { RegionFigure } from './Regions';
 
 function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [name, setName] = useState('');
@@ -119,13 +119,11 @@ export function SearchesPage() {
             <DocumentForm kind="SearchSpec" path="/api/searches" submitLabel="Launch search" onCreated={created} />
           )}
         </section>
-        <ListView<SearchJob>
+        <JobList<SearchJob>
           title="Searches"
-          path="/api/searches"
-          filters={[{ param: 'status', label: 'Status', options: STATUS_OPTIONS }]}
+          kind="searches"
+          label="Search"
           columns={[
-            { label: 'Search', cell: (j) => <a href={`/searches/${j.id}`}>{j.name || shortId(j.id)}</a> },
-            { label: 'Status', cell: (j) => <StatusBadge status={j.status} /> },
             { label: 'Oracle', cell: (j) => j.oracle },
             { label: 'Trials', cell: (j) => `${j.progress.done} / ${j.progress.total}` },
             {
@@ -135,7 +133,6 @@ export function SearchesPage() {
                 return b ? `T = ${fmt(b.time)} s` : '—';
               },
             },
-            { label: 'Created', cell: (j) => when(j.created_at) },
           ]}
         />
       </div>
