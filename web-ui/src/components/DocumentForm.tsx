@@ -2,6 +2,7 @@
 // the server's field errors are shown at their place in the pasted document (line, column, the line itself)
 // and can be selected in it.
 
+import type { ComponentType } from 'preact';
 import { useRef, useState } from 'preact/hooks';
 import { ApiError, messageOf, request } from '../api';
 import { EXAMPLES, exampleBody, exampleByFile, type DocKind } from '../examples';
@@ -283,5 +284,35 @@ export function ModeTabs({
         </button>
       ))}
     </div>
+  );
+}
+
+/** The card that starts a job: its form over stored specifications or a pasted document, with the tabs between them. */
+export function LaunchCard({
+  label,
+  kind,
+  path,
+  submitLabel,
+  form: JobForm,
+  onCreated,
+}: {
+  /** Names the tabs. */
+  label: string;
+  kind: Extract<DocKind, 'RegionSpec' | 'SearchSpec'>;
+  path: string;
+  submitLabel: string;
+  form: ComponentType<{ onCreated: (id: string) => void }>;
+  onCreated: (id: string) => void;
+}) {
+  const [mode, setMode] = useState<'form' | 'document'>('form');
+  return (
+    <section class="card">
+      <ModeTabs mode={mode} onMode={setMode} label={label} />
+      {mode === 'form' ? (
+        <JobForm onCreated={onCreated} />
+      ) : (
+        <DocumentForm kind={kind} path={path} submitLabel={submitLabel} onCreated={onCreated} />
+      )}
+    </section>
   );
 }

@@ -5,7 +5,7 @@ import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
 import { Exports, Loading, PlotBox, shortId, when } from '../components/common';
-import { DocumentForm, ModeTabs } from '../components/DocumentForm';
+import { LaunchCard } from '../components/DocumentForm';
 import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { JobList } from '../components/ListView';
@@ -128,20 +128,18 @@ export function regionSummary(r: RegionResult | null, u: Units = getUnits()): st
 
 export function RegionsPage() {
   const { route } = useLocation();
-  const [mode, setMode] = useState<'form' | 'document'>('form');
-  const created = (id: string) => route(`/regions/${id}`);
   return (
     <>
       <h1>Permissible regions R_g</h1>
       <div class="two-col">
-        <section class="card">
-          <ModeTabs mode={mode} onMode={setMode} label="How to describe the region job" />
-          {mode === 'form' ? (
-            <RegionForm onCreated={created} />
-          ) : (
-            <DocumentForm kind="RegionSpec" path="/api/regions" submitLabel="Launch region job" onCreated={created} />
-          )}
-        </section>
+        <LaunchCard
+          label="How to describe the region job"
+          kind="RegionSpec"
+          path="/api/regions"
+          submitLabel="Launch region job"
+          form={RegionForm}
+          onCreated={(id) => route(`/regions/${id}`)}
+        />
         <JobList<RegionJob>
           title="Region jobs"
           kind="regions"

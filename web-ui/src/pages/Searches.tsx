@@ -6,7 +6,7 @@ import { useLocation } from 'preact-iso';
 import { useEffect, useMemo, useState } from 'preact/hooks';
 import { get, messageOf, post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, fmt, paramsText, shortId, when } from '../components/common';
-import { DocumentForm, ModeTabs } from '../components/DocumentForm';
+import { LaunchCard } from '../components/DocumentForm';
 import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { JobList } from '../components/ListView';
@@ -105,20 +105,18 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
 
 export function SearchesPage() {
   const { route } = useLocation();
-  const [mode, setMode] = useState<'form' | 'document'>('form');
-  const created = (id: string) => route(`/searches/${id}`);
   return (
     <>
       <h1>Strategy searches</h1>
       <div class="two-col">
-        <section class="card">
-          <ModeTabs mode={mode} onMode={setMode} label="How to describe the search" />
-          {mode === 'form' ? (
-            <SearchForm onCreated={created} />
-          ) : (
-            <DocumentForm kind="SearchSpec" path="/api/searches" submitLabel="Launch search" onCreated={created} />
-          )}
-        </section>
+        <LaunchCard
+          label="How to describe the search"
+          kind="SearchSpec"
+          path="/api/searches"
+          submitLabel="Launch search"
+          form={SearchForm}
+          onCreated={(id) => route(`/searches/${id}`)}
+        />
         <JobList<SearchJob>
           title="Searches"
           kind="searches"
