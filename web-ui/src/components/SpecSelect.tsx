@@ -1,7 +1,19 @@
 import { useGet } from '../hooks';
 import type { Page } from '../types';
 import { shortId } from './common';
+import { Field, type FieldProps } from './form';
 import { useUnits } from '../units';
+
+interface SpecSelectProps {
+  path: string;
+  value: string;
+  onChange: (id: string) => void;
+  /** The first option's text, for a choice that may be left empty. */
+  optional?: string;
+  describe?: (item: { id: string; name: string; [k: string]: unknown }) => string;
+  refresh?: number;
+  query?: Record<string, string>;
+}
 
 /** A select over a stored collection (newest first, up to 200), by id. */
 export function SpecSelect({
@@ -13,16 +25,7 @@ export function SpecSelect({
   describe,
   refresh = 0,
   query,
-}: {
-  path: string;
-  value: string;
-  onChange: (id: string) => void;
-  aria: Record<string, string>;
-  optional?: string;
-  describe?: (item: { id: string; name: string; [k: string]: unknown }) => string;
-  refresh?: number;
-  query?: Record<string, string>;
-}) {
+}: SpecSelectProps & { aria: Record<string, string> }) {
   // Descriptions may show lengths: drawn anew in a new unit choice.
   useUnits();
   const { data, error } = useGet<Page<{ id: string; name: string; [k: string]: unknown }>>(
@@ -40,5 +43,14 @@ export function SpecSelect({
         </option>
       ))}
     </select>
+  );
+}
+
+/** A Field choosing a stored specification (or job) by id. */
+export function SpecField({ label, pointer, deep, hint, class: cls, ...select }: Omit<FieldProps, 'children'> & SpecSelectProps) {
+  return (
+    <Field label={label} pointer={pointer} deep={deep} hint={hint} class={cls}>
+      {(a) => <SpecSelect {...select} aria={a} />}
+    </Field>
   );
 }

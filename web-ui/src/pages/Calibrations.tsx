@@ -10,7 +10,7 @@ import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, pct, shortId } 
 import { Field, Form, TextField, formatFriction, num } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { JobList } from '../components/ListView';
-import { SpecSelect } from '../components/SpecSelect';
+import { SpecField } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import { CALIBRATION_COLORS, benchPlot, chiSquared1, profilePlot } from '../plots';
 import type {
@@ -67,17 +67,15 @@ function StartForm({ initialVerification }: { initialVerification: string }) {
           sure that is (profile likelihood).
         </p>
         <TextField label="Name" pointer="/name" placeholder="optional" value={name} onInput={setName} />
-        <Field label="Verification" pointer={['/verification_id', '/bench']} hint="Its region's setup (object, fingers, motion, support) is the model fitted.">
-          {(a) => (
-            <SpecSelect
-              path="/api/verifications"
-              value={verificationId}
-              onChange={setVerificationId}
-              aria={a}
-              describe={describeVerification}
-            />
-          )}
-        </Field>
+        <SpecField
+          label="Verification"
+          pointer={['/verification_id', '/bench']}
+          hint="Its region's setup (object, fingers, motion, support) is the model fitted."
+          path="/api/verifications"
+          value={verificationId}
+          onChange={setVerificationId}
+          describe={describeVerification}
+        />
         <Field label="Fingertip label" pointer="/fingertip" hint={labels.size ? 'Fit only the outcomes with this label.' : 'This verification labels no fingertips: all its outcomes are fitted.'}>
           {(a) => (
             <select {...a} value={fingertip} onChange={(e) => setFingertip(e.currentTarget.value)} disabled={!labels.size}>

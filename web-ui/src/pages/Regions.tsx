@@ -6,11 +6,11 @@ import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
 import { Exports, Loading, PlotBox, shortId, when } from '../components/common';
 import { LaunchCard } from '../components/DocumentForm';
-import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
+import { Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { JobList } from '../components/ListView';
 import { Replay, type ReplayPose } from '../components/Replay';
-import { SpecSelect } from '../components/SpecSelect';
+import { SpecField } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import type * as Plot from '@observablehq/plot';
 import { type Cell, dataPoint, layerCount, layerTheta, nearestCell, regionPlot } from '../plots';
@@ -62,15 +62,9 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
     <Form label="New region job" submitLabel="Launch region job" onSubmit={submit}>
       <h3>Map a permissible region R_g</h3>
       <TextField label="Name" pointer="/name" value={name} onInput={setName} />
-      <Field label="Object" pointer={['/object_id', '/object']} deep>
-        {(a) => <SpecSelect path="/api/objects" value={objectId} onChange={setObjectId} aria={a} />}
-      </Field>
-      <Field label="Hand (fingers and motion)" pointer={['/hand_id', '/fingers', '/motion']} deep>
-        {(a) => <SpecSelect path="/api/hands" value={handId} onChange={setHandId} aria={a} />}
-      </Field>
-      <Field label="Error region R_a (optional)" pointer={['/ra_id', '/ra']} deep>
-        {(a) => <SpecSelect path="/api/error-regions" value={raId} onChange={setRaId} aria={a} optional="none" />}
-      </Field>
+      <SpecField label="Object" pointer={['/object_id', '/object']} deep path="/api/objects" value={objectId} onChange={setObjectId} />
+      <SpecField label="Hand (fingers and motion)" pointer={['/hand_id', '/fingers', '/motion']} deep path="/api/hands" value={handId} onChange={setHandId} />
+      <SpecField label="Error region R_a (optional)" pointer={['/ra_id', '/ra']} deep path="/api/error-regions" value={raId} onChange={setRaId} optional="none" />
       <fieldset>
         <legend>Lattice of initial poses [{L}]</legend>
         <div class="row">

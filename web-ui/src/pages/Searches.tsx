@@ -7,10 +7,10 @@ import { useEffect, useMemo, useState } from 'preact/hooks';
 import { get, messageOf, post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, fmt, paramsText, shortId, when } from '../components/common';
 import { LaunchCard } from '../components/DocumentForm';
-import { Field, Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
+import { Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { JobList } from '../components/ListView';
-import { SpecSelect } from '../components/SpecSelect';
+import { SpecField } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import { objectivePlot, paramPlot, simulationsPlot } from '../plots';
 import { label as ul, show, siOf, useQuantity, useUnits } from '../units';
@@ -52,18 +52,10 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
     <Form label="New search" submitLabel="Launch search" onSubmit={submit}>
       <h3>Search the optimal robust strategy</h3>
       <TextField label="Name" pointer="/name" value={name} onInput={setName} />
-      <Field label="Object" pointer={['/object_id', '/object']} deep>
-        {(a) => <SpecSelect path="/api/objects" value={objectId} onChange={setObjectId} aria={a} />}
-      </Field>
-      <Field label="Hand (searched parameters left out)" pointer={['/hand_id', '/fingers', '/motion']} deep>
-        {(a) => <SpecSelect path="/api/hands" value={handId} onChange={setHandId} aria={a} />}
-      </Field>
-      <Field label="Error region R_a" pointer={['/ra_id', '/ra']} deep>
-        {(a) => <SpecSelect path="/api/error-regions" value={raId} onChange={setRaId} aria={a} />}
-      </Field>
-      <Field label="Strategy space" pointer={['/space_id', '/space']} deep>
-        {(a) => <SpecSelect path="/api/spaces" value={spaceId} onChange={setSpaceId} aria={a} />}
-      </Field>
+      <SpecField label="Object" pointer={['/object_id', '/object']} deep path="/api/objects" value={objectId} onChange={setObjectId} />
+      <SpecField label="Hand (searched parameters left out)" pointer={['/hand_id', '/fingers', '/motion']} deep path="/api/hands" value={handId} onChange={setHandId} />
+      <SpecField label="Error region R_a" pointer={['/ra_id', '/ra']} deep path="/api/error-regions" value={raId} onChange={setRaId} />
+      <SpecField label="Strategy space" pointer={['/space_id', '/space']} deep path="/api/spaces" value={spaceId} onChange={setSpaceId} />
       <div class="row">
         <TextField
           label={ul('R_a lattice step', 'length', units)}
