@@ -1,6 +1,7 @@
 // Two regions, two verifications, or one of each side by side, with GET /api/compare's agreement on
 // the poses they share.
 
+import type { ComponentChildren } from 'preact';
 import { useLocation } from 'preact-iso';
 import { ErrorNote, Loading, pct, shortId, when } from '../components/common';
 import { useGet } from '../hooks';
@@ -37,6 +38,19 @@ function Picker({ id, label, value, onChange }: { id: string; label: string; val
   );
 }
 
+/** One side's card: what it is, linked, a line of its numbers, and its figure. */
+function Side({ label, href, name, summary, children }: { label: string; href: string; name: string; summary: ComponentChildren; children: ComponentChildren }) {
+  return (
+    <section class="card side" aria-label={label}>
+      <h2>
+        {label}: <a href={href}>{name}</a>
+      </h2>
+      <p class="side-summary">{summary}</p>
+      {children}
+    </section>
+  );
+}
+
 function SidePanel({ id, kind, label }: { id: string; kind: 'region' | 'verification'; label: string }) {
   useUnits();
   const region = useGet<RegionJob>(kind === 'region' ? `/api/regions/${id}` : null);
@@ -46,29 +60,25 @@ function SidePanel({ id, kind, label }: { id: string; kind: 'region' | 'verifica
     const r = region.data;
     if (!r) return <Loading what="the region" error={region.error} />;
     return (
-      <section class="card side" aria-label={label}>
-        <h2>
-          {label}: <a href={`/regions/${r.id}`}>{r.name || shortId(r.id)}</a>
-        </h2>
-        <p class="side-summary">{regionSummary(r.result)}</p>
+      <Side label={label} href={`/regions/${r.id}`} name={r.name || shortId(r.id)} summary={regionSummary(r.result)}>
         {r.result && (
           <RegionFigure id={`cmp-${label}`} result={r.result} geometry={geometry.data} goal={goalOf(r.spec)} replay={false} />
         )}
-      </section>
+      </Side>
     );
   }
   const v = verification.data;
   if (!v) return <Loading what="the verification" error={verification.error} />;
+  const a = v.agreement;
   return (
-    <section class="card side" aria-label={label}>
-      <h2>
-        {label}: <a href={`/verifications/${v.id}`}>{v.name || shortId(v.id)}</a>
-      </h2>
-      <p class="side-summary">
-        {v.agreement.points} poses; accuracy {pct(v.agreement.accuracy)}, IoU {pct(v.agreement.iou)} against its region
-      </p>
+    <Side
+      label={label}
+      href={`/verifications/${v.id}`}
+      name={v.name || shortId(v.id)}
+      summary={`${a.points} poses; accuracy ${pct(a.accuracy)}, IoU ${pct(a.iou)} against its region`}
+    >
       <BenchFigure v={v} />
-    </section>
+    </Side>
   );
 }
 
