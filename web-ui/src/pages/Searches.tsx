@@ -233,6 +233,20 @@ function TrialsTable({ trials }: { trials: Trial[] }) {
   );
 }
 
+/** Which parameter an axis of the scatter plots. */
+function AxisSelect({ id, label, names, value, onChange }: { id: string; label: string; names: string[]; value: string; onChange: (name: string) => void }) {
+  return (
+    <div class="field inline">
+      <label for={id}>{label}</label>
+      <select id={id} value={value} onChange={(e) => onChange(e.currentTarget.value)}>
+        {names.map((n) => (
+          <option key={n}>{n}</option>
+        ))}
+      </select>
+    </div>
+  );
+}
+
 function ParamScatter({ trials, optimum }: { trials: Trial[]; optimum: Record<string, number> | null }) {
   const names = useMemo(() => {
     const s = new Set<string>();
@@ -247,22 +261,8 @@ function ParamScatter({ trials, optimum }: { trials: Trial[]; optimum: Record<st
   return (
     <>
       <div class="row">
-        <div class="field inline">
-          <label for="param-x">Horizontal</label>
-          <select id="param-x" value={x} onChange={(e) => setPx(e.currentTarget.value)}>
-            {names.map((n) => (
-              <option key={n}>{n}</option>
-            ))}
-          </select>
-        </div>
-        <div class="field inline">
-          <label for="param-y">Vertical</label>
-          <select id="param-y" value={y} onChange={(e) => setPy(e.currentTarget.value)}>
-            {names.map((n) => (
-              <option key={n}>{n}</option>
-            ))}
-          </select>
-        </div>
+        <AxisSelect id="param-x" label="Horizontal" names={names} value={x} onChange={setPx} />
+        <AxisSelect id="param-y" label="Vertical" names={names} value={y} onChange={setPy} />
       </div>
       <PlotBox
         label={`Trials over ${x} and ${y}`}
