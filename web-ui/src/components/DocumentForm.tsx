@@ -3,6 +3,7 @@
 // and can be selected in it.
 
 import type { ComponentType } from 'preact';
+import { useLocation } from 'preact-iso';
 import { useRef, useState } from 'preact/hooks';
 import { ApiError, messageOf, request } from '../api';
 import { EXAMPLES, exampleBody, exampleByFile, type DocKind } from '../examples';
@@ -287,31 +288,36 @@ export function ModeTabs({
   );
 }
 
-/** The card that starts a job: its form over stored specifications or a pasted document, with the tabs between them. */
+/** The document each collection of jobs is started with. */
+const JOB_DOCUMENTS = { regions: 'RegionSpec', searches: 'SearchSpec' } as const;
+
+/**
+ * The card that starts a job: its form over stored specifications or a pasted document, with the tabs
+ * between them; the job started is opened.
+ */
 export function LaunchCard({
-  label,
   kind,
-  path,
+  label,
   submitLabel,
   form: JobForm,
-  onCreated,
 }: {
+  /** The collection: `/api/{kind}` in the API, `/{kind}/{id}` a job's page. */
+  kind: keyof typeof JOB_DOCUMENTS;
   /** Names the tabs. */
   label: string;
-  kind: Extract<DocKind, 'RegionSpec' | 'SearchSpec'>;
-  path: string;
   submitLabel: string;
   form: ComponentType<{ onCreated: (id: string) => void }>;
-  onCreated: (id: string) => void;
 }) {
+  const { route } = useLocation();
   const [mode, setMode] = useState<'form' | 'document'>('form');
+  const created = (id: string) => route(`/${kind}/${id}`);
   return (
     <section class="card">
       <ModeTabs mode={mode} onMode={setMode} label={label} />
       {mode === 'form' ? (
-        <JobForm onCreated={onCreated} />
+        <JobForm onCreated={created} />
       ) : (
-        <DocumentForm kind={kind} path={path} submitLabel={submitLabel} onCreated={onCreated} />
+        <DocumentForm kind={JOB_DOCUMENTS[kind]} path={`/api/${kind}`} submitLabel={submitLabel} onCreated={created} />
       )}
     </section>
   );

@@ -1,7 +1,6 @@
 // Region jobs: the launch form and list, and the region view of Figs. 9 and 11 with hover, click to
 // replay, a theta-slice selector, exports and the job's live progress.
 
-import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
 import { post } from '../api';
 import { Exports, Loading, PlotBox, shortId, when } from '../components/common';
@@ -121,19 +120,11 @@ export function regionSummary(r: RegionResult | null, u: Units = getUnits()): st
 }
 
 export function RegionsPage() {
-  const { route } = useLocation();
   return (
     <>
       <h1>Permissible regions R_g</h1>
       <div class="two-col">
-        <LaunchCard
-          label="How to describe the region job"
-          kind="RegionSpec"
-          path="/api/regions"
-          submitLabel="Launch region job"
-          form={RegionForm}
-          onCreated={(id) => route(`/regions/${id}`)}
-        />
+        <LaunchCard kind="regions" label="How to describe the region job" submitLabel="Launch region job" form={RegionForm} />
         <JobList<RegionJob>
           title="Region jobs"
           kind="regions"

@@ -2,7 +2,6 @@
 // simulations against trial, trials in parameter space, the optimum's finger paths with R_a and R_g,
 // and the ask/tell panel of bench-oracle searches.
 
-import { useLocation } from 'preact-iso';
 import { useEffect, useMemo, useState } from 'preact/hooks';
 import { get, messageOf, post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, fmt, paramsText, shortId, when } from '../components/common';
@@ -96,19 +95,11 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
 }
 
 export function SearchesPage() {
-  const { route } = useLocation();
   return (
     <>
       <h1>Strategy searches</h1>
       <div class="two-col">
-        <LaunchCard
-          label="How to describe the search"
-          kind="SearchSpec"
-          path="/api/searches"
-          submitLabel="Launch search"
-          form={SearchForm}
-          onCreated={(id) => route(`/searches/${id}`)}
-        />
+        <LaunchCard kind="searches" label="How to describe the search" submitLabel="Launch search" form={SearchForm} />
         <JobList<SearchJob>
           title="Searches"
           kind="searches"
