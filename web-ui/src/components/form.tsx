@@ -3,7 +3,7 @@
 
 import { createContext, type ComponentChildren } from 'preact';
 import { useContext, useState } from 'preact/hooks';
-import { ApiError, messageOf } from '../api';
+import { ApiError, messageOf, post } from '../api';
 import type { FieldError } from '../types';
 import { type Quantity, toSI, unitOf, useUnitText, useUnits } from '../units';
 
@@ -191,6 +191,33 @@ export function Form({ onSubmit, submitLabel, children, label, success, class: c
         <FormErrors other={other} />
       </form>
     </FormCtx.Provider>
+  );
+}
+
+/** A Form's props but its submit: where the document goes, the heading, how it is built and who gets the answer. */
+export type NamedFormProps<A> = Omit<FormProps, 'onSubmit'> & {
+  path: string;
+  heading: string;
+  build: () => Record<string, unknown>;
+  onSent: (answer: A) => void;
+};
+
+/**
+ * A form sending a named document to `path`: the name field, then `children`; `build` makes the rest of the
+ * document from what is typed (throwing a labelled Error for text that does not parse), and `onSent` gets
+ * the answer.
+ */
+export function NamedForm<A>({ path, heading, build, onSent, children, ...form }: NamedFormProps<A>) {
+  const [name, setName] = useState('');
+  const submit = async () => {
+    onSent(await post<A>(path, { name: name || undefined, ...build() }));
+  };
+  return (
+    <Form {...form} onSubmit={submit}>
+      <h3>{heading}</h3>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+      {children}
+    </Form>
   );
 }
 

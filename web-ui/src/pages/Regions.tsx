@@ -2,10 +2,9 @@
 // replay, a theta-slice selector, exports and the job's live progress.
 
 import { useMemo, useState } from 'preact/hooks';
-import { post } from '../api';
 import { Exports, Loading, PlotBox, shortId, when } from '../components/common';
 import { LaunchCard } from '../components/DocumentForm';
-import { Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
+import { NamedForm, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { JobList } from '../components/ListView';
 import { Replay, type ReplayPose } from '../components/Replay';
@@ -17,7 +16,6 @@ import type { Geometry, Pose, RegionJob, RegionResult } from '../types';
 import { type Units, getUnits, label as ul, show, siOf, unitOf, useQuantity, useUnitText, useUnits } from '../units';
 
 function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
-  const [name, setName] = useState('');
   const [objectId, setObjectId] = useState('');
   const [handId, setHandId] = useState('');
   const [raId, setRaId] = useState('');
@@ -36,7 +34,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
   const support = useSupport();
   const L = unitOf('length', units);
   const A = unitOf('angle', units);
-  const submit = async () => {
+  const build = () => {
     const len = (t: string) => siOf('length', t);
     const grid: Record<string, unknown> = { x: [len(xMin), len(xMax)], y: [len(yMin), len(yMax)], step: len(step) };
     if (thetaMin.trim() || thetaMax.trim() || thetaStep.trim()) {
@@ -44,7 +42,6 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
       grid.theta_step = siOf('angle', thetaStep);
     }
     const body: Record<string, unknown> = {
-      name: name || undefined,
       object_id: objectId || null,
       hand_id: handId || null,
       grid,
@@ -54,13 +51,17 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
     const sup = support.build();
     if (sup) body.support = sup;
     if (method === 'adaptive') body.evaluation = { method: 'adaptive' };
-    const res = await post<{ id: string }>('/api/regions', body);
-    onCreated(res.id);
+    return body;
   };
   return (
-    <Form label="New region job" submitLabel="Launch region job" onSubmit={submit}>
-      <h3>Map a permissible region R_g</h3>
-      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+    <NamedForm
+      path="/api/regions"
+      label="New region job"
+      heading="Map a permissible region R_g"
+      submitLabel="Launch region job"
+      build={build}
+      onSent={(job: { id: string }) => onCreated(job.id)}
+    >
       <SpecField label="Object" pointer={['/object_id', '/object']} deep path="/api/objects" value={objectId} onChange={setObjectId} />
       <SpecField label="Hand (fingers and motion)" pointer={['/hand_id', '/fingers', '/motion']} deep path="/api/hands" value={handId} onChange={setHandId} />
       <SpecField label="Error region R_a (optional)" pointer={['/ra_id', '/ra']} deep path="/api/error-regions" value={raId} onChange={setRaId} optional="none" />
@@ -97,7 +98,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
         </div>
       </fieldset>
       <SupportFields s={support} />
-    </Form>
+    </NamedForm>
   );
 }
 

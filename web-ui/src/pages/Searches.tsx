@@ -6,7 +6,7 @@ import { useEffect, useMemo, useState } from 'preact/hooks';
 import { get, messageOf, post } from '../api';
 import { ErrorNote, Exports, Loading, PlotBox, fmt, paramsText, shortId, when } from '../components/common';
 import { LaunchCard } from '../components/DocumentForm';
-import { Form, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
+import { NamedForm, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
 import { JobList } from '../components/ListView';
 import { SpecField } from '../components/SpecSelect';
@@ -17,7 +17,6 @@ import type { Optimum, Page, Proposal, SearchJob, Trial } from '../types';
 import { RegionFigure } from './Regions';
 
 function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
-  const [name, setName] = useState('');
   const [objectId, setObjectId] = useState('');
   const [handId, setHandId] = useState('');
   const [raId, setRaId] = useState('');
@@ -29,9 +28,8 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [seed, setSeed] = useState('1');
   const [oracle, setOracle] = useState('simulation');
   const support = useSupport();
-  const submit = async () => {
+  const build = () => {
     const body: Record<string, unknown> = {
-      name: name || undefined,
       object_id: objectId || null,
       hand_id: handId || null,
       ra_id: raId || null,
@@ -44,13 +42,17 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
     if (oracle !== 'simulation') body.oracle = oracle;
     const sup = support.build();
     if (sup) body.support = sup;
-    const res = await post<{ id: string }>('/api/searches', body);
-    onCreated(res.id);
+    return body;
   };
   return (
-    <Form label="New search" submitLabel="Launch search" onSubmit={submit}>
-      <h3>Search the optimal robust strategy</h3>
-      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+    <NamedForm
+      path="/api/searches"
+      label="New search"
+      heading="Search the optimal robust strategy"
+      submitLabel="Launch search"
+      build={build}
+      onSent={(job: { id: string }) => onCreated(job.id)}
+    >
       <SpecField label="Object" pointer={['/object_id', '/object']} deep path="/api/objects" value={objectId} onChange={setObjectId} />
       <SpecField label="Hand (searched parameters left out)" pointer={['/hand_id', '/fingers', '/motion']} deep path="/api/hands" value={handId} onChange={setHandId} />
       <SpecField label="Error region R_a" pointer={['/ra_id', '/ra']} deep path="/api/error-regions" value={raId} onChange={setRaId} />
@@ -90,7 +92,7 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
         />
       </div>
       <SupportFields s={support} />
-    </Form>
+    </NamedForm>
   );
 }
 

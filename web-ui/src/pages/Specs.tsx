@@ -2,12 +2,12 @@
 // filterable, paged list.
 
 import * as Plot from '@observablehq/plot';
-import type { ComponentChildren, ComponentType } from 'preact';
+import type { ComponentType } from 'preact';
 import { useRef, useState } from 'preact/hooks';
-import { del, post } from '../api';
+import { del } from '../api';
 import { PlotBox, fmt, shortId, when } from '../components/common';
 import { dataPoint } from '../plots';
-import { Field, Form, SelectField, TextField, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
+import { Field, NamedForm, type NamedFormProps, SelectField, TextField, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
 import { ListView } from '../components/ListView';
 import type { ErrorRegionSpec, FingersSpec, HandSpec, ObjectSpec, Point, SpaceSpec, Stored } from '../types';
 import {
@@ -130,39 +130,9 @@ function DeleteButton({ path, reload, what }: { path: string; reload: () => void
   );
 }
 
-/** A form that stores a named specification: the name, then `children`, from which `build` makes the document. */
-function StoreForm<S>({
-  path,
-  label,
-  heading,
-  submitLabel,
-  success,
-  build,
-  onCreated,
-  children,
-}: {
-  path: string;
-  label: string;
-  heading: string;
-  submitLabel: string;
-  success: string;
-  /** Throws a labelled Error for text that does not parse. */
-  build: () => S;
-  onCreated: () => void;
-  children: ComponentChildren;
-}) {
-  const [name, setName] = useState('');
-  const submit = async () => {
-    await post(path, { name: name || undefined, spec: build() });
-    onCreated();
-  };
-  return (
-    <Form label={label} submitLabel={submitLabel} onSubmit={submit} success={success}>
-      <h3>{heading}</h3>
-      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
-      {children}
-    </Form>
-  );
+/** A form that stores a named specification: the document is `{name, spec}`, `build` making the spec. */
+function StoreForm<S>({ build, onCreated, ...form }: Omit<NamedFormProps<unknown>, 'build' | 'onSent'> & { build: () => S; onCreated: () => void }) {
+  return <NamedForm {...form} build={() => ({ spec: build() })} onSent={onCreated} />;
 }
 
 /** A polygon drawn by clicking on a plot in mm: each click adds a vertex. */
