@@ -3,7 +3,7 @@
 
 import { createContext, type ComponentChildren } from 'preact';
 import { useContext, useState } from 'preact/hooks';
-import { ApiError, messageOf } from '../api';
+import { ApiError, messageOf, post } from '../api';
 import type { FieldError } from '../types';
 import { type Quantity, toSI, unitOf, useUnitText, useUnits } from '../units';
 
@@ -78,6 +78,57 @@ export function Field({ label, pointer, deep, hint, children, class: cls }: Fiel
   );
 }
 
+/** A Field of one text input, kept as typed: `onInput` gets the text of each edit. */
+export function TextField({
+  value,
+  onInput,
+  inputMode,
+  placeholder,
+  ...field
+}: Omit<FieldProps, 'children'> & {
+  value: string;
+  onInput: (text: string) => void;
+  /** The keyboard a touch screen offers (numbers stay text until the request is built). */
+  inputMode?: 'decimal' | 'numeric';
+  placeholder?: string;
+}) {
+  return (
+    <Field {...field}>
+      {(a) => (
+        <input
+          {...a}
+          inputMode={inputMode}
+          placeholder={placeholder}
+          value={value}
+          onInput={(e) => onInput(e.currentTarget.value)}
+        />
+      )}
+    </Field>
+  );
+}
+
+/** A Field choosing one of fixed `options` (value → what the option reads), in their order. */
+export function SelectField<V extends string>({
+  value,
+  onChange,
+  options,
+  ...field
+}: Omit<FieldProps, 'children'> & { value: V; onChange: (value: V) => void; options: Record<V, string> }) {
+  return (
+    <Field {...field}>
+      {(a) => (
+        <select {...a} value={value} onChange={(e) => onChange(e.currentTarget.value as V)}>
+          {(Object.entries(options) as [V, string][]).map(([v, label]) => (
+            <option key={v} value={v}>
+              {label}
+            </option>
+          ))}
+        </select>
+      )}
+    </Field>
+  );
+}
+
 function claims(claimed: Set<string>, pointer: string): boolean {
   if (claimed.has(pointer)) return true;
   for (const c of claimed) {
@@ -143,6 +194,33 @@ export function Form({ onSubmit, submitLabel, children, label, success, class: c
   );
 }
 
+/** A Form's props but its submit: where the document goes, the heading, how it is built and who gets the answer. */
+export type NamedFormProps<A> = Omit<FormProps, 'onSubmit'> & {
+  path: string;
+  heading: string;
+  build: () => Record<string, unknown>;
+  onSent: (answer: A) => void;
+};
+
+/**
+ * A form sending a named document to `path`: the name field, then `children`; `build` makes the rest of the
+ * document from what is typed (throwing a labelled Error for text that does not parse), and `onSent` gets
+ * the answer.
+ */
+export function NamedForm<A>({ path, heading, build, onSent, children, ...form }: NamedFormProps<A>) {
+  const [name, setName] = useState('');
+  const submit = async () => {
+    onSent(await post<A>(path, { name: name || undefined, ...build() }));
+  };
+  return (
+    <Form {...form} onSubmit={submit}>
+      <h3>{heading}</h3>
+      <TextField label="Name" pointer="/name" value={name} onInput={setName} />
+      {children}
+    </Form>
+  );
+}
+
 /** The answer's problem, with the field errors no field of the form claimed (rendered after the fields). */
 function FormErrors({ other }: { other: string | null }) {
   const { error, claimed } = useContext(FormCtx);
@@ -173,25 +251,34 @@ export function num(s: string): number {
   return t === '' ? NaN : Number(t);
 }
 
-/** Parses "x, y" pairs (one per line or separated by ;) into points; throws a labelled Error. */
-export function parsePoints(text: string): [number, number][] {
-  const pts: [number, number][] = [];
-  const parts = text
+/**
+ * The numbers of text typed as rows (one per line or separated by ;), each row as typed and its numbers;
+ * brackets and parentheses are ignored, and whatever is not a number is NaN.
+ */
+function numberRows(text: string): { row: string; values: number[] }[] {
+  return text
     .split(/[\n;]+/)
     .map((s) => s.trim())
-    .filter(Boolean);
-  for (const p of parts) {
-    const xy = p
-      .replace(/[[\]()]/g, '')
-      .split(/[,\s]+/)
-      .filter(Boolean)
-      .map(Number);
-    if (xy.length !== 2 || xy.some((v) => !Number.isFinite(v))) {
-      throw new Error(`"${p}" is not a vertex "x, y"`);
-    }
-    pts.push([xy[0], xy[1]]);
-  }
-  return pts;
+    .filter(Boolean)
+    .map((row) => ({
+      row,
+      values: row
+        .replace(/[[\]()]/g, '')
+        .split(/[,\s]+/)
+        .filter(Boolean)
+        .map(Number),
+    }));
+}
+
+/** Whether a row holds `n` finite numbers. */
+const holds = (values: number[], n: number) => values.length === n && values.every((v) => Number.isFinite(v));
+
+/** Parses "x, y" pairs (one per line or separated by ;) into points; throws a labelled Error. */
+export function parsePoints(text: string): [number, number][] {
+  return numberRows(text).map(({ row, values }): [number, number] => {
+    if (!holds(values, 2)) throw new Error(`"${row}" is not a vertex "x, y"`);
+    return [values[0], values[1]];
+  });
 }
 
 export function formatPoints(pts: [number, number][]): string {
@@ -220,23 +307,10 @@ export function formatFriction(f: number | number[] | undefined): string {
 
 /** Feet typed as "x, y, w" per line, x and y in the chosen length unit (object frame): [x, y, w] with x, y in metres. */
 export function parseFeet(text: string): [number, number, number][] {
-  const feet: [number, number, number][] = [];
-  const lines = text
-    .split(/[\n;]+/)
-    .map((s) => s.trim())
-    .filter(Boolean);
-  lines.forEach((line, i) => {
-    const v = line
-      .replace(/[[\]()]/g, '')
-      .split(/[,\s]+/)
-      .filter(Boolean)
-      .map(Number);
-    if (v.length !== 3 || v.some((c) => !Number.isFinite(c))) {
-      throw new Error(`foot ${i + 1} (“${line}”) is not “x, y, w” (x, y in ${unitOf('length')}, w > 0)`);
-    }
-    feet.push([toSI('length', v[0]), toSI('length', v[1]), v[2]]);
+  return numberRows(text).map(({ row, values }, i): [number, number, number] => {
+    if (!holds(values, 3)) throw new Error(`foot ${i + 1} (“${row}”) is not “x, y, w” (x, y in ${unitOf('length')}, w > 0)`);
+    return [toSI('length', values[0]), toSI('length', values[1]), values[2]];
   });
-  return feet;
 }
 
 /** The columns of the feet: x, y in the chosen length unit, a weight. */
@@ -268,24 +342,17 @@ export function SupportFields({ s }: { s: ReturnType<typeof useSupport> }) {
     <fieldset class="support-fields">
       <legend>Floor support (optional)</legend>
       <div class="row three">
-        <Field label="Floor friction μ" pointer="/support/mu" hint="blank: 0.3">
-          {(a) => <input {...a} inputMode="decimal" value={s.mu} onInput={(e) => s.setMu(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Mass [kg]" pointer="/support/mass" hint="blank: 0.0195">
-          {(a) => <input {...a} inputMode="decimal" value={s.mass} onInput={(e) => s.setMass(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Gravity [m/s²]" pointer="/support/gravity" hint="blank: 9.81">
-          {(a) => <input {...a} inputMode="decimal" value={s.gravity} onInput={(e) => s.setGravity(e.currentTarget.value)} />}
-        </Field>
+        <TextField label="Floor friction μ" pointer="/support/mu" hint="blank: 0.3" inputMode="decimal" value={s.mu} onInput={s.setMu} />
+        <TextField label="Mass [kg]" pointer="/support/mass" hint="blank: 0.0195" inputMode="decimal" value={s.mass} onInput={s.setMass} />
+        <TextField label="Gravity [m/s²]" pointer="/support/gravity" hint="blank: 9.81" inputMode="decimal" value={s.gravity} onInput={s.setGravity} />
       </div>
-      <Field label="Pressure under the part" pointer={['/support/pressure', '/support/pressure/kind']}>
-        {(a) => (
-          <select {...a} value={s.pressure} onChange={(e) => s.setPressure(e.currentTarget.value as 'uniform' | 'points')}>
-            <option value="uniform">uniform over the footprint</option>
-            <option value="points">on feet (support points)</option>
-          </select>
-        )}
-      </Field>
+      <SelectField
+        label="Pressure under the part"
+        pointer={['/support/pressure', '/support/pressure/kind']}
+        value={s.pressure}
+        onChange={s.setPressure}
+        options={{ uniform: 'uniform over the footprint', points: 'on feet (support points)' }}
+      />
       {s.pressure === 'points' && (
         <Field
           label={`Feet: one “x, y, w” per line, x and y in ${L} (object frame), weight w > 0`}

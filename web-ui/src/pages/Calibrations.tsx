@@ -6,11 +6,11 @@
 import { useLocation } from 'preact-iso';
 import { useEffect, useState } from 'preact/hooks';
 import { messageOf, post } from '../api';
-import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, pct, shortId, when } from '../components/common';
-import { Field, Form, formatFriction, num } from '../components/form';
+import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, pct, shortId } from '../components/common';
+import { Field, Form, TextField, formatFriction, num } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
-import { ListView } from '../components/ListView';
-import { SpecSelect } from '../components/SpecSelect';
+import { JobList } from '../components/ListView';
+import { SpecField } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import { CALIBRATION_COLORS, benchPlot, chiSquared1, profilePlot } from '../plots';
 import type {
@@ -66,20 +66,16 @@ function StartForm({ initialVerification }: { initialVerification: string }) {
           Fits the fingertip friction μ_c that best explains a verification's outcomes, with a label-noise term, and tells how
           sure that is (profile likelihood).
         </p>
-        <Field label="Name" pointer="/name">
-          {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} placeholder="optional" />}
-        </Field>
-        <Field label="Verification" pointer={['/verification_id', '/bench']} hint="Its region's setup (object, fingers, motion, support) is the model fitted.">
-          {(a) => (
-            <SpecSelect
-              path="/api/verifications"
-              value={verificationId}
-              onChange={setVerificationId}
-              aria={a}
-              describe={describeVerification}
-            />
-          )}
-        </Field>
+        <TextField label="Name" pointer="/name" placeholder="optional" value={name} onInput={setName} />
+        <SpecField
+          label="Verification"
+          pointer={['/verification_id', '/bench']}
+          hint="Its region's setup (object, fingers, motion, support) is the model fitted."
+          path="/api/verifications"
+          value={verificationId}
+          onChange={setVerificationId}
+          describe={describeVerification}
+        />
         <Field label="Fingertip label" pointer="/fingertip" hint={labels.size ? 'Fit only the outcomes with this label.' : 'This verification labels no fingertips: all its outcomes are fitted.'}>
           {(a) => (
             <select {...a} value={fingertip} onChange={(e) => setFingertip(e.currentTarget.value)} disabled={!labels.size}>
@@ -94,19 +90,18 @@ function StartForm({ initialVerification }: { initialVerification: string }) {
         </Field>
         <fieldset class="row cal-range">
           <legend>Range of μ_c</legend>
-          <Field label="μ_c min" pointer="/fit/finger_friction/min">
-            {(a) => <input {...a} inputMode="decimal" value={min} onInput={(e) => setMin(e.currentTarget.value)} />}
-          </Field>
-          <Field label="μ_c max" pointer="/fit/finger_friction/max">
-            {(a) => <input {...a} inputMode="decimal" value={max} onInput={(e) => setMax(e.currentTarget.value)} />}
-          </Field>
-          <Field label="steps" pointer="/fit/finger_friction/steps">
-            {(a) => <input {...a} inputMode="numeric" value={steps} onInput={(e) => setSteps(e.currentTarget.value)} />}
-          </Field>
+          <TextField label="μ_c min" pointer="/fit/finger_friction/min" inputMode="decimal" value={min} onInput={setMin} />
+          <TextField label="μ_c max" pointer="/fit/finger_friction/max" inputMode="decimal" value={max} onInput={setMax} />
+          <TextField label="steps" pointer="/fit/finger_friction/steps" inputMode="numeric" value={steps} onInput={setSteps} />
         </fieldset>
-        <Field label="Confidence level" pointer="/level" hint="Between 0.5 and 0.9999; the set is where 2 (L_max − L) ≤ χ²₁(level).">
-          {(a) => <input {...a} inputMode="decimal" value={level} onInput={(e) => setLevel(e.currentTarget.value)} />}
-        </Field>
+        <TextField
+          label="Confidence level"
+          pointer="/level"
+          hint="Between 0.5 and 0.9999; the set is where 2 (L_max − L) ≤ χ²₁(level)."
+          inputMode="decimal"
+          value={level}
+          onInput={setLevel}
+        />
       </Form>
     </section>
   );
@@ -121,26 +116,17 @@ export function CalibrationsPage() {
       <h1>Calibration</h1>
       <div class="two-col">
         <StartForm initialVerification={query.verification_id ?? ''} />
-        <ListView<CalibrationJob>
+        <JobList<CalibrationJob>
           title="Calibrations"
-          path="/api/calibrations"
-          filters={[
-            {
-              param: 'status',
-              label: 'Status',
-              options: ['queued', 'running', 'completed', 'failed', 'cancelled'].map((s) => ({ value: s, label: s })),
-            },
-          ]}
+          kind="calibrations"
+          label="Calibration"
           columns={[
-            { label: 'Calibration', cell: (c) => <a href={`/calibrations/${c.id}`}>{c.name || shortId(c.id)}</a> },
-            { label: 'Status', cell: (c) => <StatusBadge status={c.status} /> },
             { label: 'μ_c', cell: (c) => (c.result ? fmt(c.result.parameters.finger_friction) : '—') },
             {
               label: 'Confidence set',
               cell: (c) =>
                 c.result ? `${setText(c.result.confidence.sets.finger_friction)} (${c.result.confidence.level * 100} %)` : '—',
             },
-            { label: 'Created', cell: (c) => when(c.created_at) },
           ]}
         />
       </div>
@@ -346,7 +332,7 @@ function BenchPanel({
 function AfterPanel({ regionJobId, bench, ra, mu }: { regionJobId: string; bench: CalibrationSpec['bench']; ra?: Geometry['ra']; mu: number }) {
   const job = usePolledJob<RegionJob>(`/api/regions/${regionJobId}`);
   const j = job.data;
-  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the calibrated region" />;
+  if (!j) return <Loading what="the calibrated region" error={job.error} />;
   if (j.status !== 'completed' || !j.result) {
     return (
       <div class="cal-panel after pending" aria-live="polite">
@@ -443,9 +429,14 @@ function Apply({ id }: { id: string }) {
   return (
     <>
       <Form label="Apply the calibration" submitLabel="Apply: store the calibrated hand" onSubmit={submit}>
-        <Field label="Hand name" pointer="/name" hint="Default: “calibrated” and the fingertip label.">
-          {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} placeholder="optional" />}
-        </Field>
+        <TextField
+          label="Hand name"
+          pointer="/name"
+          hint="Default: “calibrated” and the fingertip label."
+          placeholder="optional"
+          value={name}
+          onInput={setName}
+        />
       </Form>
       {applied && (
         <p class="cal-applied" role="status">
@@ -589,22 +580,13 @@ function Fitted({ job }: { job: CalibrationJob }) {
 export function CalibrationPage({ id }: { id: string }) {
   const job = usePolledJob<CalibrationJob>(`/api/calibrations/${id}`);
   const j = job.data;
-  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the calibration" />;
+  if (!j) return <Loading what="the calibration" error={job.error} />;
   return (
     <>
       <h1>Calibration {j.name || shortId(j.id)}</h1>
       <section class="card" aria-labelledby="prog-h">
         <h2 id="prog-h">Job</h2>
-        <JobProgress
-          kind="calibrations"
-          id={j.id}
-          status={j.status}
-          progress={j.progress}
-          perSecond={job.perSecond}
-          error={j.error}
-          onChanged={job.reload}
-          unit="profile steps"
-        />
+        <JobProgress kind="calibrations" job={j} perSecond={job.perSecond} onChanged={job.reload} unit="profile steps" />
         <Fitted job={j} />
       </section>
       {j.status === 'completed' && j.result && 'profile' in j.result && <ResultView job={j} />}

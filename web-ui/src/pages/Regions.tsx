@@ -1,26 +1,21 @@
 // Region jobs: the launch form and list, and the region view of Figs. 9 and 11 with hover, click to
 // replay, a theta-slice selector, exports and the job's live progress.
 
-import { useLocation } from 'preact-iso';
 import { useMemo, useState } from 'preact/hooks';
-import { post } from '../api';
-import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, shortId, when } from '../components/common';
-import { DocumentForm, ModeTabs } from '../components/DocumentForm';
-import { Field, Form, SupportFields, num, useSupport } from '../components/form';
+import { Exports, Loading, PlotBox, shortId, when } from '../components/common';
+import { LaunchCard } from '../components/DocumentForm';
+import { NamedForm, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
-import { ListView } from '../components/ListView';
+import { JobList } from '../components/ListView';
 import { Replay, type ReplayPose } from '../components/Replay';
-import { SpecSelect } from '../components/SpecSelect';
+import { SpecField } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import type * as Plot from '@observablehq/plot';
 import { type Cell, dataPoint, layerCount, layerTheta, nearestCell, regionPlot } from '../plots';
 import type { Geometry, Pose, RegionJob, RegionResult } from '../types';
 import { type Units, getUnits, label as ul, show, siOf, unitOf, useQuantity, useUnitText, useUnits } from '../units';
 
-export const STATUS_OPTIONS = ['queued', 'running', 'completed', 'failed', 'cancelled'].map((s) => ({ value: s, label: s }));
-
 function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
-  const [name, setName] = useState('');
   const [objectId, setObjectId] = useState('');
   const [handId, setHandId] = useState('');
   const [raId, setRaId] = useState('');
@@ -39,7 +34,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
   const support = useSupport();
   const L = unitOf('length', units);
   const A = unitOf('angle', units);
-  const submit = async () => {
+  const build = () => {
     const len = (t: string) => siOf('length', t);
     const grid: Record<string, unknown> = { x: [len(xMin), len(xMax)], y: [len(yMin), len(yMax)], step: len(step) };
     if (thetaMin.trim() || thetaMax.trim() || thetaStep.trim()) {
@@ -47,7 +42,6 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
       grid.theta_step = siOf('angle', thetaStep);
     }
     const body: Record<string, unknown> = {
-      name: name || undefined,
       object_id: objectId || null,
       hand_id: handId || null,
       grid,
@@ -57,70 +51,54 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
     const sup = support.build();
     if (sup) body.support = sup;
     if (method === 'adaptive') body.evaluation = { method: 'adaptive' };
-    const res = await post<{ id: string }>('/api/regions', body);
-    onCreated(res.id);
+    return body;
   };
   return (
-    <Form label="New region job" submitLabel="Launch region job" onSubmit={submit}>
-      <h3>Map a permissible region R_g</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
-      <Field label="Object" pointer={['/object_id', '/object']} deep>
-        {(a) => <SpecSelect path="/api/objects" value={objectId} onChange={setObjectId} aria={a} />}
-      </Field>
-      <Field label="Hand (fingers and motion)" pointer={['/hand_id', '/fingers', '/motion']} deep>
-        {(a) => <SpecSelect path="/api/hands" value={handId} onChange={setHandId} aria={a} />}
-      </Field>
-      <Field label="Error region R_a (optional)" pointer={['/ra_id', '/ra']} deep>
-        {(a) => <SpecSelect path="/api/error-regions" value={raId} onChange={setRaId} aria={a} optional="none" />}
-      </Field>
+    <NamedForm
+      path="/api/regions"
+      label="New region job"
+      heading="Map a permissible region R_g"
+      submitLabel="Launch region job"
+      build={build}
+      onSent={(job: { id: string }) => onCreated(job.id)}
+    >
+      <SpecField label="Object" pointer={['/object_id', '/object']} deep path="/api/objects" value={objectId} onChange={setObjectId} />
+      <SpecField label="Hand (fingers and motion)" pointer={['/hand_id', '/fingers', '/motion']} deep path="/api/hands" value={handId} onChange={setHandId} />
+      <SpecField label="Error region R_a (optional)" pointer={['/ra_id', '/ra']} deep path="/api/error-regions" value={raId} onChange={setRaId} optional="none" />
       <fieldset>
         <legend>Lattice of initial poses [{L}]</legend>
         <div class="row">
-          <Field label={`x min [${L}]`} pointer={['/grid/x', '/grid/x/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={xMin} onInput={(e) => setXMin(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`x max [${L}]`} pointer="/grid/x/1">
-            {(a) => <input {...a} inputMode="decimal" value={xMax} onInput={(e) => setXMax(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`y min [${L}]`} pointer={['/grid/y', '/grid/y/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={yMin} onInput={(e) => setYMin(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`y max [${L}]`} pointer="/grid/y/1">
-            {(a) => <input {...a} inputMode="decimal" value={yMax} onInput={(e) => setYMax(e.currentTarget.value)} />}
-          </Field>
+          <TextField label={`x min [${L}]`} pointer={['/grid/x', '/grid/x/0']} inputMode="decimal" value={xMin} onInput={setXMin} />
+          <TextField label={`x max [${L}]`} pointer="/grid/x/1" inputMode="decimal" value={xMax} onInput={setXMax} />
+          <TextField label={`y min [${L}]`} pointer={['/grid/y', '/grid/y/0']} inputMode="decimal" value={yMin} onInput={setYMin} />
+          <TextField label={`y max [${L}]`} pointer="/grid/y/1" inputMode="decimal" value={yMax} onInput={setYMax} />
         </div>
         <div class="row">
-          <Field label={`step [${L}]`} pointer="/grid/step">
-            {(a) => <input {...a} inputMode="decimal" value={step} onInput={(e) => setStep(e.currentTarget.value)} />}
-          </Field>
-          <Field label="dt [s]" pointer="/dt">
-            {(a) => <input {...a} inputMode="decimal" value={dt} onInput={(e) => setDt(e.currentTarget.value)} />}
-          </Field>
-          <Field label="Evaluation" pointer="/evaluation" deep>
-            {(a) => (
-              <select {...a} value={method} onChange={(e) => setMethod(e.currentTarget.value as typeof method)}>
-                <option value="full">full lattice</option>
-                <option value="adaptive">adaptive (refine where outcomes differ)</option>
-              </select>
-            )}
-          </Field>
+          <TextField label={`step [${L}]`} pointer="/grid/step" inputMode="decimal" value={step} onInput={setStep} />
+          <TextField label="dt [s]" pointer="/dt" inputMode="decimal" value={dt} onInput={setDt} />
+          <SelectField
+            label="Evaluation"
+            pointer="/evaluation"
+            deep
+            value={method}
+            onChange={setMethod}
+            options={{ full: 'full lattice', adaptive: 'adaptive (refine where outcomes differ)' }}
+          />
         </div>
         <div class="row">
-          <Field label={`θ min [${A}] (3-D, optional)`} pointer={['/grid/theta', '/grid/theta/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={thetaMin} onInput={(e) => setThetaMin(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`θ max [${A}]`} pointer="/grid/theta/1">
-            {(a) => <input {...a} inputMode="decimal" value={thetaMax} onInput={(e) => setThetaMax(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`θ step [${A}]`} pointer="/grid/theta_step">
-            {(a) => <input {...a} inputMode="decimal" value={thetaStep} onInput={(e) => setThetaStep(e.currentTarget.value)} />}
-          </Field>
+          <TextField
+            label={`θ min [${A}] (3-D, optional)`}
+            pointer={['/grid/theta', '/grid/theta/0']}
+            inputMode="decimal"
+            value={thetaMin}
+            onInput={setThetaMin}
+          />
+          <TextField label={`θ max [${A}]`} pointer="/grid/theta/1" inputMode="decimal" value={thetaMax} onInput={setThetaMax} />
+          <TextField label={`θ step [${A}]`} pointer="/grid/theta_step" inputMode="decimal" value={thetaStep} onInput={setThetaStep} />
         </div>
       </fieldset>
       <SupportFields s={support} />
-    </Form>
+    </NamedForm>
   );
 }
 
@@ -143,33 +121,18 @@ export function regionSummary(r: RegionResult | null, u: Units = getUnits()): st
 }
 
 export function RegionsPage() {
-  const { route } = useLocation();
-  const [refresh] = useState(0);
-  const [mode, setMode] = useState<'form' | 'document'>('form');
-  const created = (id: string) => route(`/regions/${id}`);
   return (
     <>
       <h1>Permissible regions R_g</h1>
       <div class="two-col">
-        <section class="card">
-          <ModeTabs mode={mode} onMode={setMode} label="How to describe the region job" />
-          {mode === 'form' ? (
-            <RegionForm onCreated={created} />
-          ) : (
-            <DocumentForm kind="RegionSpec" path="/api/regions" submitLabel="Launch region job" onCreated={created} />
-          )}
-        </section>
-        <ListView<RegionJob>
+        <LaunchCard kind="regions" label="How to describe the region job" submitLabel="Launch region job" form={RegionForm} />
+        <JobList<RegionJob>
           title="Region jobs"
-          path="/api/regions"
-          refresh={refresh}
-          filters={[{ param: 'status', label: 'Status', options: STATUS_OPTIONS }]}
+          kind="regions"
+          label="Job"
           columns={[
-            { label: 'Job', cell: (j) => <a href={`/regions/${j.id}`}>{j.name || shortId(j.id)}</a> },
-            { label: 'Status', cell: (j) => <StatusBadge status={j.status} /> },
             { label: 'Progress', cell: (j) => `${j.progress.done} / ${j.progress.total}` },
             { label: 'Result', cell: (j) => regionSummary(j.result) },
-            { label: 'Created', cell: (j) => when(j.created_at) },
           ]}
         />
       </div>
@@ -308,7 +271,7 @@ export function RegionPage({ id }: { id: string }) {
   const geometry = useGet<Geometry>(`/api/regions/${id}/geometry`);
   useUnits();
   const j = job.data;
-  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the region job" />;
+  if (!j) return <Loading what="the region job" error={job.error} />;
   const r = j.result;
   return (
     <>
@@ -325,18 +288,7 @@ export function RegionPage({ id }: { id: string }) {
         <div class="stack">
           <section class="card" aria-labelledby="job-h">
             <h2 id="job-h">Job</h2>
-            <JobProgress
-              kind="regions"
-              id={j.id}
-              status={j.status}
-              progress={j.progress}
-              perSecond={job.perSecond}
-              error={j.error}
-              onChanged={job.reload}
-              startedAt={j.started_at}
-              finishedAt={j.finished_at}
-              unit="lattice points"
-            />
+            <JobProgress kind="regions" job={j} perSecond={job.perSecond} onChanged={job.reload} unit="lattice points" />
             {r && (
               <dl class="facts">
                 <div>

@@ -2,23 +2,21 @@
 // simulations against trial, trials in parameter space, the optimum's finger paths with R_a and R_g,
 // and the ask/tell panel of bench-oracle searches.
 
-import { useLocation } from 'preact-iso';
 import { useEffect, useMemo, useState } from 'preact/hooks';
 import { get, messageOf, post } from '../api';
-import { ErrorNote, Exports, Loading, PlotBox, StatusBadge, fmt, paramsText, shortId, when } from '../components/common';
-import { DocumentForm, ModeTabs } from '../components/DocumentForm';
-import { Field, Form, SupportFields, num, useSupport } from '../components/form';
+import { ErrorNote, Exports, Loading, PlotBox, fmt, paramsText, shortId, when } from '../components/common';
+import { LaunchCard } from '../components/DocumentForm';
+import { NamedForm, SelectField, TextField, SupportFields, num, useSupport } from '../components/form';
 import { JobProgress } from '../components/JobProgress';
-import { ListView } from '../components/ListView';
-import { SpecSelect } from '../components/SpecSelect';
+import { JobList } from '../components/ListView';
+import { SpecField } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import { objectivePlot, paramPlot, simulationsPlot } from '../plots';
 import { label as ul, show, siOf, useQuantity, useUnits } from '../units';
 import type { Optimum, Page, Proposal, SearchJob, Trial } from '../types';
-import { RegionFigure, STATUS_OPTIONS } from './Regions';
+import { RegionFigure } from './Regions';
 
 function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
-  const [name, setName] = useState('');
   const [objectId, setObjectId] = useState('');
   const [handId, setHandId] = useState('');
   const [raId, setRaId] = useState('');
@@ -30,9 +28,8 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [seed, setSeed] = useState('1');
   const [oracle, setOracle] = useState('simulation');
   const support = useSupport();
-  const submit = async () => {
+  const build = () => {
     const body: Record<string, unknown> = {
-      name: name || undefined,
       object_id: objectId || null,
       hand_id: handId || null,
       ra_id: raId || null,
@@ -45,86 +42,71 @@ function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
     if (oracle !== 'simulation') body.oracle = oracle;
     const sup = support.build();
     if (sup) body.support = sup;
-    const res = await post<{ id: string }>('/api/searches', body);
-    onCreated(res.id);
+    return body;
   };
   return (
-    <Form label="New search" submitLabel="Launch search" onSubmit={submit}>
-      <h3>Search the optimal robust strategy</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
-      <Field label="Object" pointer={['/object_id', '/object']} deep>
-        {(a) => <SpecSelect path="/api/objects" value={objectId} onChange={setObjectId} aria={a} />}
-      </Field>
-      <Field label="Hand (searched parameters left out)" pointer={['/hand_id', '/fingers', '/motion']} deep>
-        {(a) => <SpecSelect path="/api/hands" value={handId} onChange={setHandId} aria={a} />}
-      </Field>
-      <Field label="Error region R_a" pointer={['/ra_id', '/ra']} deep>
-        {(a) => <SpecSelect path="/api/error-regions" value={raId} onChange={setRaId} aria={a} />}
-      </Field>
-      <Field label="Strategy space" pointer={['/space_id', '/space']} deep>
-        {(a) => <SpecSelect path="/api/spaces" value={spaceId} onChange={setSpaceId} aria={a} />}
-      </Field>
+    <NamedForm
+      path="/api/searches"
+      label="New search"
+      heading="Search the optimal robust strategy"
+      submitLabel="Launch search"
+      build={build}
+      onSent={(job: { id: string }) => onCreated(job.id)}
+    >
+      <SpecField label="Object" pointer={['/object_id', '/object']} deep path="/api/objects" value={objectId} onChange={setObjectId} />
+      <SpecField label="Hand (searched parameters left out)" pointer={['/hand_id', '/fingers', '/motion']} deep path="/api/hands" value={handId} onChange={setHandId} />
+      <SpecField label="Error region R_a" pointer={['/ra_id', '/ra']} deep path="/api/error-regions" value={raId} onChange={setRaId} />
+      <SpecField label="Strategy space" pointer={['/space_id', '/space']} deep path="/api/spaces" value={spaceId} onChange={setSpaceId} />
       <div class="row">
-        <Field label={ul('R_a lattice step', 'length', units)} pointer="/grid_step">
-          {(a) => <input {...a} inputMode="decimal" value={gridStep} onInput={(e) => setGridStep(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Method" pointer="/method">
-          {(a) => (
-            <select {...a} value={method} onChange={(e) => setMethod(e.currentTarget.value)}>
-              <option value="active">active</option>
-              <option value="noda">noda (eq. 10)</option>
-              <option value="random">random</option>
-              <option value="exhaustive">exhaustive</option>
-            </select>
-          )}
-        </Field>
+        <TextField
+          label={ul('R_a lattice step', 'length', units)}
+          pointer="/grid_step"
+          inputMode="decimal"
+          value={gridStep}
+          onInput={setGridStep}
+        />
+        <SelectField
+          label="Method"
+          pointer="/method"
+          value={method}
+          onChange={setMethod}
+          options={{ active: 'active', noda: 'noda (eq. 10)', random: 'random', exhaustive: 'exhaustive' }}
+        />
       </div>
       <div class="row">
-        <Field label="Max trials" pointer="/max_trials" hint="blank: the whole space">
-          {(a) => <input {...a} inputMode="numeric" value={maxTrials} onInput={(e) => setMaxTrials(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Seed" pointer="/seed">
-          {(a) => <input {...a} inputMode="numeric" value={seed} onInput={(e) => setSeed(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Trials answered by" pointer="/oracle">
-          {(a) => (
-            <select {...a} value={oracle} onChange={(e) => setOracle(e.currentTarget.value)}>
-              <option value="simulation">the simulator</option>
-              <option value="bench">the bench (ask/tell)</option>
-            </select>
-          )}
-        </Field>
+        <TextField
+          label="Max trials"
+          pointer="/max_trials"
+          hint="blank: the whole space"
+          inputMode="numeric"
+          value={maxTrials}
+          onInput={setMaxTrials}
+        />
+        <TextField label="Seed" pointer="/seed" inputMode="numeric" value={seed} onInput={setSeed} />
+        <SelectField
+          label="Trials answered by"
+          pointer="/oracle"
+          value={oracle}
+          onChange={setOracle}
+          options={{ simulation: 'the simulator', bench: 'the bench (ask/tell)' }}
+        />
       </div>
       <SupportFields s={support} />
-    </Form>
+    </NamedForm>
   );
 }
 
 export function SearchesPage() {
-  const { route } = useLocation();
-  const [mode, setMode] = useState<'form' | 'document'>('form');
-  const created = (id: string) => route(`/searches/${id}`);
   return (
     <>
       <h1>Strategy searches</h1>
       <div class="two-col">
-        <section class="card">
-          <ModeTabs mode={mode} onMode={setMode} label="How to describe the search" />
-          {mode === 'form' ? (
-            <SearchForm onCreated={created} />
-          ) : (
-            <DocumentForm kind="SearchSpec" path="/api/searches" submitLabel="Launch search" onCreated={created} />
-          )}
-        </section>
-        <ListView<SearchJob>
+        <LaunchCard kind="searches" label="How to describe the search" submitLabel="Launch search" form={SearchForm} />
+        <JobList<SearchJob>
           title="Searches"
-          path="/api/searches"
-          filters={[{ param: 'status', label: 'Status', options: STATUS_OPTIONS }]}
+          kind="searches"
+          label="Search"
           columns={[
-            { label: 'Search', cell: (j) => <a href={`/searches/${j.id}`}>{j.name || shortId(j.id)}</a> },
-            { label: 'Status', cell: (j) => <StatusBadge status={j.status} /> },
             { label: 'Oracle', cell: (j) => j.oracle },
             { label: 'Trials', cell: (j) => `${j.progress.done} / ${j.progress.total}` },
             {
@@ -134,7 +116,6 @@ export function SearchesPage() {
                 return b ? `T = ${fmt(b.time)} s` : '—';
               },
             },
-            { label: 'Created', cell: (j) => when(j.created_at) },
           ]}
         />
       </div>
@@ -245,6 +226,20 @@ function TrialsTable({ trials }: { trials: Trial[] }) {
   );
 }
 
+/** Which parameter an axis of the scatter plots. */
+function AxisSelect({ id, label, names, value, onChange }: { id: string; label: string; names: string[]; value: string; onChange: (name: string) => void }) {
+  return (
+    <div class="field inline">
+      <label for={id}>{label}</label>
+      <select id={id} value={value} onChange={(e) => onChange(e.currentTarget.value)}>
+        {names.map((n) => (
+          <option key={n}>{n}</option>
+        ))}
+      </select>
+    </div>
+  );
+}
+
 function ParamScatter({ trials, optimum }: { trials: Trial[]; optimum: Record<string, number> | null }) {
   const names = useMemo(() => {
     const s = new Set<string>();
@@ -259,22 +254,8 @@ function ParamScatter({ trials, optimum }: { trials: Trial[]; optimum: Record<st
   return (
     <>
       <div class="row">
-        <div class="field inline">
-          <label for="param-x">Horizontal</label>
-          <select id="param-x" value={x} onChange={(e) => setPx(e.currentTarget.value)}>
-            {names.map((n) => (
-              <option key={n}>{n}</option>
-            ))}
-          </select>
-        </div>
-        <div class="field inline">
-          <label for="param-y">Vertical</label>
-          <select id="param-y" value={y} onChange={(e) => setPy(e.currentTarget.value)}>
-            {names.map((n) => (
-              <option key={n}>{n}</option>
-            ))}
-          </select>
-        </div>
+        <AxisSelect id="param-x" label="Horizontal" names={names} value={x} onChange={setPx} />
+        <AxisSelect id="param-y" label="Vertical" names={names} value={y} onChange={setPy} />
       </div>
       <PlotBox
         label={`Trials over ${x} and ${y}`}
@@ -435,7 +416,7 @@ export function SearchPage({ id }: { id: string }) {
   const job = usePolledJob<SearchJob>(`/api/searches/${id}`);
   const j = job.data;
   const { trials, error: trialsError } = useTrials(id, j?.progress.done ?? -1);
-  if (!j) return job.error ? <ErrorNote error={job.error} /> : <Loading what="the search" />;
+  if (!j) return <Loading what="the search" error={job.error} />;
   const best = j.result?.optimum?.params ?? j.progress.best?.params ?? null;
   return (
     <>
@@ -443,18 +424,7 @@ export function SearchPage({ id }: { id: string }) {
       <div class="two-col">
         <section class="card" aria-labelledby="sj-h">
           <h2 id="sj-h">Job</h2>
-          <JobProgress
-            kind="searches"
-            id={j.id}
-            status={j.status}
-            progress={j.progress}
-            perSecond={job.perSecond}
-            error={j.error}
-            onChanged={job.reload}
-            startedAt={j.started_at}
-            finishedAt={j.finished_at}
-            unit="trials"
-          />
+          <JobProgress kind="searches" job={j} perSecond={job.perSecond} onChanged={job.reload} unit="trials" />
           {j.result && (
             <dl class="facts">
               <div>

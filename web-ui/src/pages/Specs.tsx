@@ -2,11 +2,12 @@
 // filterable, paged list.
 
 import * as Plot from '@observablehq/plot';
+import type { ComponentType } from 'preact';
 import { useRef, useState } from 'preact/hooks';
-import { del, post } from '../api';
+import { del } from '../api';
 import { PlotBox, fmt, shortId, when } from '../components/common';
 import { dataPoint } from '../plots';
-import { Field, Form, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
+import { Field, NamedForm, type NamedFormProps, SelectField, TextField, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
 import { ListView } from '../components/ListView';
 import type { ErrorRegionSpec, FingersSpec, HandSpec, ObjectSpec, Point, SpaceSpec, Stored } from '../types';
 import {
@@ -38,6 +39,9 @@ function pointsSI(text: string): Point[] {
 
 /** Points in metres as text in the chosen length unit. */
 const pointsText = (pts: Point[]) => formatPoints(pts.map(([x, y]) => [toShown('length', x), toShown('length', y)] as Point));
+
+/** Points typed in the chosen length unit, first `initial` (in metres). */
+const usePointsText = (initial: Point[]) => useUnitText(['length'], () => pointsText(initial));
 
 function describeObject(s: ObjectSpec): string {
   switch (s.shape) {
@@ -126,6 +130,11 @@ function DeleteButton({ path, reload, what }: { path: string; reload: () => void
   );
 }
 
+/** A form that stores a named specification: the document is `{name, spec}`, `build` making the spec. */
+function StoreForm<S>({ build, onCreated, ...form }: Omit<NamedFormProps<unknown>, 'build' | 'onSent'> & { build: () => S; onCreated: () => void }) {
+  return <NamedForm {...form} build={() => ({ spec: build() })} onSent={onCreated} />;
+}
+
 /** A polygon drawn by clicking on a plot in mm: each click adds a vertex. */
 function PolygonDrawer({ points, onChange, label }: { points: Point[]; onChange: (p: Point[]) => void; label: string }) {
   const [extent, setExtent] = useState(50);
@@ -196,19 +205,16 @@ function PolygonDrawer({ points, onChange, label }: { points: Point[]; onChange:
 }
 
 function ObjectForm({ onCreated }: { onCreated: () => void }) {
-  const [name, setName] = useState('');
   const [shape, setShape] = useState<'disc' | 'rectangle' | 'polygon'>('disc');
   const units = useUnits();
   const [radius, setRadius] = useQuantity('length', 0.01);
   const [width, setWidth] = useQuantity('length', 0.06);
   const [height, setHeight] = useQuantity('length', 0.02);
-  const [vertices, setVertices] = useUnitText(['length'], () =>
-    pointsText([
-      [-0.02, -0.01],
-      [0.02, -0.01],
-      [0.0, 0.02],
-    ]),
-  );
+  const [vertices, setVertices] = usePointsText([
+    [-0.02, -0.01],
+    [0.02, -0.01],
+    [0.0, 0.02],
+  ]);
   const [drawError, setDrawError] = useState<string | null>(null);
   let drawn: Point[] = [];
   try {
@@ -217,42 +223,35 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
     drawn = [];
   }
   const L = unitOf('length', units);
-  const submit = async () => {
-    let spec: ObjectSpec;
-    if (shape === 'disc') spec = { shape, radius: siOf('length', radius) };
-    else if (shape === 'rectangle') spec = { shape, width: siOf('length', width), height: siOf('length', height) };
-    else spec = { shape, vertices: pointsSI(vertices) };
-    await post('/api/objects', { name: name || undefined, spec });
-    onCreated();
+  const build = (): ObjectSpec => {
+    if (shape === 'disc') return { shape, radius: siOf('length', radius) };
+    if (shape === 'rectangle') return { shape, width: siOf('length', width), height: siOf('length', height) };
+    return { shape, vertices: pointsSI(vertices) };
   };
   return (
-    <Form label="New object" submitLabel="Store object" onSubmit={submit} success="Object stored.">
-      <h3>New object</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
-      <Field label="Shape" pointer="/spec/shape">
-        {(a) => (
-          <select {...a} value={shape} onChange={(e) => setShape(e.currentTarget.value as typeof shape)}>
-            <option value="disc">disc</option>
-            <option value="rectangle">rectangle</option>
-            <option value="polygon">polygon</option>
-          </select>
-        )}
-      </Field>
+    <StoreForm
+      path="/api/objects"
+      label="New object"
+      heading="New object"
+      submitLabel="Store object"
+      success="Object stored."
+      build={build}
+      onCreated={onCreated}
+    >
+      <SelectField
+        label="Shape"
+        pointer="/spec/shape"
+        value={shape}
+        onChange={setShape}
+        options={{ disc: 'disc', rectangle: 'rectangle', polygon: 'polygon' }}
+      />
       {shape === 'disc' && (
-        <Field label={`Radius [${L}]`} pointer="/spec/radius">
-          {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
-        </Field>
+        <TextField label={`Radius [${L}]`} pointer="/spec/radius" inputMode="decimal" value={radius} onInput={setRadius} />
       )}
       {shape === 'rectangle' && (
         <div class="row">
-          <Field label={`Width along X_O [${L}]`} pointer="/spec/width">
-            {(a) => <input {...a} inputMode="decimal" value={width} onInput={(e) => setWidth(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`Height [${L}]`} pointer="/spec/height">
-            {(a) => <input {...a} inputMode="decimal" value={height} onInput={(e) => setHeight(e.currentTarget.value)} />}
-          </Field>
+          <TextField label={`Width along X_O [${L}]`} pointer="/spec/width" inputMode="decimal" value={width} onInput={setWidth} />
+          <TextField label={`Height [${L}]`} pointer="/spec/height" inputMode="decimal" value={height} onInput={setHeight} />
         </div>
       )}
       {shape === 'polygon' && (
@@ -290,7 +289,7 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
           />
         </>
       )}
-    </Form>
+    </StoreForm>
   );
 }
 
@@ -298,7 +297,6 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
 const LINEAR_COLUMNS: Quantity[] = ['length', 'length', 'speed', 'speed'];
 
 function HandForm({ onCreated }: { onCreated: () => void }) {
-  const [name, setName] = useState('');
   const units = useUnits();
   const [radius, setRadius] = useQuantity('length', 0.005);
   const [kind, setKind] = useState<'chuck' | 'linear'>('chuck');
@@ -323,7 +321,7 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
   const [tip, setTip] = useState('');
   const opt = (q: Quantity, s: string) => (s.trim() === '' ? undefined : siOf(q, s));
   const L = unitOf('length', units);
-  const submit = async () => {
+  const build = (): HandSpec => {
     // Blank friction and label are left out of the document: frictionless, unlabelled tips as before.
     const fingerDoc: FingersSpec = { radius: siOf('length', radius) };
     const mu = parseFriction(friction);
@@ -355,39 +353,37 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
         });
       spec = { fingers: fingerDoc, motion: { kind, fingers: rows, duration: opt('time', duration) } };
     }
-    await post('/api/hands', { name: name || undefined, spec });
-    onCreated();
+    return spec;
   };
   return (
-    <Form label="New hand" submitLabel="Store hand" onSubmit={submit} success="Hand stored.">
-      <h3>New hand</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
+    <StoreForm path="/api/hands" label="New hand" heading="New hand" submitLabel="Store hand" success="Hand stored." build={build} onCreated={onCreated}>
       <div class="row">
-        <Field label={`Finger radius r_F [${L}]`} pointer="/spec/fingers/radius">
-          {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
-        </Field>
-        <Field label="Motion" pointer="/spec/motion/kind">
-          {(a) => (
-            <select {...a} value={kind} onChange={(e) => setKind(e.currentTarget.value as typeof kind)}>
-              <option value="chuck">chuck (closing spiral)</option>
-              <option value="linear">linear (straight lines)</option>
-            </select>
-          )}
-        </Field>
+        <TextField
+          label={`Finger radius r_F [${L}]`}
+          pointer="/spec/fingers/radius"
+          inputMode="decimal"
+          value={radius}
+          onInput={setRadius}
+        />
+        <SelectField
+          label="Motion"
+          pointer="/spec/motion/kind"
+          value={kind}
+          onChange={setKind}
+          options={{ chuck: 'chuck (closing spiral)', linear: 'linear (straight lines)' }}
+        />
       </div>
       <div class="row">
-        <Field
+        <TextField
           label="Fingertip friction μ_c"
           pointer="/spec/fingers/friction"
           deep
           hint="blank: 0 (frictionless); one number, or one per finger separated by commas"
-        >
-          {(a) => (
-            <input {...a} inputMode="decimal" placeholder="0" value={friction} onInput={(e) => setFriction(e.currentTarget.value)} />
-          )}
-        </Field>
+          inputMode="decimal"
+          placeholder="0"
+          value={friction}
+          onInput={setFriction}
+        />
         <Field label="Fingertip label" pointer="/spec/fingers/tip" hint="free text, e.g. bearing or normal (Fig. 14)">
           {(a) => (
             <>
@@ -403,97 +399,107 @@ function HandForm({ onCreated }: { onCreated: () => void }) {
       {kind === 'chuck' ? (
         <>
           <div class="row">
-            <Field label="Fingers" pointer="/spec/motion/fingers">
-              {(a) => <input {...a} inputMode="numeric" value={fingers} onInput={(e) => setFingers(e.currentTarget.value)} />}
-            </Field>
-            <Field label={ul('l0', 'length', units)} pointer="/spec/motion/l0" hint="blank: searched">
-              {(a) => <input {...a} inputMode="decimal" value={l0} onInput={(e) => setL0(e.currentTarget.value)} />}
-            </Field>
+            <TextField label="Fingers" pointer="/spec/motion/fingers" inputMode="numeric" value={fingers} onInput={setFingers} />
+            <TextField
+              label={ul('l0', 'length', units)}
+              pointer="/spec/motion/l0"
+              hint="blank: searched"
+              inputMode="decimal"
+              value={l0}
+              onInput={setL0}
+            />
           </div>
           <div class="row">
-            <Field label={ul('l_dot', 'speed', units)} pointer="/spec/motion/l_dot" hint="blank: searched">
-              {(a) => <input {...a} inputMode="decimal" value={lDot} onInput={(e) => setLDot(e.currentTarget.value)} />}
-            </Field>
-            <Field label={ul('theta_dot', 'angular-speed', units)} pointer="/spec/motion/theta_dot" hint="blank: searched">
-              {(a) => (
-                <input {...a} inputMode="decimal" value={thetaDot} onInput={(e) => setThetaDot(e.currentTarget.value)} />
-              )}
-            </Field>
+            <TextField
+              label={ul('l_dot', 'speed', units)}
+              pointer="/spec/motion/l_dot"
+              hint="blank: searched"
+              inputMode="decimal"
+              value={lDot}
+              onInput={setLDot}
+            />
+            <TextField
+              label={ul('theta_dot', 'angular-speed', units)}
+              pointer="/spec/motion/theta_dot"
+              hint="blank: searched"
+              inputMode="decimal"
+              value={thetaDot}
+              onInput={setThetaDot}
+            />
           </div>
-          <Field label={ul('l_final', 'length', units)} pointer="/spec/motion/l_final" hint="blank: r_O + r_F for a disc">
-            {(a) => <input {...a} inputMode="decimal" value={lFinal} onInput={(e) => setLFinal(e.currentTarget.value)} />}
-          </Field>
+          <TextField
+            label={ul('l_final', 'length', units)}
+            pointer="/spec/motion/l_final"
+            hint="blank: r_O + r_F for a disc"
+            inputMode="decimal"
+            value={lFinal}
+            onInput={setLFinal}
+          />
         </>
       ) : (
         <>
           <Field label={`Fingers [${L}, ${unitOf('speed', units)}]: one “x, y, vx, vy” per line`} pointer="/spec/motion/fingers" deep>
             {(a) => <textarea {...a} rows={5} value={linear} onInput={(e) => setLinear(e.currentTarget.value)} />}
           </Field>
-          <Field label="Duration [s]" pointer="/spec/motion/duration">
-            {(a) => <input {...a} inputMode="decimal" value={duration} onInput={(e) => setDuration(e.currentTarget.value)} />}
-          </Field>
+          <TextField label="Duration [s]" pointer="/spec/motion/duration" inputMode="decimal" value={duration} onInput={setDuration} />
         </>
       )}
       <p class="hint">Leave chuck parameters blank to search over them in a strategy space.</p>
-    </Form>
+    </StoreForm>
   );
 }
 
 function RaForm({ onCreated }: { onCreated: () => void }) {
-  const [name, setName] = useState('');
   const [shape, setShape] = useState<'disc' | 'polygon' | 'box'>('disc');
   const units = useUnits();
   // Section V-C's R_a: a disc of radius 10 mm about the goal.
   const [cx, setCx] = useQuantity('length', 0);
   const [cy, setCy] = useQuantity('length', 0);
   const [radius, setRadius] = useQuantity('length', 0.01);
-  const [vertices, setVertices] = useUnitText(['length'], () =>
-    pointsText([
-      [-0.005, -0.005],
-      [0.005, -0.005],
-      [0.005, 0.005],
-      [-0.005, 0.005],
-    ]),
-  );
-  const [x, setX] = useUnitText(['length'], () => pointsText([[-0.005, 0.005]]));
-  const [y, setY] = useUnitText(['length'], () => pointsText([[-0.005, 0.005]]));
+  const [vertices, setVertices] = usePointsText([
+    [-0.005, -0.005],
+    [0.005, -0.005],
+    [0.005, 0.005],
+    [-0.005, 0.005],
+  ]);
+  const [x, setX] = usePointsText([[-0.005, 0.005]]);
+  const [y, setY] = usePointsText([[-0.005, 0.005]]);
   const [theta, setTheta] = useUnitText(['angle'], '');
   const pair = (q: Quantity, s: string) => s.split(/[,\s]+/).filter(Boolean).map((v) => siOf(q, v)) as Point;
   const L = unitOf('length', units);
-  const submit = async () => {
-    let spec: ErrorRegionSpec;
-    if (shape === 'disc') spec = { shape, center: [siOf('length', cx), siOf('length', cy)], radius: siOf('length', radius) };
-    else if (shape === 'polygon') spec = { shape, vertices: pointsSI(vertices) };
-    else spec = { shape, x: pair('length', x), y: pair('length', y), ...(theta.trim() ? { theta: pair('angle', theta) } : {}) };
-    await post('/api/error-regions', { name: name || undefined, spec });
-    onCreated();
+  const build = (): ErrorRegionSpec => {
+    if (shape === 'disc') return { shape, center: [siOf('length', cx), siOf('length', cy)], radius: siOf('length', radius) };
+    if (shape === 'polygon') return { shape, vertices: pointsSI(vertices) };
+    return { shape, x: pair('length', x), y: pair('length', y), ...(theta.trim() ? { theta: pair('angle', theta) } : {}) };
   };
   return (
-    <Form label="New error region" submitLabel="Store R_a" onSubmit={submit} success="Error region stored.">
-      <h3>New error region R_a</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
-      <Field label="Shape" pointer="/spec/shape">
-        {(a) => (
-          <select {...a} value={shape} onChange={(e) => setShape(e.currentTarget.value as typeof shape)}>
-            <option value="disc">disc</option>
-            <option value="polygon">polygon</option>
-            <option value="box">box (x, y, optional θ)</option>
-          </select>
-        )}
-      </Field>
+    <StoreForm
+      path="/api/error-regions"
+      label="New error region"
+      heading="New error region R_a"
+      submitLabel="Store R_a"
+      success="Error region stored."
+      build={build}
+      onCreated={onCreated}
+    >
+      <SelectField
+        label="Shape"
+        pointer="/spec/shape"
+        value={shape}
+        onChange={setShape}
+        options={{ disc: 'disc', polygon: 'polygon', box: 'box (x, y, optional θ)' }}
+      />
       {shape === 'disc' && (
         <div class="row three">
-          <Field label={`Centre x [${L}]`} pointer={['/spec/center', '/spec/center/0']}>
-            {(a) => <input {...a} inputMode="decimal" value={cx} onInput={(e) => setCx(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`Centre y [${L}]`} pointer="/spec/center/1">
-            {(a) => <input {...a} inputMode="decimal" value={cy} onInput={(e) => setCy(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`Radius [${L}]`} pointer="/spec/radius">
-            {(a) => <input {...a} inputMode="decimal" value={radius} onInput={(e) => setRadius(e.currentTarget.value)} />}
-          </Field>
+          <TextField
+            label={`Centre x [${L}]`}
+            pointer={['/spec/center', '/spec/center/0']}
+            inputMode="decimal"
+            value={cx}
+            onInput={setCx}
+          />
+          <TextField label={`Centre y [${L}]`} pointer="/spec/center/1" inputMode="decimal" value={cy} onInput={setCy} />
+          <TextField label={`Radius [${L}]`} pointer="/spec/radius" inputMode="decimal" value={radius} onInput={setRadius} />
         </div>
       )}
       {shape === 'polygon' && (
@@ -503,22 +509,19 @@ function RaForm({ onCreated }: { onCreated: () => void }) {
       )}
       {shape === 'box' && (
         <div class="row three">
-          <Field label={`x range “min, max” [${L}]`} pointer="/spec/x" deep>
-            {(a) => <input {...a} value={x} onInput={(e) => setX(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`y range [${L}]`} pointer="/spec/y" deep>
-            {(a) => <input {...a} value={y} onInput={(e) => setY(e.currentTarget.value)} />}
-          </Field>
-          <Field label={`θ range [${unitOf('angle', units)}] (optional)`} pointer="/spec/theta" deep>
-            {(a) => <input {...a} value={theta} onInput={(e) => setTheta(e.currentTarget.value)} />}
-          </Field>
+          <TextField label={`x range “min, max” [${L}]`} pointer="/spec/x" deep value={x} onInput={setX} />
+          <TextField label={`y range [${L}]`} pointer="/spec/y" deep value={y} onInput={setY} />
+          <TextField label={`θ range [${unitOf('angle', units)}] (optional)`} pointer="/spec/theta" deep value={theta} onInput={setTheta} />
         </div>
       )}
-    </Form>
+    </StoreForm>
   );
 }
 
 const PARAMS = ['l0', 'l_dot', 'theta_dot', 'l_final', 'speed_scale', 'approach'];
+
+/** The numbers of a row of a strategy space, in the order typed. */
+const SPACE_BOUNDS = ['min', 'max', 'step'] as const;
 
 interface SpaceRow {
   param: string;
@@ -537,7 +540,6 @@ function spaceRow(param: string, min: number, max: number, step: number): SpaceR
 
 function SpaceForm({ onCreated }: { onCreated: () => void }) {
   const units = useUnits();
-  const [name, setName] = useState('');
   // Fig. 16's space.
   const [stored, setRows] = useState<SpaceRow[]>(() => [
     spaceRow('l_dot', -0.003, -0.001, 0.0002),
@@ -550,21 +552,24 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
     return { ...r, min: c(r.min), max: c(r.max), step: c(r.step), units };
   });
   const update = (i: number, patch: Partial<SpaceRow>) => setRows(rows.map((r, k) => (k === i ? { ...r, ...patch } : r)));
-  const submit = async () => {
+  const build = (): SpaceSpec => {
     const spec: SpaceSpec = {};
     for (const r of rows) {
       const q = paramQuantity(r.param);
       spec[r.param] = { min: siOf(q, r.min), max: siOf(q, r.max), step: siOf(q, r.step) };
     }
-    await post('/api/spaces', { name: name || undefined, spec });
-    onCreated();
+    return spec;
   };
   return (
-    <Form label="New strategy space" submitLabel="Store space" onSubmit={submit} success="Strategy space stored.">
-      <h3>New strategy space</h3>
-      <Field label="Name" pointer="/name">
-        {(a) => <input {...a} value={name} onInput={(e) => setName(e.currentTarget.value)} />}
-      </Field>
+    <StoreForm
+      path="/api/spaces"
+      label="New strategy space"
+      heading="New strategy space"
+      submitLabel="Store space"
+      success="Strategy space stored."
+      build={build}
+      onCreated={onCreated}
+    >
       {rows.map((r, i) => (
         <fieldset key={i} class="row space-row">
           <legend class="visually-hidden">Parameter {i + 1}</legend>
@@ -579,17 +584,16 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
               </select>
             )}
           </Field>
-          <Field label="min" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
-            {(a) => <input {...a} inputMode="decimal" value={r.min} onInput={(e) => update(i, { min: e.currentTarget.value })} />}
-          </Field>
-          <Field label="max" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
-            {(a) => <input {...a} inputMode="decimal" value={r.max} onInput={(e) => update(i, { max: e.currentTarget.value })} />}
-          </Field>
-          <Field label="step" hint={unitOf(paramQuantity(r.param), units) || 'no unit'}>
-            {(a) => (
-              <input {...a} inputMode="decimal" value={r.step} onInput={(e) => update(i, { step: e.currentTarget.value })} />
-            )}
-          </Field>
+          {SPACE_BOUNDS.map((k) => (
+            <TextField
+              key={k}
+              label={k}
+              hint={unitOf(paramQuantity(r.param), units) || 'no unit'}
+              inputMode="decimal"
+              value={r[k]}
+              onInput={(text) => update(i, { [k]: text })}
+            />
+          ))}
           <button
             type="button"
             class="secondary small remove"
@@ -613,24 +617,58 @@ function SpaceForm({ onCreated }: { onCreated: () => void }) {
         Units: l0, l_final in {unitOf('length', units)}; l_dot in {unitOf('speed', units)}; theta_dot in{' '}
         {unitOf('angular-speed', units)}; approach in s; speed_scale a factor. Changing a row's parameter keeps its numbers.
       </p>
-    </Form>
+    </StoreForm>
   );
 }
 
-const TABS = [
-  { key: 'objects', label: 'Objects' },
-  { key: 'hands', label: 'Hands' },
-  { key: 'error-regions', label: 'Error regions R_a' },
-  { key: 'spaces', label: 'Strategy spaces' },
-] as const;
+type Tab = 'objects' | 'hands' | 'error-regions' | 'spaces';
 
-type Tab = (typeof TABS)[number]['key'];
+/** A kind of stored specification: its tab, the form that stores one, and the list of them. */
+interface SpecKind<S> {
+  /** The collection in the API (`/api/{key}`), and the tab's `?tab=`. */
+  key: Tab;
+  label: string;
+  /** The list's title, when it is not the tab's label. */
+  title?: string;
+  /** What a Delete button calls one. */
+  noun: string;
+  Form: ComponentType<{ onCreated: () => void }>;
+  /** A method, so that a kind of any specification fits the list of kinds. */
+  describe(s: S): string;
+}
+
+const TABS: SpecKind<unknown>[] = [
+  { key: 'objects', label: 'Objects', noun: 'object', Form: ObjectForm, describe: describeObject },
+  { key: 'hands', label: 'Hands', noun: 'hand', Form: HandForm, describe: describeHand },
+  { key: 'error-regions', label: 'Error regions R_a', title: 'Error regions', noun: 'error region', Form: RaForm, describe: describeRa },
+  { key: 'spaces', label: 'Strategy spaces', noun: 'space', Form: SpaceForm, describe: describeSpace },
+];
+
+/** A kind's form beside its list, the list reloaded when the form stores one. */
+function SpecPanel<S>({ kind }: { kind: SpecKind<S> }) {
+  const [refresh, setRefresh] = useState(0);
+  return (
+    <>
+      <section class="card">
+        <kind.Form onCreated={() => setRefresh((r) => r + 1)} />
+      </section>
+      <ListView<Stored<S>>
+        title={kind.title ?? kind.label}
+        path={`/api/${kind.key}`}
+        refresh={refresh}
+        filters={[{ param: 'name', label: 'Name contains' }]}
+        columns={specColumns(kind.describe)}
+        actions={(i, reload) => (
+          <DeleteButton path={`/api/${kind.key}/${i.id}`} reload={reload} what={`${kind.noun} ${i.name || shortId(i.id)}`} />
+        )}
+      />
+    </>
+  );
+}
 
 export function SpecsPage() {
   const initial = (new URLSearchParams(location.search).get('tab') as Tab) || 'objects';
   const [tab, setTab] = useState<Tab>(TABS.some((t) => t.key === initial) ? initial : 'objects');
-  const [refresh, setRefresh] = useState(0);
-  const bump = () => setRefresh((r) => r + 1);
   const select = (t: Tab) => {
     setTab(t);
     history.replaceState(null, '', `/specs?tab=${t}`);
@@ -645,7 +683,6 @@ export function SpecsPage() {
     select(TABS[j].key);
     document.getElementById(`tab-${TABS[j].key}`)?.focus();
   };
-  const nameFilter = [{ param: 'name', label: 'Name contains' }];
   return (
     <>
       <h1>Specifications</h1>
@@ -666,68 +703,8 @@ export function SpecsPage() {
         ))}
       </div>
       <div role="tabpanel" id={`panel-${tab}`} aria-labelledby={`tab-${tab}`} class="two-col">
-        {tab === 'objects' && (
-          <>
-            <section class="card">
-              <ObjectForm onCreated={bump} />
-            </section>
-            <ListView<Stored<ObjectSpec>>
-              title="Objects"
-              path="/api/objects"
-              refresh={refresh}
-              filters={nameFilter}
-              columns={specColumns(describeObject)}
-              actions={(i, reload) => <DeleteButton path={`/api/objects/${i.id}`} reload={reload} what={`object ${i.name || shortId(i.id)}`} />}
-            />
-          </>
-        )}
-        {tab === 'hands' && (
-          <>
-            <section class="card">
-              <HandForm onCreated={bump} />
-            </section>
-            <ListView<Stored<HandSpec>>
-              title="Hands"
-              path="/api/hands"
-              refresh={refresh}
-              filters={nameFilter}
-              columns={specColumns(describeHand)}
-              actions={(i, reload) => <DeleteButton path={`/api/hands/${i.id}`} reload={reload} what={`hand ${i.name || shortId(i.id)}`} />}
-            />
-          </>
-        )}
-        {tab === 'error-regions' && (
-          <>
-            <section class="card">
-              <RaForm onCreated={bump} />
-            </section>
-            <ListView<Stored<ErrorRegionSpec>>
-              title="Error regions"
-              path="/api/error-regions"
-              refresh={refresh}
-              filters={nameFilter}
-              columns={specColumns(describeRa)}
-              actions={(i, reload) => (
-                <DeleteButton path={`/api/error-regions/${i.id}`} reload={reload} what={`error region ${i.name || shortId(i.id)}`} />
-              )}
-            />
-          </>
-        )}
-        {tab === 'spaces' && (
-          <>
-            <section class="card">
-              <SpaceForm onCreated={bump} />
-            </section>
-            <ListView<Stored<SpaceSpec>>
-              title="Strategy spaces"
-              path="/api/spaces"
-              refresh={refresh}
-              filters={nameFilter}
-              columns={specColumns(describeSpace)}
-              actions={(i, reload) => <DeleteButton path={`/api/spaces/${i.id}`} reload={reload} what={`space ${i.name || shortId(i.id)}`} />}
-            />
-          </>
-        )}
+        {/* Keyed by the tab: a list's page and filter are its own, not carried to the next kind. */}
+        <SpecPanel key={tab} kind={TABS.find((t) => t.key === tab) ?? TABS[0]} />
       </div>
     </>
   );
