@@ -3,19 +3,9 @@
 
 import { useState } from 'preact/hooks';
 import { messageOf, post } from '../api';
-import type { Progress } from '../types';
+import type { JobFields } from '../types';
 import { StatusBadge, fmt, paramsText } from './common';
 import { useUnits } from '../units';
-
-/** What the panel reads of a job document (without start and end times, an ended job shows no average rate). */
-interface JobState {
-  id: string;
-  status: string;
-  progress: Progress;
-  error: string | null;
-  started_at?: string | null;
-  finished_at?: string | null;
-}
 
 export function JobProgress({
   kind,
@@ -25,7 +15,7 @@ export function JobProgress({
   unit,
 }: {
   kind: 'regions' | 'searches' | 'calibrations';
-  job: JobState;
+  job: JobFields;
   perSecond: number | null;
   onChanged: () => void;
   unit: string;
