@@ -503,7 +503,6 @@ impl MotionDoc {
         finger_radius: Option<f64>,
         errors: &mut Errors,
     ) -> Option<Motion> {
-        let p = |name: &str| format!("{at}/{name}");
         let given = [
             ("l0", self.l0.is_some()),
             ("l_dot", self.l_dot.is_some()),
@@ -520,133 +519,144 @@ impl MotionDoc {
         };
         errors.foreign_fields(at, &given, takes, kind);
         match self.kind {
-            MotionKind::Chuck => {
-                let n = match self.fingers {
-                    FingerList::Count(n) if (1..=MAX_FINGERS as u64).contains(&n) => Some(n as usize),
-                    FingerList::Count(_) => {
-                        errors.push(p("fingers"), format!("must be a whole number in [1, {MAX_FINGERS}]"));
-                        None
-                    }
-                    FingerList::List(_) => {
-                        errors.push(p("fingers"), "a chuck takes a finger count, not a list");
-                        None
-                    }
-                };
-                let l0 = errors.required(&p("l0"), self.l0, "for a chuck").and_then(|v| size(errors, &p("l0"), v));
-                let l_dot = errors.required(&p("l_dot"), self.l_dot, "for a chuck").and_then(|v| {
-                    if (-MAX_SIZE..0.0).contains(&v) {
-                        Some(v)
-                    } else {
-                        errors.push(p("l_dot"), "must be a finite number < 0 (the chuck closes)");
-                        None
-                    }
-                });
-                let theta_dot = errors
-                    .required(&p("theta_dot"), self.theta_dot, "for a chuck")
-                    .and_then(|v| errors.within(&p("theta_dot"), v, -1e3, 1e3));
-                let default_final = match (shape, finger_radius) {
-                    (Some(Shape::Disc { radius }), Some(rf)) => Some(radius + rf),
-                    (Some(Shape::Polygon(_)), Some(rf)) => Some(rf),
-                    _ => None,
-                };
-                let l_final = match self.l_final {
-                    Some(v) if v.is_finite() && v >= 0.0 => Some(v),
-                    Some(_) => {
-                        errors.push(p("l_final"), "must be a finite number >= 0");
-                        None
-                    }
-                    None => default_final,
-                };
-                let theta0 = match (&self.theta0, n) {
-                    (Some(t), Some(n)) if t.len() != n => {
-                        errors.push(p("theta0"), format!("needs one angle per finger ({n})"));
-                        None
-                    }
-                    (Some(t), _) => {
-                        let mut ok = true;
-                        for (i, a) in t.iter().enumerate() {
-                            ok &= errors.finite(&format!("{at}/theta0/{i}"), *a).is_some();
-                        }
-                        ok.then(|| t.clone())
-                    }
-                    (None, Some(n)) => Some(Chuck::default_angles(n)),
-                    (None, None) => None,
-                };
-                let (l0, l_final) = (l0?, l_final?);
-                if l0 <= l_final {
-                    errors.push(p("l0"), format!("must be greater than l_final ({l_final} m)"));
-                    return None;
-                }
-                let l_dot = l_dot?;
-                let seconds = (l0 - l_final) / -l_dot;
-                if seconds > MAX_MOTION_SECONDS {
-                    let slowest = (l0 - l_final) / MAX_MOTION_SECONDS;
-                    errors.push(
-                        p("l_dot"),
-                        format!("{} (with this l0 and l_final, l_dot must be <= -{slowest:e} m/s)", too_long(seconds)),
-                    );
-                    return None;
-                }
-                match Chuck::with_angles(theta0?, l0, l_dot, theta_dot?, l_final) {
-                    Ok(c) => Some(Motion::Chuck(c)),
-                    Err(e) => {
-                        errors.push(at, e.to_string());
-                        None
-                    }
-                }
+            MotionKind::Chuck => self.to_chuck(at, shape, finger_radius, errors),
+            MotionKind::Linear => self.to_linear(at, errors),
+        }
+    }
+
+    /// Validates a chuck motion: its finger count, opening, closing speed and spin, with `l_final`
+    /// defaulting to where the fingers touch an object of footprint `shape`.
+    fn to_chuck(
+        &self,
+        at: &str,
+        shape: Option<&Shape>,
+        finger_radius: Option<f64>,
+        errors: &mut Errors,
+    ) -> Option<Motion> {
+        let p = |name: &str| format!("{at}/{name}");
+        let n = match self.fingers {
+            FingerList::Count(n) if (1..=MAX_FINGERS as u64).contains(&n) => Some(n as usize),
+            FingerList::Count(_) => {
+                errors.push(p("fingers"), format!("must be a whole number in [1, {MAX_FINGERS}]"));
+                None
             }
-            MotionKind::Linear => {
-                let scale = self.speed_scale.map_or(Some(1.0), |s| errors.positive(&p("speed_scale"), s));
-                let lead =
-                    self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, MAX_MOTION_SECONDS));
-                let fingers = match &self.fingers {
-                    FingerList::List(list) if (1..=MAX_FINGERS).contains(&list.len()) => {
-                        let mut ok = true;
-                        let mut out = Vec::new();
-                        for (i, f) in list.iter().enumerate() {
-                            for (name, v) in [("start", f.start), ("velocity", f.velocity)] {
-                                ok &= coordinates(errors, &format!("{at}/fingers/{i}/{name}"), &v, "");
-                            }
-                            out.push((Vec2::new(f.start[0], f.start[1]), Vec2::new(f.velocity[0], f.velocity[1])));
-                        }
-                        ok.then_some(out)
-                    }
-                    FingerList::List(_) => {
-                        errors.push(p("fingers"), format!("needs 1 to {MAX_FINGERS} fingers"));
-                        None
-                    }
-                    FingerList::Count(_) => {
-                        errors.push(p("fingers"), "a linear motion takes a list of {start, velocity} fingers");
-                        None
-                    }
-                };
-                let duration = errors
-                    .required(&p("duration"), self.duration, "for a linear motion")
-                    .and_then(|d| errors.within(&p("duration"), d, 1e-6, MAX_MOTION_SECONDS).filter(|&d| d > 0.0));
-                let (scale, lead, fingers, duration) = (scale?, lead?, fingers?, duration?);
-                let seconds = (duration + lead) / scale;
-                if seconds > MAX_MOTION_SECONDS {
-                    errors.push(
-                        p("duration"),
-                        format!("{} (duration plus approach, over speed_scale)", too_long(seconds)),
-                    );
-                    return None;
+            FingerList::List(_) => {
+                errors.push(p("fingers"), "a chuck takes a finger count, not a list");
+                None
+            }
+        };
+        let l0 = errors.required(&p("l0"), self.l0, "for a chuck").and_then(|v| size(errors, &p("l0"), v));
+        let l_dot = errors.required(&p("l_dot"), self.l_dot, "for a chuck").and_then(|v| {
+            if (-MAX_SIZE..0.0).contains(&v) {
+                Some(v)
+            } else {
+                errors.push(p("l_dot"), "must be a finite number < 0 (the chuck closes)");
+                None
+            }
+        });
+        let theta_dot = errors
+            .required(&p("theta_dot"), self.theta_dot, "for a chuck")
+            .and_then(|v| errors.within(&p("theta_dot"), v, -1e3, 1e3));
+        let default_final = match (shape, finger_radius) {
+            (Some(Shape::Disc { radius }), Some(rf)) => Some(radius + rf),
+            (Some(Shape::Polygon(_)), Some(rf)) => Some(rf),
+            _ => None,
+        };
+        let l_final = match self.l_final {
+            Some(v) if v.is_finite() && v >= 0.0 => Some(v),
+            Some(_) => {
+                errors.push(p("l_final"), "must be a finite number >= 0");
+                None
+            }
+            None => default_final,
+        };
+        let theta0 = match (&self.theta0, n) {
+            (Some(t), Some(n)) if t.len() != n => {
+                errors.push(p("theta0"), format!("needs one angle per finger ({n})"));
+                None
+            }
+            (Some(t), _) => {
+                let mut ok = true;
+                for (i, a) in t.iter().enumerate() {
+                    ok &= errors.finite(&format!("{at}/theta0/{i}"), *a).is_some();
                 }
-                let fingers = fingers
-                    .into_iter()
-                    .map(|(start, v)| LinearFinger { start: start - v * lead, velocity: v * scale })
-                    .collect();
-                match Linear::new(fingers, (duration + lead) / scale) {
-                    Ok(l) => Some(Motion::Linear(l)),
-                    Err(MotionError::Duration) => {
-                        errors.push(p("duration"), "must be a finite number > 0");
-                        None
+                ok.then(|| t.clone())
+            }
+            (None, Some(n)) => Some(Chuck::default_angles(n)),
+            (None, None) => None,
+        };
+        let (l0, l_final) = (l0?, l_final?);
+        if l0 <= l_final {
+            errors.push(p("l0"), format!("must be greater than l_final ({l_final} m)"));
+            return None;
+        }
+        let l_dot = l_dot?;
+        let seconds = (l0 - l_final) / -l_dot;
+        if seconds > MAX_MOTION_SECONDS {
+            let slowest = (l0 - l_final) / MAX_MOTION_SECONDS;
+            errors.push(
+                p("l_dot"),
+                format!("{} (with this l0 and l_final, l_dot must be <= -{slowest:e} m/s)", too_long(seconds)),
+            );
+            return None;
+        }
+        match Chuck::with_angles(theta0?, l0, l_dot, theta_dot?, l_final) {
+            Ok(c) => Some(Motion::Chuck(c)),
+            Err(e) => {
+                errors.push(at, e.to_string());
+                None
+            }
+        }
+    }
+
+    /// Validates a linear motion: its fingers' starts and velocities, duration, speed scale and approach.
+    fn to_linear(&self, at: &str, errors: &mut Errors) -> Option<Motion> {
+        let p = |name: &str| format!("{at}/{name}");
+        let scale = self.speed_scale.map_or(Some(1.0), |s| errors.positive(&p("speed_scale"), s));
+        let lead = self.approach.map_or(Some(0.0), |a| errors.within(&p("approach"), a, 0.0, MAX_MOTION_SECONDS));
+        let fingers = match &self.fingers {
+            FingerList::List(list) if (1..=MAX_FINGERS).contains(&list.len()) => {
+                let mut ok = true;
+                let mut out = Vec::new();
+                for (i, f) in list.iter().enumerate() {
+                    for (name, v) in [("start", f.start), ("velocity", f.velocity)] {
+                        ok &= coordinates(errors, &format!("{at}/fingers/{i}/{name}"), &v, "");
                     }
-                    Err(e) => {
-                        errors.push(at, e.to_string());
-                        None
-                    }
+                    out.push((Vec2::new(f.start[0], f.start[1]), Vec2::new(f.velocity[0], f.velocity[1])));
                 }
+                ok.then_some(out)
+            }
+            FingerList::List(_) => {
+                errors.push(p("fingers"), format!("needs 1 to {MAX_FINGERS} fingers"));
+                None
+            }
+            FingerList::Count(_) => {
+                errors.push(p("fingers"), "a linear motion takes a list of {start, velocity} fingers");
+                None
+            }
+        };
+        let duration = errors
+            .required(&p("duration"), self.duration, "for a linear motion")
+            .and_then(|d| errors.within(&p("duration"), d, 1e-6, MAX_MOTION_SECONDS).filter(|&d| d > 0.0));
+        let (scale, lead, fingers, duration) = (scale?, lead?, fingers?, duration?);
+        let seconds = (duration + lead) / scale;
+        if seconds > MAX_MOTION_SECONDS {
+            errors.push(p("duration"), format!("{} (duration plus approach, over speed_scale)", too_long(seconds)));
+            return None;
+        }
+        let fingers = fingers
+            .into_iter()
+            .map(|(start, v)| LinearFinger { start: start - v * lead, velocity: v * scale })
+            .collect();
+        match Linear::new(fingers, (duration + lead) / scale) {
+            Ok(l) => Some(Motion::Linear(l)),
+            Err(MotionError::Duration) => {
+                errors.push(p("duration"), "must be a finite number > 0");
+                None
+            }
+            Err(e) => {
+                errors.push(at, e.to_string());
+                None
             }
         }
     }
