@@ -45,6 +45,7 @@
 
 use crate::friction::Support;
 use crate::geometry::{Twist, Vec2, rotation};
+use crate::illinois::Bracket;
 use crate::pushing::{
     self, Constraint, DUAL_TOLERANCE, Evaluation, MAX_CONTACTS, PRIMAL_TOLERANCE, STATIONARITY_TOLERANCE,
     newton_on_affine,
@@ -786,30 +787,16 @@ fn secant(g: &impl Fn(f64) -> Option<(f64, f64)>, start: f64, scale: f64, slope:
 /// The Illinois method on `[a, b]` with `f(a) f(b) < 0`, where `f` returns `(value, |∇D|)`: a point
 /// with `|value| <= STATIONARITY_TOLERANCE |∇D|` (or the bracket's midpoint once it stops
 /// shrinking), or `None` when `f` fails.
-fn illinois(f: &impl Fn(f64) -> Option<(f64, f64)>, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> Option<f64> {
-    let mut side = 0;
+fn illinois(f: &impl Fn(f64) -> Option<(f64, f64)>, a: f64, fa: f64, b: f64, fb: f64) -> Option<f64> {
+    let mut bracket = Bracket::new(a, fa, b, fb);
     for _ in 0..100 {
-        let c = (a * fb - b * fa) / (fb - fa);
-        let c = if c.is_finite() && c > a.min(b) && c < a.max(b) { c } else { 0.5 * (a + b) };
+        let c = bracket.next();
         let (fc, norm) = f(c)?;
+        let (a, b) = (bracket.a, bracket.b);
         if fc.abs() <= STATIONARITY_TOLERANCE * norm || (b - a).abs() <= f64::EPSILON * (1.0 + a.abs()) {
             return Some(c);
         }
-        if fc.signum() == fa.signum() {
-            a = c;
-            fa = fc;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        } else {
-            b = c;
-            fb = fc;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        }
+        bracket.narrow(c, fc, bracket.on_the_side_of_a(fc));
     }
-    Some(0.5 * (a + b))
+    Some(bracket.midpoint())
 }

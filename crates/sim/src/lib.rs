@@ -37,6 +37,7 @@ pub mod friction;
 pub mod frictional;
 pub mod geometry;
 pub mod grasp;
+mod illinois;
 pub mod motion;
 pub mod pushing;
 pub mod shape;

@@ -3,6 +3,7 @@
 //! output, the crossing located by the Illinois method).
 
 use super::*;
+use crate::illinois::Bracket;
 
 impl Integrator<'_> {
     /// The earliest time within the step at which a finger outside the contact set reaches the object,
@@ -115,41 +116,18 @@ pub(super) fn hermite(y0: &State, f0: &Twist, y1: &State, f1: &Twist, h: f64, s:
 
 /// The Illinois variant of regula falsi on a bracket `[a, b]` with `fa > 0 > fb`: returns a point where
 /// `|f| <= tol`, or the bracket's upper end once it is narrower than `x_tol`.
-pub(super) fn illinois(
-    mut f: impl FnMut(f64) -> f64,
-    mut a: f64,
-    mut fa: f64,
-    mut b: f64,
-    mut fb: f64,
-    tol: f64,
-    x_tol: f64,
-) -> f64 {
-    let mut side = 0;
+pub(super) fn illinois(mut f: impl FnMut(f64) -> f64, a: f64, fa: f64, b: f64, fb: f64, tol: f64, x_tol: f64) -> f64 {
+    let mut bracket = Bracket::new(a, fa, b, fb);
     for _ in 0..100 {
-        if b - a <= x_tol {
+        if bracket.b - bracket.a <= x_tol {
             break;
         }
-        let c = (a * fb - b * fa) / (fb - fa);
-        let c = if c.is_finite() && c > a && c < b { c } else { 0.5 * (a + b) };
+        let c = bracket.next();
         let fc = f(c);
         if fc.abs() <= tol {
             return c;
         }
-        if fc > 0.0 {
-            a = c;
-            fa = fc;
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        } else {
-            b = c;
-            fb = fc;
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        }
+        bracket.narrow(c, fc, fc > 0.0);
     }
-    b
+    bracket.b
 }
