@@ -110,6 +110,13 @@ impl Chuck {
     pub fn theta0(&self) -> &[f64] {
         &self.theta0
     }
+
+    /// The largest distance of the finger centres from the origin from time `t` on (the chuck only
+    /// closes): `l(t)`, `l0` for `t` before the start, and `l_final` once it has stopped.
+    #[inline]
+    fn largest_radius_after(&self, t: f64) -> f64 {
+        (self.l0 + self.l_dot * t.max(0.0)).max(self.l_final)
+    }
 }
 
 /// One finger of a [`Linear`] hand.
@@ -236,7 +243,7 @@ impl Motion {
         match self {
             // p'' = 2 l' theta' u_perp − l theta'² u, with l shrinking.
             Motion::Chuck(c) => {
-                let l = (c.l0 + c.l_dot * t.max(0.0)).max(c.l_final);
+                let l = c.largest_radius_after(t);
                 2.0 * (c.l_dot * c.theta_dot).abs() + l * c.theta_dot * c.theta_dot
             }
             Motion::Linear(_) => 0.0,
@@ -251,10 +258,7 @@ impl Motion {
     /// An upper bound on every finger's speed from time `t` to the end of the motion (m/s).
     pub fn speed_bound_after(&self, t: f64) -> f64 {
         match self {
-            Motion::Chuck(c) => {
-                let l = (c.l0 + c.l_dot * t.max(0.0)).max(c.l_final);
-                c.l_dot.hypot(l * c.theta_dot.abs())
-            }
+            Motion::Chuck(c) => c.l_dot.hypot(c.largest_radius_after(t) * c.theta_dot.abs()),
             Motion::Linear(l) => l.fingers.iter().map(|f| f.velocity.norm()).fold(0.0, f64::max),
         }
     }
