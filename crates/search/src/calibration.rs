@@ -89,13 +89,7 @@ impl Parameter {
         match self {
             Parameter::FingerFriction => Some(with_friction(scenario, value)),
             Parameter::PressureCentre { axis } => {
-                let support = scenario.object.support();
-                let feet = support.feet();
-                if feet.len() != 3 {
-                    return None;
-                }
-                let cof = support.centre_of_friction();
-                let p: Vec<Vec2> = feet.iter().map(|(d, _)| cof + d).collect();
+                let (cof, p) = three_feet(scenario)?;
                 let mut centre = cof;
                 centre[axis.min(1)] = value;
                 let loads = three_feet_loads(&p, centre)?;
@@ -113,13 +107,7 @@ impl Parameter {
         match self {
             Parameter::FingerFriction => Some((0.0, f64::INFINITY)),
             Parameter::PressureCentre { axis } => {
-                let support = scenario.object.support();
-                let feet = support.feet();
-                if feet.len() != 3 {
-                    return None;
-                }
-                let cof = support.centre_of_friction();
-                let p: Vec<Vec2> = feet.iter().map(|(d, _)| cof + d).collect();
+                let (cof, p) = three_feet(scenario)?;
                 // The triangle's chord through the given centre along the axis.
                 let (a, o) = (axis.min(1), 1 - axis.min(1));
                 let level = cof[o];
@@ -138,6 +126,18 @@ impl Parameter {
             }
         }
     }
+}
+
+/// The centre of friction of `scenario`'s support and its three feet (object frame), or `None` for a
+/// support that is not three feet.
+fn three_feet(scenario: &Scenario) -> Option<(Vec2, [Vec2; 3])> {
+    let support = scenario.object.support();
+    let feet = support.feet();
+    if feet.len() != 3 {
+        return None;
+    }
+    let cof = support.centre_of_friction();
+    Some((cof, std::array::from_fn(|k| cof + feet[k].0)))
 }
 
 /// The loads (summing to 1) of three feet `p` whose centre of pressure is `centre`: the barycentric
