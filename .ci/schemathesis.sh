@@ -9,6 +9,7 @@
 # rate limit (schemathesis is one client sending as fast as it can).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/lib.sh
 bin=${1:-target/debug/grasplab}
 version=4.32.5
 venv=.ci/venv
@@ -25,13 +26,7 @@ token=$("$bin" token --database-url "$db" create --name schemathesis 2>/dev/null
 RUST_LOG=warn "$bin" serve --listen 127.0.0.1:0 --database-url "$db" --workers 1 --threads 1 \
     --rate-limit 0 --max-job-cost 20000 2> "$tmp/server.log" &
 server_pid=$!
-base=
-for _ in $(seq 300); do
-    base=$(sed -n 's/^listening on //p' "$tmp/server.log" | head -1)
-    [ -n "$base" ] && break
-    sleep 0.1
-done
-[ -n "$base" ] || { cat "$tmp/server.log" >&2; exit 1; }
+base=$(listening_address "$tmp/server.log" 30)
 report=target/schemathesis
 mkdir -p "$report"
 status=0

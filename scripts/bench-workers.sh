@@ -16,6 +16,7 @@
 # simulations are the job's own count.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/lib.sh
 admin=${1:-postgres://127.0.0.1:5432/test}
 counts=${WORKERS:-1 2}
 threads=${THREADS:-1}
@@ -54,13 +55,7 @@ for n in $counts; do
     RUST_LOG=warn "$bin" serve --listen 127.0.0.1:0 --database-url "$url" --workers 0 --rate-limit 0 \
         2> "$tmp/server.log" &
     pids=($!)
-    base=
-    for _ in $(seq 100); do
-        base=$(sed -n 's/^listening on //p' "$tmp/server.log" | head -1)
-        [ -n "$base" ] && break
-        sleep 0.1
-    done
-    [ -n "$base" ] || { cat "$tmp/server.log" >&2; exit 1; }
+    base=$(listening_address "$tmp/server.log")
     for i in $(seq "$n"); do
         RUST_LOG=warn "$bin" worker --database-url "$url" --workers 1 --threads "$threads" 2> "$tmp/worker-$i.log" &
         pids+=($!)

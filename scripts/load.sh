@@ -10,6 +10,7 @@
 # the limiter but not of this measurement.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+. scripts/lib.sh
 duration=${1:-20}
 command -v oha >/dev/null || { echo "oha is missing: cargo install oha --locked" >&2; exit 1; }
 cargo build --release --locked --bin grasplab >&2
@@ -23,12 +24,7 @@ token=$("$bin" token --database-url "$db" create --name load 2>/dev/null)
 RUST_LOG=warn "$bin" serve --listen 127.0.0.1:0 --database-url "$db" --workers 2 --rate-limit 0 \
     2> "$tmp/server.log" &
 server_pid=$!
-for _ in $(seq 100); do
-    base=$(sed -n 's/^listening on //p' "$tmp/server.log" | head -1)
-    [ -n "$base" ] && break
-    sleep 0.1
-done
-[ -n "$base" ] || { cat "$tmp/server.log" >&2; exit 1; }
+base=$(listening_address "$tmp/server.log")
 auth="Authorization: Bearer $token"
 spec=$(sed 's/"method": "active"/"method": "exhaustive"/' examples/fig16-search.json)
 ids=()
