@@ -2,27 +2,12 @@
 //! fingertip friction the test hides, from a document and from a CSV file, and `POST /api/calibrations`
 //! agreeing with it.
 
+use super::process::run_on as grasplab;
 use super::server::{ChildServer, Database, Server, example, wait_done};
 use serde_json::{Value, json};
-use std::io::Write;
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 const JOB_TIMEOUT: Duration = Duration::from_secs(180);
-
-fn grasplab(args: &[&str], stdin: &Value) -> (i32, Value, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("grasplab runs");
-    child.stdin.take().unwrap().write_all(stdin.to_string().as_bytes()).unwrap();
-    let out = child.wait_with_output().unwrap();
-    let stdout = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
-    (out.status.code().unwrap_or(-1), stdout, String::from_utf8_lossy(&out.stderr).into_owned())
-}
 
 /// Table I (a)'s setup (no lattice, no R_a).
 fn setup() -> Value {

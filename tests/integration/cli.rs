@@ -1,23 +1,8 @@
 //! The command line as docs/formats/ describes it: documents in, JSON out, exit status 0 / 1 / 2, and a
 //! one-line diagnostic naming the offending field by its JSON pointer.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
-
-fn grasplab(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the grasplab binary runs");
-    let mut input = child.stdin.take().unwrap();
-    input.write_all(stdin.unwrap_or("").as_bytes()).unwrap();
-    drop(input);
-    child.wait_with_output().unwrap()
-}
+use super::process::run as grasplab;
+use std::process::Output;
 
 fn json(out: &Output) -> serde_json::Value {
     assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
@@ -26,7 +11,7 @@ fn json(out: &Output) -> serde_json::Value {
 
 #[test]
 fn simulating_fig4_prints_a_grasp_at_the_origin_after_eight_seconds() {
-    let out = grasplab(&["simulate", "examples/fig4-disc.json"], None);
+    let out = grasplab(&["simulate", "examples/fig4-disc.json"], "");
     let r = json(&out);
     assert_eq!(r["outcome"], "grasped");
     assert_eq!(r["success"], true);
@@ -37,7 +22,7 @@ fn simulating_fig4_prints_a_grasp_at_the_origin_after_eight_seconds() {
 
 #[test]
 fn simulating_fig7_ends_in_the_form_closure_grasp_at_two_and_a_half_seconds() {
-    let r = json(&grasplab(&["simulate", "examples/fig7-rectangle.json"], None));
+    let r = json(&grasplab(&["simulate", "examples/fig7-rectangle.json"], ""));
     assert_eq!(r["outcome"], "grasped");
     assert!((r["time"].as_f64().unwrap() - 2.5).abs() < 1e-12);
     assert!(r["final_pose"]["theta"].as_f64().unwrap().abs() < 1e-3);
@@ -46,7 +31,7 @@ fn simulating_fig7_ends_in_the_form_closure_grasp_at_two_and_a_half_seconds() {
 #[test]
 fn a_dash_reads_the_document_from_standard_input_and_numbers_are_plain_decimals() {
     let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/fig4-disc.json")).unwrap();
-    let out = grasplab(&["simulate", "-"], Some(&doc));
+    let out = grasplab(&["simulate", "-"], &doc);
     let text = String::from_utf8(out.stdout.clone()).unwrap();
     assert!(!text.contains("e-") && !text.contains("E-"), "exponent notation in {text}");
     assert_eq!(json(&out)["outcome"], "grasped");
@@ -54,7 +39,7 @@ fn a_dash_reads_the_document_from_standard_input_and_numbers_are_plain_decimals(
 
 #[test]
 fn the_trajectory_holds_poses_fingers_and_contact_forces() {
-    let r = json(&grasplab(&["simulate", "examples/fig4-disc.json", "--trajectory"], None));
+    let r = json(&grasplab(&["simulate", "examples/fig4-disc.json", "--trajectory"], ""));
     let points = r["trajectory"].as_array().unwrap();
     assert!(points.len() > 700, "samples every 10 ms over 8 s");
     let last = points.last().unwrap();
@@ -73,7 +58,7 @@ fn the_trajectory_holds_poses_fingers_and_contact_forces() {
 
 /// Runs `simulate -` on `doc` and returns stderr, checking exit status 2 and a single line.
 fn invalid(doc: &str) -> String {
-    let out = grasplab(&["simulate", "-"], Some(doc));
+    let out = grasplab(&["simulate", "-"], doc);
     assert_eq!(out.status.code(), Some(2), "stdout: {}", String::from_utf8_lossy(&out.stdout));
     assert!(out.stdout.is_empty());
     let err = String::from_utf8(out.stderr).unwrap();
@@ -115,14 +100,14 @@ fn invalid_documents_exit_with_status_2_naming_the_field_by_its_json_pointer() {
 
 #[test]
 fn a_missing_file_exits_with_status_1() {
-    let out = grasplab(&["simulate", "no/such/file.json"], None);
+    let out = grasplab(&["simulate", "no/such/file.json"], "");
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/file.json"));
 }
 
 #[test]
 fn region_prints_the_lattice_rows_area_and_ra_coverage_of_table1_a() {
-    let r = json(&grasplab(&["region", "examples/table1-a.json"], None));
+    let r = json(&grasplab(&["region", "examples/table1-a.json"], ""));
     let rows = r["rows"].as_array().unwrap();
     assert_eq!((rows.len(), r["grid"]["nx"].as_u64().unwrap()), (121, 121));
     assert!(rows.iter().all(|row| row.as_str().unwrap().len() == 121));
@@ -141,7 +126,7 @@ fn region_draws_svg_and_png_plots() {
     std::fs::create_dir_all(&dir).unwrap();
     for name in ["r.svg", "r.png"] {
         let path = dir.join(name);
-        let out = grasplab(&["region", "examples/table1-b.json", "--plot", path.to_str().unwrap()], None);
+        let out = grasplab(&["region", "examples/table1-b.json", "--plot", path.to_str().unwrap()], "");
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let bytes = std::fs::read(&path).unwrap();
         if name.ends_with("svg") {
@@ -171,7 +156,7 @@ fn invalid_region_specs_name_the_grid_field() {
         (with_grid(r#"{"x":[-1,1],"y":[-1,1],"step":0.0001}"#), "/grid: has 400040001 lattice points"),
     ];
     for (doc, expected) in cases {
-        let out = grasplab(&["region", "-"], Some(&doc));
+        let out = grasplab(&["region", "-"], &doc);
         assert_eq!(out.status.code(), Some(2));
         let err = String::from_utf8(out.stderr).unwrap();
         assert!(err.starts_with(expected), "expected {expected:?}, got {err:?}");
@@ -181,7 +166,7 @@ fn invalid_region_specs_name_the_grid_field() {
 #[test]
 #[allow(clippy::approx_constant)] // the space's own value for theta_dot, as the document writes it
 fn search_reproduces_the_papers_optimal_strategy_of_section_v_c() {
-    let r = json(&grasplab(&["search", "examples/fig16-search.json"], None));
+    let r = json(&grasplab(&["search", "examples/fig16-search.json"], ""));
     let o = &r["optimum"];
     assert_eq!(o["params"]["l_dot"], -0.003);
     assert_eq!(o["params"]["theta_dot"], 1.5707963268);
@@ -225,7 +210,7 @@ fn invalid_search_specs_name_the_space_and_motion_fields() {
         ),
     ];
     for (doc, expected) in cases {
-        let out = grasplab(&["search", "-"], Some(&doc));
+        let out = grasplab(&["search", "-"], &doc);
         assert_eq!(out.status.code(), Some(2), "{doc}");
         let err = String::from_utf8(out.stderr).unwrap();
         assert!(err.starts_with(expected), "expected {expected:?}, got {err:?}");

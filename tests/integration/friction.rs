@@ -2,9 +2,9 @@
 //! simulations and regions, stored hands, and bench verifications that compare each fingertip label
 //! with its own model (the paper's Fig. 14 (a) bearing and (b) normal fingertips).
 
+use super::process::run_on as grasplab;
 use super::server::{Database, Server, example};
 use serde_json::{Value, json};
-use std::process::Command;
 use std::time::Duration;
 
 const JOB_TIMEOUT: Duration = Duration::from_secs(120);
@@ -16,28 +16,14 @@ fn fig4(mu: f64) -> Value {
     s
 }
 
-fn grasplab(args: &[&str], stdin: Option<&Value>) -> (i32, Value, String) {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_grasplab"));
-    cmd.args(args).stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped());
-    cmd.stderr(std::process::Stdio::piped());
-    let mut child = cmd.spawn().expect("grasplab runs");
-    if let Some(doc) = stdin {
-        use std::io::Write;
-        child.stdin.take().unwrap().write_all(doc.to_string().as_bytes()).unwrap();
-    }
-    let out = child.wait_with_output().unwrap();
-    let stdout = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
-    (out.status.code().unwrap_or(-1), stdout, String::from_utf8_lossy(&out.stderr).into_owned())
-}
-
 #[test]
 fn the_cli_simulates_frictional_fingertips_and_parts_on_feet_and_names_bad_coefficients() {
     // Fig. 4 at mu_c = 0.3: two fingers pinch the disc within their friction cones (a jam, wedged).
-    let (code, r, _) = grasplab(&["simulate", "-"], Some(&fig4(0.3)));
+    let (code, r, _) = grasplab(&["simulate", "-"], &fig4(0.3));
     assert_eq!(code, 0);
     assert_eq!((r["outcome"].as_str(), r["wedged"].as_bool()), (Some("jammed"), Some(true)), "{r}");
     // Frictionless fingertips: the paper's Fig. 4, unchanged.
-    let (_, r, _) = grasplab(&["simulate", "-"], Some(&example("fig4-disc.json")));
+    let (_, r, _) = grasplab(&["simulate", "-"], &example("fig4-disc.json"));
     assert_eq!((r["outcome"].as_str(), r["wedged"].as_bool()), (Some("grasped"), Some(false)));
     assert_eq!(r["centre_of_friction"], json!([0.0, 0.0]));
 
@@ -45,7 +31,7 @@ fn the_cli_simulates_frictional_fingertips_and_parts_on_feet_and_names_bad_coeff
     let mut feet = example("fig4-disc.json");
     feet["support"] =
         json!({"pressure": {"kind": "points", "points": [[-0.006, 0.004, 1], [0.006, 0.004, 1], [0.0, -0.002, 2]]}});
-    let (code, r, _) = grasplab(&["simulate", "-", "--trajectory"], Some(&feet));
+    let (code, r, _) = grasplab(&["simulate", "-", "--trajectory"], &feet);
     assert_eq!(code, 0, "{r}");
     let cof = r["centre_of_friction"].as_array().unwrap();
     // (−6 + 6 + 0) / 4 mm and (4 + 4 − 2 × 2) / 4 mm.
@@ -56,7 +42,7 @@ fn the_cli_simulates_frictional_fingertips_and_parts_on_feet_and_names_bad_coeff
     // Per-finger coefficients, and the trajectory's contacts carry their tangential force and mode.
     let mut per = fig4(0.0);
     per["fingers"]["friction"] = json!([0.1, 0.0, 0.2]);
-    let (code, r, _) = grasplab(&["simulate", "-", "--trajectory"], Some(&per));
+    let (code, r, _) = grasplab(&["simulate", "-", "--trajectory"], &per);
     assert_eq!(code, 0);
     let contacts: Vec<&Value> =
         r["trajectory"].as_array().unwrap().iter().flat_map(|p| p["contacts"].as_array().unwrap()).collect();
@@ -70,14 +56,14 @@ fn the_cli_simulates_frictional_fingertips_and_parts_on_feet_and_names_bad_coeff
     // A coefficient list of the wrong length, a negative one, a foot off the part: exit 2 and a pointer.
     let mut bad = fig4(0.0);
     bad["fingers"]["friction"] = json!([0.1, 0.2]);
-    let (code, _, err) = grasplab(&["simulate", "-"], Some(&bad));
+    let (code, _, err) = grasplab(&["simulate", "-"], &bad);
     assert_eq!(code, 2);
     assert!(err.contains("/fingers/friction: needs one coefficient per finger (3)"), "{err}");
     bad["fingers"]["friction"] = json!(-0.1);
-    let (code, _, err) = grasplab(&["simulate", "-"], Some(&bad));
+    let (code, _, err) = grasplab(&["simulate", "-"], &bad);
     assert_eq!((code, err.contains("/fingers/friction")), (2, true), "{err}");
     feet["support"]["pressure"]["points"][0] = json!([0.02, 0.0, 1]);
-    let (code, _, err) = grasplab(&["simulate", "-"], Some(&feet));
+    let (code, _, err) = grasplab(&["simulate", "-"], &feet);
     assert_eq!(code, 2);
     assert!(err.contains("/support/pressure/points/0: must lie on the object's footprint"), "{err}");
 }
@@ -91,7 +77,7 @@ fn the_cli_region_of_table_one_a_shrinks_as_fingertip_friction_grows() {
         let mut spec = example("table1-a.json");
         spec["grid"]["step"] = json!(0.001);
         spec["fingers"]["friction"] = json!(mu);
-        let (code, r, _) = grasplab(&["region", "-"], Some(&spec));
+        let (code, r, _) = grasplab(&["region", "-"], &spec);
         assert_eq!(code, 0);
         let permissible = r["permissible"].as_u64().unwrap();
         let jams: usize =
@@ -150,7 +136,7 @@ async fn a_verification_compares_each_fingertip_label_with_its_own_model() {
     normal["fingers"]["friction"] = json!(0.3);
     normal["fingers"]["tip"] = json!("normal");
     normal["grid"]["step"] = json!(0.002);
-    let (code, truth, _) = grasplab(&["region", "-"], Some(&normal));
+    let (code, truth, _) = grasplab(&["region", "-"], &normal);
     assert_eq!(code, 0);
     let (x0, y0, step) = (truth["grid"]["x0"].as_f64().unwrap(), truth["grid"]["y0"].as_f64().unwrap(), 0.002);
     let mut outcomes = Vec::new();

@@ -10,6 +10,7 @@ mod errors;
 mod figures;
 mod friction;
 mod hardening;
+mod process;
 mod readme;
 mod security;
 mod server;

@@ -14,9 +14,9 @@
 //! - A last line `[exit status N]` expects that exit status (default 0).
 //! - Other `$` lines (`curl`, `grasplab serve`, `grasplab token`) show a live service and are not run.
 
-use std::io::Write;
+use super::process;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 /// The subcommands the test runs: they need no database and no server.
@@ -132,18 +132,7 @@ fn matches(expected: &serde_json::Value, actual: &serde_json::Value, at: &str) -
 }
 
 fn run(example: &Example) -> Result<(), String> {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
-        .args(&example.args)
-        .current_dir(ROOT)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the grasplab binary runs");
-    let mut input = child.stdin.take().unwrap();
-    input.write_all(example.stdin.as_deref().unwrap_or("").as_bytes()).unwrap();
-    drop(input);
-    let out = child.wait_with_output().unwrap();
+    let out = process::run(&example.args, example.stdin.as_deref().unwrap_or(""));
     let at = &example.at;
     let stderr = String::from_utf8_lossy(&out.stderr);
     if out.status.code() != Some(example.status) {
@@ -230,7 +219,7 @@ fn the_readme_table_i_is_what_the_four_table_i_regions_give() {
         for row in &rows {
             s.spawn(move || {
                 let letter = row[0].trim_matches(|c| c == '(' || c == ')');
-                let out = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+                let out = process::grasplab()
                     .args(["region", &format!("examples/table1-{letter}.json")])
                     .current_dir(ROOT)
                     .stderr(Stdio::null())

@@ -1,18 +1,14 @@
 //! Reliability and security at the edge: API tokens, limits on bodies, time and job cost, rate limits,
 //! CORS, request ids, concurrent writers on SQLite, idempotent retries and a graceful SIGTERM.
 
+use super::process::run as grasplab;
 use super::server::{ChildServer, Database, Server, config, example, wait_done};
 use serde_json::{Value, json};
-use std::process::Command;
 use std::time::{Duration, Instant};
-
-fn grasplab(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_grasplab")).args(args).output().expect("the grasplab binary runs")
-}
 
 /// `grasplab token create`'s token (stdout, one line).
 fn create_token(db: &Database, scope: &str) -> String {
-    let out = grasplab(&["token", "--database-url", &db.url(), "create", "--name", "test", "--scope", scope]);
+    let out = grasplab(&["token", "--database-url", &db.url(), "create", "--name", "test", "--scope", scope], "");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let token = String::from_utf8(out.stdout).unwrap().trim().to_string();
     assert!(token.starts_with("glt_") && token.len() == 4 + 8 + 43, "{token}");
@@ -53,17 +49,17 @@ async fn writes_need_a_write_token_and_a_refusal_changes_nothing() {
     assert_eq!(r.status().as_u16(), 201);
     assert_eq!(object_count(&server).await, 1);
 
-    let list = grasplab(&["token", "--database-url", &db.url(), "list"]);
+    let list = grasplab(&["token", "--database-url", &db.url(), "list"], "");
     let listed = String::from_utf8(list.stdout).unwrap();
     assert!(!listed.contains(&writer), "a listing never shows a secret");
     let prefix = &writer[..12];
     assert!(listed.contains(prefix), "{listed}");
-    let revoke = grasplab(&["token", "--database-url", &db.url(), "revoke", prefix]);
+    let revoke = grasplab(&["token", "--database-url", &db.url(), "revoke", prefix], "");
     assert!(revoke.status.success());
     let r = anonymous.post(server.url("/api/objects")).bearer_auth(&writer).json(&object).send().await.unwrap();
     assert_eq!(r.status().as_u16(), 401, "a revoked token is refused at once");
     assert_eq!(object_count(&server).await, 1);
-    let again = grasplab(&["token", "--database-url", &db.url(), "revoke", prefix]);
+    let again = grasplab(&["token", "--database-url", &db.url(), "revoke", prefix], "");
     assert_eq!(again.status.code(), Some(1), "revoking twice is an error");
     server.stop().await;
 }

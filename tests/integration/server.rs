@@ -1,12 +1,11 @@
 //! A real grasplab server for tests: in this process on an ephemeral port, or as a child process that
 //! can be killed with SIGKILL; each with a fresh database file that outlives restarts.
 
+use super::process::{self, Running, grasplab};
 use grasplab::config::ServeConfig;
 use grasplab::http::Application;
 use serde_json::Value;
-use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use tokio::sync::oneshot;
 
@@ -231,7 +230,7 @@ pub(crate) async fn wait_done(client: &reqwest::Client, url: &str, timeout: Dura
 /// A server running as a child process of the `grasplab` binary.
 pub(crate) struct ChildServer {
     pub(crate) base: String,
-    child: Child,
+    process: Running,
 }
 
 impl ChildServer {
@@ -242,31 +241,14 @@ impl ChildServer {
 
     /// Starts `grasplab serve` on `db` with more arguments (they override the defaults given here).
     pub(crate) fn start_with(db: &Database, args: &[&str]) -> ChildServer {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+        let mut command = grasplab();
+        command
             .args(["serve", "--listen", "127.0.0.1:0", "--database-url", &db.url(), "--workers", "1", "--threads", "2"])
             .args(args)
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("the grasplab binary runs");
-        let stderr = child.stderr.take().expect("piped stderr");
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let mut sent = false;
-            for line in BufReader::new(stderr).lines() {
-                let Ok(line) = line else { break };
-                if !sent {
-                    if let Some(addr) = line.strip_prefix("listening on ") {
-                        let _ = tx.send(addr.to_string());
-                        sent = true;
-                    }
-                }
-                // Keep draining so that the child never blocks on a full pipe.
-            }
-        });
-        let base = rx.recv_timeout(Duration::from_secs(30)).expect("the server prints its address");
-        ChildServer { base, child }
+            .env("RUST_LOG", "warn");
+        let listening = |line: &str| line.strip_prefix("listening on ").map(str::to_string);
+        let (process, base) = Running::start(command, listening, "the server prints its address");
+        ChildServer { base, process }
     }
 
     pub(crate) fn url(&self, path: &str) -> String {
@@ -274,23 +256,13 @@ impl ChildServer {
     }
 
     /// SIGKILL: no chance to clean up.
-    pub(crate) fn kill(mut self) {
-        self.child.kill().expect("the child can be killed");
-        let _ = self.child.wait();
+    pub(crate) fn kill(self) {
+        self.process.kill();
     }
 
     /// SIGTERM, then waits for the exit status.
-    pub(crate) fn terminate(mut self) -> std::process::ExitStatus {
-        let pid = self.child.id().to_string();
-        Command::new("kill").args(["-TERM", &pid]).status().expect("kill runs");
-        self.child.wait().expect("the child exits")
-    }
-}
-
-impl Drop for ChildServer {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+    pub(crate) fn terminate(self) -> std::process::ExitStatus {
+        self.process.terminate()
     }
 }
 
@@ -304,15 +276,7 @@ pub(crate) fn example(name: &str) -> Value {
 pub(crate) async fn command_line_search(spec: &Value) -> Value {
     let spec = spec.to_string();
     tokio::task::spawn_blocking(move || {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
-            .args(["search", "-"])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("the grasplab binary runs");
-        std::io::Write::write_all(&mut child.stdin.take().expect("piped stdin"), spec.as_bytes()).expect("a spec");
-        let out = child.wait_with_output().expect("the search ends");
+        let out = process::run(&["search", "-"], &spec);
         assert!(out.status.success(), "grasplab search: {}", out.status);
         serde_json::from_slice::<Value>(&out.stdout).expect("a SearchResult")
     })

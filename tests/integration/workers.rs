@@ -2,68 +2,43 @@
 //! that runs none itself (`workers = 0`); one search spread over three workers on PostgreSQL with
 //! one of them killed with SIGKILL mid-run, and a worker stopped with SIGTERM giving its unit back.
 
+use super::process::{Running, grasplab};
 use super::server::{Database, Server, command_line_search, config, example, wait_done};
 use serde_json::{Value, json};
-use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// A `grasplab worker` child process.
 struct Worker {
-    child: Child,
+    process: Running,
 }
 
 impl Worker {
     /// Starts a worker on `db` with one unit at a time on one thread, and waits until it is ready.
     fn start(db: &Database, lease_seconds: u64) -> Worker {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+        let mut command = grasplab();
+        command
             .args(["worker", "--database-url", &db.url(), "--workers", "1", "--threads", "1", "--poll-ms", "200"])
             .args(["--lease-seconds", &lease_seconds.to_string()])
-            .env("RUST_LOG", "info,sqlx=warn")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("the grasplab binary runs");
-        let stderr = child.stderr.take().expect("piped stderr");
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let mut sent = false;
-            for line in BufReader::new(stderr).lines() {
-                let Ok(line) = line else { break };
-                if !sent && line.contains("worker ready") {
-                    let _ = tx.send(());
-                    sent = true;
-                }
-                // Keep draining so that the child never blocks on a full pipe.
-            }
-        });
-        rx.recv_timeout(Duration::from_secs(30)).expect("the worker says it is ready");
-        Worker { child }
+            .env("RUST_LOG", "info,sqlx=warn");
+        let ready = |line: &str| line.contains("worker ready").then_some(());
+        let (process, ()) = Running::start(command, ready, "the worker says it is ready");
+        Worker { process }
     }
 
     fn pid(&self) -> u32 {
-        self.child.id()
+        self.process.id()
     }
 
     /// SIGKILL: no chance to give anything back.
-    fn kill(mut self) {
-        self.child.kill().expect("the child can be killed");
-        let _ = self.child.wait();
+    fn kill(self) {
+        self.process.kill();
     }
 
     /// SIGTERM; returns the exit status and how long the exit took.
-    fn terminate(mut self) -> (std::process::ExitStatus, Duration) {
+    fn terminate(self) -> (std::process::ExitStatus, Duration) {
         let started = Instant::now();
-        Command::new("kill").args(["-TERM", &self.pid().to_string()]).status().expect("kill runs");
-        let status = self.child.wait().expect("the child exits");
+        let status = self.process.terminate();
         (status, started.elapsed())
-    }
-}
-
-impl Drop for Worker {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 
