@@ -2,7 +2,9 @@
 //! specifications, region and search jobs to completion, trials and their pages, bench verification,
 //! restarts, SIGKILL mid-job, the bench oracle, errors, OpenAPI and metrics.
 
-use super::server::{ChildServer, Database, Server, command_line_search, example, wait_done};
+use super::server::{
+    ChildServer, Database, Server, command_line_search, example, small_exhaustive_search, small_region, wait_done,
+};
 use serde_json::{Value, json};
 use std::collections::{BTreeSet, HashMap};
 use std::time::Duration;
@@ -57,23 +59,6 @@ on_both_backends!(
     specifications_are_created_in_the_shape_jobs_are,
 );
 
-/// Table I (a) on a coarser lattice, for tests that need a region but not its detail.
-fn small_region() -> Value {
-    let mut spec = example("table1-a.json");
-    spec["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001});
-    spec
-}
-
-/// The Fig. 16 problem cut to l_dot in [-0.003, -0.002] and l0 in [0.026, 0.032]: 168 strategies, all
-/// simulated (none fails the geometric pre-check), a few seconds of exhaustive search.
-fn small_exhaustive_search() -> Value {
-    let mut spec = example("fig16-search.json");
-    spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.002, "step": 0.0002});
-    spec["space"]["l0"] = json!({"min": 0.026, "max": 0.032, "step": 0.002});
-    spec["method"] = json!("exhaustive");
-    spec
-}
-
 fn close(a: &Value, b: f64) -> bool {
     a.as_f64().is_some_and(|a| (a - b).abs() <= 1e-9 * b.abs().max(1.0))
 }
@@ -91,17 +76,6 @@ async fn listed(server: &Server, collection: &str, id: &str) -> Value {
     let page = server.get_json(&format!("/api/{collection}?limit=500")).await;
     let found = page["items"].as_array().unwrap().iter().find(|j| j["id"] == id);
     found.unwrap_or_else(|| panic!("{id} is not listed: {page}")).clone()
-}
-
-async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
-    let r = server.post(&format!("/api/{collection}"), spec).await;
-    assert_eq!(r.status().as_u16(), 202);
-    let location = r.headers()["location"].to_str().unwrap().to_string();
-    let body: Value = r.json().await.unwrap();
-    let id = body["id"].as_str().unwrap().to_string();
-    assert_eq!(location, format!("/api/{collection}/{id}"));
-    assert!(["queued", "running"].contains(&body["status"].as_str().unwrap()));
-    id
 }
 
 async fn stored_specifications_are_listed_paged_filtered_and_referenced_by_id(db: Database) {
@@ -144,8 +118,8 @@ async fn stored_specifications_are_listed_paged_filtered_and_referenced_by_id(db
     // Table I (a) by reference gives the same region as Table I (a) written out.
     let by_reference = json!({"object_id": stored["id"], "hand_id": hand["id"], "ra_id": ra["id"],
         "grid": {"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001}});
-    let a = submit(&server, "regions", &by_reference).await;
-    let b = submit(&server, "regions", &small_region()).await;
+    let a = server.submit("regions", &by_reference).await;
+    let b = server.submit("regions", &small_region()).await;
     let ja = server.wait_done(&format!("/api/regions/{a}"), JOB_TIMEOUT).await;
     let jb = server.wait_done(&format!("/api/regions/{b}"), JOB_TIMEOUT).await;
     assert_eq!(ja["status"], "completed", "{ja}");
@@ -183,23 +157,9 @@ async fn invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_50
     assert_eq!(status, 422);
     assert!(p["errors"][0]["pointer"].as_str().unwrap().starts_with("/grid"), "{p}");
 
-    let r = server
-        .client
-        .post(server.url("/api/regions"))
-        .header("content-type", "text/plain")
-        .body("{}")
-        .send()
-        .await
-        .unwrap();
+    let r = server.post_text("/api/regions", "text/plain", "{}").await;
     assert_eq!(r.status().as_u16(), 415);
-    let r = server
-        .client
-        .post(server.url("/api/simulations"))
-        .header("content-type", "application/json")
-        .body("{\"object\":")
-        .send()
-        .await
-        .unwrap();
+    let r = server.post_text("/api/simulations", "application/json", "{\"object\":").await;
     assert_eq!(r.status().as_u16(), 400, "a body that is not JSON is a bad request");
     assert_eq!(server.get("/api/regions/not-a-uuid").await.status().as_u16(), 404);
     assert_eq!(server.get(&format!("/api/searches/{}", uuid::Uuid::new_v4())).await.status().as_u16(), 404);
@@ -215,9 +175,7 @@ async fn invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_50
 
 async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot(db: Database) {
     let server = Server::start(&db).await;
-    let id = submit(&server, "regions", &example("table1-a.json")).await;
-    let job = server.wait_done(&format!("/api/regions/{id}"), JOB_TIMEOUT).await;
-    assert_eq!(job["status"], "completed", "{job}");
+    let (id, job) = server.completed("regions", &example("table1-a.json")).await;
     let result = &job["result"];
     // Table I (a): the same 1736 permissible points as the command line finds.
     assert_eq!((result["permissible"].as_u64(), result["total"].as_u64()), (Some(1736), Some(14641)));
@@ -252,9 +210,7 @@ async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot(db: 
 
 async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database) {
     let server = Server::start(&db).await;
-    let id = submit(&server, "searches", &example("fig16-search.json")).await;
-    let job = server.wait_done(&format!("/api/searches/{id}"), JOB_TIMEOUT).await;
-    assert_eq!(job["status"], "completed", "{job}");
+    let (id, job) = server.completed("searches", &example("fig16-search.json")).await;
     let result = &job["result"];
     assert_paper_optimum(result);
     let n = result["trials"].as_array().unwrap().len();
@@ -305,7 +261,7 @@ async fn a_search_through_the_api_reports_the_command_lines_trials_whatever_runs
     noda["method"] = json!("noda");
     for spec in [example("fig16-search.json"), noda, random, small_exhaustive_search()] {
         let method = spec["method"].clone();
-        let id = submit(&server, "searches", &spec).await;
+        let id = server.submit("searches", &spec).await;
         let cli = command_line_search(&spec).await;
         let job = server.wait_done(&format!("/api/searches/{id}"), JOB_TIMEOUT).await;
         assert_eq!(job["status"], "completed", "{method}: {job}");
@@ -343,7 +299,7 @@ async fn a_cancelled_search_stops_within_a_trial_and_keeps_its_trials(db: Databa
     let server = Server::start(&db).await;
     let mut spec = example("fig16-search.json");
     spec["method"] = json!("exhaustive");
-    let id = submit(&server, "searches", &spec).await;
+    let id = server.submit("searches", &spec).await;
     loop {
         let job = server.get_json(&format!("/api/searches/{id}")).await;
         if job["progress"]["done"].as_i64().unwrap_or(0) >= 2 {
@@ -401,8 +357,7 @@ fn bench_outcomes(cells_csv: &str) -> (Vec<Value>, [u64; 5]) {
 
 async fn a_bench_verification_reports_its_agreement_with_the_simulated_region_as_fig_14(db: Database) {
     let server = Server::start(&db).await;
-    let region = submit(&server, "regions", &example("table1-a.json")).await;
-    server.wait_done(&format!("/api/regions/{region}"), JOB_TIMEOUT).await;
+    let (region, _) = server.completed("regions", &example("table1-a.json")).await;
     let cells = server.get(&format!("/api/regions/{region}/cells.csv")).await.text().await.unwrap();
     let (outcomes, [tp, fp, tn, fn_, excluded]) = bench_outcomes(&cells);
     let r = server
@@ -433,14 +388,7 @@ async fn a_bench_verification_reports_its_agreement_with_the_simulated_region_as
             o["notes"].as_str().unwrap_or("")
         ));
     }
-    let r = server
-        .client
-        .post(server.url(&format!("/api/verifications?region_id={region}&name=csv")))
-        .header("content-type", "text/csv")
-        .body(csv)
-        .send()
-        .await
-        .unwrap();
+    let r = server.post_text(&format!("/api/verifications?region_id={region}&name=csv"), "text/csv", csv).await;
     assert_eq!(r.status().as_u16(), 201);
     let w: Value = r.json().await.unwrap();
     assert_eq!(w["agreement"], v["agreement"]);
@@ -472,21 +420,16 @@ async fn a_bench_verification_reports_its_agreement_with_the_simulated_region_as
         .await;
     assert_eq!((status, p["errors"][0]["pointer"].as_str()), (422, Some("/outcomes/0/x")));
     let r = server
-        .client
-        .post(server.url(&format!("/api/verifications?region_id={region}")))
-        .header("content-type", "text/csv")
-        .body("x,y,success\n0,0,perhaps\n")
-        .send()
-        .await
-        .unwrap();
+        .post_text(&format!("/api/verifications?region_id={region}"), "text/csv", "x,y,success\n0,0,perhaps\n")
+        .await;
     let p: Value = r.json().await.unwrap();
     assert_eq!(p["errors"][0]["pointer"], "/outcomes/0/success");
 }
 
 async fn two_regions_compare_cell_by_cell_and_table_one_b_is_table_one_a_less_its_interference(db: Database) {
     let server = Server::start(&db).await;
-    let a = submit(&server, "regions", &example("table1-a.json")).await;
-    let b = submit(&server, "regions", &example("table1-b.json")).await;
+    let a = server.submit("regions", &example("table1-a.json")).await;
+    let b = server.submit("regions", &example("table1-b.json")).await;
     let ja = server.wait_done(&format!("/api/regions/{a}"), JOB_TIMEOUT).await;
     let jb = server.wait_done(&format!("/api/regions/{b}"), JOB_TIMEOUT).await;
     let cmp = server.get_json(&format!("/api/compare?a={a}&b={b}")).await;
@@ -517,8 +460,8 @@ async fn everything_stored_is_found_again_after_a_restart(db: Database) {
     let (_, object) =
         server.post_json("/api/objects", &json!({"name": "disc", "spec": {"shape": "disc", "radius": 0.01}})).await;
     let (_, simulation) = server.post_json("/api/simulations", &example("fig4-disc.json")).await;
-    let region = submit(&server, "regions", &small_region()).await;
-    let search = submit(&server, "searches", &example("fig16-search.json")).await;
+    let region = server.submit("regions", &small_region()).await;
+    let search = server.submit("searches", &example("fig16-search.json")).await;
     let region_job = server.wait_done(&format!("/api/regions/{region}"), JOB_TIMEOUT).await;
     let search_job = server.wait_done(&format!("/api/searches/{search}"), JOB_TIMEOUT).await;
     let (_, verification) = server
@@ -623,7 +566,7 @@ async fn a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mix
     let server = Server::start(&db).await;
     let mut spec = example("fig16-search.json");
     spec["oracle"] = json!("bench");
-    let id = submit(&server, "searches", &spec).await;
+    let id = server.submit("searches", &spec).await;
     let proposal = loop {
         let r = server.get(&format!("/api/searches/{id}/proposal")).await;
         if r.status().is_success() {
@@ -731,8 +674,7 @@ async fn health_and_metrics_report_the_database_the_jobs_and_the_requests(db: Da
     let server = Server::start(&db).await;
     assert_eq!(server.get_json("/livez").await["status"], "ok");
     assert_eq!(server.get_json("/readyz").await["status"], "ok");
-    let id = submit(&server, "regions", &small_region()).await;
-    server.wait_done(&format!("/api/regions/{id}"), JOB_TIMEOUT).await;
+    server.completed("regions", &small_region()).await;
     let text = server.get("/metrics").await.text().await.unwrap();
     let lines: HashMap<&str, &str> = text.lines().filter_map(|l| l.rsplit_once(' ')).collect();
     assert_eq!(lines.get("grasplab_jobs{kind=\"region\",status=\"completed\"}"), Some(&"1"));

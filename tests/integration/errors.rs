@@ -42,14 +42,7 @@ async fn the_api_names_every_missing_field_refuses_bad_json_with_400_and_hints_a
         assert!(found.contains(&p), "{p} in {body}");
     }
     // Malformed JSON is a bad request, not an invalid document.
-    let r = server
-        .client
-        .post(server.url("/api/simulations"))
-        .header("content-type", "application/json")
-        .body(r#"{"object": {"shape": "disc","#)
-        .send()
-        .await
-        .unwrap();
+    let r = server.post_text("/api/simulations", "application/json", r#"{"object": {"shape": "disc","#).await;
     assert_eq!(r.status().as_u16(), 400);
     let body: Value = r.json().await.unwrap();
     assert!(body["detail"].as_str().unwrap().contains("not valid JSON"), "{body}");

@@ -3,16 +3,6 @@
 
 use super::server::{Database, Server, example};
 use serde_json::{Value, json};
-use std::time::Duration;
-
-async fn completed(server: &Server, collection: &str, spec: &Value) -> (String, Value) {
-    let (status, body) = server.post_json(&format!("/api/{collection}"), spec).await;
-    assert_eq!(status, 202, "{body}");
-    let id = body["id"].as_str().unwrap().to_string();
-    let job = server.wait_done(&format!("/api/{collection}/{id}"), Duration::from_secs(120)).await;
-    assert_eq!(job["status"], "completed", "{job}");
-    (id, job)
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_region_gives_its_figure_geometry_and_replays_the_grasp_of_any_cell() {
@@ -20,7 +10,7 @@ async fn a_region_gives_its_figure_geometry_and_replays_the_grasp_of_any_cell() 
     let server = Server::start(&db).await;
     let mut spec = example("table1-a.json");
     spec["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.002});
-    let (id, _) = completed(&server, "regions", &spec).await;
+    let (id, _) = server.completed("regions", &spec).await;
 
     let g = server.get_json(&format!("/api/regions/{id}/geometry")).await;
     let paths = g["finger_paths"].as_array().unwrap();
@@ -59,7 +49,7 @@ async fn a_region_gives_its_figure_geometry_and_replays_the_grasp_of_any_cell() 
 async fn a_search_gives_its_optimum_with_its_rg_and_the_optimal_finger_paths() {
     let db = Database::new();
     let server = Server::start(&db).await;
-    let (id, job) = completed(&server, "searches", &example("fig16-search.json")).await;
+    let (id, job) = server.completed("searches", &example("fig16-search.json")).await;
     let o = server.get_json(&format!("/api/searches/{id}/optimum")).await;
     assert_eq!(o["params"], job["result"]["optimum"]["params"]);
     assert!((o["time"].as_f64().unwrap() - 11.0 / 3.0).abs() < 1e-9);
@@ -78,7 +68,7 @@ async fn a_search_gives_its_optimum_with_its_rg_and_the_optimal_finger_paths() {
     let mut untied = example("fig16-search.json");
     let fastest = untied["space"]["theta_dot"]["max"].clone();
     untied["space"]["theta_dot"] = json!({"min": fastest, "max": fastest, "step": 0.1});
-    let (id, job) = completed(&server, "searches", &untied).await;
+    let (id, job) = server.completed("searches", &untied).await;
     assert!(job["result"]["ties"].as_array().is_none_or(|t| t.len() <= 1), "{}", job["result"]);
     let o = server.get_json(&format!("/api/searches/{id}/optimum")).await;
     assert_eq!(o["params"], job["result"]["optimum"]["params"]);

@@ -5,9 +5,6 @@
 use super::process::run_on as grasplab;
 use super::server::{Database, Server, example};
 use serde_json::{Value, json};
-use std::time::Duration;
-
-const JOB_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// Fig. 4's grasp with fingertip friction `mu`.
 fn fig4(mu: f64) -> Value {
@@ -126,10 +123,7 @@ async fn a_verification_compares_each_fingertip_label_with_its_own_model() {
     let mut spec = example("table1-a.json");
     spec["grid"] = json!({"x": [-0.016, 0.016], "y": [-0.016, 0.016], "step": 0.001});
     spec["fingers"]["tip"] = json!("bearing");
-    let r = server.post("/api/regions", &spec).await;
-    assert_eq!(r.status().as_u16(), 202);
-    let region = r.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string();
-    server.wait_done(&format!("/api/regions/{region}"), JOB_TIMEOUT).await;
+    let (region, _) = server.completed("regions", &spec).await;
 
     // The normal fingertips' truth: the same region at mu_c = 0.3, on a 2 mm bench grid (as the paper).
     let mut normal = spec.clone();

@@ -5,8 +5,6 @@ use super::server::{Server, config, example};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 
-const JOB_TIMEOUT: Duration = Duration::from_secs(120);
-
 /// Table I (a)'s scenario with an initial pose (a Scenario document).
 fn table1_scenario() -> Value {
     let mut s = example("table1-a.json");
@@ -104,10 +102,7 @@ async fn a_long_trajectory_is_thinned_to_the_cap_and_says_how_many_samples_were_
     region["motion"]["l_dot"] = json!(-0.0001875);
     region["grid"] = json!({"x": [-0.002, 0.002], "y": [-0.002, 0.002], "step": 0.001});
     region.as_object_mut().unwrap().remove("ra");
-    let (status, body) = server.post_json("/api/regions", &region).await;
-    assert_eq!(status, 202, "{body}");
-    let id = body["id"].as_str().unwrap().to_string();
-    server.wait_done(&format!("/api/regions/{id}"), JOB_TIMEOUT).await;
+    let (id, _) = server.completed("regions", &region).await;
     let replay = server.get_json(&format!("/api/regions/{id}/replay?x=0.004&y=0.003&sample_interval=0.001")).await;
     let n = replay["trajectory"].as_array().unwrap().len();
     assert!(n <= grasplab::spec::MAX_TRAJECTORY_SAMPLES, "{n} samples");
@@ -234,15 +229,6 @@ fn small_region() -> Value {
     spec
 }
 
-async fn completed_region(server: &Server, spec: &Value) -> String {
-    let (status, body) = server.post_json("/api/regions", spec).await;
-    assert_eq!(status, 202, "{body}");
-    let id = body["id"].as_str().unwrap().to_string();
-    let job = server.wait_done(&format!("/api/regions/{id}"), JOB_TIMEOUT).await;
-    assert_eq!(job["status"], "completed", "{job}");
-    id
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_bench_trial_listing_a_point_twice_is_refused_with_both_pointers() {
     // Issue 12, item 6: a success then a failure at the same point was stored as a feasible trial.
@@ -280,7 +266,7 @@ async fn verification_uploads_refuse_repeated_poses_repeated_columns_and_poses_o
     // Issue 12, item 7.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
-    let region = completed_region(&server, &small_region()).await;
+    let region = server.completed("regions", &small_region()).await.0;
     let upload = |outcomes: Value| json!({"region_id": region, "outcomes": outcomes});
 
     let same = json!({"x": 0.001, "y": 0.002, "success": true});
@@ -291,15 +277,8 @@ async fn verification_uploads_refuse_repeated_poses_repeated_columns_and_poses_o
     let (status, _) = server.post_json("/api/verifications", &upload(both)).await;
     assert_eq!(status, 422, "a pose both a success and a failure");
 
-    let csv = |text: &'static str| {
-        server
-            .client
-            .post(server.url(&format!("/api/verifications?region_id={region}")))
-            .header("content-type", "text/csv")
-            .body(text)
-            .send()
-    };
-    let r = csv("x,x,y,success\n0.001,0.002,0.0,true\n").await.unwrap();
+    let csv = "x,x,y,success\n0.001,0.002,0.0,true\n";
+    let r = server.post_text(&format!("/api/verifications?region_id={region}"), "text/csv", csv).await;
     assert_eq!(r.status().as_u16(), 422);
     let body: Value = r.json().await.unwrap();
     assert!(body["errors"][0]["message"].as_str().unwrap().contains("\"x\" appears more than once"), "{body}");
@@ -385,7 +364,7 @@ async fn a_lattice_too_coarse_to_resolve_what_it_measures_is_refused_and_results
     let message = message_at(&body, "/grid_step");
     assert!(message.contains("R_a holds 1 lattice points") && message.contains("at least 9"), "{message}");
 
-    let region = completed_region(&server, &small_region()).await;
+    let region = server.completed("regions", &small_region()).await.0;
     let job = server.get_json(&format!("/api/regions/{region}")).await;
     let result = &job["result"];
     assert_eq!((result["grid"]["nx"].as_u64(), result["grid"]["ny"].as_u64()), (Some(21), Some(21)));
@@ -399,14 +378,7 @@ async fn a_key_named_twice_and_a_subnormal_size_are_refused_at_their_pointers() 
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
     let text = r#"{"name": "disc", "spec": {"shape": "disc", "radius": 0.01, "radius": -1}}"#;
-    let r = server
-        .client
-        .post(server.url("/api/objects"))
-        .header("content-type", "application/json")
-        .body(text)
-        .send()
-        .await
-        .unwrap();
+    let r = server.post_text("/api/objects", "application/json", text).await;
     assert_eq!(r.status().as_u16(), 422);
     let body: Value = r.json().await.unwrap();
     assert_eq!(pointers(&body), ["/spec/radius"], "{body}");

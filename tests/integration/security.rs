@@ -2,7 +2,7 @@
 //! CORS, request ids, concurrent writers on SQLite, idempotent retries and a graceful SIGTERM.
 
 use super::process::run as grasplab;
-use super::server::{ChildServer, Database, Server, config, example, wait_done};
+use super::server::{ChildServer, Database, Server, config, example, small_region, wait_done};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 
@@ -110,12 +110,7 @@ async fn oversized_bodies_get_413_and_costly_jobs_422_before_anything_is_queued(
 async fn a_request_past_the_time_limit_gets_408() {
     let db = Database::new();
     let server = Server::start(&db).await;
-    let mut region = example("table1-a.json");
-    region["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001});
-    let (status, body) = server.post_json("/api/regions", &region).await;
-    assert_eq!(status, 202);
-    let id = body["id"].as_str().unwrap().to_string();
-    server.wait_done(&format!("/api/regions/{id}"), Duration::from_secs(60)).await;
+    let (id, _) = server.completed("regions", &small_region()).await;
     server.stop().await;
 
     // Rendering Fig. 9 as a PNG takes far longer than 2 ms.
@@ -189,9 +184,7 @@ async fn sixteen_concurrent_writers_on_sqlite_never_see_a_locked_database() {
     let db = Database::new();
     let server = std::sync::Arc::new(Server::start(&db).await);
     // A region job writes its grid meanwhile.
-    let mut region = example("table1-a.json");
-    region["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001});
-    let (status, _) = server.post_json("/api/regions", &region).await;
+    let (status, _) = server.post_json("/api/regions", &small_region()).await;
     assert_eq!(status, 202);
     let mut tasks = Vec::new();
     for w in 0..16 {

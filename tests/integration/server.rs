@@ -4,7 +4,7 @@
 use super::process::{self, Running, grasplab};
 use grasplab::config::ServeConfig;
 use grasplab::http::Application;
-use serde_json::Value;
+use serde_json::{Value, json};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use tokio::sync::oneshot;
@@ -199,6 +199,40 @@ impl Server {
         (status, r.json().await.expect("a JSON body"))
     }
 
+    /// POSTs `body` as it is, declared as `content_type` (CSV uploads, and bodies that are not what
+    /// they claim to be).
+    pub(crate) async fn post_text(
+        &self,
+        path: &str,
+        content_type: &str,
+        body: impl Into<reqwest::Body>,
+    ) -> reqwest::Response {
+        let request = self.client.post(self.url(path)).header("content-type", content_type).body(body);
+        request.send().await.expect("the server answers")
+    }
+
+    /// Creates a job in `collection` (`regions`, `searches`, ...) from `spec`, checks the answer (202, the
+    /// job's location, queued or running) and returns the job's id.
+    pub(crate) async fn submit(&self, collection: &str, spec: &Value) -> String {
+        let r = self.post(&format!("/api/{collection}"), spec).await;
+        let status = r.status().as_u16();
+        let location = r.headers().get("location").and_then(|l| l.to_str().ok()).map(str::to_string);
+        let body: Value = r.json().await.expect("a JSON body");
+        assert_eq!(status, 202, "{body}");
+        let id = body["id"].as_str().expect("a job id").to_string();
+        assert_eq!(location, Some(format!("/api/{collection}/{id}")));
+        assert!(["queued", "running"].contains(&body["status"].as_str().unwrap_or("")), "{body}");
+        id
+    }
+
+    /// Creates a job in `collection` from `spec` and waits until it has completed: its id and the job.
+    pub(crate) async fn completed(&self, collection: &str, spec: &Value) -> (String, Value) {
+        let id = self.submit(collection, spec).await;
+        let job = self.wait_done(&format!("/api/{collection}/{id}"), Duration::from_secs(120)).await;
+        assert_eq!(job["status"], "completed", "{job}");
+        (id, job)
+    }
+
     /// Waits until the job at `path` has ended, and returns it.
     pub(crate) async fn wait_done(&self, path: &str, timeout: Duration) -> Value {
         wait_done(&self.client, &self.url(path), timeout).await
@@ -270,6 +304,25 @@ impl ChildServer {
 pub(crate) fn example(name: &str) -> Value {
     let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
     serde_json::from_str(&std::fs::read_to_string(&path).expect("the example exists")).expect("the example is JSON")
+}
+
+/// Table I (a) on a coarser lattice ([-0.02, 0.02]² at 1 mm), for tests that need a region but not its
+/// detail.
+pub(crate) fn small_region() -> Value {
+    let mut spec = example("table1-a.json");
+    spec["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001});
+    spec
+}
+
+/// The Fig. 16 problem cut to l_dot in [-0.003, -0.002] and l0 in [0.026, 0.032]: 168 strategies, all
+/// simulated (none fails the geometric pre-check), a few seconds of exhaustive search in which every
+/// strategy is one trial.
+pub(crate) fn small_exhaustive_search() -> Value {
+    let mut spec = example("fig16-search.json");
+    spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.002, "step": 0.0002});
+    spec["space"]["l0"] = json!({"min": 0.026, "max": 0.032, "step": 0.002});
+    spec["method"] = json!("exhaustive");
+    spec
 }
 
 /// What `grasplab search -` prints for `spec`: the command line's SearchResult.

@@ -3,7 +3,7 @@
 //! one of them killed with SIGKILL mid-run, and a worker stopped with SIGTERM giving its unit back.
 
 use super::process::{Running, grasplab};
-use super::server::{Database, Server, command_line_search, config, example, wait_done};
+use super::server::{Database, Server, command_line_search, config, example, small_exhaustive_search, wait_done};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 
@@ -62,22 +62,6 @@ async fn held_by(store: &grasplab::db::Db, pid: u32) -> Vec<(String, i64)> {
     rows
 }
 
-/// The Fig. 16 problem cut to 168 strategies, searched exhaustively: every strategy is one trial.
-fn exhaustive_search() -> Value {
-    let mut spec = example("fig16-search.json");
-    spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.002, "step": 0.0002});
-    spec["space"]["l0"] = json!({"min": 0.026, "max": 0.032, "step": 0.002});
-    spec["method"] = json!("exhaustive");
-    spec
-}
-
-/// The command line's answer to a SearchSpec.
-async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
-    let (status, body) = server.post_json(&format!("/api/{collection}"), spec).await;
-    assert_eq!(status, 202, "{body}");
-    body["id"].as_str().unwrap().to_string()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates_no_trial() {
@@ -86,9 +70,9 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     let mut c = config(&db.url());
     c.units.workers = 0;
     let server = Server::start_with(c).await;
-    let spec = exhaustive_search();
+    let spec = small_exhaustive_search();
     let reference = command_line_search(&spec).await;
-    let id = submit(&server, "searches", &spec).await;
+    let id = server.submit("searches", &spec).await;
     let store = store(&db).await;
     let mut workers: Vec<Worker> = (0..3).map(|_| Worker::start(&db, 2)).collect();
 
@@ -151,7 +135,7 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db
     c.units.workers = 0;
     let server = Server::start_with(c).await;
     // Fig. 11's 65,025 points: 32 units of about a second each on one thread.
-    let id = submit(&server, "regions", &example("fig11-rectangle.json")).await;
+    let id = server.submit("regions", &example("fig11-rectangle.json")).await;
     let store = store(&db).await;
     let worker = Worker::start(&db, 30);
     let held = loop {
@@ -201,7 +185,7 @@ async fn two_workers_spread_one_region_and_find_the_command_lines_cells() {
     let mut c = config(&db.url());
     c.units.workers = 0;
     let server = Server::start_with(c).await;
-    let id = submit(&server, "regions", &example("table1-a.json")).await;
+    let id = server.submit("regions", &example("table1-a.json")).await;
     let _workers: Vec<Worker> = (0..2).map(|_| Worker::start(&db, 5)).collect();
     let job = wait_done(&server.client, &server.url(&format!("/api/regions/{id}")), Duration::from_secs(120)).await;
     assert_eq!(job["status"], "completed", "{job}");
@@ -217,7 +201,7 @@ async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_p
     let server = Server::start(&db).await;
     let mut spec = example("fig16-search.json");
     spec["method"] = json!("exhaustive");
-    let id = submit(&server, "searches", &spec).await;
+    let id = server.submit("searches", &spec).await;
     let trials =
         || async { server.get_json(&format!("/api/searches/{id}/trials?limit=1")).await["total"].as_i64().unwrap() };
     let started = Instant::now();
