@@ -11,35 +11,6 @@ use std::time::Duration;
 
 const JOB_TIMEOUT: Duration = Duration::from_secs(120);
 
-/// Runs every test of this suite on both backends (issue 8): `api::sqlite::NAME` on a fresh SQLite
-/// file, `api::postgres::NAME` on a fresh PostgreSQL database when `GRASPLAB_TEST_POSTGRES_URL` is
-/// set when the tests are built (`build.rs` sets `cfg(postgres_tests)`; ignored, and listed as
-/// ignored, otherwise).
-macro_rules! on_both_backends {
-    ($($name:ident),* $(,)?) => {
-        mod sqlite {
-            $(
-                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-                async fn $name() {
-                    super::$name(super::Database::new()).await
-                }
-            )*
-        }
-        mod postgres {
-            $(
-                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-                #[cfg_attr(
-                    not(postgres_tests),
-                    ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL"
-                )]
-                async fn $name() {
-                    super::$name(super::Database::postgres().await).await
-                }
-            )*
-        }
-    };
-}
-
 on_both_backends!(
     stored_specifications_are_listed_paged_filtered_and_referenced_by_id,
     invalid_input_gets_problem_json_with_a_pointer_per_field_and_never_a_500,

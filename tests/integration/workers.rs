@@ -7,6 +7,11 @@ use super::server::{Database, Server, command_line_search, config, example, smal
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 
+on_both_backends!(
+    a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly,
+    a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next,
+);
+
 /// A `grasplab worker` child process.
 struct Worker {
     process: Running,
@@ -49,6 +54,12 @@ async fn store(db: &Database) -> grasplab::db::Db {
 
 async fn scalar(store: &grasplab::db::Db, sql: &'static str, id: &str) -> i64 {
     sqlx::query_scalar(sql).bind(id).fetch_one(store.pool()).await.expect("the query runs")
+}
+
+/// A unit's status and attempt.
+async fn unit_state(store: &grasplab::db::Db, unit: &str) -> (String, i64) {
+    let query = sqlx::query_as("SELECT status, attempt FROM job_units WHERE id = $1");
+    query.bind(unit).fetch_one(store.pool()).await.expect("the query runs")
 }
 
 /// The units a worker process holds (their owner names start with its pid).
@@ -104,11 +115,7 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     // The killed worker's unit went back to the queue when its lease expired, and another worker
     // redid just that unit.
     for (unit, attempt) in &held {
-        let (status, again): (String, i64) = sqlx::query_as("SELECT status, attempt FROM job_units WHERE id = $1")
-            .bind(unit)
-            .fetch_one(store.pool())
-            .await
-            .unwrap();
+        let (status, again) = unit_state(&store, unit).await;
         assert_eq!((status.as_str(), again), ("done", attempt + 1), "unit {unit}");
     }
     assert!(job["attempts"].as_i64().unwrap() >= 2, "the killed worker's unit counts another attempt: {job}");
@@ -150,11 +157,7 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db
     assert!(status.success(), "{status}");
     assert!(took < Duration::from_secs(5), "the worker took {took:?} to stop");
     for (unit, attempt) in &held {
-        let (status, now): (String, i64) = sqlx::query_as("SELECT status, attempt FROM job_units WHERE id = $1")
-            .bind(unit)
-            .fetch_one(store.pool())
-            .await
-            .unwrap();
+        let (status, now) = unit_state(&store, unit).await;
         // Queued again with its attempt unchanged (the next claim counts the next), unless it
         // finished just before the signal.
         assert!(status == "queued" || status == "done", "unit {unit} is {status}");
@@ -165,17 +168,6 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db
     assert_eq!(job["status"], "running", "{job}");
     let r = server.client.post(server.url(&format!("/api/regions/{id}/cancel"))).send().await.unwrap();
     assert_eq!(r.status().as_u16(), 202);
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on_sqlite() {
-    a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(Database::new()).await
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
-async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on_postgres() {
-    a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(Database::postgres().await).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -227,16 +219,4 @@ async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_p
     assert_eq!(scalar(&store, "SELECT COUNT(*) FROM job_units WHERE job_id = $1 AND status = 'running'", &id).await, 0);
     let r = server.client.post(server.url(&format!("/api/searches/{id}/cancel"))).send().await.unwrap();
     assert_eq!(r.status().as_u16(), 202);
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next_on_sqlite() {
-    a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next(Database::new()).await
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
-async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next_on_postgres() {
-    a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next(Database::postgres().await)
-        .await
 }
