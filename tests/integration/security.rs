@@ -1,18 +1,14 @@
 //! Reliability and security at the edge: API tokens, limits on bodies, time and job cost, rate limits,
 //! CORS, request ids, concurrent writers on SQLite, idempotent retries and a graceful SIGTERM.
 
-use super::server::{ChildServer, Database, Server, config, example, wait_done};
+use super::process::run as grasplab;
+use super::server::{ChildServer, Database, Server, config, example, small_region, wait_done};
 use serde_json::{Value, json};
-use std::process::Command;
 use std::time::{Duration, Instant};
-
-fn grasplab(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_grasplab")).args(args).output().expect("the grasplab binary runs")
-}
 
 /// `grasplab token create`'s token (stdout, one line).
 fn create_token(db: &Database, scope: &str) -> String {
-    let out = grasplab(&["token", "--database-url", &db.url(), "create", "--name", "test", "--scope", scope]);
+    let out = grasplab(&["token", "--database-url", &db.url(), "create", "--name", "test", "--scope", scope], "");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let token = String::from_utf8(out.stdout).unwrap().trim().to_string();
     assert!(token.starts_with("glt_") && token.len() == 4 + 8 + 43, "{token}");
@@ -53,17 +49,17 @@ async fn writes_need_a_write_token_and_a_refusal_changes_nothing() {
     assert_eq!(r.status().as_u16(), 201);
     assert_eq!(object_count(&server).await, 1);
 
-    let list = grasplab(&["token", "--database-url", &db.url(), "list"]);
+    let list = grasplab(&["token", "--database-url", &db.url(), "list"], "");
     let listed = String::from_utf8(list.stdout).unwrap();
     assert!(!listed.contains(&writer), "a listing never shows a secret");
     let prefix = &writer[..12];
     assert!(listed.contains(prefix), "{listed}");
-    let revoke = grasplab(&["token", "--database-url", &db.url(), "revoke", prefix]);
+    let revoke = grasplab(&["token", "--database-url", &db.url(), "revoke", prefix], "");
     assert!(revoke.status.success());
     let r = anonymous.post(server.url("/api/objects")).bearer_auth(&writer).json(&object).send().await.unwrap();
     assert_eq!(r.status().as_u16(), 401, "a revoked token is refused at once");
     assert_eq!(object_count(&server).await, 1);
-    let again = grasplab(&["token", "--database-url", &db.url(), "revoke", prefix]);
+    let again = grasplab(&["token", "--database-url", &db.url(), "revoke", prefix], "");
     assert_eq!(again.status.code(), Some(1), "revoking twice is an error");
     server.stop().await;
 }
@@ -114,12 +110,7 @@ async fn oversized_bodies_get_413_and_costly_jobs_422_before_anything_is_queued(
 async fn a_request_past_the_time_limit_gets_408() {
     let db = Database::new();
     let server = Server::start(&db).await;
-    let mut region = example("table1-a.json");
-    region["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001});
-    let (status, body) = server.post_json("/api/regions", &region).await;
-    assert_eq!(status, 202);
-    let id = body["id"].as_str().unwrap().to_string();
-    server.wait_done(&format!("/api/regions/{id}"), Duration::from_secs(60)).await;
+    let (id, _) = server.completed("regions", &small_region()).await;
     server.stop().await;
 
     // Rendering Fig. 9 as a PNG takes far longer than 2 ms.
@@ -193,9 +184,7 @@ async fn sixteen_concurrent_writers_on_sqlite_never_see_a_locked_database() {
     let db = Database::new();
     let server = std::sync::Arc::new(Server::start(&db).await);
     // A region job writes its grid meanwhile.
-    let mut region = example("table1-a.json");
-    region["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001});
-    let (status, _) = server.post_json("/api/regions", &region).await;
+    let (status, _) = server.post_json("/api/regions", &small_region()).await;
     assert_eq!(status, 202);
     let mut tasks = Vec::new();
     for w in 0..16 {

@@ -1,12 +1,11 @@
 //! A real grasplab server for tests: in this process on an ephemeral port, or as a child process that
 //! can be killed with SIGKILL; each with a fresh database file that outlives restarts.
 
+use super::process::{self, Running, grasplab};
 use grasplab::config::ServeConfig;
 use grasplab::http::Application;
-use serde_json::Value;
-use std::io::{BufRead, BufReader};
+use serde_json::{Value, json};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use tokio::sync::oneshot;
 
@@ -200,6 +199,40 @@ impl Server {
         (status, r.json().await.expect("a JSON body"))
     }
 
+    /// POSTs `body` as it is, declared as `content_type` (CSV uploads, and bodies that are not what
+    /// they claim to be).
+    pub(crate) async fn post_text(
+        &self,
+        path: &str,
+        content_type: &str,
+        body: impl Into<reqwest::Body>,
+    ) -> reqwest::Response {
+        let request = self.client.post(self.url(path)).header("content-type", content_type).body(body);
+        request.send().await.expect("the server answers")
+    }
+
+    /// Creates a job in `collection` (`regions`, `searches`, ...) from `spec`, checks the answer (202, the
+    /// job's location, queued or running) and returns the job's id.
+    pub(crate) async fn submit(&self, collection: &str, spec: &Value) -> String {
+        let r = self.post(&format!("/api/{collection}"), spec).await;
+        let status = r.status().as_u16();
+        let location = r.headers().get("location").and_then(|l| l.to_str().ok()).map(str::to_string);
+        let body: Value = r.json().await.expect("a JSON body");
+        assert_eq!(status, 202, "{body}");
+        let id = body["id"].as_str().expect("a job id").to_string();
+        assert_eq!(location, Some(format!("/api/{collection}/{id}")));
+        assert!(["queued", "running"].contains(&body["status"].as_str().unwrap_or("")), "{body}");
+        id
+    }
+
+    /// Creates a job in `collection` from `spec` and waits until it has completed: its id and the job.
+    pub(crate) async fn completed(&self, collection: &str, spec: &Value) -> (String, Value) {
+        let id = self.submit(collection, spec).await;
+        let job = self.wait_done(&format!("/api/{collection}/{id}"), Duration::from_secs(120)).await;
+        assert_eq!(job["status"], "completed", "{job}");
+        (id, job)
+    }
+
     /// Waits until the job at `path` has ended, and returns it.
     pub(crate) async fn wait_done(&self, path: &str, timeout: Duration) -> Value {
         wait_done(&self.client, &self.url(path), timeout).await
@@ -231,7 +264,7 @@ pub(crate) async fn wait_done(client: &reqwest::Client, url: &str, timeout: Dura
 /// A server running as a child process of the `grasplab` binary.
 pub(crate) struct ChildServer {
     pub(crate) base: String,
-    child: Child,
+    process: Running,
 }
 
 impl ChildServer {
@@ -242,31 +275,14 @@ impl ChildServer {
 
     /// Starts `grasplab serve` on `db` with more arguments (they override the defaults given here).
     pub(crate) fn start_with(db: &Database, args: &[&str]) -> ChildServer {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+        let mut command = grasplab();
+        command
             .args(["serve", "--listen", "127.0.0.1:0", "--database-url", &db.url(), "--workers", "1", "--threads", "2"])
             .args(args)
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("the grasplab binary runs");
-        let stderr = child.stderr.take().expect("piped stderr");
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let mut sent = false;
-            for line in BufReader::new(stderr).lines() {
-                let Ok(line) = line else { break };
-                if !sent {
-                    if let Some(addr) = line.strip_prefix("listening on ") {
-                        let _ = tx.send(addr.to_string());
-                        sent = true;
-                    }
-                }
-                // Keep draining so that the child never blocks on a full pipe.
-            }
-        });
-        let base = rx.recv_timeout(Duration::from_secs(30)).expect("the server prints its address");
-        ChildServer { base, child }
+            .env("RUST_LOG", "warn");
+        let listening = |line: &str| line.strip_prefix("listening on ").map(str::to_string);
+        let (process, base) = Running::start(command, listening, "the server prints its address");
+        ChildServer { base, process }
     }
 
     pub(crate) fn url(&self, path: &str) -> String {
@@ -274,23 +290,13 @@ impl ChildServer {
     }
 
     /// SIGKILL: no chance to clean up.
-    pub(crate) fn kill(mut self) {
-        self.child.kill().expect("the child can be killed");
-        let _ = self.child.wait();
+    pub(crate) fn kill(self) {
+        self.process.kill();
     }
 
     /// SIGTERM, then waits for the exit status.
-    pub(crate) fn terminate(mut self) -> std::process::ExitStatus {
-        let pid = self.child.id().to_string();
-        Command::new("kill").args(["-TERM", &pid]).status().expect("kill runs");
-        self.child.wait().expect("the child exits")
-    }
-}
-
-impl Drop for ChildServer {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+    pub(crate) fn terminate(self) -> std::process::ExitStatus {
+        self.process.terminate()
     }
 }
 
@@ -300,19 +306,30 @@ pub(crate) fn example(name: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(&path).expect("the example exists")).expect("the example is JSON")
 }
 
+/// Table I (a) on a coarser lattice ([-0.02, 0.02]² at 1 mm), for tests that need a region but not its
+/// detail.
+pub(crate) fn small_region() -> Value {
+    let mut spec = example("table1-a.json");
+    spec["grid"] = json!({"x": [-0.02, 0.02], "y": [-0.02, 0.02], "step": 0.001});
+    spec
+}
+
+/// The Fig. 16 problem cut to l_dot in [-0.003, -0.002] and l0 in [0.026, 0.032]: 168 strategies, all
+/// simulated (none fails the geometric pre-check), a few seconds of exhaustive search in which every
+/// strategy is one trial.
+pub(crate) fn small_exhaustive_search() -> Value {
+    let mut spec = example("fig16-search.json");
+    spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.002, "step": 0.0002});
+    spec["space"]["l0"] = json!({"min": 0.026, "max": 0.032, "step": 0.002});
+    spec["method"] = json!("exhaustive");
+    spec
+}
+
 /// What `grasplab search -` prints for `spec`: the command line's SearchResult.
 pub(crate) async fn command_line_search(spec: &Value) -> Value {
     let spec = spec.to_string();
     tokio::task::spawn_blocking(move || {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
-            .args(["search", "-"])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("the grasplab binary runs");
-        std::io::Write::write_all(&mut child.stdin.take().expect("piped stdin"), spec.as_bytes()).expect("a spec");
-        let out = child.wait_with_output().expect("the search ends");
+        let out = process::run(&["search", "-"], &spec);
         assert!(out.status.success(), "grasplab search: {}", out.status);
         serde_json::from_slice::<Value>(&out.stdout).expect("a SearchResult")
     })

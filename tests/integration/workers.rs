@@ -2,68 +2,48 @@
 //! that runs none itself (`workers = 0`); one search spread over three workers on PostgreSQL with
 //! one of them killed with SIGKILL mid-run, and a worker stopped with SIGTERM giving its unit back.
 
-use super::server::{Database, Server, command_line_search, config, example, wait_done};
+use super::process::{Running, grasplab};
+use super::server::{Database, Server, command_line_search, config, example, small_exhaustive_search, wait_done};
 use serde_json::{Value, json};
-use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+
+on_both_backends!(
+    a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly,
+    a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next,
+);
 
 /// A `grasplab worker` child process.
 struct Worker {
-    child: Child,
+    process: Running,
 }
 
 impl Worker {
     /// Starts a worker on `db` with one unit at a time on one thread, and waits until it is ready.
     fn start(db: &Database, lease_seconds: u64) -> Worker {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_grasplab"))
+        let mut command = grasplab();
+        command
             .args(["worker", "--database-url", &db.url(), "--workers", "1", "--threads", "1", "--poll-ms", "200"])
             .args(["--lease-seconds", &lease_seconds.to_string()])
-            .env("RUST_LOG", "info,sqlx=warn")
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("the grasplab binary runs");
-        let stderr = child.stderr.take().expect("piped stderr");
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let mut sent = false;
-            for line in BufReader::new(stderr).lines() {
-                let Ok(line) = line else { break };
-                if !sent && line.contains("worker ready") {
-                    let _ = tx.send(());
-                    sent = true;
-                }
-                // Keep draining so that the child never blocks on a full pipe.
-            }
-        });
-        rx.recv_timeout(Duration::from_secs(30)).expect("the worker says it is ready");
-        Worker { child }
+            .env("RUST_LOG", "info,sqlx=warn");
+        let ready = |line: &str| line.contains("worker ready").then_some(());
+        let (process, ()) = Running::start(command, ready, "the worker says it is ready");
+        Worker { process }
     }
 
     fn pid(&self) -> u32 {
-        self.child.id()
+        self.process.id()
     }
 
     /// SIGKILL: no chance to give anything back.
-    fn kill(mut self) {
-        self.child.kill().expect("the child can be killed");
-        let _ = self.child.wait();
+    fn kill(self) {
+        self.process.kill();
     }
 
     /// SIGTERM; returns the exit status and how long the exit took.
-    fn terminate(mut self) -> (std::process::ExitStatus, Duration) {
+    fn terminate(self) -> (std::process::ExitStatus, Duration) {
         let started = Instant::now();
-        Command::new("kill").args(["-TERM", &self.pid().to_string()]).status().expect("kill runs");
-        let status = self.child.wait().expect("the child exits");
+        let status = self.process.terminate();
         (status, started.elapsed())
-    }
-}
-
-impl Drop for Worker {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
     }
 }
 
@@ -74,6 +54,12 @@ async fn store(db: &Database) -> grasplab::db::Db {
 
 async fn scalar(store: &grasplab::db::Db, sql: &'static str, id: &str) -> i64 {
     sqlx::query_scalar(sql).bind(id).fetch_one(store.pool()).await.expect("the query runs")
+}
+
+/// A unit's status and attempt.
+async fn unit_state(store: &grasplab::db::Db, unit: &str) -> (String, i64) {
+    let query = sqlx::query_as("SELECT status, attempt FROM job_units WHERE id = $1");
+    query.bind(unit).fetch_one(store.pool()).await.expect("the query runs")
 }
 
 /// The units a worker process holds (their owner names start with its pid).
@@ -87,22 +73,6 @@ async fn held_by(store: &grasplab::db::Db, pid: u32) -> Vec<(String, i64)> {
     rows
 }
 
-/// The Fig. 16 problem cut to 168 strategies, searched exhaustively: every strategy is one trial.
-fn exhaustive_search() -> Value {
-    let mut spec = example("fig16-search.json");
-    spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.002, "step": 0.0002});
-    spec["space"]["l0"] = json!({"min": 0.026, "max": 0.032, "step": 0.002});
-    spec["method"] = json!("exhaustive");
-    spec
-}
-
-/// The command line's answer to a SearchSpec.
-async fn submit(server: &Server, collection: &str, spec: &Value) -> String {
-    let (status, body) = server.post_json(&format!("/api/{collection}"), spec).await;
-    assert_eq!(status, 202, "{body}");
-    body["id"].as_str().unwrap().to_string()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates_no_trial() {
@@ -111,9 +81,9 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     let mut c = config(&db.url());
     c.units.workers = 0;
     let server = Server::start_with(c).await;
-    let spec = exhaustive_search();
+    let spec = small_exhaustive_search();
     let reference = command_line_search(&spec).await;
-    let id = submit(&server, "searches", &spec).await;
+    let id = server.submit("searches", &spec).await;
     let store = store(&db).await;
     let mut workers: Vec<Worker> = (0..3).map(|_| Worker::start(&db, 2)).collect();
 
@@ -145,11 +115,7 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     // The killed worker's unit went back to the queue when its lease expired, and another worker
     // redid just that unit.
     for (unit, attempt) in &held {
-        let (status, again): (String, i64) = sqlx::query_as("SELECT status, attempt FROM job_units WHERE id = $1")
-            .bind(unit)
-            .fetch_one(store.pool())
-            .await
-            .unwrap();
+        let (status, again) = unit_state(&store, unit).await;
         assert_eq!((status.as_str(), again), ("done", attempt + 1), "unit {unit}");
     }
     assert!(job["attempts"].as_i64().unwrap() >= 2, "the killed worker's unit counts another attempt: {job}");
@@ -176,7 +142,7 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db
     c.units.workers = 0;
     let server = Server::start_with(c).await;
     // Fig. 11's 65,025 points: 32 units of about a second each on one thread.
-    let id = submit(&server, "regions", &example("fig11-rectangle.json")).await;
+    let id = server.submit("regions", &example("fig11-rectangle.json")).await;
     let store = store(&db).await;
     let worker = Worker::start(&db, 30);
     let held = loop {
@@ -191,11 +157,7 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db
     assert!(status.success(), "{status}");
     assert!(took < Duration::from_secs(5), "the worker took {took:?} to stop");
     for (unit, attempt) in &held {
-        let (status, now): (String, i64) = sqlx::query_as("SELECT status, attempt FROM job_units WHERE id = $1")
-            .bind(unit)
-            .fetch_one(store.pool())
-            .await
-            .unwrap();
+        let (status, now) = unit_state(&store, unit).await;
         // Queued again with its attempt unchanged (the next claim counts the next), unless it
         // finished just before the signal.
         assert!(status == "queued" || status == "done", "unit {unit} is {status}");
@@ -209,24 +171,13 @@ async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(db
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on_sqlite() {
-    a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(Database::new()).await
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
-async fn a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly_on_postgres() {
-    a_worker_stopped_with_sigterm_gives_its_unit_back_and_exits_promptly(Database::postgres().await).await
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 #[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
 async fn two_workers_spread_one_region_and_find_the_command_lines_cells() {
     let db = Database::postgres().await;
     let mut c = config(&db.url());
     c.units.workers = 0;
     let server = Server::start_with(c).await;
-    let id = submit(&server, "regions", &example("table1-a.json")).await;
+    let id = server.submit("regions", &example("table1-a.json")).await;
     let _workers: Vec<Worker> = (0..2).map(|_| Worker::start(&db, 5)).collect();
     let job = wait_done(&server.client, &server.url(&format!("/api/regions/{id}")), Duration::from_secs(120)).await;
     assert_eq!(job["status"], "completed", "{job}");
@@ -242,7 +193,7 @@ async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_p
     let server = Server::start(&db).await;
     let mut spec = example("fig16-search.json");
     spec["method"] = json!("exhaustive");
-    let id = submit(&server, "searches", &spec).await;
+    let id = server.submit("searches", &spec).await;
     let trials =
         || async { server.get_json(&format!("/api/searches/{id}/trials?limit=1")).await["total"].as_i64().unwrap() };
     let started = Instant::now();
@@ -268,16 +219,4 @@ async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_p
     assert_eq!(scalar(&store, "SELECT COUNT(*) FROM job_units WHERE job_id = $1 AND status = 'running'", &id).await, 0);
     let r = server.client.post(server.url(&format!("/api/searches/{id}/cancel"))).send().await.unwrap();
     assert_eq!(r.status().as_u16(), 202);
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next_on_sqlite() {
-    a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next(Database::new()).await
-}
-
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[cfg_attr(not(postgres_tests), ignore = "set GRASPLAB_TEST_POSTGRES_URL to run against PostgreSQL")]
-async fn a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next_on_postgres() {
-    a_running_search_switched_to_the_bench_drops_its_simulated_trials_and_proposes_the_next(Database::postgres().await)
-        .await
 }
