@@ -177,6 +177,31 @@ fn observing_a_run_does_not_change_its_result() {
     }
 }
 
+/// Initial poses from which a finger of the Fig. 7 hand ends up inside the rectangle, by up to 1.9 mm
+/// at an accepted step, and the rectangle escapes. The property test below draws such a pose in
+/// about 0.05 % of its cases (46 of 100,000 broke its bound in a run of this session). The bug was
+/// there before this stop's clean-up: the outcomes and gaps are the same to the bit at 93b24d0.
+/// The likely cause is an onset the step's samples miss where a finger meets a corner of a rotating
+/// rectangle. The test stays here, failing, until the integrator is fixed.
+#[test]
+#[ignore = "known bug: a finger can tunnel into the Fig. 7 rectangle from rare initial poses (the three poses here)"]
+fn fingers_never_tunnel_into_the_fig7_rectangle_from_the_poses_where_they_once_did() {
+    for (x, y, theta) in [
+        (-0.008746821244150622, -0.003842750930618152, -0.37043523902138487),
+        (0.005554894464208835, 0.008055480980183284, -0.05518101539078228),
+        (-0.005910214166187416, -0.0014155206809424307, -0.060778995131801204),
+    ] {
+        let s = fig7().with_initial_pose(Pose::new(x, y, theta));
+        let mut steps = GapObserver::new(&s, false);
+        let r = simulate_observed(&s, &Params::default(), &mut steps);
+        assert!(
+            steps.min_gap >= -1e-8 * s.dt / 1e-3 * 2.0,
+            "from ({x}, {y}, {theta}): min gap {:e} ({r:?})",
+            steps.min_gap
+        );
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
