@@ -181,8 +181,11 @@ fn observing_a_run_does_not_change_its_result() {
 /// at an accepted step, and the rectangle escapes. The property test below draws such a pose in
 /// about 0.05 % of its cases (46 of 100,000 broke its bound in a run of this session). The bug was
 /// there before this stop's clean-up: the outcomes and gaps are the same to the bit at 93b24d0.
-/// The likely cause is an onset the step's samples miss where a finger meets a corner of a rotating
-/// rectangle. The test stays here, failing, until the integrator is fixed.
+/// In the worst pose, one accepted step from t = 1.437 s to 1.478 s turns the rectangle by 0.39 rad
+/// and moves it 9 mm, with fingers 3 and 4 in contact; finger 3 ends 1.9 mm inside. The step's
+/// travel cap counts only the fingers out of contact, so nothing bounds how far a finger on an edge
+/// slides past that edge's corner in one step. The test stays here, failing, until the integrator is
+/// fixed.
 #[test]
 #[ignore = "known bug: a finger can tunnel into the Fig. 7 rectangle from rare initial poses (the three poses here)"]
 fn fingers_never_tunnel_into_the_fig7_rectangle_from_the_poses_where_they_once_did() {
