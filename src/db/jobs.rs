@@ -81,15 +81,15 @@ impl From<Oracle> for grasplab_search::search::Oracle {
     }
 }
 
-/// A stored name that names nothing: the database holds a row this build did not write.
-pub(super) fn unknown(column: &str, value: &str) -> DbError {
-    sqlx::Error::ColumnDecode { index: column.to_string(), source: format!("unknown value {value:?}").into() }
+/// The value a stored name in `column` names ([`super::stored_names`]); a name that names nothing
+/// (the database holds a row this build did not write) is a decode error saying which.
+pub(super) fn stored_name<T: TryFrom<String, Error = String>>(column: &str, text: String) -> Result<T, DbError> {
+    T::try_from(text).map_err(|e| sqlx::Error::ColumnDecode { index: column.to_string(), source: e.into() })
 }
 
-/// Reads a stored enum column ([`super::stored_names`]).
-pub(super) fn decode<T: TryFrom<String>>(r: &sqlx::any::AnyRow, column: &str) -> Result<T, DbError> {
-    let text: String = r.try_get(column)?;
-    T::try_from(text.clone()).map_err(|_| unknown(column, &text))
+/// Reads a stored enum column.
+pub(super) fn decode<T: TryFrom<String, Error = String>>(r: &sqlx::any::AnyRow, column: &str) -> Result<T, DbError> {
+    stored_name(column, r.try_get(column)?)
 }
 
 /// A stored job.

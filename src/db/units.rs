@@ -283,9 +283,7 @@ pub async fn open(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64)>, DbE
             .bind(job_id)
             .fetch_all(&mut **tx)
             .await?;
-    rows.into_iter()
-        .map(|(kind, seq)| Ok((UnitKind::parse(&kind).ok_or_else(|| super::jobs::unknown("kind", &kind))?, seq)))
-        .collect()
+    rows.into_iter().map(|(kind, seq)| Ok((super::jobs::stored_name("kind", kind)?, seq))).collect()
 }
 
 /// How many units a job has, in any state.
@@ -540,7 +538,7 @@ pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<J
         .bind(kind.as_str())
         .fetch_optional(db.pool())
         .await?;
-    status.map(|s| JobStatus::parse(&s).ok_or_else(|| super::jobs::unknown("status", &s))).transpose()
+    status.map(|s| super::jobs::stored_name("status", s)).transpose()
 }
 
 /// Asks the workers running a search's trials to stop after their current batch and drop them (it

@@ -286,7 +286,7 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
 pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<PlotQuery>) -> Result<Image, ApiError> {
     let d = doc(load(&state, &id).await?, true)?;
     let (job, region) = region_grid(&state, &d.region_id).await?;
-    let ra = state.jobs.spec::<RegionSpec>(&job).await.ok().and_then(|s| s.ra.clone());
+    let spec = state.jobs.spec::<RegionSpec>(&job).await.ok();
     let title = if d.name.is_empty() { "Bench verification".to_string() } else { d.name.clone() };
     let outcomes = d.outcomes.unwrap_or_default();
     q.draw(&state, move |format| {
@@ -311,7 +311,12 @@ pub async fn plot(State(state): State<AppState>, Id(id): Id, Query(q): Query<Plo
             })
             .collect();
         verification_figure(
-            &VerificationFigure { region: &region, points: &points, ra: ra.as_ref(), title: &title },
+            &VerificationFigure {
+                region: &region,
+                points: &points,
+                ra: spec.as_ref().and_then(|s| s.ra.as_ref()),
+                title: &title,
+            },
             format,
         )
     })
