@@ -42,7 +42,7 @@ pub const STATIONARITY_TOLERANCE: f64 = 1e-12;
 /// fraction of the footprint radius.
 pub const ROTATION_FREE_TOLERANCE: f64 = 1e-12;
 /// Constraints whose Gram determinant (of unit rows) is below this are linearly dependent.
-const INDEPENDENCE_TOLERANCE: f64 = 1e-12;
+pub(crate) const INDEPENDENCE_TOLERANCE: f64 = 1e-12;
 /// Below this predicted relative decrease of D, Newton steps are taken in full (no line search).
 const NEWTON_FULL_STEP: f64 = 1e-10;
 /// Iteration cap of the reduced Newton method (it converges in a handful from a warm start).

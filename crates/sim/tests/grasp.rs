@@ -127,7 +127,8 @@ fn a_rectangle_squeezed_between_antipodal_fingers_off_the_goal_is_jammed() {
 
 #[test]
 fn a_run_beyond_its_step_budget_is_a_timeout() {
-    let r = simulate_observed(&fig4(), &Params { max_steps: 3 }, &mut grasplab_sim::grasp::NoObserver);
+    let r =
+        simulate_observed(&fig4(), &Params { max_steps: 3, ..Params::default() }, &mut grasplab_sim::grasp::NoObserver);
     assert_eq!(r.outcome, Outcome::Timeout);
 }
 

@@ -27,6 +27,7 @@
 //! at most `dt × LOCAL_ERROR_RATE` (1e-9 m at the default dt = 1e-3 s), and the contact tolerances
 //! scale with it, so results converge as `dt -> 0`.
 
+mod disc;
 mod events;
 mod integrator;
 mod types;
@@ -75,12 +76,23 @@ pub fn simulate(scenario: &Scenario) -> SimResult {
 /// Runs one grasp simulation from `initial_pose` instead of the scenario's own (no copy of the
 /// scenario: the form used over lattices of initial poses).
 pub fn simulate_at(scenario: &Scenario, initial_pose: Pose) -> SimResult {
-    Integrator::new(scenario, &Params::default()).run_from(initial_pose, &mut NoObserver)
+    run(scenario, &Params::default(), initial_pose, &mut NoObserver)
 }
 
 /// Runs one grasp simulation, reporting its progress to `observer`.
 pub fn simulate_observed(scenario: &Scenario, params: &Params, observer: &mut impl Observer) -> SimResult {
-    Integrator::new(scenario, params).run_from(scenario.initial_pose, observer)
+    run(scenario, params, scenario.initial_pose, observer)
+}
+
+/// Runs a simulation on the specialised path that applies to it (a frictionless uniform disc, when
+/// nothing is observed: see [`disc`]), else on the general integrator.
+fn run(scenario: &Scenario, params: &Params, initial_pose: Pose, observer: &mut impl Observer) -> SimResult {
+    if params.specialised && !observer.enabled() && disc::applies(scenario) {
+        if let Some(result) = disc::run(scenario, params, initial_pose) {
+            return result;
+        }
+    }
+    Integrator::new(scenario, params).run_from(initial_pose, observer)
 }
 
 /// Whether a finger overlaps the object at t = 0 (the pre-check that needs no simulation).

@@ -234,11 +234,23 @@ impl Scenario {
 pub struct Params {
     /// Accepted integration steps before the run is a timeout (default: 200 000).
     pub max_steps: u64,
+    /// Whether a scenario that a specialised path reproduces takes it (default: true): a uniformly
+    /// loaded disc with frictionless fingertips, run without an observer, takes the translation-only
+    /// disc path, which returns the general integrator's result to rounding at a fraction of its cost.
+    /// `false` always runs the general integrator (to compare the two).
+    pub specialised: bool,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { max_steps: 200_000 }
+        Params { max_steps: 200_000, specialised: true }
+    }
+}
+
+impl Params {
+    /// The default limits on the general integrator alone (no specialised path).
+    pub fn general() -> Self {
+        Params { specialised: false, ..Params::default() }
     }
 }
 

@@ -1,0 +1,657 @@
+//! The specialised path of a uniformly loaded disc pushed by frictionless fingers.
+//!
+//! Every contact normal of such a disc passes through its centre, and the dissipation is even in the
+//! angular velocity, so the disc only translates (section III-B): each pushing problem is the
+//! minimum-norm velocity `argmin |v|` subject to `n_i · v >= b_i`, a point of a polygon in the plane
+//! that the pushing solver finds among active sets of one or two contacts (three unit normals in the
+//! plane are never independent). No friction integral, no Newton iteration, no heap allocation.
+//!
+//! The path takes the same steps as the general integrator of [`super::integrator`] and
+//! [`super::events`] — the same Dormand–Prince steps and error control, the same travel cap, onset
+//! samples, Illinois location and secant refinement, the same free-flight advancement on the fingers'
+//! analytic paths, the same projection and the same solver warm start — with every quantity computed
+//! by the same operations in the same order, so that its results are those of the general path to
+//! rounding (bit for bit on the paper's examples), steps and evaluations included. What it drops is
+//! only generality: polygons, rotation, fingertip friction, point supports and observers, each of
+//! which sends a run to the general path ([`applies`]). Should a contact normal ever miss the centre
+//! by more than the pushing solver's rotation-free tolerance (a disc far from the origin, where the
+//! rounding of its contact point grows), the run is left to the general path too.
+
+use super::*;
+use crate::pushing::{DUAL_TOLERANCE, INDEPENDENCE_TOLERANCE, PRIMAL_TOLERANCE};
+use nalgebra::{Matrix2, Vector2};
+
+/// The disc's centre (the integrated state; its orientation never changes).
+type Centre = Vector2<f64>;
+
+/// Whether a scenario takes the disc path: a disc under uniform pressure with frictionless fingertips.
+pub(super) fn applies(s: &Scenario) -> bool {
+    matches!(s.object.shape, Shape::Disc { .. })
+        && matches!(s.object.support, Support::Disc(_))
+        && s.finger_friction.is_frictionless()
+}
+
+/// Runs the scenario from `initial_pose` on the disc path, or `None` when it meets a case it does not
+/// reproduce (a contact normal that is not rotation-free to the solver), for the general path to run.
+pub(super) fn run(s: &Scenario, params: &Params, initial_pose: Pose) -> Option<SimResult> {
+    let Shape::Disc { radius } = s.object.shape else { return None };
+    DiscRun::new(s, params, radius).run_from(initial_pose).ok()
+}
+
+/// A contact normal missed the disc's centre: the run belongs to the general path.
+struct NotRotationFree;
+
+/// The multipliers of a pushing solution's active contacts, `(position in the contact list, value)`;
+/// a contact listed twice has the value 0 the second time.
+type Multipliers = [(usize, f64); 2];
+
+/// One contact of a finger in the contact set.
+#[derive(Clone, Copy, Default)]
+struct DiscContact {
+    finger: usize,
+    normal: Vec2,
+    gap: f64,
+    /// The finger's normal velocity `n · v_F` (m/s).
+    b: f64,
+}
+
+struct DiscRun<'a> {
+    s: &'a Scenario,
+    params: &'a Params,
+    motion: &'a Motion,
+    radius: f64,
+    finger_radius: f64,
+    fingers: usize,
+    tol: f64,
+    reach: f64,
+    t_end: f64,
+    /// The object radius, the general path's characteristic length.
+    length: f64,
+    speed_bound: f64,
+    contacts: [DiscContact; MAX_FINGERS],
+    count: usize,
+    mode: u32,
+    pushing_fingers: u32,
+    /// The pushing solver's warm active set (bits are positions in the contact list).
+    warm_mask: u32,
+    evaluations: u64,
+    steps: u64,
+    /// The phase anchor and last phase, as in the general integrator.
+    phase: std::cell::Cell<(u64, f64, f64)>,
+    last_phase: std::cell::Cell<(u64, f64, f64)>,
+}
+
+impl<'a> DiscRun<'a> {
+    fn new(s: &'a Scenario, params: &'a Params, radius: f64) -> Self {
+        let tol = s.dt * LOCAL_ERROR_RATE;
+        DiscRun {
+            s,
+            params,
+            motion: &s.motion,
+            radius,
+            finger_radius: s.finger_radius,
+            fingers: s.motion.finger_count(),
+            tol,
+            reach: CONTACT_REACH_FACTOR * tol,
+            t_end: s.motion.end_time(),
+            // The general path's `radius + |centre of friction − centroid|`, both zero for a disc.
+            length: radius + (Vec2::zeros() - Vec2::zeros()).norm(),
+            speed_bound: s.motion.speed_bound(),
+            contacts: [DiscContact::default(); MAX_FINGERS],
+            count: 0,
+            mode: 0,
+            pushing_fingers: 0,
+            warm_mask: 0,
+            evaluations: 0,
+            steps: 0,
+            phase: std::cell::Cell::new((0.0f64.to_bits(), 0.0, 1.0)),
+            last_phase: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
+        }
+    }
+
+    /// See the general integrator's `phase_at`.
+    fn phase_at(&self, t: f64) -> (f64, f64) {
+        let (last_bits, ls, lc) = self.last_phase.get();
+        if last_bits == t.to_bits() {
+            return (ls, lc);
+        }
+        let (bits, s, c) = self.phase.get();
+        let delta = self.motion.angular_rate() * (t - f64::from_bits(bits));
+        let p = if bits == t.to_bits() {
+            (s, c)
+        } else if delta.abs() <= SMALL_PHASE {
+            let (sd, cd) = super::integrator::small_sin_cos(delta);
+            (s * cd + c * sd, c * cd - s * sd)
+        } else {
+            let p = self.motion.phase(t);
+            self.phase.set((t.to_bits(), p.0, p.1));
+            p
+        };
+        self.last_phase.set((t.to_bits(), p.0, p.1));
+        p
+    }
+
+    fn anchor_phase(&self, t: f64) {
+        let p = self.motion.phase(t);
+        self.phase.set((t.to_bits(), p.0, p.1));
+        self.last_phase.set((t.to_bits(), p.0, p.1));
+    }
+
+    #[inline]
+    fn finger(&self, j: usize, t: f64) -> (Vec2, Vec2) {
+        self.motion.finger_at_phase(j, t, self.phase_at(t))
+    }
+
+    /// The gap of a finger centred at `p` to the disc centred at `c` (as `finger_gap` computes it).
+    #[inline]
+    fn gap_between(&self, c: &Centre, p: Vec2) -> f64 {
+        (c - p).norm() - self.radius - self.finger_radius
+    }
+
+    fn gap(&self, j: usize, c: &Centre, t: f64) -> f64 {
+        let p = self.finger(j, t).0;
+        self.gap_between(c, p)
+    }
+
+    fn mode_at(&self, c: &Centre, t: f64) -> u32 {
+        (0..self.fingers).fold(0, |m, j| if self.gap(j, c, t) <= self.reach { m | (1 << j) } else { m })
+    }
+
+    /// The contacts of the fingers in `mode` (as `collect_contacts` and `finger_contacts` make them),
+    /// checking that each normal is rotation-free to the solver.
+    fn collect(&mut self, c: &Centre, t: f64, mode: u32) -> Result<(), NotRotationFree> {
+        self.count = 0;
+        let centre = *c;
+        let cof = Vec2::new(c.x, c.y);
+        for j in 0..self.fingers {
+            if mode & (1 << j) == 0 {
+                continue;
+            }
+            let (p, v) = self.finger(j, t);
+            let d = centre - p;
+            let dist = d.norm();
+            let gap = dist - self.radius - self.finger_radius;
+            let normal = if dist > 0.0 { d / dist } else { Vec2::x() };
+            let point = centre - normal * self.radius;
+            if crate::geometry::cross(point - cof, normal).abs() > ROTATION_FREE_TOLERANCE * self.length {
+                return Err(NotRotationFree);
+            }
+            self.contacts[self.count] = DiscContact { finger: j, normal, gap, b: normal.dot(&v) };
+            self.count += 1;
+        }
+        Ok(())
+    }
+
+    /// The disc's velocity with the current contact set: the pushing solver's answer for rotation-free
+    /// constraints (see `Solver::solve`: its closed form for one or two contacts, its Euclidean
+    /// minimum-norm point otherwise), with the same warm start.
+    fn velocity(&mut self, c: &Centre, t: f64) -> Result<Result<Centre, Squeezed>, NotRotationFree> {
+        self.collect(c, t, self.mode)?;
+        self.evaluations += 1;
+        let cs = &self.contacts[..self.count];
+        if cs.iter().all(|k| k.b <= 0.0) {
+            self.pushing_fingers = 0;
+            return Ok(Ok(Centre::zeros()));
+        }
+        let solved = if cs.len() <= 2 { self.planar_small() } else { self.min_norm_point() };
+        let Some((v, mask, multipliers)) = solved else { return Ok(Err(Squeezed)) };
+        self.warm_mask = mask;
+        // The forces are the multipliers over |v|; every other contact's force is zero.
+        let speed = v.norm();
+        self.pushing_fingers = multipliers
+            .iter()
+            .fold(0, |m, &(i, l)| if l / speed > 0.0 { m | (1 << self.contacts[i].finger) } else { m });
+        Ok(Ok(v))
+    }
+
+    /// `Solver::planar_small`: the candidate active sets of one or two constraints, warm one first.
+    /// Returns the velocity, the active set and the multipliers by contact position.
+    fn planar_small(&self) -> Option<(Centre, u32, Multipliers)> {
+        let cs = &self.contacts[..self.count];
+        let n = [cs[0].normal, cs.get(1).map_or(Vector2::zeros(), |c| c.normal)];
+        let tol = PRIMAL_TOLERANCE * cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
+        let feasible =
+            |v: &Vector2<f64>, skip: u32| (0..cs.len()).all(|j| skip & (1 << j) != 0 || n[j].dot(v) >= cs[j].b - tol);
+        let candidate = |mask: u32| -> Option<(Vector2<f64>, [f64; 2])> {
+            match mask {
+                1 | 2 => {
+                    let i = (mask >> 1) as usize;
+                    let g = n[i].norm_squared();
+                    if cs[i].b <= 0.0 || g == 0.0 {
+                        return None;
+                    }
+                    let lambda = cs[i].b / g;
+                    let v = n[i] * lambda;
+                    let mut l = [0.0; 2];
+                    l[i] = lambda;
+                    feasible(&v, mask).then_some((v, l))
+                }
+                3 if cs.len() == 2 => {
+                    let g = Matrix2::new(n[0].dot(&n[0]), n[0].dot(&n[1]), n[0].dot(&n[1]), n[1].dot(&n[1]));
+                    if g.determinant() <= INDEPENDENCE_TOLERANCE * g[(0, 0)] * g[(1, 1)] {
+                        return None;
+                    }
+                    let l = g.try_inverse()? * Vector2::new(cs[0].b, cs[1].b);
+                    let scale = l.abs().max().max(1e-300);
+                    if l.iter().any(|&x| x < -DUAL_TOLERANCE * scale) {
+                        return None;
+                    }
+                    Some((n[0] * l[0] + n[1] * l[1], [l[0].max(0.0), l[1].max(0.0)]))
+                }
+                _ => None,
+            }
+        };
+        let masks: &[u32] = if cs.len() == 1 { &[1] } else { &[1, 2, 3] };
+        let warm = [self.warm_mask].into_iter().filter(|w| masks.contains(w));
+        let (mask, (v, l)) = warm.chain(masks.iter().copied()).find_map(|mask| candidate(mask).map(|c| (mask, c)))?;
+        Some((v, mask, [(0, l[0]), (1, l[1])]))
+    }
+
+    /// The pushing solver's `min_norm_point` on rotation-free rows: active sets of one or two
+    /// constraints (the hint first, then by size and mask), the first that satisfies the KKT
+    /// conditions. Three rows in the plane are dependent, so no set of three is ever accepted.
+    fn min_norm_point(&self) -> Option<(Centre, u32, Multipliers)> {
+        let cs = &self.contacts[..self.count];
+        let m = cs.len();
+        let b_scale = cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
+        let tol = PRIMAL_TOLERANCE * b_scale;
+        let check = |mask: u32| -> Option<(Centre, Multipliers)> {
+            let (i0, i1) = match mask.count_ones() {
+                1 => (mask.trailing_zeros() as usize, None),
+                2 => {
+                    let i0 = mask.trailing_zeros() as usize;
+                    (i0, Some((mask & !(1 << i0)).trailing_zeros() as usize))
+                }
+                _ => return None,
+            };
+            let (l0, l1) = match i1 {
+                None => {
+                    let g = cs[i0].normal.norm_squared();
+                    if !(g > 0.0) {
+                        return None;
+                    }
+                    (cs[i0].b / g, 0.0)
+                }
+                Some(i1) => {
+                    let (r0, r1) = (cs[i0].normal, cs[i1].normal);
+                    let g = Matrix2::new(r0.dot(&r0), r0.dot(&r1), r0.dot(&r1), r1.dot(&r1));
+                    if g.determinant() <= INDEPENDENCE_TOLERANCE * g[(0, 0)] * g[(1, 1)] {
+                        return None;
+                    }
+                    let x = g.try_inverse()? * Vector2::new(cs[i0].b, cs[i1].b);
+                    (x[0], x[1])
+                }
+            };
+            let lambda_scale =
+                [l0, l1][..mask.count_ones() as usize].iter().fold(1e-300_f64, |acc, l| acc.max(l.abs()));
+            if [l0, l1][..mask.count_ones() as usize].iter().any(|&l| l < -DUAL_TOLERANCE * lambda_scale) {
+                return None;
+            }
+            let mut q = Centre::zeros() + cs[i0].normal * l0;
+            if let Some(i1) = i1 {
+                q += cs[i1].normal * l1;
+            }
+            if !(0..m).all(|j| mask & (1 << j) != 0 || cs[j].b - cs[j].normal.dot(&q) <= tol) {
+                return None;
+            }
+            Some((q, [(i0, l0.max(0.0)), (i1.unwrap_or(i0), if i1.is_some() { l1.max(0.0) } else { 0.0 })]))
+        };
+        let hint = self.warm_mask;
+        if hint != 0 && hint < (1 << m) {
+            if let Some((q, l)) = check(hint) {
+                return Some((q, hint, l));
+            }
+        }
+        for size in 1..=2u32 {
+            for mask in 1u32..(1 << m) {
+                if mask.count_ones() == size && mask != hint {
+                    if let Some((q, l)) = check(mask) {
+                        return Some((q, mask, l));
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    fn run_from(mut self, initial_pose: Pose) -> Result<SimResult, NotRotationFree> {
+        let theta = initial_pose.theta;
+        let start = initial_pose.transform_point(Vec2::zeros());
+        let mut y = Centre::new(start.x, start.y);
+        let n = self.fingers;
+        if (0..n).any(|j| self.gap(j, &y, 0.0) < -INTERFERENCE_TOLERANCE) {
+            return Ok(self.result(Outcome::Interference, 0.0, &y, theta));
+        }
+        self.mode = self.mode_at(&y, 0.0);
+        let mut t = 0.0;
+        let min_step = MIN_STEP_FRACTION * self.t_end.max(self.s.dt);
+        let mut h = self.s.dt;
+        let mut k1: Option<Centre> = None;
+        let end = loop {
+            if t >= self.t_end {
+                break End::Finished;
+            }
+            if self.steps >= self.params.max_steps {
+                break End::Timeout;
+            }
+            if self.mode == 0 {
+                match self.next_contact_static(&y, t) {
+                    None => {
+                        t = self.t_end;
+                        break End::Finished;
+                    }
+                    Some((tc, j)) => {
+                        t = tc;
+                        self.mode = self.mode_at(&y, t) | (1 << j);
+                        k1 = None;
+                        self.steps += 1;
+                        continue;
+                    }
+                }
+            }
+            self.anchor_phase(t);
+            let f1 = match k1 {
+                Some(k) => k,
+                None => match self.velocity(&y, t)? {
+                    Ok(q) => q,
+                    Err(Squeezed) => break End::Blocked,
+                },
+            };
+            let cap = self.travel_cap(&y, t, &f1);
+            let mut h_try = h.min(cap).min(self.t_end - t);
+            let mut event: Option<usize> = None;
+            let mut located = 0u32;
+            let mut refinements = 0;
+            let mut rejected = false;
+            let step = loop {
+                if h_try < min_step {
+                    break None;
+                }
+                match self.dp5(&y, t, h_try, f1)? {
+                    Err(Squeezed) => h_try *= 0.25,
+                    Ok((y5, err, f7)) => {
+                        if err > 1.0 {
+                            rejected = true;
+                            h_try *= (0.9 * err.powf(-0.2)).max(0.1);
+                            continue;
+                        }
+                        if let Some((tau, j)) = self.onset_within(&y, &f1, &y5, &f7, t, h_try, located) {
+                            h_try = tau;
+                            event = Some(j);
+                            located |= 1 << j;
+                            refinements = 0;
+                            continue;
+                        }
+                        if let Some(j) = event.filter(|j| self.mode & (1 << j) == 0) {
+                            let g_end = self.gap(j, &y5, t + h_try);
+                            if g_end.abs() > self.tol && refinements < MAX_ONSET_REFINEMENTS {
+                                let g_start = self.gap(j, &y, t);
+                                let next = h_try * g_start / (g_start - g_end);
+                                if next.is_finite() && next > 0.0 && next < h_try * 1.5 {
+                                    h_try = next;
+                                    refinements += 1;
+                                    continue;
+                                }
+                            }
+                        }
+                        let growth = if rejected { 1.0 } else { MAX_GROWTH };
+                        h = h_try * if err > 0.0 { (0.9 * err.powf(-0.2)).clamp(0.2, growth) } else { growth };
+                        break Some((y5, f7));
+                    }
+                }
+            };
+            let Some((y5, f7)) = step else {
+                break End::Blocked;
+            };
+            t = if (self.t_end - (t + h_try)).abs() <= min_step { self.t_end } else { t + h_try };
+            y = y5;
+            self.steps += 1;
+            let event_mask = event.map_or(0, |j| 1 << j);
+            let within = self.mode | self.mode_at(&y, t) | event_mask;
+            let projected = self.project(&mut y, t, within, event)?;
+            let mode = self.mode_at(&y, t) | event_mask;
+            k1 = if projected || mode != self.mode { None } else { Some(f7) };
+            self.mode = mode;
+        };
+        let outcome = self.classify(&y, t, end, theta);
+        Ok(self.result(outcome, t.min(self.t_end), &y, theta))
+    }
+
+    fn result(&self, outcome: Outcome, time: f64, y: &Centre, theta: f64) -> SimResult {
+        SimResult {
+            outcome,
+            time,
+            final_pose: Pose::new(y.x, y.y, theta),
+            steps: self.steps,
+            evaluations: self.evaluations,
+            ambiguous: 0,
+            wedged: false,
+        }
+    }
+
+    fn classify(&self, y: &Centre, t: f64, end: End, theta: f64) -> Outcome {
+        if end == End::Timeout {
+            return Outcome::Timeout;
+        }
+        let pose = Pose::new(y.x, y.y, theta);
+        let tol = self.s.tolerance;
+        let position_ok = (pose.translation() - self.s.goal.translation()).norm() <= tol.position;
+        let held = (0..self.fingers).all(|j| self.gap(j, y, t.min(self.t_end)) <= tol.position);
+        if position_ok && held {
+            Outcome::Grasped
+        } else if end == End::Blocked {
+            Outcome::Jammed
+        } else {
+            Outcome::Escaped
+        }
+    }
+
+    /// The general integrator's `dp5` on the disc's centre (its orientation rate is zero).
+    #[allow(clippy::type_complexity)]
+    fn dp5(
+        &mut self,
+        y: &Centre,
+        t: f64,
+        h: f64,
+        k1: Centre,
+    ) -> Result<Result<(Centre, f64, Centre), Squeezed>, NotRotationFree> {
+        const C2: f64 = 1.0 / 5.0;
+        const C3: f64 = 3.0 / 10.0;
+        const C4: f64 = 4.0 / 5.0;
+        const C5: f64 = 8.0 / 9.0;
+        const A21: f64 = 1.0 / 5.0;
+        const A31: f64 = 3.0 / 40.0;
+        const A32: f64 = 9.0 / 40.0;
+        const A41: f64 = 44.0 / 45.0;
+        const A42: f64 = -56.0 / 15.0;
+        const A43: f64 = 32.0 / 9.0;
+        const A51: f64 = 19372.0 / 6561.0;
+        const A52: f64 = -25360.0 / 2187.0;
+        const A53: f64 = 64448.0 / 6561.0;
+        const A54: f64 = -212.0 / 729.0;
+        const A61: f64 = 9017.0 / 3168.0;
+        const A62: f64 = -355.0 / 33.0;
+        const A63: f64 = 46732.0 / 5247.0;
+        const A64: f64 = 49.0 / 176.0;
+        const A65: f64 = -5103.0 / 18656.0;
+        const B1: f64 = 35.0 / 384.0;
+        const B3: f64 = 500.0 / 1113.0;
+        const B4: f64 = 125.0 / 192.0;
+        const B5: f64 = -2187.0 / 6784.0;
+        const B6: f64 = 11.0 / 84.0;
+        const E1: f64 = 71.0 / 57600.0;
+        const E3: f64 = -71.0 / 16695.0;
+        const E4: f64 = 71.0 / 1920.0;
+        const E5: f64 = -17253.0 / 339200.0;
+        const E6: f64 = 22.0 / 525.0;
+        const E7: f64 = -1.0 / 40.0;
+        macro_rules! eval {
+            ($y:expr, $t:expr) => {
+                match self.velocity(&$y, $t)? {
+                    Ok(q) => q,
+                    Err(e) => return Ok(Err(e)),
+                }
+            };
+        }
+        let k2 = eval!(y + k1 * (h * A21), t + C2 * h);
+        let k3 = eval!(y + (k1 * A31 + k2 * A32) * h, t + C3 * h);
+        let k4 = eval!(y + (k1 * A41 + k2 * A42 + k3 * A43) * h, t + C4 * h);
+        let k5 = eval!(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h, t + C5 * h);
+        let k6 = eval!(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h, t + h);
+        let y5 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
+        let k7 = eval!(y5, t + h);
+        let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+        let err = e.x.abs().max(e.y.abs()).max(0.0 * self.length) / self.tol;
+        Ok(Ok((y5, err, k7)))
+    }
+
+    /// The general integrator's `travel_cap`.
+    fn travel_cap(&self, y: &Centre, t: f64, q: &Centre) -> f64 {
+        let relative_speed = self.speed_bound + q.norm() + 0.0 * self.length;
+        let allowance = ONSET_SAMPLES as f64 * TRAVEL_FRACTION * self.finger_radius.min(self.length);
+        (0..self.fingers)
+            .filter(|j| self.mode & (1 << j) == 0)
+            .map(|j| (self.gap(j, y, t).max(0.0) + allowance) / relative_speed)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The general path's `onset_within` for a convex object: fingers outside the contact set only.
+    #[allow(clippy::too_many_arguments)]
+    fn onset_within(
+        &self,
+        y0: &Centre,
+        f0: &Centre,
+        y1: &Centre,
+        f1: &Centre,
+        t: f64,
+        h: f64,
+        skip: u32,
+    ) -> Option<(f64, usize)> {
+        let penetration = self.reach;
+        let mut earliest: Option<(f64, usize)> = None;
+        let reach_speed = self.speed_bound + f0.norm().max(f1.norm()) + 0.0 * self.length;
+        let mut samples: Option<[(f64, Centre, (f64, f64)); ONSET_SAMPLES]> = None;
+        let at = |tau: f64, y: &Centre| (t + tau, *y, self.phase_at(t + tau));
+        for j in 0..self.fingers {
+            if skip & (1 << j) != 0 || self.mode & (1 << j) != 0 {
+                continue;
+            }
+            let gap = |(tt, c, phase): &(f64, Centre, (f64, f64))| {
+                let p = self.motion.finger_at_phase(j, *tt, *phase).0;
+                self.gap_between(c, p)
+            };
+            let g0 = gap(&at(0.0, y0));
+            if g0 > reach_speed * h {
+                continue;
+            }
+            let samples = samples.get_or_insert_with(|| {
+                std::array::from_fn(|i| {
+                    let k = i + 1;
+                    let s = k as f64 / ONSET_SAMPLES as f64;
+                    if k == ONSET_SAMPLES { at(h, y1) } else { at(h * s, &hermite(y0, f0, y1, f1, h, s)) }
+                })
+            });
+            let Some(k) = samples.iter().position(|s| gap(s) < -penetration) else {
+                continue;
+            };
+            let (hi, g_hi) = (h * (k + 1) as f64 / ONSET_SAMPLES as f64, gap(&samples[k]));
+            let gap_at = |tau: f64| gap(&at(tau, &hermite(y0, f0, y1, f1, h, tau / h)));
+            let tau = super::events::illinois(gap_at, 0.0, g0, hi, g_hi, self.tol, h * 1e-12);
+            if earliest.is_none_or(|(e, _)| tau < e) {
+                earliest = Some((tau, j));
+            }
+        }
+        earliest
+    }
+
+    /// The general path's `next_contact_static`: conservative advancement of the fingers to the disc
+    /// at rest.
+    fn next_contact_static(&self, y: &Centre, t0: f64) -> Option<(f64, usize)> {
+        let pose = Pose::new(y.x, y.y, 0.0);
+        let shape = &self.s.object.shape;
+        let mut t = t0;
+        for _ in 0..MAX_FREE_ITERATIONS {
+            let (speed, accel) = (self.motion.speed_bound_after(t), self.motion.acceleration_bound_after(t));
+            let mut step = f64::INFINITY;
+            for j in 0..self.fingers {
+                let (p, v) = self.finger(j, t);
+                let (gap, safe) = free_flight(shape, &pose, p, v, speed, accel, self.finger_radius);
+                if gap <= self.reach {
+                    return Some((t, j));
+                }
+                step = step.min(safe);
+            }
+            if t >= self.t_end {
+                return None;
+            }
+            t = (t + step).min(self.t_end);
+        }
+        Some((t, (0..self.fingers).min_by(|&a, &b| self.gap(a, y, t).total_cmp(&self.gap(b, y, t)))?))
+    }
+
+    /// The general integrator's `project` for rotation-free rows.
+    fn project(&mut self, y: &mut Centre, t: f64, mode: u32, event: Option<usize>) -> Result<bool, NotRotationFree> {
+        self.collect(y, t, mode)?;
+        let mut rows: [(Vector3<f64>, f64); 3] = [(Vector3::zeros(), 0.0); 3];
+        let mut k = 0;
+        let mut worst: f64 = 0.0;
+        for c in &self.contacts[..self.count] {
+            let pushing = self.pushing_fingers & (1 << c.finger) != 0;
+            if c.gap < 0.0 || pushing || Some(c.finger) == event {
+                let row = Vector3::new(c.normal.x, c.normal.y, 0.0 / self.length);
+                if k < 3 && rows[..k].iter().all(|(r, _)| r.normalize().dot(&row.normalize()).abs() < 1.0 - 1e-9) {
+                    rows[k] = (row, -c.gap);
+                    k += 1;
+                    worst = worst.max(c.gap.abs());
+                }
+            }
+        }
+        if k == 0 || worst <= self.tol {
+            return Ok(false);
+        }
+        let mut g = Matrix3::identity();
+        for a in 0..k {
+            for b in 0..k {
+                g[(a, b)] = rows[a].0.dot(&rows[b].0);
+            }
+        }
+        let Some(inv) = g.fixed_view::<3, 3>(0, 0).into_owned().try_inverse() else { return Ok(false) };
+        let rhs = Vector3::from_fn(|i, _| if i < k { rows[i].1 } else { 0.0 });
+        let lambda = inv * rhs;
+        let mut delta = Vector3::zeros();
+        for (i, (row, _)) in rows[..k].iter().enumerate() {
+            delta += row * lambda[i];
+        }
+        y.x += delta.x;
+        y.y += delta.y;
+        Ok(true)
+    }
+}
+
+/// The general path's Hermite interpolation on the disc's centre.
+#[inline]
+fn hermite(y0: &Centre, f0: &Centre, y1: &Centre, f1: &Centre, h: f64, s: f64) -> Centre {
+    let s2 = s * s;
+    let s3 = s2 * s;
+    y0 * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + f0 * (h * (s3 - 2.0 * s2 + s))
+        + y1 * (-2.0 * s3 + 3.0 * s2)
+        + f1 * (h * (s3 - s2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::Chuck;
+
+    #[test]
+    fn fig4_runs_on_the_disc_path_itself_and_does_not_fall_back() {
+        let chuck = Chuck::new(3, 0.03, -1.875e-3, std::f64::consts::FRAC_PI_4, 0.015).unwrap();
+        let object = Object::new(Shape::disc(0.01).unwrap());
+        let s = Scenario::new(object, 0.005, Motion::Chuck(chuck), Pose::new(0.009, 0.01, 0.0)).unwrap();
+        assert!(applies(&s));
+        let fast = run(&s, &Params::default(), s.initial_pose).expect("the disc path runs Fig. 4");
+        let general = Integrator::new(&s, &Params::general()).run_from(s.initial_pose, &mut NoObserver);
+        assert_eq!(fast, general);
+    }
+}
