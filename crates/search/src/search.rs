@@ -13,13 +13,17 @@
 //! some R_a point at t = 0 is infeasible without a trial (the pre-check, counted apart); and a trial stops
 //! at its first failing R_a point. They differ in the order of trials and in when they stop:
 //!
-//! - `exhaustive` tries every strategy in lattice order (the reference);
-//! - `random` tries them in a seeded random order,
+//! - `exhaustive` tries the strategies in lattice order (the reference),
+//! - `random` in a seeded random order,
 //! - `noda` in the order of eq. (10) ([`crate::noda`]),
 //! - `active` in the order of the objective, best first;
 //!
-//! the last three stop as soon as the optimum is certified: a feasible strategy is known and every
-//! strategy with a better or equal objective has been tried (or pre-checked). Ties in the objective are
+//! and every one stops as soon as the optimum is certified: a feasible strategy is known and every
+//! strategy with a better or equal objective has been tried (or pre-checked). The strategies left then
+//! are all strictly slower than the optimum (dominated in T), so none of them can be the optimum or tie
+//! with it: skipping them changes neither. The exhaustive search's trials are therefore the first trials
+//! of one that tries every strategy in lattice order, up to the last strategy at least as fast as the
+//! optimum; with no feasible strategy it tries them all. Ties in the objective are
 //! then broken by robustness, the measure of the strategy's whole R_g (see [`robustness_lattice`]),
 //! which is asked for as [`Ask::Robustness`]. `active` additionally tries first the R_a points that
 //! failed most recently, which a neighbouring strategy usually fails too, and settles without a trial
@@ -317,9 +321,9 @@ impl Search {
     /// decided); with no feasible strategy, whether every strategy has been decided.
     pub fn certified(&self) -> bool {
         let untested = |i: usize| self.status[i] == Status::Untested;
-        match (self.method, self.best_time()) {
-            (MethodKind::Exhaustive, _) | (_, None) => !(0..self.strategies.len()).any(untested),
-            (_, Some(best)) => !(0..self.strategies.len())
+        match self.best_time() {
+            None => !(0..self.strategies.len()).any(untested),
+            Some(best) => !(0..self.strategies.len())
                 .any(|i| untested(i) && (self.strategies[i].time < best || self.tied(self.strategies[i].time, best))),
         }
     }
@@ -632,12 +636,22 @@ pub fn simulate_robustness(
 
 /// Runs a search to its end with the simulator as oracle. `clock()` returns seconds (the pure crate has
 /// no clock of its own); `observe` sees the search after every trial.
+///
+/// The exhaustive and random searches ask their strategies in an order fixed in advance, each with the
+/// same R_a point order, and a trial's outcome depends on its strategy alone; so their trials are run
+/// ahead of the asks, [`SPECULATION_PER_THREAD`] per thread at once (and each over its R_a points in
+/// parallel batches), and told in the order asked. The search, its trials and their numbers are those
+/// of one trial at a time whatever the scheduling: a trial run ahead that the search does not ask
+/// (it was certified first) is dropped.
 pub fn run(
     search: &mut Search,
     control: &Control<'_>,
-    clock: &dyn Fn() -> f64,
+    clock: &(dyn Fn() -> f64 + Sync),
     observe: &mut dyn FnMut(&Search),
 ) -> Result<(), Cancelled> {
+    if matches!(search.method, MethodKind::Exhaustive | MethodKind::Random) {
+        return run_ahead(search, control, clock, observe);
+    }
     loop {
         match search.ask() {
             Ask::Trial { strategy, points } => {
@@ -654,5 +668,61 @@ pub fn run(
             Ask::Done => return Ok(()),
         }
         observe(search);
+    }
+}
+
+/// Trials run at once per thread by [`run`] ahead of the asks of a search with a fixed order: enough
+/// that a thread finishing a short trial (one that fails in its first batch) finds another while a
+/// long one (a feasible strategy, every R_a point) runs, few enough that little is run past the
+/// certified optimum.
+pub const SPECULATION_PER_THREAD: usize = 2;
+
+/// [`run`] for the searches whose order is fixed ([`MethodKind::Exhaustive`], [`MethodKind::Random`]).
+fn run_ahead(
+    search: &mut Search,
+    control: &Control<'_>,
+    clock: &(dyn Fn() -> f64 + Sync),
+    observe: &mut dyn FnMut(&Search),
+) -> Result<(), Cancelled> {
+    let width = SPECULATION_PER_THREAD * rayon::current_num_threads().max(1);
+    let mut ahead: BTreeMap<usize, TrialOutcome> = BTreeMap::new();
+    loop {
+        match search.ask() {
+            Ask::Trial { strategy, points } => {
+                if let Some(outcome) = ahead.remove(&strategy) {
+                    search.tell_trial(strategy, outcome);
+                    observe(search);
+                    continue;
+                }
+                // The strategies the search asks next unless it is certified first: the one asked and
+                // the untried ones after it, in its order. Their R_a points come in the same order.
+                let start =
+                    search.order.iter().position(|&i| i == strategy).expect("an asked strategy is in the order");
+                let batch: Vec<usize> = search.order[start..]
+                    .iter()
+                    .copied()
+                    .filter(|&i| search.status[i] == Status::Untested && !ahead.contains_key(&i))
+                    .take(width.min(search.max_trials.saturating_sub(search.trials.len())).max(1))
+                    .collect();
+                let (problem, strategies) = (&search.problem, &search.strategies);
+                let outcomes = batch
+                    .par_iter()
+                    .map(|&i| {
+                        let started = clock();
+                        let mut outcome = simulate_trial(problem, &strategies[i], &points, control)?;
+                        outcome.seconds = clock() - started;
+                        Ok((i, outcome))
+                    })
+                    .collect::<Result<Vec<_>, Cancelled>>()?;
+                ahead.extend(outcomes);
+            }
+            Ask::Robustness { strategy } => {
+                let (measure, simulations) =
+                    simulate_robustness(&search.problem, &search.strategies[strategy], control)?;
+                search.tell_robustness(strategy, measure, simulations);
+                observe(search);
+            }
+            Ask::Done => return Ok(()),
+        }
     }
 }

@@ -313,3 +313,120 @@ fn a_trial_replayed_in_another_point_order_has_the_outcome_of_simulating_it_in_t
     };
     assert_eq!(replay_trial(&forward, &bench, &orders[0]), None);
 }
+
+/// What the exhaustive search computed before it stopped at certification: every strategy that passes
+/// the pre-check tried in lattice order on every R_a point (each trial still stopping at its first
+/// failure), the optimum the most robust of the feasible strategies tied at the best time.
+struct TryEverything {
+    /// `(strategy, outcome)` of every trial, in lattice order.
+    trials: Vec<(usize, TrialOutcome)>,
+    ties: Vec<usize>,
+    optimum: Option<usize>,
+}
+
+fn try_everything(p: &Problem) -> TryEverything {
+    let search = Search::new(p.clone(), MethodKind::Exhaustive, 1, p.space.len());
+    let points: Vec<usize> = (0..p.ra_points.len()).collect();
+    let trials: Vec<(usize, TrialOutcome)> = (0..search.strategies().len())
+        .filter(|&i| search.status()[i] == Status::Untested)
+        .map(|i| (i, simulate_trial(p, &search.strategies()[i], &points, &no_control()).unwrap()))
+        .collect();
+    let time = |i: usize| search.strategies()[i].time;
+    let best = trials.iter().filter(|(_, o)| o.feasible).map(|(i, _)| time(*i)).min_by(f64::total_cmp);
+    let tied = |a: f64, b: f64| (a - b).abs() <= grasplab_search::strategy::TIME_TIE_TOLERANCE * a.abs().max(b.abs());
+    let ties: Vec<usize> = match best {
+        Some(b) => trials.iter().filter(|(i, o)| o.feasible && tied(time(*i), b)).map(|(i, _)| *i).collect(),
+        None => Vec::new(),
+    };
+    let measure = |i: usize| simulate_robustness(p, &search.strategies()[i], &no_control()).unwrap().0;
+    let optimum = if ties.len() > 1 {
+        // The largest R_g; among equal ones the lowest index.
+        let measures: Vec<(usize, f64)> = ties.iter().map(|&i| (i, measure(i))).collect();
+        measures.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0))).map(|(i, _)| i)
+    } else {
+        ties.first().copied()
+    };
+    TryEverything { trials, ties, optimum }
+}
+
+/// Checks the exhaustive search on `p` against trying every strategy: the same optimum and ties, its
+/// trials the first ones of trying everything, and every strategy it skipped strictly slower than the
+/// optimum.
+fn assert_exhaustive_is_trying_everything_stopped_at_certification(p: &Problem) {
+    let reference = try_everything(p);
+    let s = solve(p, MethodKind::Exhaustive, 1);
+    let o = s.outcome();
+    assert_eq!((o.optimum, &o.ties), (reference.optimum, &reference.ties));
+    assert!(o.certified);
+    let n = s.trials().len();
+    assert!(n <= reference.trials.len());
+    for (trial, (strategy, outcome)) in s.trials().iter().zip(&reference.trials) {
+        assert_eq!((trial.strategy, &trial.outcome), (*strategy, outcome), "trial {}", trial.index);
+    }
+    let time = |i: usize| s.strategies()[i].time;
+    match o.optimum {
+        Some(best) => {
+            for (skipped, _) in &reference.trials[n..] {
+                assert!(time(*skipped) > time(best) * (1.0 + 1e-9), "strategy {skipped} skipped");
+            }
+        }
+        None => assert_eq!(n, reference.trials.len(), "without a feasible strategy every one is tried"),
+    }
+}
+
+#[test]
+fn the_exhaustive_search_finds_the_optimum_and_ties_of_trying_every_strategy_and_skips_only_slower_ones() {
+    let cases = [
+        // Feasible strategies at several times, ties over theta_dot.
+        (
+            0.006,
+            vec![
+                Dimension::new(Param::LDot, -0.003, -0.001, 0.001).unwrap(),
+                Dimension::new(Param::ThetaDot, 0.0, FRAC_PI_2, PI / 8.0).unwrap(),
+                Dimension::new(Param::L0, 0.024, 0.03, 0.002).unwrap(),
+            ],
+        ),
+        // l0 varying fastest: the optimum comes late in lattice order.
+        (
+            0.004,
+            vec![
+                Dimension::new(Param::L0, 0.022, 0.03, 0.004).unwrap(),
+                Dimension::new(Param::ThetaDot, 0.0, FRAC_PI_2, PI / 4.0).unwrap(),
+                Dimension::new(Param::LDot, -0.003, -0.0015, 0.0005).unwrap(),
+            ],
+        ),
+        // No feasible strategy: the whole space is tried.
+        (
+            0.012,
+            vec![
+                Dimension::new(Param::LDot, -0.003, -0.002, 0.001).unwrap(),
+                Dimension::new(Param::L0, 0.028, 0.03, 0.002).unwrap(),
+            ],
+        ),
+    ];
+    for (ra, dims) in cases {
+        assert_exhaustive_is_trying_everything_stopped_at_certification(&problem(ra, dims));
+    }
+}
+
+#[test]
+fn a_search_run_ahead_on_any_number_of_threads_tells_the_trials_of_one_asked_at_a_time() {
+    let p = problem(
+        0.006,
+        vec![
+            Dimension::new(Param::LDot, -0.003, -0.001, 0.0005).unwrap(),
+            Dimension::new(Param::ThetaDot, 0.0, FRAC_PI_2, PI / 8.0).unwrap(),
+            Dimension::new(Param::L0, 0.024, 0.03, 0.002).unwrap(),
+        ],
+    );
+    for (method, seed) in [(MethodKind::Exhaustive, 1), (MethodKind::Random, 3)] {
+        // One question at a time, as the service's canonical search asks them.
+        let one = solve_in_parallel(&p, (method, seed), 1, false, &mut Measured::new());
+        for threads in [1, 2, 5] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let s = pool.install(|| solve(&p, method, seed));
+            assert_eq!(s.trials(), one.trials(), "{method:?} on {threads} threads");
+            assert_eq!(s.outcome(), one.outcome(), "{method:?} on {threads} threads");
+        }
+    }
+}
