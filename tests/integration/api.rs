@@ -475,14 +475,17 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
     let lease = ["--lease-seconds", "3"];
     let server = ChildServer::start_with(&db, &lease);
     let spec = small_exhaustive_search();
+    // The command line's answer, which the resumed search must end with; its trials, each one once.
+    let cli = command_line_search(&spec).await;
+    let n = cli["trials"].as_array().unwrap().len();
     let r = client.post(server.url("/api/searches")).json(&spec).send().await.unwrap();
     let id = r.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string();
     let trials_url = |s: &ChildServer| s.url(&format!("/api/searches/{id}/trials?limit=500"));
     let before = loop {
         let page: Value = client.get(trials_url(&server)).send().await.unwrap().json().await.unwrap();
         let total = page["total"].as_i64().unwrap();
-        assert!(total < 168, "the search ended before it could be killed");
-        if total >= 20 {
+        assert!(total < n as i64, "the search ended before it could be killed");
+        if total >= 10 {
             break page;
         }
         tokio::time::sleep(Duration::from_millis(20)).await;
@@ -509,17 +512,16 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
     }
     let after: Value = client.get(trials_url(&server)).send().await.unwrap().json().await.unwrap();
     let items = after["items"].as_array().unwrap();
-    // Every strategy once, numbered 1..=168 without gaps, and the trials stored before the kill unchanged.
-    assert_eq!(after["total"], 168);
+    // Every trial once, numbered 1..=n without gaps, and the trials stored before the kill unchanged.
+    assert_eq!(after["total"].as_u64(), Some(n as u64));
     let indices: Vec<u64> = items.iter().map(|t| t["index"].as_u64().unwrap()).collect();
-    assert_eq!(indices, (1..=168).collect::<Vec<u64>>());
+    assert_eq!(indices, (1..=n as u64).collect::<Vec<u64>>());
     let distinct: BTreeSet<String> = items.iter().map(|t| t["params"].to_string()).collect();
-    assert_eq!(distinct.len(), 168);
+    assert_eq!(distinct.len(), n);
     for old in before["items"].as_array().unwrap() {
         assert_eq!(&items[old["index"].as_u64().unwrap() as usize - 1], old);
     }
     // The resumed search ends as an uninterrupted one does: the command line's answer.
-    let cli = command_line_search(&spec).await;
     let result = &job["result"];
     assert_eq!(result["optimum"], cli["optimum"]);
     assert_eq!(result["evaluations"], cli["evaluations"]);

@@ -244,8 +244,9 @@ async fn sigterm_stops_within_30_s_and_the_next_start_finishes_the_job() {
     let db = Database::new();
     let client = db.client().await;
     let server = ChildServer::start(&db);
+    // The random search tries 590 strategies before its optimum is certified: 150 stop it first.
     let mut spec = example("fig16-search.json");
-    spec["method"] = json!("exhaustive");
+    spec["method"] = json!("random");
     spec["max_trials"] = json!(150);
     let r = client.post(server.url("/api/searches")).json(&spec).send().await.unwrap();
     assert_eq!(r.status().as_u16(), 202);

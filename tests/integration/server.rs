@@ -314,9 +314,9 @@ pub(crate) fn small_region() -> Value {
     spec
 }
 
-/// The Fig. 16 problem cut to l_dot in [-0.003, -0.002] and l0 in [0.026, 0.032]: 168 strategies, all
-/// simulated (none fails the geometric pre-check), a few seconds of exhaustive search in which every
-/// strategy is one trial.
+/// The Fig. 16 problem cut to l_dot in [-0.003, -0.002] and l0 in [0.026, 0.032]: 168 strategies, none
+/// failing the geometric pre-check, an exhaustive search of 37 trials (the strategies up to the last one
+/// as fast as the certified optimum, in lattice order).
 pub(crate) fn small_exhaustive_search() -> Value {
     let mut spec = example("fig16-search.json");
     spec["space"]["l_dot"] = json!({"min": -0.003, "max": -0.002, "step": 0.0002});

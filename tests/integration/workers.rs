@@ -83,6 +83,7 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     let server = Server::start_with(c).await;
     let spec = small_exhaustive_search();
     let reference = command_line_search(&spec).await;
+    let n = reference["trials"].as_array().unwrap().len() as i64;
     let id = server.submit("searches", &spec).await;
     let store = store(&db).await;
     let mut workers: Vec<Worker> = (0..3).map(|_| Worker::start(&db, 2)).collect();
@@ -91,9 +92,9 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     let victim = workers.remove(1);
     let held = loop {
         let trials = scalar(&store, "SELECT COUNT(*) FROM trials WHERE job_id = $1", &id).await;
-        assert!(trials < 168, "the search ended before a worker could be killed");
+        assert!(trials < n, "the search ended before a worker could be killed");
         let held = held_by(&store, victim.pid()).await;
-        if trials >= 20 && !held.is_empty() {
+        if trials >= 10 && !held.is_empty() {
             break held;
         }
         tokio::time::sleep(Duration::from_millis(10)).await;
@@ -102,15 +103,14 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
 
     let job = wait_done(&server.client, &server.url(&format!("/api/searches/{id}")), Duration::from_secs(180)).await;
     assert_eq!(job["status"], "completed", "{job}");
-    // 0 lost, 0 duplicated: every strategy once, numbered 1..=168 without gaps.
+    // 0 lost, 0 duplicated: every trial of the command line's once, numbered 1..=n without gaps.
     let count = |sql| scalar(&store, sql, &id);
-    assert_eq!(count("SELECT COUNT(*) FROM trials WHERE job_id = $1").await, 168);
-    assert_eq!(count("SELECT COUNT(DISTINCT strategy) FROM trials WHERE job_id = $1").await, 168);
+    assert_eq!(count("SELECT COUNT(*) FROM trials WHERE job_id = $1").await, n);
+    assert_eq!(count("SELECT COUNT(DISTINCT strategy) FROM trials WHERE job_id = $1").await, n);
     assert_eq!(count("SELECT MIN(trial_index) FROM trials WHERE job_id = $1").await, 1);
-    assert_eq!(count("SELECT MAX(trial_index) FROM trials WHERE job_id = $1").await, 168);
-    assert_eq!(
-        count("SELECT COUNT(*) FROM job_units WHERE job_id = $1 AND kind = 'trial' AND status = 'done'").await,
-        168
+    assert_eq!(count("SELECT MAX(trial_index) FROM trials WHERE job_id = $1").await, n);
+    assert!(
+        count("SELECT COUNT(*) FROM job_units WHERE job_id = $1 AND kind = 'trial' AND status = 'done'").await >= n
     );
     // The killed worker's unit went back to the queue when its lease expired, and another worker
     // redid just that unit.

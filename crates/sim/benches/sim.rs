@@ -3,7 +3,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use grasplab_sim::geometry::{Pose, Twist, Vec2, cross};
-use grasplab_sim::grasp::{FingerFriction, Outcome, simulate};
+use grasplab_sim::grasp::{FingerFriction, NoObserver, Outcome, Params, simulate, simulate_observed};
 use grasplab_sim::pushing::{Constraint, Solver};
 use grasplab_sim::shape::{Polygon, Shape};
 use std::hint::black_box;
@@ -40,6 +40,12 @@ fn benches(c: &mut Criterion) {
     assert_eq!(simulate(&s4).outcome, Outcome::Grasped);
     assert_eq!(simulate(&s7).outcome, Outcome::Grasped);
     c.bench_function("fig4_disc_grasp_dt_1e-3", |b| b.iter(|| simulate(black_box(&s4))));
+    // The same grasp on the general integrator, which the disc path replaces (the same result).
+    let general = Params::general();
+    assert_eq!(simulate_observed(&s4, &general, &mut NoObserver), simulate(&s4));
+    c.bench_function("fig4_disc_grasp_dt_1e-3_general_path", |b| {
+        b.iter(|| simulate_observed(black_box(&s4), &general, &mut NoObserver))
+    });
     c.bench_function("fig7_rectangle_grasp_dt_2e-3", |b| b.iter(|| simulate(black_box(&s7))));
 
     // Fingertip friction: mu_c = 0.1 still grasps (the disc turns); at 0.3 two fingers wedge it.
