@@ -60,6 +60,9 @@ pub struct SimulationResultDoc {
     pub wedged: bool,
     /// Frictional pushing problems with several consistent solutions (the least-power one was taken).
     pub ambiguous_solves: u64,
+    /// Steps across which a pushing finger's line of force passed through a foot that stood still
+    /// (pivoting about it would take an unbounded rate), crossed by step control.
+    pub singular_crossings: u64,
     /// The centre of friction in the object frame (m): the centroid under uniform pressure.
     pub centre_of_friction: [f64; 2],
     /// The samples, with `--trajectory`.
@@ -86,6 +89,7 @@ impl SimulationResultDoc {
             evaluations: r.evaluations,
             wedged: r.wedged,
             ambiguous_solves: r.ambiguous,
+            singular_crossings: r.singular_crossings,
             centre_of_friction: pair(setup.scenario.object.support().centre_of_friction()),
             trajectory,
             trajectory_sampling: None,

@@ -41,6 +41,10 @@
 //! 3. when none is consistent although the frictionless contacts admit a motion, the fingers'
 //!    friction cones lock the object: it is **wedged**, and the hand is blocked ([`Blocked::Wedged`]).
 //!
+//! Frictionless contacts (every `mu_c = 0`) skip all of this: their problem is the convex programme of
+//! [`crate::pushing`] on any support, solved exactly there (pivots about a point support's feet
+//! included), and it is never wedged.
+//!
 //! Every quantity is rate independent: scaling all contact speeds scales `q` and leaves the forces.
 
 use crate::friction::Support;
@@ -189,6 +193,8 @@ pub struct FrictionalSolver {
     /// The last solution's modes by contact id, its pivot and its (scaled) twist.
     warm: Option<WarmStart>,
     buffers: Buffers,
+    /// The convex programme's solver, for contacts that are all frictionless.
+    frictionless: pushing::Solver,
     /// Calls that had to enumerate every mode.
     pub enumerations: u64,
     /// Calls that found several consistent solutions.
@@ -206,6 +212,8 @@ struct Buffers {
     /// continuity solve of that mode takes its first step as a Newton step with it.
     slope: Option<f64>,
     found: Vec<Candidate>,
+    /// The frictionless constraints of the contacts.
+    constraints: Vec<Constraint>,
 }
 
 /// The problem in scaled coordinates `q~ = [v, omega L]` (as in [`crate::pushing`]).
@@ -571,6 +579,7 @@ impl FrictionalSolver {
     /// Forgets the warm start (use between unrelated problems).
     pub fn reset(&mut self) {
         self.warm = None;
+        self.frictionless.reset();
     }
 
     /// Solves the frictional pushing problem for `contacts` on an object whose friction is `support`,
@@ -596,6 +605,9 @@ impl FrictionalSolver {
         out: &mut FrictionalSolution,
     ) -> Result<(), Blocked> {
         assert!(contacts.len() <= MAX_CONTACTS, "at most {MAX_CONTACTS} contacts per solve");
+        if contacts.iter().all(|c| c.mu == 0.0) {
+            return self.solve_frictionless(contacts, support, theta, out);
+        }
         let problem = Problem {
             contacts,
             support,
@@ -653,6 +665,39 @@ impl FrictionalSolver {
         }
         self.remember(contacts, &best);
         problem.write_solution(&best, ambiguous, out);
+        Ok(())
+    }
+
+    /// Frictionless contacts on any support: the convex programme of [`crate::pushing`], solved
+    /// exactly (pivots about a point support's feet included), so a failure means infeasible
+    /// constraints (a squeeze) and never a wedge.
+    fn solve_frictionless(
+        &mut self,
+        contacts: &[FingerContact],
+        support: &Support,
+        theta: f64,
+        out: &mut FrictionalSolution,
+    ) -> Result<(), Blocked> {
+        self.warm = None;
+        let constraints = &mut self.buffers.constraints;
+        constraints.clear();
+        constraints.extend(contacts.iter().map(FingerContact::constraint));
+        let solution = self.frictionless.solve(constraints, support, theta).map_err(|_| Blocked::Squeezed)?;
+        *out = FrictionalSolution::AT_REST;
+        out.twist = solution.twist;
+        out.pivot = solution.pivot;
+        out.floor_dissipation = solution.dissipation;
+        for (i, contact) in contacts.iter().enumerate() {
+            let force = solution.forces[i];
+            out.normal_forces[i] = force;
+            out.modes[i] = if force <= 0.0 {
+                ContactMode::Separating
+            } else if contact.tangent.dot(&solution.twist) - contact.tangent_speed < 0.0 {
+                ContactMode::SlidingNegative
+            } else {
+                ContactMode::SlidingPositive
+            };
+        }
         Ok(())
     }
 

@@ -11,8 +11,8 @@
 //!   dissipation rate, in closed form;
 //! - [`contact`]: finger–object contacts, edge and vertex, with the normals of eq. (2);
 //! - [`pushing`]: the pushing operation problem, eqs. (1) and (9) with complementarity;
-//! - [`frictional`]: the same problem with Coulomb friction at the fingertips and point supports, by
-//!   mode enumeration;
+//! - [`frictional`]: the same problem with Coulomb friction at the fingertips, by mode enumeration
+//!   (frictionless fingertips on any support are handed to [`pushing`]);
 //! - [`motion`]: the chuck and straight-line finger motions;
 //! - [`grasp`]: the event-driven, error-controlled grasp simulation and its outcomes.
 //!

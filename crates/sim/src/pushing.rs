@@ -23,6 +23,14 @@
 //! contact normal passes through the centre of friction (then `omega = 0`, since by Jensen's inequality
 //! `D(v, omega) >= D(v, 0)` about the centroid, and the problem is the minimum-norm point of a polygon).
 //!
+//! On a point support (feet) `D(q) = Σ_k w_k |v_k(q)|` has a kink wherever a foot stands still, and the
+//! optimum may sit on one: the object pivots about that foot, which then carries any force up to its
+//! weight. The solver adds one candidate per foot (the pivot, solved in closed form with its force
+//! checked exactly, see `solve_pivot`), starts the smooth candidates just off a kink where a pivot
+//! fails only for want of weight, and accepts a smooth candidate there only when its forces balance
+//! `∇D` itself. With those candidates the enumeration covers every optimum, so feasible constraints
+//! always give a solution: frictionless fingers on feet are never wedged.
+//!
 //! All twists here are in the world frame with the reference point at the centre of friction.
 
 use crate::friction::Support;
@@ -45,6 +53,12 @@ pub const ROTATION_FREE_TOLERANCE: f64 = 1e-12;
 const INDEPENDENCE_TOLERANCE: f64 = 1e-12;
 /// Below this predicted relative decrease of D, Newton steps are taken in full (no line search).
 const NEWTON_FULL_STEP: f64 = 1e-10;
+/// On a point support, a candidate's forces balance `∇D` when the residual is below this fraction of
+/// `|∇D|` (the reduced Newton method can stall next to a foot's kink, where `∇D` jumps).
+pub const FEET_EQUILIBRIUM_TOLERANCE: f64 = 1e-8;
+/// Times the reduced Newton method resumes on a point support while it has not reached
+/// [`FEET_EQUILIBRIUM_TOLERANCE`] (each run is at most [`MAX_NEWTON_ITERATIONS`] iterations).
+const FEET_NEWTON_RESTARTS: usize = 20;
 /// Iteration cap of the reduced Newton method (it converges in a handful from a warm start).
 const MAX_NEWTON_ITERATIONS: usize = 60;
 
@@ -68,6 +82,9 @@ pub struct Solution {
     pub active: u32,
     /// The dissipation rate `D(q)` in units of `mu N` (m/s); equals `Σ f_i b_i` (power balance).
     pub dissipation: f64,
+    /// The foot of a point support that stands still at the optimum (the object pivots about it),
+    /// if any; always `None` under uniform pressure.
+    pub pivot: Option<usize>,
 }
 
 /// The contacts admit no motion of the object: the fingers squeeze it.
@@ -79,6 +96,8 @@ pub struct Squeezed;
 #[derive(Debug, Clone, Default)]
 pub struct Solver {
     warm_mask: u32,
+    /// The last solution's pivot foot (a point support's foot standing still), tried first.
+    warm_pivot: Option<usize>,
     warm_twist: Option<Twist>,
     /// Reduced problems solved so far (each a candidate active set), for profiling.
     pub candidates_tried: u64,
@@ -138,6 +157,7 @@ impl Solver {
         solution.active = mask;
         solution.dissipation = speed;
         self.warm_mask = mask;
+        self.warm_pivot = None;
         self.warm_twist = Some(solution.twist);
         Ok(solution)
     }
@@ -190,6 +210,7 @@ impl Solver {
     /// Forgets the warm start (use between unrelated problems).
     pub fn reset(&mut self) {
         self.warm_mask = 0;
+        self.warm_pivot = None;
         self.warm_twist = None;
     }
 
@@ -198,7 +219,8 @@ impl Solver {
     pub fn solve(&mut self, constraints: &[Constraint], support: &Support, theta: f64) -> Result<Solution, Squeezed> {
         assert!(constraints.len() <= MAX_CONTACTS, "at most {MAX_CONTACTS} contacts per solve");
         let m = constraints.len();
-        let mut solution = Solution { twist: Twist::zeros(), forces: [0.0; MAX_CONTACTS], active: 0, dissipation: 0.0 };
+        let mut solution =
+            Solution { twist: Twist::zeros(), forces: [0.0; MAX_CONTACTS], active: 0, dissipation: 0.0, pivot: None };
         if constraints.iter().all(|c| c.b <= 0.0) {
             // No finger pushes: standing still satisfies every constraint at zero dissipation.
             return Ok(solution);
@@ -236,14 +258,21 @@ impl Solver {
             solution.active = euclid_mask;
             solution.dissipation = speed;
             self.warm_mask = euclid_mask;
+            self.warm_pivot = None;
             self.warm_twist = Some(euclid_q);
             return Ok(solution);
         }
         let start = self.warm_twist.unwrap_or(euclid_q);
         let mut best: Option<(f64, Candidate)> = None;
-        let mut try_mask = |mask: u32, solver: &mut Solver| -> Option<Candidate> {
+        // A candidate is either the minimiser of D on an active set (smooth at the optimum) or, on a
+        // point support, a pivot about one foot (the optimum at that foot's kink).
+        let mut try_candidate = |kind: Kind, solver: &mut Solver| -> Option<Candidate> {
             solver.candidates_tried += 1;
-            let candidate = solve_reduced(&scaled, mask, start)?;
+            let candidate = match kind {
+                Kind::Smooth(mask) => solve_reduced(&scaled, mask, start)?,
+                Kind::SmoothFrom(mask, from) => solve_reduced(&scaled, mask, from)?,
+                Kind::Pivot(k) => solve_pivot(&scaled, k)?,
+            };
             if candidate.kkt_violation <= 0.0 {
                 return Some(candidate);
             }
@@ -252,10 +281,15 @@ impl Solver {
             }
             None
         };
+        let feet = support.feet().len();
+        let warm_pivot = self.warm_pivot.filter(|&k| k < feet);
         let mut found = None;
+        if let Some(k) = warm_pivot {
+            found = try_candidate(Kind::Pivot(k), self);
+        }
         for mask in [self.warm_mask, euclid_mask] {
             if mask != 0 && mask < (1 << m) && found.is_none() {
-                found = try_mask(mask, self);
+                found = try_candidate(Kind::Smooth(mask), self);
             }
         }
         if found.is_none() {
@@ -264,9 +298,27 @@ impl Solver {
                     if mask.count_ones() != size || mask == self.warm_mask || mask == euclid_mask {
                         continue;
                     }
-                    if let Some(c) = try_mask(mask, self) {
+                    if let Some(c) = try_candidate(Kind::Smooth(mask), self) {
                         found = Some(c);
                         break 'sizes;
+                    }
+                }
+                if size == 1 {
+                    // A pivot holds one or more constraints with equality: after the single ones.
+                    for k in (0..feet).filter(|&k| Some(k) != warm_pivot) {
+                        if let Some(c) = try_candidate(Kind::Pivot(k), self) {
+                            found = Some(c);
+                            break 'sizes;
+                        }
+                        // A foot that would need more than its weight to stay still slides: the
+                        // optimum is smooth, just off its kink, where Newton started elsewhere may
+                        // not get. Start it there.
+                        if let Some((mask, from)) = off_kink(&scaled, k) {
+                            if let Some(c) = try_candidate(Kind::SmoothFrom(mask, from), self) {
+                                found = Some(c);
+                                break 'sizes;
+                            }
+                        }
                     }
                 }
             }
@@ -278,10 +330,23 @@ impl Solver {
         solution.forces = candidate.forces;
         solution.active = candidate.mask;
         solution.dissipation = candidate.value;
+        solution.pivot = candidate.pivot;
         self.warm_mask = candidate.mask;
+        self.warm_pivot = candidate.pivot;
         self.warm_twist = Some(candidate.q);
         Ok(solution)
     }
+}
+
+/// What a candidate of [`Solver::solve`] assumes about the optimum.
+#[derive(Clone, Copy)]
+enum Kind {
+    /// `D` is smooth there and these constraints hold with equality.
+    Smooth(u32),
+    /// As `Smooth`, with Newton's method started at this twist.
+    SmoothFrom(u32, Twist),
+    /// This foot of a point support stands still there.
+    Pivot(usize),
 }
 
 #[derive(Clone, Copy)]
@@ -290,6 +355,8 @@ struct Candidate {
     value: f64,
     forces: [f64; MAX_CONTACTS],
     mask: u32,
+    /// The foot that stands still, for a pivot candidate.
+    pivot: Option<usize>,
     /// `<= 0` when the KKT conditions hold within tolerance, else how far they fail.
     kkt_violation: f64,
 }
@@ -415,7 +482,25 @@ fn solve_reduced(p: &Scaled<'_>, mask: u32, start: Twist) -> Option<Candidate> {
         let residual = gather(idx, |i| p.b[i] - p.rows[i].dot(&start));
         let corr = gram_solve(&p.rows, idx, &residual)?;
         let q0 = idx.iter().zip(&corr).fold(start, |acc, (&i, &c)| acc + p.rows[i] * c);
-        newton(p, idx, q0)?
+        let mut q = newton(p, idx, q0)?;
+        if !p.support.is_smooth() {
+            // Next to a foot's kink D's curvature jumps by orders of magnitude over a short distance,
+            // and a damped Newton method creeps there: it resumes from where it stopped while that
+            // still moves it, up to FEET_NEWTON_RESTARTS times.
+            for _ in 0..FEET_NEWTON_RESTARTS {
+                let (_, g, _) = p.evaluate(q)?;
+                let reduced = reduced_gradient(&p.rows, idx, g);
+                if reduced <= FEET_EQUILIBRIUM_TOLERANCE * g.norm() {
+                    break;
+                }
+                let next = newton(p, idx, q)?;
+                if next == q {
+                    break;
+                }
+                q = next;
+            }
+        }
+        q
     };
     let (value, g, _) = p.evaluate(q)?;
     // Multipliers: Aᵀ f = ∇D in the least-squares sense (exact at a stationary point).
@@ -428,13 +513,185 @@ fn solve_reduced(p: &Scaled<'_>, mask: u32, start: Twist) -> Option<Candidate> {
         forces[i] = fi.max(0.0);
         violation = violation.max(-fi / f_scale - DUAL_TOLERANCE);
     }
+    if !p.support.is_smooth() {
+        // Next to a foot's kink the reduced Newton method can stop short of stationarity: the forces
+        // must balance ∇D itself, not only in the least-squares sense.
+        let fitted = idx.iter().zip(&f).fold(Twist::zeros(), |acc, (&i, &fi)| acc + p.rows[i] * fi);
+        violation = violation.max((g - fitted).norm() / g.norm().max(f64::MIN_POSITIVE) - FEET_EQUILIBRIUM_TOLERANCE);
+    }
     let tol = PRIMAL_TOLERANCE * p.b_scale;
     for j in 0..p.m {
         if mask & (1 << j) == 0 {
             violation = violation.max((p.violation(q, j) - tol) / p.b_scale.max(f64::MIN_POSITIVE));
         }
     }
-    Some(Candidate { q, value, forces, mask, kkt_violation: violation })
+    Some(Candidate { q, value, forces, mask, pivot: None, kkt_violation: violation })
+}
+
+/// Where to start the smooth candidate next to foot `k`'s kink when the pivot about it fails only
+/// because the foot would need more than its weight `w` to stay still (with one constraint held):
+/// with `p` the foot force the pivot would need, every direction `e` in the held constraint's plane
+/// with `B e ∥ p` lowers `D` at the kink at the rate `(w − |p|) |B e|`, so the optimum lies that way.
+/// The start moves the foot by the fraction `(|p| − w) / |p|` of the twist's size along it.
+fn off_kink(p: &Scaled<'_>, k: usize) -> Option<(u32, Twist)> {
+    let c = solve_pivot(p, k)?;
+    let weight = p.support.feet()[k].1;
+    if c.mask.count_ones() != 1 || c.kkt_violation <= 0.0 {
+        return None;
+    }
+    let i = c.mask.trailing_zeros() as usize;
+    let g = {
+        let dis = p.support.gradient_world_without(p.theta, p.unscale(c.q), Some(k))?;
+        Twist::new(dis.gradient.x, dis.gradient.y, dis.gradient.z / p.length)
+    };
+    let force = (p.rows[i] * c.forces[i] - g).xy();
+    if force.norm() <= weight {
+        return None;
+    }
+    let d = crate::geometry::rotation(p.theta) * p.support.feet()[k].0 / p.length;
+    let m = Matrix3::from_rows(&[
+        p.rows[i].transpose(),
+        Twist::new(1.0, 0.0, -d.y).transpose(),
+        Twist::new(0.0, 1.0, d.x).transpose(),
+    ]);
+    let dir = force.normalize();
+    let e = m.try_inverse()? * Twist::new(0.0, dir.x, dir.y);
+    let size = c.q.norm() * (force.norm() - weight) / force.norm();
+    // B e = the unit direction: the foot's velocity becomes `size` along it.
+    Some((c.mask, c.q + e * size))
+}
+
+/// The candidate that foot `k` of a point support stands still: the object turns about the foot,
+/// `q~ = s c` with `c = [d_y / L, −d_x / L, 1]` (`d` the foot relative to the centre of friction, world
+/// frame), where `D(s c) = |s| D(c)` is least at the feasible `s` nearest 0. It is the optimum when
+/// forces `f >= 0` on the constraints held there and a force `p` at the foot with `|p| <= w_k` balance
+/// the other feet's `∇D`: `Σ f_i a_i − ∇D_(−k) = Bᵀ p` (`B` the foot's velocity map, whose image is
+/// the plane `⊥ c`). The best such `f` is found exactly over the held constraints' supports of one to
+/// three (Carathéodory in that plane), so a degenerate corner is not missed.
+fn solve_pivot(p: &Scaled<'_>, k: usize) -> Option<Candidate> {
+    let (foot, weight) = p.support.feet()[k];
+    let d = crate::geometry::rotation(p.theta) * foot / p.length;
+    let c = Twist::new(d.y, -d.x, 1.0);
+    let tol = PRIMAL_TOLERANCE * p.b_scale;
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    let mut alpha = [0.0; MAX_CONTACTS];
+    for j in 0..p.m {
+        alpha[j] = p.rows[j].dot(&c);
+        let b = p.b[j];
+        if alpha[j] > 0.0 {
+            lo = lo.max(b / alpha[j]);
+        } else if alpha[j] < 0.0 {
+            hi = hi.min(b / alpha[j]);
+        } else if b > tol {
+            return None;
+        }
+    }
+    let s = if lo > 0.0 {
+        lo
+    } else if hi < 0.0 {
+        hi
+    } else {
+        return None;
+    };
+    if lo > hi && (lo - hi) * alpha.iter().take(p.m).fold(0.0_f64, |a, x| a.max(x.abs())) > tol {
+        return None;
+    }
+    let q = c * s;
+    let (value, g) = {
+        p.evaluations.set(p.evaluations.get() + 1);
+        let dis = p.support.gradient_world_without(p.theta, p.unscale(q), Some(k))?;
+        (dis.value, Twist::new(dis.gradient.x, dis.gradient.y, dis.gradient.z / p.length))
+    };
+    let mut held = [0usize; 3];
+    let mut n_held = 0;
+    let mut violation = f64::NEG_INFINITY;
+    for j in 0..p.m {
+        let slack = p.rows[j].dot(&q) - p.b[j];
+        if slack <= tol {
+            if n_held == 3 {
+                // More than three constraints through one point of the pivot line: Carathéodory
+                // needs only three of them; the first three held are those tried.
+                continue;
+            }
+            held[n_held] = j;
+            n_held += 1;
+        }
+        violation = violation.max((-slack - tol) / p.b_scale.max(f64::MIN_POSITIVE));
+    }
+    // The forces must satisfy Σ f_i alpha_i = g · c (the moment balance about the foot); among those,
+    // the least |P(Σ f_i a_i − g)| (P the force part) is the foot's least force.
+    let e = g.dot(&c);
+    let foot_force = |f: &[f64; 3]| {
+        let r = (0..n_held).fold(-g, |acc, i| acc + p.rows[held[i]] * f[i]);
+        r.xy().norm()
+    };
+    let mut best: Option<(f64, [f64; 3])> = None;
+    let mut consider = |f: [f64; 3]| {
+        if f.iter().all(|&x| x >= 0.0) {
+            let force = foot_force(&f);
+            if best.is_none_or(|(b, _)| force < b) {
+                best = Some((force, f));
+            }
+        }
+    };
+    for i in 0..n_held {
+        let a = alpha[held[i]];
+        if a != 0.0 {
+            let mut f = [0.0; 3];
+            f[i] = e / a;
+            consider(f);
+        }
+    }
+    for i in 0..n_held {
+        for j in i + 1..n_held {
+            // f_i = t, f_j = (e − t alpha_i) / alpha_j: the force residual is affine in t.
+            let (ai, aj) = (alpha[held[i]], alpha[held[j]]);
+            if aj == 0.0 {
+                continue;
+            }
+            let base = (p.rows[held[j]] * (e / aj) - g).xy();
+            let dir = (p.rows[held[i]] - p.rows[held[j]] * (ai / aj)).xy();
+            let dd = dir.norm_squared();
+            if dd == 0.0 {
+                continue;
+            }
+            let t = -base.dot(&dir) / dd;
+            let mut f = [0.0; 3];
+            f[i] = t;
+            f[j] = (e - t * ai) / aj;
+            consider(f);
+        }
+    }
+    if n_held == 3 {
+        // A zero foot force: P(Σ f_i a_i) = P g and Σ f_i alpha_i = e.
+        let m = Matrix3::from_rows(&[
+            Twist::new(p.rows[held[0]].x, p.rows[held[1]].x, p.rows[held[2]].x).transpose(),
+            Twist::new(p.rows[held[0]].y, p.rows[held[1]].y, p.rows[held[2]].y).transpose(),
+            Twist::new(alpha[held[0]], alpha[held[1]], alpha[held[2]]).transpose(),
+        ]);
+        if let Some(inv) = m.try_inverse() {
+            let f = inv * Twist::new(g.x, g.y, e);
+            consider([f[0], f[1], f[2]]);
+        }
+    }
+    let (force, f) = best?;
+    violation = violation.max(force / weight - 1.0 - DUAL_TOLERANCE);
+    let mut forces = [0.0; MAX_CONTACTS];
+    let mut mask = 0;
+    for i in 0..n_held {
+        forces[held[i]] = f[i];
+        mask |= 1 << held[i];
+    }
+    Some(Candidate { q, value, forces, mask, pivot: Some(k), kkt_violation: violation })
+}
+
+/// The norm of `g`'s part orthogonal to the rows `idx` (one to three): `D`'s gradient on their affine
+/// set, zero at its minimiser.
+fn reduced_gradient(rows: &[Twist], idx: &[usize], g: Twist) -> f64 {
+    let rhs = gather(idx, |i| rows[i].dot(&g));
+    let Some(f) = gram_solve(rows, idx, &rhs) else { return f64::INFINITY };
+    let fitted = idx.iter().zip(&f).fold(Twist::zeros(), |acc, (&i, &fi)| acc + rows[i] * fi);
+    (g - fitted).norm()
 }
 
 /// Damped Newton on `D(q0 + Z y)` where the columns of Z span the null space of the rows `idx`.

@@ -177,17 +177,15 @@ fn observing_a_run_does_not_change_its_result() {
     }
 }
 
-/// Initial poses from which a finger of the Fig. 7 hand ends up inside the rectangle, by up to 1.9 mm
-/// at an accepted step, and the rectangle escapes. The property test below draws such a pose in
-/// about 0.05 % of its cases (46 of 100,000 broke its bound in a run of this session). The bug was
-/// there before this stop's clean-up: the outcomes and gaps are the same to the bit at 93b24d0.
-/// In the worst pose, one accepted step from t = 1.437 s to 1.478 s turns the rectangle by 0.39 rad
-/// and moves it 9 mm, with fingers 3 and 4 in contact; finger 3 ends 1.9 mm inside. The step's
-/// travel cap counts only the fingers out of contact, so nothing bounds how far a finger on an edge
-/// slides past that edge's corner in one step. The test stays here, failing, until the integrator is
-/// fixed.
+/// Initial poses from which a finger of the Fig. 7 hand once ended up inside the rectangle, by up to
+/// 1.9 mm at an accepted step (the property test below drew such a pose in about 0.05 % of its cases).
+/// In the worst pose one accepted step from t = 1.437 s to 1.478 s turned the rectangle by 0.39 rad
+/// and moved it 9 mm with fingers 3 and 4 in contact, and finger 3 ended 1.9 mm inside: the step's
+/// travel bound counted only the fingers out of contact, so nothing stopped a finger on an edge from
+/// sliding past that edge's corner in one step. Now every finger in contact travels at most its
+/// distance to the nearest corner plus a quarter of the smaller radius per step, and the object turns
+/// at most `MAX_TURN`.
 #[test]
-#[ignore = "known bug: a finger can tunnel into the Fig. 7 rectangle from rare initial poses (the four poses here)"]
 fn fingers_never_tunnel_into_the_fig7_rectangle_from_the_poses_where_they_once_did() {
     for (x, y, theta) in [
         (-0.008746821244150622, -0.003842750930618152, -0.37043523902138487),
@@ -207,14 +205,7 @@ fn fingers_never_tunnel_into_the_fig7_rectangle_from_the_poses_where_they_once_d
 }
 
 proptest! {
-    // A fixed seed: drawn afresh, these 48 poses meet the tunnelling bug above in about one CI run of
-    // four (it did in this stop's fourth run), so that a run's verdict would be chance. Until the
-    // integrator is fixed the same 48 poses run every time; the ignored test keeps the failing ones.
-    #![proptest_config(ProptestConfig {
-        cases: 48,
-        rng_seed: proptest::test_runner::RngSeed::Fixed(20261215),
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(ProptestConfig::with_cases(48))]
 
     /// No penetration accumulates: from random initial poses the fingers never overlap the object by
     /// more than the contact tolerance (10 local tolerances, 1e-8 m at dt = 1e-3 s) at any step or

@@ -9,7 +9,8 @@ impl Integrator<'_> {
     /// The earliest time within the step at which a finger outside the contact set reaches the object,
     /// as `(tau, finger)` with `tau` measured from the step's start.
     /// For a finger in the contact set, only the polygon edges it did not touch at the step's start
-    /// count (a finger sliding into a notch meets a second edge).
+    /// count: a finger sliding into a notch, or one on an edge that the turning object brings another
+    /// edge onto, meets a second edge.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn onset_within(
         &self,
@@ -25,15 +26,15 @@ impl Integrator<'_> {
         let mut earliest: Option<(f64, usize)> = None;
         let reach_speed =
             self.s.motion.speed_bound() + f0.xy().norm().max(f1.xy().norm()) + f0.z.abs().max(f1.z.abs()) * self.length;
-        let convex = self.convex;
+        let disc = matches!(self.s.object.shape, Shape::Disc { .. });
         // The sample instants along the step, shared by every finger: time, pose and hand phase. The last
         // is the step's end, taken from the step itself rather than the interpolant.
         let mut samples: Option<[Instant; ONSET_SAMPLES]> = None;
         let at = |tau: f64, y: &State| (t + tau, self.pose_of(y), self.phase_at(t + tau));
         for j in 0..self.fingers() {
             let in_mode = self.mode & (1 << j) != 0;
-            if skip & (1 << j) != 0 || (in_mode && convex) {
-                // A finger on a convex object only ever touches it at its closest point.
+            if skip & (1 << j) != 0 || (in_mode && disc) {
+                // A finger on a disc only ever touches it at its closest point.
                 continue;
             }
             let shape = &self.s.object.shape;

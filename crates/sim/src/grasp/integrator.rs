@@ -12,11 +12,13 @@ impl<'a> Integrator<'a> {
             params,
             solver: Solver::new(),
             frictional_solver: FrictionalSolver::new(),
-            frictional: !s.finger_friction.is_frictionless() || !s.object.support.is_smooth(),
+            frictional: !s.finger_friction.is_frictionless(),
             // Allocated on first use: frictionless runs never touch it.
             frictional_contacts: Vec::new(),
             last_frictional: None,
             last_block: None,
+            pivot: None,
+            singular_crossings: 0,
             contacts: Vec::with_capacity(MAX_CONTACTS),
             finger_velocities: Vec::with_capacity(MAX_FINGERS),
             constraints: Vec::with_capacity(MAX_CONTACTS),
@@ -143,6 +145,7 @@ impl<'a> Integrator<'a> {
         }
         self.evaluations += 1;
         let solution = self.solver.solve(&self.constraints, &self.s.object.support, y.z)?;
+        self.pivot = solution.pivot;
         self.pushing_fingers = self
             .contacts
             .iter()
@@ -191,6 +194,7 @@ impl<'a> Integrator<'a> {
             self.last_block = Some(blocked);
             return Err(Squeezed);
         }
+        self.pivot = solution.pivot;
         self.pushing_fingers = self
             .contacts
             .iter()
@@ -217,6 +221,7 @@ impl<'a> Integrator<'a> {
             if t >= self.t_end {
                 break End::Finished;
             }
+            // The run's limits are checked here, once per step and nowhere else.
             if self.steps >= self.params.max_steps {
                 break End::Timeout;
             }
@@ -248,6 +253,7 @@ impl<'a> Integrator<'a> {
                     Err(Squeezed) => break End::Blocked,
                 },
             };
+            let pivot_start = self.pivot.map(|k| (k, self.pivot_moments(&y, t, k)));
             let cap = self.travel_cap(&y, t, &f1);
             let mut h_try = h.min(cap).min(self.t_end - t);
             let mut event: Option<usize> = None;
@@ -264,6 +270,11 @@ impl<'a> Integrator<'a> {
                         if err > 1.0 {
                             rejected = true;
                             h_try *= (0.9 * err.powf(-0.2)).max(0.1);
+                            continue;
+                        }
+                        if !self.within_travel(&y, &y5, t, h_try) {
+                            rejected = true;
+                            h_try *= 0.5;
                             continue;
                         }
                         // Retaking a step up to one finger's onset can reveal another finger's earlier
@@ -289,6 +300,25 @@ impl<'a> Integrator<'a> {
                                 }
                             }
                         }
+                        // On a polygon the step's end must also lie close to the active contacts: a
+                        // projection that has to move the pose by more than a slide's allowance means
+                        // a contact switched inside the step (a finger passed a corner, another edge
+                        // swung onto it) where the step's own velocity did not follow: retake it shorter.
+                        if self.polygon() {
+                            let event_mask = event.map_or(0, |j| 1 << j);
+                            let within = self.mode | self.mode_at(&y5, t + h_try) | event_mask;
+                            let mut projected = y5;
+                            if self.project(&mut projected, t + h_try, within, event)
+                                && self.displacement(&y5, &projected) > self.slide() * MAX_PROJECTION_FRACTION
+                            {
+                                rejected = true;
+                                event = None;
+                                located = 0;
+                                refinements = 0;
+                                h_try *= 0.5;
+                                continue;
+                            }
+                        }
                         // Grow by at most MAX_GROWTH, and not at all right after a rejection (contact
                         // switches make the error jump; growing fast past them costs rejected steps).
                         let growth = if rejected { 1.0 } else { MAX_GROWTH };
@@ -301,6 +331,14 @@ impl<'a> Integrator<'a> {
                 // The hand cannot advance even by a vanishing step: the contacts block it.
                 break End::Blocked;
             };
+            if let Some((k, before)) = pivot_start {
+                // A push line that passed through the still foot: the instant where pivoting about it
+                // would take an unbounded rate, crossed by this step (the solution left the pivot).
+                let after = self.pivot_moments(&y5, t + h_try, k);
+                if before.iter().zip(&after).any(|(a, b)| a.is_some_and(|a| b.is_some_and(|b| a * b < 0.0))) {
+                    self.singular_crossings += 1;
+                }
+            }
             let t_prev = t;
             let y_prev = y;
             t = if (self.t_end - (t + h_try)).abs() <= min_step { self.t_end } else { t + h_try };
@@ -335,6 +373,7 @@ impl<'a> Integrator<'a> {
             steps: self.steps,
             evaluations: self.evaluations,
             ambiguous: self.frictional_solver.ambiguous,
+            singular_crossings: self.singular_crossings,
             wedged: outcome == Outcome::Jammed && self.last_block == Some(Blocked::Wedged),
         }
     }
@@ -404,20 +443,109 @@ impl<'a> Integrator<'a> {
         Ok((y5, err, k7))
     }
 
-    /// The longest step that keeps the onset checks at the step's midpoint and end from missing a
-    /// contact: a finger outside the contact set may travel, relative to the object, at most its gap
-    /// plus a quarter of min(r_F, r_O).
+    /// The longest step that keeps every finger's motion relative to the object within what the onset
+    /// checks and the error control can follow, from the velocity `q` at the step's start:
+    /// - a finger outside the contact set travels at most its gap plus [`ONSET_SAMPLES`] ×
+    ///   [`TRAVEL_FRACTION`] × min(r_F, r_O) (a quarter of the smaller radius between two onset samples;
+    ///   one sample on a non-convex part, where a finger in contact can also slide into a notch);
+    /// - on a polygon, a finger in the contact set travels at most its distance to the nearest vertex
+    ///   plus [`TRAVEL_FRACTION`] × min(r_F, r_O), so that it cannot slide past a corner in one step;
+    /// - the object turns by at most [`MAX_TURN`].
+    ///
+    /// A disc has no corner, and frictionless fingers on a uniform disc never turn it: its steps are
+    /// bounded by the fingers out of contact alone.
     pub(super) fn travel_cap(&self, y: &State, t: f64, q: &Twist) -> f64 {
         let relative_speed = self.s.motion.speed_bound() + q.xy().norm() + q.z.abs() * self.length;
-        // Onset is checked at ONSET_SAMPLES points along the step: between two of them a finger may
-        // travel a quarter of the smaller radius. On a non-convex part a finger already in contact can
-        // also slide into a notch, which the step's own error control does not see: keep its steps short.
         let samples = if self.convex { ONSET_SAMPLES as f64 } else { 1.0 };
         let allowance = samples * TRAVEL_FRACTION * self.s.finger_radius.min(self.length);
-        (0..self.fingers())
+        let mut cap = (0..self.fingers())
             .filter(|j| self.mode & (1 << j) == 0)
             .map(|j| (self.gap(j, y, t).max(0.0) + allowance) / relative_speed)
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, f64::min);
+        if let Shape::Polygon(_) = self.s.object.shape {
+            let slide = TRAVEL_FRACTION * self.s.finger_radius.min(self.length);
+            let pose = self.pose_of(y);
+            for j in (0..self.fingers()).filter(|j| self.mode & (1 << j) != 0) {
+                cap = cap.min((self.corner_distance(j, &pose, t) + slide) / relative_speed);
+            }
+        }
+        if q.z != 0.0 {
+            cap = cap.min(MAX_TURN / q.z.abs());
+        }
+        cap
+    }
+
+    /// Whether the object is a polygon (it has corners).
+    pub(super) fn polygon(&self) -> bool {
+        matches!(self.s.object.shape, Shape::Polygon(_))
+    }
+
+    /// How far a finger in contact may slide relative to the object past its nearest corner in one
+    /// step: [`TRAVEL_FRACTION`] × min(r_F, r_O).
+    pub(super) fn slide(&self) -> f64 {
+        TRAVEL_FRACTION * self.s.finger_radius.min(self.length)
+    }
+
+    /// The largest distance any point of the object within `length` of the centre of friction moves
+    /// between the states `a` and `b`.
+    pub(super) fn displacement(&self, a: &State, b: &State) -> f64 {
+        (Vec2::new(b.x - a.x, b.y - a.y)).norm() + (b.z - a.z).abs() * self.length
+    }
+
+    /// A lower bound on how far finger `j`'s contact point is from the polygon's nearest vertex: the
+    /// distance from the finger's centre to the vertex less r_F (0 for a disc, which has none).
+    pub(super) fn corner_distance(&self, j: usize, pose: &Pose, t: f64) -> f64 {
+        let Shape::Polygon(polygon) = &self.s.object.shape else { return f64::INFINITY };
+        let p = pose.inverse_transform_point(self.finger(j, t).0);
+        let nearest = polygon.vertices().iter().map(|v| (p - v).norm()).fold(f64::INFINITY, f64::min);
+        (nearest - self.s.finger_radius).max(0.0)
+    }
+
+    /// Whether an accepted step from `(t, y)` to `(t + h, y1)` kept within the bounds of
+    /// [`Integrator::travel_cap`] on a polygon (with [`STEP_TRAVEL_SLACK`] for the velocity's change over
+    /// the step, which the cap taken at the start cannot see): every finger in the contact set moved
+    /// relative to the object by at most its distance to the nearest vertex plus [`TRAVEL_FRACTION`] ×
+    /// min(r_F, r_O), and the object turned by at most [`MAX_TURN`].
+    pub(super) fn within_travel(&self, y: &State, y1: &State, t: f64, h: f64) -> bool {
+        if !matches!(self.s.object.shape, Shape::Polygon(_)) {
+            return true;
+        }
+        if (y1.z - y.z).abs() > STEP_TRAVEL_SLACK * MAX_TURN {
+            return false;
+        }
+        let slide = TRAVEL_FRACTION * self.s.finger_radius.min(self.length);
+        let (pose0, pose1) = (self.pose_of(y), self.pose_of(y1));
+        (0..self.fingers()).filter(|j| self.mode & (1 << j) != 0).all(|j| {
+            let start = pose0.inverse_transform_point(self.finger(j, t).0);
+            let end = pose1.inverse_transform_point(self.finger(j, t + h).0);
+            (end - start).norm() <= STEP_TRAVEL_SLACK * (self.corner_distance(j, &pose0, t) + slide)
+        })
+    }
+
+    /// The moment about foot `k` of each finger's closest contact normal (by finger; `None` for the
+    /// fingers outside the contact set): its sign says on which side of the foot the push line passes.
+    pub(super) fn pivot_moments(&self, y: &State, t: f64, k: usize) -> [Option<f64>; MAX_FINGERS] {
+        let pose = self.pose_of(y);
+        let foot = pose.transform_point(self.centroid + self.s.object.support.feet()[k].0);
+        let mut out = [None; MAX_FINGERS];
+        let mut contacts = Vec::with_capacity(2);
+        for (j, slot) in out.iter_mut().enumerate().take(self.fingers()) {
+            if self.mode & (1 << j) != 0 {
+                contacts.clear();
+                let p = self.finger(j, t).0;
+                finger_contacts(
+                    &self.s.object.shape,
+                    &pose,
+                    j,
+                    p,
+                    self.s.finger_radius,
+                    Reach::Closest(0.0),
+                    &mut contacts,
+                );
+                *slot = contacts.first().map(|c| crate::geometry::cross(c.point - foot, c.normal));
+            }
+        }
+        out
     }
 
     /// Moves the pose the least distance that closes the gaps of the contacts that push (and of the
@@ -429,7 +557,14 @@ impl<'a> Integrator<'a> {
         let cof = Vec2::new(y.x, y.y);
         let mut rows: Vec<(Vector3<f64>, f64)> = Vec::new();
         let mut worst: f64 = 0.0;
-        for c in &self.contacts {
+        // At most three rows are kept: on a polygon, where a finger at a corner brings two contacts
+        // and more than three can be active, the deepest overlaps are taken first, so that none is
+        // left in the object.
+        let mut order: Vec<usize> = (0..self.contacts.len()).collect();
+        if self.polygon() {
+            order.sort_by(|&a, &b| self.contacts[a].gap.total_cmp(&self.contacts[b].gap));
+        }
+        for c in order.iter().map(|&i| &self.contacts[i]) {
             let pushing = pushing_fingers & (1 << c.finger) != 0;
             if c.gap < 0.0 || pushing || Some(c.finger) == event {
                 let w = c.wrench(cof);
@@ -475,7 +610,7 @@ impl<'a> Integrator<'a> {
         }
         let fingers = self.finger_positions(t);
         // Reporting must not disturb the run: keep its counters, warm start and last solution.
-        let (evaluations, last, last_frictional, pushing, solver, frictional_solver, block) = (
+        let (evaluations, last, last_frictional, pushing, solver, frictional_solver, block, pivot) = (
             self.evaluations,
             self.last,
             self.last_frictional,
@@ -483,6 +618,7 @@ impl<'a> Integrator<'a> {
             self.solver.clone(),
             self.frictional_solver.clone(),
             self.last_block,
+            self.pivot,
         );
         let ok = self.velocity(y, t).is_ok();
         let (solved, solved_frictional) = (self.last.filter(|_| ok), self.last_frictional.filter(|_| ok));
@@ -493,6 +629,7 @@ impl<'a> Integrator<'a> {
         self.solver = solver;
         self.frictional_solver = frictional_solver;
         self.last_block = block;
+        self.pivot = pivot;
         let frictional = self.frictional;
         let forces: Vec<ContactForce> = self
             .contacts
@@ -535,13 +672,14 @@ impl<'a> Integrator<'a> {
         t1: f64,
         interval: f64,
     ) {
-        let (evaluations, last, pushing, mode, solver, frictional_solver) = (
+        let (evaluations, last, pushing, mode, solver, frictional_solver, pivot) = (
             self.evaluations,
             self.last,
             self.pushing_fingers,
             self.mode,
             self.solver.clone(),
             self.frictional_solver.clone(),
+            self.pivot,
         );
         let mut t = t0 + interval;
         while t < t1 {
@@ -556,6 +694,7 @@ impl<'a> Integrator<'a> {
         self.pushing_fingers = pushing;
         self.solver = solver;
         self.frictional_solver = frictional_solver;
+        self.pivot = pivot;
     }
 }
 

@@ -53,6 +53,16 @@ pub const INTERFERENCE_TOLERANCE: f64 = 1e-12;
 /// The largest fraction of min(r_F, r_O) a finger may travel relative to the object between two onset
 /// samples of a step.
 const TRAVEL_FRACTION: f64 = 0.25;
+/// The largest angle (rad) the object may turn in one step: a polygon's corners then move by at most
+/// 0.05 r_O, and the feet of a point support stay close to where the step's first stage saw them.
+const MAX_TURN: f64 = 0.05;
+/// How far an accepted step may exceed the travel bounds computed at its start (the velocity changes
+/// over the step) before it is retaken shorter.
+const STEP_TRAVEL_SLACK: f64 = 2.0;
+/// The largest projection onto the contacts an accepted step's end may need on a polygon, as a
+/// fraction of the slide allowance ([`TRAVEL_FRACTION`] × min(r_F, r_O)): the drift the projection
+/// exists to remove is of the order of the local tolerance, far below this.
+const MAX_PROJECTION_FRACTION: f64 = 0.1;
 /// The largest factor by which the step may grow after an accepted step.
 const MAX_GROWTH: f64 = 5.0;
 /// Angles (rad) up to which the hand's phase is rotated from its anchor by a series instead of computed
@@ -115,7 +125,8 @@ struct Integrator<'a> {
     solver: Solver,
     /// The solver for frictional fingertips or point supports.
     frictional_solver: FrictionalSolver,
-    /// Whether the frictional solver is needed (friction at some fingertip, or a point support).
+    /// Whether the frictional solver is needed (friction at some fingertip; frictionless fingertips on
+    /// any support are the convex programme of [`crate::pushing`]).
     frictional: bool,
     frictional_contacts: Vec<FingerContact>,
     /// The last frictional solution, also the frictional solver's output slot (a solution is a few
@@ -123,6 +134,11 @@ struct Integrator<'a> {
     last_frictional: Option<FrictionalSolution>,
     /// Why the last failed pushing solve failed.
     last_block: Option<Blocked>,
+    /// The foot of a point support that stood still in the last pushing solution, if any.
+    pivot: Option<usize>,
+    /// Accepted steps across which a pushing contact's line passed through the foot that stood still
+    /// at the step's start (see [`SimResult::singular_crossings`]).
+    singular_crossings: u64,
     contacts: Vec<Contact>,
     /// The centres and velocities of the fingers whose contacts `contacts` holds.
     finger_velocities: Vec<(usize, Vec2, Vec2)>,

@@ -259,6 +259,10 @@ pub struct SimResult {
     pub ambiguous: u64,
     /// Whether the hand was blocked by friction locking the object (wedging) rather than by a squeeze.
     pub wedged: bool,
+    /// Accepted steps across which a pushing finger's line of force passed through a foot of a point
+    /// support that stood still at the step's start: the instants where pivoting about that foot
+    /// would take an unbounded rate, crossed by step control (0 under uniform pressure).
+    pub singular_crossings: u64,
 }
 
 impl SimResult {
