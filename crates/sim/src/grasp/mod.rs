@@ -18,10 +18,31 @@
 //!   shortens steps around the kink and the finger leaves the contact set once its gap opens;
 //! - **squeezing**: when the contacts admit no motion the hand is blocked and stops.
 //!
+//! - **a finger in contact meeting another feature**: on a polygon, a finger already in contact is
+//!   checked like the others against the edges it did not touch at the step's start, so a second
+//!   edge swinging onto it (or a notch) is located as an onset too.
+//!
 //! After every step the pose is projected back onto the active contacts (one Gauss–Newton step on the
-//! gaps), so penetration never accumulates. Steps are also capped so that no finger travels more than
-//! a quarter of the smaller of the finger and object radii in one step, which keeps the midpoint and
-//! end checks from stepping over a contact.
+//! gaps, the deepest overlaps first), so penetration never accumulates.
+//!
+//! # What bounds a step
+//!
+//! Besides the error control, a step is bounded from the velocity at its start
+//! (`Integrator::travel_cap`) so that, relative to the object,
+//! - a finger out of contact travels at most its gap plus a quarter of min(r_F, r_O) per onset sample;
+//! - on a polygon, a finger in contact travels at most its distance to the nearest corner plus a
+//!   quarter of min(r_F, r_O): it cannot slide past a corner in one step;
+//! - the object turns by at most `MAX_TURN` (0.05 rad).
+//!
+//! On a polygon an accepted step is retaken shorter when its end breaks those bounds by more than
+//! `STEP_TRAVEL_SLACK` (the velocity changed within the step) or when closing the contacts' gaps
+//! there would move the pose by more than a tenth of that quarter radius (a contact switched inside
+//! the step). The penetration property of `tests/grasp.rs` checks the result: no finger ends a step
+//! inside the object by more than the contact tolerance. A disc has no corner and frictionless fingers never turn a uniform disc: its steps are
+//! bounded by the fingers out of contact alone.
+//!
+//! The run's limits (`Params::max_steps`) are checked once per step, at the top of the loop in
+//! `Integrator::run_from`: the one place for any other per-step check.
 //!
 //! The nominal time step `dt` of the scenario sets the accuracy: every step's local error estimate is
 //! at most `dt × LOCAL_ERROR_RATE` (1e-9 m at the default dt = 1e-3 s), and the contact tolerances
