@@ -247,6 +247,8 @@ export interface SimulationResult {
   wedged?: boolean;
   /** Frictional contact problems with several consistent solutions (the least-power one taken). */
   ambiguous_solves?: number;
+  /** Steps across which a push line passed through a foot that stood still (feet only). */
+  singular_crossings?: number;
   /** Object frame (m). */
   centre_of_friction?: Point;
   trajectory?: TrajectoryPoint[];
