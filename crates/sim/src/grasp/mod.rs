@@ -18,10 +18,31 @@
 //!   shortens steps around the kink and the finger leaves the contact set once its gap opens;
 //! - **squeezing**: when the contacts admit no motion the hand is blocked and stops.
 //!
+//! - **a finger in contact meeting another feature**: on a polygon, a finger already in contact is
+//!   checked like the others against the edges it did not touch at the step's start, so a second
+//!   edge swinging onto it (or a notch) is located as an onset too.
+//!
 //! After every step the pose is projected back onto the active contacts (one Gauss–Newton step on the
-//! gaps), so penetration never accumulates. Steps are also capped so that no finger travels more than
-//! a quarter of the smaller of the finger and object radii in one step, which keeps the midpoint and
-//! end checks from stepping over a contact.
+//! gaps, the deepest overlaps first), so penetration never accumulates.
+//!
+//! # What bounds a step
+//!
+//! Besides the error control, a step is bounded from the velocity at its start
+//! (`Integrator::travel_cap`) so that, relative to the object,
+//! - a finger out of contact travels at most its gap plus a quarter of min(r_F, r_O) per onset sample;
+//! - on a polygon, a finger in contact travels at most its distance to the nearest corner plus a
+//!   quarter of min(r_F, r_O): it cannot slide past a corner in one step;
+//! - the object turns by at most `MAX_TURN` (0.05 rad).
+//!
+//! On a polygon an accepted step is retaken shorter when its end breaks those bounds by more than
+//! `STEP_TRAVEL_SLACK` (the velocity changed within the step) or when closing the contacts' gaps
+//! there would move the pose by more than a tenth of that quarter radius (a contact switched inside
+//! the step). The penetration property of `tests/grasp.rs` checks the result: no finger ends a step
+//! inside the object by more than the contact tolerance. A disc has no corner and frictionless fingers never turn a uniform disc: its steps are
+//! bounded by the fingers out of contact alone.
+//!
+//! The run's limits (`Params::max_steps`) are checked once per step, at the top of the loop in
+//! `Integrator::run_from`: the one place for any other per-step check.
 //!
 //! The nominal time step `dt` of the scenario sets the accuracy: every step's local error estimate is
 //! at most `dt × LOCAL_ERROR_RATE` (1e-9 m at the default dt = 1e-3 s), and the contact tolerances
@@ -54,6 +75,16 @@ pub const INTERFERENCE_TOLERANCE: f64 = 1e-12;
 /// The largest fraction of min(r_F, r_O) a finger may travel relative to the object between two onset
 /// samples of a step.
 const TRAVEL_FRACTION: f64 = 0.25;
+/// The largest angle (rad) the object may turn in one step: a polygon's corners then move by at most
+/// 0.05 r_O, and the feet of a point support stay close to where the step's first stage saw them.
+const MAX_TURN: f64 = 0.05;
+/// How far an accepted step may exceed the travel bounds computed at its start (the velocity changes
+/// over the step) before it is retaken shorter.
+const STEP_TRAVEL_SLACK: f64 = 2.0;
+/// The largest projection onto the contacts an accepted step's end may need on a polygon, as a
+/// fraction of the slide allowance ([`TRAVEL_FRACTION`] × min(r_F, r_O)): the drift the projection
+/// exists to remove is of the order of the local tolerance, far below this.
+const MAX_PROJECTION_FRACTION: f64 = 0.1;
 /// The largest factor by which the step may grow after an accepted step.
 const MAX_GROWTH: f64 = 5.0;
 /// Angles (rad) up to which the hand's phase is rotated from its anchor by a series instead of computed
@@ -127,7 +158,8 @@ struct Integrator<'a> {
     solver: Solver,
     /// The solver for frictional fingertips or point supports.
     frictional_solver: FrictionalSolver,
-    /// Whether the frictional solver is needed (friction at some fingertip, or a point support).
+    /// Whether the frictional solver is needed (friction at some fingertip; frictionless fingertips on
+    /// any support are the convex programme of [`crate::pushing`]).
     frictional: bool,
     frictional_contacts: Vec<FingerContact>,
     /// The last frictional solution, also the frictional solver's output slot (a solution is a few
@@ -135,6 +167,11 @@ struct Integrator<'a> {
     last_frictional: Option<FrictionalSolution>,
     /// Why the last failed pushing solve failed.
     last_block: Option<Blocked>,
+    /// The foot of a point support that stood still in the last pushing solution, if any.
+    pivot: Option<usize>,
+    /// Accepted steps across which a pushing contact's line passed through the foot that stood still
+    /// at the step's start (see [`SimResult::singular_crossings`]).
+    singular_crossings: u64,
     contacts: Vec<Contact>,
     /// The centres and velocities of the fingers whose contacts `contacts` holds.
     finger_velocities: Vec<(usize, Vec2, Vec2)>,
