@@ -13,6 +13,7 @@
 //! - [`boundary`]: the boundary of R_g as polylines (marching squares);
 //! - [`strategy`]: strategy spaces and the motion templates they fill in;
 //! - [`search`]: the optimal robust strategy by ask/tell search (exhaustive, random, eq. (10), active);
+//! - [`design`]: one hand for a family of parts, certified with bounds and pruning over hand × part searches;
 //! - [`noda`]: the estimation models behind eq. (10).
 //!
 //! Like the simulator it is pure: no I/O, clock or global state; cancellation and progress come in
@@ -22,6 +23,7 @@ pub mod agreement;
 pub mod boundary;
 pub mod calibration;
 pub mod coverage;
+pub mod design;
 pub mod lattice;
 pub mod noda;
 pub mod ra;

@@ -460,15 +460,7 @@ impl Search {
     /// What the search has found so far.
     pub fn outcome(&self) -> SearchOutcome {
         let ties = self.ties();
-        let optimum = if ties.len() > 1 {
-            ties.iter().copied().max_by(|a, b| {
-                let ra = self.robustness.get(a).map_or(f64::NEG_INFINITY, |r| r.0);
-                let rb = self.robustness.get(b).map_or(f64::NEG_INFINITY, |r| r.0);
-                ra.total_cmp(&rb).then(b.cmp(a))
-            })
-        } else {
-            ties.first().copied()
-        };
+        let optimum = most_robust(&ties, &|s| self.robustness.get(&s).map(|r| r.0));
         let trials_to_optimum = optimum.and_then(|o| self.trials.iter().find(|t| t.strategy == o).map(|t| t.index));
         let evaluations = self.trials.iter().map(|t| t.outcome.simulations).sum::<u64>()
             + self.robustness.values().map(|r| r.1).sum::<u64>();
@@ -482,6 +474,19 @@ impl Search {
             inferred: self.status.iter().filter(|s| **s == Status::Inferred).count(),
         }
     }
+}
+
+/// The optimum among tied feasible strategies: the one whose R_g measure (`measure`, `None` when not
+/// measured) is largest, the lowest index among equals; a single tie needs no measure.
+pub fn most_robust(ties: &[usize], measure: &dyn Fn(usize) -> Option<f64>) -> Option<usize> {
+    if ties.len() <= 1 {
+        return ties.first().copied();
+    }
+    ties.iter().copied().max_by(|&a, &b| {
+        let ra = measure(a).unwrap_or(f64::NEG_INFINITY);
+        let rb = measure(b).unwrap_or(f64::NEG_INFINITY);
+        ra.total_cmp(&rb).then(b.cmp(&a))
+    })
 }
 
 /// Strategy `index` of the problem's space, with its time and pre-check: what [`Search::new`] builds
