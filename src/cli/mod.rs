@@ -1,4 +1,5 @@
-//! The `grasplab` command line (documents: docs/formats/): `simulate`, `region`, `search`, `serve`, `worker`.
+//! The `grasplab` command line (documents: docs/formats/): `simulate`, `region`, `search`, `design`, `serve`,
+//! `worker`.
 //!
 //! Every command reads its document from a file or standard input (`-`), prints its result as JSON on
 //! stdout and everything else on stderr. Exit status: 0 when the document was valid and the
@@ -7,6 +8,7 @@
 
 pub mod benchmark;
 pub mod calibrate;
+pub mod design;
 pub mod region;
 pub mod search;
 pub mod serve;
@@ -40,6 +42,8 @@ pub enum Command {
     Search(search::Args),
     /// Fit the fingertip friction to bench trials: reads a CalibrationSpec, prints a CalibrationResult.
     Calibrate(calibrate::Args),
+    /// Choose one hand for a family of parts, certified: reads a DesignSpec, prints a DesignResult.
+    Design(design::Args),
     /// Run the experiment service: REST API, job workers and storage (embedded SQLite by default).
     Serve(serve::Args),
     /// Run jobs without serving HTTP, beside `serve` and other workers sharing one database.
@@ -74,6 +78,7 @@ pub fn main() -> ExitCode {
         Command::Region(args) => region::run(&args),
         Command::Search(args) => search::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::Design(args) => design::run(&args),
         Command::Serve(args) => serve::run(args),
         Command::Worker(args) => worker::run(args),
         Command::Openapi(args) => serve::openapi(&args),

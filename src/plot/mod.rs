@@ -1,13 +1,15 @@
 //! Figures in the paper's style, drawn with `plotters` to SVG or PNG: regions (Figs. 9 and 11),
-//! searches (Figs. 16 and 17), bench verifications (Fig. 14) and calibration profiles. The command line and the HTTP service
+//! searches (Figs. 16 and 17), hand designs, bench verifications (Fig. 14) and calibration profiles. The command line and the HTTP service
 //! both render through this module.
 
 mod calibration;
+mod design;
 mod region;
 mod search;
 mod verification;
 
 pub use calibration::calibration_figure;
+pub use design::design_figure;
 pub use region::{RegionFigure, region_figure};
 pub use search::search_figure;
 pub use verification::{BenchPoint, VerificationFigure, verification_figure};

@@ -8,6 +8,7 @@
 mod bench;
 mod calibration;
 mod complete;
+mod design;
 pub mod geometry;
 mod region;
 mod scenario;
@@ -16,6 +17,7 @@ mod simulation;
 
 pub use bench::*;
 pub use calibration::*;
+pub use design::*;
 pub use region::*;
 pub use scenario::*;
 pub use search::*;

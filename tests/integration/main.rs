@@ -36,6 +36,7 @@ mod calibration;
 mod cli;
 mod crash;
 mod dashboard_types;
+mod design;
 mod errors;
 mod figures;
 mod friction;

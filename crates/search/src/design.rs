@@ -354,9 +354,7 @@ impl Design {
             DesignMethod::Exhaustive => {
                 (0..self.parts()).any(|p| !self.prechecked_out(hand, p) && self.solutions[hand][p].is_none())
             }
-            DesignMethod::Active => {
-                unsolved && self.infeasible_parts(hand).is_empty() && !self.pruned(hand, incumbent)
-            }
+            DesignMethod::Active => unsolved && self.infeasible_parts(hand).is_empty() && !self.pruned(hand, incumbent),
         }
     }
 
@@ -477,7 +475,8 @@ impl Design {
     fn measures_needed(&self) -> Vec<Unit> {
         let tied = self.tied_best();
         if let [hand] = tied[..] {
-            let multiple = |p: &usize| matches!(self.verdict(hand, *p), Some(Verdict::Solved { ties, .. }) if ties.len() > 1);
+            let multiple =
+                |p: &usize| matches!(self.verdict(hand, *p), Some(Verdict::Solved { ties, .. }) if ties.len() > 1);
             return (0..self.parts()).filter(multiple).flat_map(|p| self.unmeasured(hand, p)).collect();
         }
         let upper = |h: usize| (0..self.parts()).filter_map(|p| self.part_ratio(h, p)).fold(f64::INFINITY, f64::min);

@@ -167,8 +167,9 @@ fn brute_force(parts: &[Part], hands: &[Hand], space: &Space) -> BruteForce {
         })
         .collect();
     let best_total = totals.iter().flatten().copied().fold(f64::INFINITY, f64::min);
-    let tied: Vec<usize> =
-        (0..hands.len()).filter(|&h| totals[h].is_some_and(|t| (t - best_total).abs() <= TIME_TIE_TOLERANCE * t)).collect();
+    let tied: Vec<usize> = (0..hands.len())
+        .filter(|&h| totals[h].is_some_and(|t| (t - best_total).abs() <= TIME_TIE_TOLERANCE * t))
+        .collect();
     let best = if tied.len() <= 1 {
         tied.first().copied()
     } else {
@@ -289,10 +290,8 @@ fn a_hand_whose_bound_exceeds_the_best_total_is_pruned_without_searching_its_par
     // Slow closing only for thin fingers: with l0 fixed, T = (l0 - r_O - r_F)/|l_dot| is smallest for
     // the widest fingers; the space offers no strategy fast enough for thin fingers to compete.
     let parts = [disc(0.006, 0.001, 1.0)];
-    let hands = vec![
-        Hand { fingers: 3, radius: 0.006, friction: 0.0 },
-        Hand { fingers: 3, radius: 0.002, friction: 0.0 },
-    ];
+    let hands =
+        vec![Hand { fingers: 3, radius: 0.006, friction: 0.0 }, Hand { fingers: 3, radius: 0.002, friction: 0.0 }];
     let space = Space {
         dims: vec![
             Dimension::new(Param::LDot, -0.004, -0.004, 0.001).unwrap(),
