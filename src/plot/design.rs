@@ -49,7 +49,9 @@ fn hand_label(r: &DesignResultDoc, index: usize) -> String {
 
 impl Figure for DesignFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        (1100, 700)
+        // Room for each candidate's label under its column.
+        let n = self.result.candidates.len() as u32;
+        ((110 * n + 200).max(1100), 700)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
@@ -62,13 +64,11 @@ impl Figure for DesignFigure<'_> {
         let mut chart = ChartBuilder::on(&body)
             .margin(20)
             .margin_right(30)
-            .x_label_area_size(110)
+            .x_label_area_size(50)
             .y_label_area_size(80)
             .build_cartesian_2d(x_range, 0.0..top)
             .map_err(err)?;
-        let label_style = TextStyle::from(("sans-serif", 13).into_font())
-            .transform(FontTransform::Rotate90)
-            .pos(Pos::new(HPos::Left, VPos::Center));
+        let label_style = TextStyle::from(("sans-serif", 13).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
         chart
             .configure_mesh()
             .max_light_lines(0)

@@ -230,7 +230,8 @@ impl DesignSpecDoc {
         // Every pair validated as the SearchSpec it amounts to; an error every hand shares is one
         // error of the part, one that only some hands meet names the first such hand.
         let mut specs = Vec::with_capacity(hands.len());
-        let mut found: Vec<(FieldError, usize, usize)> = Vec::new();
+        // Each error with the hands that meet it, in the order found.
+        let mut found: Vec<(FieldError, Vec<usize>)> = Vec::new();
         let mut warnings: Vec<FieldError> = Vec::new();
         for (h, (hand, at)) in hands.iter().enumerate() {
             let mut row = Vec::with_capacity(self.parts.len());
@@ -251,9 +252,10 @@ impl DesignSpecDoc {
                     Err(Invalid(list)) => {
                         for e in list {
                             let e = FieldError { pointer: relocate(&e.pointer, p, part, at), ..e };
-                            match found.iter_mut().find(|(f, _, _)| *f == e) {
-                                Some((_, _, count)) => *count += 1,
-                                None => found.push((e, h, 1)),
+                            match found.iter_mut().find(|(f, _)| *f == e) {
+                                Some((_, met)) if !met.contains(&h) => met.push(h),
+                                Some(_) => {}
+                                None => found.push((e, vec![h])),
                             }
                         }
                     }
@@ -261,11 +263,11 @@ impl DesignSpecDoc {
             }
             specs.push(row);
         }
-        for (e, h, count) in found {
-            let message = if count == hands.len() {
+        for (e, met) in found {
+            let message = if met.len() == hands.len() {
                 e.message
             } else {
-                let hand = hands[h].0;
+                let hand = hands[met[0]].0;
                 format!(
                     "{} (for the hand of {} fingers of radius {} m, friction {})",
                     e.message, hand.fingers, hand.finger_radius, hand.friction

@@ -68,10 +68,9 @@ fn the_design_of_a_small_family_matches_brute_force_and_a_lone_search_of_each_be
 #[test]
 fn a_part_that_no_hand_serves_is_named_by_every_candidate_and_no_hand_is_best() {
     let mut doc = family();
-    // Far wider than the hand can centre from: no strategy absorbs it.
-    doc["parts"][1]["ra"]["radius"] = json!(0.02);
-    doc["parts"][1]["ra"]["center"] = json!([0.0, 0.0]);
-    doc["space"]["l0"] = json!({"min": 0.04, "max": 0.044, "step": 0.004});
+    // Wider than the fingers' circle: from some R_a point the pin overlaps a finger at t = 0 for every
+    // strategy, so no strategy absorbs it.
+    doc["parts"][1]["ra"]["radius"] = json!(0.03);
     let out = design(&doc);
     assert_eq!(out["best"], Value::Null);
     assert_eq!(out["certified"], true);
