@@ -1,4 +1,4 @@
-//! The `grasplab` command line (documents: docs/formats/): `simulate`, `region`, `search`, `serve`, `worker`.
+//! The `grasplab` command line (documents: docs/formats/): `simulate`, `region`, `search`, `part`, `serve`, `worker`.
 //!
 //! Every command reads its document from a file or standard input (`-`), prints its result as JSON on
 //! stdout and everything else on stderr. Exit status: 0 when the document was valid and the
@@ -7,6 +7,7 @@
 
 pub mod benchmark;
 pub mod calibrate;
+pub mod part;
 pub mod region;
 pub mod search;
 pub mod serve;
@@ -40,6 +41,8 @@ pub enum Command {
     Search(search::Args),
     /// Fit the fingertip friction to bench trials: reads a CalibrationSpec, prints a CalibrationResult.
     Calibrate(calibrate::Args),
+    /// Outline a part drawn in CAD: reads an SVG or DXF drawing, prints an object document (a polygon).
+    Part(part::Args),
     /// Run the experiment service: REST API, job workers and storage (embedded SQLite by default).
     Serve(serve::Args),
     /// Run jobs without serving HTTP, beside `serve` and other workers sharing one database.
@@ -58,6 +61,9 @@ pub enum Failure {
     /// The document is invalid (exit status 2).
     #[error("{0}")]
     Invalid(#[from] Invalid),
+    /// A drawing or an option of `part` that gives no outline (exit status 2), one line.
+    #[error("{0}")]
+    Drawing(String),
     /// Interrupted by Ctrl-C (exit status 130).
     #[error("cancelled")]
     Cancelled,
@@ -74,6 +80,7 @@ pub fn main() -> ExitCode {
         Command::Region(args) => region::run(&args),
         Command::Search(args) => search::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::Part(args) => part::run(&args),
         Command::Serve(args) => serve::run(args),
         Command::Worker(args) => worker::run(args),
         Command::Openapi(args) => serve::openapi(&args),
@@ -84,6 +91,10 @@ pub fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Invalid(e)) => {
             report(&e.to_string());
+            ExitCode::from(2)
+        }
+        Err(Failure::Drawing(e)) => {
+            report(&e);
             ExitCode::from(2)
         }
         Err(Failure::Cancelled) => {

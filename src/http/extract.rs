@@ -81,6 +81,12 @@ pub fn from_value<T: DeserializeOwned + utoipa::ToSchema>(value: serde_json::Val
     Ok(crate::spec::from_value(value)?)
 }
 
+/// Deserialises a grasp document strictly with every field error at once: the structural ones and
+/// the value errors of the parts that deserialise ([`crate::spec::document_from_value`]).
+pub fn document_from_value<T: crate::spec::Document>(value: serde_json::Value) -> Result<T, ApiError> {
+    Ok(crate::spec::document_from_value(value)?)
+}
+
 /// Query parameters, with each invalid parameter reported at `/name`.
 #[derive(Debug)]
 pub struct Query<T>(pub T);

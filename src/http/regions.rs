@@ -3,7 +3,7 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem, problems};
-use super::extract::{Id, JsonBody, Query, from_value};
+use super::extract::{Id, JsonBody, Query, document_from_value};
 use super::jobs::{
     JobAccepted, JobFields, JobFilter, PlotQuery, cancel, delete, enqueue, idempotency_key, load, parse_json,
     take_string, within_budget,
@@ -80,7 +80,7 @@ pub async fn create_region(
     let key = idempotency_key(&headers, JobKind::Region)?;
     let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
     super::refs::resolve(&state.db, &mut body).await?;
-    let doc: RegionSpecDoc = from_value(body)?;
+    let doc: RegionSpecDoc = document_from_value(body)?;
     let spec = doc.validate()?;
     within_budget(&state, "/lattice", spec.lattice.len() as u64, "lattice points")?;
     let text = crate::json::to_string(&doc);

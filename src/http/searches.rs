@@ -4,7 +4,7 @@
 use super::AppState;
 use super::bench::ProposalDoc;
 use super::error::{ApiError, Problem, problems};
-use super::extract::{Id, JsonBody, Query, from_value};
+use super::extract::{Id, JsonBody, Query, document_from_value};
 use super::jobs::{
     JobAccepted, JobFields, JobFilter, PlotQuery, cancel, delete, enqueue, idempotency_key, load, parse_json,
     take_string, within_budget,
@@ -108,7 +108,7 @@ pub async fn create_search(
             .ok_or_else(|| ApiError::field("/oracle", format!("must be `simulation` or `bench`, not `{text}`")))?,
     };
     super::refs::resolve(&state.db, &mut body).await?;
-    let doc: SearchSpecDoc = from_value(body)?;
+    let doc: SearchSpecDoc = document_from_value(body)?;
     let spec = doc.validate()?;
     let total = spec.max_trials.min(spec.problem.space.len()) as i64;
     let cost = (total as u64).saturating_mul(spec.problem.ra_points.len().max(1) as u64);

@@ -2,7 +2,7 @@
 
 use super::AppState;
 use super::error::{ApiError, Problem, problems};
-use super::extract::{Id, JsonBody, Query, from_value};
+use super::extract::{Id, JsonBody, Query, document_from_value};
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Encoded, Json};
 use crate::db::simulations::{self as db, SimulationRecord};
@@ -81,7 +81,7 @@ pub async fn simulate(
         None => DEFAULT_SAMPLE_INTERVAL,
     };
     super::refs::resolve(&state.db, &mut body).await?;
-    let doc: ScenarioDoc = from_value(body)?;
+    let doc: ScenarioDoc = document_from_value(body)?;
     let setup = doc.validate()?;
     let sampling = q.trajectory.unwrap_or(false).then(|| Sampling::capped(interval));
     let (id, created_at) = (uuid::Uuid::new_v4().to_string(), crate::db::now());

@@ -4,12 +4,13 @@
 
 use super::AppState;
 use super::error::ApiError;
-use super::extract::{Id, JsonBody, from_value};
+use super::extract::{Id, JsonBody, RawBody, from_value, parse_query};
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Json};
 use crate::db::specs::{self, StoredSpec};
 use crate::spec::{
-    ErrorRegionDoc, Errors, FingerList, FingersDoc, Invalid, MotionDoc, MotionKind, ObjectDoc, ScenarioDoc, SpaceDoc,
+    DrawingFormat, ErrorRegionDoc, Errors, FingerList, FingersDoc, Invalid, MotionDoc, MotionKind, ObjectDoc,
+    OutlineReportDoc, PartDoc, ScenarioDoc, SpaceDoc, outline_part,
 };
 use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
@@ -182,7 +183,7 @@ fn unnest(errors: Vec<crate::spec::FieldError>) -> Vec<crate::spec::FieldError> 
 /// creation and stored components.
 macro_rules! stored_spec_resources {
     ($($module:ident: $kind:literal, $what:literal, $collection:literal, $item:literal, $doc:ty, $validate:path,
-        $new:ident, $stored:ident;)+) => {
+        $new:ident, $stored:ident, $post:ident;)+) => {
         $(pub mod $module {
             use super::*;
 
@@ -209,7 +210,7 @@ macro_rules! stored_spec_resources {
                 pub created_at: String,
             }
 
-            fn shape(s: StoredSpec) -> Result<$stored, ApiError> {
+            pub(super) fn shape(s: StoredSpec) -> Result<$stored, ApiError> {
                 let spec = serde_json::from_str(&s.spec)?;
                 Ok($stored { id: s.id, name: s.name, spec, created_at: s.created_at })
             }
@@ -268,27 +269,107 @@ macro_rules! stored_spec_resources {
             }
 
             pub fn router() -> OpenApiRouter<AppState> {
-                OpenApiRouter::new().routes(routes!(create, list)).routes(routes!(get, delete))
+                OpenApiRouter::new().routes(routes!($post, list)).routes(routes!(get, delete))
             }
         })+
 
-        /// The routes of every stored specification.
+        /// The routes of every stored specification, and the preview of a drawn object.
         pub fn router() -> OpenApiRouter<AppState> {
-            OpenApiRouter::new()$(.merge($module::router()))+
+            OpenApiRouter::new()$(.merge($module::router()))+.routes(routes!(preview_object))
         }
     };
 }
 
 stored_spec_resources! {
     objects: "object", "object", "/api/objects", "/api/objects/{id}", ObjectDoc, validate_object,
-        NewObject, StoredObject;
-    hands: "hand", "hand", "/api/hands", "/api/hands/{id}", HandDoc, validate_hand, NewHand, StoredHand;
+        NewObject, StoredObject, create_object;
+    hands: "hand", "hand", "/api/hands", "/api/hands/{id}", HandDoc, validate_hand, NewHand, StoredHand, create;
     error_regions: "error_region", "error region", "/api/error-regions", "/api/error-regions/{id}", ErrorRegionDoc,
-        validate_region, NewErrorRegion, StoredErrorRegion;
+        validate_region, NewErrorRegion, StoredErrorRegion, create;
     scenarios: "scenario", "scenario", "/api/scenarios", "/api/scenarios/{id}", ScenarioDoc, validate_scenario,
-        NewScenario, StoredScenario;
+        NewScenario, StoredScenario, create;
     spaces: "space", "strategy space", "/api/spaces", "/api/spaces/{id}", SpaceSchema, validate_space_schema,
-        NewSpace, StoredSpace;
+        NewSpace, StoredSpace, create;
+}
+
+/// A stored object; when it was made from a drawing, the answer to its upload also says how.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct StoredObjectUpload {
+    /// The stored object.
+    #[serde(flatten)]
+    pub stored: objects::StoredObject,
+    /// How the outline was made from the drawing (only in the answer to a drawing's upload).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub outline: Option<OutlineReportDoc>,
+}
+
+/// The part outline of a drawing body: its format from the media type, its options from the query.
+async fn outline_body(
+    state: &AppState,
+    query: Option<&str>,
+    body: RawBody,
+) -> Result<(crate::spec::OutlineQuery, PartDoc), ApiError> {
+    let Some(format) = DrawingFormat::from_media_type(&body.content_type) else {
+        return Err(ApiError::UnsupportedMediaType(
+            "the body must be application/json, image/svg+xml or application/dxf".into(),
+        ));
+    };
+    let q: crate::spec::OutlineQuery = parse_query(query.unwrap_or(""))?;
+    let options = q.options()?;
+    if q.name.as_ref().is_some_and(|n| n.chars().count() > MAX_NAME) {
+        return Err(ApiError::field("/name", format!("must be at most {MAX_NAME} characters")));
+    }
+    let bytes = body.bytes;
+    let part = state.jobs.compute(move || outline_part(&bytes, format, &options)).await?;
+    let part = part.map_err(|e| ApiError::field("", e.to_string()))?;
+    Ok((q, part))
+}
+
+/// Stores an object: a JSON object document (as every stored specification), or the outer contour
+/// of a part drawn in CAD (an SVG or DXF body, docs/formats/part.md).
+#[utoipa::path(post, path = "/api/objects", tag = "specifications", params(crate::spec::OutlineQuery),
+    request_body(content(
+        (objects::NewObject = "application/json"),
+        (String = "image/svg+xml"),
+        (String = "application/dxf"),
+    ), description = "An object document (with `name` beside its fields, or `{\"name\", \"spec\"}`), or an SVG or DXF drawing of the part; the query applies to drawings"),
+    operation_id = "create_object", summary = "Stores an object: a JSON document, or the outline of an SVG or DXF drawing.",
+    responses((status = 201, description = "Stored", body = StoredObjectUpload),
+        (status = 415, description = "Not JSON, SVG or DXF", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid, or a drawing that gives no outline", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+pub async fn create_object(
+    axum::extract::State(state): axum::extract::State<AppState>,
+    axum::extract::RawQuery(query): axum::extract::RawQuery,
+    body: RawBody,
+) -> Result<axum::response::Response, ApiError> {
+    use axum::response::IntoResponse;
+    if body.is_json() {
+        let value = crate::spec::parse_json(&body.bytes)?;
+        let created = objects::create(axum::extract::State(state), JsonBody(value)).await?;
+        return Ok(created.into_response());
+    }
+    let (q, part) = outline_body(&state, query.as_deref(), body).await?;
+    let (stored, location) = create_spec(&state, "object", "/api/objects", q.name, &part.object).await?;
+    let body = StoredObjectUpload { stored: objects::shape(stored)?, outline: Some(part.outline) };
+    Ok(Created { status: StatusCode::CREATED, location, body }.into_response())
+}
+
+/// Outlines a drawing without storing it: the object it would store, how it was made, and the
+/// flattened outline it simplifies (for drawing the one over the other).
+#[utoipa::path(post, path = "/api/objects/preview", tag = "specifications", params(crate::spec::OutlineQuery),
+    request_body(content((String = "image/svg+xml"), (String = "application/dxf")),
+        description = "An SVG or DXF drawing of the part"),
+    operation_id = "preview_object", summary = "Outlines an SVG or DXF drawing without storing it.",
+    responses((status = 200, description = "The outline", body = PartDoc),
+        (status = 415, description = "Not SVG or DXF", body = crate::http::error::Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A drawing that gives no outline", body = crate::http::error::Problem, content_type = "application/problem+json")))]
+pub async fn preview_object(
+    axum::extract::State(state): axum::extract::State<AppState>,
+    axum::extract::RawQuery(query): axum::extract::RawQuery,
+    body: RawBody,
+) -> Result<Json<PartDoc>, ApiError> {
+    let (_, part) = outline_body(&state, query.as_deref(), body).await?;
+    Ok(Json(part))
 }
 
 /// A strategy space as a stored document: parameter name to `{min, max, step}`.

@@ -14,10 +14,15 @@ use utoipa::ToSchema;
 /// of the wrong JSON type anywhere in the document (each at its pointer), and serde's first error
 /// when it names something else (an unknown field, a field inside an alternative).
 pub fn from_value<T: DeserializeOwned + ToSchema>(value: Value) -> Result<T, Invalid> {
-    match serde_path_to_error::deserialize::<_, T>(&value) {
+    from_ref(&value)
+}
+
+/// As [`from_value`], borrowing the value.
+pub(crate) fn from_ref<T: DeserializeOwned + ToSchema>(value: &Value) -> Result<T, Invalid> {
+    match serde_path_to_error::deserialize::<_, T>(value) {
         Ok(v) => Ok(v),
         Err(e) => {
-            let mut errors = schema_errors::<T>(&value);
+            let mut errors = schema_errors::<T>(value);
             let message = e.inner().to_string();
             let pointer = pointer_of(e.path());
             let missing = message.starts_with("missing field") && errors.iter().any(|f| f.message == "is required");

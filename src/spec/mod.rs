@@ -9,6 +9,7 @@ mod bench;
 mod calibration;
 mod complete;
 pub mod geometry;
+mod part;
 mod region;
 mod scenario;
 mod search;
@@ -16,6 +17,7 @@ mod simulation;
 
 pub use bench::*;
 pub use calibration::*;
+pub use part::*;
 pub use region::*;
 pub use scenario::*;
 pub use search::*;
@@ -53,14 +55,30 @@ impl fmt::Display for Invalid {
 
 impl std::error::Error for Invalid {}
 
-/// Collects field errors under a pointer prefix while a document is validated.
+/// Collects field errors under a pointer prefix while a document is validated, and hints: values
+/// that are valid but implausible (a radius of 10 m, most likely meant in millimetres). A valid
+/// document reports its hints as warnings in its result; an invalid one lists them after its errors,
+/// since they are the likely cause of some of them (a 10 m disc leaves no room for a 30 mm `l0`).
 #[derive(Debug, Default)]
-pub struct Errors(Vec<FieldError>);
+pub struct Errors(Vec<FieldError>, Vec<FieldError>);
 
 impl Errors {
     /// Records that the field at `pointer` is invalid.
     pub fn push(&mut self, pointer: impl Into<String>, message: impl Into<String>) {
         self.0.push(FieldError { pointer: pointer.into(), message: message.into() });
+    }
+
+    /// Records that the valid value at `pointer` is implausible (once per pointer).
+    pub fn hint(&mut self, pointer: impl Into<String>, message: impl Into<String>) {
+        let pointer = pointer.into();
+        if !self.1.iter().any(|h| h.pointer == pointer) {
+            self.1.push(FieldError { pointer, message: message.into() });
+        }
+    }
+
+    /// The hints recorded so far.
+    pub fn hints(&self) -> &[FieldError] {
+        &self.1
     }
 
     /// `value` if it is a finite number > 0, else records an error.
@@ -111,7 +129,7 @@ impl Errors {
         }
     }
 
-    /// The value of a part validated on its own, or `None` with its errors recorded here.
+    /// The value of a part validated on its own, or `None` with its errors (and hints) recorded here.
     pub fn absorb<T>(&mut self, result: Result<T, Invalid>) -> Option<T> {
         result.map_err(|Invalid(list)| self.0.extend(list)).ok()
     }
@@ -134,24 +152,63 @@ impl Errors {
         self.0.is_empty()
     }
 
-    /// `Ok(value)` when no error was recorded (the value must then be present).
+    /// `Ok(value)` when no error was recorded (the value must then be present); else every error,
+    /// then every hint.
     pub fn finish<T>(self, value: Option<T>) -> Result<T, Invalid> {
         match value {
             Some(v) if self.0.is_empty() => Ok(v),
             _ if self.0.is_empty() => {
                 Err(Invalid(vec![FieldError { pointer: String::new(), message: "invalid document".into() }]))
             }
-            _ => Err(Invalid(self.0)),
+            _ => Err(Invalid(self.into_vec())),
         }
     }
 
-    /// Moves every error into `other`.
+    /// Every error recorded, then every hint.
     pub fn into_vec(self) -> Vec<FieldError> {
-        self.0
+        let Errors(mut errors, hints) = self;
+        errors.extend(hints);
+        errors
     }
 }
 
 pub use complete::from_value;
+
+/// A document whose validation can run on the parts of it that deserialise when the whole does not.
+pub trait Document: DeserializeOwned + utoipa::ToSchema {
+    /// Records the value errors of the fields of `value` that deserialise on their own.
+    fn salvage(value: &serde_json::Value, errors: &mut Errors);
+}
+
+/// Deserialises a document as [`from_value`] does and, when that fails, adds the value errors of
+/// the fields that do deserialise ([`Document::salvage`]): every field error at once, a structural
+/// error first. A value error at or under a field already reported adds nothing.
+pub fn document_from_value<T: Document>(value: serde_json::Value) -> Result<T, Invalid> {
+    let salvaged = |value: &serde_json::Value| {
+        let mut errors = Errors::default();
+        T::salvage(value, &mut errors);
+        errors.into_vec()
+    };
+    match complete::from_ref::<T>(&value) {
+        Ok(doc) => Ok(doc),
+        Err(Invalid(mut list)) => {
+            for e in salvaged(&value) {
+                let covered =
+                    list.iter().any(|f| e.pointer == f.pointer || e.pointer.starts_with(&format!("{}/", f.pointer)));
+                if !covered {
+                    list.push(e);
+                }
+            }
+            Err(Invalid(list))
+        }
+    }
+}
+
+/// Parses a JSON document strictly as [`parse`] does, with every value error of the parts that
+/// deserialise ([`document_from_value`]).
+pub fn parse_document<T: Document>(text: &[u8]) -> Result<T, Invalid> {
+    document_from_value(parse_value(text)?)
+}
 
 /// Parses a JSON document strictly: a syntax error or a key named twice at its pointer, else every
 /// required field left out and the first type or unknown-field error ([`from_value`]).

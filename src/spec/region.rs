@@ -681,6 +681,15 @@ pub fn region_result(
 
 /// Parses and validates a RegionSpec document.
 pub fn parse_region_spec(text: &[u8]) -> Result<RegionSpec, Invalid> {
-    let doc: RegionSpecDoc = super::parse(text)?;
+    let doc: RegionSpecDoc = super::parse_document(text)?;
     doc.validate()
+}
+
+impl super::Document for RegionSpecDoc {
+    fn salvage(value: &serde_json::Value, errors: &mut Errors) {
+        super::scenario::salvage_setup(value, super::scenario::SalvagedMotion::Complete, errors);
+        if let Some(ra) = value.get("ra").and_then(|v| <ErrorRegionDoc as serde::Deserialize>::deserialize(v).ok()) {
+            ra.to_region("/ra", errors);
+        }
+    }
 }

@@ -113,6 +113,10 @@ impl ObjectDoc {
                 if !ok {
                     return None;
                 }
+                let reach = vertices.iter().flatten().fold(0.0_f64, |m, c| m.max(c.abs()));
+                if reach > PLAUSIBLE_SIZE {
+                    errors.hint(format!("{at}/vertices"), format!("has a coordinate of {}", implausible(reach)));
+                }
                 let points = vertices.iter().map(|v| Vec2::new(v[0], v[1])).collect();
                 match Polygon::with_vertex_cap(points, max_vertices) {
                     Ok(p) => Some(Shape::Polygon(p)),
@@ -206,7 +210,22 @@ fn size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
         errors.push(pointer, format!("must be at least {MIN_SIZE} m (a micrometre)"));
         return None;
     }
+    if value > PLAUSIBLE_SIZE {
+        errors.hint(pointer, implausible(value));
+    }
     Some(value)
+}
+
+/// Sizes above this (m) are valid but larger than any part or finger of a grasping cell: most
+/// likely millimetres. A hint, not an error: a fixture may be that large, and the limit of what is
+/// accepted stays [`MAX_SIZE`].
+pub const PLAUSIBLE_SIZE: f64 = 1.0;
+
+/// The hint of a length beyond [`PLAUSIBLE_SIZE`].
+fn implausible(value: f64) -> String {
+    let hint = millimetre_hint(value);
+    let hint = if hint.is_empty() { String::from(": the API takes metres") } else { hint };
+    format!("{value} m is larger than any part a grasping cell holds (over {PLAUSIBLE_SIZE} m){hint}")
 }
 
 /// How the floor's normal force is spread under the part.
@@ -766,7 +785,42 @@ impl SetupRef<'_> {
         motion: impl FnOnce(Option<&Shape>, Option<f64>, &mut Errors) -> Option<Motion>,
         errors: &mut Errors,
     ) -> Option<Setup> {
-        let shape = self.object.to_shape("/object", errors);
+        let parts = SetupParts {
+            object: Some(self.object),
+            support: self.support,
+            fingers: Some(self.fingers),
+            motion: Some(self.motion),
+            goal_pose: self.goal_pose,
+            tolerance: self.tolerance,
+            dt: self.dt,
+        };
+        parts.assemble(motion, errors)
+    }
+}
+
+/// The shared fields of a document that did not deserialise as a whole: those that did, each on
+/// its own. Validating them finds the value errors beside the structural ones (a document missing
+/// `initial_pose` with a negative finger radius hears of both).
+#[derive(Debug, Clone, Copy)]
+struct SetupParts<'a> {
+    object: Option<&'a ObjectDoc>,
+    support: Option<&'a SupportDoc>,
+    fingers: Option<&'a FingersDoc>,
+    motion: Option<&'a MotionDoc>,
+    goal_pose: Option<&'a PoseDoc>,
+    tolerance: Option<&'a ToleranceDoc>,
+    dt: Option<f64>,
+}
+
+impl SetupParts<'_> {
+    /// Validates every field that is there; a field left out stays unchecked (its absence is the
+    /// structural error), and so do the checks that need it.
+    fn assemble(
+        &self,
+        motion: impl FnOnce(Option<&Shape>, Option<f64>, &mut Errors) -> Option<Motion>,
+        errors: &mut Errors,
+    ) -> Option<Setup> {
+        let shape = self.object.and_then(|o| o.to_shape("/object", errors));
         let support_doc = self.support.cloned().unwrap_or_default();
         let force_unit = support_doc.friction_force("/support", errors);
         let support = match (&support_doc.pressure, &shape) {
@@ -774,9 +828,10 @@ impl SetupRef<'_> {
             (None, Some(shape)) => Some(Support::uniform(shape)),
             (_, None) => None,
         };
-        let rf = size(errors, "/fingers/radius", self.fingers.radius);
+        let rf = self.fingers.and_then(|f| size(errors, "/fingers/radius", f.radius));
         let motion = motion(shape.as_ref(), rf, errors);
-        let friction = self.fingers.to_friction("/fingers", motion.as_ref().map(Motion::finger_count), errors);
+        let fingers = motion.as_ref().map(Motion::finger_count);
+        let friction = self.fingers.and_then(|f| f.to_friction("/fingers", fingers, errors));
         let goal = self.goal_pose.map_or(Some(Pose::IDENTITY), |g| g.to_pose("/goal_pose", errors));
         let tolerance = self.tolerance.map_or(Some(Tolerance::default()), |t| {
             let position = errors.positive("/tolerance/position", t.position);
@@ -795,12 +850,55 @@ impl SetupRef<'_> {
             dt: dt?,
         };
         scenario.validate().ok()?;
-        let mut warnings = angle_warnings(self.motion, "/motion");
+        let mut warnings = errors.hints().to_vec();
+        warnings.extend(angle_warnings(self.motion?, "/motion"));
         if let Some(g) = self.goal_pose.filter(|g| g.theta.abs() > PLAUSIBLE_ANGLE) {
             warnings.push(angle_warning("/goal_pose/theta", g.theta));
         }
-        Some(Setup { scenario, force_unit: force_unit?, fingertip: self.fingers.tip.clone(), warnings })
+        Some(Setup { scenario, force_unit: force_unit?, fingertip: self.fingers?.tip.clone(), warnings })
     }
+}
+
+/// How a salvaged document's motion is checked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum SalvagedMotion {
+    /// The motion is complete (a Scenario's, a RegionSpec's): validate it.
+    Complete,
+    /// The motion leaves out the searched parameters (a SearchSpec's): leave it to the full validation.
+    Template,
+}
+
+/// Records the value errors of the shared fields of a grasp document `value` that did not
+/// deserialise as a whole: each field that deserialises on its own is validated as the document's
+/// validation would (the structural errors themselves come from the schema walk).
+pub(crate) fn salvage_setup(value: &serde_json::Value, motion_kind: SalvagedMotion, errors: &mut Errors) {
+    fn field<T: serde::de::DeserializeOwned>(value: &serde_json::Value, name: &str) -> Option<T> {
+        value.get(name).and_then(|v| T::deserialize(v).ok())
+    }
+    let (object, support, fingers, motion, goal_pose, tolerance) = (
+        field::<ObjectDoc>(value, "object"),
+        field::<SupportDoc>(value, "support"),
+        field::<FingersDoc>(value, "fingers"),
+        field::<MotionDoc>(value, "motion"),
+        field::<PoseDoc>(value, "goal_pose"),
+        field::<ToleranceDoc>(value, "tolerance"),
+    );
+    let parts = SetupParts {
+        object: object.as_ref(),
+        support: support.as_ref(),
+        fingers: fingers.as_ref(),
+        motion: motion.as_ref(),
+        goal_pose: goal_pose.as_ref(),
+        tolerance: tolerance.as_ref(),
+        dt: field::<f64>(value, "dt"),
+    };
+    let _ = parts.assemble(
+        |shape, rf, errors| match (motion_kind, &motion) {
+            (SalvagedMotion::Complete, Some(m)) => m.to_motion("/motion", shape, rf, errors),
+            _ => None,
+        },
+        errors,
+    );
 }
 
 /// Declares a document that describes a grasp: the struct with the fields every such document
@@ -899,9 +997,18 @@ impl ScenarioDoc {
     }
 }
 
+impl super::Document for ScenarioDoc {
+    fn salvage(value: &serde_json::Value, errors: &mut Errors) {
+        salvage_setup(value, SalvagedMotion::Complete, errors);
+        if let Some(pose) = value.get("initial_pose").and_then(|v| PoseDoc::deserialize(v).ok()) {
+            pose.to_pose("/initial_pose", errors);
+        }
+    }
+}
+
 /// Parses and validates a Scenario document.
 pub fn parse_scenario(text: &[u8]) -> Result<Setup, Invalid> {
-    let doc: ScenarioDoc = super::parse(text)?;
+    let doc: ScenarioDoc = super::parse_document(text)?;
     doc.validate()
 }
 

@@ -470,7 +470,7 @@ impl SearchSpecDoc {
 
 /// Parses and validates a SearchSpec document.
 pub fn parse_search_spec(text: &[u8]) -> Result<SearchSpec, Invalid> {
-    let doc: SearchSpecDoc = super::parse(text)?;
+    let doc: SearchSpecDoc = super::parse_document(text)?;
     doc.validate()
 }
 
@@ -628,5 +628,14 @@ impl SearchResultDoc {
     pub fn with_warnings(mut self, warnings: &[super::FieldError]) -> Self {
         self.warnings = warnings.to_vec();
         self
+    }
+}
+
+impl super::Document for SearchSpecDoc {
+    fn salvage(value: &serde_json::Value, errors: &mut Errors) {
+        super::scenario::salvage_setup(value, super::scenario::SalvagedMotion::Template, errors);
+        if let Some(ra) = value.get("ra").and_then(|v| <ErrorRegionDoc as serde::Deserialize>::deserialize(v).ok()) {
+            ra.to_region("/ra", errors);
+        }
     }
 }

@@ -22,6 +22,8 @@ const MIRRORS: &[(&str, &[&str])] = &[
     ("SupportSpec", &["SupportDoc"]),
     ("Range", &["RangeDoc"]),
     ("Stored", &["StoredObject", "StoredHand", "StoredErrorRegion", "StoredScenario", "StoredSpace"]),
+    ("OutlineReport", &["OutlineReportDoc"]),
+    ("PartPreview", &["PartDoc"]),
     ("Progress", &["ProgressDoc"]),
     ("GridResult", &["GridResultDoc"]),
     ("RegionResult", &["RegionResultDoc"]),

@@ -126,3 +126,69 @@ async fn a_searched_rate_in_degrees_warns_in_the_search_result_of_the_api_and_th
     assert_eq!(job["result"]["warnings"], cli["warnings"], "{}", job["result"]);
     server.stop().await;
 }
+
+/// A Scenario missing `initial_pose` whose fingers have a negative radius: a structural error and a
+/// value error.
+fn missing_pose_and_negative_finger() -> Value {
+    let mut doc = fig4(0.03, 0.785);
+    doc.as_object_mut().unwrap().remove("initial_pose");
+    doc["fingers"]["radius"] = json!(-0.005);
+    doc
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_missing_field_and_a_bad_value_are_both_reported_by_the_api_and_the_command_line() {
+    let doc = missing_pose_and_negative_finger();
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let (status, body) = server.post_json("/api/simulations", &doc).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(pointers(&body), ["/initial_pose", "/fingers/radius"], "{body}");
+    assert_eq!(body["errors"][1]["message"], "must be a finite number > 0");
+    // A region hears of its bad value beside a missing grid, and of a bad R_a.
+    let mut region = super::server::example("table1-a.json");
+    region.as_object_mut().unwrap().remove("grid");
+    region["object"]["radius"] = json!(0.0);
+    region["ra"]["radius"] = json!(-1.0);
+    let (status, body) = server.post_json("/api/regions", &region).await;
+    assert_eq!(status, 422, "{body}");
+    let found = pointers(&body);
+    for p in ["/grid", "/object/radius", "/ra/radius"] {
+        assert!(found.contains(&p), "{p} in {body}");
+    }
+    server.stop().await;
+
+    let (code, _, stderr) = super::process::run_on(&["simulate", "-"], &doc);
+    assert_eq!(code, 2);
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+    assert_eq!(stderr.trim_end(), "/initial_pose: is required; /fingers/radius: must be a finite number > 0");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_object_ten_metres_across_is_named_as_likely_millimetres_beside_the_error_it_causes() {
+    // r_O = 10 "m" (meant as 10 mm): valid on its own, but the chuck's l0 of 30 mm is then inside it.
+    let mut doc = fig4(0.03, 0.785);
+    doc["object"]["radius"] = json!(10.0);
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let (status, body) = server.post_json("/api/simulations", &doc).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(pointers(&body), ["/motion/l0", "/object/radius"], "{body}");
+    let hint = body["errors"][1]["message"].as_str().unwrap();
+    assert!(hint.contains("10 looks like millimetres (0.01 m)"), "{hint}");
+    // A large part that is consistent runs, and the result warns of it.
+    let mut large = fig4(1.6, 0.1);
+    large["object"]["radius"] = json!(1.5);
+    large["motion"]["l_dot"] = json!(-0.02);
+    large["initial_pose"] = json!({"x": 0.01, "y": 0.0, "theta": 0.0});
+    let (status, body) = server.post_json("/api/simulations", &large).await;
+    assert_eq!(status, 200, "{body}");
+    assert_eq!(body["warnings"][0]["pointer"], "/object/radius", "{body}");
+    assert!(body["warnings"][0]["message"].as_str().unwrap().contains("1.5 looks like millimetres"), "{body}");
+    server.stop().await;
+
+    let (code, _, stderr) = super::process::run_on(&["simulate", "-"], &doc);
+    assert_eq!(code, 2);
+    assert!(stderr.starts_with("/motion/l0: must be greater than l_final"), "{stderr}");
+    assert!(stderr.contains("/object/radius: 10 m is larger than any part"), "{stderr}");
+}

@@ -40,6 +40,7 @@ mod errors;
 mod figures;
 mod friction;
 mod hardening;
+mod part;
 mod process;
 mod readme;
 mod security;

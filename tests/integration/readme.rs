@@ -1,4 +1,4 @@
-//! The README and the format pages in `docs/formats/` stay true: every `$ grasplab simulate|region|search|calibrate`
+//! The README and the format pages in `docs/formats/` stay true: every `$ grasplab simulate|region|search|calibrate|part`
 //! line of a ```` ```console ```` block is run from the repository root, and what the block shows after
 //! it must be what the program prints; the Table I table of the README must be what the four Table I
 //! regions give.
@@ -20,7 +20,7 @@ use std::process::Stdio;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 /// The subcommands the test runs: they need no database and no server.
-const RUN: [&str; 4] = ["simulate", "region", "search", "calibrate"];
+const RUN: [&str; 5] = ["simulate", "region", "search", "calibrate", "part"];
 
 /// One example of a console block.
 #[derive(Debug)]

@@ -87,6 +87,24 @@ export interface Stored<S> {
   created_at: string;
 }
 
+/** How a part's outline was made from its drawing (`POST /api/objects` with an SVG or DXF body). */
+export interface OutlineReport {
+  hausdorff: number;
+  tolerance: number;
+  vertices: number;
+  holes: number;
+  area: number;
+  units: string;
+  origin: Point;
+}
+
+/** `POST /api/objects/preview`: the object a drawing would store, and the outline it simplifies. */
+export interface PartPreview {
+  object: ObjectSpec;
+  outline: OutlineReport;
+  flattened: Point[];
+}
+
 export interface Progress {
   done: number;
   total: number;

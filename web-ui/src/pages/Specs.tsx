@@ -4,12 +4,12 @@
 import * as Plot from '@observablehq/plot';
 import type { ComponentType } from 'preact';
 import { useRef, useState } from 'preact/hooks';
-import { del } from '../api';
+import { del, messageOf, request } from '../api';
 import { PlotBox, fmt, shortId, when } from '../components/common';
 import { dataPoint } from '../plots';
 import { Field, NamedForm, type NamedFormProps, SelectField, TextField, formatFriction, formatPoints, num, parseFriction, parsePoints } from '../components/form';
 import { ListView } from '../components/ListView';
-import type { ErrorRegionSpec, FingersSpec, HandSpec, ObjectSpec, Point, SpaceSpec, Stored } from '../types';
+import type { ErrorRegionSpec, FingersSpec, HandSpec, ObjectSpec, PartPreview, Point, SpaceSpec, Stored } from '../types';
 import {
   type Quantity,
   factor,
@@ -204,6 +204,143 @@ function PolygonDrawer({ points, onChange, label }: { points: Point[]; onChange:
   );
 }
 
+/** The media type of a drawing file by its extension, or null. */
+function drawingType(file: File): string | null {
+  const name = file.name.toLowerCase();
+  if (name.endsWith('.svg')) return 'image/svg+xml';
+  if (name.endsWith('.dxf')) return 'application/dxf';
+  return null;
+}
+
+/**
+ * An object from a CAD drawing (SVG or DXF): the service outlines it, the simplified polygon is drawn
+ * over the flattened original, and only then is it stored.
+ */
+function DrawingUpload({ onCreated }: { onCreated: () => void }) {
+  const [file, setFile] = useState<File | null>(null);
+  const [units, setUnitsText] = useState('mm');
+  const [tolerance, setTolerance] = useState('0.0001');
+  const [name, setName] = useState('');
+  const [preview, setPreview] = useState<PartPreview | null>(null);
+  const [error, setError] = useState<string | null>(null);
+  const [stored, setStored] = useState<string | null>(null);
+  const shownUnits = useUnits();
+  const k = factor('length', shownUnits);
+  const query = () => ({ units, tolerance, name: name || undefined });
+  const send = async (path: string, f: File) => {
+    const contentType = drawingType(f);
+    if (!contentType) throw new Error('choose an .svg or .dxf file');
+    return request<unknown>('POST', path, { raw: { data: f, contentType }, query: query() });
+  };
+  const outline = async (f: File | null) => {
+    setPreview(null);
+    setError(null);
+    setStored(null);
+    if (!f) return;
+    try {
+      setPreview((await send('/api/objects/preview', f)) as PartPreview);
+    } catch (e) {
+      setError(messageOf(e));
+    }
+  };
+  const store = async () => {
+    if (!file) return;
+    try {
+      const s = (await send('/api/objects', file)) as Stored<ObjectSpec>;
+      setStored(`Object stored (${shortId(s.id)}).`);
+      onCreated();
+    } catch (e) {
+      setError(messageOf(e));
+    }
+  };
+  const render = (width: number) => {
+    if (!preview || preview.object.shape !== 'polygon') return null;
+    const ring = (pts: Point[]) => [...pts, pts[0]].map(([x, y]) => ({ x: x * k, y: y * k }));
+    const original = ring(preview.flattened);
+    const simplified = ring(preview.object.vertices);
+    return Plot.plot({
+      width: Math.min(width, 480),
+      aspectRatio: 1,
+      marginLeft: 44,
+      x: { label: ul('x', 'length', shownUnits), grid: true },
+      y: { label: ul('y', 'length', shownUnits), grid: true },
+      marks: [
+        Plot.line(original, { x: 'x', y: 'y', stroke: '#90a4ae', strokeWidth: 3 }),
+        Plot.line(simplified, { x: 'x', y: 'y', stroke: '#e65100', strokeWidth: 1 }),
+        Plot.dot(simplified.slice(0, -1), { x: 'x', y: 'y', fill: '#e65100', r: 2 }),
+      ],
+    });
+  };
+  const o = preview?.outline;
+  return (
+    <form
+      class="card"
+      aria-label="Object from a drawing"
+      onSubmit={(e) => {
+        e.preventDefault();
+        void store();
+      }}
+    >
+      <h3>Object from a drawing</h3>
+      <div class="row">
+        <label>
+          SVG or DXF file
+          <input
+            type="file"
+            accept=".svg,.dxf,image/svg+xml,application/dxf"
+            onChange={(e) => {
+              const f = e.currentTarget.files?.[0] ?? null;
+              setFile(f);
+              void outline(f);
+            }}
+          />
+        </label>
+        <label>
+          Unit if the drawing has none
+          <select value={units} onChange={(e) => setUnitsText(e.currentTarget.value)}>
+            {['mm', 'cm', 'm', 'in'].map((u) => (
+              <option key={u} value={u}>
+                {u}
+              </option>
+            ))}
+          </select>
+        </label>
+        <label>
+          Tolerance [m]
+          <input inputMode="decimal" value={tolerance} onInput={(e) => setTolerance(e.currentTarget.value)} />
+        </label>
+        <label>
+          Name
+          <input value={name} onInput={(e) => setName(e.currentTarget.value)} />
+        </label>
+      </div>
+      <div class="form-actions">
+        <button type="button" class="secondary small" disabled={!file} onClick={() => void outline(file)}>
+          Outline again
+        </button>
+        <button type="submit" disabled={!preview}>
+          Store object
+        </button>
+      </div>
+      {error && (
+        <p class="error-note" role="alert">
+          {error}
+        </p>
+      )}
+      {stored && <p role="status">{stored}</p>}
+      {o && (
+        <p class="hint">
+          {o.vertices} vertices within {len(o.hausdorff)} of the drawing (tolerance {len(o.tolerance)}), area{' '}
+          {fmt(o.area * 1e6)} mm², unit {o.units === 'drawing' ? 'from the drawing' : o.units}
+          {o.holes > 0 && `; ${o.holes} hole(s): the polygon is the outer footprint, the floor pressure is taken as uniform over it`}
+          . Grey: the drawing, flattened; orange: the polygon stored.
+        </p>
+      )}
+      {preview && <PlotBox label="Outline preview" render={render} deps={[preview, k]} />}
+    </form>
+  );
+}
+
 function ObjectForm({ onCreated }: { onCreated: () => void }) {
   const [shape, setShape] = useState<'disc' | 'rectangle' | 'polygon'>('disc');
   const units = useUnits();
@@ -229,67 +366,70 @@ function ObjectForm({ onCreated }: { onCreated: () => void }) {
     return { shape, vertices: pointsSI(vertices) };
   };
   return (
-    <StoreForm
-      path="/api/objects"
-      label="New object"
-      heading="New object"
-      submitLabel="Store object"
-      success="Object stored."
-      build={build}
-      onCreated={onCreated}
-    >
-      <SelectField
-        label="Shape"
-        pointer="/spec/shape"
-        value={shape}
-        onChange={setShape}
-        options={{ disc: 'disc', rectangle: 'rectangle', polygon: 'polygon' }}
-      />
-      {shape === 'disc' && (
-        <TextField label={`Radius [${L}]`} pointer="/spec/radius" inputMode="decimal" value={radius} onInput={setRadius} />
-      )}
-      {shape === 'rectangle' && (
-        <div class="row">
-          <TextField label={`Width along X_O [${L}]`} pointer="/spec/width" inputMode="decimal" value={width} onInput={setWidth} />
-          <TextField label={`Height [${L}]`} pointer="/spec/height" inputMode="decimal" value={height} onInput={setHeight} />
-        </div>
-      )}
-      {shape === 'polygon' && (
-        <>
-          <Field
-            label={`Vertices [${L}], one “x, y” per line, counter-clockwise`}
-            pointer="/spec/vertices"
-            deep
-            hint={drawError ?? undefined}
-          >
-            {(a) => (
-              <textarea
-                {...a}
-                rows={6}
-                value={vertices}
-                onInput={(e) => {
-                  setVertices(e.currentTarget.value);
-                  try {
-                    parsePoints(e.currentTarget.value);
-                    setDrawError(null);
-                  } catch (err) {
-                    setDrawError((err as Error).message);
-                  }
-                }}
-              />
-            )}
-          </Field>
-          <PolygonDrawer
-            label="Polygon drawing area"
-            points={drawn}
-            onChange={(p) => {
-              setVertices(pointsText(p));
-              setDrawError(null);
-            }}
-          />
-        </>
-      )}
-    </StoreForm>
+    <>
+      <StoreForm
+        path="/api/objects"
+        label="New object"
+        heading="New object"
+        submitLabel="Store object"
+        success="Object stored."
+        build={build}
+        onCreated={onCreated}
+      >
+        <SelectField
+          label="Shape"
+          pointer="/spec/shape"
+          value={shape}
+          onChange={setShape}
+          options={{ disc: 'disc', rectangle: 'rectangle', polygon: 'polygon' }}
+        />
+        {shape === 'disc' && (
+          <TextField label={`Radius [${L}]`} pointer="/spec/radius" inputMode="decimal" value={radius} onInput={setRadius} />
+        )}
+        {shape === 'rectangle' && (
+          <div class="row">
+            <TextField label={`Width along X_O [${L}]`} pointer="/spec/width" inputMode="decimal" value={width} onInput={setWidth} />
+            <TextField label={`Height [${L}]`} pointer="/spec/height" inputMode="decimal" value={height} onInput={setHeight} />
+          </div>
+        )}
+        {shape === 'polygon' && (
+          <>
+            <Field
+              label={`Vertices [${L}], one “x, y” per line, counter-clockwise`}
+              pointer="/spec/vertices"
+              deep
+              hint={drawError ?? undefined}
+            >
+              {(a) => (
+                <textarea
+                  {...a}
+                  rows={6}
+                  value={vertices}
+                  onInput={(e) => {
+                    setVertices(e.currentTarget.value);
+                    try {
+                      parsePoints(e.currentTarget.value);
+                      setDrawError(null);
+                    } catch (err) {
+                      setDrawError((err as Error).message);
+                    }
+                  }}
+                />
+              )}
+            </Field>
+            <PolygonDrawer
+              label="Polygon drawing area"
+              points={drawn}
+              onChange={(p) => {
+                setVertices(pointsText(p));
+                setDrawError(null);
+              }}
+            />
+          </>
+        )}
+      </StoreForm>
+      <DrawingUpload onCreated={onCreated} />
+    </>
   );
 }
 
