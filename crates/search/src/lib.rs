@@ -4,6 +4,8 @@
 //!
 //! - [`agreement`]: confusion matrices between two verdicts on the same poses (Fig. 14);
 //! - [`calibration`]: the fingertip friction that explains bench trials, with its confidence set;
+//! - [`certify`]: a region's time step certified: its boundary and R_a re-simulated at finer steps
+//!   until two successive steps agree;
 //! - [`lattice`]: lattices of initial poses over (x, y) and (x, y, theta), aligned to the origin;
 //! - [`region`]: the permissible initial pose error region R_g — the outcome from every lattice point,
 //!   fully or by adaptive refinement, in parallel and deterministically;
@@ -21,6 +23,7 @@
 pub mod agreement;
 pub mod boundary;
 pub mod calibration;
+pub mod certify;
 pub mod coverage;
 pub mod lattice;
 pub mod noda;
