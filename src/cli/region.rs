@@ -35,6 +35,20 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         region.stats.inferred,
         doc.stats.simulations as f64 / seconds.max(1e-9),
     ));
+    if let Some(c) = &doc.certificate {
+        super::log(&format!(
+            "certificate: {} points re-simulated at dt/2 ({} on the boundary, {} in R_a), {} changed, {} unconverged, \
+             agreed by dt = {:e} s, {} simulations{}",
+            c.checked,
+            c.boundary,
+            c.ra,
+            c.changed,
+            c.unconverged,
+            c.agreed_dt,
+            c.simulations,
+            if c.settled { "" } else { "; boundary not settled" },
+        ));
+    }
     if let (Some(path), Some(format)) = (&args.plot, format) {
         let figure = RegionFigure {
             region: &region,

@@ -2,7 +2,7 @@
 
 use super::{Failure, Progress, print_json, read_document};
 use crate::plot::{RegionFigure, region_figure, search_figure};
-use crate::spec::{SearchResultDoc, parse_search_spec};
+use crate::spec::{SearchResultDoc, certify_optimum, parse_search_spec};
 use anyhow::Context;
 use grasplab_search::search::{self, robustness_lattice};
 use grasplab_search::{Control, Method, evaluate};
@@ -45,7 +45,28 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     })
     .map_err(|_| progress.cancelled())?;
     progress.finish();
-    let doc = SearchResultDoc::new(&search).with_warnings(&spec.warnings);
+    let certificate = if spec.certify {
+        let certifying = Instant::now();
+        let c = certify_optimum(&spec, &search, &control).map_err(|_| progress.cancelled())?;
+        if let Some(c) = &c {
+            super::log(&format!(
+                "certificate: the optimum's R_g ({} points, {} permissible), {} points re-simulated at dt/2, {} changed, \
+                 {} unconverged, R_a {}covered, {} simulations in {:.3} s",
+                c.total,
+                c.permissible,
+                c.region.checked,
+                c.region.changed,
+                c.region.unconverged,
+                if c.ra_covered { "" } else { "not " },
+                c.simulations,
+                certifying.elapsed().as_secs_f64()
+            ));
+        }
+        c
+    } else {
+        None
+    };
+    let doc = SearchResultDoc::new(&search).with_warnings(&spec.warnings).with_certificate(certificate);
     super::log(&format!(
         "search: {} trials, {} simulations in {:.3} s; optimum {}",
         doc.trials.len(),

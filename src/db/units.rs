@@ -36,6 +36,9 @@ pub enum UnitKind {
     Robustness,
     /// A whole calibration (its profile is sequential: each refinement depends on the last).
     Calibration,
+    /// The time-step certificate of a search's optimum (its R_g and R_a coverage), stored on the unit
+    /// until the search's planner completes the job with it.
+    Certify,
 }
 
 super::stored_names!(UnitKind {
@@ -45,6 +48,7 @@ super::stored_names!(UnitKind {
     Trial => "trial",
     Robustness => "robustness",
     Calibration => "calibration",
+    Certify => "certify",
 });
 
 /// A claimed unit.
@@ -380,7 +384,8 @@ async fn commit(db: &Db, mut tx: Tx) -> Result<Stored, DbError> {
 }
 
 /// Stores a trial unit's answer (JSON) on the unit: the search's planner takes it over as a trial
-/// when the search asks for it ([`trial_answers`]).
+/// when the search asks for it ([`trial_answers`]). A certify unit's certificate is stored the same
+/// way, and read back by [`results`].
 pub async fn store_trial(db: &Db, unit: &Unit, answer: &str, simulations: i64) -> Result<Stored, DbError> {
     match fence(db, unit, Some(answer), simulations).await? {
         Ok(tx) => commit(db, tx).await,

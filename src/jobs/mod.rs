@@ -159,6 +159,9 @@ enum Output {
     Trial { answer: String, simulations: i64 },
     /// A tied strategy's robustness grid.
     Robustness(GridRow),
+    /// A search optimum's certificate (JSON), which the planner completes the job with, and its
+    /// simulations.
+    Certificate { result: String, simulations: i64 },
     /// A job's whole result (a CalibrationResult), its units of progress and simulations.
     Result { result: String, total: i64, simulations: i64 },
 }
@@ -174,6 +177,7 @@ impl Output {
             }
             Output::Trial { answer, simulations } => units::store_trial(db, unit, answer, *simulations).await,
             Output::Robustness(g) => units::store_grid(db, unit, g).await,
+            Output::Certificate { result, simulations } => units::store_trial(db, unit, result, *simulations).await,
             Output::Result { result, total, simulations } => {
                 units::store_result(db, unit, result, *total, *simulations).await
             }
@@ -500,6 +504,7 @@ impl Jobs {
             UnitKind::Region => region::whole(run).await,
             UnitKind::Trial => search::trial(run).await,
             UnitKind::Robustness => search::robustness(run).await,
+            UnitKind::Certify => search::certify(run).await,
             UnitKind::Calibration => calibration::run(run).await,
         };
         heartbeat.abort();

@@ -33,6 +33,11 @@ pub enum UnitPayload {
         /// The strategy's index in the space.
         strategy: usize,
     },
+    /// `certify`: the time-step certificate of a search's optimum.
+    Certify {
+        /// The optimum's index in the space.
+        strategy: usize,
+    },
     /// `finish`, `region`, `calibration`: the job's spec says what to do.
     Whole,
 }
@@ -72,7 +77,9 @@ impl UnitPayload {
             UnitPayload::Trial { strategy, params, points } => {
                 crate::json::to_string(&Trial { strategy, params, points })
             }
-            UnitPayload::Robustness { strategy } => crate::json::to_string(&Strategy { strategy }),
+            UnitPayload::Robustness { strategy } | UnitPayload::Certify { strategy } => {
+                crate::json::to_string(&Strategy { strategy })
+            }
             UnitPayload::Whole => crate::json::to_string(&Nothing {}),
         };
         NewUnit { kind, seq, payload }
@@ -95,6 +102,10 @@ impl UnitPayload {
                 let s: Strategy = serde_json::from_str(text).map_err(corrupt)?;
                 UnitPayload::Robustness { strategy: s.strategy }
             }
+            UnitKind::Certify => {
+                let s: Strategy = serde_json::from_str(text).map_err(corrupt)?;
+                UnitPayload::Certify { strategy: s.strategy }
+            }
             UnitKind::Finish | UnitKind::Region | UnitKind::Calibration => {
                 serde_json::from_str::<Nothing>(text).map_err(corrupt)?;
                 UnitPayload::Whole
@@ -108,6 +119,7 @@ impl UnitPayload {
             (UnitPayload::Points { .. }, UnitKind::Points)
                 | (UnitPayload::Trial { .. }, UnitKind::Trial)
                 | (UnitPayload::Robustness { .. }, UnitKind::Robustness)
+                | (UnitPayload::Certify { .. }, UnitKind::Certify)
                 | (UnitPayload::Whole, UnitKind::Finish | UnitKind::Region | UnitKind::Calibration)
         )
     }
@@ -178,6 +190,7 @@ mod tests {
                 r#"{"strategy":4,"params":{"l0":0.03},"points":[1,2]}"#,
             ),
             (UnitKind::Robustness, UnitPayload::Robustness { strategy: 7 }, r#"{"strategy":7}"#),
+            (UnitKind::Certify, UnitPayload::Certify { strategy: 5 }, r#"{"strategy":5}"#),
             (UnitKind::Finish, UnitPayload::Whole, "{}"),
         ];
         for (kind, payload, text) in cases {

@@ -1,7 +1,8 @@
 //! Region jobs as units: a full evaluation is cut into ranges of [`POINTS_PER_UNIT`] lattice points,
 //! which any workers evaluate in parallel, and a `finish` unit (queued when the last range is stored)
-//! puts the grid together, checks R_a and stores the grid and the RegionResult. Adaptive evaluation
-//! refines sequentially, so an adaptive region is one unit.
+//! puts the grid together, certifies its time step when the spec asks for it, checks R_a and stores
+//! the grid and the RegionResult. Adaptive evaluation refines sequentially, so an adaptive region is
+//! one unit (certified in the same unit).
 
 use super::model::UnitPayload;
 use super::{Failure, Output, Plan, UnitRun};
@@ -124,12 +125,15 @@ pub(super) async fn whole(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
     .map_err(panicked)?
 }
 
-/// Checks R_a against a region put together from its ranges and makes the job's result; returns it
-/// with the simulations the check ran (R_a points off the lattice).
+/// Certifies the time step when the spec asks for it, checks R_a against a region put together from
+/// its ranges and makes the job's result; returns it with the simulations this unit ran (the
+/// certificate's and R_a points off the lattice), charged to the job like any unit's. The unit
+/// stores nothing until it is done, so a crash during certification redoes it from the ranges.
 fn complete(job_id: &str, spec: &RegionSpec, region: Region, cancel: &AtomicBool) -> Result<(Output, u64), Failure> {
     let control = Control { cancel, progress: &|_, _| {} };
-    let doc = region_result(spec, &region, &control).map_err(|_| Failure::Stopped)?;
-    let ran = doc.stats.simulations - region.stats.simulated;
+    let evaluated = region.stats.simulated;
+    let (region, doc) = region_result(spec, region, &control).map_err(|_| Failure::Stopped)?;
+    let ran = doc.stats.simulations - evaluated;
     Ok((output(job_id, spec, &region, &doc), ran))
 }
 

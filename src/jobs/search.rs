@@ -22,7 +22,7 @@ use crate::db::jobs::{self as jobs_db, Job};
 use crate::db::trials::TrialRow;
 use crate::db::units::{self, NewUnit, UnitKind};
 use crate::db::{Db, grids, trials};
-use crate::spec::{SearchResultDoc, SearchSpec, parse_search_spec};
+use crate::spec::{SearchCertificateDoc, SearchResultDoc, SearchSpec, certify_strategy, parse_search_spec};
 use grasplab_search::search::{
     Ask, Oracle, Pending, Search, TrialOutcome, build_strategy, replay_trial, robustness_lattice, simulate_trial,
 };
@@ -85,6 +85,18 @@ pub(super) struct Planner {
     reported: Option<Progress>,
     /// The spec's warnings, for the result.
     warnings: Vec<crate::spec::FieldError>,
+    /// Whether the result waits for its optimum's certificate (a certify unit).
+    certify: bool,
+}
+
+/// Where a search's optimum's certificate stands when the search itself is over.
+enum Certification {
+    /// Not asked for, or no unit for it is out and none is stored: ask for it.
+    Missing,
+    /// Its unit is out.
+    Running,
+    /// Stored: the certified strategy and its certificate.
+    Stored(usize, SearchCertificateDoc),
 }
 
 /// What a trial unit found, stored on the unit until the canonical search asks for it.
@@ -123,7 +135,7 @@ impl Planner {
     fn new(spec: &SearchSpec) -> Planner {
         let search = spec.search();
         let total = spec.max_trials.min(search.strategies().len()) as i64;
-        Planner { search, applied: 0, total, reported: None, warnings: spec.warnings.clone() }
+        Planner { search, applied: 0, total, reported: None, warnings: spec.warnings.clone(), certify: spec.certify }
     }
 
     fn tell(&mut self, new: &[TrialRow], measures: &[(i64, f64, i64)]) {
@@ -144,13 +156,23 @@ impl Planner {
         answers: &mut HashMap<usize, Answered>,
         pending: &Pending,
         bench: bool,
+        certification: Certification,
     ) -> (Vec<TrialRow>, Decision) {
         let mut adopted = Vec::new();
         loop {
             let s = &self.search;
             let decision = match s.ask() {
                 Ask::Done => {
-                    Decision::Done(crate::json::to_string(&SearchResultDoc::new(s).with_warnings(&self.warnings)))
+                    let doc = SearchResultDoc::new(s).with_warnings(&self.warnings);
+                    // A certified search completes once its optimum's certificate is stored.
+                    match (self.certify, s.outcome().optimum, certification) {
+                        (true, Some(optimum), Certification::Stored(certified, c)) if certified == optimum => {
+                            Decision::Done(crate::json::to_string(&doc.with_certificate(Some(c))))
+                        }
+                        (true, Some(_), Certification::Running) => Decision::Wait,
+                        (true, Some(optimum), _) => Decision::Unit(certify_unit(optimum)),
+                        _ => Decision::Done(crate::json::to_string(&doc)),
+                    }
                 }
                 // Only the certified search asks these, and its ties are final: any order will do.
                 Ask::Robustness { .. } => match s.ask_excluding(pending) {
@@ -219,6 +241,10 @@ fn trial_unit(s: &Search, strategy: usize, points: &[usize]) -> NewUnit {
         .unit(UnitKind::Trial, strategy as i64)
 }
 
+fn certify_unit(strategy: usize) -> NewUnit {
+    UnitPayload::Certify { strategy }.unit(UnitKind::Certify, strategy as i64)
+}
+
 fn robustness_unit(strategy: usize) -> NewUnit {
     UnitPayload::Robustness { strategy }.unit(UnitKind::Robustness, strategy as i64)
 }
@@ -272,6 +298,20 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
             }
         },
     };
+    // Read before the job's lock: a certificate stored meanwhile is found by the next plan (asking
+    // for it again then conflicts with its done unit and plans nothing).
+    let stored_certificate = match planner.certify {
+        true => units::results(db, &job.id, UnitKind::Certify).await?.into_iter().next(),
+        false => None,
+    };
+    let stored_certificate = match stored_certificate {
+        Some((seq, text)) => Some((
+            seq as usize,
+            serde_json::from_str::<SearchCertificateDoc>(&text)
+                .map_err(|e| anyhow::anyhow!("a corrupt certificate of job {}: {e}", job.id))?,
+        )),
+        None => None,
+    };
     let mut tx = db.begin().await?;
     let Some(locked) = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.filter(|j| j.plannable()) else {
         tx.rollback().await?;
@@ -281,20 +321,30 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
     let new = trials::after(&mut tx, &job.id, planner.applied).await?;
     let measures = grids::measures(&mut tx, &job.id).await?;
     let mut pending = Pending::default();
+    let mut certifying = false;
     for (kind, seq) in units::open(&mut tx, &job.id).await? {
         match kind {
             UnitKind::Trial => pending.trials.insert(seq as usize),
             UnitKind::Robustness => pending.robustness.insert(seq as usize),
+            UnitKind::Certify => {
+                certifying = true;
+                true
+            }
             _ => false,
         };
     }
+    let certification = match stored_certificate {
+        Some((strategy, c)) => Certification::Stored(strategy, c),
+        None if certifying => Certification::Running,
+        None => Certification::Missing,
+    };
     let answered = units::trial_answers(&mut tx, &job.id).await?;
     let bench = locked.oracle == crate::db::jobs::Oracle::Bench;
     let (mut planner, adopted, decision, progress) = jobs
         .compute(move || {
             let mut p = planner;
             p.tell(&new, &measures);
-            let (adopted, decision) = p.decide(&mut answers_of(answered), &pending, bench);
+            let (adopted, decision) = p.decide(&mut answers_of(answered), &pending, bench, certification);
             let progress = p.progress(matches!(decision, Decision::Done(_)));
             (p, adopted, decision, progress)
         })
@@ -404,6 +454,32 @@ pub(super) async fn robustness(run: UnitRun<'_>) -> Result<(Output, u64), Failur
         .map_err(|e| Failure::Job(format!("{e:#}")))??;
     let ran = grid.simulations as u64;
     Ok((Output::Robustness(grid), ran))
+}
+
+/// Certifies the time step of a search's optimum: its R_g and R_a coverage at converged outcomes.
+/// The unit stores the certificate only when done (a crash redoes it), and its simulations count
+/// in the job's like any unit's.
+pub(super) async fn certify(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let spec = run.spec::<SearchSpec>().await?;
+    let UnitRun { jobs, unit, cancel, .. } = run;
+    let UnitPayload::Certify { strategy } = UnitPayload::of(unit).map_err(Failure::Job)? else {
+        return Err(Failure::Job("a certify unit without a strategy".into()));
+    };
+    if strategy >= spec.problem.space.len() {
+        return Err(Failure::Job("a corrupt unit: no such strategy".into()));
+    }
+    let certificate = jobs
+        .compute(move || {
+            if build_strategy(&spec.problem, strategy).scenario.is_none() {
+                return Err(Failure::Job("an invalid strategy was certified".into()));
+            }
+            let control = Control { cancel: &cancel, progress: &|_, _| {} };
+            certify_strategy(&spec, strategy, &control).map_err(|_| Failure::Stopped)
+        })
+        .await
+        .map_err(|e| Failure::Job(format!("{e:#}")))??;
+    let ran = certificate.simulations;
+    Ok((Output::Certificate { result: crate::json::to_string(&certificate), simulations: ran as i64 }, ran))
 }
 
 /// A stored trial as the search's outcome type.

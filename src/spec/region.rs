@@ -315,6 +315,10 @@ grasp_document! {
         /// Evaluate under every model of a set (e.g. a calibration's confidence set) instead of one.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub model_set: Option<ModelSetDoc>,
+        /// Certify the time step: re-simulate the boundary of R_g and R_a at finer steps until two
+        /// successive steps agree, and report it in the result's `certificate` (default false).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub certify: Option<bool>,
     }
 }
 
@@ -395,6 +399,8 @@ pub struct RegionSpec {
     pub method: Method,
     /// The fingertip frictions of a model set (empty: the setup's own model alone).
     pub models: Vec<f64>,
+    /// Whether to certify the time step of the boundary of R_g and of R_a.
+    pub certify: bool,
 }
 
 impl RegionSpec {
@@ -444,9 +450,107 @@ impl RegionSpecDoc {
                 );
             }
         }
-        let spec =
-            (|| Some(RegionSpec { setup: setup?, lattice: lattice?, ra: ra?, method: method?, models: models? }))();
+        let certify = self.certify.unwrap_or(false);
+        check_certify_model_set(certify, self.model_set.is_some(), &mut errors);
+        let spec = (|| {
+            Some(RegionSpec { setup: setup?, lattice: lattice?, ra: ra?, method: method?, models: models?, certify })
+        })();
         errors.finish(spec)
+    }
+}
+
+/// Refuses `certify` beside a model set: a certificate converges one model's outcomes, and a robust
+/// region's letters mix every model's.
+pub(crate) fn check_certify_model_set(certify: bool, model_set: bool, errors: &mut Errors) {
+    if certify && model_set {
+        errors.push("/certify", "certifies one model's time step: leave out model_set or certify");
+    }
+}
+
+/// A checked point whose outcome a certificate changed, or that never agreed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct CertificateChangeDoc {
+    /// X (m).
+    pub x: f64,
+    /// Y (m).
+    pub y: f64,
+    /// Orientation (rad; on an (x, y, theta) lattice or a search's R_a with an orientation range).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub theta: Option<f64>,
+    /// The outcome letter at the nominal step.
+    pub before: String,
+    /// The converged outcome letter (the finest step's when it never agreed).
+    pub after: String,
+    /// The finer step of the first two successive steps that agreed, or the finest tried (s).
+    pub dt: f64,
+    /// Whether two successive steps agreed.
+    pub agreed: bool,
+}
+
+/// A region's time-step certificate (docs/formats/region.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct CertificateDoc {
+    /// The nominal step of the outcomes before certification (s).
+    pub dt: f64,
+    /// Cells and R_a points re-simulated at dt/2.
+    pub checked: u64,
+    /// Of them, cells on the boundary of R_g.
+    pub boundary: u64,
+    /// Of them, R_a lattice points.
+    pub ra: u64,
+    /// Checked points whose outcome changed.
+    pub changed: usize,
+    /// Checked points whose outcome never agreed at two successive steps within `max_halvings`.
+    pub unconverged: usize,
+    /// The finest step at which a checked outcome agreed with the step before it (s).
+    pub agreed_dt: f64,
+    /// Most halvings of dt tried per point.
+    pub max_halvings: u32,
+    /// Rounds of checking the cells that changed outcomes put on the boundary.
+    pub rounds: u32,
+    /// Whether no boundary cell was left unchecked.
+    pub settled: bool,
+    /// Boundary cells left unchecked when the rounds ran out (`max_rounds`).
+    pub unchecked: u64,
+    /// Most rounds allowed.
+    pub max_rounds: u32,
+    /// Simulations the certification ran.
+    pub simulations: u64,
+    /// Every checked point whose outcome changed or never agreed.
+    pub changes: Vec<CertificateChangeDoc>,
+}
+
+impl CertificateDoc {
+    /// The document of a certificate; `with_theta` writes each change's orientation.
+    pub fn new(c: &grasplab_search::certify::Certificate, with_theta: bool) -> Self {
+        CertificateDoc {
+            dt: c.dt,
+            checked: c.checked,
+            boundary: c.boundary,
+            ra: c.ra,
+            changed: c.changed(),
+            unconverged: c.unconverged(),
+            agreed_dt: c.agreed_dt,
+            max_halvings: c.params.max_halvings,
+            rounds: c.rounds,
+            settled: c.settled,
+            unchecked: c.unchecked,
+            max_rounds: c.params.max_rounds,
+            simulations: c.simulations,
+            changes: c
+                .changes
+                .iter()
+                .map(|ch| CertificateChangeDoc {
+                    x: ch.pose.x,
+                    y: ch.pose.y,
+                    theta: with_theta.then_some(ch.pose.theta),
+                    before: ch.before.letter().to_string(),
+                    after: ch.after.letter().to_string(),
+                    dt: ch.dt,
+                    agreed: ch.agreed,
+                })
+                .collect(),
+        }
     }
 }
 
@@ -529,6 +633,10 @@ pub struct RegionResultDoc {
     /// hold the robust R_g, the points every model grasps).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub model_set: Option<ModelSetResultDoc>,
+    /// With `certify`: the time-step certificate of the boundary of R_g and of R_a (`rows` and
+    /// `layers` then hold the converged outcomes, `ra_covered` is checked on them).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<CertificateDoc>,
     /// Valid but implausible values of the spec, each at its pointer (an angular rate that looks
     /// like degrees per second); absent when there are none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -614,6 +722,7 @@ impl RegionResultDoc {
                 saved: region.stats.saved(),
             },
             model_set: None,
+            certificate: None,
             warnings: Vec::new(),
         }
     }
@@ -628,8 +737,7 @@ pub fn evaluate_region_spec(
 ) -> Result<(Region, RegionResultDoc), grasplab_search::Cancelled> {
     if spec.models.is_empty() {
         let region = grasplab_search::evaluate(&spec.setup.scenario, &spec.lattice, spec.method, control)?;
-        let doc = region_result(spec, &region, control)?;
-        return Ok((region, doc));
+        return region_result(spec, region, control);
     }
     let robust = grasplab_search::robust::evaluate_models(
         &spec.setup.scenario,
@@ -656,28 +764,45 @@ pub fn evaluate_region_spec(
 /// R_a points checked per batch (between cancellation checks) when a region's coverage is computed.
 const COVERAGE_BATCH: usize = 256;
 
-/// The RegionResult of an evaluated one-model region, its R_a coverage checked with every failing
-/// point listed: shared by [`evaluate_region_spec`] and the service's unit that puts a region together
-/// from its ranges.
+/// The RegionResult of an evaluated one-model region, its time step certified when the spec asks
+/// for it and its R_a coverage checked with every failing point listed: shared by
+/// [`evaluate_region_spec`] and the service's unit that puts a region together from its ranges.
+/// Returns the region to store (the converged one when certified).
 pub fn region_result(
     spec: &RegionSpec,
-    region: &Region,
+    region: Region,
     control: &grasplab_search::Control<'_>,
-) -> Result<RegionResultDoc, grasplab_search::Cancelled> {
+) -> Result<(Region, RegionResultDoc), grasplab_search::Cancelled> {
     use grasplab_search::coverage::{self, Mode};
+    if spec.certify {
+        let points = spec.ra_points();
+        let scenario = &spec.setup.scenario;
+        let certified = grasplab_search::certify::certify(scenario, &region, &points, &CERTIFY_PARAMS, control)?;
+        let coverage = spec.ra.as_ref().map(|_| certified.coverage(&points));
+        let mut doc = RegionResultDoc::new(spec, &certified.region, coverage.as_ref());
+        let with_theta = spec.lattice.theta.is_some() || spec.ra.as_ref().is_some_and(ErrorRegion::has_orientation);
+        doc.stats.simulations += certified.certificate.simulations;
+        doc.certificate = Some(CertificateDoc::new(&certified.certificate, with_theta));
+        return Ok((certified.region, doc));
+    }
     let coverage = match spec.ra {
         Some(_) => Some(coverage::check(
             &spec.setup.scenario,
             &spec.ra_points(),
-            Some(region),
+            Some(&region),
             Mode::AllFailures,
             COVERAGE_BATCH,
             control,
         )?),
         None => None,
     };
-    Ok(RegionResultDoc::new(spec, region, coverage.as_ref()))
+    let doc = RegionResultDoc::new(spec, &region, coverage.as_ref());
+    Ok((region, doc))
 }
+
+/// The limits of every certificate: the crate's defaults (4 halvings, down to dt/16; 8 rounds).
+pub const CERTIFY_PARAMS: grasplab_search::certify::Params =
+    grasplab_search::certify::Params { max_halvings: 4, max_rounds: 8 };
 
 /// Parses and validates a RegionSpec document.
 pub fn parse_region_spec(text: &[u8]) -> Result<RegionSpec, Invalid> {

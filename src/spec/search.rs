@@ -143,6 +143,10 @@ grasp_document! {
         /// Require R_a ⊆ R_g under every model of this set (e.g. a calibration's confidence set).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub model_set: Option<super::ModelSetDoc>,
+        /// Certify the time step of the optimum's R_g and of its R_a coverage (the result's
+        /// `certificate`; default false).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub certify: Option<bool>,
     }
 }
 
@@ -168,6 +172,8 @@ pub struct SearchSpec {
     /// Valid but implausible values (an angular rate that looks like degrees per second), reported
     /// in the result.
     pub warnings: Vec<super::FieldError>,
+    /// Whether to certify the time step of the optimum's R_g and of its R_a coverage.
+    pub certify: bool,
 }
 
 impl SearchSpec {
@@ -244,6 +250,8 @@ impl SearchSpecDoc {
             Some(m) => m.frictions("/model_set", &mut errors),
             None => Some(Vec::new()),
         };
+        let certify = self.certify.unwrap_or(false);
+        super::region::check_certify_model_set(certify, self.model_set.is_some(), &mut errors);
         let spec = (|| {
             let (setup, ra, step, theta_step, ra_theta, ra_points): (Setup, _, _, _, _, _) = result?;
             Some(SearchSpec {
@@ -263,6 +271,7 @@ impl SearchSpecDoc {
                 max_trials: max_trials?,
                 force_unit: setup.force_unit,
                 warnings: [setup.warnings, self.space_warnings()].concat(),
+                certify,
             })
         })();
         errors.finish(spec)
@@ -570,9 +579,76 @@ pub struct SearchResultDoc {
     /// R_a's lattice points at `grid_step`, checked in every feasible trial: the resolution to judge
     /// the result by.
     pub ra_points: usize,
+    /// With `certify`: the time-step certificate of the optimum's R_g and its R_a coverage at the
+    /// converged outcomes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<SearchCertificateDoc>,
     /// Valid but implausible values of the spec, each at its pointer; absent when there are none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<super::FieldError>,
+}
+
+/// The certificate of a search's optimum (docs/formats/search.md): its whole R_g on the robustness
+/// lattice (`grid_step` around the goal), its boundary and R_a certified.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct SearchCertificateDoc {
+    /// The optimum's strategy parameters, which the certificate is about.
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
+    pub params: ParamsDoc,
+    /// Whether R_a ⊆ R_g at the converged outcomes.
+    pub ra_covered: bool,
+    /// The R_a points that fail at the converged outcomes, `[x, y]` or `[x, y, theta]`.
+    pub ra_failures: Vec<Vec<f64>>,
+    /// Permissible points of the optimum's R_g at the converged outcomes.
+    pub permissible: usize,
+    /// Lattice points of that R_g.
+    pub total: usize,
+    /// Simulations in all: the R_g at the nominal step and the certificate's.
+    pub simulations: u64,
+    /// The region's certificate.
+    pub region: super::CertificateDoc,
+}
+
+/// Evaluates the optimum's R_g on its robustness lattice and certifies its time step with R_a's
+/// points: the one use case behind `certify` in `grasplab search` and the service's certify unit.
+/// `None` without an optimum.
+pub fn certify_optimum(
+    spec: &SearchSpec,
+    search: &Search,
+    control: &grasplab_search::Control<'_>,
+) -> Result<Option<SearchCertificateDoc>, grasplab_search::Cancelled> {
+    let Some(optimum) = search.outcome().optimum else { return Ok(None) };
+    certify_strategy(spec, optimum, control).map(Some)
+}
+
+/// [`certify_optimum`] for the strategy of index `strategy` (which must be valid).
+pub fn certify_strategy(
+    spec: &SearchSpec,
+    strategy: usize,
+    control: &grasplab_search::Control<'_>,
+) -> Result<SearchCertificateDoc, grasplab_search::Cancelled> {
+    let problem = &spec.problem;
+    let st = grasplab_search::search::build_strategy(problem, strategy);
+    let scenario = st.scenario.as_ref().expect("a search's optimum is a valid strategy");
+    let lattice = grasplab_search::search::robustness_lattice(problem, scenario);
+    let region = grasplab_search::evaluate(scenario, &lattice, grasplab_search::Method::Full, control)?;
+    let certified =
+        grasplab_search::certify::certify(scenario, &region, &problem.ra_points, &super::CERTIFY_PARAMS, control)?;
+    let coverage = certified.coverage(&problem.ra_points);
+    let with_theta = problem.theta_step.is_some();
+    Ok(SearchCertificateDoc {
+        params: ParamsDoc(st.params.iter().map(|(p, v)| (p.name(), *v)).collect()),
+        ra_covered: coverage.covered,
+        ra_failures: coverage
+            .failures
+            .iter()
+            .map(|(_, p, _)| if with_theta { vec![p.x, p.y, p.theta] } else { vec![p.x, p.y] })
+            .collect(),
+        permissible: certified.region.permissible(),
+        total: lattice.len(),
+        simulations: region.stats.simulated + certified.certificate.simulations,
+        region: super::CertificateDoc::new(&certified.certificate, with_theta),
+    })
 }
 
 impl SearchResultDoc {
@@ -620,8 +696,16 @@ impl SearchResultDoc {
             space_size: search.strategies().len(),
             grid_step: problem.step,
             ra_points: problem.ra_points.len(),
+            certificate: None,
             warnings: Vec::new(),
         }
+    }
+
+    /// The document with its optimum's certificate, whose simulations count in `evaluations`.
+    pub fn with_certificate(mut self, certificate: Option<SearchCertificateDoc>) -> Self {
+        self.evaluations += certificate.as_ref().map_or(0, |c| c.simulations);
+        self.certificate = certificate;
+        self
     }
 
     /// The document with its spec's warnings.

@@ -33,6 +33,7 @@ macro_rules! on_both_backends {
 
 mod api;
 mod calibration;
+mod certify;
 mod cli;
 mod crash;
 mod dashboard_types;

@@ -3,7 +3,7 @@
 // parameter-space scatter, and bench outcomes over the simulated boundary (Fig. 14).
 
 import * as Plot from '@observablehq/plot';
-import type { CalibrationResult, CheckedOutcome, Contact, Geometry, GridResult, Point, RegionResult, Trial } from './types';
+import type { CalibrationResult, CertificateChange, CheckedOutcome, Contact, Geometry, GridResult, Point, RegionResult, Trial } from './types';
 import { factor, label as ul, paramQuantity, toShown, unitOf } from './units';
 
 /** Plot units per metre: the chosen length unit, read when a figure is drawn. */
@@ -166,6 +166,9 @@ export function regionPlot(o: RegionPlotOptions): (SVGSVGElement | HTMLElement) 
   const failures = (o.result.ra_failures ?? []).filter(
     (p) => p.length < 3 || Math.abs(p[2] - theta) < 1e-9,
   );
+  const changes = (o.result.certificate?.changes ?? []).filter(
+    (c) => c.theta === undefined || Math.abs(c.theta - theta) < 1e-9,
+  );
   const g = o.geometry;
   const marks: Plot.Markish[] = [
     Plot.rect(cells, {
@@ -186,6 +189,17 @@ export function regionPlot(o: RegionPlotOptions): (SVGSVGElement | HTMLElement) 
           symbol: 'times',
           stroke: '#c62828',
           r: 3,
+        })
+      : null,
+    // Cells whose outcome the time-step certificate changed (or that never agreed): ringed.
+    changes.length
+      ? Plot.dot(changes, {
+          x: (c: CertificateChange) => c.x * L(),
+          y: (c: CertificateChange) => c.y * L(),
+          r: 4,
+          stroke: (c: CertificateChange) => (c.agreed ? '#6a1b9a' : '#ff6f00'),
+          strokeWidth: 1.5,
+          fill: 'none',
         })
       : null,
     ...(o.extra ?? []),

@@ -118,6 +118,51 @@ export interface RegionResult {
   boundary?: Point[][];
   boundaries?: Point[][][];
   stats?: Record<string, unknown>;
+  /** With `certify`: the time-step certificate (the rows then hold the converged outcomes). */
+  certificate?: Certificate;
+}
+
+/** A checked point whose outcome the certificate changed, or that never agreed. */
+export interface CertificateChange {
+  x: number;
+  y: number;
+  theta?: number;
+  /** Outcome letter at the nominal step. */
+  before: string;
+  /** Converged outcome letter. */
+  after: string;
+  /** The finer step of the first two successive steps that agreed (s). */
+  dt: number;
+  agreed: boolean;
+}
+
+/** Which cells on R_g's boundary and in R_a were re-simulated at finer steps, and what changed. */
+export interface Certificate {
+  dt: number;
+  checked: number;
+  boundary: number;
+  ra: number;
+  changed: number;
+  unconverged: number;
+  agreed_dt: number;
+  max_halvings: number;
+  rounds: number;
+  settled: boolean;
+  unchecked: number;
+  max_rounds: number;
+  simulations: number;
+  changes: CertificateChange[];
+}
+
+/** The certificate of a search's optimum: its R_g's boundary and R_a certified. */
+export interface SearchCertificate {
+  params: Record<string, number>;
+  ra_covered: boolean;
+  ra_failures: number[][];
+  permissible: number;
+  total: number;
+  simulations: number;
+  region: Certificate;
 }
 
 /** What every job's document says of it, whatever its kind. */
@@ -171,6 +216,8 @@ export interface SearchResult {
   grid_step: number;
   /** R_a's lattice points at `grid_step`, checked in every feasible trial. */
   ra_points: number;
+  /** With `certify`: the optimum's time-step certificate. */
+  certificate?: SearchCertificate;
 }
 
 export interface Proposal {

@@ -12,7 +12,7 @@ import { SpecField } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import type * as Plot from '@observablehq/plot';
 import { type Cell, dataPoint, layerCount, layerTheta, nearestCell, regionPlot } from '../plots';
-import type { Geometry, Pose, RegionJob, RegionResult } from '../types';
+import type { Certificate, Geometry, Pose, RegionJob, RegionResult } from '../types';
 import { type Units, getUnits, label as ul, show, siOf, unitOf, useQuantity, useUnitText, useUnits } from '../units';
 
 function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
@@ -31,6 +31,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [thetaStep, setThetaStep] = useUnitText(['angle'], '');
   const [dt, setDt] = useState('0.001');
   const [method, setMethod] = useState<'full' | 'adaptive'>('full');
+  const [certify, setCertify] = useState<'no' | 'yes'>('no');
   const support = useSupport();
   const L = unitOf('length', units);
   const A = unitOf('angle', units);
@@ -51,6 +52,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
     const sup = support.build();
     if (sup) body.support = sup;
     if (method === 'adaptive') body.evaluation = { method: 'adaptive' };
+    if (certify === 'yes') body.certify = true;
     return body;
   };
   return (
@@ -84,6 +86,13 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
             onChange={setMethod}
             options={{ full: 'full lattice', adaptive: 'adaptive (refine where outcomes differ)' }}
           />
+          <SelectField
+            label="Certify the time step"
+            pointer="/certify"
+            value={certify}
+            onChange={setCertify}
+            options={{ no: 'no', yes: 'yes (re-simulate R_g’s boundary and R_a at dt/2, dt/4, …)' }}
+          />
         </div>
         <div class="row">
           <TextField
@@ -113,6 +122,47 @@ export function latticeText(r: RegionResult, u: Units = getUnits()): string {
   const count = r.ntheta ?? r.layers?.length;
   const layers = count ? ` × ${count} at ${show('angle', r.theta_step ?? 0, u)}` : '';
   return `${r.grid.nx} × ${r.grid.ny} at ${show('length', r.grid.step, u)}${layers}`;
+}
+
+/** A time-step certificate in one line: what was re-simulated, what changed, the step they agreed at. */
+export function certificateText(c: Certificate): string {
+  const parts = [
+    `${c.checked} points re-simulated at dt/2 (${c.boundary} on the boundary, ${c.ra} in R_a)`,
+    `${c.changed} changed`,
+  ];
+  if (c.unconverged) parts.push(`${c.unconverged} never agreed by dt/${2 ** c.max_halvings}`);
+  parts.push(`agreed by dt = ${c.agreed_dt.toExponential(3)} s`);
+  if (!c.settled) parts.push(`${c.unchecked} boundary cells left unchecked`);
+  return parts.join(', ');
+}
+
+/** The certificate's badge and line, changed cells listed (ringed on the figure). */
+export function CertificateFacts({ c }: { c: Certificate }) {
+  const units = useUnits();
+  const ok = c.changed === 0 && c.unconverged === 0 && c.settled;
+  return (
+    <div class="wide certificate">
+      <dt>Time step</dt>
+      <dd>
+        <span class={`badge ${ok ? 'ok' : 'warn'}`}>{ok ? 'certified, nothing changed' : c.unconverged || !c.settled ? 'not fully converged' : 'certified, corrected'}</span>{' '}
+        <span class="certificate-line">{certificateText(c)}</span>
+        {c.changes.length > 0 && (
+          <details>
+            <summary>{c.changes.length} cells ringed on the figure</summary>
+            <ul class="certificate-changes">
+              {c.changes.map((ch) => (
+                <li>
+                  ({show('length', ch.x, units)}, {show('length', ch.y, units)}
+                  {ch.theta !== undefined ? `, ${show('angle', ch.theta, units)}` : ''}): {ch.before} → {ch.after}
+                  {ch.agreed ? ` at dt = ${ch.dt.toExponential(3)} s` : ' (never agreed)'}
+                </li>
+              ))}
+            </ul>
+          </details>
+        )}
+      </dd>
+    </div>
+  );
 }
 
 export function regionSummary(r: RegionResult | null, u: Units = getUnits()): string {
@@ -309,6 +359,7 @@ export function RegionPage({ id }: { id: string }) {
                   <dt>Lattice</dt>
                   <dd class="lattice">{latticeText(r)}</dd>
                 </div>
+                {r.certificate && <CertificateFacts c={r.certificate} />}
               </dl>
             )}
             <Exports

@@ -14,7 +14,7 @@ import { useGet, usePolledJob } from '../hooks';
 import { objectivePlot, paramPlot, simulationsPlot } from '../plots';
 import { label as ul, show, siOf, useQuantity, useUnits } from '../units';
 import type { Optimum, Page, Proposal, SearchJob, Trial } from '../types';
-import { RegionFigure } from './Regions';
+import { CertificateFacts, RegionFigure } from './Regions';
 
 function SearchForm({ onCreated }: { onCreated: (id: string) => void }) {
   const [objectId, setObjectId] = useState('');
@@ -449,6 +449,16 @@ export function SearchPage({ id }: { id: string }) {
                 <dt>Ties</dt>
                 <dd>{j.result.ties.length}</dd>
               </div>
+              {j.result.certificate && (
+                <div class="wide">
+                  <dt>Optimum's R_a ⊆ R_g after certification</dt>
+                  <dd class="certified-coverage">
+                    {j.result.certificate.ra_covered ? 'yes' : `no (${j.result.certificate.ra_failures.length} points fail)`};{' '}
+                    {j.result.certificate.permissible} of {j.result.certificate.total} points permissible
+                  </dd>
+                </div>
+              )}
+              {j.result.certificate && <CertificateFacts c={j.result.certificate.region} />}
             </dl>
           )}
           <Exports
