@@ -426,6 +426,8 @@ impl<'a> DiscRun<'a> {
             evaluations: self.evaluations,
             ambiguous: 0,
             wedged: false,
+            // Uniform support has no feet to pivot on, so no singular instant to cross.
+            singular_crossings: 0,
         }
     }
 
