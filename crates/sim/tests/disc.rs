@@ -26,7 +26,7 @@ fn agree(fast: &SimResult, general: &SimResult) -> bool {
     fast.outcome == general.outcome
         && (fast.time - general.time).abs() <= SAME_RESULT
         && (fast.final_pose.translation() - general.final_pose.translation()).norm() <= SAME_RESULT
-        && fast.final_pose.theta == general.final_pose.theta
+        && (fast.final_pose.theta - general.final_pose.theta).abs() <= SAME_RESULT
         && (fast.steps, fast.evaluations, fast.wedged) == (general.steps, general.evaluations, general.wedged)
 }
 

@@ -24,6 +24,9 @@ use nalgebra::{Matrix2, Vector2};
 /// The disc's centre (the integrated state; its orientation never changes).
 type Centre = Vector2<f64>;
 
+/// An instant of a step for onset checks: its time, the disc's centre and the hand's phase.
+type CentreInstant = (f64, Centre, (f64, f64));
+
 /// Whether a scenario takes the disc path: a disc under uniform pressure with frictionless fingertips.
 pub(super) fn applies(s: &Scenario) -> bool {
     matches!(s.object.shape, Shape::Disc { .. })
@@ -267,7 +270,7 @@ impl<'a> DiscRun<'a> {
             let (l0, l1) = match i1 {
                 None => {
                     let g = cs[i0].normal.norm_squared();
-                    if !(g > 0.0) {
+                    if g.is_nan() || g <= 0.0 {
                         return None;
                     }
                     (cs[i0].b / g, 0.0)
@@ -530,13 +533,13 @@ impl<'a> DiscRun<'a> {
         let penetration = self.reach;
         let mut earliest: Option<(f64, usize)> = None;
         let reach_speed = self.speed_bound + f0.norm().max(f1.norm()) + 0.0 * self.length;
-        let mut samples: Option<[(f64, Centre, (f64, f64)); ONSET_SAMPLES]> = None;
+        let mut samples: Option<[CentreInstant; ONSET_SAMPLES]> = None;
         let at = |tau: f64, y: &Centre| (t + tau, *y, self.phase_at(t + tau));
         for j in 0..self.fingers {
             if skip & (1 << j) != 0 || self.mode & (1 << j) != 0 {
                 continue;
             }
-            let gap = |(tt, c, phase): &(f64, Centre, (f64, f64))| {
+            let gap = |(tt, c, phase): &CentreInstant| {
                 let p = self.motion.finger_at_phase(j, *tt, *phase).0;
                 self.gap_between(c, p)
             };
