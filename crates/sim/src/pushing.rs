@@ -575,13 +575,12 @@ fn solve_pivot(p: &Scaled<'_>, k: usize) -> Option<Candidate> {
     let tol = PRIMAL_TOLERANCE * p.b_scale;
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     let mut alpha = [0.0; MAX_CONTACTS];
-    for j in 0..p.m {
-        alpha[j] = p.rows[j].dot(&c);
-        let b = p.b[j];
-        if alpha[j] > 0.0 {
-            lo = lo.max(b / alpha[j]);
-        } else if alpha[j] < 0.0 {
-            hi = hi.min(b / alpha[j]);
+    for ((a, row), &b) in alpha.iter_mut().zip(&p.rows).zip(&p.b).take(p.m) {
+        *a = row.dot(&c);
+        if *a > 0.0 {
+            lo = lo.max(b / *a);
+        } else if *a < 0.0 {
+            hi = hi.min(b / *a);
         } else if b > tol {
             return None;
         }

@@ -192,6 +192,8 @@ fn fingers_never_tunnel_into_the_fig7_rectangle_from_the_poses_where_they_once_d
         (0.005554894464208835, 0.008055480980183284, -0.05518101539078228),
         (-0.005910214166187416, -0.0014155206809424307, -0.060778995131801204),
         (-0.008204715877768316, 0.00033208692195416643, -0.2609044982529847),
+        // Jammed between two fingers from opposite sides, where one step's end overlapped by 2.4e-7 m.
+        (-0.011323634118046618, -0.006640049307239109, -0.10286845457353472),
     ] {
         let s = fig7().with_initial_pose(Pose::new(x, y, theta));
         let mut steps = GapObserver::new(&s, false);

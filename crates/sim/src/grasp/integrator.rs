@@ -308,8 +308,15 @@ impl<'a> Integrator<'a> {
                             let event_mask = event.map_or(0, |j| 1 << j);
                             let within = self.mode | self.mode_at(&y5, t + h_try) | event_mask;
                             let mut projected = y5;
-                            if self.project(&mut projected, t + h_try, within, event)
-                                && self.displacement(&y5, &projected) > self.slide() * MAX_PROJECTION_FRACTION
+                            let moved = self.project(&mut projected, t + h_try, within, event);
+                            // A projection that cannot close an overlap (two fingers squeezing the
+                            // object from opposite sides) means the hand moved too far into a jam:
+                            // shorter steps approach the instant it blocks.
+                            let overlap = (0..self.fingers())
+                                .filter(|j| within & (1 << j) != 0)
+                                .any(|j| self.gap(j, &projected, t + h_try) < -self.reach);
+                            if overlap
+                                || moved && self.displacement(&y5, &projected) > self.slide() * MAX_PROJECTION_FRACTION
                             {
                                 rejected = true;
                                 event = None;
