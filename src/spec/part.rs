@@ -101,12 +101,13 @@ pub struct PartDoc {
     pub flattened: Vec<[f64; 2]>,
 }
 
-/// Printed coordinates are rounded to this (m): a nanometre, far below any drawing's precision and
-/// the simulator's contact tolerances, and it keeps the document readable.
-const COORDINATE_QUANTUM: f64 = 1e-9;
+/// Printed coordinates are rounded to 1/this of a metre: a nanometre, far below any drawing's
+/// precision and the simulator's contact tolerances, and it keeps the document readable.
+const COORDINATES_PER_METRE: f64 = 1e9;
 
 fn rounded(p: [f64; 2]) -> [f64; 2] {
-    let r = |v: f64| (v / COORDINATE_QUANTUM).round() * COORDINATE_QUANTUM;
+    // Dividing by the whole number gives the double nearest the decimal, which prints short.
+    let r = |v: f64| (v * COORDINATES_PER_METRE).round() / COORDINATES_PER_METRE;
     let (x, y) = (r(p[0]), r(p[1]));
     // -0 prints as "-0.0".
     [x + 0.0, y + 0.0]
