@@ -131,7 +131,9 @@ pub fn first_crossing(contours: &[Vec<Point>]) -> Option<(usize, usize, usize, u
                     // Consecutive edges share their common vertex; they cross only if they fold back
                     // onto each other, which the removal of repeated and collinear points rules out
                     // except for a spike, caught as zero-area folding below.
-                    if folds_back(e.a, e.b, f.a, f.b) {
+                    // The later edge starts where the earlier one ends.
+                    let folds = if (i + 1) % n == m { folds_back(e.a, e.b, f.b) } else { folds_back(f.a, f.b, e.b) };
+                    if folds {
                         return Some((f.contour, m.min(i), e.contour, m.max(i)));
                     }
                     continue;
@@ -147,16 +149,9 @@ pub fn first_crossing(contours: &[Vec<Point>]) -> Option<(usize, usize, usize, u
     None
 }
 
-/// Whether two consecutive edges (sharing a vertex) overlap along a line: the path turns back on itself.
-fn folds_back(a: Point, b: Point, c: Point, d: Point) -> bool {
-    // The shared vertex, and the two other ends.
-    let (shared, p, q) = if b == c {
-        (b, a, d)
-    } else if d == a {
-        (a, b, c)
-    } else {
-        return false;
-    };
+/// Whether the path `p` -> `shared` -> `q` turns straight back on itself: consecutive edges that
+/// overlap along a line.
+fn folds_back(p: Point, shared: Point, q: Point) -> bool {
     let (u, v) = (sub(p, shared), sub(q, shared));
     orient(shared, p, q) == 0.0 && dot(u, v) > 0.0
 }

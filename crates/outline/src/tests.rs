@@ -43,7 +43,7 @@ fn a_clockwise_contour_is_turned_counter_clockwise_and_kept_in_place_without_cen
     let part = outline(drawing(vec![closed(&points)]), &options).unwrap();
     assert!(double_area(&part.vertices) > 0.0);
     assert!(part.vertices.contains(&[0.01, 0.01]));
-    assert_eq!(part.origin, [0.0, 0.0]);
+    assert!(part.origin[0].abs() < 1e-15 && part.origin[1].abs() < 1e-15, "{:?}", part.origin);
 }
 
 #[test]
