@@ -26,7 +26,7 @@ fn small_certified_search() -> Value {
     spec["grid_step"] = json!(0.002);
     spec["space"] = json!({
         "l_dot": {"min": -0.003, "max": -0.002, "step": 0.001},
-        "theta_dot": {"min": 0.0, "max": 0.7853981634, "step": 0.7853981634},
+        "theta_dot": {"min": 0.0, "max": std::f64::consts::FRAC_PI_4, "step": std::f64::consts::FRAC_PI_4},
         "l0": {"min": 0.026, "max": 0.03, "step": 0.004}
     });
     spec["method"] = json!("exhaustive");
