@@ -433,6 +433,8 @@ impl DesignSpecDoc {
             seed: 1,
             max_trials: None,
             model_set: part.model_set.clone(),
+            // A design compares hands by their optima; certifying each part's optimum is a search's option.
+            certify: None,
         }
     }
 }
