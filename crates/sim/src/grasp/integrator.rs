@@ -217,7 +217,7 @@ impl<'a> Integrator<'a> {
             if t >= self.t_end {
                 break End::Finished;
             }
-            if self.steps >= self.params.max_steps {
+            if self.steps >= self.params.max_steps || observer.should_stop() {
                 break End::Timeout;
             }
             if self.mode == 0 {

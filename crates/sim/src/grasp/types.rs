@@ -293,6 +293,12 @@ pub trait Observer {
     }
     /// Called at t = 0, after every step, at events, and at `sample_interval` spacing.
     fn record(&mut self, t: f64, pose: Pose, fingers: &[Vec2], contacts: &[ContactForce]);
+    /// Whether the run should end now; asked once per step, even when the observer is not
+    /// [`enabled`](Observer::enabled). `true` ends it as a [`Outcome::Timeout`] at that step: a caller
+    /// that stops a run (its request has gone) has no use for the result.
+    fn should_stop(&mut self) -> bool {
+        false
+    }
 }
 
 /// An observer that records nothing (the fast path).
