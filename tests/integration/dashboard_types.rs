@@ -27,6 +27,8 @@ const MIRRORS: &[(&str, &[&str])] = &[
     ("RegionResult", &["RegionResultDoc"]),
     ("JobFields", &["JobFields"]),
     ("RegionJob", &["RegionJobDoc"]),
+    ("RegionSummary", &["RegionSummaryDoc"]),
+    ("RegionListItem", &["RegionListItemDoc"]),
     ("Trial", &["TrialDoc"]),
     ("SearchResult", &["SearchResultDoc"]),
     ("Proposal", &["ProposalDoc"]),

@@ -140,6 +140,27 @@ export interface RegionJob extends JobFields {
   spec: Record<string, unknown>;
 }
 
+/** A region result as a job list shows it: counts only (`ra_failures` is how many points fail). */
+export interface RegionSummary {
+  grid: GridResult;
+  theta0?: number;
+  theta_step?: number;
+  ntheta?: number;
+  area?: number;
+  volume?: number;
+  permissible: number;
+  total: number;
+  ra_covered: boolean | null;
+  ra_failures: number;
+  stats?: Record<string, unknown>;
+}
+
+/** A region job as a list shows it. */
+export interface RegionListItem extends JobFields {
+  result: RegionSummary | null;
+  spec: Record<string, unknown>;
+}
+
 export interface Trial {
   index: number;
   params: Record<string, number>;

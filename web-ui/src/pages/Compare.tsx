@@ -5,14 +5,14 @@ import type { ComponentChildren } from 'preact';
 import { useLocation } from 'preact-iso';
 import { ErrorNote, Loading, pct, shortId, when } from '../components/common';
 import { useGet } from '../hooks';
-import type { Comparison, Geometry, Page, RegionJob, Verification } from '../types';
+import type { Comparison, Geometry, Page, RegionJob, RegionListItem, Verification } from '../types';
 import { RegionFigure, goalOf, regionSummary } from './Regions';
 import { AgreementTable, BenchFigure } from './Verifications';
 import { useUnits } from '../units';
 
 function Picker({ id, label, value, onChange }: { id: string; label: string; value: string; onChange: (v: string) => void }) {
   useUnits();
-  const regions = useGet<Page<RegionJob>>('/api/regions', { status: 'completed', limit: 200 });
+  const regions = useGet<Page<RegionListItem>>('/api/regions', { status: 'completed', limit: 200 });
   const verifications = useGet<Page<Verification>>('/api/verifications', { limit: 200 });
   return (
     <div class="field">

@@ -1,6 +1,6 @@
 import { StatusBadge, fmt, shortId, when } from '../components/common';
 import { useGet } from '../hooks';
-import type { Page, RegionJob, SearchJob, Verification } from '../types';
+import type { Page, RegionListItem, SearchJob, Verification } from '../types';
 import { regionSummary } from './Regions';
 import { useUnits } from '../units';
 
@@ -16,7 +16,7 @@ function Count({ path, label, href }: { path: string; label: string; href: strin
 
 export function Home() {
   useUnits();
-  const regions = useGet<Page<RegionJob>>('/api/regions', { limit: 5 });
+  const regions = useGet<Page<RegionListItem>>('/api/regions', { limit: 5 });
   const searches = useGet<Page<SearchJob>>('/api/searches', { limit: 5 });
   const verifications = useGet<Page<Verification>>('/api/verifications', { limit: 5 });
   return (

@@ -12,7 +12,7 @@ import { SpecField } from '../components/SpecSelect';
 import { useGet, usePolledJob } from '../hooks';
 import type * as Plot from '@observablehq/plot';
 import { type Cell, dataPoint, layerCount, layerTheta, nearestCell, regionPlot } from '../plots';
-import type { Geometry, Pose, RegionJob, RegionResult } from '../types';
+import type { Geometry, Pose, RegionJob, RegionListItem, RegionResult } from '../types';
 import { type Units, getUnits, label as ul, show, siOf, unitOf, useQuantity, useUnitText, useUnits } from '../units';
 
 function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
@@ -103,7 +103,7 @@ function RegionForm({ onCreated }: { onCreated: (id: string) => void }) {
 }
 
 /** R_g's area (2-D) or volume (3-D) in the chosen units. */
-export function measureText(r: RegionResult, u: Units = getUnits()): string {
+export function measureText(r: { area?: number; volume?: number }, u: Units = getUnits()): string {
   return r.volume !== undefined ? show('volume', r.volume, u) : show('area', r.area, u);
 }
 
@@ -115,7 +115,10 @@ export function latticeText(r: RegionResult, u: Units = getUnits()): string {
   return `${r.grid.nx} × ${r.grid.ny} at ${show('length', r.grid.step, u)}${layers}`;
 }
 
-export function regionSummary(r: RegionResult | null, u: Units = getUnits()): string {
+export function regionSummary(
+  r: { permissible: number; total: number; area?: number; volume?: number } | null,
+  u: Units = getUnits(),
+): string {
   if (!r) return '—';
   return `${r.permissible} / ${r.total} permissible, ${measureText(r, u)}`;
 }
@@ -126,7 +129,7 @@ export function RegionsPage() {
       <h1>Permissible regions R_g</h1>
       <div class="two-col">
         <LaunchCard kind="regions" label="How to describe the region job" submitLabel="Launch region job" form={RegionForm} />
-        <JobList<RegionJob>
+        <JobList<RegionListItem>
           title="Region jobs"
           kind="regions"
           label="Job"
