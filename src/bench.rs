@@ -11,13 +11,15 @@
 //! model, every other outcome is compared with the region's.
 
 use crate::spec::BenchOutcome;
+use crate::spec::simulate_until;
 use grasplab_search::agreement::{Confusion, Verdict, lattice_index};
 use grasplab_search::{Lattice, Region};
 use grasplab_sim::geometry::Pose;
-use grasplab_sim::grasp::{Outcome, Scenario, simulate_at};
+use grasplab_sim::grasp::{Outcome, Scenario};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Most disagreeing poses listed in an agreement (the counts cover all).
 pub const MAX_LISTED: usize = 1000;
@@ -78,16 +80,20 @@ pub fn check(
     scenario: &Scenario,
     models: &BTreeMap<String, Scenario>,
     outcomes: &[BenchOutcome],
+    cancel: &AtomicBool,
 ) -> Vec<CheckedOutcome> {
     outcomes
         .par_iter()
         .map(|o| {
             let model = models.get_key_value(&o.fingertip);
             let index = if model.is_some() { None } else { lattice_point(&region.lattice, &o.pose) };
+            // Once the caller has gone, the poses left are not simulated and the one running stops
+            // at its next step: the result is dropped.
             let simulated = match (index, model) {
                 (Some(i), _) => region.outcome(i),
-                (None, Some((_, s))) => simulate_at(s, o.pose).outcome,
-                (None, None) => simulate_at(scenario, o.pose).outcome,
+                _ if cancel.load(Ordering::Relaxed) => Outcome::Timeout,
+                (None, Some((_, s))) => simulate_until(s, o.pose, cancel).outcome,
+                (None, None) => simulate_until(scenario, o.pose, cancel).outcome,
             };
             let agrees = match verdict_of(simulated) {
                 Verdict::Excluded => None,

@@ -65,6 +65,19 @@ pub async fn insert_optimum(db: &Db, g: &GridRow) -> Result<bool, DbError> {
     insert_with_role(&mut conn, g, "optimum").await
 }
 
+/// Stores a search's optimum R_g computed by its job's last unit, inside the unit's transaction.
+pub async fn insert_optimum_in(tx: &mut Tx, g: &GridRow) -> Result<bool, DbError> {
+    insert_with_role(tx, g, "optimum").await
+}
+
+/// The strategies of a job that have a grid (a tie-break's or the optimum's).
+pub async fn strategies(tx: &mut Tx, job_id: &str) -> Result<Vec<i64>, DbError> {
+    sqlx::query_scalar("SELECT strategy FROM grids WHERE job_id = $1 AND strategy >= 0")
+        .bind(job_id)
+        .fetch_all(&mut **tx)
+        .await
+}
+
 async fn insert_with_role(conn: &mut sqlx::AnyConnection, g: &GridRow, role: &str) -> Result<bool, DbError> {
     let (encoding, bytes) = encode(&g.cells);
     let r = sqlx::query(

@@ -133,10 +133,21 @@ pub struct Job {
     pub result: Option<String>,
     /// Why it failed.
     pub error: Option<String>,
+    /// A search's speculative trials: done trial units whose answer never became a trial.
+    pub speculative_trials: i64,
+    /// Their grasp simulations.
+    pub speculative_simulations: i64,
 }
 
 const COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, updated_at, started_at, finished_at, \
-    attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, best, result, error";
+    attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, best, result, error, \
+    speculative_trials, speculative_simulations";
+
+/// The columns of a listed job: its `result` is the result's summary where one is stored (see
+/// `crate::jobs::summary`), so that a list never reads whole results.
+const LIST_COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, updated_at, started_at, finished_at, \
+    attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, best, \
+    COALESCE(summary, result) AS result, error, speculative_trials, speculative_simulations";
 
 impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
     fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
@@ -160,6 +171,8 @@ impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
             best: r.try_get("best")?,
             result: r.try_get("result")?,
             error: r.try_get("error")?,
+            speculative_trials: r.try_get("speculative_trials")?,
+            speculative_simulations: r.try_get("speculative_simulations")?,
         })
     }
 }
@@ -250,9 +263,9 @@ pub async fn list(
 ) -> Result<(Vec<Job>, i64), DbError> {
     let name = super::contains_pattern(name.unwrap_or(""));
     let list = List {
-        columns: COLUMNS,
+        columns: LIST_COLUMNS,
         table: "jobs",
-        filter: "kind = $1 AND status LIKE $2 AND name LIKE $3 ESCAPE '\\'",
+        filter: format!("kind = $1 AND status LIKE $2 AND {}", db.backend().name_contains(3)),
         order: "created_at DESC, id",
     };
     let args = [Arg::Text(kind.as_str()), Arg::Text(status.unwrap_or("%")), Arg::Text(&name)];
@@ -273,29 +286,32 @@ pub enum Deleted {
 }
 
 /// Deletes a finished job of `kind` with its units, trials and grids (the schema's cascades), unless
-/// it is still queued or running or a verification compares with it: one statement, so that a
-/// verification uploaded meanwhile is never deleted with it.
+/// it is still queued or running or a verification compares with it. The job's row is locked first,
+/// as a verification's insert locks it ([`super::verifications::insert`]): a verification uploaded
+/// meanwhile either is stored first (and the delete refuses) or finds the job gone; it is never
+/// deleted with it, and never refused by the database's foreign key.
 pub async fn delete(db: &Db, kind: JobKind, id: &str) -> Result<Deleted, DbError> {
-    let r = sqlx::query(
-        "DELETE FROM jobs WHERE id = $1 AND kind = $2 AND status IN ('completed', 'failed', 'cancelled') \
-         AND NOT EXISTS (SELECT 1 FROM verifications WHERE region_id = $1)",
-    )
-    .bind(id)
-    .bind(kind.as_str())
-    .execute(db.pool())
-    .await?;
-    if r.rows_affected() > 0 {
-        return Ok(Deleted::Yes);
-    }
-    let Some(job) = get(db, kind, id).await? else { return Ok(Deleted::Missing) };
+    let mut tx = db.begin().await?;
+    let Some(job) = lock(&mut tx, db.backend(), id).await?.filter(|j| j.kind == kind) else {
+        tx.rollback().await?;
+        return Ok(Deleted::Missing);
+    };
     if job.status.is_active() {
+        tx.rollback().await?;
         return Ok(Deleted::Active);
     }
-    let ids = sqlx::query_scalar("SELECT id FROM verifications WHERE region_id = $1 ORDER BY created_at, id")
-        .bind(id)
-        .fetch_all(db.pool())
-        .await?;
-    Ok(Deleted::Verified(ids))
+    let ids: Vec<String> =
+        sqlx::query_scalar("SELECT id FROM verifications WHERE region_id = $1 ORDER BY created_at, id")
+            .bind(id)
+            .fetch_all(&mut *tx)
+            .await?;
+    if !ids.is_empty() {
+        tx.rollback().await?;
+        return Ok(Deleted::Verified(ids));
+    }
+    sqlx::query("DELETE FROM jobs WHERE id = $1").bind(id).execute(&mut *tx).await?;
+    tx.commit().await?;
+    Ok(Deleted::Yes)
 }
 
 /// What a worker needs of a job it has locked.
@@ -402,8 +418,29 @@ pub async fn set_progress(
 }
 
 /// Completes a locked job with its result.
-pub async fn complete(tx: &mut Tx, id: &str, result: &str) -> Result<(), DbError> {
-    end(tx, id, "completed", Some(result), None).await
+pub async fn complete(tx: &mut Tx, id: &str, result: &str, summary: Option<&str>) -> Result<(), DbError> {
+    end(tx, id, "completed", Some(result), None).await?;
+    sqlx::query("UPDATE jobs SET summary = $1 WHERE id = $2").bind(summary).bind(id).execute(&mut **tx).await?;
+    Ok(())
+}
+
+/// Writes the summary of every completed job stored without one (before summaries were kept), one
+/// job at a time, made by `summarise` from the kind and the stored result. Returns how many.
+pub async fn backfill_summaries(db: &Db, summarise: impl Fn(JobKind, &str) -> Option<String>) -> Result<u64, DbError> {
+    let missing: Vec<String> =
+        sqlx::query_scalar("SELECT id FROM jobs WHERE status = 'completed' AND summary IS NULL AND result IS NOT NULL")
+            .fetch_all(db.pool())
+            .await?;
+    let mut written = 0;
+    for id in missing {
+        let row: Option<(String, String)> =
+            sqlx::query_as("SELECT kind, result FROM jobs WHERE id = $1").bind(&id).fetch_optional(db.pool()).await?;
+        let Some((kind, result)) = row else { continue };
+        let Some(summary) = summarise(stored_name("kind", kind)?, &result) else { continue };
+        sqlx::query("UPDATE jobs SET summary = $1 WHERE id = $2").bind(&summary).bind(&id).execute(db.pool()).await?;
+        written += 1;
+    }
+    Ok(written)
 }
 
 /// Fails a locked job.

@@ -118,11 +118,12 @@ impl Db {
 }
 
 /// A `LIKE … ESCAPE '\'` pattern matching every text that contains `text` literally: `%` and `_`
-/// in a name are characters, not wildcards.
+/// in a name are characters, not wildcards. ASCII letters are lowered: names are matched by
+/// [`Backend::name_contains`], case-insensitively for ASCII letters on both backends.
 pub fn contains_pattern(text: &str) -> String {
     let mut pattern = String::with_capacity(text.len() + 2);
     pattern.push('%');
-    for c in text.chars() {
+    for c in text.chars().map(|c| c.to_ascii_lowercase()) {
         if matches!(c, '%' | '_' | '\\') {
             pattern.push('\\');
         }
@@ -200,13 +201,28 @@ pub(crate) enum Arg<'a> {
 }
 
 /// A list query: `SELECT {columns} FROM {table} WHERE {filter} ORDER BY {order}`. Every part is SQL
-/// written here (`'static`); the filter's values are bound as `$1`, `$2`, … in the order given.
-#[derive(Debug, Clone, Copy)]
+/// written in this crate (the filter chosen for the backend); the filter's values are bound as `$1`, `$2`, … in the order given.
+#[derive(Debug, Clone)]
 pub(crate) struct List {
     pub columns: &'static str,
     pub table: &'static str,
-    pub filter: &'static str,
+    pub filter: String,
     pub order: &'static str,
+}
+
+impl Backend {
+    /// The filter of `?name=` on a `name` column against a [`contains_pattern`] bound as `$2` or
+    /// `$3`: the same matches on both backends. SQLite's `LIKE` ignores the case of ASCII letters
+    /// only; PostgreSQL's respects case, so there the name's ASCII letters are lowered (the `C`
+    /// collation's `LOWER` leaves other letters alone, as SQLite's `LIKE` does).
+    pub(crate) fn name_contains(self, param: u8) -> &'static str {
+        match (self, param) {
+            (Backend::Sqlite, 2) => "name LIKE $2 ESCAPE '\\'",
+            (Backend::Sqlite, _) => "name LIKE $3 ESCAPE '\\'",
+            (Backend::Postgres, 2) => "LOWER(name COLLATE \"C\") LIKE $2 ESCAPE '\\'",
+            (Backend::Postgres, _) => "LOWER(name COLLATE \"C\") LIKE $3 ESCAPE '\\'",
+        }
+    }
 }
 
 impl List {

@@ -42,6 +42,7 @@ pub async fn get(db: &Db, id: &str) -> Result<Option<SimulationRecord>, DbError>
 
 /// Simulations with the given outcome (if any), newest first, and how many match.
 pub async fn list(db: &Db, outcome: Option<&str>, page: Page) -> Result<(Vec<SimulationRecord>, i64), DbError> {
-    let list = List { columns: COLUMNS, table: "simulations", filter: "outcome LIKE $1", order: "created_at DESC, id" };
+    let list =
+        List { columns: COLUMNS, table: "simulations", filter: "outcome LIKE $1".into(), order: "created_at DESC, id" };
     list.page(db, &[Arg::Text(outcome.unwrap_or("%"))], page).await
 }

@@ -47,7 +47,7 @@ pub async fn list(db: &Db, kind: &str, name: Option<&str>, page: Page) -> Result
     let list = List {
         columns: COLUMNS,
         table: "specs",
-        filter: "kind = $1 AND name LIKE $2 ESCAPE '\\'",
+        filter: format!("kind = $1 AND {}", db.backend().name_contains(2)),
         order: "created_at DESC, id",
     };
     list.page(db, &[Arg::Text(kind), Arg::Text(&pattern)], page).await

@@ -68,6 +68,8 @@ fn bind_trial<'q>(
 /// Stores a bench trial of job `job_id` under the index of its proposal, if the job is waiting for
 /// bench outcomes and that trial is not stored yet. Returns whether it was stored.
 pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
+    let mut tx = db.begin().await?;
+    super::units::uncount_speculative(&mut tx, job_id, t.strategy).await?;
     let query = sqlx::query(
         "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
              seconds, oracle, created_at) \
@@ -77,14 +79,20 @@ pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, D
     )
     .bind(job_id)
     .bind(t.trial_index);
-    let r = bind_trial(query, t).execute(db.pool()).await?;
-    Ok(r.rows_affected() > 0)
+    let r = bind_trial(query, t).execute(&mut *tx).await?;
+    if r.rows_affected() == 0 {
+        tx.rollback().await?;
+        return Ok(false);
+    }
+    tx.commit().await?;
+    Ok(true)
 }
 
 /// Stores a trial as the job's next one (numbered after the last stored, whatever `t.trial_index`
 /// says), unless its strategy is stored already; inside the transaction that holds the job's lock,
 /// so that numbers never collide. Returns whether it was stored.
 pub async fn insert_next(tx: &mut Tx, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
+    super::units::uncount_speculative(tx, job_id, t.strategy).await?;
     let query = sqlx::query(
         "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
              seconds, oracle, created_at) \
@@ -125,7 +133,7 @@ pub async fn page(db: &Db, job_id: &str, feasible: Option<bool>, page: Page) -> 
     let list = List {
         columns: COLUMNS,
         table: "trials",
-        filter: "job_id = $1 AND feasible BETWEEN $2 AND $3",
+        filter: "job_id = $1 AND feasible BETWEEN $2 AND $3".into(),
         order: "trial_index",
     };
     list.page(db, &[Arg::Text(job_id), Arg::Int(lo), Arg::Int(hi)], page).await

@@ -34,6 +34,9 @@ pub enum UnitKind {
     Trial,
     /// The whole R_g of a tied feasible strategy (a search's tie-break).
     Robustness,
+    /// The whole R_g of a finished search's optimum, when no tie-break measured it: computed once,
+    /// as the job's last unit, for `GET …/optimum` and `…/strategy-plot`.
+    Optimum,
     /// A whole calibration (its profile is sequential: each refinement depends on the last).
     Calibration,
 }
@@ -44,6 +47,7 @@ super::stored_names!(UnitKind {
     Region => "region",
     Trial => "trial",
     Robustness => "robustness",
+    Optimum => "optimum",
     Calibration => "calibration",
 });
 
@@ -87,7 +91,10 @@ fn clock_ms(backend: Backend) -> &'static str {
     }
 }
 
-/// Claims the oldest queued unit for `owner` for `lease_ms`.
+/// Claims a queued unit for `owner` for `lease_ms`: of the job with the fewest units running, then of
+/// the kind with the fewest running, then the oldest. Jobs of different users and kinds interleave
+/// (ten calibrations queued ahead of a region no longer make it wait for all of them), and one job
+/// still gets every worker when it is alone.
 pub async fn claim(db: &Db, owner: &str, lease_ms: i64) -> Result<Option<Unit>, DbError> {
     let lock = match db.backend() {
         Backend::Postgres => "FOR UPDATE SKIP LOCKED",
@@ -97,7 +104,10 @@ pub async fn claim(db: &Db, owner: &str, lease_ms: i64) -> Result<Option<Unit>, 
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
         "UPDATE job_units SET status = 'running', lease_owner = $1, lease_expires = {clock} + $2, \
              attempt = attempt + 1, interrupt = 0, updated_at = $3 \
-         WHERE id = (SELECT id FROM job_units WHERE status = 'queued' ORDER BY created_at, job_id, seq LIMIT 1 {lock}) \
+         WHERE id = (SELECT q.id FROM job_units q WHERE q.status = 'queued' \
+             ORDER BY (SELECT COUNT(*) FROM job_units r WHERE r.job_id = q.job_id AND r.status = 'running'), \
+                 (SELECT COUNT(*) FROM job_units r WHERE r.kind = q.kind AND r.status = 'running'), \
+                 q.created_at, q.job_id, q.seq LIMIT 1 {lock}) \
              AND status = 'queued' \
          RETURNING {COLUMNS}"
     )))
@@ -140,6 +150,10 @@ pub async fn insert_claimed(
     owner: &str,
     lease_ms: i64,
 ) -> Result<Option<Unit>, DbError> {
+    if unit.kind == UnitKind::Trial {
+        // A done trial asked again (in another R_a point order) is no longer a speculative answer.
+        uncount_speculative(tx, job_id, unit.seq).await?;
+    }
     let t = now();
     let clock = clock_ms(backend);
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
@@ -239,11 +253,45 @@ async fn count_attempt(db: &Db, job_id: &str) -> Result<(), DbError> {
     Ok(())
 }
 
+/// How many times a unit may be taken back from a worker that died running it before its job is
+/// failed: a unit that kills its process (asks for more memory than there is, say) would otherwise
+/// be retried forever, taking the process down again after each restart. A few, so that operators
+/// restarting or killing a server mid-unit never fail a healthy job.
+pub const MAX_UNIT_CRASHES: i64 = 5;
+
+/// Fails the job of every queued unit taken back from [`MAX_UNIT_CRASHES`] dead workers, naming the
+/// unit; its other units are cancelled. Returns how many jobs.
+pub async fn fail_poisoned(db: &Db) -> Result<u64, DbError> {
+    let poisoned: Vec<(String, String, i64, i64)> = sqlx::query_as(
+        "SELECT job_id, kind, seq, crashes FROM job_units WHERE status = 'queued' AND crashes >= $1 ORDER BY job_id",
+    )
+    .bind(MAX_UNIT_CRASHES)
+    .fetch_all(db.pool())
+    .await?;
+    let mut failed = 0;
+    for (job_id, kind, seq, crashes) in poisoned {
+        let mut tx = db.begin().await?;
+        if super::jobs::lock(&mut tx, db.backend(), &job_id).await?.is_some_and(|j| j.status.is_active()) {
+            let error = format!(
+                "its {kind} unit {seq} was running each of the {crashes} times a worker process died (killed, or out \
+                 of memory); it is not run again"
+            );
+            super::jobs::fail(&mut tx, &job_id, &error).await?;
+            cancel_open(&mut tx, &job_id).await?;
+            failed += 1;
+            tracing::warn!(job = %job_id, unit = %kind, seq, crashes, "a unit outlived its workers: its job failed");
+        }
+        tx.commit().await?;
+    }
+    Ok(failed)
+}
+
 /// The reaper: returns every unit whose lease expired to the queue (each counts as another attempt
-/// of its job) and wakes the workers. Returns how many.
+/// of its job, and a crash of the unit) and wakes the workers. Returns how many.
 pub async fn reap(db: &Db) -> Result<u64, DbError> {
     let mut jobs: Vec<String> = sqlx::query_scalar(sqlx::AssertSqlSafe(format!(
-        "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
+        "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, crashes = crashes + 1, \
+             updated_at = $1 \
          WHERE status = 'running' AND lease_expires < {} RETURNING job_id",
         clock_ms(db.backend())
     )))
@@ -257,17 +305,19 @@ pub async fn reap(db: &Db) -> Result<u64, DbError> {
         count_attempt(db, job).await?;
     }
     if reaped > 0 {
+        fail_poisoned(db).await?;
         let mut conn = db.pool().acquire().await?;
         notify_work(&mut conn, db.backend()).await?;
     }
     Ok(reaped as u64)
 }
 
-/// Returns every running unit to the queue: at the start of the one process of an embedded
-/// database, whatever a killed run left running is orphaned. Returns how many.
+/// Returns every running unit to the queue, each counting a crash: at the start of the one process
+/// of an embedded database, whatever a killed run left running is orphaned. Returns how many.
 pub async fn requeue_all(db: &Db) -> Result<u64, DbError> {
     let r = sqlx::query(
-        "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
+        "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, crashes = crashes + 1, \
+             updated_at = $1 \
          WHERE status = 'running'",
     )
     .bind(now())
@@ -382,10 +432,22 @@ async fn commit(db: &Db, mut tx: Tx) -> Result<Stored, DbError> {
 /// Stores a trial unit's answer (JSON) on the unit: the search's planner takes it over as a trial
 /// when the search asks for it ([`trial_answers`]).
 pub async fn store_trial(db: &Db, unit: &Unit, answer: &str, simulations: i64) -> Result<Stored, DbError> {
-    match fence(db, unit, Some(answer), simulations).await? {
-        Ok(tx) => commit(db, tx).await,
-        Err(not) => Ok(not),
-    }
+    let mut tx = match fence(db, unit, Some(answer), simulations).await? {
+        Ok(tx) => tx,
+        Err(not) => return Ok(not),
+    };
+    // Speculative until the search takes it over as a trial (`uncount_speculative`).
+    sqlx::query(
+        "UPDATE jobs SET speculative_trials = speculative_trials + 1, \
+             speculative_simulations = speculative_simulations + $1 \
+         WHERE id = $2 AND NOT EXISTS (SELECT 1 FROM trials WHERE job_id = $2 AND strategy = $3)",
+    )
+    .bind(simulations)
+    .bind(&unit.job_id)
+    .bind(unit.seq)
+    .execute(&mut *tx)
+    .await?;
+    commit(db, tx).await
 }
 
 /// The answers of a job's done trial units whose strategy is not a stored trial yet: `(strategy,
@@ -402,17 +464,23 @@ pub async fn trial_answers(tx: &mut Tx, job_id: &str) -> Result<Vec<(i64, String
     .await
 }
 
-/// A job's done trial units whose answer never became a trial, and their simulations: a search's
-/// speculative trials that its own order did not need (or needed in another order).
-pub async fn speculative(db: &Db, job_id: &str) -> Result<(i64, i64), DbError> {
-    sqlx::query_as(
-        "SELECT COUNT(*) AS n, CAST(COALESCE(SUM(u.simulations), 0) AS BIGINT) AS simulations FROM job_units u \
-         WHERE u.job_id = $1 AND u.kind = 'trial' AND u.status = 'done' AND u.result IS NOT NULL \
-             AND NOT EXISTS (SELECT 1 FROM trials t WHERE t.job_id = u.job_id AND t.strategy = u.seq)",
-    )
+/// Stops counting strategy `strategy`'s done trial unit as speculative (`jobs.speculative_trials`),
+/// if it is counted: its answer becomes a trial, or the unit is asked again. Inside the transaction
+/// that holds the job's lock, before the trial is stored or the unit claimed.
+pub async fn uncount_speculative(tx: &mut Tx, job_id: &str, strategy: i64) -> Result<(), DbError> {
+    const COUNTED: &str = "FROM job_units u WHERE u.job_id = $1 AND u.kind = 'trial' AND u.seq = $2 \
+        AND u.status = 'done' AND u.result IS NOT NULL \
+        AND NOT EXISTS (SELECT 1 FROM trials t WHERE t.job_id = u.job_id AND t.strategy = u.seq)";
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "UPDATE jobs SET speculative_trials = speculative_trials - 1, \
+             speculative_simulations = speculative_simulations - (SELECT u.simulations {COUNTED}) \
+         WHERE id = $1 AND EXISTS (SELECT 1 {COUNTED})"
+    )))
     .bind(job_id)
-    .fetch_one(db.pool())
-    .await
+    .bind(strategy)
+    .execute(&mut **tx)
+    .await?;
+    Ok(())
 }
 
 /// Stores a robustness unit's grid.
@@ -422,6 +490,16 @@ pub async fn store_grid(db: &Db, unit: &Unit, grid: &GridRow) -> Result<Stored, 
         Err(not) => return Ok(not),
     };
     super::grids::insert(&mut tx, grid).await?;
+    commit(db, tx).await
+}
+
+/// Stores a search's optimum R_g (role `optimum`: never told to the search as a tie-break).
+pub async fn store_optimum(db: &Db, unit: &Unit, grid: &GridRow) -> Result<Stored, DbError> {
+    let mut tx = match fence(db, unit, None, grid.simulations).await? {
+        Ok(tx) => tx,
+        Err(not) => return Ok(not),
+    };
+    super::grids::insert_optimum_in(&mut tx, grid).await?;
     commit(db, tx).await
 }
 
@@ -465,6 +543,7 @@ pub async fn store_region(
     unit: &Unit,
     grid: &GridRow,
     result: &str,
+    summary: &str,
     total: i64,
     simulations: i64,
 ) -> Result<Stored, DbError> {
@@ -474,7 +553,7 @@ pub async fn store_region(
     };
     super::grids::insert(&mut tx, grid).await?;
     super::jobs::set_progress(&mut tx, &unit.job_id, total, total, simulations, None).await?;
-    super::jobs::complete(&mut tx, &unit.job_id, result).await?;
+    super::jobs::complete(&mut tx, &unit.job_id, result, Some(summary)).await?;
     cancel_open(&mut tx, &unit.job_id).await?;
     commit(db, tx).await
 }
@@ -486,7 +565,7 @@ pub async fn store_result(db: &Db, unit: &Unit, result: &str, total: i64, simula
         Err(not) => return Ok(not),
     };
     super::jobs::set_progress(&mut tx, &unit.job_id, total, total, simulations, None).await?;
-    super::jobs::complete(&mut tx, &unit.job_id, result).await?;
+    super::jobs::complete(&mut tx, &unit.job_id, result, None).await?;
     cancel_open(&mut tx, &unit.job_id).await?;
     commit(db, tx).await
 }
@@ -552,6 +631,7 @@ pub async fn request_interrupt(db: &Db, id: &str) -> Result<(), DbError> {
 /// every job it left running counts another attempt. Returns how many jobs.
 pub async fn requeue_orphans(db: &Db) -> Result<u64, DbError> {
     requeue_all(db).await?;
+    fail_poisoned(db).await?;
     let r = sqlx::query(
         "UPDATE jobs SET attempts = attempts + 1, lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
          WHERE status = 'running' AND awaiting IS NULL",

@@ -21,8 +21,16 @@ pub struct VerificationRow {
 
 const COLUMNS: &str = "id, region_id, name, outcomes, agreement, created_at";
 
-/// Stores a verification.
-pub async fn insert(db: &Db, v: &VerificationRow) -> Result<(), DbError> {
+/// Stores a verification, under the lock of its region's job row: a delete of the region takes the
+/// same lock ([`super::jobs::delete`]), so one of the two goes first and the other sees it (the
+/// delete refuses, or this stores nothing). Returns whether it was stored (`false`: the region job
+/// is gone).
+pub async fn insert(db: &Db, v: &VerificationRow) -> Result<bool, DbError> {
+    let mut tx = db.begin().await?;
+    if super::jobs::lock(&mut tx, db.backend(), &v.region_id).await?.is_none() {
+        tx.rollback().await?;
+        return Ok(false);
+    }
     sqlx::query(
         "INSERT INTO verifications (id, region_id, name, outcomes, agreement, created_at) VALUES ($1, $2, $3, $4, $5, $6)",
     )
@@ -32,9 +40,10 @@ pub async fn insert(db: &Db, v: &VerificationRow) -> Result<(), DbError> {
     .bind(&v.outcomes)
     .bind(&v.agreement)
     .bind(&v.created_at)
-    .execute(db.pool())
+    .execute(&mut *tx)
     .await?;
-    Ok(())
+    tx.commit().await?;
+    Ok(true)
 }
 
 /// Deletes a verification; returns whether it existed. Calibrations fitted to it keep their copy of
@@ -54,7 +63,11 @@ pub async fn get(db: &Db, id: &str) -> Result<Option<VerificationRow>, DbError> 
 
 /// Verifications, of one region if given, newest first, and how many match.
 pub async fn list(db: &Db, region_id: Option<&str>, page: Page) -> Result<(Vec<VerificationRow>, i64), DbError> {
-    let list =
-        List { columns: COLUMNS, table: "verifications", filter: "region_id LIKE $1", order: "created_at DESC, id" };
+    let list = List {
+        columns: COLUMNS,
+        table: "verifications",
+        filter: "region_id LIKE $1".into(),
+        order: "created_at DESC, id",
+    };
     list.page(db, &[Arg::Text(region_id.unwrap_or("%"))], page).await
 }

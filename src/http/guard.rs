@@ -118,8 +118,17 @@ pub async fn guard(State(state): State<AppState>, mut request: Request, next: Ne
         Ok(()) => {}
         Err(e) => return e.into_response(),
     }
+    // Whose share of the request computations this request uses: its address when it carries a
+    // valid token (or when there are no tokens), every anonymous request's together otherwise.
+    let known = request.extensions().get::<Caller>().is_some() || state.config.auth == AuthMode::Off;
+    let requester: std::sync::Arc<str> = match request.extensions().get::<ConnectInfo<SocketAddr>>() {
+        Some(ConnectInfo(addr)) if known => format!("address:{}", addr.ip()).into(),
+        None if known => "address:unknown".into(),
+        _ => "anonymous".into(),
+    };
     let limit = state.config.request_timeout();
-    match tokio::time::timeout(limit, next.run(request)).await {
+    let run = tokio::time::timeout(limit, next.run(request));
+    match crate::jobs::REQUESTER.scope(requester, run).await {
         Ok(response) => response,
         Err(_) => ApiError::Timeout(format!("the request took longer than {} s", limit.as_secs_f64())).into_response(),
     }

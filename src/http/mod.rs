@@ -221,7 +221,11 @@ impl Application {
                 tracing::info!(jobs = n, "queued again the jobs a previous run left running");
             }
         }
-        let jobs = Jobs::new(config.units.threads)?.with_request_computations(config.request_computations);
+        let summarised = crate::db::jobs::backfill_summaries(&db, crate::jobs::summary::summary_text).await?;
+        if summarised > 0 {
+            tracing::info!(jobs = summarised, "summarised the results stored before summaries were kept");
+        }
+        let jobs = Jobs::new(config.units.threads)?.with_request_computations(config.request_computations)?;
         let listener = TcpListener::bind(config.listen).await.with_context(|| format!("binding {}", config.listen))?;
         let first_token = match config.auth {
             AuthMode::Off => None,

@@ -49,20 +49,30 @@ fn region_doc(j: Job) -> RegionJobDoc {
     }
 }
 
-/// The fields of a RegionResult a list leaves out: the cells and boundaries, which GET of the job
-/// (or its `cells.csv`) gives. A list of completed Fig. 11 regions would otherwise carry 65,025
-/// cells each.
-const LEFT_OUT_OF_LISTS: [&str; 4] = ["rows", "layers", "boundary", "boundaries"];
+/// A region job as a list shows it (docs/formats/jobs.md): what every job says, its spec, and its
+/// result's summary.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RegionListItemDoc {
+    /// What every job says.
+    #[serde(flatten)]
+    pub job: JobFields,
+    /// The RegionResult's summary once completed.
+    #[schema(value_type = Option<crate::spec::RegionSummaryDoc>)]
+    pub result: Option<serde_json::Value>,
+    /// The RegionSpec.
+    #[schema(value_type = Object)]
+    pub spec: serde_json::Value,
+}
 
-/// A region job as a list shows it: its result without [`LEFT_OUT_OF_LISTS`].
-fn region_summary(j: Job) -> RegionJobDoc {
-    let mut doc = region_doc(j);
-    if let Some(result) = doc.result.as_mut().and_then(serde_json::Value::as_object_mut) {
-        for field in LEFT_OUT_OF_LISTS {
-            result.remove(field);
-        }
+/// A region job as a list shows it: its result summarised ([`crate::jobs::summary`]; a listed job's
+/// stored result is its summary already, and a summary summarised again is the same).
+fn region_summary(j: Job) -> RegionListItemDoc {
+    let doc = region_doc(j);
+    RegionListItemDoc {
+        job: doc.job,
+        result: doc.result.map(|r| crate::jobs::summary::summarise(JobKind::Region, r)),
+        spec: doc.spec,
     }
-    doc
 }
 
 /// Queues a region job (a RegionSpec, optionally with `name`, whose object, hand and R_a may be given
@@ -82,20 +92,21 @@ pub async fn create_region(
     super::refs::resolve(&state.db, &mut body).await?;
     let doc: RegionSpecDoc = from_value(body)?;
     let spec = doc.validate()?;
-    within_budget(&state, "/lattice", spec.lattice.len() as u64, "lattice points")?;
+    within_budget(&state, "/lattice", spec.cost(), "lattice points and R_a points off the lattice, under each model")?;
     let text = crate::json::to_string(&doc);
     enqueue(&state, JobKind::Region, &name, &text, Oracle::Simulation, spec.lattice.len() as i64, key).await
 }
 
-/// Lists region jobs, newest first, each result without its cells and boundaries (`rows`, `layers`,
-/// `boundary`, `boundaries`: GET the job for them).
+/// Lists region jobs, newest first, each result a summary: no cells or boundaries (`rows`, `layers`,
+/// `boundary`, `boundaries`), `ra_failures` the number of failing R_a points and `model_set` without
+/// `success_probability` (GET the job for them).
 #[utoipa::path(get, path = "/api/regions", tag = "regions", params(JobFilter, PageQuery),
-    responses((status = 200, description = "A page", body = Page<RegionJobDoc>),
+    responses((status = 200, description = "A page", body = Page<RegionListItemDoc>),
         problems::InvalidQuery))]
 pub async fn list_regions(
     State(state): State<AppState>,
     Paged(page, f): Paged<JobFilter>,
-) -> Result<Json<Page<RegionJobDoc>>, ApiError> {
+) -> Result<Json<Page<RegionListItemDoc>>, ApiError> {
     super::jobs::list(&state, JobKind::Region, page, &f, region_summary).await
 }
 
@@ -130,9 +141,11 @@ pub async fn cancel_region(
 
 pub(super) async fn region_grid(state: &AppState, id: &str) -> Result<(Job, grasplab_search::Region), ApiError> {
     let job = load(state, JobKind::Region, id).await?;
-    let grid = grids::get(&state.db, id, -1)
-        .await?
-        .ok_or_else(|| ApiError::Conflict(format!("region job {id} has no grid yet (status {})", job.status)))?;
+    let Some(grid) = grids::get(&state.db, id, -1).await? else {
+        // Deleted since it was loaded (its grid went with it): no such job, not "not computed yet".
+        load(state, JobKind::Region, id).await?;
+        return Err(ApiError::Conflict(format!("region job {id} has no grid yet (status {})", job.status)));
+    };
     let region = region_from_grid(&grid)
         .ok_or_else(|| ApiError::Internal(anyhow::anyhow!("the stored grid of {id} is unreadable")))?;
     Ok((job, region))

@@ -21,7 +21,9 @@ use crate::spec::{RegionResultDoc, SearchResultDoc, SearchSpec, SearchSpecDoc, T
 use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::sync::Arc;
+use std::sync::{LazyLock, Mutex};
 use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
@@ -82,9 +84,7 @@ fn search_doc(j: Job) -> SearchJobDoc {
 /// strategy of their spaces).
 fn search_summary(j: Job) -> SearchJobDoc {
     let mut doc = search_doc(j);
-    if let Some(result) = doc.result.as_mut().and_then(serde_json::Value::as_object_mut) {
-        result.remove("trials");
-    }
+    doc.result = doc.result.map(|r| crate::jobs::summary::summarise(JobKind::Search, r));
     doc
 }
 
@@ -111,8 +111,7 @@ pub async fn create_search(
     let doc: SearchSpecDoc = from_value(body)?;
     let spec = doc.validate()?;
     let total = spec.max_trials.min(spec.problem.space.len()) as i64;
-    let cost = (total as u64).saturating_mul(spec.problem.ra_points.len().max(1) as u64);
-    within_budget(&state, "/space", cost, "trials times R_a points")?;
+    within_budget(&state, "/space", spec.cost(), "trials times R_a points under each model, and the tie-breaking R_g")?;
     let text = crate::json::to_string(&doc);
     enqueue(&state, JobKind::Search, &name, &text, oracle, total, key).await
 }
@@ -135,7 +134,7 @@ pub async fn list_searches(
         problems::NoSuchJob))]
 pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
-    let (trials, simulations) = crate::db::units::speculative(&state.db, &id).await?;
+    let (trials, simulations) = (job.speculative_trials, job.speculative_simulations);
     Encoded::off_runtime(super::jobs::stored_bytes(&job), move || {
         let mut doc = search_doc(job);
         doc.speculative = Some(SpeculativeDoc { trials, simulations });
@@ -358,10 +357,15 @@ struct OptimumRegion {
     region: grasplab_search::Region,
 }
 
+/// The R_g computations under way for requests, by job and strategy: concurrent first reads of an
+/// optimum wait for the one computation (the first request's) instead of each running their own.
+type Flight = Arc<tokio::sync::Mutex<Option<Arc<grasplab_search::Region>>>>;
+static FLIGHTS: LazyLock<Mutex<HashMap<(String, usize), Flight>>> = LazyLock::new(Default::default);
+
 /// The best strategy of `search` (the replay of `job`) and its R_g: a stored grid when there is one
-/// (the search's own tie-breaking R_g, or one computed for an earlier request); else computed here,
-/// on the request compute pool, and — once the job has ended, so that its optimum cannot change —
-/// stored, so that anonymous reads cost one R_g per search, not one per request.
+/// (the search's own tie-breaking R_g, or its optimum's, computed as the job's last unit or for an
+/// earlier request); else computed here, once for all the requests asking at the same time, on the
+/// request compute pool, and — once the job has ended, so that its optimum cannot change — stored.
 async fn optimum_region(
     state: &AppState,
     job: &Job,
@@ -370,10 +374,17 @@ async fn optimum_region(
     let best =
         search.outcome().optimum.ok_or_else(|| ApiError::Conflict("no feasible strategy has been found yet".into()))?;
     let scenario = search.strategies()[best].scenario.clone().expect("a feasible strategy has a scenario");
+    let key = (job.id.clone(), best);
+    let flight = FLIGHTS.lock().expect("flights").entry(key.clone()).or_default().clone();
+    let mut computed = flight.lock().await;
+    if let Some(region) = computed.as_ref() {
+        return Ok(OptimumRegion { strategy: best, scenario, region: (**region).clone() });
+    }
     if let Some(mut region) = grids::get(&state.db, &job.id, best as i64).await?.and_then(|g| region_from_grid(&g)) {
         // A robustness lattice is evaluated in full: every point not simulated was settled by the
         // pre-check (a grid stores only how many were simulated).
         region.stats.prechecked = region.stats.total - region.stats.simulated;
+        forget_flight(&key, &flight);
         return Ok(OptimumRegion { strategy: best, scenario, region });
     }
     let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
@@ -389,7 +400,20 @@ async fn optimum_region(
     if !job.status.is_active() {
         grids::insert_optimum(&state.db, &crate::jobs::grid_row(&job.id, best as i64, &region)).await?;
     }
+    // The requests waiting on this flight take the region; later ones read the stored grid (or,
+    // for a running job, compute anew: its optimum may change).
+    *computed = Some(Arc::new(region.clone()));
+    drop(computed);
+    forget_flight(&key, &flight);
     Ok(OptimumRegion { strategy: best, scenario, region })
+}
+
+/// Removes a finished flight from [`FLIGHTS`] (unless a newer one replaced it).
+fn forget_flight(key: &(String, usize), flight: &Flight) {
+    let mut flights = FLIGHTS.lock().expect("flights");
+    if flights.get(key).is_some_and(|f| Arc::ptr_eq(f, flight)) {
+        flights.remove(key);
+    }
 }
 
 /// The error of a computation stopped by its cancellation flag: only seen by a request that has

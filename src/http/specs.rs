@@ -48,9 +48,16 @@ const MAX_MOTION_MAGNITUDE: f64 = 1e3;
 
 fn validate_hand(doc: &HandDoc) -> Result<(), Invalid> {
     let mut errors = Errors::default();
-    let r = errors.positive("/spec/fingers/radius", doc.fingers.radius);
-    if r.is_some_and(|r| r > crate::spec::MAX_SIZE) {
-        errors.push("/spec/fingers/radius", format!("must be at most {} m", crate::spec::MAX_SIZE));
+    // The finger radius as every document that uses the hand checks it.
+    let r = crate::spec::finger_size(&mut errors, "/spec/fingers/radius", doc.fingers.radius);
+    // A chuck's closing time, as its documents check it: without `l_final` (its default depends on
+    // the object) the fingers close to their own radius, the longest any object lets them.
+    if let (MotionKind::Chuck, Some(l0), Some(l_dot), Some(r)) = (doc.motion.kind, doc.motion.l0, doc.motion.l_dot, r) {
+        let l_final = doc.motion.l_final.unwrap_or(r);
+        let seconds = (l0 - l_final) / -l_dot;
+        if l_dot < 0.0 && seconds > crate::spec::MAX_MOTION_SECONDS {
+            errors.push("/spec/motion/l_dot", crate::spec::too_long(seconds));
+        }
     }
     let motion = serde_json::to_value(&doc.motion).unwrap_or_default();
     check_numbers(&motion, "/spec/motion", &mut errors);

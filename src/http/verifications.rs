@@ -163,8 +163,8 @@ pub async fn create(
     let models = fingertip_models(&spec.setup, &fingertips)?;
     let (checked, agreement) = state
         .jobs
-        .compute_cancellable(move |_| {
-            let checked = check(&region, &spec.setup.scenario, &models, &outcomes);
+        .compute_cancellable(move |cancel| {
+            let checked = check(&region, &spec.setup.scenario, &models, &outcomes, cancel);
             let agreement = agreement(&checked, with_theta);
             (checked, agreement)
         })
@@ -177,7 +177,10 @@ pub async fn create(
         agreement: crate::json::to_string(&agreement),
         created_at: crate::db::now(),
     };
-    db::insert(&state.db, &row).await?;
+    // The region may have been deleted while the outcomes were checked: then nothing is stored.
+    if !db::insert(&state.db, &row).await? {
+        return Err(ApiError::not_found("region job", &row.region_id));
+    }
     let id = row.id.clone();
     Ok(Created { status: StatusCode::CREATED, location: format!("/api/verifications/{id}"), body: doc(row, false)? })
 }

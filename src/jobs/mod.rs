@@ -19,6 +19,7 @@ pub mod model;
 mod region;
 mod search;
 mod specs;
+pub mod summary;
 
 pub(crate) use region::{grid_row, region_from_grid};
 pub(crate) use search::outcome_of;
@@ -81,10 +82,20 @@ pub struct Jobs {
 }
 
 struct Inner {
+    /// The jobs' compute threads.
     pool: rayon::ThreadPool,
+    /// The requests' compute threads, one per permit of `requests`: apart from the jobs' pool, so
+    /// that an interactive request starts at once however busy the jobs keep their threads (the
+    /// operating system shares the cores between both).
+    request_pool: rayon::ThreadPool,
     /// Permits of requests' computations (`compute_cancellable`): fewer than the compute threads, so
     /// that requests, anonymous reads among them, leave threads to the jobs.
     requests: Arc<tokio::sync::Semaphore>,
+    /// How many permits `requests` holds in all.
+    request_permits: usize,
+    /// Each requester's share of the request permits ([`REQUESTER`]), by requester: one address, or
+    /// every anonymous request together, computes at most [`requester_share`] at once.
+    shares: Mutex<HashMap<Arc<str>, Arc<tokio::sync::Semaphore>>>,
     notify: Notify,
     /// The units this process runs, by unit id: their job and cancellation flag (a std mutex: never
     /// held across an await).
@@ -153,12 +164,14 @@ enum Output {
     /// A range of lattice points: the JSON result, its points and simulations.
     Points { result: String, points: i64, simulations: i64 },
     /// A whole region: its grid, its RegionResult, lattice points and simulations in all.
-    Region { grid: GridRow, result: String, total: i64, simulations: i64 },
+    Region { grid: GridRow, result: String, summary: String, total: i64, simulations: i64 },
     /// A trial's answer (JSON), which the search's planner takes over as a trial when it asks for it,
     /// and its simulations.
     Trial { answer: String, simulations: i64 },
     /// A tied strategy's robustness grid.
     Robustness(GridRow),
+    /// A finished search's optimum R_g.
+    Optimum(GridRow),
     /// A job's whole result (a CalibrationResult), its units of progress and simulations.
     Result { result: String, total: i64, simulations: i64 },
 }
@@ -169,11 +182,12 @@ impl Output {
             Output::Points { result, points, simulations } => {
                 units::store_points(db, unit, result, *points, *simulations).await
             }
-            Output::Region { grid, result, total, simulations } => {
-                units::store_region(db, unit, grid, result, *total, *simulations).await
+            Output::Region { grid, result, summary, total, simulations } => {
+                units::store_region(db, unit, grid, result, summary, *total, *simulations).await
             }
             Output::Trial { answer, simulations } => units::store_trial(db, unit, answer, *simulations).await,
             Output::Robustness(g) => units::store_grid(db, unit, g).await,
+            Output::Optimum(g) => units::store_optimum(db, unit, g).await,
             Output::Result { result, total, simulations } => {
                 units::store_result(db, unit, result, *total, *simulations).await
             }
@@ -200,6 +214,32 @@ async fn queue_units(db: &Db, job: &crate::db::jobs::Job, new: &[units::NewUnit]
 /// Requests computing at once by default: half of `threads`, at least one.
 fn default_request_computations(threads: usize) -> usize {
     (threads / 2).max(1)
+}
+
+tokio::task_local! {
+    /// Who the current request computes for (set by the HTTP guard for the request's whole life):
+    /// `address:<ip>` for a request with a valid token, `anonymous` for every other request
+    /// together. A computation outside any request (a test, the command line) has none.
+    pub static REQUESTER: Arc<str>;
+}
+
+/// The request permits one requester may hold at once: half of them, at least one. Its next
+/// computation waits for its own earlier ones, so that three slow anonymous replays queued ahead of
+/// a Fig. 4 simulation hold at most this many permits and the simulation takes the next free one.
+pub fn requester_share(permits: usize) -> usize {
+    (permits / 2).max(1)
+}
+
+/// Most requesters whose shares are kept between their requests (idle ones beyond are dropped).
+const SHARES_KEPT: usize = 4096;
+
+/// A pool of `threads` request compute threads.
+fn request_pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
+    Ok(rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("grasplab-request-{i}"))
+        .panic_handler(|_| tracing::error!("a request's computation panicked"))
+        .build()?)
 }
 
 /// Why a unit produced no result.
@@ -229,11 +269,15 @@ impl Jobs {
             // job fails and its request gets a 500.
             .panic_handler(|_| tracing::error!("a computation panicked"))
             .build()?;
-        let requests = Arc::new(tokio::sync::Semaphore::new(default_request_computations(pool.current_num_threads())));
+        let permits = default_request_computations(pool.current_num_threads());
+        let requests = Arc::new(tokio::sync::Semaphore::new(permits));
         Ok(Jobs {
             inner: Arc::new(Inner {
                 pool,
+                request_pool: request_pool(permits)?,
                 requests,
+                request_permits: permits,
+                shares: Mutex::new(HashMap::new()),
                 notify: Notify::new(),
                 running: Mutex::new(HashMap::new()),
                 simulations: Counter::default(),
@@ -249,11 +293,24 @@ impl Jobs {
 
     /// Lets `n` requests compute at once (0: half the compute threads, at least one). Call it before
     /// the pool is shared.
-    pub fn with_request_computations(mut self, n: usize) -> Self {
+    pub fn with_request_computations(mut self, n: usize) -> anyhow::Result<Self> {
         let n = if n == 0 { default_request_computations(self.threads()) } else { n };
-        Arc::get_mut(&mut self.inner).expect("configured before it is shared").requests =
-            Arc::new(tokio::sync::Semaphore::new(n));
-        self
+        let inner = Arc::get_mut(&mut self.inner).expect("configured before it is shared");
+        inner.requests = Arc::new(tokio::sync::Semaphore::new(n));
+        inner.request_permits = n;
+        inner.request_pool = request_pool(n)?;
+        Ok(self)
+    }
+
+    /// The share of the request permits of the current request's requester, if it has one.
+    fn share(&self) -> Option<Arc<tokio::sync::Semaphore>> {
+        let who = REQUESTER.try_with(Arc::clone).ok()?;
+        let mut shares = self.inner.shares.lock().expect("request shares");
+        if shares.len() >= SHARES_KEPT {
+            shares.retain(|_, s| Arc::strong_count(s) > 1);
+        }
+        let share = requester_share(self.inner.request_permits);
+        Some(shares.entry(who).or_insert_with(|| Arc::new(tokio::sync::Semaphore::new(share))).clone())
     }
 
     /// Requests that may compute at once.
@@ -343,14 +400,19 @@ impl Jobs {
         let flag = Arc::new(AtomicBool::new(false));
         let cancelled = self.inner.cancelled.clone();
         let mut cancel_on_drop = CancelOnDrop(flag.clone(), Some(cancelled.clone()));
-        // Waiting for a permit ends with the request (its future is dropped); the permit is held
-        // until the work ends, even when the request has gone, so the bound holds for CPU, not
-        // only for requests.
+        // Waiting for a permit ends with the request (its future is dropped, at its deadline at the
+        // latest); the permits are held until the work ends, even when the request has gone, so the
+        // bound holds for CPU, not only for requests. The requester's share first, so that its own
+        // computations queue behind each other and not ahead of other requesters'.
+        let share = match self.share() {
+            Some(s) => Some(s.acquire_owned().await.expect("the semaphore is never closed")),
+            None => None,
+        };
         let permit = self.inner.requests.clone().acquire_owned().await.expect("the semaphore is never closed");
         let (tx, rx) = oneshot::channel();
         cancel_on_drop.1 = None;
-        self.inner.pool.spawn(move || {
-            let _permit = permit;
+        self.inner.request_pool.spawn(move || {
+            let _permits = (permit, share);
             if flag.load(Ordering::Relaxed) {
                 cancelled.inc();
                 return;
@@ -500,6 +562,7 @@ impl Jobs {
             UnitKind::Region => region::whole(run).await,
             UnitKind::Trial => search::trial(run).await,
             UnitKind::Robustness => search::robustness(run).await,
+            UnitKind::Optimum => search::optimum(run).await,
             UnitKind::Calibration => calibration::run(run).await,
         };
         heartbeat.abort();

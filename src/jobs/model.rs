@@ -91,7 +91,7 @@ impl UnitPayload {
                 let t: Trial = serde_json::from_str(text).map_err(corrupt)?;
                 UnitPayload::Trial { strategy: t.strategy, params: t.params, points: t.points }
             }
-            UnitKind::Robustness => {
+            UnitKind::Robustness | UnitKind::Optimum => {
                 let s: Strategy = serde_json::from_str(text).map_err(corrupt)?;
                 UnitPayload::Robustness { strategy: s.strategy }
             }
@@ -107,7 +107,7 @@ impl UnitPayload {
             (self, kind),
             (UnitPayload::Points { .. }, UnitKind::Points)
                 | (UnitPayload::Trial { .. }, UnitKind::Trial)
-                | (UnitPayload::Robustness { .. }, UnitKind::Robustness)
+                | (UnitPayload::Robustness { .. }, UnitKind::Robustness | UnitKind::Optimum)
                 | (UnitPayload::Whole, UnitKind::Finish | UnitKind::Region | UnitKind::Calibration)
         )
     }

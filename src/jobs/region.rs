@@ -135,9 +135,12 @@ fn complete(job_id: &str, spec: &RegionSpec, region: Region, cancel: &AtomicBool
 
 /// A finished region's unit output: its grid and its RegionResult.
 fn output(job_id: &str, spec: &RegionSpec, region: &Region, doc: &RegionResultDoc) -> Output {
+    let value = serde_json::to_value(doc).unwrap_or_default();
+    let summary = super::summary::summarise(crate::db::jobs::JobKind::Region, value);
     Output::Region {
         grid: grid_row(job_id, -1, region),
         result: crate::json::to_string(doc),
+        summary: crate::json::to_string(&summary),
         total: spec.lattice.len() as i64,
         simulations: doc.stats.simulations as i64,
     }

@@ -107,12 +107,20 @@ struct Answered {
     outcome: TrialOutcome,
 }
 
+/// What a plan knows of a search's optimum R_g.
+struct OptimumState {
+    /// Strategies with a stored R_g (tie-breaks, and the optimum once computed).
+    measured: Vec<i64>,
+    /// Whether the unit computing it is out.
+    open: bool,
+}
+
 /// What a plan decided.
 enum Decision {
     /// Every useful question is out: wait for an answer.
     Wait,
-    /// The search is over: its SearchResult (JSON).
-    Done(String),
+    /// The search is over: its SearchResult and the result's summary for lists (JSON).
+    Done(String, String),
     /// A bench proposal (JSON).
     Propose(String),
     /// A question to hand out.
@@ -144,13 +152,29 @@ impl Planner {
         answers: &mut HashMap<usize, Answered>,
         pending: &Pending,
         bench: bool,
+        optimum: &OptimumState,
     ) -> (Vec<TrialRow>, Decision) {
         let mut adopted = Vec::new();
         loop {
             let s = &self.search;
+            let best = s.outcome().optimum;
             let decision = match s.ask() {
+                // The optimum's R_g is computed once, as the last unit, unless a tie-break measured it.
+                Ask::Done if best.is_some_and(|b| !optimum.measured.contains(&(b as i64))) => {
+                    if optimum.open {
+                        Decision::Wait
+                    } else {
+                        let b = best.expect("checked above");
+                        Decision::Unit(UnitPayload::Robustness { strategy: b }.unit(UnitKind::Optimum, b as i64))
+                    }
+                }
                 Ask::Done => {
-                    Decision::Done(crate::json::to_string(&SearchResultDoc::new(s).with_warnings(&self.warnings)))
+                    let doc = SearchResultDoc::new(s).with_warnings(&self.warnings);
+                    let summary = super::summary::summarise(
+                        crate::db::jobs::JobKind::Search,
+                        serde_json::to_value(&doc).unwrap_or_default(),
+                    );
+                    Decision::Done(crate::json::to_string(&doc), crate::json::to_string(&summary))
                 }
                 // Only the certified search asks these, and its ties are final: any order will do.
                 Ask::Robustness { .. } => match s.ask_excluding(pending) {
@@ -281,10 +305,15 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
     let new = trials::after(&mut tx, &job.id, planner.applied).await?;
     let measures = grids::measures(&mut tx, &job.id).await?;
     let mut pending = Pending::default();
+    let mut optimum = OptimumState { measured: grids::strategies(&mut tx, &job.id).await?, open: false };
     for (kind, seq) in units::open(&mut tx, &job.id).await? {
         match kind {
             UnitKind::Trial => pending.trials.insert(seq as usize),
             UnitKind::Robustness => pending.robustness.insert(seq as usize),
+            UnitKind::Optimum => {
+                optimum.open = true;
+                false
+            }
             _ => false,
         };
     }
@@ -294,8 +323,8 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
         .compute(move || {
             let mut p = planner;
             p.tell(&new, &measures);
-            let (adopted, decision) = p.decide(&mut answers_of(answered), &pending, bench);
-            let progress = p.progress(matches!(decision, Decision::Done(_)));
+            let (adopted, decision) = p.decide(&mut answers_of(answered), &pending, bench, &optimum);
+            let progress = p.progress(matches!(decision, Decision::Done(..)));
             (p, adopted, decision, progress)
         })
         .await?;
@@ -312,8 +341,8 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
     let mut ended = false;
     let plan = match decision {
         Decision::Wait => Plan::Nothing,
-        Decision::Done(result) => {
-            jobs_db::complete(&mut tx, &job.id, &result).await?;
+        Decision::Done(result, summary) => {
+            jobs_db::complete(&mut tx, &job.id, &result, Some(&summary)).await?;
             // Speculative questions still out are not needed any more.
             units::cancel_open(&mut tx, &job.id).await?;
             ended = true;
@@ -384,6 +413,18 @@ pub(super) async fn trial(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
 
 /// Measures a tied strategy's whole R_g.
 pub(super) async fn robustness(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let (grid, ran) = whole_region(run).await?;
+    Ok((Output::Robustness(grid), ran))
+}
+
+/// Computes a finished search's optimum R_g (its job's last unit).
+pub(super) async fn optimum(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
+    let (grid, ran) = whole_region(run).await?;
+    Ok((Output::Optimum(grid), ran))
+}
+
+/// The whole R_g of the unit's strategy, on its robustness lattice.
+async fn whole_region(run: UnitRun<'_>) -> Result<(crate::db::grids::GridRow, u64), Failure> {
     let spec = run.spec::<SearchSpec>().await?;
     let UnitRun { jobs, unit, cancel, .. } = run;
     let strategy = unit.seq as usize;
@@ -403,7 +444,7 @@ pub(super) async fn robustness(run: UnitRun<'_>) -> Result<(Output, u64), Failur
         .await
         .map_err(|e| Failure::Job(format!("{e:#}")))??;
     let ran = grid.simulations as u64;
-    Ok((Output::Robustness(grid), ran))
+    Ok((grid, ran))
 }
 
 /// A stored trial as the search's outcome type.

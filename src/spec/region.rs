@@ -20,8 +20,55 @@ pub const MIN_AXIS_POINTS: usize = 5;
 /// of a 10 mm disc "certified" an optimum of T = 1.667 s instead of 3.667 s).
 pub const MIN_RA_POINTS: usize = 9;
 
-/// Refuses an R_a that holds fewer than [`MIN_RA_POINTS`] lattice points at `step`, at `pointer`.
-pub(crate) fn check_ra_points(n: usize, step: f64, pointer: &str, errors: &mut Errors) {
+/// Most lattice points of R_a one region or search checks (each is a simulation of every trial).
+pub const MAX_RA_POINTS: usize = 200_000;
+/// Most cells of R_a's bounding box searched for its lattice points: the points are counted (and
+/// later listed) by visiting the box, so its size bounds the work before anything is allocated (an
+/// R_a disc of 10 m at a 0.5 mm step is 1.6e9 cells, some 60 GB as a list).
+pub const MAX_RA_BOX_CELLS: u64 = 4_000_000;
+/// Most edge tests finding a polygonal R_a's lattice points takes: bounding-box cells times the
+/// polygon's vertices (each cell is tested against every edge; about a second of one core).
+pub const MAX_RA_SCAN_WORK: u64 = 400_000_000;
+
+/// Counts R_a's lattice points at `step` (and `theta_step`) without listing them, refusing at
+/// `pointer` an R_a whose bounding box is too large to search, that holds more than
+/// [`MAX_RA_POINTS`] or fewer than [`MIN_RA_POINTS`] points.
+pub(crate) fn count_ra_points(
+    ra: &ErrorRegion,
+    step: f64,
+    theta_step: Option<f64>,
+    pointer: &str,
+    errors: &mut Errors,
+) -> Option<usize> {
+    let cells = ra.box_cells(step, theta_step);
+    if cells > MAX_RA_BOX_CELLS {
+        errors.push(
+            pointer,
+            format!(
+                "R_a's bounding box holds {cells} lattice cells at a step of {step} m; at most {MAX_RA_BOX_CELLS} are \
+                 searched for its points (use a coarser step or a smaller R_a)"
+            ),
+        );
+        return None;
+    }
+    let work = ra.scan_work(step, theta_step);
+    if work > MAX_RA_SCAN_WORK {
+        errors.push(
+            pointer,
+            format!(
+                "R_a's bounding box holds {cells} lattice cells, each tested against every edge of its outline: \
+                 {work} edge tests is more than {MAX_RA_SCAN_WORK} (use fewer vertices, a coarser step or a smaller R_a)"
+            ),
+        );
+        return None;
+    }
+    let Some(n) = ra.count_lattice_points(step, theta_step, MAX_RA_POINTS) else {
+        errors.push(
+            pointer,
+            format!("R_a holds more than {MAX_RA_POINTS} lattice points at a step of {step} m; at most {MAX_RA_POINTS} are allowed"),
+        );
+        return None;
+    };
     if n < MIN_RA_POINTS {
         errors.push(
             pointer,
@@ -30,7 +77,9 @@ pub(crate) fn check_ra_points(n: usize, step: f64, pointer: &str, errors: &mut E
                  R_a ⊆ R_g (use a smaller step)"
             ),
         );
+        return None;
     }
+    Some(n)
 }
 
 /// The lattice of initial poses: `{"x": [min, max], "y": [min, max], "step": s}`, optionally with
@@ -212,7 +261,13 @@ impl ErrorRegionDoc {
                 let r = errors
                     .required(&format!("{at}/radius"), self.radius, "for a disc region")
                     .and_then(|r| errors.positive(&format!("{at}/radius"), r))
-                    .filter(|&r| r <= MAX_SIZE);
+                    .and_then(|r| {
+                        if r > MAX_SIZE {
+                            errors.push(format!("{at}/radius"), format!("must be at most {MAX_SIZE} m"));
+                            return None;
+                        }
+                        Some(r)
+                    });
                 Some(ErrorRegion::Disc { center: Vec2::new(c?[0], c?[1]), radius: r? })
             }
             RegionKind::Polygon => {
@@ -371,7 +426,13 @@ impl ModelSetDoc {
                     errors.push(format!("{at}/max"), format!("must be at least min ({lo})"));
                     return None;
                 }
-                grasplab_search::robust::sample(lo, hi, samples.unwrap_or(5))
+                // Checked before sampling: the count alone sizes the list.
+                let count = samples.unwrap_or(5);
+                if !(1..=MAX_MODELS).contains(&count) {
+                    errors.push(format!("{at}/samples"), format!("must be a whole number in [1, {MAX_MODELS}]"));
+                    return None;
+                }
+                grasplab_search::robust::sample(lo, hi, count)
             }
         };
         if values.is_empty() || values.len() > MAX_MODELS {
@@ -398,6 +459,25 @@ pub struct RegionSpec {
 }
 
 impl RegionSpec {
+    /// R_a's lattice points that lie outside the region's lattice: each is simulated (per model) when
+    /// R_a ⊆ R_g is checked, beside the lattice's own points. Counted without listing them.
+    pub fn ra_points_off_lattice(&self) -> usize {
+        let Some(ra) = &self.ra else { return 0 };
+        let mut n = 0;
+        ra.visit_lattice_points(self.lattice.x.step, self.lattice.theta.map(|t| t.step), |[a, b, c], _| {
+            n += usize::from(self.lattice.index_of(a, b, c).is_none());
+            true
+        });
+        n
+    }
+
+    /// The simulations the region can run: every lattice point and every R_a point off the lattice,
+    /// under each model of its model set.
+    pub fn cost(&self) -> u64 {
+        let per_model = (self.lattice.len() as u64).saturating_add(self.ra_points_off_lattice() as u64);
+        per_model.saturating_mul(self.models.len().max(1) as u64)
+    }
+
     /// The lattice points of R_a, likeliest failures first (empty without R_a).
     pub fn ra_points(&self) -> Vec<([i64; 3], grasplab_sim::geometry::Pose)> {
         let theta_step = self.lattice.theta.map(|t| t.step);
@@ -419,8 +499,7 @@ impl RegionSpecDoc {
                     if r.has_orientation() && l.theta.is_none() {
                         errors.push("/ra/theta", "an orientation range needs the grid's theta and theta_step");
                     } else {
-                        let n = r.lattice_points(l.x.step, l.theta.map(|t| t.step)).len();
-                        check_ra_points(n, l.x.step, "/grid/step", &mut errors);
+                        count_ra_points(r, l.x.step, l.theta.map(|t| t.step), "/grid/step", &mut errors);
                     }
                 }
                 ra.map(Some)
@@ -533,6 +612,58 @@ pub struct RegionResultDoc {
     /// like degrees per second); absent when there are none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<super::FieldError>,
+}
+
+/// A RegionResult as a job list shows it: its counts and summaries, without the parts that grow with
+/// the lattice (cells, boundaries, the failing points and the per-point success probabilities),
+/// which the job's own document gives. Documents the list's shape; lists make it from the stored
+/// result (`crate::jobs::summary`).
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct RegionSummaryDoc {
+    /// The lattice.
+    pub grid: GridResultDoc,
+    /// First orientation (rad, 3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theta0: Option<f64>,
+    /// Orientation step (rad, 3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theta_step: Option<f64>,
+    /// Orientation layers (3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ntheta: Option<usize>,
+    /// Permissible points × step² (m², 2-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub area: Option<f64>,
+    /// Permissible points × step² × theta_step (m²·rad, 3-D).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub volume: Option<f64>,
+    /// Permissible lattice points.
+    pub permissible: usize,
+    /// Lattice points.
+    pub total: usize,
+    /// Whether R_a ⊆ R_g on R_a's lattice points (null without R_a).
+    pub ra_covered: Option<bool>,
+    /// R_a's lattice points (null without R_a).
+    pub ra_points: Option<usize>,
+    /// How many R_a lattice points fail (the job's document lists them).
+    pub ra_failures: usize,
+    /// How it was computed.
+    pub stats: RegionStatsDoc,
+    /// Under a model set: the models and the permissible points under each.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_set: Option<ModelSetSummaryDoc>,
+    /// Valid but implausible values of the spec; absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<super::FieldError>,
+}
+
+/// A model set's result as a job list shows it.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct ModelSetSummaryDoc {
+    /// The fingertip friction of each model.
+    pub finger_friction: Vec<f64>,
+    /// Permissible points under each model.
+    pub permissible: Vec<usize>,
 }
 
 /// A region under a model set.

@@ -31,6 +31,11 @@ pub(crate) fn too_long(seconds: f64) -> String {
     format!("makes the hand move for {seconds:.6} s; at most {MAX_MOTION_SECONDS} s is allowed")
 }
 
+/// Checks a finger radius at `pointer` as every grasp document does (a stored hand too).
+pub(crate) fn finger_size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
+    size(errors, pointer, value)
+}
+
 /// The object's footprint kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
@@ -314,6 +319,15 @@ impl Default for SupportDoc {
     }
 }
 
+/// Largest floor friction coefficient. The support's three factors only scale the reported forces
+/// (`mu m g` N per unit of the quasi-static model's forces); bounded so that every force a result
+/// reports stays a finite number (1e308 of each made them infinite, `null` in JSON).
+pub const MAX_SUPPORT_MU: f64 = 100.0;
+/// Largest object mass (kg).
+pub const MAX_SUPPORT_MASS: f64 = 1e4;
+/// Largest gravitational acceleration (m/s²).
+pub const MAX_SUPPORT_GRAVITY: f64 = 1e3;
+
 fn default_mu() -> f64 {
     0.3
 }
@@ -327,9 +341,18 @@ fn default_gravity() -> f64 {
 impl SupportDoc {
     /// `mu m g` (N): the force unit of the pushing solution.
     pub fn friction_force(&self, at: &str, errors: &mut Errors) -> Option<f64> {
-        let mu = errors.positive(&format!("{at}/mu"), self.mu);
-        let m = errors.positive(&format!("{at}/mass"), self.mass);
-        let g = errors.positive(&format!("{at}/gravity"), self.gravity);
+        let bounded = |errors: &mut Errors, name: &str, value: f64, max: f64| {
+            let pointer = format!("{at}/{name}");
+            let v = errors.positive(&pointer, value)?;
+            if v > max {
+                errors.push(pointer, format!("must be at most {max}"));
+                return None;
+            }
+            Some(v)
+        };
+        let mu = bounded(errors, "mu", self.mu, MAX_SUPPORT_MU);
+        let m = bounded(errors, "mass", self.mass, MAX_SUPPORT_MASS);
+        let g = bounded(errors, "gravity", self.gravity, MAX_SUPPORT_GRAVITY);
         Some(mu? * m? * g?)
     }
 }

@@ -2,7 +2,7 @@
 
 use super::{ErrorRegionDoc, Errors, FingerList, Invalid, MotionKind, Setup, grasp_document};
 use grasplab_search::ErrorRegion;
-use grasplab_search::search::{MethodKind, Oracle, Problem, Search, SearchOutcome};
+use grasplab_search::search::{MethodKind, Oracle, Problem, Search, SearchOutcome, robustness_lattice};
 use grasplab_search::strategy::{Dimension, MotionTemplate, Param, Space};
 use grasplab_sim::geometry::Vec2;
 use grasplab_sim::motion::{Chuck, LinearFinger, MAX_FINGERS};
@@ -13,8 +13,6 @@ use super::MAX_MOTION_SECONDS;
 
 /// Most strategies one search space may hold.
 pub const MAX_STRATEGIES: usize = 100_000;
-/// Most R_a lattice points one search may check per trial.
-pub const MAX_RA_POINTS: usize = 200_000;
 
 /// One searched parameter: `{"min": .., "max": .., "step": ..}`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -171,6 +169,44 @@ pub struct SearchSpec {
 }
 
 impl SearchSpec {
+    /// The largest robustness lattice of the space's strategies ([`robustness_lattice`]: the R_g that
+    /// breaks a tie, and the optimum's R_g the API serves) and the reach that makes it: computed
+    /// for every strategy without simulating any, since `l0` (or a linear finger's start) sets it.
+    pub fn largest_robustness_lattice(&self) -> (usize, f64) {
+        let p = &self.problem;
+        (0..p.space.len())
+            .filter_map(|i| p.template.instantiate(&p.space.params(i)).ok())
+            .map(|motion| {
+                let scenario = grasplab_sim::grasp::Scenario { motion, ..p.scenario.clone() };
+                let reach = grasplab_search::strategy::reach_radius(&scenario);
+                // A reach beyond any lattice is too large before its axes are built.
+                let points = if reach.is_finite() && reach / p.step < 1e9 {
+                    robustness_lattice(p, &scenario).len()
+                } else {
+                    usize::MAX
+                };
+                (points, reach)
+            })
+            .fold((0, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+    }
+
+    /// How many tied strategies a search may measure the R_g of: the strategies differing only in
+    /// `theta_dot`, which leaves a chuck's time T unchanged (every other parameter moves T).
+    pub fn tie_bound(&self) -> usize {
+        self.problem.space.dims.iter().filter(|d| d.param == Param::ThetaDot).map(|d| d.count).product()
+    }
+
+    /// The simulations the search can run: every trial on every R_a point under each model, the
+    /// R_g of each strategy that can tie, and the optimum's R_g.
+    pub fn cost(&self) -> u64 {
+        let p = &self.problem;
+        let trials = self.max_trials.min(p.space.len()) as u64;
+        let models = p.models.len().max(1) as u64;
+        let per_trial = (p.ra_points.len().max(1) as u64).saturating_mul(models);
+        let regions = (self.tie_bound() as u64 + 1).saturating_mul(self.largest_robustness_lattice().0 as u64);
+        trials.saturating_mul(per_trial).saturating_add(regions)
+    }
+
     /// A fresh search over this spec.
     pub fn search(&self) -> Search {
         Search::new(self.problem.clone(), self.method, self.seed, self.max_trials)
@@ -227,19 +263,11 @@ impl SearchSpecDoc {
                 ErrorRegion::Box { theta, .. } => *theta,
                 _ => None,
             };
+            // Counted (and the count bounded) before any point is listed.
+            super::region::count_ra_points(&ra, step, theta_step, "/grid_step", &mut errors)?;
             let ra_points = ra.lattice_points(step, theta_step);
             Some((setup, ra, step, theta_step, ra_theta, ra_points))
         })();
-        if let Some((_, _, _, _, _, points)) = &result {
-            if points.len() < super::MIN_RA_POINTS {
-                super::region::check_ra_points(points.len(), self.grid_step, "/grid_step", &mut errors);
-            } else if points.len() > MAX_RA_POINTS {
-                errors.push(
-                    "/grid_step",
-                    format!("R_a holds {} lattice points; at most {MAX_RA_POINTS} are allowed", points.len()),
-                );
-            }
-        }
         let models = match &self.model_set {
             Some(m) => m.frictions("/model_set", &mut errors),
             None => Some(Vec::new()),
@@ -265,6 +293,20 @@ impl SearchSpecDoc {
                 warnings: [setup.warnings, self.space_warnings()].concat(),
             })
         })();
+        if let Some(spec) = &spec {
+            let (points, reach) = spec.largest_robustness_lattice();
+            if points > super::MAX_LATTICE_POINTS {
+                errors.push(
+                    "/grid_step",
+                    format!(
+                        "a strategy's whole R_g (what breaks a tie, and the optimum's R_g) is counted on the square of \
+                         half-size {reach} m about the goal (its fingers' reach): {points} lattice points at this \
+                         step; at most {} are allowed (use a coarser grid_step, or a smaller l0 or finger start)",
+                        super::MAX_LATTICE_POINTS
+                    ),
+                );
+            }
+        }
         errors.finish(spec)
     }
 

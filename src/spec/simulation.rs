@@ -245,6 +245,10 @@ impl Observer for Recorder<'_> {
         !self.cancelled()
     }
 
+    fn should_stop(&mut self) -> bool {
+        self.cancelled()
+    }
+
     fn sample_interval(&self) -> Option<f64> {
         Some(self.interval)
     }
@@ -293,8 +297,31 @@ impl Observer for Recorder<'_> {
     }
 }
 
+/// An observer that records nothing and ends the run at its next step once `cancel` is set: a
+/// request's single simulation (a replay, a verification's pose off the lattice) that stops when
+/// the request goes, not up to 200,000 steps later.
+#[derive(Debug, Clone, Copy)]
+pub struct StopOn<'a>(pub &'a AtomicBool);
+
+impl Observer for StopOn<'_> {
+    fn enabled(&self) -> bool {
+        false
+    }
+
+    fn record(&mut self, _: f64, _: Pose, _: &[Vec2], _: &[ContactForce]) {}
+
+    fn should_stop(&mut self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+}
+
+/// Simulates `scenario` from `pose`, ending early (as a timeout) once `cancel` is set.
+pub fn simulate_until(scenario: &grasplab_sim::grasp::Scenario, pose: Pose, cancel: &AtomicBool) -> SimResult {
+    simulate_observed(&scenario.with_initial_pose(pose), &Params::default(), &mut StopOn(cancel))
+}
+
 /// Runs the simulation of a validated scenario, with its trajectory when `sampling` is given; once
-/// `cancel` is set the trajectory stops being recorded (the caller has gone and wants no result).
+/// `cancel` is set the run ends at its next step (the caller has gone and wants no result).
 pub fn run_simulation(setup: &Setup, sampling: Option<Sampling>, cancel: &AtomicBool) -> SimulationResultDoc {
     match sampling {
         Some(sampling) => {
@@ -306,7 +333,10 @@ pub fn run_simulation(setup: &Setup, sampling: Option<Sampling>, cancel: &Atomic
             let (points, info) = recorder.finish(sampling.interval);
             SimulationResultDoc { trajectory_sampling: Some(info), ..SimulationResultDoc::new(setup, &r, Some(points)) }
         }
-        None => SimulationResultDoc::new(setup, &grasplab_sim::simulate(&setup.scenario), None),
+        None => {
+            let r = simulate_observed(&setup.scenario, &Params::default(), &mut StopOn(cancel));
+            SimulationResultDoc::new(setup, &r, None)
+        }
     }
 }
 

@@ -32,6 +32,7 @@ macro_rules! on_both_backends {
 }
 
 mod api;
+mod budgets;
 mod calibration;
 mod cli;
 mod crash;
@@ -40,6 +41,7 @@ mod errors;
 mod figures;
 mod friction;
 mod hardening;
+mod outlived;
 mod process;
 mod readme;
 mod security;
