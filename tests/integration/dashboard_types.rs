@@ -32,6 +32,8 @@ const MIRRORS: &[(&str, &[&str])] = &[
     ("SearchCertificate", &["SearchCertificateDoc"]),
     ("JobFields", &["JobFields"]),
     ("RegionJob", &["RegionJobDoc"]),
+    ("RegionSummary", &["RegionSummaryDoc"]),
+    ("RegionListItem", &["RegionListItemDoc"]),
     ("Trial", &["TrialDoc"]),
     ("SearchResult", &["SearchResultDoc"]),
     ("Proposal", &["ProposalDoc"]),

@@ -32,6 +32,7 @@ macro_rules! on_both_backends {
 }
 
 mod api;
+mod budgets;
 mod calibration;
 mod certify;
 mod cli;
@@ -43,6 +44,7 @@ mod figures;
 mod friction;
 mod hardening;
 mod part;
+mod outlived;
 mod process;
 mod readme;
 mod security;

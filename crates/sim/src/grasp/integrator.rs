@@ -222,7 +222,7 @@ impl<'a> Integrator<'a> {
                 break End::Finished;
             }
             // The run's limits are checked here, once per step and nowhere else.
-            if self.steps >= self.params.max_steps {
+            if self.steps >= self.params.max_steps || observer.should_stop() {
                 break End::Timeout;
             }
             if self.mode == 0 {
