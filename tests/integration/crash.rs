@@ -10,11 +10,12 @@ use std::time::{Duration, Instant};
 const KILLS: usize = 20;
 const TRIALS: usize = 100;
 
-/// An exhaustive search of the Fig. 16 problem cut to its first 100 strategies, on a finer R_a
-/// lattice so that a trial takes long enough to be interrupted.
+/// A seeded random search of the Fig. 16 problem cut to its first 100 trials, on a finer R_a lattice
+/// so that a trial takes long enough to be interrupted. Not the exhaustive search: it now stops once
+/// its optimum is certified, after 67 trials, and the random order certifies far later than 100.
 fn spec() -> Value {
     let mut spec = example("fig16-search.json");
-    spec["method"] = json!("exhaustive");
+    spec["method"] = json!("random");
     spec["max_trials"] = json!(TRIALS);
     spec["grid_step"] = json!(0.00025);
     spec

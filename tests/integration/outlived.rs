@@ -6,18 +6,21 @@
 use super::server::{Database, Server, config, example, small_region};
 use serde_json::{Value, json};
 
-/// A single simulation that runs for minutes: a 20 × 10 mm rectangle turned by three 1 mm fingers
-/// with friction 1 at 1000 rad/s, at a 10 µs step, standing on feet one of which weighs 1e-9 (every
-/// step is a frictional pushing problem over the feet, up to the 200,000-step cap).
+/// A single simulation that runs for seconds: a disc turned by sixteen 1 mm fingers with friction 0.3
+/// at 1000 rad/s, closing at 0.1 mm/s at a 1 µs step, on eight feet (every step a frictional pushing
+/// problem over the feet, up to the 200,000-step cap: about 6 s in the test profile). A rectangle
+/// at these rates no longer serves: the stepper now finds it blocked within a few steps.
 pub(crate) fn slow_scenario() -> Value {
     json!({
-        "object": {"shape": "rectangle", "width": 0.02, "height": 0.01},
-        "fingers": {"radius": 0.001, "friction": 1.0},
-        "motion": {"kind": "chuck", "fingers": 3, "l0": 0.03, "l_dot": -0.001875, "theta_dot": -1000.0},
-        "support": {"mu": 0.3, "mass": 0.0195, "gravity": 9.81, "pressure": {"kind": "points",
-            "points": [[0.009, 0.004, 1.0], [-0.009, 0.004, 1.0], [-0.009, -0.004, 1.0], [0.009, -0.004, 1e-9]]}},
-        "initial_pose": {"x": 0.001, "y": 0.001, "theta": 0.1},
-        "dt": 0.00001
+        "object": {"shape": "disc", "radius": 0.01},
+        "fingers": {"radius": 0.001, "friction": 0.3},
+        "motion": {"kind": "chuck", "fingers": 16, "l0": 0.03, "l_dot": -0.0001, "theta_dot": 1000.0},
+        "support": {"mu": 0.3, "mass": 0.0195, "gravity": 9.81, "pressure": {"kind": "points", "points": [
+            [0.007643, 0.002364, 1.0], [0.003732, 0.007076, 2.0], [-0.002364, 0.007643, 3.0],
+            [-0.007076, 0.003732, 4.0], [-0.007643, -0.002364, 5.0], [-0.003732, -0.007076, 6.0],
+            [0.002364, -0.007643, 7.0], [0.007076, -0.003732, 8.0]]}},
+        "initial_pose": {"x": 0.0015, "y": 0.0005, "theta": 0.0},
+        "dt": 0.000001
     })
 }
 
