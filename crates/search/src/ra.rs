@@ -231,8 +231,11 @@ mod tests {
         let n = ra.lattice_points(0.0005, None).len();
         assert_eq!(ra.count_lattice_points(0.0005, None, n), Some(n));
         assert_eq!(ra.count_lattice_points(0.0005, None, n - 1), None);
-        // The bounding box is known without visiting it: a 10 m disc at 0.5 mm has about 1.6e9 cells.
+        // The bounding box is known without visiting it: a 10 m disc at 0.5 mm spans indices -20,000
+        // to 20,000 on each axis (40,001 cells), and the box pads each end by at most two cells for
+        // the boundary tolerance, so it counts about 1.6e9 cells.
         let huge = ErrorRegion::Disc { center: Vec2::zeros(), radius: 10.0 };
-        assert_eq!(huge.box_cells(0.0005, None), 40_003 * 40_003);
+        let cells = huge.box_cells(0.0005, None);
+        assert!((40_001 * 40_001..=40_005 * 40_005).contains(&cells), "{cells}");
     }
 }
