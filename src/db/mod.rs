@@ -119,7 +119,7 @@ impl Db {
 
 /// A `LIKE … ESCAPE '\'` pattern matching every text that contains `text` literally: `%` and `_`
 /// in a name are characters, not wildcards. ASCII letters are lowered: names are matched by
-/// [`Backend::name_contains`], case-insensitively for ASCII letters on both backends.
+/// `Backend::name_contains`, case-insensitively for ASCII letters on both backends.
 pub fn contains_pattern(text: &str) -> String {
     let mut pattern = String::with_capacity(text.len() + 2);
     pattern.push('%');
