@@ -310,7 +310,7 @@ function DrawingUpload({ onCreated }: { onCreated: () => void }) {
           <input inputMode="decimal" value={tolerance} onInput={(e) => setTolerance(e.currentTarget.value)} />
         </label>
         <label>
-          Name
+          Name of the drawn object
           <input value={name} onInput={(e) => setName(e.currentTarget.value)} />
         </label>
       </div>
@@ -319,7 +319,7 @@ function DrawingUpload({ onCreated }: { onCreated: () => void }) {
           Outline again
         </button>
         <button type="submit" disabled={!preview}>
-          Store object
+          Store drawn object
         </button>
       </div>
       {error && (
