@@ -131,7 +131,7 @@ mod tests {
 
     #[test]
     fn csv_text_cells_that_a_spreadsheet_would_run_are_neutralised() {
-        // Issue 12: a fingertip label `=HYPERLINK(..)` reached the spreadsheet as a formula.
+        // A fingertip label `=HYPERLINK(..)` reached the spreadsheet as a formula.
         for formula in ["=1+2", "+cmd", "-2+3", "@SUM(A1)", "\t=1", "\r=1", "=HYPERLINK(\"http://x\")"] {
             assert_eq!(csv_text(formula), format!("'{formula}"));
         }

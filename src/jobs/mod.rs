@@ -715,7 +715,7 @@ mod tests {
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn requests_compute_within_their_permits_and_leave_the_other_threads_to_jobs() {
-        // Issue 12, item 4: anonymous reads that each compute an R_g could take every compute thread.
+        // Regression: anonymous reads that each compute an R_g could take every compute thread.
         let jobs = Jobs::new(2).unwrap();
         assert_eq!(jobs.request_computations(), 1, "half of two threads");
         let (started_tx, started_rx) = std::sync::mpsc::channel();
@@ -746,7 +746,7 @@ mod tests {
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_dropped_request_skips_its_queued_work_and_flags_its_running_work() {
-        // Issue 12: a 408 (or a client that went away) left its computation running to the end.
+        // A 408 (or a client that went away) left its computation running to the end.
         let jobs = Jobs::new(1).unwrap();
         let (started_tx, started_rx) = std::sync::mpsc::channel::<()>();
         let (saw_tx, saw_rx) = std::sync::mpsc::channel::<bool>();

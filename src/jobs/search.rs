@@ -4,8 +4,8 @@
 //! A worker plans the next question under the job's row lock. Its [`Planner`] (kept between plans in
 //! this process) holds the search as the command line runs it, the *canonical* search: it is told
 //! only the questions that search itself asks, in its order, so that the job's trials, their
-//! numbers, `trials_to_optimum` and `evaluations` are the command line's whatever runs in parallel
-//! (issue 14). A trial unit stores its answer on the unit; the planner takes answers over as trials
+//! numbers, `trials_to_optimum` and `evaluations` are the command line's whatever runs in parallel.
+//! A trial unit stores its answer on the unit; the planner takes answers over as trials
 //! (stored in `trials`, numbered in the canonical order) when the canonical search asks for them —
 //! replayed in the canonical R_a point order by [`replay_trial`] when they were asked in another —
 //! and hands out the canonical question first. Workers left idle get *speculative* questions: what
@@ -248,7 +248,7 @@ impl Planner {
 
     /// Trials done of the trial budget (capped by the space) while the search runs; once it is over
     /// (`done`), of the trials it ran: a search stops once its optimum is certified, so the budget is
-    /// only an upper bound, and a completed job's progress says done == total (issue 14).
+    /// only an upper bound, and a completed job's progress says done == total.
     fn progress(&self, done: bool) -> Progress {
         let s = &self.search;
         let o = s.outcome();

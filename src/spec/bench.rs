@@ -304,7 +304,7 @@ mod tests {
 
     #[test]
     fn a_pose_uploaded_twice_is_refused_at_both_pointers() {
-        // Issue 12: one pose 1,000 times was counted 1,000 times; as success and failure, accepted.
+        // One pose 1,000 times was counted 1,000 times; as success and failure, accepted.
         let docs = [outcome(0.001, 0.0, true), outcome(0.002, 0.0, true), outcome(0.001, 0.0, false)];
         let e = validate_outcomes(&docs, "/outcomes").unwrap_err();
         assert_eq!(e.0.len(), 1, "{e}");
@@ -316,7 +316,7 @@ mod tests {
 
     #[test]
     fn a_csv_naming_a_column_twice_is_refused() {
-        // Issue 12: `x,x,y,success` used the first x.
+        // Regression: `x,x,y,success` used the first x.
         let e = parse_outcomes_csv(b"x,X,y,success\n0.001,0.002,0,true\n").unwrap_err();
         assert!(e.0[0].message.contains("more than once"), "{e}");
     }

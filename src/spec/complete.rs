@@ -158,7 +158,7 @@ mod tests {
 
     #[test]
     fn a_scenario_missing_two_top_level_fields_hears_of_both() {
-        // Issue 14, item 5: "document: missing field `initial_pose`" was all a user heard.
+        // Regression: "document: missing field `initial_pose`" was all a user heard.
         let doc = json!({"object": {"shape": "disc", "radius": 0.01}, "fingers": {"radius": 0.005}});
         let e = from_value::<ScenarioDoc>(doc).unwrap_err();
         let pointers: Vec<&str> = e.0.iter().map(|f| f.pointer.as_str()).collect();

@@ -359,7 +359,7 @@ mod tests {
 
     #[test]
     fn a_key_named_twice_is_refused_at_its_pointer() {
-        // Issue 12: `{"radius": 0.01, "radius": -1}` meant the last one silently.
+        // Regression: `{"radius": 0.01, "radius": -1}` meant the last one silently.
         let e = parse_value(br#"{"object": {"shape": "disc", "radius": 0.01, "radius": -1}}"#).unwrap_err();
         assert_eq!(e.0[0].pointer, "/object/radius");
         assert!(e.0[0].message.contains("more than once"), "{e}");

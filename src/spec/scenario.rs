@@ -1047,7 +1047,7 @@ mod tests {
 
     #[test]
     fn a_subnormal_size_is_refused_with_the_lower_bound() {
-        // Issue 12: 1e-320 passed as "a finite number > 0".
+        // Regression: 1e-320 passed as "a finite number > 0".
         for v in [1e-320, 1e-9] {
             let mut errors = Errors::default();
             assert_eq!(size(&mut errors, "/object/radius", v), None);

@@ -354,7 +354,7 @@ mod tests {
 
     #[test]
     fn a_trajectory_longer_than_the_cap_is_thinned_evenly_and_says_how_many_were_dropped() {
-        // Issue 12: a trajectory was as long as the motion over the sample interval, without bound.
+        // A trajectory was as long as the motion over the sample interval, without bound.
         let mut r = Recorder::new(0.001, 1.0, Some(1000));
         for i in 0..=100_000 {
             offer(&mut r, i as f64 * 0.001);

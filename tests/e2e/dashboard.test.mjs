@@ -290,7 +290,7 @@ test('a small search runs to completion and shows its plots', { timeout: 120_000
   const dots = await page.locator('.objective-plot svg g[aria-label="dot"] path, .objective-plot svg g[aria-label="dot"] circle').count();
   assert.equal(dots, trials, 'a dot per trial');
   assert.equal(await page.locator('.simulations-plot svg').count() > 0, true);
-  // Issue 14: "simulations in all" says how much of it the chart draws (the trials) and how much the
+  // "Simulations in all" says how much of it the chart draws (the trials) and how much the
   // tie-breaking R_g regions took.
   const inTrials = job.result.trials.reduce((sum, t) => sum + t.simulations, 0);
   const breakdown = await page.locator('.simulations-breakdown').innerText();

@@ -157,7 +157,7 @@ async fn a_region_job_reproduces_table_one_a_and_exports_its_cells_and_plot(db: 
     assert_eq!((job["progress"]["done"].as_i64(), job["progress"]["total"].as_i64()), (Some(14641), Some(14641)));
     let item = listed(&server, "regions", &id).await;
     assert_eq!(item["progress"], job["progress"]);
-    // Issue 13, item 5: a list carries summaries: the result's numbers, not its 14,641 cells.
+    // Regression: a list carries summaries: the result's numbers, not its 14,641 cells.
     assert!(result["rows"].is_array() && result["boundary"].is_array());
     assert!(item["result"].get("rows").is_none() && item["result"].get("boundary").is_none(), "{}", item["result"]);
     for field in ["grid", "permissible", "total", "area", "ra_covered", "ra_points", "stats"] {
@@ -189,12 +189,12 @@ async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database
     assert_eq!(job["progress"]["done"].as_u64(), Some(n as u64));
     assert_eq!(job["progress"]["simulations"], result["evaluations"]);
     assert_eq!(job["progress"]["best"]["params"], result["optimum"]["params"]);
-    // Issue 14: a completed search's progress adds up (it said done 9 of total 847, the trial budget),
+    // A completed search's progress adds up (it said done 9 of total 847, the trial budget),
     // and the list says what the detail says.
     assert_eq!(job["progress"]["total"].as_u64(), Some(n as u64), "{}", job["progress"]);
     let item = listed(&server, "searches", &id).await;
     assert_eq!(item["progress"], job["progress"]);
-    // Issue 13, item 5: the list leaves the trials out (they are paged below) and keeps the rest.
+    // Regression: the list leaves the trials out (they are paged below) and keeps the rest.
     assert!(item["result"].get("trials").is_none(), "{}", item["result"]);
     for field in ["method", "optimum", "ties", "evaluations", "certified", "space_size", "ra_points"] {
         assert_eq!(item["result"][field], result[field], "{field}");
@@ -226,7 +226,7 @@ async fn a_search_job_finds_the_papers_optimum_and_pages_its_trials(db: Database
     }
 }
 
-/// Issue 14: through the API (two workers, as `serve` runs by default) a search reports the method's
+/// Through the API (two workers, as `serve` runs by default) a search reports the method's
 /// own trials, in its order, with its `trials_to_optimum` and `evaluations`, as the command line does
 /// (Fig. 16: 7 trials for the active search; before, 9 and 8 through the API; noda 23 of 129, before
 /// 49 of 125); speculative trials run by the idle worker are reported apart.
@@ -535,7 +535,7 @@ async fn a_search_killed_with_sigkill_resumes_on_restart_with_no_trial_lost_or_s
     };
     // Also on a shared database, where the restarted server cannot tell that the killed one is dead
     // and runs other trials speculatively until the killed one's lease expires: the trials are the
-    // command line's, in its order (issue 14).
+    // command line's, in its order.
     assert_eq!(result["trials_to_optimum"], cli["trials_to_optimum"]);
     assert_eq!(feasible(result), feasible(&cli));
     assert!(server.terminate().success(), "SIGTERM stops the server cleanly");
@@ -558,7 +558,7 @@ async fn a_bench_search_proposes_trials_continues_from_uploaded_outcomes_and_mix
     assert_eq!(points.len(), 1257, "the paper's R_a lattice");
     let job = server.get_json(&format!("/api/searches/{id}")).await;
     assert_eq!((job["status"].as_str(), job["oracle"].as_str()), (Some("running"), Some("bench")));
-    // Issue 14: waiting for people, it is `running` in the API but `waiting` in the metrics, where
+    // Waiting for people, it is `running` in the API but `waiting` in the metrics, where
     // `running` counts the jobs that workers run.
     let text = server.get("/metrics").await.text().await.unwrap();
     let metrics: HashMap<&str, &str> = text.lines().filter_map(|l| l.rsplit_once(' ')).collect();
@@ -622,7 +622,7 @@ async fn the_openapi_document_served_and_generated_matches_the_committed_file(db
     let script = server.get("/api/docs/rapidoc-min.js").await;
     assert_eq!(script.status().as_u16(), 200);
     let doc: Value = serde_json::from_str(&committed).unwrap();
-    // Issue 13, item 5: client generators and /api/docs need a unique operationId and a summary on
+    // Regression: client generators and /api/docs need a unique operationId and a summary on
     // every operation (30 shared five names, 20 had no summary).
     let mut ids = BTreeSet::new();
     for (path, item) in doc["paths"].as_object().unwrap() {
@@ -670,7 +670,7 @@ async fn health_and_metrics_report_the_database_the_jobs_and_the_requests(db: Da
     assert_eq!(lines.get("grasplab_unit_duration_seconds_count{kind=\"finish\"}"), Some(&"1"));
 }
 
-/// Issue 13, item 5: jobs and verifications could not be deleted; job lists took no `name`.
+/// Regression: jobs and verifications could not be deleted; job lists took no `name`.
 async fn finished_jobs_and_verifications_are_deleted_unless_something_depends_on_them(db: Database) {
     let server = Server::start(&db).await;
     let mut spec = small_region();
@@ -730,7 +730,7 @@ async fn finished_jobs_and_verifications_are_deleted_unless_something_depends_on
     server.stop().await;
 }
 
-/// Issue 13, item 5: objects needed `{"name", "spec"}` while regions take `name` beside the spec's own
+/// Regression: objects needed `{"name", "spec"}` while regions take `name` beside the spec's own
 /// fields. Both create a stored specification now; the older shape stays.
 async fn specifications_are_created_in_the_shape_jobs_are(db: Database) {
     let server = Server::start(&db).await;

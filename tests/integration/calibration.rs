@@ -1,4 +1,4 @@
-//! Issue 16, calibration from bench trials: `grasplab calibrate` on trials the simulator made at a
+//! Calibration from bench trials: `grasplab calibrate` on trials the simulator made at a
 //! fingertip friction the test hides, from a document and from a CSV file, and `POST /api/calibrations`
 //! agreeing with it.
 

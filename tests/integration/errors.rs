@@ -1,4 +1,4 @@
-//! Issue 14, item 5: errors in the user's terms. Every field error of a document at once, malformed
+//! Errors in the user's terms. Every field error of a document at once, malformed
 //! JSON as a 400, the unit and the likely slip in range errors, and warnings in the result for a
 //! valid but implausible angular rate or angle.
 

@@ -62,7 +62,7 @@ async fn a_search_gives_its_optimum_with_its_rg_and_the_optimal_finger_paths() {
     // Fig. 16's optimum ties with three others, so its R_g is the search's own tie-breaking grid.
     assert!(optimum_grids(&db, &id).await.is_empty());
 
-    // Issue 12, item 4: with one theta_dot there is no tie, and each anonymous read recomputed the
+    // Regression: with one theta_dot there is no tie, and each anonymous read recomputed the
     // optimum's R_g (about 1 s). The first one stores it, as a grid the search never replays; the
     // next reads and the plot use it.
     let mut untied = example("fig16-search.json");

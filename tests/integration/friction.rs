@@ -1,4 +1,4 @@
-//! Issue 15, frictional fingertips and point supports, through every layer: the CLI, the API's
+//! Frictional fingertips and point supports, through every layer: the CLI, the API's
 //! simulations and regions, stored hands, and bench verifications that compare each fingertip label
 //! with its own model (the paper's Fig. 14 (a) bearing and (b) normal fingertips).
 

@@ -1,4 +1,4 @@
-//! Issue 12, "Hardening, round two": bounded work per request, bounded metrics, honest bench data
+//! Hardening: bounded work per request, bounded metrics, honest bench data
 //! and meaningful lattices. Each test shows one finding: it failed before its fix.
 
 use super::server::{Server, config, example};
@@ -192,7 +192,7 @@ async fn a_timed_out_or_abandoned_request_stops_its_computation() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn metrics_labels_come_from_a_closed_set_whatever_the_methods_and_paths_sent() {
-    // Issue 12, item 3: every random method made new series; /metrics grew without bound.
+    // Regression: every random method made new series; /metrics grew without bound.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
     let anonymous = reqwest::Client::new();
@@ -231,7 +231,7 @@ fn small_region() -> Value {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_bench_trial_listing_a_point_twice_is_refused_with_both_pointers() {
-    // Issue 12, item 6: a success then a failure at the same point was stored as a feasible trial.
+    // Regression: a success then a failure at the same point was stored as a feasible trial.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
     let mut spec = example("fig16-search.json");
@@ -263,7 +263,7 @@ async fn a_bench_trial_listing_a_point_twice_is_refused_with_both_pointers() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn verification_uploads_refuse_repeated_poses_repeated_columns_and_poses_off_the_window() {
-    // Issue 12, item 7.
+    // Regression: repeated poses, repeated columns and poses off the lattice window were accepted.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
     let region = server.completed("regions", &small_region()).await.0;
@@ -312,7 +312,7 @@ async fn verification_uploads_refuse_repeated_poses_repeated_columns_and_poses_o
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_idempotency_key_reused_with_a_different_body_is_a_conflict() {
-    // Issue 12, item 8: the old job came back with 202 and the new spec was dropped silently.
+    // Regression: the old job came back with 202 and the new spec was dropped silently.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
     let post = |spec: Value| {
@@ -339,7 +339,7 @@ async fn an_idempotency_key_reused_with_a_different_body_is_a_conflict() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_lattice_too_coarse_to_resolve_what_it_measures_is_refused_and_results_give_their_resolution() {
-    // Issue 12, item 10: `"step": 0.5` made a 1 x 1 lattice reported with ra_covered: true, and
+    // Regression: `"step": 0.5` made a 1 x 1 lattice reported with ra_covered: true, and
     // `grid_step: 0.05` checked a 10 mm R_a on one point and certified a wrong optimum.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
@@ -374,7 +374,7 @@ async fn a_lattice_too_coarse_to_resolve_what_it_measures_is_refused_and_results
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_key_named_twice_and_a_subnormal_size_are_refused_at_their_pointers() {
-    // Issue 12, item 9: the last of two equal keys won silently; 1e-320 was a valid radius.
+    // Regression: the last of two equal keys won silently; 1e-320 was a valid radius.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
     let text = r#"{"name": "disc", "spec": {"shape": "disc", "radius": 0.01, "radius": -1}}"#;
@@ -486,7 +486,7 @@ async fn connections_past_the_per_address_cap_are_refused_and_the_cap_frees_up()
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn stored_hands_are_validated_as_the_motions_that_use_them() {
-    // Issue 12, item 9: 0 or 17 fingers, a negative duration or l0 were stored with 201.
+    // Regression: 0 or 17 fingers, a negative duration or l0 were stored with 201.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
     let chuck = |motion: Value| json!({"name": "h", "spec": {"fingers": {"radius": 0.005}, "motion": motion}});
@@ -514,7 +514,7 @@ async fn stored_hands_are_validated_as_the_motions_that_use_them() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn smaller_findings_filters_are_literal_ids_are_cut_and_every_error_is_a_problem() {
-    // Issue 12, "Smaller".
+    // Regression tests of the smaller limits.
     let db = super::server::Database::new();
     let server = Server::start(&db).await;
     // `name=_` matched every object, `%` too: they are characters, not wildcards.
@@ -583,7 +583,7 @@ async fn smaller_findings_filters_are_literal_ids_are_cut_and_every_error_is_a_p
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn sigterm_during_heavy_trajectory_requests_exits_within_the_grace_period() {
-    // Issue 12, item 5: a heavy response held the runtime; SIGTERM with a 5 s grace took 25 s.
+    // Regression: a heavy response held the runtime; SIGTERM with a 5 s grace took 25 s.
     let db = super::server::Database::new();
     let server = super::server::ChildServer::start_with(
         &db,

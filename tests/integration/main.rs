@@ -1,7 +1,7 @@
 //! grasplab's integration tests: one binary, driving the real `grasplab` executable and real servers
 //! on ephemeral ports, each with a fresh database file.
 
-/// Runs each of the module's tests `NAME(db: Database)` it is given on both backends (issue 8):
+/// Runs each of the module's tests `NAME(db: Database)` it is given on both backends:
 /// `MODULE::sqlite::NAME` on a fresh SQLite file, `MODULE::postgres::NAME` on a fresh PostgreSQL
 /// database when `GRASPLAB_TEST_POSTGRES_URL` is set when the tests are built (`build.rs` sets
 /// `cfg(postgres_tests)`; ignored, and listed as ignored, otherwise). The module must have

@@ -1,4 +1,4 @@
-//! Scale-out (issue 8): `grasplab worker` processes sharing the jobs of one database with a server
+//! Scale-out: `grasplab worker` processes sharing the jobs of one database with a server
 //! that runs none itself (`workers = 0`); one search spread over three workers on PostgreSQL with
 //! one of them killed with SIGKILL mid-run, and a worker stopped with SIGTERM giving its unit back.
 

@@ -1,4 +1,4 @@
-//! Calibration from bench trials (issue 16): trials made by the simulator at a friction the test
+//! Calibration from bench trials: trials made by the simulator at a friction the test
 //! hides are recovered, with and without flipped labels; the confidence set covers the truth about as
 //! often as its level says; uninformative and contradictory trials are reported honestly.
 

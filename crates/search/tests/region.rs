@@ -186,7 +186,7 @@ fn a_cancelled_evaluation_stops_and_says_so() {
 
 #[test]
 fn a_region_evaluated_in_ranges_has_exactly_the_full_evaluations_cells_and_stats() {
-    // Issue 8: a region job's lattice is spread over workers in ranges of points; put back together
+    // A region job's lattice is spread over workers in ranges of points; put back together
     // they must be the full evaluation, point for point.
     let a = Axis::new(-0.02, 0.02, 0.001).unwrap();
     let lattice = Lattice::planar(a, a);

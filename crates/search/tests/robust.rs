@@ -1,4 +1,4 @@
-//! R_g under a set of models (issue 16): the success-probability map counts the models that grasp
+//! R_g under a set of models: the success-probability map counts the models that grasp
 //! each point, the robust region is the points every model grasps, and R_a ⊆ R_g is required of each.
 
 use grasplab_search::calibration::with_friction;

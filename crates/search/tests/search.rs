@@ -181,7 +181,7 @@ fn a_bench_trial_can_settle_a_strategy_the_simulator_would_not_have_tried_yet() 
 /// Robustness measures already simulated, by strategy (they depend on nothing else).
 type Measured = std::collections::HashMap<usize, (f64, u64)>;
 
-/// Runs a search as `workers` parallel workers would (issue 8): each asks with the questions still out
+/// Runs a search as `workers` parallel workers would: each asks with the questions still out
 /// as pending; the oldest question out is answered first, or the newest with `newest_first`. Asserts
 /// that no question is ever asked twice.
 fn solve_in_parallel(
@@ -272,7 +272,7 @@ fn the_paper_search_on_three_workers_needs_only_a_few_speculative_trials_more() 
     );
 }
 
-/// Issue 14: a speculative trial taken over in another point order has exactly the outcome that
+/// A speculative trial taken over in another point order has exactly the outcome that
 /// simulating it in that order gives, or is simulated again.
 #[test]
 fn a_trial_replayed_in_another_point_order_has_the_outcome_of_simulating_it_in_that_order() {

@@ -1,4 +1,4 @@
-// Calibration of the fingertip friction mu_c from bench trials (issue 16): start a calibration from a
+// Calibration of the fingertip friction mu_c from bench trials: start a calibration from a
 // stored verification, follow it, and read the result: the profile likelihood with its confidence set,
 // the summary, the agreement before and after, the bench points over R_g before (the verification's
 // region) and after (a region job of the same spec at the estimate), and apply it as a calibrated hand.
