@@ -34,6 +34,22 @@ impl Worker {
         self.process.id()
     }
 
+    /// SIGSTOP: the process holds what it holds and commits nothing more, so what the database says
+    /// it holds is what a SIGKILL will take from it.
+    fn freeze(&self) {
+        self.signal("-STOP");
+    }
+
+    /// SIGCONT, after [`Worker::freeze`].
+    fn thaw(&self) {
+        self.signal("-CONT");
+    }
+
+    fn signal(&self, signal: &str) {
+        let status = std::process::Command::new("kill").args([signal, &self.pid().to_string()]).status();
+        assert!(status.expect("kill runs").success(), "the worker takes {signal}");
+    }
+
     /// SIGKILL: no chance to give anything back.
     fn kill(self) {
         self.process.kill();
@@ -88,14 +104,19 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     let store = store(&db).await;
     let mut workers: Vec<Worker> = (0..3).map(|_| Worker::start(&db, 2)).collect();
 
-    // Kill one worker while it holds a trial, once the search is well under way.
+    // Kill one worker while it holds a trial, once the search is well under way. It is frozen first:
+    // a unit it finishes between the look and the kill would otherwise be counted as lost.
     let victim = workers.remove(1);
     let held = loop {
         let trials = scalar(&store, "SELECT COUNT(*) FROM trials WHERE job_id = $1", &id).await;
         assert!(trials < n, "the search ended before a worker could be killed");
-        let held = held_by(&store, victim.pid()).await;
-        if trials >= 10 && !held.is_empty() {
-            break held;
+        if trials >= 10 && !held_by(&store, victim.pid()).await.is_empty() {
+            victim.freeze();
+            let held = held_by(&store, victim.pid()).await;
+            if !held.is_empty() {
+                break held;
+            }
+            victim.thaw();
         }
         tokio::time::sleep(Duration::from_millis(10)).await;
     };
