@@ -6,12 +6,13 @@
 #
 # Environment: WORKERS (the counts to try, default "1 2"), THREADS (compute threads per worker,
 # default 1: N workers then use N cores, which is what scaling out adds), JOBS (default "region
-# search").
+# search"; also "design").
 #
 # For each count N, on a fresh database created next to POSTGRES_URL's (and dropped after): a release
 # server that runs no jobs itself (`serve --workers 0`), N workers (`--workers 1 --threads THREADS`),
 # and the jobs, one after the other: `region` is Fig. 11 (65,025 lattice points, 32 units), `search`
-# the exhaustive search of the Fig. 16 problem (616 trials, about 600,000 simulations). Each job's
+# the exhaustive search of the Fig. 16 problem (616 trials, about 600,000 simulations), `design` the
+# example family (examples/design-family.json: 18 hands, 54 pairs, a unit per pair searched). Each job's
 # time runs from its creation to its completion as stored (the database's timestamps); its
 # simulations are the job's own count.
 set -euo pipefail
@@ -40,6 +41,7 @@ trap cleanup EXIT
 # The job documents.
 region=$(cat examples/fig11-rectangle.json)
 search=$(jq '.method = "exhaustive"' examples/fig16-search.json)
+design=$(cat examples/design-family.json)
 
 seconds_between() { # RFC 3339 timestamps with milliseconds -> seconds
     python3 -c 'import sys, datetime as d; p = lambda s: d.datetime.fromisoformat(s.replace("Z", "+00:00")); print(f"{(p(sys.argv[2]) - p(sys.argv[1])).total_seconds():.2f}")' "$1" "$2"
@@ -65,6 +67,7 @@ for n in $counts; do
         case $job in
             region) doc=$region; collection=regions ;;
             search) doc=$search; collection=searches ;;
+            design) doc=$design; collection=designs ;;
             *) echo "unknown job $job" >&2; exit 1 ;;
         esac
         id=$(curl -fsS -H "Authorization: Bearer $token" -H 'content-type: application/json' -d "$doc" \

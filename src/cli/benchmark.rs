@@ -38,7 +38,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             search::run(&mut s, &control, &clock, &mut |_: &Search| {}).map_err(|_| Failure::Cancelled)?;
             let seconds = started.elapsed().as_secs_f64();
             let doc = SearchResultDoc::new(&s);
-            let optimum = doc.optimum.as_ref().map_or("none".to_string(), |o| crate::json::to_string(&o.params));
+            let optimum = doc.optimum.as_ref().map_or("none".to_string(), |o| crate::spec::json::to_string(&o.params));
             let time = doc.optimum.as_ref().map_or("-".to_string(), |o| format!("{:.4}", o.time));
             match &reference {
                 None => reference = Some(optimum.clone()),

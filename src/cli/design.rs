@@ -4,7 +4,7 @@ use super::{Failure, Progress, print_json, read_document};
 use crate::plot::design_figure;
 use crate::spec::{BruteForceDoc, DesignResultDoc, DesignSpec, parse_design_spec};
 use grasplab_search::Control;
-use grasplab_search::design::{self, CandidateStatus, Design, DesignMethod};
+use grasplab_search::design::{self, DesignMethod};
 use grasplab_search::strategy::TIME_TIE_TOLERANCE;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -59,21 +59,6 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Pairs settled: every pair of a decided hand, and the searched pairs of an open one.
-fn settled(design: &Design) -> u64 {
-    let outcome = design.outcome();
-    let parts = design.parts() as u64;
-    outcome
-        .candidates
-        .iter()
-        .enumerate()
-        .map(|(h, c)| match c.status {
-            CandidateStatus::Open => (0..design.parts()).filter(|&p| design.solution(h, p).is_some()).count() as u64,
-            _ => parts,
-        })
-        .sum()
-}
-
 /// Runs one design to its end with a progress bar; its document and wall time.
 fn solve(spec: &DesignSpec) -> Result<(DesignResultDoc, f64), Failure> {
     let started = Instant::now();
@@ -90,7 +75,7 @@ fn solve(spec: &DesignSpec) -> Result<(DesignResultDoc, f64), Failure> {
     let progress = Progress::new("design", pairs)?;
     let control = Control { cancel: progress.cancel_flag(), progress: &|_, _| {} };
     let clock = || started.elapsed().as_secs_f64();
-    design::run(&mut design, &mut searches, &control, &clock, &mut |d| progress.update(settled(d), pairs))
+    design::run(&mut design, &mut searches, &control, &clock, &mut |d| progress.update(d.settled() as u64, pairs))
         .map_err(|_| progress.cancelled())?;
     progress.finish();
     let doc = DesignResultDoc::new(spec, &design, &searches);

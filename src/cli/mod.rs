@@ -205,7 +205,7 @@ pub fn read_document(path: &PathBuf) -> anyhow::Result<Vec<u8>> {
 /// Writes a JSON document (plain decimals) and a newline to standard output.
 pub fn print_json<T: serde::Serialize>(value: &T) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
-    out.write_all(&crate::json::to_vec(value))?;
+    out.write_all(&crate::spec::json::to_vec(value))?;
     out.write_all(b"\n")?;
     out.flush()?;
     Ok(())

@@ -47,8 +47,9 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         match &args.action {
             Action::Create { name, scope } => {
                 let name = name.trim();
-                if name.is_empty() || name.chars().count() > 200 {
-                    return Err(anyhow::anyhow!("--name must be 1 to 200 characters").into());
+                if name.is_empty() || name.chars().count() > crate::app::MAX_NAME_CHARS {
+                    let max = crate::app::MAX_NAME_CHARS;
+                    return Err(anyhow::anyhow!("--name must be 1 to {max} characters").into());
                 }
                 let t = tokens::create(&db, name, *scope).await.context("creating the token")?;
                 writeln!(out, "{}", t.secret).context("writing")?;
@@ -61,7 +62,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
             }
             Action::List => {
                 for t in tokens::list(&db).await.context("listing tokens")? {
-                    writeln!(out, "{}", crate::json::to_string(&t)).context("writing")?;
+                    writeln!(out, "{}", crate::spec::json::to_string(&t)).context("writing")?;
                 }
             }
             Action::Revoke { key } => {

@@ -14,9 +14,16 @@ pub enum JobKind {
     Search,
     /// A calibration of the model from bench trials.
     Calibration,
+    /// One hand for a family of parts.
+    Design,
 }
 
-super::stored_names!(JobKind { Region => "region", Search => "search", Calibration => "calibration" });
+super::stored_names!(JobKind {
+    Region => "region",
+    Search => "search",
+    Calibration => "calibration",
+    Design => "design",
+});
 
 impl JobKind {
     /// Its collection in the API (`/api/regions`, …).
@@ -25,6 +32,7 @@ impl JobKind {
             JobKind::Region => "regions",
             JobKind::Search => "searches",
             JobKind::Calibration => "calibrations",
+            JobKind::Design => "designs",
         }
     }
 }
@@ -365,13 +373,13 @@ impl Locked {
 /// Most jobs a worker looks at when it has nothing to claim.
 const PLANNABLE_LIMIT: i64 = 32;
 
-/// Jobs that may need a worker to plan units, oldest first: searches that run or wait to run (they
-/// hand out one unit per question), and regions not cut into units yet.
+/// Jobs that may need a worker to plan units, oldest first: searches and designs that run or wait to
+/// run (they hand out one unit per question), and regions and calibrations not cut into units yet.
 pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
         "SELECT {COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
              AND status IN ('queued', 'running') \
-             AND (kind = 'search' OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
+             AND (kind IN ('search', 'design') OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
          ORDER BY created_at, id LIMIT $1"
     )))
     .bind(PLANNABLE_LIMIT)

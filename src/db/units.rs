@@ -42,6 +42,13 @@ pub enum UnitKind {
     /// The time-step certificate of a search's optimum (its R_g and R_a coverage), stored on the unit
     /// until the search's planner completes the job with it.
     Certify,
+    /// One (hand, part) search of a design, up to a time limit, its answer stored on the unit.
+    PartSearch,
+    /// The whole R_g of a tied strategy of one (hand, part) of a design (its tie-break).
+    PartRobustness,
+    /// The whole R_g of the optimum of one part for a finished design's best hand, stored as a grid
+    /// (its strategy column the part) for the part's Fig. 17: the design's last units.
+    PartOptimum,
 }
 
 super::stored_names!(UnitKind {
@@ -53,6 +60,9 @@ super::stored_names!(UnitKind {
     Optimum => "optimum",
     Calibration => "calibration",
     Certify => "certify",
+    PartSearch => "part_search",
+    PartRobustness => "part_robustness",
+    PartOptimum => "part_optimum",
 });
 
 /// A claimed unit.
@@ -338,6 +348,33 @@ pub async fn open(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64)>, DbE
             .fetch_all(&mut **tx)
             .await?;
     rows.into_iter().map(|(kind, seq)| Ok((super::jobs::stored_name("kind", kind)?, seq))).collect()
+}
+
+/// The open (queued or running) units of a job with what they compute: `(kind, seq, payload)`.
+pub async fn open_payloads(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64, String)>, DbError> {
+    let rows: Vec<(String, i64, String)> = sqlx::query_as(
+        "SELECT kind, seq, payload FROM job_units WHERE job_id = $1 AND status IN ('queued', 'running') ORDER BY seq",
+    )
+    .bind(job_id)
+    .fetch_all(&mut **tx)
+    .await?;
+    rows.into_iter().map(|(kind, seq, payload)| Ok((super::jobs::stored_name("kind", kind)?, seq, payload))).collect()
+}
+
+/// The done units of a job with their answers, in the order they were asked: `(kind, seq, payload,
+/// answer)` (inside the transaction that holds the job's lock).
+pub async fn answered(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64, String, String)>, DbError> {
+    let rows: Vec<(String, i64, String, Option<String>)> = sqlx::query_as(
+        "SELECT kind, seq, payload, result FROM job_units WHERE job_id = $1 AND status = 'done' ORDER BY seq",
+    )
+    .bind(job_id)
+    .fetch_all(&mut **tx)
+    .await?;
+    rows.into_iter()
+        .map(|(kind, seq, payload, result)| {
+            Ok((super::jobs::stored_name("kind", kind)?, seq, payload, result.unwrap_or_default()))
+        })
+        .collect()
 }
 
 /// How many units a job has, in any state.

@@ -151,10 +151,10 @@ pub async fn bench_trial(
     let row = trials::TrialRow {
         trial_index: doc.trial_index,
         strategy: p.strategy as i64,
-        params: crate::json::to_string(&p.params),
+        params: crate::spec::json::to_string(&p.params),
         feasible: failed.is_empty(),
         time: p.time,
-        failed_points: crate::json::to_string(&failed),
+        failed_points: crate::spec::json::to_string(&failed),
         simulations: doc.outcomes.len() as i64,
         seconds: 0.0,
         oracle: Oracle::Bench,

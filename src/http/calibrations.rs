@@ -4,14 +4,15 @@
 use super::AppState;
 use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, from_value};
-use super::jobs::{JobAccepted, JobFields, JobFilter, cancel, enqueue, idempotency_key, take_string, within_budget};
+use super::jobs::{JobAccepted, JobFields, JobFilter, budget, cancel, enqueue, idempotency_key, take_name};
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Encoded, Image, Json};
-use crate::bench::CheckedOutcome;
+use crate::app::Submission;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
 use crate::db::specs::{self as specs_db, StoredSpec};
 use crate::db::verifications as verifications_db;
 use crate::plot::calibration_figure;
+use crate::spec::verification::CheckedOutcome;
 use crate::spec::{
     BenchOutcomeDoc, CalibrationJobDoc, CalibrationResultDoc, CalibrationSpecDoc, FitDoc, FrictionDoc, RegionSpecDoc,
 };
@@ -24,9 +25,6 @@ use utoipa_axum::routes;
 
 /// Most verifications one calibration fits jointly.
 const MAX_VERIFICATIONS: usize = 16;
-/// Simulations a calibration runs per trial: the profile grid, about 40 refinement steps, and the
-/// before and after agreements (the budget check's estimate).
-const REFINEMENT_STEPS: u64 = 42;
 
 /// A calibration from stored verifications: `{"verification_id" | "verification_ids", "fit", ...}`.
 #[derive(Debug, Clone, Deserialize, ToSchema)]
@@ -146,7 +144,7 @@ pub async fn create(
     JsonBody(mut body): JsonBody,
 ) -> Result<Created<JobAccepted>, ApiError> {
     let key = idempotency_key(&headers, JobKind::Calibration)?;
-    let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
+    let name = take_name(&mut body)?;
     let from_verifications =
         body.as_object().is_some_and(|m| m.contains_key("verification_id") || m.contains_key("verification_ids"));
     let job = if from_verifications {
@@ -175,20 +173,7 @@ pub async fn create(
         let doc: CalibrationSpecDoc = from_value(body)?;
         CalibrationJobDoc { groups: vec![doc], verification_ids: Vec::new() }
     };
-    let spec = job.validate()?;
-    let trials: u64 = spec.groups.iter().map(|g| g.observations.len() as u64).sum();
-    within_budget(&state, "/bench", trials * (spec.settings.grid as u64 + REFINEMENT_STEPS), "trials × profile steps")?;
-    let text = crate::json::to_string(&job);
-    enqueue(
-        &state,
-        JobKind::Calibration,
-        &name,
-        &text,
-        crate::db::jobs::Oracle::Simulation,
-        spec.settings.grid as i64 + 2,
-        key,
-    )
-    .await
+    enqueue(&state, Submission::calibration(&job, budget(&state))?, name, key).await
 }
 
 /// Lists calibration jobs, newest first (each with its estimate and confidence set only).
@@ -302,14 +287,12 @@ pub async fn apply(
     let name = request
         .name
         .unwrap_or_else(|| format!("calibrated {}", group.fingers.tip.clone().unwrap_or_else(|| "fingertips".into())));
-    if name.chars().count() > 200 {
-        return Err(ApiError::field("/name", "must be at most 200 characters"));
-    }
+    crate::app::limits::check_name("/name", &name)?;
     let stored = StoredSpec {
         id: uuid::Uuid::new_v4().to_string(),
         kind: "hand".into(),
         name: name.clone(),
-        spec: crate::json::to_string(&hand),
+        spec: crate::spec::json::to_string(&hand),
         created_at: crate::db::now(),
     };
     specs_db::insert(&state.db, &stored).await?;

@@ -120,6 +120,18 @@ impl From<crate::spec::JsonError> for ApiError {
     }
 }
 
+impl From<crate::app::AppError> for ApiError {
+    fn from(e: crate::app::AppError) -> Self {
+        use crate::app::AppError;
+        match e {
+            AppError::Invalid(errors) => ApiError::Invalid(errors),
+            AppError::Conflict(message) => ApiError::Conflict(message),
+            AppError::NotFound(message) => ApiError::NotFound(message),
+            AppError::Internal(e) => ApiError::Internal(e),
+        }
+    }
+}
+
 impl From<Invalid> for ApiError {
     fn from(e: Invalid) -> Self {
         ApiError::Invalid(e.0)
@@ -242,7 +254,11 @@ pub fn problem_response(status: StatusCode, detail: &str) -> Response {
         detail: detail.to_string(),
         errors: Vec::new(),
     };
-    (status, [(header::CONTENT_TYPE, HeaderValue::from_static("application/problem+json"))], crate::json::to_vec(&p))
+    (
+        status,
+        [(header::CONTENT_TYPE, HeaderValue::from_static("application/problem+json"))],
+        crate::spec::json::to_vec(&p),
+    )
         .into_response()
 }
 
@@ -252,7 +268,7 @@ impl IntoResponse for ApiError {
             tracing::error!(error = %format!("{e:#}"), "internal error");
         }
         let status = self.status_code();
-        let body = crate::json::to_vec(&self.problem());
+        let body = crate::spec::json::to_vec(&self.problem());
         let mut response =
             (status, [(header::CONTENT_TYPE, HeaderValue::from_static("application/problem+json"))], body)
                 .into_response();

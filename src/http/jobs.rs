@@ -1,12 +1,13 @@
-//! What region, search and calibration jobs share: queued on POST (202 and a Location, with an
+//! What region, search, calibration and design jobs share: queued on POST (202 and a Location, with an
 //! optional `Idempotency-Key`), run by the worker pool, loaded, cancelled and deleted alike; their
 //! progress, the `?status=&name=` filter of their lists and the `?format=` of their plots.
 
 use super::AppState;
 use super::error::ApiError;
 use super::response::{Created, Image, Json};
+use crate::app::{Budget, Submission};
 pub use crate::db::jobs::JobStatus;
-use crate::db::jobs::{self as jobs_db, Job, JobKind, NewJob, Oracle};
+use crate::db::jobs::{self as jobs_db, Job, JobKind};
 use crate::plot::Format;
 use axum::http::{HeaderMap, StatusCode};
 use serde::{Deserialize, Serialize};
@@ -170,7 +171,7 @@ pub(super) fn take_string(body: &mut serde_json::Value, field: &str, max: usize)
     let Some(map) = body.as_object_mut() else { return Ok(None) };
     match map.remove(field) {
         None | Some(serde_json::Value::Null) => Ok(None),
-        Some(serde_json::Value::String(s)) if s.len() <= max => Ok(Some(s)),
+        Some(serde_json::Value::String(s)) if s.chars().count() <= max => Ok(Some(s)),
         Some(_) => Err(ApiError::field(format!("/{field}"), format!("must be a string of at most {max} characters"))),
     }
 }
@@ -188,51 +189,31 @@ pub(super) fn idempotency_key(headers: &HeaderMap, kind: JobKind) -> Result<Opti
 }
 
 /// Refuses a job that would run more simulations than `--max-job-cost`, before anything is stored.
-pub(super) fn within_budget(state: &AppState, pointer: &str, cost: u64, what: &str) -> Result<(), ApiError> {
-    let budget = state.config.max_job_cost;
-    if cost > budget {
-        return Err(ApiError::field(
-            pointer,
-            format!("the job would run up to {cost} simulations ({what}); the budget is {budget} (--max-job-cost)"),
-        ));
-    }
-    Ok(())
+/// The job budget of this server (`--max-job-cost`).
+/// Takes the request's `name` (a job's), at most [`crate::app::MAX_NAME_CHARS`] characters.
+pub(super) fn take_name(body: &mut serde_json::Value) -> Result<String, ApiError> {
+    Ok(take_string(body, "name", crate::app::MAX_NAME_CHARS)?.unwrap_or_default())
 }
 
+pub(super) fn budget(state: &AppState) -> Budget {
+    Budget(state.config.max_job_cost)
+}
+
+/// Queues a validated job, named `name`, under the request's idempotency key: 202 with its
+/// Location.
 pub(super) async fn enqueue(
     state: &AppState,
-    kind: JobKind,
-    name: &str,
-    spec: &str,
-    oracle: Oracle,
-    total: i64,
+    mut submission: Submission,
+    name: String,
     key: Option<String>,
 ) -> Result<Created<JobAccepted>, ApiError> {
-    let id = uuid::Uuid::new_v4().to_string();
-    let stored = match jobs_db::insert(
-        &state.db,
-        &NewJob { id: &id, kind, name, spec, oracle, total, idempotency_key: key.as_deref() },
-    )
-    .await?
-    {
-        jobs_db::Inserted::New(id) | jobs_db::Inserted::Existing(id) => id,
-        jobs_db::Inserted::Conflict(other) => {
-            return Err(ApiError::Conflict(format!(
-                "the Idempotency-Key was used for job {other} with a different request; send a new key for a new job"
-            )));
-        }
-    };
-    state.jobs.notify();
-    let status = jobs_db::get(&state.db, kind, &stored).await?.map_or(JobStatus::Queued, |j| j.status);
-    let collection = match kind {
-        JobKind::Region => "regions",
-        JobKind::Search => "searches",
-        JobKind::Calibration => "calibrations",
-    };
+    submission.name = name;
+    submission.idempotency_key = key;
+    let accepted = crate::app::submit::submit(&state.db, &state.jobs, &submission).await?;
     Ok(Created {
         status: StatusCode::ACCEPTED,
-        location: format!("/api/{collection}/{stored}"),
-        body: JobAccepted { id: stored, status },
+        location: format!("/api/{}/{}", accepted.kind.collection(), accepted.id),
+        body: JobAccepted { id: accepted.id, status: accepted.status },
     })
 }
 
@@ -241,6 +222,7 @@ pub(super) async fn load(state: &AppState, kind: JobKind, id: &str) -> Result<Jo
         JobKind::Region => "region job",
         JobKind::Search => "search job",
         JobKind::Calibration => "calibration job",
+        JobKind::Design => "design job",
     };
     jobs_db::get(&state.db, kind, id).await?.ok_or_else(|| ApiError::not_found(what, id))
 }

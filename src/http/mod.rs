@@ -16,6 +16,7 @@ pub mod bench;
 pub mod calibrations;
 pub mod compare;
 pub mod conn;
+pub mod designs;
 pub mod docs;
 pub mod health;
 pub mod jobs;
@@ -76,6 +77,7 @@ pub struct AppState {
         (name = "searches", description = "Optimal robust strategy search jobs, their trials and bench proposals"),
         (name = "verifications", description = "Bench verifications and comparisons"),
         (name = "calibrations", description = "Model calibration from bench trials"),
+        (name = "designs", description = "One hand for a family of parts: candidate hands, each part's optimal robust strategy, the shortest weighted cycle"),
         (name = "health", description = "Liveness, readiness and metrics")
     )
 )]
@@ -91,6 +93,7 @@ pub fn api_router() -> (Router<AppState>, utoipa::openapi::OpenApi) {
         .merge(bench::router())
         .merge(verifications::router())
         .merge(calibrations::router())
+        .merge(designs::router())
         .merge(compare::router())
         .merge(health::router())
         .split_for_parts();

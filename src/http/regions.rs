@@ -5,17 +5,18 @@ use super::AppState;
 use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, document_from_value};
 use super::jobs::{
-    JobAccepted, JobFields, JobFilter, PlotQuery, cancel, delete, enqueue, idempotency_key, load, parse_json,
-    take_string, within_budget,
+    JobAccepted, JobFields, JobFilter, PlotQuery, budget, cancel, delete, enqueue, idempotency_key, load, parse_json,
+    take_name,
 };
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
+use crate::app::Submission;
 use crate::db::grids;
-use crate::db::jobs::{Job, JobKind, Oracle};
+use crate::db::jobs::{Job, JobKind};
 use crate::jobs::region_from_grid;
-use crate::json::coordinate;
 use crate::plot::{RegionFigure, region_figure};
 use crate::spec::geometry::GeometryDoc;
+use crate::spec::json::coordinate;
 use crate::spec::{
     DEFAULT_SAMPLE_INTERVAL, RegionResultDoc, RegionSpec, RegionSpecDoc, SimulationResultDoc, run_simulation,
 };
@@ -88,13 +89,10 @@ pub async fn create_region(
     JsonBody(mut body): JsonBody,
 ) -> Result<Created<JobAccepted>, ApiError> {
     let key = idempotency_key(&headers, JobKind::Region)?;
-    let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
+    let name = take_name(&mut body)?;
     super::refs::resolve(&state.db, &mut body).await?;
     let doc: RegionSpecDoc = document_from_value(body)?;
-    let spec = doc.validate()?;
-    within_budget(&state, "/lattice", spec.cost(), "lattice points and R_a points off the lattice, under each model")?;
-    let text = crate::json::to_string(&doc);
-    enqueue(&state, JobKind::Region, &name, &text, Oracle::Simulation, spec.lattice.len() as i64, key).await
+    enqueue(&state, Submission::region(&doc, budget(&state))?, name, key).await
 }
 
 /// Lists region jobs, newest first, each result a summary: no cells or boundaries (`rows`, `layers`,

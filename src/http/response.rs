@@ -10,7 +10,7 @@ pub struct Json<T>(pub T);
 
 impl<T: Serialize> IntoResponse for Json<T> {
     fn into_response(self) -> Response {
-        ([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], crate::json::to_vec(&self.0))
+        ([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], crate::spec::json::to_vec(&self.0))
             .into_response()
     }
 }
@@ -28,7 +28,7 @@ pub struct Encoded(Vec<u8>);
 impl Encoded {
     /// Encodes `value` here (call it off the runtime: in a computation).
     pub fn of<T: Serialize>(value: &T) -> Self {
-        Encoded(crate::json::to_vec(value))
+        Encoded(crate::spec::json::to_vec(value))
     }
 
     /// Builds the document with `make` and encodes it: on a blocking thread when the stored text it
@@ -71,7 +71,7 @@ impl<T: Serialize> IntoResponse for Created<T> {
         (
             self.status,
             [(header::CONTENT_TYPE, HeaderValue::from_static("application/json")), (header::LOCATION, location)],
-            crate::json::to_vec(&self.body),
+            crate::spec::json::to_vec(&self.body),
         )
             .into_response()
     }

@@ -6,11 +6,12 @@ use super::bench::ProposalDoc;
 use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, document_from_value};
 use super::jobs::{
-    JobAccepted, JobFields, JobFilter, PlotQuery, cancel, delete, enqueue, idempotency_key, load, parse_json,
-    take_string, within_budget,
+    JobAccepted, JobFields, JobFilter, PlotQuery, budget, cancel, delete, enqueue, idempotency_key, load, parse_json,
+    take_name, take_string,
 };
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
+use crate::app::Submission;
 use crate::db::jobs::{Job, JobKind, Oracle};
 use crate::db::{grids, trials};
 use crate::jobs::model::Proposal;
@@ -101,7 +102,7 @@ pub async fn create_search(
     JsonBody(mut body): JsonBody,
 ) -> Result<Created<JobAccepted>, ApiError> {
     let key = idempotency_key(&headers, JobKind::Search)?;
-    let name = take_string(&mut body, "name", 200)?.unwrap_or_default();
+    let name = take_name(&mut body)?;
     let oracle = match take_string(&mut body, "oracle", 20)? {
         None => Oracle::Simulation,
         Some(text) => Oracle::parse(&text)
@@ -109,11 +110,7 @@ pub async fn create_search(
     };
     super::refs::resolve(&state.db, &mut body).await?;
     let doc: SearchSpecDoc = document_from_value(body)?;
-    let spec = doc.validate()?;
-    let total = spec.max_trials.min(spec.problem.space.len()) as i64;
-    within_budget(&state, "/space", spec.cost(), "trials times R_a points under each model, and the tie-breaking R_g")?;
-    let text = crate::json::to_string(&doc);
-    enqueue(&state, JobKind::Search, &name, &text, oracle, total, key).await
+    enqueue(&state, Submission::search(&doc, oracle, budget(&state))?, name, key).await
 }
 
 /// Lists search jobs, newest first, each result without its `trials` (page them with

@@ -85,7 +85,7 @@ pub async fn simulate(
     let setup = doc.validate()?;
     let sampling = q.trajectory.unwrap_or(false).then(|| Sampling::capped(interval));
     let (id, created_at) = (uuid::Uuid::new_v4().to_string(), crate::db::now());
-    let spec = crate::json::to_string(&doc);
+    let spec = crate::spec::json::to_string(&doc);
     // The record and the response (with its trajectory, up to the sample cap) are both encoded in
     // the computation, off the async runtime.
     let (record, response) = state
@@ -95,7 +95,7 @@ pub async fn simulate(
             let record = SimulationRecord {
                 id: id.clone(),
                 spec,
-                result: crate::json::to_string(&SimulationResultDoc {
+                result: crate::spec::json::to_string(&SimulationResultDoc {
                     trajectory: None,
                     trajectory_sampling: None,
                     ..result.clone()

@@ -152,23 +152,18 @@ async fn create_spec<T: Serialize>(
     spec: &T,
 ) -> Result<(StoredSpec, String), ApiError> {
     let name = name.unwrap_or_default();
-    if name.len() > 200 {
-        return Err(ApiError::field("/name", "must be at most 200 characters"));
-    }
+    crate::app::limits::check_name("/name", &name)?;
     let stored = StoredSpec {
         id: uuid::Uuid::new_v4().to_string(),
         kind: kind.to_string(),
         name,
-        spec: crate::json::to_string(spec),
+        spec: crate::spec::json::to_string(spec),
         created_at: crate::db::now(),
     };
     specs::insert(&state.db, &stored).await?;
     let location = format!("{path}/{}", stored.id);
     Ok((stored, location))
 }
-
-/// Longest name of a stored specification.
-const MAX_NAME: usize = 200;
 
 /// Field errors of a specification sent as the body itself: its pointers without the `/spec` of
 /// the `{"name", "spec"}` form.
@@ -236,7 +231,7 @@ macro_rules! stored_spec_resources {
                     $validate(&new.spec)?;
                     new
                 } else {
-                    let name = super::super::jobs::take_string(&mut body, "name", MAX_NAME)?;
+                    let name = super::super::jobs::take_string(&mut body, "name", crate::app::MAX_NAME_CHARS)?;
                     let spec: $doc = from_value(body)?;
                     $validate(&spec).map_err(|e| ApiError::Invalid(unnest(e.0)))?;
                     $new { name, spec }
@@ -323,8 +318,8 @@ async fn outline_body(
     };
     let q: crate::spec::OutlineQuery = parse_query(query.unwrap_or(""))?;
     let options = q.options()?;
-    if q.name.as_ref().is_some_and(|n| n.chars().count() > MAX_NAME) {
-        return Err(ApiError::field("/name", format!("must be at most {MAX_NAME} characters")));
+    if let Some(name) = &q.name {
+        crate::app::limits::check_name("/name", name)?;
     }
     let bytes = body.bytes;
     let part = state.jobs.compute(move || outline_part(&bytes, format, &options)).await?;

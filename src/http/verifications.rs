@@ -8,9 +8,9 @@ use super::jobs::PlotQuery;
 use super::page::{Page, PageQuery, Paged};
 use super::regions::region_grid;
 use super::response::{Created, Csv, Image, Json, csv_text};
-use crate::bench::{AgreementDoc, CheckedOutcome, agreement, check, lattice_point};
 use crate::db::verifications::{self as db, VerificationRow};
 use crate::plot::{BenchPoint, VerificationFigure, verification_figure};
+use crate::spec::verification::{AgreementDoc, CheckedOutcome, agreement, check, lattice_point};
 use crate::spec::{
     BenchOutcomeDoc, Errors, FingersDoc, FrictionDoc, RegionSpec, Setup, Window, check_window, parse_outcomes_csv,
     validate_outcomes,
@@ -22,9 +22,6 @@ use std::collections::BTreeMap;
 use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
-
-/// Longest verification name.
-const MAX_NAME: usize = 200;
 
 /// A JSON upload of bench outcomes, with fingertip models by label (docs/formats/bench.md).
 #[derive(Debug, Clone, Deserialize, ToSchema)]
@@ -146,9 +143,7 @@ pub async fn create(
         return Err(ApiError::UnsupportedMediaType("the body must be application/json or text/csv".into()));
     };
     let name = name.unwrap_or_default();
-    if name.chars().count() > MAX_NAME {
-        return Err(ApiError::field("/name", format!("must be at most {MAX_NAME} characters")));
-    }
+    crate::app::limits::check_name("/name", &name)?;
     let outcomes = validate_outcomes(&docs, "/outcomes")?;
     let (job, region) = region_grid(&state, &region_id).await?;
     let spec = state.jobs.spec::<RegionSpec>(&job).await?;
@@ -173,8 +168,8 @@ pub async fn create(
         id: uuid::Uuid::new_v4().to_string(),
         region_id,
         name,
-        outcomes: crate::json::to_string(&checked),
-        agreement: crate::json::to_string(&agreement),
+        outcomes: crate::spec::json::to_string(&checked),
+        agreement: crate::spec::json::to_string(&agreement),
         created_at: crate::db::now(),
     };
     // The region may have been deleted while the outcomes were checked: then nothing is stored.
@@ -266,9 +261,9 @@ pub async fn outcomes_csv(State(state): State<AppState>, Id(id): Id) -> Result<C
     w.write_record(["x", "y", "theta", "success", "fingertip", "notes", "simulated", "on_lattice", "agrees"])?;
     for o in d.outcomes.unwrap_or_default() {
         w.write_record([
-            crate::json::coordinate(o.x),
-            crate::json::coordinate(o.y),
-            crate::json::coordinate(o.theta),
+            crate::spec::json::coordinate(o.x),
+            crate::spec::json::coordinate(o.y),
+            crate::spec::json::coordinate(o.theta),
             o.success.to_string(),
             csv_text(&o.fingertip),
             csv_text(&o.notes),

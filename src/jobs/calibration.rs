@@ -62,7 +62,10 @@ pub(super) async fn run(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
         Err(e) => return Err(Failure::Job(e.to_string())),
     };
     let doc = CalibrationResultDoc::new(&calibration, spec.settings.parameter, trials);
-    let output =
-        Output::Result { result: crate::json::to_string(&doc), total, simulations: calibration.simulations as i64 };
+    let output = Output::Result {
+        result: crate::spec::json::to_string(&doc),
+        total,
+        simulations: calibration.simulations as i64,
+    };
     Ok((output, calibration.simulations))
 }

@@ -15,7 +15,9 @@
 //! the queue, and [`Jobs::start`]'s tasks end.
 
 mod calibration;
+mod design;
 pub mod model;
+mod planners;
 mod region;
 mod search;
 mod specs;
@@ -110,10 +112,13 @@ struct Inner {
     /// Each active search's planner, by job id, behind an async lock so that this process's
     /// workers plan one search one at a time.
     planners: search::Planners,
+    /// Each active design's planner, by job id, as `planners` for searches.
+    design_planners: design::DesignPlanners,
     /// The parsed specs of recent jobs, shared by their units.
     region_specs: specs::SpecCache<crate::spec::RegionSpec>,
     search_specs: specs::SpecCache<crate::spec::SearchSpec>,
     calibration_specs: specs::SpecCache<crate::spec::CalibrationJobSpec>,
+    design_specs: specs::SpecCache<crate::spec::DesignSpec>,
 }
 
 impl std::fmt::Debug for Jobs {
@@ -170,9 +175,9 @@ enum Output {
     Trial { answer: String, simulations: i64 },
     /// A tied strategy's robustness grid.
     Robustness(GridRow),
-    /// A search optimum's certificate (JSON), which the planner completes the job with, and its
-    /// simulations.
-    Certificate { result: String, simulations: i64 },
+    /// An answer (JSON) stored on its unit for the job's planner to take: a search optimum's
+    /// certificate, a design's (hand, part) search or R_g measure; and its simulations.
+    Answer { result: String, simulations: i64 },
     /// A finished search's optimum R_g.
     Optimum(GridRow),
     /// A job's whole result (a CalibrationResult), its units of progress and simulations.
@@ -190,7 +195,7 @@ impl Output {
             }
             Output::Trial { answer, simulations } => units::store_trial(db, unit, answer, *simulations).await,
             Output::Robustness(g) => units::store_grid(db, unit, g).await,
-            Output::Certificate { result, simulations } => units::store_answer(db, unit, result, *simulations).await,
+            Output::Answer { result, simulations } => units::store_answer(db, unit, result, *simulations).await,
             Output::Optimum(g) => units::store_optimum(db, unit, g).await,
             Output::Result { result, total, simulations } => {
                 units::store_result(db, unit, result, *total, *simulations).await
@@ -288,9 +293,11 @@ impl Jobs {
                 cancelled: Counter::default(),
                 unit_seconds: UnitDurations::new_with_constructor(unit_histogram),
                 planners: search::Planners::default(),
+                design_planners: design::DesignPlanners::default(),
                 region_specs: specs::SpecCache::default(),
                 search_specs: specs::SpecCache::default(),
                 calibration_specs: specs::SpecCache::default(),
+                design_specs: specs::SpecCache::default(),
             }),
         })
     }
@@ -498,6 +505,7 @@ impl Jobs {
                     JobKind::Region => region::plan(db, &job).await?,
                     JobKind::Calibration => calibration::plan(db, &job).await?,
                     JobKind::Search => search::plan(self, db, &job, owner, config.lease_ms()).await?,
+                    JobKind::Design => design::plan(self, db, &job, owner, config.lease_ms()).await?,
                 };
                 match plan {
                     Plan::Unit(unit) => return Ok(Some(unit)),
@@ -569,6 +577,9 @@ impl Jobs {
             UnitKind::Certify => search::certify(run).await,
             UnitKind::Optimum => search::optimum(run).await,
             UnitKind::Calibration => calibration::run(run).await,
+            UnitKind::PartSearch => design::part_search(run).await,
+            UnitKind::PartRobustness => design::part_robustness(run).await,
+            UnitKind::PartOptimum => design::part_optimum(run).await,
         };
         heartbeat.abort();
         if let Ok(mut m) = self.inner.running.lock() {

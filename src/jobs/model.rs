@@ -38,6 +38,25 @@ pub enum UnitPayload {
         /// The optimum's index in the space.
         strategy: usize,
     },
+    /// `part_search`: a design's search of part `part` for hand `hand`, up to `limit` (s) when given.
+    PartSearch {
+        /// The candidate hand (index in the spec's order).
+        hand: usize,
+        /// The part (index in the family).
+        part: usize,
+        /// Strategies slower than this need not be tried.
+        limit: Option<f64>,
+    },
+    /// `part_robustness`, `part_optimum`: the whole R_g of strategy `strategy` of part `part` for hand
+    /// `hand` (a tied strategy, or the best hand's chosen one).
+    PartRobustness {
+        /// The candidate hand.
+        hand: usize,
+        /// The part.
+        part: usize,
+        /// The strategy's index in the part's space.
+        strategy: usize,
+    },
     /// `finish`, `region`, `calibration`: the job's spec says what to do.
     Whole,
 }
@@ -65,6 +84,22 @@ struct Strategy {
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+struct PartSearch {
+    hand: usize,
+    part: usize,
+    limit: Option<f64>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartStrategy {
+    hand: usize,
+    part: usize,
+    strategy: usize,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct Nothing {}
 
 impl UnitPayload {
@@ -73,23 +108,33 @@ impl UnitPayload {
     pub fn unit(self, kind: UnitKind, seq: i64) -> NewUnit {
         assert!(self.fits(kind), "a {kind:?} unit cannot carry {self:?}");
         let payload = match self {
-            UnitPayload::Points { start, end } => crate::json::to_string(&Range { start, end }),
+            UnitPayload::Points { start, end } => crate::spec::json::to_string(&Range { start, end }),
             UnitPayload::Trial { strategy, params, points } => {
-                crate::json::to_string(&Trial { strategy, params, points })
+                crate::spec::json::to_string(&Trial { strategy, params, points })
             }
             UnitPayload::Robustness { strategy } | UnitPayload::Certify { strategy } => {
-                crate::json::to_string(&Strategy { strategy })
+                crate::spec::json::to_string(&Strategy { strategy })
             }
-            UnitPayload::Whole => crate::json::to_string(&Nothing {}),
+            UnitPayload::PartSearch { hand, part, limit } => {
+                crate::spec::json::to_string(&PartSearch { hand, part, limit })
+            }
+            UnitPayload::PartRobustness { hand, part, strategy } => {
+                crate::spec::json::to_string(&PartStrategy { hand, part, strategy })
+            }
+            UnitPayload::Whole => crate::spec::json::to_string(&Nothing {}),
         };
         NewUnit { kind, seq, payload }
     }
 
     /// What a stored unit computes, or why its payload does not fit its kind.
     pub fn of(unit: &Unit) -> Result<UnitPayload, String> {
-        let corrupt = |e: serde_json::Error| format!("a corrupt {} unit: {e}", unit.kind.as_str());
-        let text = unit.payload.as_str();
-        Ok(match unit.kind {
+        Self::parse(unit.kind, &unit.payload)
+    }
+
+    /// What a unit of kind `kind` whose payload is `text` computes, or why the payload does not fit.
+    pub fn parse(kind: UnitKind, text: &str) -> Result<UnitPayload, String> {
+        let corrupt = |e: serde_json::Error| format!("a corrupt {} unit: {e}", kind.as_str());
+        Ok(match kind {
             UnitKind::Points => {
                 let r: Range = serde_json::from_str(text).map_err(corrupt)?;
                 UnitPayload::Points { start: r.start, end: r.end }
@@ -106,6 +151,14 @@ impl UnitPayload {
                 let s: Strategy = serde_json::from_str(text).map_err(corrupt)?;
                 UnitPayload::Certify { strategy: s.strategy }
             }
+            UnitKind::PartSearch => {
+                let p: PartSearch = serde_json::from_str(text).map_err(corrupt)?;
+                UnitPayload::PartSearch { hand: p.hand, part: p.part, limit: p.limit }
+            }
+            UnitKind::PartRobustness | UnitKind::PartOptimum => {
+                let p: PartStrategy = serde_json::from_str(text).map_err(corrupt)?;
+                UnitPayload::PartRobustness { hand: p.hand, part: p.part, strategy: p.strategy }
+            }
             UnitKind::Finish | UnitKind::Region | UnitKind::Calibration => {
                 serde_json::from_str::<Nothing>(text).map_err(corrupt)?;
                 UnitPayload::Whole
@@ -120,6 +173,8 @@ impl UnitPayload {
                 | (UnitPayload::Trial { .. }, UnitKind::Trial)
                 | (UnitPayload::Robustness { .. }, UnitKind::Robustness | UnitKind::Optimum)
                 | (UnitPayload::Certify { .. }, UnitKind::Certify)
+                | (UnitPayload::PartSearch { .. }, UnitKind::PartSearch)
+                | (UnitPayload::PartRobustness { .. }, UnitKind::PartRobustness | UnitKind::PartOptimum)
                 | (UnitPayload::Whole, UnitKind::Finish | UnitKind::Region | UnitKind::Calibration)
         )
     }

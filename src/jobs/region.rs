@@ -78,7 +78,7 @@ pub(super) async fn points(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
         prechecked: stats.prechecked,
     };
     let output = Output::Points {
-        result: crate::json::to_string(&result),
+        result: crate::spec::json::to_string(&result),
         points: cells.len() as i64,
         simulations: stats.simulated as i64,
     };
@@ -143,8 +143,8 @@ fn output(job_id: &str, spec: &RegionSpec, region: &Region, doc: &RegionResultDo
     let summary = super::summary::summarise(crate::db::jobs::JobKind::Region, value);
     Output::Region {
         grid: grid_row(job_id, -1, region),
-        result: crate::json::to_string(doc),
-        summary: crate::json::to_string(&summary),
+        result: crate::spec::json::to_string(doc),
+        summary: crate::spec::json::to_string(&summary),
         total: spec.lattice.len() as i64,
         simulations: doc.stats.simulations as i64,
     }
@@ -171,7 +171,7 @@ pub(crate) fn lattice_json(l: &Lattice) -> String {
     if let Some(t) = &l.theta {
         v["theta"] = axis(t);
     }
-    crate::json::to_string(&v)
+    crate::spec::json::to_string(&v)
 }
 
 /// The lattice of a stored grid.

@@ -28,47 +28,10 @@ use grasplab_search::search::{
 };
 use grasplab_search::{Control, Method, evaluate};
 use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-/// Searches whose planner this process keeps between plans (the least recently used beyond are
-/// dropped, and rebuilt from the database when needed).
-const PLANNERS_KEPT: usize = 16;
-
-/// A search's planner, kept between plans, behind an async lock held while it plans.
-type Slot = Arc<tokio::sync::Mutex<Option<Planner>>>;
-
-/// The planners of this process, by job id, with when each was last used.
-#[derive(Default)]
-pub(super) struct Planners {
-    slots: Mutex<HashMap<String, (Slot, Instant)>>,
-}
-
-impl Planners {
-    fn slot(&self, id: &str) -> Slot {
-        let mut slots = self.slots.lock().expect("planner slots");
-        let now = Instant::now();
-        let slot = slots.entry(id.to_string()).or_insert_with(|| (Arc::default(), now));
-        slot.1 = now;
-        let found = slot.0.clone();
-        while slots.len() > PLANNERS_KEPT {
-            let oldest = slots
-                .iter()
-                .filter(|(k, (s, _))| k.as_str() != id && Arc::strong_count(s) == 1)
-                .min_by_key(|(_, (_, used))| *used)
-                .map(|(k, _)| k.clone());
-            match oldest {
-                Some(k) => slots.remove(&k),
-                None => break,
-            };
-        }
-        found
-    }
-
-    fn forget(&self, id: &str) {
-        self.slots.lock().expect("planner slots").remove(id);
-    }
-}
+/// The search planners of a process.
+pub(super) type Planners = super::planners::Planners<Planner>;
 
 /// Progress as stored: trials done, of, simulations, best strategy (JSON).
 type Progress = (i64, i64, i64, Option<String>);
@@ -188,7 +151,7 @@ impl Planner {
                             crate::db::jobs::JobKind::Search,
                             serde_json::to_value(&doc).unwrap_or_default(),
                         );
-                        Decision::Done(crate::json::to_string(&doc), crate::json::to_string(&summary))
+                        Decision::Done(crate::spec::json::to_string(&doc), crate::spec::json::to_string(&summary))
                     };
                     // A certified search completes once its optimum's certificate is stored.
                     match (self.certify, s.outcome().optimum, certification) {
@@ -207,7 +170,7 @@ impl Planner {
                 },
                 Ask::Trial { strategy, points } if bench => {
                     if pending.trials.is_empty() && pending.robustness.is_empty() {
-                        Decision::Propose(crate::json::to_string(&Proposal::new(s, strategy, &points)))
+                        Decision::Propose(crate::spec::json::to_string(&Proposal::new(s, strategy, &points)))
                     } else {
                         Decision::Wait
                     }
@@ -253,7 +216,7 @@ impl Planner {
         let s = &self.search;
         let o = s.outcome();
         let best = o.optimum.map(|i| {
-            crate::json::to_string(
+            crate::spec::json::to_string(
                 &serde_json::json!({"params": crate::spec::ParamsDoc::of(s, i), "time": s.strategies()[i].time}),
             )
         });
@@ -280,10 +243,10 @@ fn trial_row(s: &Search, strategy: usize, outcome: &TrialOutcome) -> TrialRow {
     TrialRow {
         trial_index: 0,
         strategy: strategy as i64,
-        params: crate::json::to_string(&crate::spec::ParamsDoc::of(s, strategy)),
+        params: crate::spec::json::to_string(&crate::spec::ParamsDoc::of(s, strategy)),
         feasible: outcome.feasible,
         time: s.strategies()[strategy].time,
-        failed_points: crate::json::to_string(&outcome.failed_points),
+        failed_points: crate::spec::json::to_string(&outcome.failed_points),
         simulations: outcome.simulations as i64,
         seconds: outcome.seconds,
         oracle: crate::db::jobs::Oracle::Simulation,
@@ -460,7 +423,7 @@ pub(super) async fn trial(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
         .await
         .map_err(|e| Failure::Job(format!("{e:#}")))??;
     let ran = answer.simulations;
-    Ok((Output::Trial { answer: crate::json::to_string(&answer), simulations: ran as i64 }, ran))
+    Ok((Output::Trial { answer: crate::spec::json::to_string(&answer), simulations: ran as i64 }, ran))
 }
 
 /// Measures a tied strategy's whole R_g.
@@ -522,7 +485,7 @@ pub(super) async fn certify(run: UnitRun<'_>) -> Result<(Output, u64), Failure> 
         .await
         .map_err(|e| Failure::Job(format!("{e:#}")))??;
     let ran = certificate.simulations;
-    Ok((Output::Certificate { result: crate::json::to_string(&certificate), simulations: ran as i64 }, ran))
+    Ok((Output::Answer { result: crate::spec::json::to_string(&certificate), simulations: ran as i64 }, ran))
 }
 
 /// A stored trial as the search's outcome type.

@@ -5,7 +5,10 @@
 use super::{Failure, Jobs};
 use crate::db::Db;
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
-use crate::spec::{CalibrationJobSpec, Invalid, RegionSpec, SearchSpec, parse_region_spec, parse_search_spec};
+use crate::spec::{
+    CalibrationJobSpec, DesignSpec, Invalid, RegionSpec, SearchSpec, parse_design_spec, parse_region_spec,
+    parse_search_spec,
+};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
@@ -49,6 +52,16 @@ impl KeptSpec for CalibrationJobSpec {
     }
     fn cache(jobs: &Jobs) -> &SpecCache<Self> {
         &jobs.inner.calibration_specs
+    }
+}
+
+impl KeptSpec for DesignSpec {
+    const KIND: JobKind = JobKind::Design;
+    fn parse(text: &[u8]) -> Result<Self, Invalid> {
+        parse_design_spec(text)
+    }
+    fn cache(jobs: &Jobs) -> &SpecCache<Self> {
+        &jobs.inner.design_specs
     }
 }
 

@@ -14,7 +14,8 @@ const REGION_FIELDS_LEFT_OUT: [&str; 4] = ["rows", "layers", "boundary", "bounda
 
 /// The summary of a result of a job of `kind`: a RegionResult without its cells and boundaries,
 /// with `ra_failures` the number of failing R_a points and `model_set` without
-/// `success_probability`; a SearchResult without its `trials`; any other result as it is. A summary
+/// `success_probability`; a SearchResult without its `trials`; a DesignResult without its
+/// candidates' per-part results (the best hand keeps its parts); any other result as it is. A summary
 /// summarised again is unchanged.
 pub fn summarise(kind: JobKind, mut result: Value) -> Value {
     let Some(fields) = result.as_object_mut() else { return result };
@@ -35,6 +36,14 @@ pub fn summarise(kind: JobKind, mut result: Value) -> Value {
         JobKind::Search => {
             fields.remove("trials");
         }
+        JobKind::Design => {
+            // Each candidate's per-part searches grow with hands × parts; the best hand keeps its own.
+            for candidate in fields.get_mut("candidates").and_then(Value::as_array_mut).into_iter().flatten() {
+                if let Some(c) = candidate.as_object_mut() {
+                    c.remove("parts");
+                }
+            }
+        }
         JobKind::Calibration => {}
     }
     result
@@ -43,7 +52,7 @@ pub fn summarise(kind: JobKind, mut result: Value) -> Value {
 /// The summary of a stored result's text, as stored (`None` for text that is not JSON).
 pub fn summary_text(kind: JobKind, result: &str) -> Option<String> {
     let value: Value = serde_json::from_str(result).ok()?;
-    Some(crate::json::to_string(&summarise(kind, value)))
+    Some(crate::spec::json::to_string(&summarise(kind, value)))
 }
 
 #[cfg(test)]
@@ -62,5 +71,23 @@ mod tests {
             json!({"ra_failures": 2, "permissible": 2, "model_set": {"finger_friction": [0.1, 0.2], "permissible": [2, 1]}})
         );
         assert_eq!(summarise(JobKind::Region, summary.clone()), summary);
+    }
+
+    #[test]
+    fn a_design_summary_leaves_out_each_candidates_parts_and_keeps_the_best_hands() {
+        let part = json!({"name": "washer", "status": "solved", "optimum": {"params": {"l0": 0.03}, "time": 1.5}});
+        let result = json!({"best": {"hand": {"fingers": 3}, "total_time": 1.5, "parts": [part]},
+            "candidates": [{"hand": {"fingers": 3}, "status": "optimal", "parts": [part]},
+                           {"hand": {"fingers": 4}, "status": "pruned", "bound": 2.0, "parts": [part]}],
+            "evaluations": 10, "certified": true});
+        let summary = summarise(JobKind::Design, result);
+        assert_eq!(
+            summary,
+            json!({"best": {"hand": {"fingers": 3}, "total_time": 1.5, "parts": [part]},
+                "candidates": [{"hand": {"fingers": 3}, "status": "optimal"},
+                               {"hand": {"fingers": 4}, "status": "pruned", "bound": 2.0}],
+                "evaluations": 10, "certified": true})
+        );
+        assert_eq!(summarise(JobKind::Design, summary.clone()), summary);
     }
 }

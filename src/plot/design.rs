@@ -7,17 +7,56 @@ use crate::spec::DesignResultDoc;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use serde::Deserialize;
 
 /// Pruned hands' bounds.
 const BOUND_GREY: RGBColor = RGBColor(0x78, 0x90, 0x9c);
 
 /// Draws a design's candidates against their total cycle time.
 pub fn design_figure(result: &DesignResultDoc, format: Format) -> Result<Vec<u8>, PlotError> {
-    render(&DesignFigure { result }, format)
+    design_figure_of(&serde_json::to_value(result).map_err(err)?, format)
+}
+
+/// Draws a stored DesignResult (JSON) as [`design_figure`] does.
+pub fn design_figure_of(result: &serde_json::Value, format: Format) -> Result<Vec<u8>, PlotError> {
+    let result = Plotted::deserialize(result).map_err(err)?;
+    render(&DesignFigure { result: &result }, format)
+}
+
+/// What the figure reads of a DesignResult.
+#[derive(Debug, Deserialize)]
+struct Plotted {
+    best: Option<PlottedBest>,
+    candidates: Vec<PlottedCandidate>,
+    searches: usize,
+    pairs: usize,
+    evaluations: u64,
+    certified: bool,
+}
+
+#[derive(Debug, Deserialize)]
+struct PlottedBest {
+    hand: PlottedHand,
+    total_time: f64,
+}
+
+#[derive(Debug, Deserialize)]
+struct PlottedCandidate {
+    hand: PlottedHand,
+    status: String,
+    total_time: Option<f64>,
+    bound: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+struct PlottedHand {
+    fingers: usize,
+    finger_radius: f64,
+    friction: f64,
 }
 
 struct DesignFigure<'a> {
-    result: &'a DesignResultDoc,
+    result: &'a Plotted,
 }
 
 impl DesignFigure<'_> {
@@ -42,7 +81,7 @@ impl DesignFigure<'_> {
 }
 
 /// A hand's short label: fingers, radius (mm) and friction.
-fn hand_label(r: &DesignResultDoc, index: usize) -> String {
+fn hand_label(r: &Plotted, index: usize) -> String {
     let h = &r.candidates[index].hand;
     format!("{}f {:.1}mm μ{}", h.fingers, h.finger_radius * 1000.0, h.friction)
 }
@@ -58,7 +97,7 @@ impl Figure for DesignFigure<'_> {
         let body = titled(root, "Candidate hands against the weighted cycle time", &self.subtitle())?;
         let r = self.result;
         let n = r.candidates.len().max(1);
-        let value = |c: &crate::spec::DesignCandidateDoc| c.total_time.or(c.bound);
+        let value = |c: &PlottedCandidate| c.total_time.or(c.bound);
         let top = r.candidates.iter().filter_map(value).fold(1e-9, f64::max) * 1.25;
         let x_range = -0.5..n as f64 - 0.5;
         let mut chart = ChartBuilder::on(&body)

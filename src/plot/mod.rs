@@ -9,7 +9,7 @@ mod search;
 mod verification;
 
 pub use calibration::calibration_figure;
-pub use design::design_figure;
+pub use design::{design_figure, design_figure_of};
 pub use region::{RegionFigure, region_figure};
 pub use search::search_figure;
 pub use verification::{BenchPoint, VerificationFigure, verification_figure};

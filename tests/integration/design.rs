@@ -6,7 +6,7 @@ use super::process::run_on;
 use serde_json::{Value, json};
 
 /// Two discs of different radii and a square, three and four fingers of two radii; coarse, to be quick.
-fn family() -> Value {
+pub(crate) fn family() -> Value {
     json!({
         "parts": [
             {"name": "washer", "object": {"shape": "disc", "radius": 0.01},

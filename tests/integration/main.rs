@@ -39,6 +39,7 @@ mod cli;
 mod crash;
 mod dashboard_types;
 mod design;
+mod design_jobs;
 mod errors;
 mod figures;
 mod friction;

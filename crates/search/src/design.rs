@@ -289,6 +289,21 @@ impl Design {
         self.parts.len()
     }
 
+    /// Pairs settled: every pair of a decided hand, and the searched pairs of a hand still open (for
+    /// progress: all of them once the design is over).
+    pub fn settled(&self) -> usize {
+        let outcome = self.outcome();
+        outcome
+            .candidates
+            .iter()
+            .enumerate()
+            .map(|(h, c)| match c.status {
+                CandidateStatus::Open => (0..self.parts()).filter(|&p| self.solutions[h][p].is_some()).count(),
+                _ => self.parts(),
+            })
+            .sum()
+    }
+
     /// The solution told for (hand, part), if any.
     pub fn solution(&self, hand: usize, part: usize) -> Option<&PartSolution> {
         self.solutions[hand][part].as_ref()

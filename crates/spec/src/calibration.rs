@@ -2,7 +2,7 @@
 //! The format is described in docs/formats/calibration.md.
 
 use super::{BenchOutcomeDoc, Errors, Invalid, Setup, grasp_document, validate_trials};
-use crate::bench::AgreementCounts;
+use crate::verification::AgreementCounts;
 use grasplab_search::calibration::{Calibration, Group, Observation, Parameter, Settings};
 use serde::{Deserialize, Serialize};
 

@@ -153,7 +153,7 @@ fn escape(key: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spec::ScenarioDoc;
+    use crate::ScenarioDoc;
     use serde_json::json;
 
     #[test]

@@ -10,11 +10,13 @@ mod calibration;
 mod complete;
 mod design;
 pub mod geometry;
+pub mod json;
 mod part;
 mod region;
 mod scenario;
 mod search;
 mod simulation;
+pub mod verification;
 
 pub use bench::*;
 pub use calibration::*;

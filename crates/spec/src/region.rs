@@ -725,7 +725,7 @@ pub struct RegionResultDoc {
 /// A RegionResult as a job list shows it: its counts and summaries, without the parts that grow with
 /// the lattice (cells, boundaries, the failing points and the per-point success probabilities),
 /// which the job's own document gives. Documents the list's shape; lists make it from the stored
-/// result (`crate::jobs::summary`).
+/// result (the service's job summaries).
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct RegionSummaryDoc {
     /// The lattice.

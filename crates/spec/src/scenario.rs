@@ -27,12 +27,12 @@ pub const MIN_SIZE: f64 = 1e-6;
 pub const MAX_MOTION_SECONDS: f64 = 600.0;
 
 /// The error of a motion lasting `seconds`, longer than [`MAX_MOTION_SECONDS`].
-pub(crate) fn too_long(seconds: f64) -> String {
+pub fn too_long(seconds: f64) -> String {
     format!("makes the hand move for {seconds:.6} s; at most {MAX_MOTION_SECONDS} s is allowed")
 }
 
 /// Checks a finger radius at `pointer` as every grasp document does (a stored hand too).
-pub(crate) fn finger_size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
+pub fn finger_size(errors: &mut Errors, pointer: &str, value: f64) -> Option<f64> {
     size(errors, pointer, value)
 }
 
@@ -950,21 +950,21 @@ macro_rules! grasp_document {
         #[serde(deny_unknown_fields)]
         pub struct $name {
             /// The object.
-            pub object: $crate::spec::ObjectDoc,
+            pub object: $crate::ObjectDoc,
             /// Floor friction and load (optional).
             #[serde(default, skip_serializing_if = "Option::is_none")]
-            pub support: Option<$crate::spec::SupportDoc>,
+            pub support: Option<$crate::SupportDoc>,
             $(#[$fingers])+
-            pub fingers: $crate::spec::FingersDoc,
+            pub fingers: $crate::FingersDoc,
             $(#[$motion])+
-            pub motion: $crate::spec::MotionDoc,
+            pub motion: $crate::MotionDoc,
             $($($(#[$before_meta])* pub $before: $before_ty,)*)?
             /// The planned grasp pose (default: the world origin, theta 0).
             #[serde(default, skip_serializing_if = "Option::is_none")]
-            pub goal_pose: Option<$crate::spec::PoseDoc>,
+            pub goal_pose: Option<$crate::PoseDoc>,
             /// The success tolerance.
             #[serde(default, skip_serializing_if = "Option::is_none")]
-            pub tolerance: Option<$crate::spec::ToleranceDoc>,
+            pub tolerance: Option<$crate::ToleranceDoc>,
             /// Nominal time step (default: 1e-3 s).
             #[serde(default, skip_serializing_if = "Option::is_none")]
             pub dt: Option<f64>,
@@ -973,8 +973,8 @@ macro_rules! grasp_document {
 
         impl $name {
             /// The fields shared with every document that describes a grasp.
-            pub fn setup(&self) -> $crate::spec::SetupRef<'_> {
-                $crate::spec::SetupRef {
+            pub fn setup(&self) -> $crate::SetupRef<'_> {
+                $crate::SetupRef {
                     object: &self.object,
                     support: self.support.as_ref(),
                     fingers: &self.fingers,

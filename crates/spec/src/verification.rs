@@ -10,8 +10,8 @@
 //! by their friction, Fig. 14 (a) and (b)): an outcome whose label has one is simulated with that
 //! model, every other outcome is compared with the region's.
 
-use crate::spec::BenchOutcome;
-use crate::spec::simulate_until;
+use crate::BenchOutcome;
+use crate::simulate_until;
 use grasplab_search::agreement::{Confusion, Verdict, lattice_index};
 use grasplab_search::{Lattice, Region};
 use grasplab_sim::geometry::Pose;

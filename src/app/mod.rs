@@ -1,0 +1,14 @@
+//! The use cases of the service, written once for every caller: the HTTP handlers translate a
+//! request into a command here and the answer back, and decide nothing themselves.
+//!
+//! [`submit`] queues a job of any kind: each kind's document is validated once, its cost checked
+//! against the job budget ([`Budget`]), and the document stored as it was validated, so that the
+//! workers that parse it again read the same text.
+
+mod error;
+pub mod limits;
+pub mod submit;
+
+pub use error::AppError;
+pub use limits::MAX_NAME_CHARS;
+pub use submit::{Accepted, Budget, Submission};

@@ -1,0 +1,122 @@
+//! Design jobs (`/api/designs`): the service designs a family as `grasplab design` does, with one
+//! worker unit per (hand, part) search, shows its progress, draws its figure, survives SIGKILL, and
+//! refuses an empty family with pointers.
+
+use super::design::family;
+use super::process::run_on;
+use super::server::{ChildServer, Database, Server, config, wait_done};
+use serde_json::{Value, json};
+use std::time::{Duration, Instant};
+
+fn command_line_design(doc: &Value) -> Value {
+    let (code, out, err) = run_on(&["design", "-"], doc);
+    assert_eq!(code, 0, "stderr: {err}");
+    out
+}
+
+/// A server with one worker unit at a time: the design's units are asked and answered in the
+/// command line's order, so its result is the command line's, simulation counts included.
+async fn one_worker(db: &Database) -> Server {
+    let mut c = config(&db.url());
+    c.units.workers = 1;
+    Server::start_with(c).await
+}
+
+async fn a_design_job_gives_the_command_lines_result_progress_list_and_figure(db: Database) {
+    let doc = family();
+    let reference = command_line_design(&doc);
+    let server = one_worker(&db).await;
+    let mut named = doc.clone();
+    named["name"] = json!("cell 7 family");
+    let (id, job) = server.completed("designs", &named).await;
+    assert_eq!(job["result"], reference, "the API's DesignResult is the command line's");
+    assert_eq!(job["result"]["certified"], true);
+    let pairs = reference["pairs"].as_i64().unwrap();
+    assert_eq!(job["progress"]["done"], json!(pairs), "{job}");
+    assert_eq!(job["progress"]["total"], json!(pairs), "{job}");
+    assert_eq!(job["name"], "cell 7 family");
+    // The list carries the candidates without their per-part searches; the best keeps its parts.
+    let page = server.get_json("/api/designs?name=cell").await;
+    assert_eq!(page["total"], 1, "{page}");
+    let listed = &page["items"][0]["result"];
+    assert_eq!(listed["best"], reference["best"]);
+    for c in listed["candidates"].as_array().unwrap() {
+        assert!(c.get("parts").is_none(), "{c}");
+    }
+    let r = server.get(&format!("/api/designs/{id}/plot")).await;
+    assert_eq!(r.status().as_u16(), 200);
+    assert_eq!(r.headers()["content-type"], "image/svg+xml");
+    let svg = r.text().await.unwrap();
+    assert!(svg.contains("Candidate hands against the weighted cycle time"), "the figure is the design's");
+}
+
+async fn an_empty_or_degenerate_family_is_a_422_naming_each_field(db: Database) {
+    let server = Server::start(&db).await;
+    let mut doc = family();
+    doc["parts"] = json!([]);
+    doc["hands"]["fingers"] = json!([]);
+    let (status, body) = server.post_json("/api/designs", &doc).await;
+    assert_eq!(status, 422, "{body}");
+    let pointers: Vec<&str> = body["errors"].as_array().unwrap().iter().filter_map(|e| e["pointer"].as_str()).collect();
+    assert!(pointers.contains(&"/parts"), "{body}");
+    assert!(pointers.contains(&"/hands/fingers"), "{body}");
+    let page = server.get_json("/api/designs").await;
+    assert_eq!(page["total"], 0, "nothing was stored: {page}");
+}
+
+async fn a_design_part_may_name_a_stored_object(db: Database) {
+    let server = one_worker(&db).await;
+    let doc = family();
+    let (status, stored) =
+        server.post_json("/api/objects", &json!({"name": "washer", "spec": doc["parts"][0]["object"]})).await;
+    assert_eq!(status, 201, "{stored}");
+    let mut by_reference = doc.clone();
+    let part = by_reference["parts"][0].as_object_mut().unwrap();
+    part.remove("object");
+    part.insert("object_id".into(), stored["id"].clone());
+    let (_, job) = server.completed("designs", &by_reference).await;
+    assert_eq!(job["result"], command_line_design(&doc), "a referenced object designs as the inline one");
+    let mut unknown = doc.clone();
+    unknown["parts"][1]["object_id"] = json!("00000000-0000-4000-8000-000000000000");
+    unknown["parts"][1].as_object_mut().unwrap().remove("object");
+    let (status, body) = server.post_json("/api/designs", &unknown).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["errors"][0]["pointer"], "/parts/1/object_id", "{body}");
+}
+
+on_both_backends!(
+    a_design_job_gives_the_command_lines_result_progress_list_and_figure,
+    an_empty_or_degenerate_family_is_a_422_naming_each_field,
+    a_design_part_may_name_a_stored_object,
+);
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_design_killed_with_sigkill_mid_run_finishes_on_restart_with_the_command_lines_result() {
+    // A finer R_a lattice than the other tests': a few seconds to kill it in.
+    let mut doc = family();
+    doc["grid_step"] = json!(0.001);
+    let reference = command_line_design(&doc);
+    let db = Database::new();
+    let client = db.client().await;
+    let server = ChildServer::start(&db);
+    let r = client.post(server.url("/api/designs")).json(&doc).send().await.unwrap();
+    assert_eq!(r.status().as_u16(), 202);
+    let id = r.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string();
+    let path = format!("/api/designs/{id}");
+    // Killed once a pair is settled and the design still runs: mid-way, with units done and out.
+    let started = Instant::now();
+    loop {
+        let job: Value = client.get(server.url(&path)).send().await.unwrap().json().await.unwrap();
+        assert_ne!(job["status"], "completed", "the design ended before it could be killed: {job}");
+        if job["progress"]["done"].as_i64().unwrap_or(0) >= 1 {
+            break;
+        }
+        assert!(started.elapsed() < Duration::from_secs(120), "no pair settled: {job}");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    server.kill();
+    let server = ChildServer::start(&db);
+    let job = wait_done(&client, &server.url(&path), Duration::from_secs(300)).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    assert_eq!(job["result"], reference, "the restarted design's result is the command line's");
+}
