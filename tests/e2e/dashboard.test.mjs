@@ -970,3 +970,78 @@ test('a calibration started from a verification made at mu_c = 0.3 recovers it, 
   await page.close();
   await phoneShot(`/calibrations/${id}`, 'calibration', (p) => p.locator('.cal-panel.after .bench-plot svg').first().waitFor({ timeout: 60_000 }));
 });
+
+/** Two discs and a square for two finger counts and two radii (the integration tests' small family). */
+const SMALL_FAMILY = {
+  parts: [
+    { name: 'washer', object: { shape: 'disc', radius: 0.01 }, ra: { shape: 'disc', center: [0.0, 0.0], radius: 0.003 }, weight: 2 },
+    { name: 'pin', object: { shape: 'disc', radius: 0.006 }, ra: { shape: 'disc', center: [0.0, 0.0], radius: 0.003 } },
+    {
+      name: 'nut',
+      object: { shape: 'polygon', vertices: [[0.006, 0.0], [0.0, 0.006], [-0.006, 0.0], [0.0, -0.006]] },
+      ra: { shape: 'disc', center: [0.0, 0.0], radius: 0.003 },
+    },
+  ],
+  hands: { kind: 'chuck', fingers: [3, 4], finger_radius: [0.004, 0.006] },
+  space: {
+    l_dot: { min: -0.004, max: -0.002, step: 0.002 },
+    theta_dot: { min: 0.0, max: 0.4, step: 0.4 },
+    l0: { min: 0.022, max: 0.03, step: 0.004 },
+  },
+  grid_step: 0.0015,
+};
+
+test('a design pasted as a document runs; its page shows the API\'s candidates, best hand, figure and each part\'s Fig. 17', { timeout: 240_000 }, async () => {
+  const page = await laptop.newPage();
+  // The token, as the settings form keeps it (so that this test also runs on its own).
+  await page.goto(base + '/');
+  await page.evaluate((t) => localStorage.setItem('grasplab.token', t), token);
+  await page.goto(base + '/designs');
+  await page.getByRole('tab', { name: 'JSON document or paper example' }).click();
+  // The paper-family example is offered; the small family is pasted.
+  await page.getByLabel('Load a paper example').selectOption('design-family.json');
+  const example = JSON.parse(await page.getByLabel('DesignSpec JSON document').inputValue());
+  assert.equal(example.parts.length, 3);
+  await page.getByLabel('DesignSpec JSON document').fill(JSON.stringify({ name: 'e2e design', ...SMALL_FAMILY }, null, 2));
+  const started = Date.now();
+  await page.getByRole('button', { name: 'Launch design' }).click();
+  await page.waitForURL(/\/designs\/[0-9a-f-]{36}$/);
+  const id = page.url().split('/').pop();
+  await page.locator('.badge.status-completed').first().waitFor({ timeout: 200_000 });
+  log(`design completed in ${((Date.now() - started) / 1000).toFixed(1)} s`);
+  const job = await api('GET', `/api/designs/${id}`);
+  assert.equal(job.result.certified, true);
+  const rows = page.locator('table.candidates tbody tr');
+  await rows.first().waitFor();
+  assert.equal(await rows.count(), job.result.candidates.length, 'a row per candidate hand');
+  for (const [k, c] of job.result.candidates.entries()) {
+    assert.equal(await rows.nth(k).locator('td[data-label="Status"]').innerText(), c.status);
+  }
+  const best = job.result.best;
+  assert.ok(best, 'the small family has a best hand');
+  const bestText = await page.locator('.best-hand').innerText();
+  assert.ok(bestText.includes(`${best.hand.fingers} fingers`), bestText);
+  assert.equal(await page.locator('.design-certified').innerText(), 'yes: no candidate beats it');
+  // The server's figures load: the candidates, and one Fig. 17 per part of the best hand.
+  const loaded = (sel) => page.locator(sel).evaluateAll((imgs) => imgs.map((i) => i.complete && i.naturalWidth > 0));
+  await page.locator('img.design-figure').waitFor();
+  await page.waitForFunction(() => [...document.querySelectorAll('img.design-figure, img.part-figure')].every((i) => i.complete));
+  assert.deepEqual(await loaded('img.design-figure'), [true]);
+  const parts = await page.locator('img.part-figure');
+  await parts.first().scrollIntoViewIfNeeded();
+  await page.waitForFunction(() => [...document.querySelectorAll('img.part-figure')].every((i) => i.complete && i.naturalWidth > 0), null, { timeout: 30_000 });
+  assert.deepEqual(await loaded('img.part-figure'), best.parts.map(() => true));
+  const optima = await page.locator('.part-optimum').allInnerTexts();
+  assert.equal(optima.length, best.parts.length);
+  for (const [k, p] of best.parts.entries()) {
+    for (const name of Object.keys(p.optimum.params)) assert.ok(optima[k].includes(name), `${p.name} shows ${name}`);
+  }
+  await shot(page, 'design-1280');
+  // The list names it with its best hand.
+  await page.goto(base + '/designs');
+  const listed = page.locator('tr', { hasText: 'e2e design' });
+  await listed.waitFor();
+  assert.ok((await listed.innerText()).includes(`${best.hand.fingers} fingers`));
+  await page.close();
+  await phoneShot(`/designs/${id}`, 'design', (p) => p.locator('table.candidates').waitFor({ timeout: 30_000 }));
+});

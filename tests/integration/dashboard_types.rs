@@ -58,6 +58,15 @@ const MIRRORS: &[(&str, &[&str])] = &[
     ("CalibrationResult", &["CalibrationResultDoc"]),
     ("CalibrationJob", &["CalibrationJob"]),
     ("AppliedCalibration", &["Applied"]),
+    ("DesignHand", &["DesignHandDoc"]),
+    // A search's optimum inside a design's part (the component shares its name with the search
+    // route's OptimumDoc, which has more fields).
+    ("DesignOptimum", &[]),
+    ("DesignPart", &["DesignPartDoc"]),
+    ("DesignCandidate", &["DesignCandidateDoc"]),
+    ("DesignBest", &["DesignBestDoc"]),
+    ("DesignResult", &["DesignResultDoc"]),
+    ("DesignJob", &["DesignJobDoc"]),
 ];
 
 /// String unions of types.ts and the enum components they mirror.

@@ -1,8 +1,10 @@
 // The paper's example documents of examples/, embedded at build time (vite imports them as text; build.rs
 // reruns the dashboard build when they change). Each says what kind of document it is
-// (docs/formats/): a RegionSpec can be launched as a region job, a SearchSpec as a search; a Scenario is
+// (docs/formats/): a RegionSpec can be launched as a region job, a SearchSpec as a search, a DesignSpec
+// as a design; a Scenario is
 // one grasp (POST /api/simulations), not a region: its hand's region is named instead.
 
+import designFamily from '../../examples/design-family.json?raw';
 import fig4 from '../../examples/fig4-disc.json?raw';
 import fig4Normal from '../../examples/fig4-disc-normal-tips.json?raw';
 import fig7 from '../../examples/fig7-rectangle.json?raw';
@@ -14,7 +16,7 @@ import table1b from '../../examples/table1-b.json?raw';
 import table1c from '../../examples/table1-c.json?raw';
 import table1d from '../../examples/table1-d.json?raw';
 
-export type DocKind = 'RegionSpec' | 'SearchSpec' | 'Scenario';
+export type DocKind = 'RegionSpec' | 'SearchSpec' | 'DesignSpec' | 'Scenario';
 
 export interface Example {
   /** The file under examples/. */
@@ -78,6 +80,13 @@ export const EXAMPLES: Example[] = [
     kind: 'SearchSpec',
     about: 'the fastest chuck strategy (l̇, θ̇, l0 over 847 strategies) whose R_g holds a 10 mm disc R_a',
     text: fig16,
+  },
+  {
+    file: 'design-family.json',
+    title: 'A family of three parts',
+    kind: 'DesignSpec',
+    about: 'a 12 mm washer, a 6 mm pin and a hexagonal nut for 18 candidate hands (3-5 fingers, 4-6 mm, μ_c 0 or 0.3): the paper’s universal hand',
+    text: designFamily,
   },
   {
     file: 'fig4-disc.json',

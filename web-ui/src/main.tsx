@@ -3,6 +3,7 @@ import { LocationProvider, Route, Router } from 'preact-iso';
 import { Layout } from './components/Layout';
 import { CalibrationPage, CalibrationsPage } from './pages/Calibrations';
 import { ComparePage } from './pages/Compare';
+import { DesignPage, DesignsPage } from './pages/Designs';
 import { Home } from './pages/Home';
 import { RegionPage, RegionsPage } from './pages/Regions';
 import { SearchPage, SearchesPage } from './pages/Searches';
@@ -39,6 +40,8 @@ export function App() {
           <Route path="/verifications/:id" component={VerificationPage} />
           <Route path="/calibrations" component={CalibrationsPage} />
           <Route path="/calibrations/:id" component={CalibrationPage} />
+          <Route path="/designs" component={DesignsPage} />
+          <Route path="/designs/:id" component={DesignPage} />
           <Route path="/compare" component={ComparePage} />
           <Route default component={NotFound} />
         </Router>

@@ -483,3 +483,72 @@ export interface AppliedCalibration {
   name: string;
   hand: HandSpec;
 }
+
+/** A candidate hand of a design: finger count, finger radius (m), fingertip friction. */
+export interface DesignHand {
+  kind: string;
+  fingers: number;
+  finger_radius: number;
+  friction: number;
+}
+
+/** A part's optimal robust strategy for a hand (the search's optimum: params and T). */
+export interface DesignOptimum {
+  params: Record<string, number>;
+  time: number;
+  robustness?: number | null;
+}
+
+/** One part of a candidate hand in a DesignResult. */
+export interface DesignPart {
+  name: string;
+  status: 'solved' | 'infeasible' | 'above_limit' | 'not_searched';
+  optimum: DesignOptimum | null;
+  ties: Record<string, number>[];
+  rg_area: number | null;
+  ra_area: number;
+  lower_bound: number | null;
+  weight: number;
+  trials: number;
+  evaluations: number;
+}
+
+/** A candidate hand of a DesignResult (in lists, without its parts). */
+export interface DesignCandidate {
+  hand: DesignHand;
+  status: 'optimal' | 'feasible' | 'infeasible' | 'pruned' | 'open';
+  total_time: number | null;
+  bound?: number | null;
+  lower_bound: number | null;
+  infeasible_parts: string[];
+  robustness: number | null;
+  parts?: DesignPart[];
+  evaluations: number;
+}
+
+/** The best hand of a DesignResult. */
+export interface DesignBest {
+  hand: DesignHand;
+  total_time: number;
+  robustness: number | null;
+  parts: DesignPart[];
+}
+
+export interface DesignResult {
+  method: string;
+  best: DesignBest | null;
+  candidates: DesignCandidate[];
+  evaluations: number;
+  time_simulations: number;
+  searches: number;
+  pairs: number;
+  certified: boolean;
+  warnings?: FieldError[];
+}
+
+/** A design job; its progress counts (hand, part) pairs settled, `best` the best complete hand so far. */
+export interface DesignJob extends JobFields {
+  result: DesignResult | null;
+  /** The DesignSpec (null in the list). */
+  spec: Record<string, unknown> | null;
+}

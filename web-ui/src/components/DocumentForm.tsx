@@ -1,4 +1,4 @@
-// A whole RegionSpec or SearchSpec pasted as JSON (or loaded from the paper's examples) and sent as it is:
+// A whole RegionSpec, SearchSpec or DesignSpec pasted as JSON (or loaded from the paper's examples) and sent as it is:
 // the server's field errors are shown at their place in the pasted document (line, column, the line itself)
 // and can be selected in it.
 
@@ -43,13 +43,41 @@ function locateErrors(text: string, errors: FieldError[]): Located[] {
   });
 }
 
+/** What the form says of each kind of job document. */
+const DOC_TEXT = {
+  RegionSpec: {
+    job: 'region job',
+    launched: 'launched as region jobs',
+    format: 'region',
+    elsewhere: 'Figs. 4 and 7 are Scenarios, one grasp each: their hands’ regions are Table I (d) and Fig. 11.',
+    placeholder: '{"name": "…", "object": {…}, "fingers": {…}, "motion": {…}, "grid": {…}}',
+    refs: 'object_id, hand_id, ra_id',
+  },
+  SearchSpec: {
+    job: 'search',
+    launched: 'launched as searches',
+    format: 'search',
+    elsewhere: 'RegionSpecs (Table I, Fig. 11) are on the Regions page.',
+    placeholder: '{"name": "…", "object": {…}, "fingers": {…}, "motion": {…}, "ra": {…}, "grid_step": …, "space": {…}}',
+    refs: 'object_id, hand_id, ra_id, space_id',
+  },
+  DesignSpec: {
+    job: 'design',
+    launched: 'launched as designs',
+    format: 'design',
+    elsewhere: 'A design searches every candidate hand for each part: the parts are SearchSpecs without the hand.',
+    placeholder: '{"name": "…", "parts": [{"name": "…", "object": {…}, "ra": {…}, "weight": 1}], "hands": {"kind": "chuck", "fingers": […], "finger_radius": […]}, "space": {…}, "grid_step": …}',
+    refs: 'each part’s object_id, ra_id, space_id; the shared space_id',
+  },
+} as const;
+
 export function DocumentForm({
   kind,
   path,
   submitLabel,
   onCreated,
 }: {
-  kind: Extract<DocKind, 'RegionSpec' | 'SearchSpec'>;
+  kind: Extract<DocKind, 'RegionSpec' | 'SearchSpec' | 'DesignSpec'>;
   path: string;
   submitLabel: string;
   onCreated: (id: string) => void;
@@ -119,12 +147,12 @@ export function DocumentForm({
   };
   const invalid = !!syntax || located.length > 0;
   return (
-    <form class="form doc-form" aria-label={`New ${kind === 'RegionSpec' ? 'region job' : 'search'} from a JSON document`} onSubmit={submit} noValidate>
+    <form class="form doc-form" aria-label={`New ${DOC_TEXT[kind].job} from a JSON document`} onSubmit={submit} noValidate>
       <div class="field">
         <label for={`${id}-example`}>Load a paper example</label>
         <select id={`${id}-example`} value={example} onChange={(e) => load(e.currentTarget.value)}>
           <option value="">choose an example…</option>
-          <optgroup label={`${kind}s: ${kind === 'RegionSpec' ? 'launched as region jobs' : 'launched as searches'}`}>
+          <optgroup label={`${kind}s: ${DOC_TEXT[kind].launched}`}>
             {own.map((e) => (
               <option key={e.file} value={e.file}>
                 {e.title} — {e.kind} ({e.file})
@@ -147,7 +175,7 @@ export function DocumentForm({
             </>
           ) : (
             <>
-              The paper's figures and tables ({own.length} {kind}s). {kind === 'RegionSpec' ? 'Figs. 4 and 7 are Scenarios, one grasp each: their hands’ regions are Table I (d) and Fig. 11.' : 'RegionSpecs (Table I, Fig. 11) are on the Regions page.'}
+              The paper's figures and tables ({own.length} {kind}s). {DOC_TEXT[kind].elsewhere}
             </>
           )}
         </small>
@@ -161,7 +189,7 @@ export function DocumentForm({
           rows={16}
           spellcheck={false}
           autoComplete="off"
-          placeholder={kind === 'RegionSpec' ? '{"name": "…", "object": {…}, "fingers": {…}, "motion": {…}, "grid": {…}}' : '{"name": "…", "object": {…}, "fingers": {…}, "motion": {…}, "ra": {…}, "grid_step": …, "space": {…}}'}
+          placeholder={DOC_TEXT[kind].placeholder}
           value={text}
           onInput={(e) => {
             setText(e.currentTarget.value);
@@ -170,10 +198,9 @@ export function DocumentForm({
           {...(invalid ? { 'aria-invalid': 'true' as const, 'aria-describedby': `${id}-errors` } : {})}
         />
         <small class="hint">
-          The API's own document (docs/formats/{kind === 'RegionSpec' ? 'region' : 'search'}.md), in SI units (m, rad, s) whatever
+          The API's own document (docs/formats/{DOC_TEXT[kind].format}.md), in SI units (m, rad, s) whatever
           the unit choice; <code>name</code> names the job, and stored specifications may be named by id (
-          <code>object_id</code>, <code>hand_id</code>, <code>ra_id</code>
-          {kind === 'SearchSpec' ? ', space_id' : ''}).
+          <code>{DOC_TEXT[kind].refs}</code>).
         </small>
       </div>
       <div class="form-actions">
@@ -289,7 +316,7 @@ export function ModeTabs({
 }
 
 /** The document each collection of jobs is started with. */
-const JOB_DOCUMENTS = { regions: 'RegionSpec', searches: 'SearchSpec' } as const;
+const JOB_DOCUMENTS = { regions: 'RegionSpec', searches: 'SearchSpec', designs: 'DesignSpec' } as const;
 
 /**
  * The card that starts a job: its form over stored specifications or a pasted document, with the tabs

@@ -14,7 +14,7 @@ export function JobProgress({
   onChanged,
   unit,
 }: {
-  kind: 'regions' | 'searches' | 'calibrations';
+  kind: 'regions' | 'searches' | 'calibrations' | 'designs';
   job: JobFields;
   perSecond: number | null;
   onChanged: () => void;
@@ -75,7 +75,7 @@ export function JobProgress({
                 : Math.round(average).toLocaleString()}
           </dd>
         </div>
-        {progress.best && (
+        {progress.best?.params && (
           <div class="wide">
             <dt>Best strategy so far</dt>
             <dd class="best">
@@ -87,7 +87,7 @@ export function JobProgress({
       <progress
         max={total || 1}
         value={status === 'completed' ? total || 1 : progress.done}
-        aria-label={`Progress of ${kind === 'regions' ? 'the region job' : kind === 'searches' ? 'the search' : 'the calibration'}`}
+        aria-label={`Progress of ${kind === 'regions' ? 'the region job' : kind === 'searches' ? 'the search' : kind === 'designs' ? 'the design' : 'the calibration'}`}
       />
       {error && (
         <p class="error-note" role="alert">

@@ -13,6 +13,7 @@ const NAV = [
   { href: '/searches', label: 'Searches' },
   { href: '/verifications', label: 'Bench' },
   { href: '/calibrations', label: 'Calibrations' },
+  { href: '/designs', label: 'Designs' },
   { href: '/compare', label: 'Compare' },
 ];
 

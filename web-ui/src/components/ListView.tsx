@@ -184,7 +184,7 @@ export function JobList<J extends { id: string; name: string; status: string; cr
 }: {
   title: string;
   /** The collection: `/api/{kind}` in the API, `/{kind}/{id}` a job's page. */
-  kind: 'regions' | 'searches' | 'calibrations';
+  kind: 'regions' | 'searches' | 'calibrations' | 'designs';
   /** The heading of the column of names. */
   label: string;
   columns: Column<J>[];
