@@ -50,6 +50,28 @@ async fn a_design_job_gives_the_command_lines_result_progress_list_and_figure(db
     assert!(svg.contains("Candidate hands against the weighted cycle time"), "the figure is the design's");
 }
 
+async fn two_workers_sharing_a_design_find_the_command_lines_best_hand_total_and_optima(db: Database) {
+    let mut doc = family();
+    doc["method"] = json!("exhaustive");
+    let reference = command_line_design(&doc);
+    let mut c = config(&db.url());
+    c.units.workers = 2;
+    let server = Server::start_with(c).await;
+    let (_, job) = server.completed("designs", &doc).await;
+    let result = &job["result"];
+    // Answers arrive in any order: the proved best is the same, whatever the losers cost.
+    assert_eq!(result["certified"], reference["certified"]);
+    assert_eq!(result["best"]["hand"], reference["best"]["hand"], "{result}");
+    let (a, b) = (result["best"]["total_time"].as_f64().unwrap(), reference["best"]["total_time"].as_f64().unwrap());
+    assert!((a - b).abs() <= 1e-9 * b, "{a} against {b}");
+    for (p, part) in reference["best"]["parts"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(result["best"]["parts"][p]["optimum"], part["optimum"], "part {p}");
+    }
+    let statuses =
+        |r: &Value| r["candidates"].as_array().unwrap().iter().map(|c| c["status"].clone()).collect::<Vec<_>>();
+    assert_eq!(statuses(result), statuses(&reference), "brute force decides every candidate the same way");
+}
+
 async fn an_empty_or_degenerate_family_is_a_422_naming_each_field(db: Database) {
     let server = Server::start(&db).await;
     let mut doc = family();
@@ -86,6 +108,7 @@ async fn a_design_part_may_name_a_stored_object(db: Database) {
 
 on_both_backends!(
     a_design_job_gives_the_command_lines_result_progress_list_and_figure,
+    two_workers_sharing_a_design_find_the_command_lines_best_hand_total_and_optima,
     an_empty_or_degenerate_family_is_a_422_naming_each_field,
     a_design_part_may_name_a_stored_object,
 );
