@@ -185,6 +185,26 @@ impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
     }
 }
 
+impl Job {
+    /// Fails, naming the job and the column, when a stored document is not JSON: a corrupt row read
+    /// for a caller ([`get`], [`list`]) is an error, never a `null` in the document made of it. (The
+    /// workers' reads stay lenient: a planner fails the one job whose spec it cannot read.)
+    fn check_documents(&self) -> Result<(), sqlx::Error> {
+        let columns = [("spec", Some(&self.spec)), ("result", self.result.as_ref()), ("best", self.best.as_ref())];
+        for (column, text) in columns {
+            if let Some(text) = text
+                && let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(text)
+            {
+                return Err(sqlx::Error::ColumnDecode {
+                    index: column.to_string(),
+                    source: format!("job {}: the stored {column} is not JSON: {e}", self.id).into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A job to enqueue.
 #[derive(Debug, Clone)]
 pub struct NewJob<'a> {
@@ -253,11 +273,16 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<Inserted, DbError> {
 
 /// One job of a kind.
 pub async fn get(db: &Db, kind: JobKind, id: &str) -> Result<Option<Job>, DbError> {
-    sqlx::query_as(sqlx::AssertSqlSafe(format!("SELECT {COLUMNS} FROM jobs WHERE id = $1 AND kind = $2")))
-        .bind(id)
-        .bind(kind.as_str())
-        .fetch_optional(db.pool())
-        .await
+    let job: Option<Job> =
+        sqlx::query_as(sqlx::AssertSqlSafe(format!("SELECT {COLUMNS} FROM jobs WHERE id = $1 AND kind = $2")))
+            .bind(id)
+            .bind(kind.as_str())
+            .fetch_optional(db.pool())
+            .await?;
+    if let Some(j) = &job {
+        j.check_documents()?;
+    }
+    Ok(job)
 }
 
 /// Jobs of a kind, with the given status (if any) and a name containing `name` (if given), newest
@@ -277,7 +302,11 @@ pub async fn list(
         order: "created_at DESC, id",
     };
     let args = [Arg::Text(kind.as_str()), Arg::Text(status.unwrap_or("%")), Arg::Text(&name)];
-    list.page(db, &args, page).await
+    let (jobs, total): (Vec<Job>, i64) = list.page(db, &args, page).await?;
+    for j in &jobs {
+        j.check_documents()?;
+    }
+    Ok((jobs, total))
 }
 
 /// What deleting a job did.

@@ -222,7 +222,11 @@ enum Failure {
 
 impl From<crate::db::DbError> for Failure {
     fn from(e: crate::db::DbError) -> Self {
-        Failure::Transient(e.into())
+        match e {
+            // A stored document that does not read back will not read back on a retry either.
+            sqlx::Error::ColumnDecode { source, .. } => Failure::Job(source.to_string()),
+            e => Failure::Transient(e.into()),
+        }
     }
 }
 

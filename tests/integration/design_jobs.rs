@@ -106,7 +106,25 @@ async fn a_design_part_may_name_a_stored_object(db: Database) {
     assert_eq!(body["errors"][0]["pointer"], "/parts/1/object_id", "{body}");
 }
 
+async fn a_stored_result_that_does_not_decode_is_a_server_error_never_a_job_without_a_result(db: Database) {
+    let server = one_worker(&db).await;
+    let (id, _) = server.completed("designs", &family()).await;
+    let (healthy, _) = server.completed("designs", &family()).await;
+    let store = grasplab::db::Db::connect(&db.url(), 1).await.expect("the database opens");
+    // Cut short, as a disk that filled up mid-write would leave it (the list reads the summary).
+    let corrupt = "UPDATE jobs SET result = '{\"best\": ', summary = '{\"best\": ' WHERE id = $1";
+    sqlx::query(corrupt).bind(&id).execute(store.pool()).await.unwrap();
+    let r = server.get(&format!("/api/designs/{id}")).await;
+    assert_eq!(r.status().as_u16(), 500, "a corrupt row is not shown as a job without a result");
+    let problem: Value = r.json().await.unwrap();
+    assert_eq!(problem["status"], 500, "{problem}");
+    assert_eq!(server.get("/api/designs").await.status().as_u16(), 500, "nor listed as one");
+    let other = server.get_json(&format!("/api/designs/{healthy}")).await;
+    assert_eq!(other["status"], "completed", "the other jobs read as before");
+}
+
 on_both_backends!(
+    a_stored_result_that_does_not_decode_is_a_server_error_never_a_job_without_a_result,
     a_design_job_gives_the_command_lines_result_progress_list_and_figure,
     two_workers_sharing_a_design_find_the_command_lines_best_hand_total_and_optima,
     an_empty_or_degenerate_family_is_a_422_naming_each_field,
