@@ -1,7 +1,8 @@
-//! The README and the format pages in `docs/formats/` stay true: every `$ grasplab simulate|region|search|calibrate|design|part`
+//! The README and the pages under `docs/` stay true: every `$ grasplab simulate|region|search|calibrate|design|part`
 //! line of a ```` ```console ```` block is run from the repository root, and what the block shows after
 //! it must be what the program prints; the Table I table of the README must be what the four Table I
-//! regions give.
+//! regions give; every relative link, and every repository path named in backticks, must name a file
+//! that exists (and a link's `#anchor` a heading of the page it points to).
 //!
 //! How a console block reads:
 //! - `$ grasplab ARGS` runs the binary with ARGS (split on whitespace; `  # a comment` is dropped).
@@ -180,24 +181,176 @@ fn the_readme_console_examples_print_what_the_readme_shows() {
     check_file("README.md", 4);
 }
 
-#[test]
-fn the_format_pages_console_examples_are_accepted_and_print_what_they_show() {
-    let dir = Path::new(ROOT).join("docs/formats");
-    let mut pages: Vec<String> = std::fs::read_dir(&dir)
+/// The Markdown pages of the directory `dir` of the repository (not of its subdirectories), as paths
+/// from the root, sorted.
+fn pages_in(dir: &str) -> Vec<String> {
+    let mut pages: Vec<String> = std::fs::read_dir(Path::new(ROOT).join(dir))
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .filter(|n| n.ends_with(".md"))
+        .map(|n| format!("{dir}/{n}"))
         .collect();
     pages.sort();
-    for page in ["scenario.md", "simulation-result.md", "region.md", "search.md"] {
-        assert!(pages.iter().any(|p| p == page), "docs/formats/{page} is missing");
-    }
-    for page in &pages {
-        let file = format!("docs/formats/{page}");
-        if !examples(&file).is_empty() {
-            check_file(&file, 1);
+    pages
+}
+
+/// The README and every Markdown page under `docs/`, as paths from the root.
+fn documentation() -> Vec<String> {
+    let mut files = vec!["README.md".to_string()];
+    let mut dirs = vec!["docs".to_string()];
+    while let Some(dir) = dirs.pop() {
+        files.extend(pages_in(&dir));
+        for entry in std::fs::read_dir(Path::new(ROOT).join(&dir)).unwrap() {
+            let entry = entry.unwrap();
+            if entry.file_type().unwrap().is_dir() {
+                dirs.push(format!("{dir}/{}", entry.file_name().into_string().unwrap()));
+            }
         }
     }
+    files
+}
+
+#[test]
+fn the_docs_pages_console_examples_print_what_they_show() {
+    assert!(
+        !examples("docs/physics.md").is_empty(),
+        "docs/physics.md runs no console example (was its block retagged?)"
+    );
+    for page in pages_in("docs") {
+        if !examples(&page).is_empty() {
+            check_file(&page, 1);
+        }
+    }
+}
+
+#[test]
+fn the_format_pages_console_examples_are_accepted_and_print_what_they_show() {
+    let pages = pages_in("docs/formats");
+    for page in ["scenario.md", "simulation-result.md", "region.md", "search.md"] {
+        assert!(pages.iter().any(|p| *p == format!("docs/formats/{page}")), "docs/formats/{page} is missing");
+    }
+    for page in &pages {
+        if !examples(page).is_empty() {
+            check_file(page, 1);
+        }
+    }
+}
+
+/// The lines of a Markdown page outside its fenced code blocks, numbered from 1.
+fn prose(text: &str) -> Vec<(usize, &str)> {
+    let mut fenced = false;
+    let mut lines = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+        } else if !fenced {
+            lines.push((i + 1, line));
+        }
+    }
+    lines
+}
+
+/// The inline code spans of a line (`` `like this` ``).
+fn code_spans(line: &str) -> impl Iterator<Item = &str> {
+    line.split('`').skip(1).step_by(2)
+}
+
+/// The targets of the line's Markdown links and images, `[text](target)`, outside inline code.
+fn link_targets(line: &str) -> Vec<String> {
+    let text: String = line.split('`').step_by(2).collect();
+    text.match_indices("](")
+        .filter_map(|(at, _)| {
+            let rest = &text[at + 2..];
+            rest.find(')').map(|end| rest[..end].to_string())
+        })
+        .collect()
+}
+
+/// The anchors of a page's headings, as links name them: lowercase, punctuation dropped, spaces as
+/// hyphens, a repeated heading numbered (`-1`, `-2`, ...).
+fn anchors(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut seen: Vec<String> = Vec::new();
+    for (_, line) in prose(text) {
+        let Some(heading) = line.strip_prefix('#') else { continue };
+        let heading = heading.trim_start_matches('#');
+        if !heading.starts_with(' ') {
+            continue;
+        }
+        let slug: String = heading
+            .trim()
+            .to_lowercase()
+            .chars()
+            .filter(|c| c.is_alphanumeric() || matches!(c, ' ' | '-' | '_'))
+            .map(|c| if c == ' ' { '-' } else { c })
+            .collect();
+        let repeats = seen.iter().filter(|s| **s == slug).count();
+        out.push(if repeats == 0 { slug.clone() } else { format!("{slug}-{repeats}") });
+        seen.push(slug);
+    }
+    out
+}
+
+/// Whether an inline code span names a file of the repository: a relative path with a file extension
+/// under one of the repository's top-level entries (`crates/sim/src/pushing.rs`), not a pattern, a
+/// placeholder or a command.
+fn names_a_repository_file(span: &str, top: &[String]) -> bool {
+    const EXTENSIONS: [&str; 13] =
+        ["rs", "md", "json", "sh", "ts", "tsx", "mjs", "csv", "svg", "dxf", "png", "sql", "toml"];
+    span.contains('/')
+        && span.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '/' | '-'))
+        && span.rsplit_once('.').is_some_and(|(_, ext)| EXTENSIONS.contains(&ext))
+        && span.split('/').next().is_some_and(|first| top.iter().any(|t| t == first))
+}
+
+#[test]
+fn every_relative_link_and_named_file_of_the_documentation_exists() {
+    let root = Path::new(ROOT).canonicalize().unwrap();
+    let top: Vec<String> =
+        std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    let files = documentation();
+    assert!(files.len() > 10, "the README and the pages under docs/ are found: {files:?}");
+    let mut broken = Vec::new();
+    let mut links = 0;
+    for file in &files {
+        let text = std::fs::read_to_string(root.join(file)).unwrap();
+        let dir = root.join(file).parent().unwrap().to_path_buf();
+        for (n, line) in prose(&text) {
+            let at = format!("{file}:{n}");
+            for target in link_targets(line) {
+                if target.contains("://") || target.starts_with("mailto:") {
+                    continue;
+                }
+                links += 1;
+                let (path, anchor) = match target.split_once('#') {
+                    Some((path, anchor)) => (path, Some(anchor)),
+                    None => (target.as_str(), None),
+                };
+                let resolved = if path.is_empty() { root.join(file) } else { dir.join(path) };
+                let Ok(resolved) = resolved.canonicalize() else {
+                    broken.push(format!("{at}: ({target}) names no file"));
+                    continue;
+                };
+                if path.starts_with('/') || !resolved.starts_with(&root) {
+                    broken.push(format!("{at}: ({target}) is not a relative path inside the repository"));
+                    continue;
+                }
+                if let Some(anchor) = anchor.filter(|_| resolved.extension().is_some_and(|e| e == "md")) {
+                    let page = std::fs::read_to_string(&resolved).unwrap();
+                    if !anchors(&page).iter().any(|a| a == anchor) {
+                        broken.push(format!("{at}: ({target}) names no heading of {}", resolved.display()));
+                    }
+                }
+            }
+            for span in code_spans(line).filter(|s| names_a_repository_file(s, &top)) {
+                if !root.join(span).exists() {
+                    broken.push(format!("{at}: `{span}` names no file"));
+                }
+            }
+        }
+    }
+    assert!(links > 50, "{links} relative links found: is the link syntax still read?");
+    assert!(broken.is_empty(), "{} broken reference(s):\n{}", broken.len(), broken.join("\n"));
 }
 
 /// A number of the README's Table I, as written there (`4.34e-4`, `1736`).
