@@ -1,9 +1,9 @@
 # syntax=docker/dockerfile:1
 # grasplab's service image: `docker build -t grasplab .` then
 #   docker run -p 8080:8080 -v grasplab-data:/data grasplab
-# The first start prints an API token on stderr (`docker logs`); see the README, "Running in Docker".
+# The first start prints an API token on stderr (`docker logs`); see docs/operations.md, "Running in Docker".
 # This file cannot be built on the development machine (no Docker engine there): keep it in step with
-# the README and with `grasplab serve --help` by hand.
+# docs/operations.md and with `grasplab serve --help` by hand.
 
 # --- The dashboard's assets -------------------------------------------------------------------------
 FROM node:20-bookworm-slim AS web

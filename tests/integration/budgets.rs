@@ -224,9 +224,9 @@ async fn a_unit_that_kills_its_process_fails_its_job_after_a_few_crashes() {
     assert!(error.contains(&format!("{crashes} times a worker process died")), "{error}");
 }
 
-/// The address space the memory-ceiling test gives a server (`prlimit --as`): the README's limits
-/// table says a server with the default limits needs this much. Address space, not resident memory:
-/// threads reserve stacks and the allocator reserves arenas that are never touched.
+/// The address space the memory-ceiling test gives a server (`prlimit --as`): the limits table of
+/// docs/operations.md says a server with the default limits needs this much. Address space, not
+/// resident memory: threads reserve stacks and the allocator reserves arenas that are never touched.
 pub(crate) const SERVER_ADDRESS_SPACE: u64 = 4 << 30;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
