@@ -284,6 +284,9 @@ pub async fn apply(
     let mut fingers = group.fingers.clone();
     fingers.friction = Some(FrictionDoc::Uniform(mu));
     let hand = crate::http::specs::HandDoc { fingers, motion: group.motion.clone() };
+    // Stored as every hand is: the same checks as POST /api/hands (a fitted friction within its
+    // fit range cannot fail them, but a hand that no document could then use must never be stored).
+    crate::http::specs::validate_hand(&hand)?;
     let name = request
         .name
         .unwrap_or_else(|| format!("calibrated {}", group.fingers.tip.clone().unwrap_or_else(|| "fingertips".into())));

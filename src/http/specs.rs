@@ -47,7 +47,9 @@ fn validate_object(doc: &ObjectDoc) -> Result<(), Invalid> {
 /// seconds or radians per second are already absurd for a gripper).
 const MAX_MOTION_MAGNITUDE: f64 = 1e3;
 
-fn validate_hand(doc: &HandDoc) -> Result<(), Invalid> {
+/// Checks a hand as every document that uses it would (POST /api/hands, and hands a calibration
+/// stores).
+pub(crate) fn validate_hand(doc: &HandDoc) -> Result<(), Invalid> {
     let mut errors = Errors::default();
     // The finger radius as every document that uses the hand checks it.
     let r = crate::spec::finger_size(&mut errors, "/spec/fingers/radius", doc.fingers.radius);

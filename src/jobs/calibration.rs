@@ -18,8 +18,9 @@ use std::time::Duration;
 const PROGRESS_INTERVAL: Duration = Duration::from_millis(500);
 
 /// Queues a calibration's one unit.
-pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
-    if let Err(e) = CalibrationJobSpec::parse(job.spec.as_bytes()) {
+pub(super) async fn plan(jobs: &super::Jobs, db: &Db, job: &Job) -> anyhow::Result<Plan> {
+    // Parsed into the process's cache, which the unit then reads instead of parsing again.
+    if let Err(e) = jobs.spec::<CalibrationJobSpec>(job).await {
         crate::db::units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
         return Ok(Plan::Nothing);
     }

@@ -10,7 +10,7 @@ use crate::db::Db;
 use crate::db::grids::GridRow;
 use crate::db::jobs::Job;
 use crate::db::units::{self, NewUnit, UnitKind};
-use crate::spec::{RegionResultDoc, RegionSpec, evaluate_region_spec, parse_region_spec, region_result};
+use crate::spec::{RegionResultDoc, RegionSpec, evaluate_region_spec, region_result};
 use grasplab_search::{Control, Lattice, Method, Region, RegionStats, evaluate_range};
 use std::sync::atomic::AtomicBool;
 
@@ -27,8 +27,9 @@ struct PointsResult {
 }
 
 /// Cuts a queued region into units.
-pub(super) async fn plan(db: &Db, job: &Job) -> anyhow::Result<Plan> {
-    let spec = match parse_region_spec(job.spec.as_bytes()) {
+pub(super) async fn plan(jobs: &super::Jobs, db: &Db, job: &Job) -> anyhow::Result<Plan> {
+    // Parsed into the process's cache, which the job's units then read instead of parsing again.
+    let spec = match jobs.spec::<RegionSpec>(job).await {
         Ok(s) => s,
         Err(e) => {
             units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;

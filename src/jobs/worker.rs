@@ -119,8 +119,8 @@ impl Jobs {
             let mut queued = false;
             for job in jobs_db::plannable(db).await? {
                 let plan = match job.kind {
-                    JobKind::Region => region::plan(db, &job).await?,
-                    JobKind::Calibration => calibration::plan(db, &job).await?,
+                    JobKind::Region => region::plan(self, db, &job).await?,
+                    JobKind::Calibration => calibration::plan(self, db, &job).await?,
                     JobKind::Search => search::plan(self, db, &job, owner, config.lease_ms()).await?,
                     JobKind::Design => design::plan(self, db, &job, owner, config.lease_ms()).await?,
                 };
