@@ -539,16 +539,17 @@ async fn wake(db: &Db) -> Result<(), DbError> {
     notify_work(&mut conn, db.backend()).await
 }
 
-/// Clears a search's bench proposal once its outcomes are stored, and queues it again.
-pub async fn resume_after_bench(db: &Db, id: &str) -> Result<(), DbError> {
+/// Clears a locked search's bench proposal once its outcomes are stored, and queues it again
+/// (inside the transaction that holds the job's lock and stores the trial).
+pub async fn resume_after_bench(tx: &mut Tx, id: &str) -> Result<(), DbError> {
     sqlx::query(
         "UPDATE jobs SET awaiting = NULL, status = 'queued', updated_at = $1 WHERE id = $2 AND awaiting IS NOT NULL",
     )
     .bind(now())
     .bind(id)
-    .execute(db.pool())
+    .execute(&mut **tx)
     .await?;
-    wake(db).await
+    Ok(())
 }
 
 /// Jobs by kind and state, for metrics: their status, except that a search waiting for bench

@@ -65,16 +65,22 @@ fn bind_trial<'q>(
         .bind(now())
 }
 
-/// Stores a bench trial of job `job_id` under the index of its proposal, if the job is waiting for
-/// bench outcomes and that trial is not stored yet. Returns whether it was stored.
-pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
+/// Stores a bench trial of job `job_id` under the index of its proposal and queues the job again,
+/// if it is waiting for bench outcomes and that trial is not stored yet; in one transaction under
+/// the job's row lock, the lock planning takes, so that no plan sees the trial without the job
+/// resumed or the job resumed without the trial. Returns whether it was stored.
+pub async fn record_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
     let mut tx = db.begin().await?;
+    let waiting = super::jobs::lock(&mut tx, db.backend(), job_id).await?.is_some_and(|j| j.awaiting);
+    if !waiting {
+        tx.rollback().await?;
+        return Ok(false);
+    }
     super::units::uncount_speculative(&mut tx, job_id, t.strategy).await?;
     let query = sqlx::query(
         "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
              seconds, oracle, created_at) \
-         SELECT $1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11 \
-         WHERE EXISTS (SELECT 1 FROM jobs WHERE id = $1 AND awaiting IS NOT NULL) \
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11) \
          ON CONFLICT DO NOTHING",
     )
     .bind(job_id)
@@ -84,6 +90,8 @@ pub async fn insert_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, D
         tx.rollback().await?;
         return Ok(false);
     }
+    super::jobs::resume_after_bench(&mut tx, job_id).await?;
+    super::notify_work(&mut tx, db.backend()).await?;
     tx.commit().await?;
     Ok(true)
 }

@@ -159,10 +159,9 @@ pub async fn bench_trial(
         seconds: 0.0,
         oracle: Oracle::Bench,
     };
-    if !trials::insert_bench(&state.db, &id, &row).await? {
+    if !trials::record_bench(&state.db, &id, &row).await? {
         return Err(ApiError::Conflict(format!("trial {} is already stored", doc.trial_index)));
     }
-    jobs_db::resume_after_bench(&state.db, &id).await?;
     state.jobs.notify();
     Ok(Created {
         status: StatusCode::CREATED,
