@@ -89,16 +89,6 @@ impl ServeConfig {
         Duration::try_from_secs_f64(self.request_timeout_seconds).unwrap_or(Duration::from_secs(30))
     }
 
-    /// The header-read timeout and the connection caps.
-    pub fn connection_limits(&self) -> crate::http::conn::ConnectionLimits {
-        crate::http::conn::ConnectionLimits {
-            header_read_timeout: Duration::try_from_secs_f64(self.header_timeout_seconds)
-                .unwrap_or(Duration::from_secs(10)),
-            max_connections: self.max_connections as usize,
-            max_connections_per_address: self.max_connections_per_address as usize,
-        }
-    }
-
     /// A configuration with every default, on `database_url`, listening on a free loopback port.
     pub fn local(database_url: &str) -> Self {
         use clap::Parser;

@@ -3,6 +3,9 @@
 
 use super::AppError;
 
+/// Most items one page of a list holds (`?limit=`).
+pub const MAX_PAGE_LIMIT: i64 = 500;
+
 /// Longest name of a job, a stored specification, a verification or an API token.
 pub const MAX_NAME_CHARS: usize = 200;
 

@@ -7,45 +7,17 @@ use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, from_value};
 use super::jobs::{JobAccepted, JobStatus, load};
 use super::response::{Created, Json};
-use super::searches::trial_doc;
+use super::searches::{ProposalDoc, trial_doc};
 use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
 use crate::db::trials;
 use crate::jobs::model::Proposal;
 use crate::spec::{SearchSpec, TrialDoc};
 use axum::extract::State;
 use axum::http::StatusCode;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
-
-/// The trial a bench search waits for: the strategy and the R_a points to try, in order.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct ProposalDoc {
-    /// The trial's number.
-    pub trial_index: i64,
-    /// The strategy's index in the space.
-    pub strategy: i64,
-    /// Its parameters.
-    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
-    pub params: crate::spec::ParamsDoc,
-    /// Its time T (s).
-    pub time: f64,
-    /// The R_a points to try, in order: `[x, y]` or `[x, y, theta]`. Stop at the first failure.
-    pub points: Vec<Vec<f64>>,
-}
-
-impl From<Proposal> for ProposalDoc {
-    fn from(p: Proposal) -> Self {
-        ProposalDoc {
-            trial_index: p.trial_index,
-            strategy: p.strategy as i64,
-            params: p.params,
-            time: p.time,
-            points: p.points,
-        }
-    }
-}
 
 /// The proposal a bench search waits for.
 #[utoipa::path(get, path = "/api/searches/{id}/proposal", tag = "searches", params(("id" = String, Path, description = "The job's id")),

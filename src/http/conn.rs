@@ -27,6 +27,18 @@ pub struct ConnectionLimits {
     pub max_connections_per_address: usize,
 }
 
+impl ConnectionLimits {
+    /// The header-read timeout and the connection caps `config` asks for.
+    pub fn of(config: &crate::config::ServeConfig) -> Self {
+        ConnectionLimits {
+            header_read_timeout: Duration::try_from_secs_f64(config.header_timeout_seconds)
+                .unwrap_or(Duration::from_secs(10)),
+            max_connections: config.max_connections as usize,
+            max_connections_per_address: config.max_connections_per_address as usize,
+        }
+    }
+}
+
 #[derive(Debug, Default)]
 struct Counts {
     total: usize,

@@ -1,7 +1,7 @@
 //! Request extractors that report every failure in the API's one error shape.
 
 use super::error::ApiError;
-use super::page::MAX_LIMIT;
+use crate::app::limits::MAX_PAGE_LIMIT as MAX_LIMIT;
 use crate::spec::FieldError;
 use axum::body::Bytes;
 use axum::extract::{FromRequest, FromRequestParts, Request};

@@ -289,7 +289,7 @@ impl Application {
                 guard.forget_idle();
             }
         });
-        let server = conn::serve(self.listener, self.router, config.connection_limits(), async move {
+        let server = conn::serve(self.listener, self.router, conn::ConnectionLimits::of(config), async move {
             let _ = server_stop.wait_for(|s| *s).await;
         });
         tokio::spawn(async move {

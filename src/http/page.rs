@@ -10,10 +10,10 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
+pub use crate::app::limits::MAX_PAGE_LIMIT as MAX_LIMIT;
+
 /// Default page size of every list.
 pub const DEFAULT_LIMIT: i64 = 50;
-/// Largest page size.
-pub const MAX_LIMIT: i64 = 500;
 
 /// `?offset=&limit=` of every list.
 #[derive(Debug, Clone, Copy, Default, Deserialize, IntoParams)]

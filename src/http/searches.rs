@@ -2,7 +2,6 @@
 //! JSON and CSV), its plots and its optimum with the optimum's R_g.
 
 use super::AppState;
-use super::bench::ProposalDoc;
 use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, document_from_value};
 use super::jobs::{
@@ -28,6 +27,34 @@ use std::sync::{LazyLock, Mutex};
 use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
+
+/// The trial a bench search waits for: the strategy and the R_a points to try, in order.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ProposalDoc {
+    /// The trial's number.
+    pub trial_index: i64,
+    /// The strategy's index in the space.
+    pub strategy: i64,
+    /// Its parameters.
+    #[schema(value_type = std::collections::BTreeMap<String, f64>)]
+    pub params: crate::spec::ParamsDoc,
+    /// Its time T (s).
+    pub time: f64,
+    /// The R_a points to try, in order: `[x, y]` or `[x, y, theta]`. Stop at the first failure.
+    pub points: Vec<Vec<f64>>,
+}
+
+impl From<Proposal> for ProposalDoc {
+    fn from(p: Proposal) -> Self {
+        ProposalDoc {
+            trial_index: p.trial_index,
+            strategy: p.strategy as i64,
+            params: p.params,
+            time: p.time,
+            points: p.points,
+        }
+    }
+}
 
 /// A search's speculative trials: run in parallel, not needed by the search's own order.
 #[derive(Debug, Clone, Copy, Serialize, ToSchema)]
