@@ -20,10 +20,10 @@
 //! simulation count (its progress and budget) includes the repeat.
 
 use super::model::UnitPayload;
-use super::planners::Planners;
+use super::planners::{self, Decision, Planners, Progress};
 use super::{Failure, Jobs, Output, Plan, UnitRun};
 use crate::db::jobs::{self as jobs_db, Job, JobKind};
-use crate::db::units::{self, NewUnit, UnitKind};
+use crate::db::units::{self, UnitKind};
 use crate::db::{Db, grids};
 use crate::spec::{DesignResultDoc, DesignSpec};
 use grasplab_search::Control;
@@ -94,9 +94,6 @@ struct RobustnessAnswer {
     simulations: u64,
 }
 
-/// Progress as stored: pairs settled, of, simulations, best hand so far (JSON).
-type Progress = (i64, i64, i64, Option<String>);
-
 /// A design kept up to date with the database.
 pub(super) struct Planner {
     spec: Arc<DesignSpec>,
@@ -115,16 +112,6 @@ pub(super) struct Planner {
 struct Figures {
     stored: BTreeSet<usize>,
     open: BTreeSet<usize>,
-}
-
-/// What a plan decided.
-enum Decision {
-    /// Every useful unit is out: wait for an answer.
-    Wait,
-    /// The design is over: its DesignResult and the result's summary for lists (JSON).
-    Done(String, String),
-    /// A unit to hand out.
-    Unit(NewUnit),
 }
 
 impl Planner {
@@ -286,28 +273,9 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
             return Ok(Plan::Nothing);
         }
     };
-    jobs_db::start(&mut tx, &job.id).await?;
     let changed = planner.reported.as_ref() != Some(&progress);
-    if changed {
-        let (done, total, simulations, best) = &progress;
-        jobs_db::set_progress(&mut tx, &job.id, *done, *total, *simulations, best.as_deref()).await?;
-    }
-    let mut ended = false;
-    let plan = match decision {
-        Decision::Wait => Plan::Nothing,
-        Decision::Done(result, summary) => {
-            jobs_db::complete(&mut tx, &job.id, &result, Some(&summary)).await?;
-            units::cancel_open(&mut tx, &job.id).await?;
-            ended = true;
-            Plan::Nothing
-        }
-        Decision::Unit(unit) => {
-            match units::insert_claimed(&mut tx, db.backend(), &job.id, &unit, owner, lease_ms).await? {
-                Some(claimed) => Plan::Unit(claimed),
-                None => Plan::Nothing,
-            }
-        }
-    };
+    let written = changed.then_some(&progress);
+    let (plan, ended) = planners::write(&mut tx, db, &job.id, written, decision, owner, lease_ms).await?;
     tx.commit().await?;
     if changed {
         planner.reported = Some(progress);

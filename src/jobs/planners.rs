@@ -2,6 +2,9 @@
 //! ask/tell state), by job id: rebuilding one from the database costs its preparation (every
 //! strategy's time, and for polygons a simulation each), so the recently used are kept.
 
+use super::Plan;
+use crate::db::units::{self, NewUnit};
+use crate::db::{Db, DbError, Tx, jobs as jobs_db};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -12,6 +15,57 @@ const PLANNERS_KEPT: usize = 16;
 
 /// A job's planner, kept between plans, behind an async lock held while it plans.
 pub(super) type Slot<P> = Arc<tokio::sync::Mutex<Option<P>>>;
+
+/// A job's progress as stored: units done, of, simulations, the best so far (JSON).
+pub(super) type Progress = (i64, i64, i64, Option<String>);
+
+/// What a plan of a job that hands out one question at a time (a search, a design) decided.
+pub(super) enum Decision {
+    /// Every useful question is out: wait for an answer.
+    Wait,
+    /// The job is over: its result and the result's summary for lists (JSON).
+    Done(String, String),
+    /// A bench proposal (JSON): the job waits for people.
+    Propose(String),
+    /// A question to hand out.
+    Unit(NewUnit),
+}
+
+/// Writes what a plan decided, inside the transaction that holds the job's lock: the job is
+/// running, its progress is `progress` when that changed, and then the decision's transition
+/// (a unit claimed for `owner`, the job completed with the questions still out cancelled, or a
+/// proposal awaited). Returns the plan and whether the job ended.
+pub(super) async fn write(
+    tx: &mut Tx,
+    db: &Db,
+    job_id: &str,
+    progress: Option<&Progress>,
+    decision: Decision,
+    owner: &str,
+    lease_ms: i64,
+) -> Result<(Plan, bool), DbError> {
+    jobs_db::start(tx, job_id).await?;
+    if let Some((done, total, simulations, best)) = progress {
+        jobs_db::set_progress(tx, job_id, *done, *total, *simulations, best.as_deref()).await?;
+    }
+    Ok(match decision {
+        Decision::Wait => (Plan::Nothing, false),
+        Decision::Done(result, summary) => {
+            jobs_db::complete(tx, job_id, &result, Some(&summary)).await?;
+            // Questions still out (speculative ones) are not needed any more.
+            units::cancel_open(tx, job_id).await?;
+            (Plan::Nothing, true)
+        }
+        Decision::Propose(proposal) => {
+            jobs_db::await_bench(tx, job_id, &proposal).await?;
+            (Plan::Nothing, false)
+        }
+        Decision::Unit(unit) => match units::insert_claimed(tx, db.backend(), job_id, &unit, owner, lease_ms).await? {
+            Some(claimed) => (Plan::Unit(claimed), false),
+            None => (Plan::Nothing, false),
+        },
+    })
+}
 
 /// The planners of this process, by job id, with when each was last used.
 pub(super) struct Planners<P> {

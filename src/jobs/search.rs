@@ -16,6 +16,7 @@
 //! question is out) and the job waits for its outcomes.
 
 use super::model::{Proposal, UnitPayload};
+use super::planners::{self, Decision, Progress};
 use super::region::grid_row;
 use super::{Failure, Jobs, Output, Plan, UnitRun};
 use crate::db::jobs::{self as jobs_db, Job};
@@ -32,9 +33,6 @@ use std::time::Instant;
 
 /// The search planners of a process.
 pub(super) type Planners = super::planners::Planners<Planner>;
-
-/// Progress as stored: trials done, of, simulations, best strategy (JSON).
-type Progress = (i64, i64, i64, Option<String>);
 
 /// A search kept up to date with the database.
 pub(super) struct Planner {
@@ -88,18 +86,6 @@ struct OptimumState {
     measured: Vec<i64>,
     /// Whether the unit computing it is out.
     open: bool,
-}
-
-/// What a plan decided.
-enum Decision {
-    /// Every useful question is out: wait for an answer.
-    Wait,
-    /// The search is over: its SearchResult and the result's summary for lists (JSON).
-    Done(String, String),
-    /// A bench proposal (JSON).
-    Propose(String),
-    /// A question to hand out.
-    Unit(NewUnit),
 }
 
 impl Planner {
@@ -343,37 +329,13 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
             (p, adopted, decision, progress)
         })
         .await?;
-    jobs_db::start(&mut tx, &job.id).await?;
     for t in &adopted {
         // The planner is dropped on an error: the next plan rebuilds it from the database.
         anyhow::ensure!(trials::insert_next(&mut tx, &job.id, t).await?, "strategy {} was stored twice", t.strategy);
     }
     let changed = planner.reported.as_ref() != Some(&progress);
-    if changed {
-        let (done, total, simulations, best) = &progress;
-        jobs_db::set_progress(&mut tx, &job.id, *done, *total, *simulations, best.as_deref()).await?;
-    }
-    let mut ended = false;
-    let plan = match decision {
-        Decision::Wait => Plan::Nothing,
-        Decision::Done(result, summary) => {
-            jobs_db::complete(&mut tx, &job.id, &result, Some(&summary)).await?;
-            // Speculative questions still out are not needed any more.
-            units::cancel_open(&mut tx, &job.id).await?;
-            ended = true;
-            Plan::Nothing
-        }
-        Decision::Propose(proposal) => {
-            jobs_db::await_bench(&mut tx, &job.id, &proposal).await?;
-            Plan::Nothing
-        }
-        Decision::Unit(unit) => {
-            match units::insert_claimed(&mut tx, db.backend(), &job.id, &unit, owner, lease_ms).await? {
-                Some(claimed) => Plan::Unit(claimed),
-                None => Plan::Nothing,
-            }
-        }
-    };
+    let written = changed.then_some(&progress);
+    let (plan, ended) = planners::write(&mut tx, db, &job.id, written, decision, owner, lease_ms).await?;
     tx.commit().await?;
     if changed {
         planner.reported = Some(progress);
