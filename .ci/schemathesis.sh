@@ -34,8 +34,12 @@ status=0
 # says which fields and types exist, but not the rules that tie fields together (a disc needs a
 # radius, a chuck an l0, a range two ordered ends, an R_a a nonempty lattice), which validation
 # enforces with a 422 naming each field. Those 422s are correct answers, not failures.
+# One worker: Debian's Python 3.11 parses source in `ast` with a recursion counter that is not
+# thread-safe (CPython gh-106905, fixed in 3.12), and hypothesis parses its strategies' lambdas from
+# every worker thread, so two workers now and then stop the run with "AST constructor recursion
+# depth mismatch", a failure of the tool, not of the server.
 "$venv/bin/schemathesis" run api/openapi.json --url "$base" --checks all --exclude-checks positive_data_acceptance \
-    --max-examples "${SCHEMATHESIS_MAX_EXAMPLES:-40}" --seed 1 --workers 2 --no-color \
+    --max-examples "${SCHEMATHESIS_MAX_EXAMPLES:-40}" --seed 1 --workers 1 --no-color \
     --header "Authorization: Bearer $token" --request-timeout 30 \
     --report junit --report-dir "$report" | tee "$report/output.txt" || status=$?
 if grep -q "internal error" "$tmp/server.log"; then
