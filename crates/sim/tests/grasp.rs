@@ -207,6 +207,39 @@ fn fingers_never_tunnel_into_the_fig7_rectangle_from_the_poses_where_they_once_d
     }
 }
 
+/// A 20 × 10 mm rectangle at (1, 1) mm and 0.1 rad under three 1 mm chuck fingers closing at
+/// 1.875 mm/s from 30 mm to `l_final`, turning at `rate`.
+fn fast_hand(rate: f64, l_final: f64) -> Scenario {
+    let chuck = Chuck::new(3, 0.03, -1.875e-3, rate, l_final).unwrap();
+    let rect = Object::new(Shape::Polygon(Polygon::rectangle(0.02, 0.01).unwrap()));
+    Scenario::new(rect, 0.001, Motion::Chuck(chuck), Pose::new(0.001, 0.001, 0.1)).unwrap()
+}
+
+/// A hand turning at 1000 rad/s takes short safe steps in free flight (its fingers move at 20-30 m/s),
+/// so the free phase outlasts one batch of advancement steps. The finger nearest the object when the
+/// batch ran out was once taken for a contact though it was centimetres away, and the hand was
+/// reported jammed after one to three steps with the pose unchanged.
+#[test]
+fn a_hand_turning_at_1000_rad_s_that_never_reaches_the_rectangle_never_pushes_it() {
+    // The farthest corner is 11.2 mm + 1.4 mm from the origin: fingers stopping at 20 mm never touch.
+    for rate in [1000.0, -1000.0] {
+        let s = fast_hand(rate, 0.02);
+        let r = simulate(&s);
+        assert_eq!(r.evaluations, 0, "rate {rate}: {r:?}");
+        assert_eq!(r.final_pose, s.initial_pose, "rate {rate}");
+        assert_eq!(r.outcome, Outcome::Escaped, "rate {rate}");
+    }
+}
+
+#[test]
+fn a_rectangle_under_a_hand_turning_at_1000_rad_s_is_swept_out_as_at_moderate_rates() {
+    for rate in [100.0, 1000.0] {
+        let r = simulate(&fast_hand(rate, 0.005));
+        assert_eq!(r.outcome, Outcome::Escaped, "rate {rate}: {r:?}");
+        assert!(r.final_pose.translation().norm() > 0.01, "rate {rate}: {r:?}");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 

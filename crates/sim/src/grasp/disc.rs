@@ -339,18 +339,22 @@ impl<'a> DiscRun<'a> {
             }
             if self.mode == 0 {
                 match self.next_contact_static(&y, t) {
-                    None => {
+                    FreeFlight::Clear => {
                         t = self.t_end;
                         break End::Finished;
                     }
-                    Some((tc, j)) => {
+                    FreeFlight::Paused(tc) => {
+                        t = tc;
+                        self.steps += 1;
+                    }
+                    FreeFlight::Touch(tc, j) => {
                         t = tc;
                         self.mode = self.mode_at(&y, t) | (1 << j);
                         k1 = None;
                         self.steps += 1;
-                        continue;
                     }
                 }
+                continue;
             }
             self.anchor_phase(t);
             let f1 = match k1 {
@@ -571,7 +575,7 @@ impl<'a> DiscRun<'a> {
 
     /// The general path's `next_contact_static`: conservative advancement of the fingers to the disc
     /// at rest.
-    fn next_contact_static(&self, y: &Centre, t0: f64) -> Option<(f64, usize)> {
+    fn next_contact_static(&self, y: &Centre, t0: f64) -> FreeFlight {
         let pose = Pose::new(y.x, y.y, 0.0);
         let shape = &self.s.object.shape;
         let mut t = t0;
@@ -582,16 +586,16 @@ impl<'a> DiscRun<'a> {
                 let (p, v) = self.finger(j, t);
                 let (gap, safe) = free_flight(shape, &pose, p, v, speed, accel, self.finger_radius);
                 if gap <= self.reach {
-                    return Some((t, j));
+                    return FreeFlight::Touch(t, j);
                 }
                 step = step.min(safe);
             }
             if t >= self.t_end {
-                return None;
+                return FreeFlight::Clear;
             }
             t = (t + step).min(self.t_end);
         }
-        Some((t, (0..self.fingers).min_by(|&a, &b| self.gap(a, y, t).total_cmp(&self.gap(b, y, t)))?))
+        FreeFlight::Paused(t)
     }
 
     /// The general integrator's `project` for rotation-free rows.

@@ -80,7 +80,7 @@ impl Integrator<'_> {
 
     /// With the object at rest, the first time after `t0` (up to the end of the motion) at which a
     /// finger comes within reach, and which finger ([`free_flight`] advancement: never overshoots).
-    pub(super) fn next_contact_static(&self, y: &State, t0: f64) -> Option<(f64, usize)> {
+    pub(super) fn next_contact_static(&self, y: &State, t0: f64) -> FreeFlight {
         let pose = self.pose_of(y);
         let motion = &self.s.motion;
         let mut t = t0;
@@ -91,17 +91,16 @@ impl Integrator<'_> {
                 let (p, v) = self.finger(j, t);
                 let (gap, safe) = free_flight(&self.s.object.shape, &pose, p, v, speed, accel, self.s.finger_radius);
                 if gap <= self.reach {
-                    return Some((t, j));
+                    return FreeFlight::Touch(t, j);
                 }
                 step = step.min(safe);
             }
             if t >= self.t_end {
-                return None;
+                return FreeFlight::Clear;
             }
             t = (t + step).min(self.t_end);
         }
-        // Creeping along a finger that grazes the object without touching: resume integrating there.
-        Some((t, (0..self.fingers()).min_by(|&a, &b| self.gap(a, y, t).total_cmp(&self.gap(b, y, t)))?))
+        FreeFlight::Paused(t)
     }
 }
 

@@ -227,23 +227,26 @@ impl<'a> Integrator<'a> {
             }
             if self.mode == 0 {
                 let next = self.next_contact_static(&y, t);
+                let until = match next {
+                    FreeFlight::Touch(tc, _) | FreeFlight::Paused(tc) => tc,
+                    FreeFlight::Clear => self.t_end,
+                };
                 if let Some(dt_sample) = interval {
-                    self.observe_static(observer, t, next.map_or(self.t_end, |(tc, _)| tc), dt_sample, &y);
+                    self.observe_static(observer, t, until, dt_sample, &y);
                 }
+                t = until;
                 match next {
-                    None => {
-                        t = self.t_end;
-                        break End::Finished;
-                    }
-                    Some((tc, j)) => {
-                        t = tc;
+                    FreeFlight::Clear => break End::Finished,
+                    // A long free phase counts as steps, one per pause, so the step limit bounds it.
+                    FreeFlight::Paused(_) => self.steps += 1,
+                    FreeFlight::Touch(_, j) => {
+                        self.steps += 1;
                         self.mode = self.mode_at(&y, t) | (1 << j);
                         k1 = None;
-                        self.steps += 1;
                         self.observe(observer, t, &y);
-                        continue;
                     }
                 }
+                continue;
             }
             self.anchor_phase(t);
             let f1 = match k1 {

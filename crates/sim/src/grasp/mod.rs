@@ -94,7 +94,9 @@ const SMALL_PHASE: f64 = 0.5;
 const MAX_ONSET_REFINEMENTS: usize = 3;
 /// Points along a step at which fingers that could reach the object are checked for onset.
 const ONSET_SAMPLES: usize = 8;
-/// Free-flight advancement steps before a grazing finger is handed to the integrator.
+/// Free-flight advancement steps taken in one go: a longer free phase (a fast hand, whose safe steps
+/// are short, or a finger grazing the object) resumes from where it paused as the run's next step, so
+/// that the run's step limit bounds it, and no finger out of reach is ever taken for a contact.
 const MAX_FREE_ITERATIONS: usize = 10_000;
 /// A step shorter than this fraction of the motion's duration means the hand cannot proceed.
 const MIN_STEP_FRACTION: f64 = 1e-13;
@@ -144,6 +146,17 @@ type State = Vector3<f64>;
 
 /// An instant of a step for onset checks: its time, the object's pose and the hand's phase.
 type Instant = (f64, Pose, (f64, f64));
+
+/// Where a free phase's advancement stopped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum FreeFlight {
+    /// Finger `j` came within reach at time `t`.
+    Touch(f64, usize),
+    /// No finger reached the object up to `t`, where the advancement paused (it resumes there).
+    Paused(f64),
+    /// No finger reaches the object before the motion ends.
+    Clear,
+}
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum End {
