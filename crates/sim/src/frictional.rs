@@ -38,8 +38,13 @@
 //!    delivered by the hand (Peshkin and Sanderson's minimum power principle, which for `mu_c = 0` is
 //!    the convex programme's unique optimum) is taken, and the call is reported as ambiguous when
 //!    several distinct twists were consistent;
-//! 3. when none is consistent although the frictionless contacts admit a motion, the fingers'
-//!    friction cones lock the object: it is **wedged**, and the hand is blocked ([`Blocked::Wedged`]).
+//! 3. when none is consistent, the claim that the fingers' friction cones lock the object is checked
+//!    before it is made: the frictionless problem at the same state must admit a motion (else the
+//!    object is squeezed, [`Blocked::Squeezed`]), and a second, cold enumeration of every mode with
+//!    every consistency tolerance `CONFIRM_SLACK` (100) times looser and a four times finer root
+//!    search must find nothing either. Only then is the object **wedged** ([`Blocked::Wedged`]); a
+//!    mode the confirmation finds (a state on the boundary between modes, where the strict checks fail
+//!    by rounding) is the solution.
 //!
 //! Frictionless contacts (every `mu_c = 0`) skip all of this: their problem is the convex programme of
 //! [`crate::pushing`] on any support, solved exactly there (pivots about a point support's feet
@@ -60,6 +65,14 @@ use nalgebra::{Matrix3, Vector3};
 pub const EQUILIBRIUM_TOLERANCE: f64 = 1e-8;
 /// Points at which the scalar equation of a two-row mode is sampled to bracket its roots.
 const ROOT_SAMPLES: usize = 16;
+/// How much looser than the strict checks the confirming enumeration of a suspected wedge is (every
+/// consistency tolerance times this), and how many times more finely it samples a two-row mode's
+/// line for roots: a state on the boundary between modes (a force exactly on its cone's edge, a
+/// foot carrying exactly the others' weight) has candidates that fail the strict checks by rounding,
+/// and they pass these; a true wedge fails every mode by a margin of order one.
+const CONFIRM_SLACK: f64 = 100.0;
+/// See [`CONFIRM_SLACK`].
+const CONFIRM_ROOT_REFINEMENT: usize = 4;
 /// Secant iterations on the scalar equation from the previous root before bracketing instead.
 const ROOT_ITERATIONS: usize = 20;
 /// A secant step shorter than this fraction of the line's scale has converged.
@@ -199,6 +212,12 @@ pub struct FrictionalSolver {
     pub enumerations: u64,
     /// Calls that found several consistent solutions.
     pub ambiguous: u64,
+    /// Calls whose strict enumeration found no mode although the frictionless problem moves the
+    /// object, so that the confirming enumeration ran.
+    pub confirmations: u64,
+    /// Confirmations that found a consistent mode after all (the state sat on a boundary between
+    /// modes): solved, not wedged.
+    pub unconfirmed: u64,
 }
 
 /// Storage reused between calls (no allocation per solve).
@@ -225,6 +244,10 @@ struct Problem<'a> {
     /// `1 / length`: every evaluation scales by it twice, and a product does not wait like a division.
     inv_length: f64,
     b_scale: f64,
+    /// The factor on every consistency tolerance (1, or [`CONFIRM_SLACK`] when confirming a wedge).
+    slack: f64,
+    /// Samples of a two-row mode's line when its roots are bracketed.
+    root_samples: usize,
 }
 
 /// What a multiplier is; contacts by index (`u8`: a candidate stays small enough to copy inline).
@@ -440,8 +463,8 @@ impl Problem<'_> {
         let at = |phi: f64| g0(scale * phi.tan());
         let half = std::f64::consts::FRAC_PI_2;
         let mut previous: Option<(f64, f64)> = None;
-        for j in 0..ROOT_SAMPLES {
-            let phi = -half + std::f64::consts::PI * (j as f64 + 0.5) / ROOT_SAMPLES as f64;
+        for j in 0..self.root_samples {
+            let phi = -half + std::f64::consts::PI * (j as f64 + 0.5) / self.root_samples as f64;
             let Some((gs, norm)) = at(phi) else {
                 previous = None;
                 continue;
@@ -469,12 +492,12 @@ impl Problem<'_> {
         let rhs: [f64; 3] = std::array::from_fn(|i| if i < r.k { r.w[i].dot(&grad) } else { 0.0 });
         let lambda = gram_solve(&r.w[..r.k], &rhs[..r.k])?;
         let fitted = (0..r.k).fold(Twist::zeros(), |acc, i| acc + r.w[i] * lambda[i]);
-        if (grad - fitted).norm() > EQUILIBRIUM_TOLERANCE * grad.norm().max(1e-300) {
+        if (grad - fitted).norm() > self.slack * EQUILIBRIUM_TOLERANCE * grad.norm().max(1e-300) {
             return None;
         }
         let force_scale = lambda[..r.k].iter().fold(1.0_f64, |a, l| a.max(l.abs()));
-        let dual = DUAL_TOLERANCE * force_scale;
-        let primal = PRIMAL_TOLERANCE * self.b_scale;
+        let dual = self.slack * DUAL_TOLERANCE * force_scale;
+        let primal = self.slack * PRIMAL_TOLERANCE * self.b_scale;
         let mut normal = [0.0; MAX_CONTACTS];
         let mut pivot_force = Vec2::zeros();
         for (i, tag) in r.tags[..r.k].iter().enumerate() {
@@ -502,7 +525,7 @@ impl Problem<'_> {
             }
         }
         if let Some(k) = modes.pivot {
-            if pivot_force.norm() > self.support.feet()[k].1 * (1.0 + DUAL_TOLERANCE) + dual {
+            if pivot_force.norm() > self.support.feet()[k].1 * (1.0 + self.slack * DUAL_TOLERANCE) + dual {
                 return None;
             }
         }
@@ -615,6 +638,8 @@ impl FrictionalSolver {
             length: support.radius(),
             inv_length: 1.0 / support.radius(),
             b_scale: contacts.iter().map(|c| c.normal_speed.abs().max(c.tangent_speed.abs())).fold(0.0, f64::max),
+            slack: 1.0,
+            root_samples: ROOT_SAMPLES,
         };
         if contacts.iter().all(|c| c.normal_speed <= 0.0) {
             // No finger pushes: standing still is consistent with every contact separating.
@@ -637,26 +662,28 @@ impl FrictionalSolver {
             }
         }
         self.enumerations += 1;
-        // The next continuity solve may be of another mode than the last one.
-        self.buffers.slope = None;
-        self.buffers.found.clear();
-        let mut modes = Modes { modes: [ContactMode::Separating; MAX_CONTACTS], pivot: None };
-        let pivots = support.feet().len();
-        for pivot in std::iter::once(None).chain((0..pivots).map(Some)) {
-            modes.pivot = pivot;
-            let budget = if pivot.is_some() { 1 } else { 3 };
-            let buffers = &mut self.buffers;
-            enumerate(contacts, 0, budget, &mut modes, &mut |m| problem.solve_modes(m, warm_twist, false, buffers));
+        self.enumerate_all(&problem, warm_twist);
+        if self.buffers.found.is_empty() {
+            self.warm = None;
+            // A wedge is a claim that needs proof: the frictionless problem at this state moves the
+            // object (else the contacts squeeze it, friction or not), and the confirming enumeration,
+            // cold and with every tolerance [`CONFIRM_SLACK`] times looser, finds no mode either.
+            let frictionless: Vec<Constraint> = contacts.iter().map(FingerContact::constraint).collect();
+            if pushing::Solver::new().solve(&frictionless, support, theta).is_err() {
+                return Err(Blocked::Squeezed);
+            }
+            self.confirmations += 1;
+            let confirming =
+                Problem { slack: CONFIRM_SLACK, root_samples: CONFIRM_ROOT_REFINEMENT * ROOT_SAMPLES, ..problem };
+            self.enumerate_all(&confirming, None);
+            if self.buffers.found.is_empty() {
+                return Err(Blocked::Wedged);
+            }
+            self.unconfirmed += 1;
         }
         let found = &self.buffers.found;
         let Some(best) = found.iter().copied().min_by(|a, b| a.power.total_cmp(&b.power)) else {
-            self.warm = None;
-            // Would frictionless fingers let the object move? Then friction is what locks it.
-            let frictionless: Vec<Constraint> = contacts.iter().map(FingerContact::constraint).collect();
-            return Err(match pushing::Solver::new().solve(&frictionless, support, theta) {
-                Ok(_) => Blocked::Wedged,
-                Err(_) => Blocked::Squeezed,
-            });
+            unreachable!("candidates were found")
         };
         let scale = best.q.norm();
         let ambiguous = found.iter().any(|c| (c.q - best.q).norm() > SAME_SOLUTION * scale.max(c.q.norm()));
@@ -699,6 +726,23 @@ impl FrictionalSolver {
             };
         }
         Ok(())
+    }
+
+    /// Every mode of `problem` (with each pivot a point support allows), its consistent solutions into
+    /// `buffers.found`.
+    fn enumerate_all(&mut self, problem: &Problem, warm_twist: Option<Twist>) {
+        // The next continuity solve may be of another mode than the last one.
+        self.buffers.slope = None;
+        self.buffers.found.clear();
+        let contacts = problem.contacts;
+        let mut modes = Modes { modes: [ContactMode::Separating; MAX_CONTACTS], pivot: None };
+        let pivots = problem.support.feet().len();
+        for pivot in std::iter::once(None).chain((0..pivots).map(Some)) {
+            modes.pivot = pivot;
+            let budget = if pivot.is_some() { 1 } else { 3 };
+            let buffers = &mut self.buffers;
+            enumerate(contacts, 0, budget, &mut modes, &mut |m| problem.solve_modes(m, warm_twist, false, buffers));
+        }
     }
 
     fn remember(&mut self, contacts: &[FingerContact], c: &Candidate) {

@@ -354,3 +354,91 @@ fn frictional_results_converge_as_the_time_step_goes_to_zero() {
     assert!(d2 <= d1.max(1e-9) && d2 < 1e-6, "differences {d1:e}, {d2:e}");
     assert!((runs[1].time - runs[2].time).abs() < 1e-4, "{} vs {}", runs[1].time, runs[2].time);
 }
+
+/// A support for the planted-solution property: a uniform disc of radius 10 mm, a uniform 60 × 20 mm
+/// rectangle, or a disc on the three Table I feet whose heavy foot carries exactly the other two's
+/// weight (0.5 = 0.25 + 0.25), the boundary between sticking and sliding of a pivot on it.
+fn planted_support(kind: u8) -> Support {
+    match kind {
+        0 => Support::uniform(&Shape::disc(0.01).unwrap()),
+        1 => Support::uniform(&Shape::Polygon(Polygon::rectangle(0.06, 0.02).unwrap())),
+        _ => {
+            let feet: Vec<(Vec2, f64)> = [(90.0f64, 0.5), (210.0, 0.25), (330.0, 0.25)]
+                .map(|(a, w)| (Vec2::new(a.to_radians().cos(), a.to_radians().sin()) * 0.008, w))
+                .to_vec();
+            Support::points(&Shape::disc(0.01).unwrap(), &feet).unwrap()
+        }
+    }
+}
+
+proptest! {
+    // Most random force systems have a negative normal force: they are drawn again.
+    #![proptest_config(ProptestConfig { cases: 256, max_global_rejects: 100_000, ..ProptestConfig::default() })]
+
+    /// A wedge is a claim that no frictional mode is consistent: so a problem built around a known
+    /// solution is never wedged. The solution is planted: a twist q, contacts at random points with
+    /// random normals and friction, forces chosen in their cones (sliding ones on the edge that
+    /// opposes a slip of random size, zero included: the boundary between sliding and sticking, where
+    /// the force is also a sticking force on its cone's edge; a sticking one anywhere in its cone) and
+    /// summing to the floor's friction
+    /// wrench at q, and the fingers' speeds set so that q moves with every contact as its mode says.
+    #[test]
+    fn a_problem_with_a_planted_frictional_solution_is_never_called_wedged(
+        kind in 0..3u8, theta in -3.0..3.0f64,
+        qx in -1.0..1.0f64, qy in -1.0..1.0f64, qw in -50.0..50.0f64,
+        angles in proptest::collection::vec(0.0..std::f64::consts::TAU, 3),
+        arms in proptest::collection::vec(-0.01..0.01f64, 6),
+        mus in proptest::collection::vec(0.0..1.0f64, 3),
+        slips in proptest::collection::vec(prop_oneof![Just(0.0), 0.0..1e-3f64], 3),
+        signs in proptest::collection::vec(proptest::bool::ANY, 3),
+        sticking in proptest::bool::ANY,
+        separating in 0..2usize,
+    ) {
+        let support = planted_support(kind);
+        let q = Twist::new(qx, qy, qw) * 1e-3;
+        let Some(floor) = support.evaluate_world(theta, q) else { return Ok(()) };
+        let points: Vec<Vec2> = (0..3).map(|i| Vec2::new(arms[2 * i], arms[2 * i + 1])).collect();
+        let normals: Vec<Vec2> = angles.iter().map(|a| Vec2::new(a.cos(), a.sin())).collect();
+        let rows = |i: usize| {
+            let c = contact(i, points[i], normals[i], Vec2::zeros(), Vec2::zeros(), mus[i]);
+            (c.normal, c.tangent)
+        };
+        let sign = |i: usize| if signs[i] { 1.0 } else { -1.0 };
+        // Generators: contact 0 sticks (two rows) or slides, then the others slide, three rows in all.
+        let mut w: Vec<Twist> = Vec::new();
+        let sliders: Vec<usize> = if sticking { vec![1] } else { vec![0, 1, 2] };
+        if sticking {
+            let (n, t) = rows(0);
+            w.push(n);
+            w.push(t);
+        }
+        for &i in &sliders {
+            let (n, t) = rows(i);
+            w.push(n - t * (sign(i) * mus[i]));
+        }
+        let m = nalgebra::Matrix3::from_columns(&[w[0], w[1], w[2]]);
+        let Some(lambda) = m.try_inverse().map(|inv| inv * floor.gradient) else { return Ok(()) };
+        let normal_forces: Vec<f64> = if sticking { vec![lambda[0], lambda[2]] } else { lambda.iter().copied().collect() };
+        prop_assume!(normal_forces.iter().all(|&f| f > 1e-6 * floor.gradient.norm()));
+        prop_assume!(!sticking || lambda[1].abs() <= mus[0] * lambda[0] * (1.0 + 1e-12));
+        let mut contacts = Vec::new();
+        let used: Vec<usize> = if sticking { vec![0, 1] } else { vec![0, 1, 2] };
+        for &i in &used {
+            let (n, t) = rows(i);
+            let mut c = contact(i, points[i], normals[i], Vec2::zeros(), Vec2::zeros(), mus[i]);
+            c.normal_speed = n.dot(&q);
+            c.tangent_speed = if sticking && i == 0 { t.dot(&q) } else { t.dot(&q) - sign(i) * slips[i] * q.norm() };
+            contacts.push(c);
+        }
+        // Contacts that recede: their finger moves away faster than the object's point.
+        for i in 0..separating.min(3 - used.len()) {
+            let k = used.len() + i;
+            let (n, _) = rows(k);
+            let mut c = contact(k, points[k], normals[k], Vec2::zeros(), Vec2::zeros(), mus[k]);
+            c.normal_speed = n.dot(&q) - 0.5 * q.norm();
+            contacts.push(c);
+        }
+        let solved = FrictionalSolver::new().solve(&contacts, &support, theta);
+        prop_assert!(solved.is_ok(), "{solved:?} for a planted solution q = {q:?}, contacts {contacts:?}");
+    }
+}

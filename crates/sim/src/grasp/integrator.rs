@@ -17,6 +17,7 @@ impl<'a> Integrator<'a> {
             frictional_contacts: Vec::new(),
             last_frictional: None,
             last_block: None,
+            wedged: false,
             pivot: None,
             singular_crossings: 0,
             contacts: Vec::with_capacity(MAX_CONTACTS),
@@ -108,13 +109,29 @@ impl<'a> Integrator<'a> {
 
     /// Fills `self.contacts` with the contacts of the fingers in `mode`.
     pub(super) fn collect_contacts(&mut self, y: &State, t: f64, mode: u32) {
-        self.contacts.clear();
-        self.finger_velocities.clear();
+        let (mut contacts, mut velocities) =
+            (std::mem::take(&mut self.contacts), std::mem::take(&mut self.finger_velocities));
+        self.contacts_at(y, t, mode, &mut contacts, &mut velocities);
+        (self.contacts, self.finger_velocities) = (contacts, velocities);
+    }
+
+    /// The contacts of the fingers in `mode` at `(t, y)` into `contacts`, and those fingers' centres
+    /// and velocities into `velocities` (reads nothing but the scenario and the hand's phase).
+    pub(super) fn contacts_at(
+        &self,
+        y: &State,
+        t: f64,
+        mode: u32,
+        contacts: &mut Vec<Contact>,
+        velocities: &mut Vec<(usize, Vec2, Vec2)>,
+    ) {
+        contacts.clear();
+        velocities.clear();
         let pose = self.pose_of(y);
         for j in 0..self.fingers() {
             if mode & (1 << j) != 0 {
                 let (p, v) = self.finger(j, t);
-                self.finger_velocities.push((j, p, v));
+                velocities.push((j, p, v));
                 finger_contacts(
                     &self.s.object.shape,
                     &pose,
@@ -122,11 +139,60 @@ impl<'a> Integrator<'a> {
                     p,
                     self.s.finger_radius,
                     Reach::Closest(self.reach),
-                    &mut self.contacts,
+                    contacts,
                 );
             }
         }
-        self.contacts.truncate(MAX_CONTACTS);
+        contacts.truncate(MAX_CONTACTS);
+    }
+
+    /// The frictional problem's contacts built from `contacts` (see [`Integrator::contacts_at`]) at
+    /// the centre of friction of `y`, into `out`.
+    pub(super) fn frictional_contacts_of(
+        &self,
+        y: &State,
+        contacts: &[Contact],
+        velocities: &[(usize, Vec2, Vec2)],
+        out: &mut Vec<FingerContact>,
+    ) {
+        out.clear();
+        let cof = Vec2::new(y.x, y.y);
+        // Chuck fingers are fixed to the hand: their surfaces also turn at the hand's rate.
+        let finger_spin = self.s.motion.angular_rate();
+        let mut per_finger = [0usize; MAX_FINGERS];
+        for c in contacts {
+            let (centre, v_f) = velocities
+                .iter()
+                .find(|(j, _, _)| *j == c.finger)
+                .map_or((Vec2::zeros(), Vec2::zeros()), |(_, p, v)| (*p, *v));
+            let surface = v_f + perp(c.point - centre) * finger_spin;
+            let tangent = perp(c.normal);
+            let arm = c.point - cof;
+            let order = per_finger[c.finger];
+            per_finger[c.finger] += 1;
+            out.push(FingerContact {
+                id: c.finger * MAX_CONTACTS + order,
+                normal: Twist::new(c.normal.x, c.normal.y, crate::geometry::cross(arm, c.normal)),
+                tangent: Twist::new(tangent.x, tangent.y, crate::geometry::cross(arm, tangent)),
+                normal_speed: c.normal.dot(&surface),
+                tangent_speed: tangent.dot(&surface),
+                mu: self.s.finger_friction.of(c.finger),
+            });
+        }
+    }
+
+    /// Whether the frictional problem at `(t, y)` with the contact set `mode` is a proved wedge (see
+    /// [`FrictionalSolver`]: the frictionless problem moves the object, no frictional mode is
+    /// consistent even with the confirming tolerances). Solved cold, touching no state of the run.
+    pub(super) fn proves_wedge(&self, y: &State, t: f64, mode: u32) -> bool {
+        if !self.frictional {
+            return false;
+        }
+        let (mut contacts, mut velocities, mut frictional) = (Vec::new(), Vec::new(), Vec::new());
+        self.contacts_at(y, t, mode, &mut contacts, &mut velocities);
+        self.frictional_contacts_of(y, &contacts, &velocities, &mut frictional);
+        let solved = FrictionalSolver::new().solve(&frictional, &self.s.object.support, y.z);
+        solved.err() == Some(Blocked::Wedged)
     }
 
     /// The object's twist at the centre of friction (= dy/dt) with the current contact set.
@@ -160,31 +226,9 @@ impl<'a> Integrator<'a> {
     /// [`Integrator::velocity`] with fingertip friction or a point support.
     pub(super) fn frictional_velocity(&mut self, y: &State, t: f64) -> Result<Twist, Squeezed> {
         self.collect_contacts(y, t, self.mode);
-        self.frictional_contacts.clear();
-        let cof = Vec2::new(y.x, y.y);
-        // Chuck fingers are fixed to the hand: their surfaces also turn at the hand's rate.
-        let finger_spin = self.s.motion.angular_rate();
-        let mut per_finger = [0usize; MAX_FINGERS];
-        for c in &self.contacts {
-            let (centre, v_f) = self
-                .finger_velocities
-                .iter()
-                .find(|(j, _, _)| *j == c.finger)
-                .map_or((Vec2::zeros(), Vec2::zeros()), |(_, p, v)| (*p, *v));
-            let surface = v_f + perp(c.point - centre) * finger_spin;
-            let tangent = perp(c.normal);
-            let arm = c.point - cof;
-            let order = per_finger[c.finger];
-            per_finger[c.finger] += 1;
-            self.frictional_contacts.push(FingerContact {
-                id: c.finger * MAX_CONTACTS + order,
-                normal: Twist::new(c.normal.x, c.normal.y, crate::geometry::cross(arm, c.normal)),
-                tangent: Twist::new(tangent.x, tangent.y, crate::geometry::cross(arm, tangent)),
-                normal_speed: c.normal.dot(&surface),
-                tangent_speed: tangent.dot(&surface),
-                mu: self.s.finger_friction.of(c.finger),
-            });
-        }
+        let mut frictional = std::mem::take(&mut self.frictional_contacts);
+        self.frictional_contacts_of(y, &self.contacts, &self.finger_velocities, &mut frictional);
+        self.frictional_contacts = frictional;
         self.evaluations += 1;
         // A blocked solve leaves the slot as it was: the last solution stays the last one.
         let solution = self.last_frictional.get_or_insert(FrictionalSolution::AT_REST);
@@ -253,7 +297,11 @@ impl<'a> Integrator<'a> {
                 Some(k) => k,
                 None => match self.velocity(&y, t) {
                     Ok(q) => q,
-                    Err(Squeezed) => break End::Blocked,
+                    Err(Squeezed) => {
+                        // The failed solve was at this very state: its verdict is the proof.
+                        self.wedged = self.last_block == Some(Blocked::Wedged);
+                        break End::Blocked;
+                    }
                 },
             };
             let pivot_start = self.pivot.map(|k| (k, self.pivot_moments(&y, t, k)));
@@ -338,7 +386,11 @@ impl<'a> Integrator<'a> {
                 }
             };
             let Some((y5, f7)) = step else {
-                // The hand cannot advance even by a vanishing step: the contacts block it.
+                // The hand cannot advance even by a vanishing step: the contacts block it. The
+                // failures were at the steps' inner stages, not at this state: a wedge is reported
+                // only when the state a vanishing step ahead proves one.
+                let ahead = y + f1 * min_step;
+                self.wedged = self.proves_wedge(&ahead, t + min_step, self.mode);
                 break End::Blocked;
             };
             if let Some((k, before)) = pivot_start {
@@ -384,7 +436,7 @@ impl<'a> Integrator<'a> {
             evaluations: self.evaluations,
             ambiguous: self.frictional_solver.ambiguous,
             singular_crossings: self.singular_crossings,
-            wedged: outcome == Outcome::Jammed && self.last_block == Some(Blocked::Wedged),
+            wedged: outcome == Outcome::Jammed && self.wedged,
         }
     }
 

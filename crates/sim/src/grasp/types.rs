@@ -269,7 +269,10 @@ pub struct SimResult {
     pub evaluations: u64,
     /// Frictional pushing problems that had several consistent solutions (resolved by least power).
     pub ambiguous: u64,
-    /// Whether the hand was blocked by friction locking the object (wedging) rather than by a squeeze.
+    /// Whether the hand was blocked by friction locking the object (wedging) rather than by a squeeze:
+    /// only when it was proved at the state where the run stopped (or a vanishing step beyond it):
+    /// the frictionless problem there moves the object, and no frictional mode is consistent even to
+    /// the confirming enumeration of [`crate::frictional`].
     pub wedged: bool,
     /// Accepted steps across which a pushing finger's line of force passed through a foot of a point
     /// support that stood still at the step's start: the instants where pivoting about that foot
