@@ -123,7 +123,7 @@ impl<'a> DiscRun<'a> {
         let p = if bits == t.to_bits() {
             (s, c)
         } else if delta.abs() <= SMALL_PHASE {
-            let (sd, cd) = super::integrator::small_sin_cos(delta);
+            let (sd, cd) = small_sin_cos(delta);
             (s * cd + c * sd, c * cd - s * sd)
         } else {
             let p = self.motion.phase(t);

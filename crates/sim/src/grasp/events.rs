@@ -30,7 +30,7 @@ impl Integrator<'_> {
         // The sample instants along the step, shared by every finger: time, pose and hand phase. The last
         // is the step's end, taken from the step itself rather than the interpolant.
         let mut samples: Option<[Instant; ONSET_SAMPLES]> = None;
-        let at = |tau: f64, y: &State| (t + tau, self.pose_of(y), self.phase_at(t + tau));
+        let at = |tau: f64, y: &State| (t + tau, self.pose_of(y), self.model.phase_at(t + tau));
         for j in 0..self.fingers() {
             let in_mode = self.mode & (1 << j) != 0;
             if skip & (1 << j) != 0 || (in_mode && disc) {

@@ -1,43 +1,35 @@
-//! The integrator of a grasp: the pushing solution as the pose's velocity, Dormand–Prince 5(4)
-//! steps with error control, the projection onto the active contacts, and the observers' samples.
-//! Contact onsets are located in [`super::events`].
+//! The stepper of a grasp: Dormand–Prince 5(4) steps of the pose under the contact model's velocity
+//! ([`super::model`]), with error control and the travel bounds of the module docs, the projection
+//! onto the active contacts, and the run's outcome. Contact onsets are located in [`super::events`];
+//! what observers see is in [`super::observe`].
 
 use super::*;
 
 impl<'a> Integrator<'a> {
     pub(super) fn new(s: &'a Scenario, params: &'a Params) -> Self {
         let tol = s.dt * LOCAL_ERROR_RATE;
+        let reach = CONTACT_REACH_FACTOR * tol;
         Integrator {
             s,
             params,
-            solver: Solver::new(),
-            frictional_solver: FrictionalSolver::new(),
-            frictional: !s.finger_friction.is_frictionless(),
-            // Allocated on first use: frictionless runs never touch it.
-            frictional_contacts: Vec::new(),
-            last_frictional: None,
+            model: ContactModel::new(s, reach),
+            solvers: Solvers::default(),
+            scratch: Scratch::default(),
             last_block: None,
             wedged: false,
             pivot: None,
             singular_crossings: 0,
-            contacts: Vec::with_capacity(MAX_CONTACTS),
-            finger_velocities: Vec::with_capacity(MAX_FINGERS),
-            constraints: Vec::with_capacity(MAX_CONTACTS),
             mode: 0,
             centroid: s.object.support.centre_of_friction(),
             // The farthest point of the footprint from the centre of friction is at most this far.
             length: s.object.shape.radius()
                 + (s.object.support.centre_of_friction() - s.object.shape.centroid()).norm(),
             tol,
-            reach: CONTACT_REACH_FACTOR * tol,
+            reach,
             t_end: s.motion.end_time(),
             evaluations: 0,
             steps: 0,
-            last: None,
             pushing_fingers: 0,
-            phase: std::cell::Cell::new((0.0f64.to_bits(), 0.0, 1.0)),
-            last_phase: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
-            keep_solution: false,
             convex: match s.object.shape() {
                 Shape::Disc { .. } => true,
                 Shape::Polygon(p) => p.is_convex(),
@@ -46,210 +38,45 @@ impl<'a> Integrator<'a> {
     }
 
     pub(super) fn fingers(&self) -> usize {
-        self.s.motion.finger_count()
+        self.model.fingers()
     }
 
-    /// Centre and velocity of finger `j` at `t`, sharing the hand's phase between calls at one instant.
     pub(super) fn finger(&self, j: usize, t: f64) -> (Vec2, Vec2) {
-        self.s.motion.finger_at_phase(j, t, self.phase_at(t))
-    }
-
-    /// The hand's phase at `t`: rotated from the anchor (the last instant computed in full) by the small
-    /// angle between them, so that the many instants of one step cost one sine and cosine in all.
-    pub(super) fn phase_at(&self, t: f64) -> (f64, f64) {
-        let (last_bits, ls, lc) = self.last_phase.get();
-        if last_bits == t.to_bits() {
-            return (ls, lc);
-        }
-        let (bits, s, c) = self.phase.get();
-        let delta = self.s.motion.angular_rate() * (t - f64::from_bits(bits));
-        let p = if bits == t.to_bits() {
-            (s, c)
-        } else if delta.abs() <= SMALL_PHASE {
-            let (sd, cd) = small_sin_cos(delta);
-            (s * cd + c * sd, c * cd - s * sd)
-        } else {
-            let p = self.s.motion.phase(t);
-            self.phase.set((t.to_bits(), p.0, p.1));
-            p
-        };
-        self.last_phase.set((t.to_bits(), p.0, p.1));
-        p
-    }
-
-    /// Computes the phase at `t` in full and makes it the anchor (once per step).
-    pub(super) fn anchor_phase(&self, t: f64) {
-        let p = self.s.motion.phase(t);
-        self.phase.set((t.to_bits(), p.0, p.1));
-        self.last_phase.set((t.to_bits(), p.0, p.1));
+        self.model.finger(j, t)
     }
 
     pub(super) fn pose_of(&self, y: &State) -> Pose {
-        if self.centroid == Vec2::zeros() {
-            return Pose::new(y.x, y.y, y.z);
-        }
-        let c = rotation(y.z) * self.centroid;
-        Pose::new(y.x - c.x, y.y - c.y, y.z)
-    }
-
-    pub(super) fn state_of(&self, pose: &Pose) -> State {
-        let c = pose.transform_point(self.centroid);
-        State::new(c.x, c.y, pose.theta)
+        self.model.pose_of(y)
     }
 
     pub(super) fn gap(&self, j: usize, y: &State, t: f64) -> f64 {
-        let p = self.finger(j, t).0;
-        finger_gap(&self.s.object.shape, &self.pose_of(y), p, self.s.finger_radius)
+        self.model.gap(j, y, t)
     }
 
-    /// The fingers within reach of the object.
     pub(super) fn mode_at(&self, y: &State, t: f64) -> u32 {
-        (0..self.fingers()).fold(0, |m, j| if self.gap(j, y, t) <= self.reach { m | (1 << j) } else { m })
+        self.model.mode_at(y, t)
     }
 
-    /// Fills `self.contacts` with the contacts of the fingers in `mode`.
-    pub(super) fn collect_contacts(&mut self, y: &State, t: f64, mode: u32) {
-        let (mut contacts, mut velocities) =
-            (std::mem::take(&mut self.contacts), std::mem::take(&mut self.finger_velocities));
-        self.contacts_at(y, t, mode, &mut contacts, &mut velocities);
-        (self.contacts, self.finger_velocities) = (contacts, velocities);
-    }
-
-    /// The contacts of the fingers in `mode` at `(t, y)` into `contacts`, and those fingers' centres
-    /// and velocities into `velocities` (reads nothing but the scenario and the hand's phase).
-    pub(super) fn contacts_at(
-        &self,
-        y: &State,
-        t: f64,
-        mode: u32,
-        contacts: &mut Vec<Contact>,
-        velocities: &mut Vec<(usize, Vec2, Vec2)>,
-    ) {
-        contacts.clear();
-        velocities.clear();
-        let pose = self.pose_of(y);
-        for j in 0..self.fingers() {
-            if mode & (1 << j) != 0 {
-                let (p, v) = self.finger(j, t);
-                velocities.push((j, p, v));
-                finger_contacts(
-                    &self.s.object.shape,
-                    &pose,
-                    j,
-                    p,
-                    self.s.finger_radius,
-                    Reach::Closest(self.reach),
-                    contacts,
-                );
+    /// The object's twist at the centre of friction (= dy/dt) with the current contact set: the
+    /// contact model's answer, with the run's solvers, which the run keeps (its pivot, its pushing
+    /// fingers, why a solve failed).
+    pub(super) fn velocity(&mut self, y: &State, t: f64) -> Result<Twist, Squeezed> {
+        self.evaluations += 1;
+        match self.model.velocity(y, t, self.mode, &mut self.solvers, &mut self.scratch) {
+            Ok(v) => {
+                self.pivot = v.pivot;
+                self.pushing_fingers = v.pushing;
+                Ok(v.twist)
+            }
+            Err(blocked) => {
+                self.last_block = Some(blocked);
+                Err(Squeezed)
             }
         }
-        contacts.truncate(MAX_CONTACTS);
-    }
-
-    /// The frictional problem's contacts built from `contacts` (see [`Integrator::contacts_at`]) at
-    /// the centre of friction of `y`, into `out`.
-    pub(super) fn frictional_contacts_of(
-        &self,
-        y: &State,
-        contacts: &[Contact],
-        velocities: &[(usize, Vec2, Vec2)],
-        out: &mut Vec<FingerContact>,
-    ) {
-        out.clear();
-        let cof = Vec2::new(y.x, y.y);
-        // Chuck fingers are fixed to the hand: their surfaces also turn at the hand's rate.
-        let finger_spin = self.s.motion.angular_rate();
-        let mut per_finger = [0usize; MAX_FINGERS];
-        for c in contacts {
-            let (centre, v_f) = velocities
-                .iter()
-                .find(|(j, _, _)| *j == c.finger)
-                .map_or((Vec2::zeros(), Vec2::zeros()), |(_, p, v)| (*p, *v));
-            let surface = v_f + perp(c.point - centre) * finger_spin;
-            let tangent = perp(c.normal);
-            let arm = c.point - cof;
-            let order = per_finger[c.finger];
-            per_finger[c.finger] += 1;
-            out.push(FingerContact {
-                id: c.finger * MAX_CONTACTS + order,
-                normal: Twist::new(c.normal.x, c.normal.y, crate::geometry::cross(arm, c.normal)),
-                tangent: Twist::new(tangent.x, tangent.y, crate::geometry::cross(arm, tangent)),
-                normal_speed: c.normal.dot(&surface),
-                tangent_speed: tangent.dot(&surface),
-                mu: self.s.finger_friction.of(c.finger),
-            });
-        }
-    }
-
-    /// Whether the frictional problem at `(t, y)` with the contact set `mode` is a proved wedge (see
-    /// [`FrictionalSolver`]: the frictionless problem moves the object, no frictional mode is
-    /// consistent even with the confirming tolerances). Solved cold, touching no state of the run.
-    pub(super) fn proves_wedge(&self, y: &State, t: f64, mode: u32) -> bool {
-        if !self.frictional {
-            return false;
-        }
-        let (mut contacts, mut velocities, mut frictional) = (Vec::new(), Vec::new(), Vec::new());
-        self.contacts_at(y, t, mode, &mut contacts, &mut velocities);
-        self.frictional_contacts_of(y, &contacts, &velocities, &mut frictional);
-        let solved = FrictionalSolver::new().solve(&frictional, &self.s.object.support, y.z);
-        solved.err() == Some(Blocked::Wedged)
-    }
-
-    /// The object's twist at the centre of friction (= dy/dt) with the current contact set.
-    pub(super) fn velocity(&mut self, y: &State, t: f64) -> Result<Twist, Squeezed> {
-        if self.frictional {
-            return self.frictional_velocity(y, t);
-        }
-        self.collect_contacts(y, t, self.mode);
-        self.constraints.clear();
-        let cof = Vec2::new(y.x, y.y);
-        for c in &self.contacts {
-            let w = c.wrench(cof);
-            let v_f =
-                self.finger_velocities.iter().find(|(j, _, _)| *j == c.finger).map_or(Vec2::zeros(), |(_, _, v)| *v);
-            self.constraints.push(Constraint { a: Twist::new(w[0], w[1], w[2]), b: c.normal.dot(&v_f) });
-        }
-        self.evaluations += 1;
-        let solution = self.solver.solve(&self.constraints, &self.s.object.support, y.z)?;
-        self.pivot = solution.pivot;
-        self.pushing_fingers = self
-            .contacts
-            .iter()
-            .zip(&solution.forces)
-            .fold(0, |m, (c, &f)| if f > 0.0 { m | (1 << c.finger) } else { m });
-        if self.keep_solution {
-            self.last = Some(solution);
-        }
-        Ok(solution.twist)
-    }
-
-    /// [`Integrator::velocity`] with fingertip friction or a point support.
-    pub(super) fn frictional_velocity(&mut self, y: &State, t: f64) -> Result<Twist, Squeezed> {
-        self.collect_contacts(y, t, self.mode);
-        let mut frictional = std::mem::take(&mut self.frictional_contacts);
-        self.frictional_contacts_of(y, &self.contacts, &self.finger_velocities, &mut frictional);
-        self.frictional_contacts = frictional;
-        self.evaluations += 1;
-        // A blocked solve leaves the slot as it was: the last solution stays the last one.
-        let solution = self.last_frictional.get_or_insert(FrictionalSolution::AT_REST);
-        if let Err(blocked) =
-            self.frictional_solver.solve_into(&self.frictional_contacts, &self.s.object.support, y.z, solution)
-        {
-            self.last_block = Some(blocked);
-            return Err(Squeezed);
-        }
-        self.pivot = solution.pivot;
-        self.pushing_fingers = self
-            .contacts
-            .iter()
-            .zip(&solution.normal_forces)
-            .fold(0, |m, (c, &f)| if f > 0.0 { m | (1 << c.finger) } else { m });
-        Ok(solution.twist)
     }
 
     pub(super) fn run_from(mut self, initial_pose: Pose, observer: &mut impl Observer) -> SimResult {
-        self.keep_solution = observer.enabled();
-        let mut y = self.state_of(&initial_pose);
+        let mut y = self.model.state_of(&initial_pose);
         let n = self.fingers();
         if (0..n).any(|j| self.gap(j, &y, 0.0) < -INTERFERENCE_TOLERANCE) {
             return self.result(Outcome::Interference, 0.0, &y);
@@ -292,7 +119,7 @@ impl<'a> Integrator<'a> {
                 }
                 continue;
             }
-            self.anchor_phase(t);
+            self.model.anchor_phase(t);
             let f1 = match k1 {
                 Some(k) => k,
                 None => match self.velocity(&y, t) {
@@ -315,7 +142,7 @@ impl<'a> Integrator<'a> {
                 if h_try < min_step {
                     break None;
                 }
-                match self.dp5(&y, t, h_try, f1) {
+                match dp5(&y, t, h_try, f1, self.length, self.tol, |y, t| self.velocity(y, t)) {
                     Err(Squeezed) => h_try *= 0.25,
                     Ok((y5, err, f7)) => {
                         if err > 1.0 {
@@ -390,7 +217,7 @@ impl<'a> Integrator<'a> {
                 // failures were at the steps' inner stages, not at this state: a wedge is reported
                 // only when the state a vanishing step ahead proves one.
                 let ahead = y + f1 * min_step;
-                self.wedged = self.proves_wedge(&ahead, t + min_step, self.mode);
+                self.wedged = self.model.proves_wedge(&ahead, t + min_step, self.mode);
                 break End::Blocked;
             };
             if let Some((k, before)) = pivot_start {
@@ -416,10 +243,7 @@ impl<'a> Integrator<'a> {
             let previous_mode = self.mode;
             self.mode = mode;
             if let Some(dt_sample) = interval {
-                let new_mode = self.mode;
-                self.mode = previous_mode;
-                self.observe_dense(observer, (t_prev, &y_prev, &f1), t, dt_sample);
-                self.mode = new_mode;
+                self.observe_dense(observer, (t_prev, &y_prev, &f1), t, dt_sample, previous_mode);
             }
             self.observe(observer, t, &y);
         };
@@ -434,7 +258,7 @@ impl<'a> Integrator<'a> {
             final_pose: self.pose_of(y),
             steps: self.steps,
             evaluations: self.evaluations,
-            ambiguous: self.frictional_solver.ambiguous,
+            ambiguous: self.solvers.frictional.ambiguous,
             singular_crossings: self.singular_crossings,
             wedged: outcome == Outcome::Jammed && self.wedged,
         }
@@ -458,51 +282,6 @@ impl<'a> Integrator<'a> {
         } else {
             Outcome::Escaped
         }
-    }
-
-    /// One Dormand–Prince 5(4) step: the 5th-order solution, its error estimate relative to the local
-    /// tolerance, and the derivative at its end (first-same-as-last).
-    pub(super) fn dp5(&mut self, y: &State, t: f64, h: f64, k1: Twist) -> Result<(State, f64, Twist), Squeezed> {
-        const C2: f64 = 1.0 / 5.0;
-        const C3: f64 = 3.0 / 10.0;
-        const C4: f64 = 4.0 / 5.0;
-        const C5: f64 = 8.0 / 9.0;
-        const A21: f64 = 1.0 / 5.0;
-        const A31: f64 = 3.0 / 40.0;
-        const A32: f64 = 9.0 / 40.0;
-        const A41: f64 = 44.0 / 45.0;
-        const A42: f64 = -56.0 / 15.0;
-        const A43: f64 = 32.0 / 9.0;
-        const A51: f64 = 19372.0 / 6561.0;
-        const A52: f64 = -25360.0 / 2187.0;
-        const A53: f64 = 64448.0 / 6561.0;
-        const A54: f64 = -212.0 / 729.0;
-        const A61: f64 = 9017.0 / 3168.0;
-        const A62: f64 = -355.0 / 33.0;
-        const A63: f64 = 46732.0 / 5247.0;
-        const A64: f64 = 49.0 / 176.0;
-        const A65: f64 = -5103.0 / 18656.0;
-        const B1: f64 = 35.0 / 384.0;
-        const B3: f64 = 500.0 / 1113.0;
-        const B4: f64 = 125.0 / 192.0;
-        const B5: f64 = -2187.0 / 6784.0;
-        const B6: f64 = 11.0 / 84.0;
-        const E1: f64 = 71.0 / 57600.0;
-        const E3: f64 = -71.0 / 16695.0;
-        const E4: f64 = 71.0 / 1920.0;
-        const E5: f64 = -17253.0 / 339200.0;
-        const E6: f64 = 22.0 / 525.0;
-        const E7: f64 = -1.0 / 40.0;
-        let k2 = self.velocity(&(y + k1 * (h * A21)), t + C2 * h)?;
-        let k3 = self.velocity(&(y + (k1 * A31 + k2 * A32) * h), t + C3 * h)?;
-        let k4 = self.velocity(&(y + (k1 * A41 + k2 * A42 + k3 * A43) * h), t + C4 * h)?;
-        let k5 = self.velocity(&(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h), t + C5 * h)?;
-        let k6 = self.velocity(&(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h), t + h)?;
-        let y5 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
-        let k7 = self.velocity(&y5, t + h)?;
-        let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
-        let err = e.x.abs().max(e.y.abs()).max(e.z.abs() * self.length) / self.tol;
-        Ok((y5, err, k7))
     }
 
     /// The longest step that keeps every finger's motion relative to the object within what the onset
@@ -614,7 +393,9 @@ impl<'a> Integrator<'a> {
     /// contact just made), so that penetration and separation drift cannot accumulate. Returns whether
     /// the pose changed.
     pub(super) fn project(&mut self, y: &mut State, t: f64, mode: u32, event: Option<usize>) -> bool {
-        self.collect_contacts(y, t, mode);
+        let Scratch { contacts, velocities, .. } = &mut self.scratch;
+        self.model.contacts_at(y, t, mode, contacts, velocities);
+        let contacts = &self.scratch.contacts;
         let pushing_fingers = self.pushing_fingers;
         let cof = Vec2::new(y.x, y.y);
         let mut rows: Vec<(Vector3<f64>, f64)> = Vec::new();
@@ -622,11 +403,11 @@ impl<'a> Integrator<'a> {
         // At most three rows are kept: on a polygon, where a finger at a corner brings two contacts
         // and more than three can be active, the deepest overlaps are taken first, so that none is
         // left in the object.
-        let mut order: Vec<usize> = (0..self.contacts.len()).collect();
+        let mut order: Vec<usize> = (0..contacts.len()).collect();
         if self.polygon() {
-            order.sort_by(|&a, &b| self.contacts[a].gap.total_cmp(&self.contacts[b].gap));
+            order.sort_by(|&a, &b| contacts[a].gap.total_cmp(&contacts[b].gap));
         }
-        for c in order.iter().map(|&i| &self.contacts[i]) {
+        for c in order.iter().map(|&i| &contacts[i]) {
             let pushing = pushing_fingers & (1 << c.finger) != 0;
             if c.gap < 0.0 || pushing || Some(c.finger) == event {
                 let w = c.wrench(cof);
@@ -661,119 +442,58 @@ impl<'a> Integrator<'a> {
         y.z += delta.z / self.length;
         true
     }
-
-    pub(super) fn finger_positions(&self, t: f64) -> Vec<Vec2> {
-        (0..self.fingers()).map(|j| self.finger(j, t.min(self.t_end)).0).collect()
-    }
-
-    pub(super) fn observe(&mut self, observer: &mut impl Observer, t: f64, y: &State) {
-        if !observer.enabled() {
-            return;
-        }
-        let fingers = self.finger_positions(t);
-        // Reporting must not disturb the run: keep its counters, warm start and last solution.
-        let (evaluations, last, last_frictional, pushing, solver, frictional_solver, block, pivot) = (
-            self.evaluations,
-            self.last,
-            self.last_frictional,
-            self.pushing_fingers,
-            self.solver.clone(),
-            self.frictional_solver.clone(),
-            self.last_block,
-            self.pivot,
-        );
-        let ok = self.velocity(y, t).is_ok();
-        let (solved, solved_frictional) = (self.last.filter(|_| ok), self.last_frictional.filter(|_| ok));
-        self.evaluations = evaluations;
-        self.last = last;
-        self.last_frictional = last_frictional;
-        self.pushing_fingers = pushing;
-        self.solver = solver;
-        self.frictional_solver = frictional_solver;
-        self.last_block = block;
-        self.pivot = pivot;
-        let frictional = self.frictional;
-        let forces: Vec<ContactForce> = self
-            .contacts
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                if frictional {
-                    let s = solved_frictional;
-                    ContactForce {
-                        contact: *c,
-                        force: s.map_or(0.0, |s| s.normal_forces[i]),
-                        tangent_force: s.map_or(0.0, |s| s.tangent_forces[i]),
-                        mode: s.map_or(ContactMode::Separating, |s| s.modes[i]),
-                    }
-                } else {
-                    let force = solved.map_or(0.0, |s| s.forces[i]);
-                    let mode = if force > 0.0 { ContactMode::SlidingPositive } else { ContactMode::Separating };
-                    ContactForce { contact: *c, force, tangent_force: 0.0, mode }
-                }
-            })
-            .collect();
-        observer.record(t, self.pose_of(y), &fingers, &forces);
-    }
-
-    pub(super) fn observe_static(&mut self, observer: &mut impl Observer, t0: f64, t1: f64, interval: f64, y: &State) {
-        let mut t = t0 + interval;
-        while t < t1 {
-            observer.record(t, self.pose_of(y), &self.finger_positions(t), &[]);
-            t += interval;
-        }
-    }
-
-    /// Samples inside an accepted step, each by its own Dormand–Prince step from the step's start: more
-    /// faithful than an interpolant, but not error-controlled themselves, so where a contact switches
-    /// inside the step a sample may overlap the object by up to ~1e-6 m that the step's end does not.
-    pub(super) fn observe_dense(
-        &mut self,
-        observer: &mut impl Observer,
-        (t0, y0, f0): (f64, &State, &Twist),
-        t1: f64,
-        interval: f64,
-    ) {
-        let (evaluations, last, pushing, mode, solver, frictional_solver, pivot) = (
-            self.evaluations,
-            self.last,
-            self.pushing_fingers,
-            self.mode,
-            self.solver.clone(),
-            self.frictional_solver.clone(),
-            self.pivot,
-        );
-        let mut t = t0 + interval;
-        while t < t1 {
-            self.mode = mode;
-            if let Ok((y, _, _)) = self.dp5(y0, t0, t - t0, *f0) {
-                self.observe(observer, t, &y);
-            }
-            t += interval;
-        }
-        self.evaluations = evaluations;
-        self.last = last;
-        self.pushing_fingers = pushing;
-        self.solver = solver;
-        self.frictional_solver = frictional_solver;
-        self.pivot = pivot;
-    }
 }
 
-/// `(sin d, cos d)` for `|d| <= SMALL_PHASE` by their Taylor series to order 17 and 16 (truncation
-/// below 1e-19).
-pub(super) fn small_sin_cos(d: f64) -> (f64, f64) {
-    // 1/((2k)(2k+1)) and 1/((2k−1)(2k)) for k = 1..=8: the nested (Horner) forms of the two series.
-    const SIN: [f64; 8] =
-        [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0, 1.0 / 156.0, 1.0 / 210.0, 1.0 / 272.0];
-    const COS: [f64; 8] =
-        [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0, 1.0 / 182.0, 1.0 / 240.0];
-    let d2 = d * d;
-    let mut s = 1.0;
-    let mut c = 1.0;
-    for k in (0..8).rev() {
-        s = 1.0 - d2 * SIN[k] * s;
-        c = 1.0 - d2 * COS[k] * c;
-    }
-    (d * s, c)
+/// One Dormand–Prince 5(4) step of `dy/dt = velocity(y, t)`: the 5th-order solution, its error
+/// estimate relative to the local tolerance `tol` (angles weighed by `length`), and the derivative
+/// at its end (first-same-as-last).
+pub(super) fn dp5(
+    y: &State,
+    t: f64,
+    h: f64,
+    k1: Twist,
+    length: f64,
+    tol: f64,
+    mut velocity: impl FnMut(&State, f64) -> Result<Twist, Squeezed>,
+) -> Result<(State, f64, Twist), Squeezed> {
+    const C2: f64 = 1.0 / 5.0;
+    const C3: f64 = 3.0 / 10.0;
+    const C4: f64 = 4.0 / 5.0;
+    const C5: f64 = 8.0 / 9.0;
+    const A21: f64 = 1.0 / 5.0;
+    const A31: f64 = 3.0 / 40.0;
+    const A32: f64 = 9.0 / 40.0;
+    const A41: f64 = 44.0 / 45.0;
+    const A42: f64 = -56.0 / 15.0;
+    const A43: f64 = 32.0 / 9.0;
+    const A51: f64 = 19372.0 / 6561.0;
+    const A52: f64 = -25360.0 / 2187.0;
+    const A53: f64 = 64448.0 / 6561.0;
+    const A54: f64 = -212.0 / 729.0;
+    const A61: f64 = 9017.0 / 3168.0;
+    const A62: f64 = -355.0 / 33.0;
+    const A63: f64 = 46732.0 / 5247.0;
+    const A64: f64 = 49.0 / 176.0;
+    const A65: f64 = -5103.0 / 18656.0;
+    const B1: f64 = 35.0 / 384.0;
+    const B3: f64 = 500.0 / 1113.0;
+    const B4: f64 = 125.0 / 192.0;
+    const B5: f64 = -2187.0 / 6784.0;
+    const B6: f64 = 11.0 / 84.0;
+    const E1: f64 = 71.0 / 57600.0;
+    const E3: f64 = -71.0 / 16695.0;
+    const E4: f64 = 71.0 / 1920.0;
+    const E5: f64 = -17253.0 / 339200.0;
+    const E6: f64 = 22.0 / 525.0;
+    const E7: f64 = -1.0 / 40.0;
+    let k2 = velocity(&(y + k1 * (h * A21)), t + C2 * h)?;
+    let k3 = velocity(&(y + (k1 * A31 + k2 * A32) * h), t + C3 * h)?;
+    let k4 = velocity(&(y + (k1 * A41 + k2 * A42 + k3 * A43) * h), t + C4 * h)?;
+    let k5 = velocity(&(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h), t + C5 * h)?;
+    let k6 = velocity(&(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h), t + h)?;
+    let y5 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
+    let k7 = velocity(&y5, t + h)?;
+    let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+    let err = e.x.abs().max(e.y.abs()).max(e.z.abs() * length) / tol;
+    Ok((y5, err, k7))
 }

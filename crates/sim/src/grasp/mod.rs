@@ -1,26 +1,40 @@
 //! The grasp simulation of section III-C: the hand follows its motion, the object moves by the
 //! quasi-static pushing solution, and the run ends in one of the outcomes of [`Outcome`].
 //!
+//! # Layout
+//!
+//! - `model`: the contact model. Finger positions, gaps, contact sets and the object's velocity
+//!   for a contact set (the pushing problem of [`crate::pushing`] or [`crate::frictional`]). It changes
+//!   nothing of a run: a velocity evaluation writes only the solvers (warm starts) and buffers its
+//!   caller hands it.
+//! - `integrator`: the stepper. Dormand–Prince steps under the model's velocity, the step bounds
+//!   below, projection onto the contacts, and the outcome.
+//! - `events`: the next contact of a free phase and contact onsets inside a step.
+//! - `observe`: what an [`Observer`] sees; forces re-solved with a copy of the run's solvers.
+//! - `disc`: the specialised path of a frictionless uniform disc ([`Params::specialised`]).
+//!
 //! # Time stepping
 //!
 //! The object's pose obeys the ODE `d(x_cof, y_cof, theta)/dt = q(pose, t)`, with `q` the pushing
-//! solution ([`crate::pushing`]). Between contact events `q` is a smooth function of the pose and time,
-//! so the simulator integrates it with an error-controlled Dormand–Prince 5(4) method rather than the
-//! paper's fixed first-order step, and handles the non-smooth moments as events:
+//! solution. Between contact events `q` is a smooth function of the pose and time, so the simulator
+//! integrates it with an error-controlled Dormand–Prince 5(4) method rather than the paper's fixed
+//! first-order step, and handles the non-smooth moments as events:
 //!
-//! - **free phases** (no finger touches): the object stands still, so the simulator jumps straight to
-//!   the next contact, located by conservative advancement on the analytic finger trajectories (a
-//!   finger cannot close a gap g faster than its speed bound allows) accelerated by Newton steps;
-//! - **contact onset** during a contact phase: after each step the gaps of the other fingers are
-//!   checked at the step's midpoint and end (cubic Hermite dense output); a crossing is located by
-//!   the Illinois method and the step is retaken up to it;
+//! - **free phases** (no finger touches): the object stands still, so the simulator jumps to the next
+//!   contact, located by conservative advancement on the analytic finger paths (a finger cannot close
+//!   a gap faster than its speed and acceleration bounds allow). A free phase longer than
+//!   `MAX_FREE_ITERATIONS` advancement steps pauses and resumes as the run's next step;
+//! - **contact onset** during a contact phase: after each step the gaps of the fingers out of
+//!   contact are sampled at `ONSET_SAMPLES` (8) points of the step (cubic Hermite dense output, the
+//!   last the step's end); a crossing is located by the Illinois method and the step is retaken up
+//!   to it, then corrected by secant steps on the integrated state;
+//! - **a finger in contact meeting another feature**: on a polygon, a finger already in contact is
+//!   sampled the same way against the edges it did not touch at the step's start, so a second edge
+//!   swinging onto it (or a notch) is located as an onset too;
 //! - **separation**: the pushing solution lets a force fall to zero continuously; the error control
 //!   shortens steps around the kink and the finger leaves the contact set once its gap opens;
-//! - **squeezing**: when the contacts admit no motion the hand is blocked and stops.
-//!
-//! - **a finger in contact meeting another feature**: on a polygon, a finger already in contact is
-//!   checked like the others against the edges it did not touch at the step's start, so a second
-//!   edge swinging onto it (or a notch) is located as an onset too.
+//! - **blocking**: when the contacts admit no motion the hand stops: squeezed, or wedged where the
+//!   frictional solver proves it (see [`SimResult::wedged`]).
 //!
 //! After every step the pose is projected back onto the active contacts (one Gauss–Newton step on the
 //! gaps, the deepest overlaps first), so penetration never accumulates.
@@ -38,8 +52,8 @@
 //! `STEP_TRAVEL_SLACK` (the velocity changed within the step) or when closing the contacts' gaps
 //! there would move the pose by more than a tenth of that quarter radius (a contact switched inside
 //! the step). The penetration property of `tests/grasp.rs` checks the result: no finger ends a step
-//! inside the object by more than the contact tolerance. A disc has no corner and frictionless fingers never turn a uniform disc: its steps are
-//! bounded by the fingers out of contact alone.
+//! inside the object by more than the contact tolerance. A disc has no corner, and frictionless
+//! fingers never turn a uniform disc: its steps are bounded by the fingers out of contact alone.
 //!
 //! The run's limits (`Params::max_steps`) are checked once per step, at the top of the loop in
 //! `Integrator::run_from`: the one place for any other per-step check.
@@ -51,6 +65,8 @@
 mod disc;
 mod events;
 mod integrator;
+mod model;
+mod observe;
 mod types;
 
 pub use types::*;
@@ -64,6 +80,7 @@ use crate::geometry::{Pose, Twist, Vec2, perp, rotation};
 use crate::motion::{MAX_FINGERS, Motion};
 use crate::pushing::{Constraint, MAX_CONTACTS, ROTATION_FREE_TOLERANCE, Solution, Solver, Squeezed};
 use crate::shape::Shape;
+use model::{ContactModel, Scratch, Solvers, small_sin_cos};
 use nalgebra::{Matrix3, Vector3};
 
 /// Local error allowed per step, per second of nominal time step (m/s): `dt = 1e-3 s` allows 1e-9 m.
@@ -165,19 +182,14 @@ enum End {
     Timeout,
 }
 
+/// The stepper of one run: its state (time, pose, contact set, step size) lives in
+/// `Integrator::run_from`; the fields are what the steps share.
 struct Integrator<'a> {
     s: &'a Scenario,
     params: &'a Params,
-    solver: Solver,
-    /// The solver for frictional fingertips or point supports.
-    frictional_solver: FrictionalSolver,
-    /// Whether the frictional solver is needed (friction at some fingertip; frictionless fingertips on
-    /// any support are the convex programme of [`crate::pushing`]).
-    frictional: bool,
-    frictional_contacts: Vec<FingerContact>,
-    /// The last frictional solution, also the frictional solver's output slot (a solution is a few
-    /// hundred bytes: it is written in place, not moved through a `Result`). Read only by observers.
-    last_frictional: Option<FrictionalSolution>,
+    model: ContactModel<'a>,
+    solvers: Solvers,
+    scratch: Scratch,
     /// Why the last failed pushing solve failed.
     last_block: Option<Blocked>,
     /// Whether the run ended blocked at a state whose wedge was proved (see [`SimResult::wedged`]).
@@ -187,10 +199,6 @@ struct Integrator<'a> {
     /// Accepted steps across which a pushing contact's line passed through the foot that stood still
     /// at the step's start (see [`SimResult::singular_crossings`]).
     singular_crossings: u64,
-    contacts: Vec<Contact>,
-    /// The centres and velocities of the fingers whose contacts `contacts` holds.
-    finger_velocities: Vec<(usize, Vec2, Vec2)>,
-    constraints: Vec<Constraint>,
     /// Fingers in the contact set (bit j for finger j).
     mode: u32,
     /// Centre of friction in the object frame (the centroid under uniform pressure).
@@ -202,17 +210,10 @@ struct Integrator<'a> {
     t_end: f64,
     evaluations: u64,
     steps: u64,
-    last: Option<Solution>,
     /// Fingers whose force was positive in the last pushing solution.
     pushing_fingers: u32,
     /// Whether the object is convex (a disc or a convex polygon).
     convex: bool,
-    /// Whether to keep each pushing solution (its forces are reported to an observer).
-    keep_solution: bool,
-    /// The phase anchor `(t bits, sin, cos)`: the last instant whose phase was computed in full.
-    phase: std::cell::Cell<(u64, f64, f64)>,
-    /// The phase at the last instant asked for (many queries share an instant).
-    last_phase: std::cell::Cell<(u64, f64, f64)>,
 }
 
 /// An angle wrapped into (−pi, pi].
