@@ -120,6 +120,8 @@ impl<'a> Integrator<'a> {
                 continue;
             }
             self.model.anchor_phase(t);
+            // Why a solve failed is kept for the step that failed it alone.
+            self.last_block = None;
             let f1 = match k1 {
                 Some(k) => k,
                 None => match self.velocity(&y, t) {
@@ -213,11 +215,10 @@ impl<'a> Integrator<'a> {
                 }
             };
             let Some((y5, f7)) = step else {
-                // The hand cannot advance even by a vanishing step: the contacts block it. The
-                // failures were at the steps' inner stages, not at this state: a wedge is reported
-                // only when the state a vanishing step ahead proves one.
-                let ahead = y + f1 * min_step;
-                self.wedged = self.model.proves_wedge(&ahead, t + min_step, self.mode);
+                // The hand cannot advance even by a vanishing step: the contacts block it. The last
+                // failed solve was a stage of that vanishing step, at this state to rounding: its
+                // verdict (a wedge only when the frictional solver proved one) is the run's.
+                self.wedged = self.last_block == Some(Blocked::Wedged);
                 break End::Blocked;
             };
             if let Some((k, before)) = pivot_start {

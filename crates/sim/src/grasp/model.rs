@@ -252,17 +252,6 @@ impl<'a> ContactModel<'a> {
             });
         }
     }
-
-    /// Whether the frictional problem at `(t, y)` with the contact set `mode` is a proved wedge (see
-    /// [`FrictionalSolver`]: the frictionless problem moves the object, and no frictional mode is
-    /// consistent even to the confirming enumeration). Solved cold.
-    pub(super) fn proves_wedge(&self, y: &State, t: f64, mode: u32) -> bool {
-        if !self.frictional {
-            return false;
-        }
-        let solved = self.velocity(y, t, mode, &mut Solvers::default(), &mut Scratch::default());
-        solved.err() == Some(Blocked::Wedged)
-    }
 }
 
 /// `(sin d, cos d)` for `|d| <= SMALL_PHASE` by their Taylor series to order 17 and 16 (truncation

@@ -270,7 +270,8 @@ pub struct SimResult {
     /// Frictional pushing problems that had several consistent solutions (resolved by least power).
     pub ambiguous: u64,
     /// Whether the hand was blocked by friction locking the object (wedging) rather than by a squeeze:
-    /// only when it was proved at the state where the run stopped (or a vanishing step beyond it):
+    /// only when it was proved at the state where the run stopped (to rounding: the last failed solve
+    /// of a vanishing step):
     /// the frictionless problem there moves the object, and no frictional mode is consistent even to
     /// the confirming enumeration of [`crate::frictional`].
     pub wedged: bool,
