@@ -16,6 +16,16 @@
 //! which sends a run to the general path ([`applies`]). Should a contact normal ever miss the centre
 //! by more than the pushing solver's rotation-free tolerance (a disc far from the origin, where the
 //! rounding of its contact point grows), the run is left to the general path too.
+//!
+//! # Why the same steps
+//!
+//! The general path's result is its error-controlled trajectory, accurate to the local tolerance
+//! (`dt × LOCAL_ERROR_RATE`, 1e-9 m at dt = 1e-3 s) and no better. Any other step sequence (a closed
+//! form for the two-contact phases, where the centre is the intersection of two circles about the
+//! fingers, or integration in the hand's turning frame) would land within that tolerance of it but
+//! not within the 1e-12 m this path promises. So the saving is in the cost of each step: a single
+//! contact's velocity in closed form, one hand phase per instant shared by every finger, no phase
+//! at all for a hand that does not turn, and no candidate active set solved twice.
 
 use super::*;
 use crate::pushing::{DUAL_TOLERANCE, INDEPENDENCE_TOLERANCE, PRIMAL_TOLERANCE};
@@ -71,6 +81,8 @@ struct DiscRun<'a> {
     /// The object radius, the general path's characteristic length.
     length: f64,
     speed_bound: f64,
+    /// Whether the hand does not turn (a chuck at theta_dot = 0, or a linear hand).
+    still: bool,
     contacts: [DiscContact; MAX_FINGERS],
     count: usize,
     mode: u32,
@@ -100,6 +112,7 @@ impl<'a> DiscRun<'a> {
             // The general path's `radius + |centre of friction − centroid|`, both zero for a disc.
             length: radius + (Vec2::zeros() - Vec2::zeros()).norm(),
             speed_bound: s.motion.speed_bound(),
+            still: s.motion.angular_rate() == 0.0,
             contacts: [DiscContact::default(); MAX_FINGERS],
             count: 0,
             mode: 0,
@@ -114,6 +127,10 @@ impl<'a> DiscRun<'a> {
 
     /// See the general integrator's `phase_at`.
     fn phase_at(&self, t: f64) -> (f64, f64) {
+        if self.still {
+            // A hand that does not turn has the phase (0, 1) at every instant, to the last bit.
+            return (0.0, 1.0);
+        }
         let (last_bits, ls, lc) = self.last_phase.get();
         if last_bits == t.to_bits() {
             return (ls, lc);
@@ -160,23 +177,24 @@ impl<'a> DiscRun<'a> {
         (0..self.fingers).fold(0, |m, j| if self.gap(j, c, t) <= self.reach { m | (1 << j) } else { m })
     }
 
-    /// The contacts of the fingers in `mode` (as `collect_contacts` and `finger_contacts` make them),
+    /// The contacts of the fingers in `mode` (as `contacts_at` and `finger_contacts` make them),
     /// checking that each normal is rotation-free to the solver.
     fn collect(&mut self, c: &Centre, t: f64, mode: u32) -> Result<(), NotRotationFree> {
         self.count = 0;
         let centre = *c;
-        let cof = Vec2::new(c.x, c.y);
+        let phase = self.phase_at(t);
         for j in 0..self.fingers {
             if mode & (1 << j) == 0 {
                 continue;
             }
-            let (p, v) = self.finger(j, t);
+            let (p, v) = self.motion.finger_at_phase(j, t, phase);
             let d = centre - p;
             let dist = d.norm();
             let gap = dist - self.radius - self.finger_radius;
             let normal = if dist > 0.0 { d / dist } else { Vec2::x() };
-            let point = centre - normal * self.radius;
-            if crate::geometry::cross(point - cof, normal).abs() > ROTATION_FREE_TOLERANCE * self.length {
+            // The contact point's arm about the centre, as the general path forms it.
+            let arm = (centre - normal * self.radius) - centre;
+            if crate::geometry::cross(arm, normal).abs() > ROTATION_FREE_TOLERANCE * self.length {
                 return Err(NotRotationFree);
             }
             self.contacts[self.count] = DiscContact { finger: j, normal, gap, b: normal.dot(&v) };
@@ -192,61 +210,86 @@ impl<'a> DiscRun<'a> {
         self.collect(c, t, self.mode)?;
         self.evaluations += 1;
         let cs = &self.contacts[..self.count];
-        if cs.iter().all(|k| k.b <= 0.0) {
+        // Whether some finger pushes (a NaN speed counts, as in the solver), and the largest |b|.
+        let (mut pushes, mut b_scale) = (false, 0.0f64);
+        for k in cs {
+            pushes |= k.b > 0.0 || k.b.is_nan();
+            b_scale = b_scale.max(k.b.abs());
+        }
+        if !pushes {
             self.pushing_fingers = 0;
             return Ok(Ok(Centre::zeros()));
         }
-        let solved = if cs.len() <= 2 { self.planar_small() } else { self.min_norm_point() };
+        let solved = if cs.len() <= 2 { self.planar_small(b_scale) } else { self.min_norm_point() };
         let Some((v, mask, multipliers)) = solved else { return Ok(Err(Squeezed)) };
         self.warm_mask = mask;
-        // The forces are the multipliers over |v|; every other contact's force is zero.
-        let speed = v.norm();
-        self.pushing_fingers = multipliers
-            .iter()
-            .fold(0, |m, &(i, l)| if l / speed > 0.0 { m | (1 << self.contacts[i].finger) } else { m });
+        // A force is its multiplier over |v| >= 0: positive exactly when the multiplier is.
+        let mut pushing = 0;
+        for &(i, l) in &multipliers {
+            if l > 0.0 {
+                pushing |= 1 << self.contacts[i].finger;
+            }
+        }
+        self.pushing_fingers = pushing;
         Ok(Ok(v))
     }
 
-    /// `Solver::planar_small`: the candidate active sets of one or two constraints, warm one first.
-    /// Returns the velocity, the active set and the multipliers by contact position.
-    fn planar_small(&self) -> Option<(Centre, u32, Multipliers)> {
+    /// `Solver::planar_small`: the candidate active sets of one or two constraints, the warm one first,
+    /// then `{0}`, `{1}`, `{0, 1}`. Returns the velocity, the active set and the multipliers by contact
+    /// position.
+    fn planar_small(&self, b_scale: f64) -> Option<(Centre, u32, Multipliers)> {
         let cs = &self.contacts[..self.count];
-        let n = [cs[0].normal, cs.get(1).map_or(Vector2::zeros(), |c| c.normal)];
-        let tol = PRIMAL_TOLERANCE * cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
-        let feasible =
-            |v: &Vector2<f64>, skip: u32| (0..cs.len()).all(|j| skip & (1 << j) != 0 || n[j].dot(v) >= cs[j].b - tol);
-        let candidate = |mask: u32| -> Option<(Vector2<f64>, [f64; 2])> {
-            match mask {
-                1 | 2 => {
-                    let i = (mask >> 1) as usize;
-                    let g = n[i].norm_squared();
-                    if cs[i].b <= 0.0 || g == 0.0 {
-                        return None;
-                    }
-                    let lambda = cs[i].b / g;
-                    let v = n[i] * lambda;
-                    let mut l = [0.0; 2];
-                    l[i] = lambda;
-                    feasible(&v, mask).then_some((v, l))
-                }
-                3 if cs.len() == 2 => {
-                    let g = Matrix2::new(n[0].dot(&n[0]), n[0].dot(&n[1]), n[0].dot(&n[1]), n[1].dot(&n[1]));
-                    if g.determinant() <= INDEPENDENCE_TOLERANCE * g[(0, 0)] * g[(1, 1)] {
-                        return None;
-                    }
-                    let l = g.try_inverse()? * Vector2::new(cs[0].b, cs[1].b);
-                    let scale = l.abs().max().max(1e-300);
-                    if l.iter().any(|&x| x < -DUAL_TOLERANCE * scale) {
-                        return None;
-                    }
-                    Some((n[0] * l[0] + n[1] * l[1], [l[0].max(0.0), l[1].max(0.0)]))
-                }
-                _ => None,
+        if let [c] = cs {
+            // One contact: its single active set is the only candidate, whatever the warm start.
+            let g = c.normal.norm_squared();
+            if c.b <= 0.0 || g == 0.0 {
+                return None;
             }
+            let lambda = c.b / g;
+            return Some((c.normal * lambda, 1, [(0, lambda), (1, 0.0)]));
+        }
+        let two = cs.len() == 2;
+        let tol = PRIMAL_TOLERANCE * b_scale;
+        let single = |i: usize| -> Option<(Centre, [f64; 2])> {
+            let n = cs[i].normal;
+            let g = n.norm_squared();
+            if cs[i].b <= 0.0 || g == 0.0 {
+                return None;
+            }
+            let lambda = cs[i].b / g;
+            let v = n * lambda;
+            if two && cs[1 - i].normal.dot(&v) < cs[1 - i].b - tol {
+                return None;
+            }
+            let mut l = [0.0; 2];
+            l[i] = lambda;
+            Some((v, l))
         };
-        let masks: &[u32] = if cs.len() == 1 { &[1] } else { &[1, 2, 3] };
-        let warm = [self.warm_mask].into_iter().filter(|w| masks.contains(w));
-        let (mask, (v, l)) = warm.chain(masks.iter().copied()).find_map(|mask| candidate(mask).map(|c| (mask, c)))?;
+        let pair = || -> Option<(Centre, [f64; 2])> {
+            let (n0, n1) = (cs[0].normal, cs[1].normal);
+            let g = Matrix2::new(n0.dot(&n0), n0.dot(&n1), n0.dot(&n1), n1.dot(&n1));
+            if g.determinant() <= INDEPENDENCE_TOLERANCE * g[(0, 0)] * g[(1, 1)] {
+                return None;
+            }
+            let l = g.try_inverse()? * Vector2::new(cs[0].b, cs[1].b);
+            let scale = l.abs().max().max(1e-300);
+            if l.iter().any(|&x| x < -DUAL_TOLERANCE * scale) {
+                return None;
+            }
+            Some((n0 * l[0] + n1 * l[1], [l[0].max(0.0), l[1].max(0.0)]))
+        };
+        let candidate = |mask: u32| match mask {
+            1 => single(0),
+            2 if two => single(1),
+            3 if two => pair(),
+            _ => None,
+        };
+        // A failed candidate fails again: the warm set is not tried twice.
+        let warm = self.warm_mask;
+        let found = candidate(warm)
+            .map(|c| (warm, c))
+            .or_else(|| [1, 2, 3].into_iter().filter(|&m| m != warm).find_map(|m| candidate(m).map(|c| (m, c))));
+        let (mask, (v, l)) = found?;
         Some((v, mask, [(0, l[0]), (1, l[1])]))
     }
 
