@@ -141,6 +141,28 @@ fn two_fingers_squeezing_a_disc_wedge_it_within_the_self_locking_angle_and_squee
 }
 
 #[test]
+fn a_true_wedge_is_proved_by_the_confirming_enumeration_and_a_squeeze_is_not_a_wedge() {
+    // Normals 0.05 rad inside the self-locking angle of mu_c = 0.5: every mode fails by a margin, so
+    // the confirming enumeration with its looser tolerances finds none either.
+    let r = 0.01;
+    let disc = Shape::disc(r).unwrap();
+    let (mu, beta) = (0.5, f64::atan(0.5) - 0.05);
+    let na = Vec2::new(beta.cos(), -beta.sin());
+    let nb = Vec2::new(-beta.cos(), -beta.sin());
+    let a = contact(0, -na * r, na, Vec2::new(1e-3, 0.0), Vec2::zeros(), mu);
+    let b = contact(1, -nb * r, nb, Vec2::new(-1e-3, 0.0), Vec2::zeros(), mu);
+    let mut solver = FrictionalSolver::new();
+    assert_eq!(solver.solve(&[a, b], &Support::uniform(&disc), 0.0).unwrap_err(), Blocked::Wedged);
+    assert_eq!((solver.confirmations, solver.unconfirmed), (1, 0));
+    // Antipodal fingers closing: no motion even without friction, so no wedge is claimed or checked.
+    let c = contact(0, Vec2::new(-r, 0.0), Vec2::x(), Vec2::new(1e-3, 0.0), Vec2::zeros(), mu);
+    let d = contact(1, Vec2::new(r, 0.0), -Vec2::x(), Vec2::new(-1e-3, 0.0), Vec2::zeros(), mu);
+    let mut solver = FrictionalSolver::new();
+    assert_eq!(solver.solve(&[c, d], &Support::uniform(&disc), 0.0).unwrap_err(), Blocked::Squeezed);
+    assert_eq!(solver.confirmations, 0);
+}
+
+#[test]
 fn a_disc_on_off_centre_feet_turns_under_a_push_through_its_centre_as_the_centre_of_friction_predicts() {
     // With the centre of friction off the centroid, a normal through the disc's centre has a moment
     // about it: the disc turns counter-clockwise when the push passes below the centre of friction
