@@ -464,3 +464,40 @@ proptest! {
         prop_assert!(solved.is_ok(), "{solved:?} for a planted solution q = {q:?}, contacts {contacts:?}");
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// The same with the object pivoting about a foot of the Table I feet (a foot at rest: the floor's
+    /// force there is anywhere in the disc of its weight, its edge included, where sticking meets
+    /// sliding) and one frictional finger sliding: the finger's contact is built so that its force
+    /// closes the balance with the floor's wrench of the other feet.
+    #[test]
+    fn a_problem_with_a_planted_pivot_solution_is_never_called_wedged(
+        foot in 0..3usize, theta in -3.0..3.0f64, omega in prop_oneof![-1.0..-0.01f64, 0.01..1.0f64],
+        force_angle in 0.0..std::f64::consts::TAU, force_share in prop_oneof![Just(1.0), 0.0..1.0f64],
+        mu in 0.0..1.0f64, positive in proptest::bool::ANY, along in -0.01..0.01f64,
+        slip in prop_oneof![Just(0.0), 0.0..1e-3f64],
+    ) {
+        let support = planted_support(2);
+        let (offset, weight) = support.feet()[foot];
+        let d = nalgebra::Rotation2::new(theta) * offset;
+        // A rotation about the foot: its velocity v + omega perp(d) is zero.
+        let q = Twist::new(d.y, -d.x, 1.0) * omega;
+        let Some(rest) = support.evaluate_world_without(theta, q, Some(foot)) else { return Ok(()) };
+        let f = Vec2::new(force_angle.cos(), force_angle.sin()) * (weight * force_share);
+        let pivot = Twist::new(f.x, f.y, d.x * f.y - d.y * f.x);
+        // The finger's force must supply the rest: a force along `w` applied at `arm`.
+        let w = rest.gradient - pivot;
+        let force = w.xy();
+        prop_assume!(force.norm() > 1e-6 * rest.gradient.norm());
+        let arm = perp(force) * (-w.z / force.norm_squared()) + force.normalize() * along;
+        let sigma = if positive { 1.0 } else { -1.0 };
+        let n = nalgebra::Rotation2::new(sigma * mu.atan()) * force.normalize();
+        let mut c = contact(0, arm, n, Vec2::zeros(), Vec2::zeros(), mu);
+        c.normal_speed = c.normal.dot(&q);
+        c.tangent_speed = c.tangent.dot(&q) - sigma * slip * q.norm();
+        let solved = FrictionalSolver::new().solve(&[c], &support, theta);
+        prop_assert!(solved.is_ok(), "{solved:?} for a planted pivot q = {q:?} on foot {foot}, contact {c:?}");
+    }
+}
