@@ -240,6 +240,39 @@ fn a_rectangle_under_a_hand_turning_at_1000_rad_s_is_swept_out_as_at_moderate_ra
     }
 }
 
+/// A non-convex T-shaped part (60 mm wide, a 20 × 12 mm stem) under the Fig. 7 hand: fingers meet
+/// its notches and corners.
+fn t_part() -> Scenario {
+    let t = Polygon::new(
+        [
+            (-0.03, 0.0),
+            (-0.01, 0.0),
+            (-0.01, -0.012),
+            (0.01, -0.012),
+            (0.01, 0.0),
+            (0.03, 0.0),
+            (0.03, 0.01),
+            (-0.03, 0.01),
+        ]
+        .map(|(x, y)| Vec2::new(x, y))
+        .to_vec(),
+    )
+    .unwrap();
+    Scenario { object: Object::new(Shape::Polygon(t)), ..fig7() }
+}
+
+/// A pose from which the projection onto the contacts pushed a clear finger into the T: finger 3 at
+/// a corner of the T's notch with two contacts, finger 2 pushing, and closing their drift of 1.4e-8 m
+/// (an ill-conditioned Gauss–Newton step) moved the pose by 6e-6 m and left finger 0, 5.5e-6 m clear
+/// before, 3.9e-7 m inside. An accepted step's projection may now leave no finger inside.
+#[test]
+fn the_projection_onto_the_contacts_never_pushes_a_clear_finger_into_the_t_part() {
+    let s = t_part().with_initial_pose(Pose::new(-0.00848787973490054, -0.003850702671523774, -0.3881988464444862));
+    let mut steps = GapObserver::new(&s, false);
+    let r = simulate_observed(&s, &Params::default(), &mut steps);
+    assert!(steps.min_gap >= -1e-8 * s.dt / 1e-3 * 2.0, "min gap {:e} ({r:?})", steps.min_gap);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
@@ -255,12 +288,7 @@ proptest! {
         let base = match kind {
             0 => fig4(),
             1 => fig7(),
-            // A non-convex T-shaped part under the Fig. 7 hand: fingers meet its notches and corners.
-            _ => {
-                let t = Polygon::new([(-0.03, 0.0), (-0.01, 0.0), (-0.01, -0.012), (0.01, -0.012), (0.01, 0.0), (0.03, 0.0), (0.03, 0.01), (-0.03, 0.01)]
-                    .map(|(x, y)| Vec2::new(x, y)).to_vec()).unwrap();
-                Scenario { object: Object::new(Shape::Polygon(t)), ..fig7() }
-            }
+            _ => t_part(),
         };
         let s = base.with_initial_pose(Pose::new(x, y, theta));
         let (mut steps, mut dense) = (GapObserver::new(&s, false), GapObserver::new(&s, true));

@@ -191,10 +191,11 @@ impl<'a> Integrator<'a> {
                             let moved = self.project(&mut projected, t + h_try, within, event);
                             // A projection that cannot close an overlap (two fingers squeezing the
                             // object from opposite sides) means the hand moved too far into a jam:
-                            // shorter steps approach the instant it blocks.
-                            let overlap = (0..self.fingers())
-                                .filter(|j| within & (1 << j) != 0)
-                                .any(|j| self.gap(j, &projected, t + h_try) < -self.reach);
+                            // shorter steps approach the instant it blocks. Nor may it push a finger
+                            // that was clear into the object (closing a finger's gaps at a notch's
+                            // corner is ill-conditioned: a drift of 1e-8 m moved the pose by 6e-6 m):
+                            // every finger is checked, in the contact set or not.
+                            let overlap = (0..self.fingers()).any(|j| self.gap(j, &projected, t + h_try) < -self.reach);
                             if overlap
                                 || moved && self.displacement(&y5, &projected) > self.slide() * MAX_PROJECTION_FRACTION
                             {

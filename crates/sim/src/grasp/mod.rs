@@ -51,7 +51,7 @@
 //! On a polygon an accepted step is retaken shorter when its end breaks those bounds by more than
 //! `STEP_TRAVEL_SLACK` (the velocity changed within the step) or when closing the contacts' gaps
 //! there would move the pose by more than a tenth of that quarter radius (a contact switched inside
-//! the step). The penetration property of `tests/grasp.rs` checks the result: no finger ends a step
+//! the step) or would leave any finger, in the contact set or not, inside the object. The penetration property of `tests/grasp.rs` checks the result: no finger ends a step
 //! inside the object by more than the contact tolerance. A disc has no corner, and frictionless
 //! fingers never turn a uniform disc: its steps are bounded by the fingers out of contact alone.
 //!
