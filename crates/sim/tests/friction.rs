@@ -359,12 +359,12 @@ fn fingertip_friction_turns_the_disc_and_wedges_it_between_two_fingers_on_fig4()
     assert!(jam.time < 8.0 && jam.final_pose.translation().norm() > 1e-3);
 }
 
-/// Table I (a) with fingertip friction: cells where a state on the boundary between modes once failed
-/// the strict enumeration and was taken for a wedge (at mu_c = 0.2 from (4, ±12.5) mm the outcome
+/// Table I (a) with fingertip friction: cells where a state on the boundary between modes failed the
+/// strict enumeration and was taken for a wedge (at mu_c = 0.2 from (4, ±12.5) mm the outcome
 /// even flipped with dt: jammed at 1e-3, 5e-4 and 1.25e-4 s, grasped at 2.5e-4 s). The confirming
 /// enumeration solves those states, and every dt grasps.
 #[test]
-fn table1_a_cells_once_wedged_by_a_boundary_state_are_grasped_at_every_time_step() {
+fn table1_a_cells_that_reach_a_boundary_between_modes_are_grasped_at_every_time_step() {
     for (mu, x, y) in [(0.2, 0.004, 0.0125), (0.2, 0.004, -0.0125), (0.5, -0.0115, 0.0005), (0.5, -0.0115, -0.0005)] {
         for dt in [1e-3, 5e-4, 2.5e-4] {
             let mut s = fig4(mu, -1.875e-3, 0.0).with_initial_pose(Pose::new(x, y, 0.0));

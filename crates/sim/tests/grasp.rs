@@ -217,7 +217,7 @@ fn fast_hand(rate: f64, l_final: f64) -> Scenario {
 
 /// A hand turning at 1000 rad/s takes short safe steps in free flight (its fingers move at 20-30 m/s),
 /// so the free phase outlasts one batch of advancement steps. The finger nearest the object when the
-/// batch ran out was once taken for a contact though it was centimetres away, and the hand was
+/// batch ran out was taken for a contact though it was centimetres away, and the hand was
 /// reported jammed after one to three steps with the pose unchanged.
 #[test]
 fn a_hand_turning_at_1000_rad_s_that_never_reaches_the_rectangle_never_pushes_it() {
@@ -264,7 +264,7 @@ fn t_part() -> Scenario {
 /// A pose from which the projection onto the contacts pushed a clear finger into the T: finger 3 at
 /// a corner of the T's notch with two contacts, finger 2 pushing, and closing their drift of 1.4e-8 m
 /// (an ill-conditioned Gauss–Newton step) moved the pose by 6e-6 m and left finger 0, 5.5e-6 m clear
-/// before, 3.9e-7 m inside. An accepted step's projection may now leave no finger inside.
+/// before, 3.9e-7 m inside. An accepted step's projection must leave no finger inside.
 #[test]
 fn the_projection_onto_the_contacts_never_pushes_a_clear_finger_into_the_t_part() {
     let s = t_part().with_initial_pose(Pose::new(-0.00848787973490054, -0.003850702671523774, -0.3881988464444862));
