@@ -8,8 +8,7 @@ use serde_json::{Value, json};
 
 /// A single simulation that runs for seconds: a disc turned by sixteen 1 mm fingers with friction 0.3
 /// at 1000 rad/s, closing at 0.1 mm/s at a 1 µs step, on eight feet (every step a frictional pushing
-/// problem over the feet, up to the 200,000-step cap: about 6 s in the test profile). A rectangle
-/// at these rates no longer serves: the stepper now finds it blocked within a few steps.
+/// problem over the feet, up to the 200,000-step cap: about 6 s in the test profile).
 pub(crate) fn slow_scenario() -> Value {
     json!({
         "object": {"shape": "disc", "radius": 0.01},

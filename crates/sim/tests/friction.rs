@@ -141,6 +141,28 @@ fn two_fingers_squeezing_a_disc_wedge_it_within_the_self_locking_angle_and_squee
 }
 
 #[test]
+fn a_true_wedge_is_proved_by_the_confirming_enumeration_and_a_squeeze_is_not_a_wedge() {
+    // Normals 0.05 rad inside the self-locking angle of mu_c = 0.5: every mode fails by a margin, so
+    // the confirming enumeration with its looser tolerances finds none either.
+    let r = 0.01;
+    let disc = Shape::disc(r).unwrap();
+    let (mu, beta) = (0.5, f64::atan(0.5) - 0.05);
+    let na = Vec2::new(beta.cos(), -beta.sin());
+    let nb = Vec2::new(-beta.cos(), -beta.sin());
+    let a = contact(0, -na * r, na, Vec2::new(1e-3, 0.0), Vec2::zeros(), mu);
+    let b = contact(1, -nb * r, nb, Vec2::new(-1e-3, 0.0), Vec2::zeros(), mu);
+    let mut solver = FrictionalSolver::new();
+    assert_eq!(solver.solve(&[a, b], &Support::uniform(&disc), 0.0).unwrap_err(), Blocked::Wedged);
+    assert_eq!((solver.confirmations, solver.unconfirmed), (1, 0));
+    // Antipodal fingers closing: no motion even without friction, so no wedge is claimed or checked.
+    let c = contact(0, Vec2::new(-r, 0.0), Vec2::x(), Vec2::new(1e-3, 0.0), Vec2::zeros(), mu);
+    let d = contact(1, Vec2::new(r, 0.0), -Vec2::x(), Vec2::new(-1e-3, 0.0), Vec2::zeros(), mu);
+    let mut solver = FrictionalSolver::new();
+    assert_eq!(solver.solve(&[c, d], &Support::uniform(&disc), 0.0).unwrap_err(), Blocked::Squeezed);
+    assert_eq!(solver.confirmations, 0);
+}
+
+#[test]
 fn a_disc_on_off_centre_feet_turns_under_a_push_through_its_centre_as_the_centre_of_friction_predicts() {
     // With the centre of friction off the centroid, a normal through the disc's centre has a moment
     // about it: the disc turns counter-clockwise when the push passes below the centre of friction
@@ -337,6 +359,23 @@ fn fingertip_friction_turns_the_disc_and_wedges_it_between_two_fingers_on_fig4()
     assert!(jam.time < 8.0 && jam.final_pose.translation().norm() > 1e-3);
 }
 
+/// Table I (a) with fingertip friction: cells where a state on the boundary between modes failed the
+/// strict enumeration and was taken for a wedge (at mu_c = 0.2 from (4, ±12.5) mm the outcome
+/// even flipped with dt: jammed at 1e-3, 5e-4 and 1.25e-4 s, grasped at 2.5e-4 s). The confirming
+/// enumeration solves those states, and every dt grasps.
+#[test]
+fn table1_a_cells_that_reach_a_boundary_between_modes_are_grasped_at_every_time_step() {
+    for (mu, x, y) in [(0.2, 0.004, 0.0125), (0.2, 0.004, -0.0125), (0.5, -0.0115, 0.0005), (0.5, -0.0115, -0.0005)] {
+        for dt in [1e-3, 5e-4, 2.5e-4] {
+            let mut s = fig4(mu, -1.875e-3, 0.0).with_initial_pose(Pose::new(x, y, 0.0));
+            s.dt = dt;
+            let r = simulate(&s);
+            assert_eq!(r.outcome, Outcome::Grasped, "mu {mu} from ({x}, {y}) at dt {dt}: {r:?}");
+            assert!(!r.wedged);
+        }
+    }
+}
+
 #[test]
 fn frictional_results_converge_as_the_time_step_goes_to_zero() {
     // The jam's time and pose settle as dt shrinks: successive differences fall with dt.
@@ -353,4 +392,129 @@ fn frictional_results_converge_as_the_time_step_goes_to_zero() {
     let d2 = (runs[1].final_pose.translation() - runs[2].final_pose.translation()).norm();
     assert!(d2 <= d1.max(1e-9) && d2 < 1e-6, "differences {d1:e}, {d2:e}");
     assert!((runs[1].time - runs[2].time).abs() < 1e-4, "{} vs {}", runs[1].time, runs[2].time);
+}
+
+/// A support for the planted-solution property: a uniform disc of radius 10 mm, a uniform 60 × 20 mm
+/// rectangle, or a disc on the three Table I feet whose heavy foot carries exactly the other two's
+/// weight (0.5 = 0.25 + 0.25), the boundary between sticking and sliding of a pivot on it.
+fn planted_support(kind: u8) -> Support {
+    match kind {
+        0 => Support::uniform(&Shape::disc(0.01).unwrap()),
+        1 => Support::uniform(&Shape::Polygon(Polygon::rectangle(0.06, 0.02).unwrap())),
+        _ => {
+            let feet: Vec<(Vec2, f64)> = [(90.0f64, 0.5), (210.0, 0.25), (330.0, 0.25)]
+                .map(|(a, w)| (Vec2::new(a.to_radians().cos(), a.to_radians().sin()) * 0.008, w))
+                .to_vec();
+            Support::points(&Shape::disc(0.01).unwrap(), &feet).unwrap()
+        }
+    }
+}
+
+proptest! {
+    // Most random force systems have a negative normal force: they are drawn again.
+    #![proptest_config(ProptestConfig { cases: 256, max_global_rejects: 100_000, ..ProptestConfig::default() })]
+
+    /// A wedge is a claim that no frictional mode is consistent: so a problem built around a known
+    /// solution is never wedged. The solution is planted: a twist q, contacts at random points with
+    /// random normals and friction, forces chosen in their cones (sliding ones on the edge that
+    /// opposes a slip of random size, zero included: the boundary between sliding and sticking, where
+    /// the force is also a sticking force on its cone's edge; a sticking one anywhere in its cone) and
+    /// summing to the floor's friction
+    /// wrench at q, and the fingers' speeds set so that q moves with every contact as its mode says.
+    #[test]
+    fn a_problem_with_a_planted_frictional_solution_is_never_called_wedged(
+        kind in 0..3u8, theta in -3.0..3.0f64,
+        qx in -1.0..1.0f64, qy in -1.0..1.0f64, qw in -50.0..50.0f64,
+        angles in proptest::collection::vec(0.0..std::f64::consts::TAU, 3),
+        arms in proptest::collection::vec(-0.01..0.01f64, 6),
+        mus in proptest::collection::vec(0.0..1.0f64, 3),
+        slips in proptest::collection::vec(prop_oneof![Just(0.0), 0.0..1e-3f64], 3),
+        signs in proptest::collection::vec(proptest::bool::ANY, 3),
+        sticking in proptest::bool::ANY,
+        separating in 0..2usize,
+    ) {
+        let support = planted_support(kind);
+        let q = Twist::new(qx, qy, qw) * 1e-3;
+        let Some(floor) = support.evaluate_world(theta, q) else { return Ok(()) };
+        let points: Vec<Vec2> = (0..3).map(|i| Vec2::new(arms[2 * i], arms[2 * i + 1])).collect();
+        let normals: Vec<Vec2> = angles.iter().map(|a| Vec2::new(a.cos(), a.sin())).collect();
+        let rows = |i: usize| {
+            let c = contact(i, points[i], normals[i], Vec2::zeros(), Vec2::zeros(), mus[i]);
+            (c.normal, c.tangent)
+        };
+        let sign = |i: usize| if signs[i] { 1.0 } else { -1.0 };
+        // Generators: contact 0 sticks (two rows) or slides, then the others slide, three rows in all.
+        let mut w: Vec<Twist> = Vec::new();
+        let sliders: Vec<usize> = if sticking { vec![1] } else { vec![0, 1, 2] };
+        if sticking {
+            let (n, t) = rows(0);
+            w.push(n);
+            w.push(t);
+        }
+        for &i in &sliders {
+            let (n, t) = rows(i);
+            w.push(n - t * (sign(i) * mus[i]));
+        }
+        let m = nalgebra::Matrix3::from_columns(&[w[0], w[1], w[2]]);
+        let Some(lambda) = m.try_inverse().map(|inv| inv * floor.gradient) else { return Ok(()) };
+        let normal_forces: Vec<f64> = if sticking { vec![lambda[0], lambda[2]] } else { lambda.iter().copied().collect() };
+        prop_assume!(normal_forces.iter().all(|&f| f > 1e-6 * floor.gradient.norm()));
+        prop_assume!(!sticking || lambda[1].abs() <= mus[0] * lambda[0] * (1.0 + 1e-12));
+        let mut contacts = Vec::new();
+        let used: Vec<usize> = if sticking { vec![0, 1] } else { vec![0, 1, 2] };
+        for &i in &used {
+            let (n, t) = rows(i);
+            let mut c = contact(i, points[i], normals[i], Vec2::zeros(), Vec2::zeros(), mus[i]);
+            c.normal_speed = n.dot(&q);
+            c.tangent_speed = if sticking && i == 0 { t.dot(&q) } else { t.dot(&q) - sign(i) * slips[i] * q.norm() };
+            contacts.push(c);
+        }
+        // Contacts that recede: their finger moves away faster than the object's point.
+        for i in 0..separating.min(3 - used.len()) {
+            let k = used.len() + i;
+            let (n, _) = rows(k);
+            let mut c = contact(k, points[k], normals[k], Vec2::zeros(), Vec2::zeros(), mus[k]);
+            c.normal_speed = n.dot(&q) - 0.5 * q.norm();
+            contacts.push(c);
+        }
+        let solved = FrictionalSolver::new().solve(&contacts, &support, theta);
+        prop_assert!(solved.is_ok(), "{solved:?} for a planted solution q = {q:?}, contacts {contacts:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// The same with the object pivoting about a foot of the Table I feet (a foot at rest: the floor's
+    /// force there is anywhere in the disc of its weight, its edge included, where sticking meets
+    /// sliding) and one frictional finger sliding: the finger's contact is built so that its force
+    /// closes the balance with the floor's wrench of the other feet.
+    #[test]
+    fn a_problem_with_a_planted_pivot_solution_is_never_called_wedged(
+        foot in 0..3usize, theta in -3.0..3.0f64, omega in prop_oneof![-1.0..-0.01f64, 0.01..1.0f64],
+        force_angle in 0.0..std::f64::consts::TAU, force_share in prop_oneof![Just(1.0), 0.0..1.0f64],
+        mu in 0.0..1.0f64, positive in proptest::bool::ANY, along in -0.01..0.01f64,
+        slip in prop_oneof![Just(0.0), 0.0..1e-3f64],
+    ) {
+        let support = planted_support(2);
+        let (offset, weight) = support.feet()[foot];
+        let d = nalgebra::Rotation2::new(theta) * offset;
+        // A rotation about the foot: its velocity v + omega perp(d) is zero.
+        let q = Twist::new(d.y, -d.x, 1.0) * omega;
+        let Some(rest) = support.evaluate_world_without(theta, q, Some(foot)) else { return Ok(()) };
+        let f = Vec2::new(force_angle.cos(), force_angle.sin()) * (weight * force_share);
+        let pivot = Twist::new(f.x, f.y, d.x * f.y - d.y * f.x);
+        // The finger's force must supply the rest: a force along `w` applied at `arm`.
+        let w = rest.gradient - pivot;
+        let force = w.xy();
+        prop_assume!(force.norm() > 1e-6 * rest.gradient.norm());
+        let arm = perp(force) * (-w.z / force.norm_squared()) + force.normalize() * along;
+        let sigma = if positive { 1.0 } else { -1.0 };
+        let n = nalgebra::Rotation2::new(sigma * mu.atan()) * force.normalize();
+        let mut c = contact(0, arm, n, Vec2::zeros(), Vec2::zeros(), mu);
+        c.normal_speed = c.normal.dot(&q);
+        c.tangent_speed = c.tangent.dot(&q) - sigma * slip * q.norm();
+        let solved = FrictionalSolver::new().solve(&[c], &support, theta);
+        prop_assert!(solved.is_ok(), "{solved:?} for a planted pivot q = {q:?} on foot {foot}, contact {c:?}");
+    }
 }

@@ -207,6 +207,72 @@ fn fingers_never_tunnel_into_the_fig7_rectangle_from_the_poses_where_they_once_d
     }
 }
 
+/// A 20 × 10 mm rectangle at (1, 1) mm and 0.1 rad under three 1 mm chuck fingers closing at
+/// 1.875 mm/s from 30 mm to `l_final`, turning at `rate`.
+fn fast_hand(rate: f64, l_final: f64) -> Scenario {
+    let chuck = Chuck::new(3, 0.03, -1.875e-3, rate, l_final).unwrap();
+    let rect = Object::new(Shape::Polygon(Polygon::rectangle(0.02, 0.01).unwrap()));
+    Scenario::new(rect, 0.001, Motion::Chuck(chuck), Pose::new(0.001, 0.001, 0.1)).unwrap()
+}
+
+/// A hand turning at 1000 rad/s takes short safe steps in free flight (its fingers move at 20-30 m/s),
+/// so the free phase outlasts one batch of advancement steps. The finger nearest the object when the
+/// batch ran out was taken for a contact though it was centimetres away, and the hand was
+/// reported jammed after one to three steps with the pose unchanged.
+#[test]
+fn a_hand_turning_at_1000_rad_s_that_never_reaches_the_rectangle_never_pushes_it() {
+    // The farthest corner is 11.2 mm + 1.4 mm from the origin: fingers stopping at 20 mm never touch.
+    for rate in [1000.0, -1000.0] {
+        let s = fast_hand(rate, 0.02);
+        let r = simulate(&s);
+        assert_eq!(r.evaluations, 0, "rate {rate}: {r:?}");
+        assert_eq!(r.final_pose, s.initial_pose, "rate {rate}");
+        assert_eq!(r.outcome, Outcome::Escaped, "rate {rate}");
+    }
+}
+
+#[test]
+fn a_rectangle_under_a_hand_turning_at_1000_rad_s_is_swept_out_as_at_moderate_rates() {
+    for rate in [100.0, 1000.0] {
+        let r = simulate(&fast_hand(rate, 0.005));
+        assert_eq!(r.outcome, Outcome::Escaped, "rate {rate}: {r:?}");
+        assert!(r.final_pose.translation().norm() > 0.01, "rate {rate}: {r:?}");
+    }
+}
+
+/// A non-convex T-shaped part (60 mm wide, a 20 × 12 mm stem) under the Fig. 7 hand: fingers meet
+/// its notches and corners.
+fn t_part() -> Scenario {
+    let t = Polygon::new(
+        [
+            (-0.03, 0.0),
+            (-0.01, 0.0),
+            (-0.01, -0.012),
+            (0.01, -0.012),
+            (0.01, 0.0),
+            (0.03, 0.0),
+            (0.03, 0.01),
+            (-0.03, 0.01),
+        ]
+        .map(|(x, y)| Vec2::new(x, y))
+        .to_vec(),
+    )
+    .unwrap();
+    Scenario { object: Object::new(Shape::Polygon(t)), ..fig7() }
+}
+
+/// A pose from which the projection onto the contacts pushed a clear finger into the T: finger 3 at
+/// a corner of the T's notch with two contacts, finger 2 pushing, and closing their drift of 1.4e-8 m
+/// (an ill-conditioned Gauss–Newton step) moved the pose by 6e-6 m and left finger 0, 5.5e-6 m clear
+/// before, 3.9e-7 m inside. An accepted step's projection must leave no finger inside.
+#[test]
+fn the_projection_onto_the_contacts_never_pushes_a_clear_finger_into_the_t_part() {
+    let s = t_part().with_initial_pose(Pose::new(-0.00848787973490054, -0.003850702671523774, -0.3881988464444862));
+    let mut steps = GapObserver::new(&s, false);
+    let r = simulate_observed(&s, &Params::default(), &mut steps);
+    assert!(steps.min_gap >= -1e-8 * s.dt / 1e-3 * 2.0, "min gap {:e} ({r:?})", steps.min_gap);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
 
@@ -222,12 +288,7 @@ proptest! {
         let base = match kind {
             0 => fig4(),
             1 => fig7(),
-            // A non-convex T-shaped part under the Fig. 7 hand: fingers meet its notches and corners.
-            _ => {
-                let t = Polygon::new([(-0.03, 0.0), (-0.01, 0.0), (-0.01, -0.012), (0.01, -0.012), (0.01, 0.0), (0.03, 0.0), (0.03, 0.01), (-0.03, 0.01)]
-                    .map(|(x, y)| Vec2::new(x, y)).to_vec()).unwrap();
-                Scenario { object: Object::new(Shape::Polygon(t)), ..fig7() }
-            }
+            _ => t_part(),
         };
         let s = base.with_initial_pose(Pose::new(x, y, theta));
         let (mut steps, mut dense) = (GapObserver::new(&s, false), GapObserver::new(&s, true));

@@ -16,10 +16,23 @@
 //! which sends a run to the general path ([`applies`]). Should a contact normal ever miss the centre
 //! by more than the pushing solver's rotation-free tolerance (a disc far from the origin, where the
 //! rounding of its contact point grows), the run is left to the general path too.
+//!
+//! The contacts and the velocity solve are in `solve`; the steps, events and projection here.
+//!
+//! # Why the same steps
+//!
+//! The general path's result is its error-controlled trajectory, accurate to the local tolerance
+//! (`dt × LOCAL_ERROR_RATE`, 1e-9 m at dt = 1e-3 s) and no better. Any other step sequence (a closed
+//! form for the two-contact phases, where the centre is the intersection of two circles about the
+//! fingers, or integration in the hand's turning frame) would land within that tolerance of it but
+//! not within the 1e-12 m this path promises. So the saving is in the cost of each step: a single
+//! contact's velocity in closed form, one hand phase per instant shared by every finger, no phase
+//! at all for a hand that does not turn, and no candidate active set solved twice.
 
 use super::*;
-use crate::pushing::{DUAL_TOLERANCE, INDEPENDENCE_TOLERANCE, PRIMAL_TOLERANCE};
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Vector2;
+
+mod solve;
 
 /// The disc's centre (the integrated state; its orientation never changes).
 type Centre = Vector2<f64>;
@@ -71,6 +84,8 @@ struct DiscRun<'a> {
     /// The object radius, the general path's characteristic length.
     length: f64,
     speed_bound: f64,
+    /// Whether the hand does not turn (a chuck at theta_dot = 0, or a linear hand).
+    still: bool,
     contacts: [DiscContact; MAX_FINGERS],
     count: usize,
     mode: u32,
@@ -100,6 +115,7 @@ impl<'a> DiscRun<'a> {
             // The general path's `radius + |centre of friction − centroid|`, both zero for a disc.
             length: radius + (Vec2::zeros() - Vec2::zeros()).norm(),
             speed_bound: s.motion.speed_bound(),
+            still: s.motion.angular_rate() == 0.0,
             contacts: [DiscContact::default(); MAX_FINGERS],
             count: 0,
             mode: 0,
@@ -114,6 +130,10 @@ impl<'a> DiscRun<'a> {
 
     /// See the general integrator's `phase_at`.
     fn phase_at(&self, t: f64) -> (f64, f64) {
+        if self.still {
+            // A hand that does not turn has the phase (0, 1) at every instant, to the last bit.
+            return (0.0, 1.0);
+        }
         let (last_bits, ls, lc) = self.last_phase.get();
         if last_bits == t.to_bits() {
             return (ls, lc);
@@ -123,7 +143,7 @@ impl<'a> DiscRun<'a> {
         let p = if bits == t.to_bits() {
             (s, c)
         } else if delta.abs() <= SMALL_PHASE {
-            let (sd, cd) = super::integrator::small_sin_cos(delta);
+            let (sd, cd) = small_sin_cos(delta);
             (s * cd + c * sd, c * cd - s * sd)
         } else {
             let p = self.motion.phase(t);
@@ -160,163 +180,6 @@ impl<'a> DiscRun<'a> {
         (0..self.fingers).fold(0, |m, j| if self.gap(j, c, t) <= self.reach { m | (1 << j) } else { m })
     }
 
-    /// The contacts of the fingers in `mode` (as `collect_contacts` and `finger_contacts` make them),
-    /// checking that each normal is rotation-free to the solver.
-    fn collect(&mut self, c: &Centre, t: f64, mode: u32) -> Result<(), NotRotationFree> {
-        self.count = 0;
-        let centre = *c;
-        let cof = Vec2::new(c.x, c.y);
-        for j in 0..self.fingers {
-            if mode & (1 << j) == 0 {
-                continue;
-            }
-            let (p, v) = self.finger(j, t);
-            let d = centre - p;
-            let dist = d.norm();
-            let gap = dist - self.radius - self.finger_radius;
-            let normal = if dist > 0.0 { d / dist } else { Vec2::x() };
-            let point = centre - normal * self.radius;
-            if crate::geometry::cross(point - cof, normal).abs() > ROTATION_FREE_TOLERANCE * self.length {
-                return Err(NotRotationFree);
-            }
-            self.contacts[self.count] = DiscContact { finger: j, normal, gap, b: normal.dot(&v) };
-            self.count += 1;
-        }
-        Ok(())
-    }
-
-    /// The disc's velocity with the current contact set: the pushing solver's answer for rotation-free
-    /// constraints (see `Solver::solve`: its closed form for one or two contacts, its Euclidean
-    /// minimum-norm point otherwise), with the same warm start.
-    fn velocity(&mut self, c: &Centre, t: f64) -> Result<Result<Centre, Squeezed>, NotRotationFree> {
-        self.collect(c, t, self.mode)?;
-        self.evaluations += 1;
-        let cs = &self.contacts[..self.count];
-        if cs.iter().all(|k| k.b <= 0.0) {
-            self.pushing_fingers = 0;
-            return Ok(Ok(Centre::zeros()));
-        }
-        let solved = if cs.len() <= 2 { self.planar_small() } else { self.min_norm_point() };
-        let Some((v, mask, multipliers)) = solved else { return Ok(Err(Squeezed)) };
-        self.warm_mask = mask;
-        // The forces are the multipliers over |v|; every other contact's force is zero.
-        let speed = v.norm();
-        self.pushing_fingers = multipliers
-            .iter()
-            .fold(0, |m, &(i, l)| if l / speed > 0.0 { m | (1 << self.contacts[i].finger) } else { m });
-        Ok(Ok(v))
-    }
-
-    /// `Solver::planar_small`: the candidate active sets of one or two constraints, warm one first.
-    /// Returns the velocity, the active set and the multipliers by contact position.
-    fn planar_small(&self) -> Option<(Centre, u32, Multipliers)> {
-        let cs = &self.contacts[..self.count];
-        let n = [cs[0].normal, cs.get(1).map_or(Vector2::zeros(), |c| c.normal)];
-        let tol = PRIMAL_TOLERANCE * cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
-        let feasible =
-            |v: &Vector2<f64>, skip: u32| (0..cs.len()).all(|j| skip & (1 << j) != 0 || n[j].dot(v) >= cs[j].b - tol);
-        let candidate = |mask: u32| -> Option<(Vector2<f64>, [f64; 2])> {
-            match mask {
-                1 | 2 => {
-                    let i = (mask >> 1) as usize;
-                    let g = n[i].norm_squared();
-                    if cs[i].b <= 0.0 || g == 0.0 {
-                        return None;
-                    }
-                    let lambda = cs[i].b / g;
-                    let v = n[i] * lambda;
-                    let mut l = [0.0; 2];
-                    l[i] = lambda;
-                    feasible(&v, mask).then_some((v, l))
-                }
-                3 if cs.len() == 2 => {
-                    let g = Matrix2::new(n[0].dot(&n[0]), n[0].dot(&n[1]), n[0].dot(&n[1]), n[1].dot(&n[1]));
-                    if g.determinant() <= INDEPENDENCE_TOLERANCE * g[(0, 0)] * g[(1, 1)] {
-                        return None;
-                    }
-                    let l = g.try_inverse()? * Vector2::new(cs[0].b, cs[1].b);
-                    let scale = l.abs().max().max(1e-300);
-                    if l.iter().any(|&x| x < -DUAL_TOLERANCE * scale) {
-                        return None;
-                    }
-                    Some((n[0] * l[0] + n[1] * l[1], [l[0].max(0.0), l[1].max(0.0)]))
-                }
-                _ => None,
-            }
-        };
-        let masks: &[u32] = if cs.len() == 1 { &[1] } else { &[1, 2, 3] };
-        let warm = [self.warm_mask].into_iter().filter(|w| masks.contains(w));
-        let (mask, (v, l)) = warm.chain(masks.iter().copied()).find_map(|mask| candidate(mask).map(|c| (mask, c)))?;
-        Some((v, mask, [(0, l[0]), (1, l[1])]))
-    }
-
-    /// The pushing solver's `min_norm_point` on rotation-free rows: active sets of one or two
-    /// constraints (the hint first, then by size and mask), the first that satisfies the KKT
-    /// conditions. Three rows in the plane are dependent, so no set of three is ever accepted.
-    fn min_norm_point(&self) -> Option<(Centre, u32, Multipliers)> {
-        let cs = &self.contacts[..self.count];
-        let m = cs.len();
-        let b_scale = cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
-        let tol = PRIMAL_TOLERANCE * b_scale;
-        let check = |mask: u32| -> Option<(Centre, Multipliers)> {
-            let (i0, i1) = match mask.count_ones() {
-                1 => (mask.trailing_zeros() as usize, None),
-                2 => {
-                    let i0 = mask.trailing_zeros() as usize;
-                    (i0, Some((mask & !(1 << i0)).trailing_zeros() as usize))
-                }
-                _ => return None,
-            };
-            let (l0, l1) = match i1 {
-                None => {
-                    let g = cs[i0].normal.norm_squared();
-                    if g.is_nan() || g <= 0.0 {
-                        return None;
-                    }
-                    (cs[i0].b / g, 0.0)
-                }
-                Some(i1) => {
-                    let (r0, r1) = (cs[i0].normal, cs[i1].normal);
-                    let g = Matrix2::new(r0.dot(&r0), r0.dot(&r1), r0.dot(&r1), r1.dot(&r1));
-                    if g.determinant() <= INDEPENDENCE_TOLERANCE * g[(0, 0)] * g[(1, 1)] {
-                        return None;
-                    }
-                    let x = g.try_inverse()? * Vector2::new(cs[i0].b, cs[i1].b);
-                    (x[0], x[1])
-                }
-            };
-            let lambda_scale =
-                [l0, l1][..mask.count_ones() as usize].iter().fold(1e-300_f64, |acc, l| acc.max(l.abs()));
-            if [l0, l1][..mask.count_ones() as usize].iter().any(|&l| l < -DUAL_TOLERANCE * lambda_scale) {
-                return None;
-            }
-            let mut q = Centre::zeros() + cs[i0].normal * l0;
-            if let Some(i1) = i1 {
-                q += cs[i1].normal * l1;
-            }
-            if !(0..m).all(|j| mask & (1 << j) != 0 || cs[j].b - cs[j].normal.dot(&q) <= tol) {
-                return None;
-            }
-            Some((q, [(i0, l0.max(0.0)), (i1.unwrap_or(i0), if i1.is_some() { l1.max(0.0) } else { 0.0 })]))
-        };
-        let hint = self.warm_mask;
-        if hint != 0 && hint < (1 << m) {
-            if let Some((q, l)) = check(hint) {
-                return Some((q, hint, l));
-            }
-        }
-        for size in 1..=2u32 {
-            for mask in 1u32..(1 << m) {
-                if mask.count_ones() == size && mask != hint {
-                    if let Some((q, l)) = check(mask) {
-                        return Some((q, mask, l));
-                    }
-                }
-            }
-        }
-        None
-    }
-
     fn run_from(mut self, initial_pose: Pose) -> Result<SimResult, NotRotationFree> {
         let theta = initial_pose.theta;
         let start = initial_pose.transform_point(Vec2::zeros());
@@ -339,18 +202,22 @@ impl<'a> DiscRun<'a> {
             }
             if self.mode == 0 {
                 match self.next_contact_static(&y, t) {
-                    None => {
+                    FreeFlight::Clear => {
                         t = self.t_end;
                         break End::Finished;
                     }
-                    Some((tc, j)) => {
+                    FreeFlight::Paused(tc) => {
+                        t = tc;
+                        self.steps += 1;
+                    }
+                    FreeFlight::Touch(tc, j) => {
                         t = tc;
                         self.mode = self.mode_at(&y, t) | (1 << j);
                         k1 = None;
                         self.steps += 1;
-                        continue;
                     }
                 }
+                continue;
             }
             self.anchor_phase(t);
             let f1 = match k1 {
@@ -571,7 +438,7 @@ impl<'a> DiscRun<'a> {
 
     /// The general path's `next_contact_static`: conservative advancement of the fingers to the disc
     /// at rest.
-    fn next_contact_static(&self, y: &Centre, t0: f64) -> Option<(f64, usize)> {
+    fn next_contact_static(&self, y: &Centre, t0: f64) -> FreeFlight {
         let pose = Pose::new(y.x, y.y, 0.0);
         let shape = &self.s.object.shape;
         let mut t = t0;
@@ -582,16 +449,16 @@ impl<'a> DiscRun<'a> {
                 let (p, v) = self.finger(j, t);
                 let (gap, safe) = free_flight(shape, &pose, p, v, speed, accel, self.finger_radius);
                 if gap <= self.reach {
-                    return Some((t, j));
+                    return FreeFlight::Touch(t, j);
                 }
                 step = step.min(safe);
             }
             if t >= self.t_end {
-                return None;
+                return FreeFlight::Clear;
             }
             t = (t + step).min(self.t_end);
         }
-        Some((t, (0..self.fingers).min_by(|&a, &b| self.gap(a, y, t).total_cmp(&self.gap(b, y, t)))?))
+        FreeFlight::Paused(t)
     }
 
     /// The general integrator's `project` for rotation-free rows.
