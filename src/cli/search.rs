@@ -2,9 +2,9 @@
 
 use super::{Failure, Progress, print_json, read_document};
 use crate::plot::{RegionFigure, region_figure, search_figure};
-use crate::spec::{SearchResultDoc, certify_optimum, parse_search_spec};
+use crate::spec::{parse_search_spec, solve_search};
 use anyhow::Context;
-use grasplab_search::search::{self, robustness_lattice};
+use grasplab_search::search::robustness_lattice;
 use grasplab_search::{Control, Method, evaluate};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -28,7 +28,7 @@ pub fn run(args: &Args) -> Result<(), Failure> {
         (super::plot_format(&args.plot_progress)?, super::plot_format(&args.plot_strategy)?);
     let spec = parse_search_spec(&read_document(&args.spec)?)?;
     let started = Instant::now();
-    let mut search = spec.search();
+    let search = spec.search();
     super::log(&format!(
         "search: {} strategies, {} pre-checked infeasible, {} R_a points, method {} (prepared in {:.3} s)",
         search.strategies().len(),
@@ -40,33 +40,26 @@ pub fn run(args: &Args) -> Result<(), Failure> {
     let progress = Progress::new("search", spec.max_trials as u64)?;
     let control = Control { cancel: progress.cancel_flag(), progress: &|_, _| {} };
     let clock = || started.elapsed().as_secs_f64();
-    search::run(&mut search, &control, &clock, &mut |s| {
+    let solved = solve_search(&spec, search, &control, &clock, &mut |s| {
         progress.update(s.trials().len() as u64, spec.max_trials as u64)
     })
     .map_err(|_| progress.cancelled())?;
     progress.finish();
-    let certificate = if spec.certify {
-        let certifying = Instant::now();
-        let c = certify_optimum(&spec, &search, &control).map_err(|_| progress.cancelled())?;
-        if let Some(c) = &c {
-            super::log(&format!(
-                "certificate: the optimum's R_g ({} points, {} permissible), {} points re-simulated at dt/2, {} changed, \
-                 {} unconverged, R_a {}covered, {} simulations in {:.3} s",
-                c.total,
-                c.permissible,
-                c.region.checked,
-                c.region.changed,
-                c.region.unconverged,
-                if c.ra_covered { "" } else { "not " },
-                c.simulations,
-                certifying.elapsed().as_secs_f64()
-            ));
-        }
-        c
-    } else {
-        None
-    };
-    let doc = SearchResultDoc::new(&search).with_warnings(&spec.warnings).with_certificate(certificate);
+    let (search, doc) = (solved.search, solved.doc);
+    if let Some(c) = &doc.certificate {
+        super::log(&format!(
+            "certificate: the optimum's R_g ({} points, {} permissible), {} points re-simulated at dt/2, {} changed, \
+             {} unconverged, R_a {}covered, {} simulations in {:.3} s",
+            c.total,
+            c.permissible,
+            c.region.checked,
+            c.region.changed,
+            c.region.unconverged,
+            if c.ra_covered { "" } else { "not " },
+            c.simulations,
+            solved.certify_seconds
+        ));
+    }
     super::log(&format!(
         "search: {} trials, {} simulations in {:.3} s; optimum {}",
         doc.trials.len(),

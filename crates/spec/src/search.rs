@@ -651,6 +651,35 @@ pub struct SearchCertificateDoc {
     pub region: super::CertificateDoc,
 }
 
+/// A search run to its end by [`solve_search`].
+#[derive(Debug)]
+pub struct SolvedSearch {
+    /// The search in its final state (its trials, its optimum).
+    pub search: Search,
+    /// Its result document, with the spec's warnings and the optimum's certificate.
+    pub doc: SearchResultDoc,
+    /// How long the certificate took by the caller's clock (s; 0 without `certify`).
+    pub certify_seconds: f64,
+}
+
+/// Runs a prepared search of `spec` (from [`SearchSpec::search`]) to its end, certifies its
+/// optimum when the spec asks for it, and makes its result document: the one use case behind
+/// `grasplab search` and the Python package's `search`. `observe` sees the search after each trial.
+pub fn solve_search(
+    spec: &SearchSpec,
+    mut search: Search,
+    control: &grasplab_search::Control<'_>,
+    clock: &(dyn Fn() -> f64 + Sync),
+    observe: &mut dyn FnMut(&Search),
+) -> Result<SolvedSearch, grasplab_search::Cancelled> {
+    grasplab_search::search::run(&mut search, control, clock, observe)?;
+    let certifying = clock();
+    let certificate = if spec.certify { certify_optimum(spec, &search, control)? } else { None };
+    let certify_seconds = if spec.certify { clock() - certifying } else { 0.0 };
+    let doc = SearchResultDoc::new(&search).with_warnings(&spec.warnings).with_certificate(certificate);
+    Ok(SolvedSearch { search, doc, certify_seconds })
+}
+
 /// Evaluates the optimum's R_g on its robustness lattice and certifies its time step with R_a's
 /// points: the one use case behind `certify` in `grasplab search` and the service's certify unit.
 /// `None` without an optimum.
