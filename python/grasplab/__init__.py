@@ -46,6 +46,7 @@ __all__ = [
     "search",
     "calibrate",
     "design",
+    "outcomes_csv",
     "InvalidDocument",
     "ComputationError",
     "SimulationResult",

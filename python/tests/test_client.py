@@ -58,7 +58,8 @@ def test_a_search_jobs_trials_page_through_to_the_results_trials(client):
 
 
 def test_a_cancelled_job_raises_job_failed_when_waited_for(client):
-    job = client.region(region_spec(step=0.0005, half=0.03))
+    # 251,001 lattice points: seconds of work, so the cancel arrives while it runs.
+    job = client.region(region_spec(step=0.0002, half=0.05))
     job.cancel()
     with pytest.raises(grasplab.JobFailed) as e:
         job.wait(poll=0.1, timeout=60)
