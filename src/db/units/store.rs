@@ -53,7 +53,7 @@ async fn commit(db: &Db, mut tx: Tx) -> Result<Stored, DbError> {
 
 /// Stores a trial unit's answer (JSON) on the unit: the search's planner takes it over as a trial
 /// when the search asks for it ([`trial_answers`]). A certify unit's certificate is stored the same
-/// way, and read back by [`results`].
+/// way, and read back by [`results`](super::results).
 pub async fn store_trial(db: &Db, unit: &Unit, answer: &str, simulations: i64) -> Result<Stored, DbError> {
     let mut tx = match fence(db, unit, Some(answer), simulations).await? {
         Ok(tx) => tx,

@@ -1,7 +1,7 @@
 //! One hand for a family of parts: among candidate hands, the one whose optimal robust strategies give
 //! the shortest weighted cycle time `sum_p w_p T_p`, with a certificate that no candidate beats it.
 //!
-//! A design is an ask/tell planner over units of work, like [`Search`] over trials: [`Design::ask`]
+//! A design is an ask/tell planner over units of work, like [`Search`](crate::search::Search) over trials: [`Design::ask`]
 //! names the next (hand, part) search with a time limit ([`Task`]), or a tied strategy's R_g to measure;
 //! [`Design::tell_search`] and [`Design::tell_robustness`] take the answers, which [`solve_part`] and
 //! [`crate::search::simulate_robustness`] compute (or a worker elsewhere: every unit is independent
