@@ -329,14 +329,13 @@ pub(super) async fn part_robustness(run: UnitRun<'_>) -> Result<(Output, u64), F
     let search_spec = pair(&spec, hand, part)?.clone();
     let answer = jobs
         .compute(move || {
-            let search = search_spec.search();
-            let Some(st) = search.strategies().get(strategy) else {
-                return Err(Failure::Job("a corrupt unit: no such strategy".into()));
-            };
+            // The one strategy, not the whole search: preparing every strategy of a polygon part
+            // costs a simulation each.
+            let problem = &search_spec.problem;
+            let st = super::search::measurable_strategy(problem, strategy)?;
             let control = Control { cancel: &cancel, progress: &|_, _| {} };
-            let (measure, simulations) =
-                simulate_robustness(search.problem(), st, &control).map_err(|_| Failure::Stopped)?;
-            Ok(RobustnessAnswer { measure, simulations })
+            let (measure, simulations) = simulate_robustness(problem, &st, &control).map_err(|_| Failure::Stopped)?;
+            Ok::<_, Failure>(RobustnessAnswer { measure, simulations })
         })
         .await
         .map_err(|e| Failure::Job(format!("{e:#}")))??;
@@ -355,31 +354,11 @@ pub(super) async fn part_optimum(run: UnitRun<'_>) -> Result<(Output, u64), Fail
     let search_spec = pair(&spec, hand, part)?.clone();
     let job_id = unit.job_id.clone();
     let grid = jobs
-        .compute(move || {
-            let (scenario, lattice) = optimum_lattice(&search_spec, strategy)?;
-            let control = Control { cancel: &cancel, progress: &|_, _| {} };
-            let region = grasplab_search::evaluate(&scenario, &lattice, grasplab_search::Method::Full, &control)
-                .map_err(|_| Failure::Stopped)?;
-            Ok::<_, Failure>(super::grid_row(&job_id, part as i64, &region))
-        })
+        .compute(move || super::search::strategy_grid(&search_spec.problem, strategy, &job_id, part as i64, &cancel))
         .await
         .map_err(|e| Failure::Job(format!("{e:#}")))??;
     let ran = grid.simulations as u64;
     Ok((Output::Optimum(grid), ran))
-}
-
-/// The scenario of strategy `strategy` of a pair and the lattice its R_g is measured on.
-pub(crate) fn optimum_lattice(
-    spec: &crate::spec::SearchSpec,
-    strategy: usize,
-) -> Result<(grasplab_sim::grasp::Scenario, grasplab_search::Lattice), Failure> {
-    if strategy >= spec.problem.space.len() {
-        return Err(Failure::Job("a corrupt unit: no such strategy".into()));
-    }
-    let st = grasplab_search::search::build_strategy(&spec.problem, strategy);
-    let scenario = st.scenario.ok_or(Failure::Job("an invalid strategy was measured".into()))?;
-    let lattice = grasplab_search::search::robustness_lattice(&spec.problem, &scenario);
-    Ok((scenario, lattice))
 }
 
 /// The search spec of (hand, part), or why the unit is corrupt.

@@ -405,23 +405,46 @@ async fn whole_region(run: UnitRun<'_>) -> Result<(crate::db::grids::GridRow, u6
     let spec = run.spec::<SearchSpec>().await?;
     let UnitRun { jobs, unit, cancel, .. } = run;
     let strategy = unit.seq as usize;
-    if strategy >= spec.problem.space.len() {
-        return Err(Failure::Job("a corrupt unit: no such strategy".into()));
-    }
     let job_id = unit.job_id.clone();
     let grid = jobs
-        .compute(move || {
-            let st = build_strategy(&spec.problem, strategy);
-            let scenario = st.scenario.as_ref().ok_or(Failure::Job("an invalid strategy was measured".into()))?;
-            let lattice = robustness_lattice(&spec.problem, scenario);
-            let control = Control { cancel: &cancel, progress: &|_, _| {} };
-            let region = evaluate(scenario, &lattice, Method::Full, &control).map_err(|_| Failure::Stopped)?;
-            Ok::<_, Failure>(grid_row(&job_id, strategy as i64, &region))
-        })
+        .compute(move || strategy_grid(&spec.problem, strategy, &job_id, strategy as i64, &cancel))
         .await
         .map_err(|e| Failure::Job(format!("{e:#}")))??;
     let ran = grid.simulations as u64;
     Ok((grid, ran))
+}
+
+/// The whole R_g of strategy `strategy` of `problem` on its robustness lattice, as the grid numbered
+/// `seq` of job `job_id`: a search's tie-break or optimum, or a design part's figure.
+pub(super) fn strategy_grid(
+    problem: &grasplab_search::search::Problem,
+    strategy: usize,
+    job_id: &str,
+    seq: i64,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<crate::db::grids::GridRow, Failure> {
+    let st = measurable_strategy(problem, strategy)?;
+    let scenario = st.scenario.as_ref().expect("a measurable strategy has a scenario");
+    let lattice = robustness_lattice(problem, scenario);
+    let control = Control { cancel, progress: &|_, _| {} };
+    let region = evaluate(scenario, &lattice, Method::Full, &control).map_err(|_| Failure::Stopped)?;
+    Ok(grid_row(job_id, seq, &region))
+}
+
+/// Strategy `strategy` of `problem`, which has a scenario whose R_g can be measured, or why a unit
+/// naming it is corrupt.
+pub(super) fn measurable_strategy(
+    problem: &grasplab_search::search::Problem,
+    strategy: usize,
+) -> Result<grasplab_search::search::Strategy, Failure> {
+    if strategy >= problem.space.len() {
+        return Err(Failure::Job("a corrupt unit: no such strategy".into()));
+    }
+    let st = build_strategy(problem, strategy);
+    match st.scenario {
+        Some(_) => Ok(st),
+        None => Err(Failure::Job("an invalid strategy was measured".into())),
+    }
 }
 
 /// Certifies the time step of a search's optimum: its R_g and R_a coverage at converged outcomes.
