@@ -140,10 +140,7 @@ pub async fn part_strategy_plot(
     Query(q): Query<PlotQuery>,
 ) -> Result<Image, ApiError> {
     let axum::extract::Path((raw, part)) = path.map_err(|e| ApiError::BadRequest(e.body_text()))?;
-    let id = match uuid::Uuid::parse_str(&raw) {
-        Ok(u) => u.hyphenated().to_string(),
-        Err(_) => return Err(ApiError::NotFound(format!("no resource with id {}", super::error::echo(&raw)))),
-    };
+    let id = super::extract::resource_id(&raw)?;
     let job = load(&state, JobKind::Design, &id).await?;
     let result = parse_json(&job.result)
         .ok_or_else(|| ApiError::Conflict(format!("design job {id} has no result yet (it is {})", job.status)))?;

@@ -125,9 +125,15 @@ impl<S: Send + Sync> FromRequestParts<S> for Id {
         let axum::extract::Path(raw) = axum::extract::Path::<String>::from_request_parts(parts, state)
             .await
             .map_err(|e| ApiError::BadRequest(e.body_text()))?;
-        match uuid::Uuid::parse_str(&raw) {
-            Ok(u) => Ok(Id(u.hyphenated().to_string())),
-            Err(_) => Err(ApiError::NotFound(format!("no resource with id {}", super::error::echo(&raw)))),
-        }
+        resource_id(&raw).map(Id)
+    }
+}
+
+/// A resource id from a path segment, in its canonical form; one that is not a UUID names no resource
+/// (404).
+pub fn resource_id(raw: &str) -> Result<String, ApiError> {
+    match uuid::Uuid::parse_str(raw) {
+        Ok(u) => Ok(u.hyphenated().to_string()),
+        Err(_) => Err(ApiError::NotFound(format!("no resource with id {}", super::error::echo(raw)))),
     }
 }
