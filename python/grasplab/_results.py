@@ -199,7 +199,7 @@ class SearchResult(_Result):
 
     @property
     def certified(self) -> bool:
-        """Whether the optimum's time step was certified."""
+        """Whether no untried strategy can beat the optimum."""
         return self._doc["certified"]
 
 
