@@ -53,7 +53,9 @@ fn design_summary(j: Job) -> DesignJobDoc {
 }
 
 /// Queues a design job (a DesignSpec, optionally with `name`); the shared space may be named by
-/// `space_id`, and each part's object, error region or space by `object_id`, `ra_id`, `space_id`.
+/// `space_id`, each part's object, error region or space by `object_id`, `ra_id`, `space_id`, a part
+/// on its calibrated feet by the `calibration_id` of a centre-of-pressure calibration, and an entry of
+/// `hands.friction` by `{"calibration_id"}` of a fingertip-friction calibration.
 #[utoipa::path(post, path = "/api/designs", tag = "designs", request_body = DesignSpecDoc,
     params(("Idempotency-Key" = Option<String>, Header, description = "The same key makes one job; reused with a different request, 409")),
     responses((status = 202, description = "Queued; Location names the job", body = JobAccepted),
@@ -68,6 +70,7 @@ pub async fn create_design(
     let name = take_name(&mut body)?;
     super::refs::resolve(&state.db, &mut body).await?;
     super::refs::resolve_parts(&state.db, &mut body).await?;
+    super::refs::resolve_calibrations(&state.db, &mut body).await?;
     let doc: DesignSpecDoc = from_value(body)?;
     enqueue(&state, Submission::design(&doc, budget(&state))?, name, key).await
 }

@@ -1,9 +1,13 @@
 //! References to stored specifications inside documents: `object_id`, `hand_id` (fingers and motion),
 //! `ra_id` and `space_id` stand for the stored document, which is inserted in their place before the
-//! document is validated.
+//! document is validated. A design may also name completed calibration jobs: a part's
+//! `calibration_id` stands for the calibrated part, an entry `{"calibration_id"}` of
+//! `/hands/friction` for the fitted fingertip friction.
 
 use super::error::ApiError;
+use crate::db::jobs::{self as jobs_db, JobKind, JobStatus};
 use crate::db::{Db, specs};
+use crate::spec::{CalibrationJobDoc, CalibrationResultDoc};
 
 /// The references a document may hold: (field, stored kind, the fields it stands for).
 const REFERENCES: [(&str, &str, &[&str]); 4] = [
@@ -27,6 +31,72 @@ pub async fn resolve_parts(db: &Db, doc: &mut serde_json::Value) -> Result<(), A
         resolve_at(db, part, &format!("/parts/{k}")).await?;
     }
     Ok(())
+}
+
+/// Replaces a design's references to completed calibration jobs by what they fitted: each part's
+/// `calibration_id` by its `object` and `support` (the feet loaded at the fitted centre of pressure),
+/// each `{"calibration_id": id}` entry of `/hands/friction` by the fitted mu_c. The stored design then
+/// holds the values it was computed with, whatever later happens to the calibration.
+pub async fn resolve_calibrations(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiError> {
+    if let Some(parts) = doc.get_mut("parts").and_then(serde_json::Value::as_array_mut) {
+        for (k, part) in parts.iter_mut().enumerate() {
+            let Some(map) = part.as_object_mut() else { continue };
+            let Some(reference) = map.remove("calibration_id") else { continue };
+            let pointer = format!("/parts/{k}/calibration_id");
+            let (spec, result) = calibration(db, &reference, &pointer).await?;
+            let (object, support) = spec.calibrated_part(&result).map_err(|m| ApiError::field(&pointer, m))?;
+            for (field, value) in
+                [("object", serde_json::to_value(object)?), ("support", serde_json::to_value(support)?)]
+            {
+                if map.contains_key(field) {
+                    return Err(ApiError::field(
+                        format!("/parts/{k}/{field}"),
+                        format!("is given both here and by {pointer}"),
+                    ));
+                }
+                map.insert(field.to_string(), value);
+            }
+        }
+    }
+    let frictions = doc.pointer_mut("/hands/friction").and_then(serde_json::Value::as_array_mut);
+    for (i, entry) in frictions.into_iter().flatten().enumerate() {
+        let Some(reference) = entry.as_object_mut().and_then(|m| m.remove("calibration_id")) else { continue };
+        let pointer = format!("/hands/friction/{i}/calibration_id");
+        if !entry.as_object().is_some_and(serde_json::Map::is_empty) {
+            return Err(ApiError::field(format!("/hands/friction/{i}"), "holds a calibration_id and nothing else"));
+        }
+        let (_, result) = calibration(db, &reference, &pointer).await?;
+        let mu = CalibrationJobDoc::fitted_friction(&result).map_err(|m| ApiError::field(&pointer, m))?;
+        *entry = serde_json::json!(mu);
+    }
+    Ok(())
+}
+
+/// The stored spec and result of the completed calibration job `reference` names (at `pointer`).
+async fn calibration(
+    db: &Db,
+    reference: &serde_json::Value,
+    pointer: &str,
+) -> Result<(CalibrationJobDoc, CalibrationResultDoc), ApiError> {
+    let Some(id) = reference.as_str().and_then(|s| uuid::Uuid::parse_str(s).ok()) else {
+        return Err(ApiError::field(pointer, "must be the id (a UUID) of a calibration job"));
+    };
+    let id = id.hyphenated().to_string();
+    let Some(job) = jobs_db::get(db, JobKind::Calibration, &id).await? else {
+        return Err(ApiError::field(pointer, "no calibration job with this id"));
+    };
+    let result = match (&job.status, &job.result) {
+        (JobStatus::Completed, Some(text)) => serde_json::from_str(text)?,
+        (status, _) => {
+            return Err(ApiError::field(
+                pointer,
+                format!(
+                    "names calibration job {id}, which is {status}: only a completed calibration has fitted values"
+                ),
+            ));
+        }
+    };
+    Ok((serde_json::from_str(&job.spec)?, result))
 }
 
 /// [`resolve`] on the document at `at` inside the request's body (for the errors' pointers).

@@ -99,7 +99,7 @@ fn grasplab_calibrate_names_the_field_of_a_bad_document() {
 }
 
 /// A CalibrationSpec of Table I (a) over `trials`.
-fn calibration_spec(trials: &[Value], steps: usize) -> Value {
+pub(crate) fn calibration_spec(trials: &[Value], steps: usize) -> Value {
     let mut spec = setup();
     spec["bench"] = json!(trials);
     spec["fit"] = json!({"finger_friction": {"min": 0.0, "max": 1.0, "steps": steps}});
@@ -277,11 +277,14 @@ async fn regions_and_searches_over_a_model_set_hold_for_every_model_through_the_
     }
 }
 
-#[test]
-fn grasplab_calibrate_fits_the_centre_of_pressure_of_a_part_on_three_feet() {
-    // Trials made by the simulator with the disc's weight 2 mm right of its feet's centroid: the
-    // document's equal loads are the "before" model, the fitted centre of pressure the "after".
-    let feet = json!([[-0.006, -0.004, 1], [0.006, -0.004, 1], [0.0, 0.006, 1]]);
+/// The three feet of equal loads of [`off_centre_trials`]' document (centroid (0, -2/3) mm).
+pub(crate) fn equal_feet() -> Value {
+    json!([[-0.006, -0.004, 1], [0.006, -0.004, 1], [0.0, 0.006, 1]])
+}
+
+/// Bench trials made by the simulator with Table I (a)'s disc on [`equal_feet`] but its weight 2 mm
+/// right of their centroid, on a 2 mm grid over ±16 mm (interference poses left out).
+pub(crate) fn off_centre_trials() -> Vec<Value> {
     let mut truth = example("table1-a.json");
     truth["grid"] = json!({"x": [-0.016, 0.016], "y": [-0.016, 0.016], "step": 0.002});
     truth.as_object_mut().unwrap().remove("ra");
@@ -298,10 +301,22 @@ fn grasplab_calibrate_fits_the_centre_of_pressure_of_a_part_on_three_feet() {
             }
         }
     }
+    bench
+}
+
+/// A CalibrationSpec of the centre of pressure along X over [`off_centre_trials`].
+pub(crate) fn pressure_centre_spec() -> Value {
     let mut spec = setup();
-    spec["support"] = json!({"pressure": {"kind": "points", "points": feet}});
-    spec["bench"] = json!(bench);
+    spec["support"] = json!({"pressure": {"kind": "points", "points": equal_feet()}});
+    spec["bench"] = json!(off_centre_trials());
     spec["fit"] = json!({"pressure_centre_x": {"min": -0.0035, "max": 0.0035, "steps": 15}});
+    spec
+}
+
+#[test]
+fn grasplab_calibrate_fits_the_centre_of_pressure_of_a_part_on_three_feet() {
+    // The document's equal loads are the "before" model, the fitted centre of pressure the "after".
+    let mut spec = pressure_centre_spec();
     let (code, r, err) = grasplab(&["calibrate", "-"], &spec);
     assert_eq!(code, 0, "{err}");
     let x = r["parameters"]["pressure_centre_x"].as_f64().unwrap();

@@ -106,6 +106,96 @@ async fn a_design_part_may_name_a_stored_object(db: Database) {
     assert_eq!(body["errors"][0]["pointer"], "/parts/1/object_id", "{body}");
 }
 
+/// Two parts on a chuck of three 5 mm fingers: `washer` is a stand-in for the calibrated disc, and the
+/// second friction candidate for a calibrated fingertip.
+fn calibrated_family(centre_calibration: &Value, friction_calibration: &Value) -> Value {
+    let ra = json!({"shape": "disc", "center": [0.0, 0.0], "radius": 0.003});
+    let mut doc = family();
+    doc["parts"] = json!([
+        {"name": "washer", "calibration_id": centre_calibration, "ra": ra, "weight": 2},
+        {"name": "pin", "object": {"shape": "disc", "radius": 0.006}, "ra": ra},
+    ]);
+    doc["hands"] = json!({"kind": "chuck", "fingers": [3], "finger_radius": [0.005],
+                          "friction": [0.0, {"calibration_id": friction_calibration}]});
+    doc
+}
+
+async fn a_design_builds_on_calibrations_a_part_on_its_calibrated_feet_and_a_calibrated_fingertip(db: Database) {
+    use super::calibration::{calibration_spec, equal_feet, hidden_friction_trials, pressure_centre_spec};
+    let mut c = config(&db.url());
+    c.units.workers = 2;
+    let server = Server::start_with(c).await;
+    let centre = server.submit("calibrations", &pressure_centre_spec()).await;
+    let friction = server.submit("calibrations", &calibration_spec(&hidden_friction_trials(0.3, 20), 15)).await;
+    let calibrated = |id: &str| format!("/api/calibrations/{id}");
+    let centre_job = server.wait_done(&calibrated(&centre), Duration::from_secs(600)).await;
+    let friction_job = server.wait_done(&calibrated(&friction), Duration::from_secs(600)).await;
+    assert_eq!((&centre_job["status"], &friction_job["status"]), (&json!("completed"), &json!("completed")));
+    let fitted_x = centre_job["result"]["parameters"]["pressure_centre_x"].as_f64().unwrap();
+    let fitted_mu = &friction_job["result"]["parameters"]["finger_friction"];
+
+    let (_, job) = server.completed("designs", &calibrated_family(&json!(centre), &json!(friction))).await;
+    // The stored design holds the values it was computed with: the calibration's disc, its feet
+    // loaded at the fitted centre of pressure (the other coordinate as the trials had it), and the
+    // fitted friction as the second candidate fingertip.
+    let spec = &job["spec"];
+    let washer = &spec["parts"][0];
+    assert_eq!(washer["object"], centre_job["spec"]["groups"][0]["object"], "{spec}");
+    let points = washer["support"]["pressure"]["points"].as_array().unwrap();
+    let feet = equal_feet();
+    let mut centre_of_pressure = [0.0; 2];
+    let mut total = 0.0;
+    for (k, point) in points.iter().enumerate() {
+        let [x, y, w] = [0, 1, 2].map(|i| point[i].as_f64().unwrap());
+        assert_eq!([point[0].clone(), point[1].clone()], [feet[k][0].clone(), feet[k][1].clone()], "the feet stay put");
+        assert!(w > 0.0, "{points:?}");
+        centre_of_pressure = [centre_of_pressure[0] + w * x, centre_of_pressure[1] + w * y];
+        total += w;
+    }
+    assert!((total - 1.0).abs() < 1e-12, "the loads carry the whole weight: {total}");
+    assert!((centre_of_pressure[0] - fitted_x).abs() < 1e-12, "{centre_of_pressure:?} against x = {fitted_x}");
+    assert!((centre_of_pressure[1] - (-0.002 / 3.0)).abs() < 1e-12, "{centre_of_pressure:?}");
+    assert_eq!(spec["hands"]["friction"], json!([0.0, fitted_mu]), "{spec}");
+    assert!(spec["parts"][0].get("calibration_id").is_none(), "{spec}");
+    // Designed as the command line designs the document with the values written out.
+    assert_eq!(job["result"], command_line_design(spec), "the calibrated values are the ones computed with");
+    assert_eq!(job["result"]["candidates"].as_array().unwrap().len(), 2);
+
+    // Each kind of calibration says something about one thing only, and only once it is fitted.
+    let cases = [
+        (calibrated_family(&json!(friction), &json!(friction)), "/parts/0/calibration_id", "belongs to the hand"),
+        (calibrated_family(&json!(centre), &json!(centre)), "/hands/friction/1/calibration_id", "belongs to the part"),
+        (
+            calibrated_family(&json!("00000000-0000-4000-8000-000000000000"), &json!(friction)),
+            "/parts/0/calibration_id",
+            "no calibration job",
+        ),
+        (
+            {
+                let mut both = calibrated_family(&json!(centre), &json!(friction));
+                both["parts"][0]["object"] = json!({"shape": "disc", "radius": 0.01});
+                both
+            },
+            "/parts/0/object",
+            "given both here and by /parts/0/calibration_id",
+        ),
+    ];
+    for (doc, pointer, message) in cases {
+        let (status, body) = server.post_json("/api/designs", &doc).await;
+        assert_eq!(status, 422, "{body}");
+        assert_eq!(body["errors"][0]["pointer"], pointer, "{body}");
+        assert!(body["errors"][0]["message"].as_str().unwrap().contains(message), "{body}");
+    }
+    // A calibration that has not finished has no fitted value to lend.
+    let pending = server.submit("calibrations", &calibration_spec(&hidden_friction_trials(0.3, 20), 401)).await;
+    let (status, _) = server.post_json(&format!("/api/calibrations/{pending}/cancel"), &json!(null)).await;
+    assert_eq!(status, 202);
+    let (status, body) = server.post_json("/api/designs", &calibrated_family(&json!(centre), &json!(pending))).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["errors"][0]["pointer"], "/hands/friction/1/calibration_id", "{body}");
+    assert!(body["errors"][0]["message"].as_str().unwrap().contains("only a completed calibration"), "{body}");
+}
+
 async fn a_stored_result_that_does_not_decode_is_a_server_error_never_a_job_without_a_result(db: Database) {
     let server = one_worker(&db).await;
     let (id, _) = server.completed("designs", &family()).await;
@@ -129,6 +219,7 @@ on_both_backends!(
     two_workers_sharing_a_design_find_the_command_lines_best_hand_total_and_optima,
     an_empty_or_degenerate_family_is_a_422_naming_each_field,
     a_design_part_may_name_a_stored_object,
+    a_design_builds_on_calibrations_a_part_on_its_calibrated_feet_and_a_calibrated_fingertip,
 );
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

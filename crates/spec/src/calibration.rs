@@ -431,3 +431,54 @@ impl CalibrationJobSpec {
         doc.validate()
     }
 }
+
+/// What a completed calibration lends to a design: its part (a fitted centre of pressure) or its
+/// fingertips (a fitted friction). The lead group's setup is the one the fit describes.
+impl CalibrationJobDoc {
+    /// The part the trials were made with, as a design part takes it: the first group's object on its
+    /// support, the support's three feet loaded so that their centre of pressure is the fitted one.
+    /// `Err` is the message for the reference's pointer: a fitted fingertip friction describes the
+    /// fingertips, not the part.
+    pub fn calibrated_part(
+        &self,
+        result: &CalibrationResultDoc,
+    ) -> Result<(super::ObjectDoc, super::SupportDoc), String> {
+        let group = self.groups.first().ok_or("names a calibration without trials")?;
+        let (axis, value) = match (result.parameters.pressure_centre_x, result.parameters.pressure_centre_y) {
+            (Some(x), _) => (0, x),
+            (None, Some(y)) => (1, y),
+            (None, None) => {
+                return Err("names a calibration of the fingertip friction, which belongs to the hand: \
+                            give it as an entry {\"calibration_id\": ..} of /hands/friction"
+                    .into());
+            }
+        };
+        let mut support = group.support.clone().unwrap_or_default();
+        let points = support.pressure.as_mut().and_then(|p| p.points.as_mut()).filter(|p| p.len() == 3);
+        let Some(points) = points else {
+            return Err("names a calibration whose support is not three feet".into());
+        };
+        let feet: Vec<grasplab_sim::Vec2> = points.iter().map(|&[x, y, _]| grasplab_sim::Vec2::new(x, y)).collect();
+        let total: f64 = points.iter().map(|p| p[2]).sum();
+        let mut centre = points
+            .iter()
+            .fold(grasplab_sim::Vec2::zeros(), |c, &[x, y, w]| c + grasplab_sim::Vec2::new(x, y) * (w / total));
+        centre[axis] = value;
+        let loads = grasplab_search::calibration::three_feet_loads(&feet, centre)
+            .ok_or("names a calibration whose fitted centre of pressure is outside its feet")?;
+        for (point, load) in points.iter_mut().zip(loads) {
+            point[2] = load;
+        }
+        Ok((group.object.clone(), support))
+    }
+
+    /// The fitted fingertip friction mu_c, or the message for the reference's pointer when the
+    /// calibration fitted a centre of pressure (which describes the part, not the fingertips).
+    pub fn fitted_friction(result: &CalibrationResultDoc) -> Result<f64, String> {
+        result.parameters.finger_friction.ok_or_else(|| {
+            "names a calibration of a centre of pressure, which belongs to the part: give it as a part's \
+             calibration_id"
+                .into()
+        })
+    }
+}

@@ -51,12 +51,15 @@ pub struct DesignHandsDoc {
     pub fingers: Vec<u64>,
     /// Finger radii r_F (m).
     pub finger_radius: Vec<f64>,
-    /// Fingertip frictions mu_c (default `[0.0]`).
+    /// Fingertip frictions mu_c (default `[0.0]`). Through the service an entry may instead be
+    /// `{"calibration_id": id}`, a completed fingertip-friction calibration standing for its fitted mu_c.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<Vec<f64>>,
 }
 
 /// One part of the family: what a SearchSpec says about it, its name and its weight in the cycle.
+/// Through the service `object` and `support` may instead come from a completed centre-of-pressure
+/// calibration named by `calibration_id` (the calibrated part on its feet).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DesignPartSpecDoc {
