@@ -7,6 +7,7 @@
 
 pub mod grids;
 pub mod jobs;
+mod migrations;
 pub mod simulations;
 pub mod specs;
 pub mod tokens;
@@ -84,8 +85,8 @@ impl Db {
 
     async fn migrate(&self) -> Result<(), DbError> {
         match self.backend {
-            Backend::Sqlite => sqlx::migrate!("migrations/sqlite").run(&self.pool).await?,
-            Backend::Postgres => sqlx::migrate!("migrations/postgres").run(&self.pool).await?,
+            Backend::Sqlite => migrations::migrator(migrations::SQLITE).run(&self.pool).await?,
+            Backend::Postgres => migrations::migrator(migrations::POSTGRES).run(&self.pool).await?,
         }
         Ok(())
     }
@@ -155,8 +156,8 @@ pub struct Page {
 
 /// Gives an enum stored as its name in a text column its names: `as_str`, `parse` (none for a name
 /// it does not have, never a default) and `TryFrom<String>`, whose error names the stored value, so
-/// that a row holding a name this build did not write is a decode error, and rows can derive
-/// `sqlx::FromRow` with `#[sqlx(try_from = "String")]`.
+/// that a row holding a name this build did not write is a decode error (rows read it with
+/// [`jobs::decode`]).
 macro_rules! stored_names {
     ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
         impl $ty {

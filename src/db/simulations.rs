@@ -3,7 +3,7 @@
 use super::{Arg, Db, DbError, List, Page};
 
 /// A stored simulation.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SimulationRecord {
     /// Its id.
     pub id: String,
@@ -15,6 +15,19 @@ pub struct SimulationRecord {
     pub outcome: String,
     /// When it ran.
     pub created_at: String,
+}
+
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for SimulationRecord {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        use sqlx::Row;
+        Ok(SimulationRecord {
+            id: r.try_get("id")?,
+            spec: r.try_get("spec")?,
+            result: r.try_get("result")?,
+            outcome: r.try_get("outcome")?,
+            created_at: r.try_get("created_at")?,
+        })
+    }
 }
 
 const COLUMNS: &str = "id, spec, result, outcome, created_at";

@@ -3,7 +3,7 @@
 use super::{Arg, Db, DbError, List, Page};
 
 /// A stored specification.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct StoredSpec {
     /// Its id.
     pub id: String,
@@ -15,6 +15,19 @@ pub struct StoredSpec {
     pub spec: String,
     /// When it was stored (RFC 3339).
     pub created_at: String,
+}
+
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for StoredSpec {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        use sqlx::Row;
+        Ok(StoredSpec {
+            id: r.try_get("id")?,
+            kind: r.try_get("kind")?,
+            name: r.try_get("name")?,
+            spec: r.try_get("spec")?,
+            created_at: r.try_get("created_at")?,
+        })
+    }
 }
 
 const COLUMNS: &str = "id, kind, name, spec, created_at";

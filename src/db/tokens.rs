@@ -26,7 +26,7 @@ pub enum Scope {
 super::stored_names!(Scope { Read => "read", Write => "write" });
 
 /// A stored token (never its secret).
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct TokenInfo {
     /// Its id.
     pub id: String,
@@ -35,7 +35,6 @@ pub struct TokenInfo {
     /// The public lookup prefix (`glt_` and 8 characters).
     pub prefix: String,
     /// What it may do.
-    #[sqlx(try_from = "String")]
     pub scope: Scope,
     /// Created (RFC 3339).
     pub created_at: String,
@@ -43,6 +42,21 @@ pub struct TokenInfo {
     pub last_used_at: Option<String>,
     /// Revoked, if it was.
     pub revoked_at: Option<String>,
+}
+
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for TokenInfo {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        use sqlx::Row;
+        Ok(TokenInfo {
+            id: r.try_get("id")?,
+            name: r.try_get("name")?,
+            prefix: r.try_get("prefix")?,
+            scope: super::jobs::decode(r, "scope")?,
+            created_at: r.try_get("created_at")?,
+            last_used_at: r.try_get("last_used_at")?,
+            revoked_at: r.try_get("revoked_at")?,
+        })
+    }
 }
 
 /// A newly created token: its secret is shown once and never stored.
@@ -73,11 +87,16 @@ fn lookup_of(token: &str) -> Option<&str> {
 }
 
 /// A stored token with its hash, which only [`verify`] reads.
-#[derive(sqlx::FromRow)]
 struct Hashed {
     hash: String,
-    #[sqlx(flatten)]
     info: TokenInfo,
+}
+
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Hashed {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        use sqlx::Row;
+        Ok(Hashed { hash: r.try_get("hash")?, info: TokenInfo::from_row(r)? })
+    }
 }
 
 const COLUMNS: &str = "id, name, prefix, scope, created_at, last_used_at, revoked_at";

@@ -3,7 +3,7 @@
 use super::{Arg, Db, DbError, List, Page};
 
 /// A stored verification.
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct VerificationRow {
     /// Its id.
     pub id: String,
@@ -17,6 +17,20 @@ pub struct VerificationRow {
     pub agreement: String,
     /// When it was uploaded.
     pub created_at: String,
+}
+
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for VerificationRow {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        use sqlx::Row;
+        Ok(VerificationRow {
+            id: r.try_get("id")?,
+            region_id: r.try_get("region_id")?,
+            name: r.try_get("name")?,
+            outcomes: r.try_get("outcomes")?,
+            agreement: r.try_get("agreement")?,
+            created_at: r.try_get("created_at")?,
+        })
+    }
 }
 
 const COLUMNS: &str = "id, region_id, name, outcomes, agreement, created_at";

@@ -69,14 +69,13 @@ super::stored_names!(UnitKind {
 });
 
 /// A claimed unit.
-#[derive(Debug, Clone, PartialEq, Eq, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Unit {
     /// Its id.
     pub id: String,
     /// Its job.
     pub job_id: String,
     /// What it computes.
-    #[sqlx(try_from = "String")]
     pub kind: UnitKind,
     /// The range's number, or the strategy.
     pub seq: i64,
@@ -84,6 +83,20 @@ pub struct Unit {
     pub payload: String,
     /// The claim's fencing token.
     pub attempt: i64,
+}
+
+impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Unit {
+    fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        use sqlx::Row;
+        Ok(Unit {
+            id: r.try_get("id")?,
+            job_id: r.try_get("job_id")?,
+            kind: super::jobs::decode(r, "kind")?,
+            seq: r.try_get("seq")?,
+            payload: r.try_get("payload")?,
+            attempt: r.try_get("attempt")?,
+        })
+    }
 }
 
 /// A unit to create.
