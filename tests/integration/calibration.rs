@@ -25,7 +25,7 @@ pub(crate) fn hidden_friction_trials(mu: f64, flip_every: usize) -> Vec<Value> {
     spec["fingers"]["friction"] = json!(mu);
     spec["grid"] = json!({"x": [-0.016, 0.016], "y": [-0.016, 0.016], "step": 0.002});
     spec.as_object_mut().unwrap().remove("ra");
-    let (code, region, _) = grasplab(&["region", "-"], &spec);
+    let (code, region, _) = super::process::reference(&["region", "-"], &spec);
     assert_eq!(code, 0);
     let (x0, y0) = (region["grid"]["x0"].as_f64().unwrap(), region["grid"]["y0"].as_f64().unwrap());
     let mut out = Vec::new();
@@ -118,7 +118,7 @@ async fn a_calibration_job_agrees_with_the_command_line_and_applies_as_a_calibra
     let job = server.wait_done(&location, JOB_TIMEOUT).await;
     assert_eq!(job["status"], "completed", "{job}");
     assert_eq!(job["progress"]["done"], job["progress"]["total"]);
-    let (code, cli, _) = grasplab(&["calibrate", "-"], &spec);
+    let (code, cli, _) = super::process::reference(&["calibrate", "-"], &spec);
     assert_eq!(code, 0);
     assert_eq!(job["result"], cli, "the API's CalibrationResult is the command line's");
     let listed = server.get_json("/api/calibrations").await;
@@ -290,7 +290,7 @@ pub(crate) fn off_centre_trials() -> Vec<Value> {
     truth.as_object_mut().unwrap().remove("ra");
     // Loads putting the centre of pressure at (2, -2/3) mm: barycentric coordinates in the triangle.
     truth["support"] = json!({"pressure": {"kind": "points", "points": [[-0.006, -0.004, 1.0 / 6.0], [0.006, -0.004, 0.5], [0.0, 0.006, 1.0 / 3.0]]}});
-    let (code, region, err) = grasplab(&["region", "-"], &truth);
+    let (code, region, err) = super::process::reference(&["region", "-"], &truth);
     assert_eq!(code, 0, "{err}");
     let (x0, y0) = (region["grid"]["x0"].as_f64().unwrap(), region["grid"]["y0"].as_f64().unwrap());
     let mut bench = Vec::new();

@@ -26,7 +26,7 @@ pub(crate) fn family() -> Value {
 }
 
 fn design(doc: &Value) -> Value {
-    let (code, out, err) = run_on(&["design", "-"], doc);
+    let (code, out, err) = super::process::reference(&["design", "-"], doc);
     assert_eq!(code, 0, "stderr: {err}");
     out
 }

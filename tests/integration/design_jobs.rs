@@ -3,13 +3,13 @@
 //! refuses an empty family with pointers.
 
 use super::design::family;
-use super::process::run_on;
+use super::process::reference;
 use super::server::{ChildServer, Database, Server, config, wait_done};
 use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 
 fn command_line_design(doc: &Value) -> Value {
-    let (code, out, err) = run_on(&["design", "-"], doc);
+    let (code, out, err) = reference(&["design", "-"], doc);
     assert_eq!(code, 0, "stderr: {err}");
     out
 }

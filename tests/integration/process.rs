@@ -2,9 +2,11 @@
 //! long-running one (a server, a worker) watched until it says it is ready and killed when dropped.
 
 use serde_json::Value;
+use std::collections::HashMap;
 use std::ffi::OsStr;
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::sync::{Arc, LazyLock, Mutex, OnceLock};
 use std::time::Duration;
 
 /// A command for the `grasplab` binary built for these tests.
@@ -33,6 +35,19 @@ pub(crate) fn run_on(args: &[&str], doc: &Value) -> (i32, Value, String) {
     let out = run(args, &doc.to_string());
     let stdout = serde_json::from_slice(&out.stdout).unwrap_or(Value::Null);
     (out.status.code().unwrap_or(-1), stdout, String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// What a command printed, as [`run_on`] gives it.
+type Printed = (i32, Value, String);
+
+/// [`run_on`] for a reference answer that several tests compare with (the command line's result of
+/// a deterministic document, trials made by a region): computed once per test process, however many
+/// tests and backends ask; a test asking while it is computed waits for it.
+pub(crate) fn reference(args: &[&str], doc: &Value) -> Printed {
+    static ANSWERS: LazyLock<Mutex<HashMap<String, Arc<OnceLock<Printed>>>>> = LazyLock::new(Mutex::default);
+    let key = format!("{args:?} {doc}");
+    let answer = ANSWERS.lock().unwrap_or_else(|e| e.into_inner()).entry(key).or_default().clone();
+    answer.get_or_init(|| run_on(args, doc)).clone()
 }
 
 /// A long-running `grasplab` child process, killed when dropped.

@@ -327,11 +327,12 @@ pub(crate) fn small_exhaustive_search() -> Value {
 
 /// What `grasplab search -` prints for `spec`: the command line's SearchResult.
 pub(crate) async fn command_line_search(spec: &Value) -> Value {
-    let spec = spec.to_string();
+    let spec = spec.clone();
     tokio::task::spawn_blocking(move || {
-        let out = process::run(&["search", "-"], &spec);
-        assert!(out.status.success(), "grasplab search: {}", out.status);
-        serde_json::from_slice::<Value>(&out.stdout).expect("a SearchResult")
+        let (code, result, stderr) = process::reference(&["search", "-"], &spec);
+        assert_eq!(code, 0, "grasplab search: {stderr}");
+        assert!(result.is_object(), "a SearchResult: {result}");
+        result
     })
     .await
     .expect("the search runs")
