@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The Python package: builds grasplab._native into .ci/venv with `maturin develop` (the dev profile
+# The Python package: builds grasplab._native into .ci/venv-python with `maturin develop` (the dev profile
 # and the workspace's target directory, so the dependencies the test build compiled are reused: see
 # python/Cargo.toml), then runs python/tests, whose client tests start their own `grasplab serve`.
 #
@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/debug/grasplab}
-venv=.ci/venv
+venv=.ci/venv-python
 maturin=1.16.0
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 if ! "$venv/bin/maturin" --version 2>/dev/null | grep -q "$maturin"; then
