@@ -35,6 +35,11 @@ pub struct ServeConfig {
     /// are not bound by it).
     #[arg(long, env = "GRASPLAB_REQUEST_TIMEOUT_SECONDS", default_value_t = 30.0, value_parser = positive_seconds)]
     pub request_timeout_seconds: f64,
+    /// Longest a request's simulation may be estimated to take (s): a simulation, a replay or a
+    /// verification's pose off the lattice whose worst case (every step up to the cap, each at the
+    /// cost its fingers, object, feet and friction imply) exceeds it gets 422 naming the estimate.
+    #[arg(long, env = "GRASPLAB_MAX_SIMULATION_SECONDS", default_value_t = 30.0, value_parser = positive_seconds)]
+    pub max_simulation_seconds: f64,
     /// Largest job accepted, in grasp simulations: lattice points for a region, trials times R_a
     /// points for a search. Larger jobs get 422 before anything is queued.
     #[arg(long, env = "GRASPLAB_MAX_JOB_COST", default_value_t = 20_000_000)]

@@ -7,8 +7,10 @@
 
 mod error;
 pub mod limits;
+pub mod request_cost;
 pub mod submit;
 
 pub use error::AppError;
 pub use limits::MAX_NAME_CHARS;
+pub use request_cost::SimulationBudget;
 pub use submit::{Accepted, Budget, Submission};

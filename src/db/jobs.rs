@@ -402,14 +402,18 @@ impl Locked {
 /// Most jobs a worker looks at when it has nothing to claim.
 const PLANNABLE_LIMIT: i64 = 32;
 
-/// Jobs that may need a worker to plan units, oldest first: searches and designs that run or wait to
-/// run (they hand out one unit per question), and regions and calibrations not cut into units yet.
+/// Jobs that may need a worker to plan units, of the kind with the fewest jobs running first, then
+/// oldest first: searches and designs that run or wait to run (they hand out one unit per question),
+/// and regions and calibrations not cut into units yet. A region queued behind ten calibrations is
+/// planned by the next free worker, not after the calibrations (claiming interleaves only units
+/// already queued).
 pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
         "SELECT {COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
              AND status IN ('queued', 'running') \
              AND (kind IN ('search', 'design') OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
-         ORDER BY created_at, id LIMIT $1"
+         ORDER BY (SELECT COUNT(*) FROM jobs r WHERE r.kind = jobs.kind AND r.status = 'running'), \
+             created_at, id LIMIT $1"
     )))
     .bind(PLANNABLE_LIMIT)
     .fetch_all(db.pool())

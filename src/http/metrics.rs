@@ -51,6 +51,7 @@ pub struct Metrics {
     latency: Family<RequestLabels, Histogram, fn() -> Histogram>,
     jobs: Family<JobLabels, Gauge>,
     running: Gauge,
+    optimum_computations: Counter,
 }
 
 fn latency_histogram() -> Histogram {
@@ -86,12 +87,18 @@ impl Metrics {
             "Computations of requests skipped or stopped early because the request timed out or its client went away",
             cancelled,
         );
+        let optimum_computations = Counter::default();
+        registry.register(
+            "optimum_computations",
+            "R_g of a search's optimum computed for requests (one for all the requests that ask for it at once)",
+            optimum_computations.clone(),
+        );
         registry.register(
             "unit_duration_seconds",
             "Time to compute a unit of a job, by kind (kind=\"trial\": a search trial)",
             units,
         );
-        Arc::new(Metrics { registry, requests, latency, jobs, running })
+        Arc::new(Metrics { registry, requests, latency, jobs, running, optimum_computations })
     }
 
     /// Records the job counts read from the database and the jobs running here.
@@ -103,6 +110,11 @@ impl Metrics {
             }
         }
         self.running.set(running_here as i64);
+    }
+
+    /// Counts an R_g of a search's optimum computed for requests.
+    pub fn optimum_computed(&self) {
+        self.optimum_computations.inc();
     }
 
     /// The text exposition.

@@ -215,7 +215,7 @@ pub struct ReplayQuery {
 #[utoipa::path(get, path = "/api/regions/{id}/replay", tag = "regions", params(("id" = String, Path, description = "The job's id"), ReplayQuery),
     responses((status = 200, description = "The SimulationResult with its trajectory", body = SimulationResultDoc),
         problems::NoSuchJob,
-        (status = 422, description = "Invalid pose", body = Problem, content_type = "application/problem+json")))]
+        (status = 422, description = "Invalid pose, or a scenario whose worst case exceeds --max-simulation-seconds", body = Problem, content_type = "application/problem+json")))]
 pub async fn region_replay(
     State(state): State<AppState>,
     Id(id): Id,
@@ -236,6 +236,7 @@ pub async fn region_replay(
     let (pose, interval) = errors.finish(valid)?;
     let mut setup = spec.setup.clone();
     setup.scenario.initial_pose = pose;
+    crate::app::SimulationBudget(state.config.max_simulation_seconds).check("", "the replay", &setup.scenario)?;
     let sampling = Some(crate::spec::Sampling::capped(interval));
     Ok(state.jobs.compute_cancellable(move |cancel| Encoded::of(&run_simulation(&setup, sampling, cancel))).await?)
 }

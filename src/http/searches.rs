@@ -412,6 +412,7 @@ async fn optimum_region(
         return Ok(OptimumRegion { strategy: best, scenario, region });
     }
     let lattice = grasplab_search::search::robustness_lattice(search.problem(), &scenario);
+    state.metrics.optimum_computed();
     let (scenario, region) = state
         .jobs
         .compute_cancellable(move |cancel| {

@@ -67,7 +67,7 @@ pub struct SimulationFilter {
 #[utoipa::path(post, path = "/api/simulations", tag = "simulations", params(SimulateQuery), request_body = ScenarioDoc,
     responses((status = 200, description = "The SimulationResult", body = StoredSimulation),
         problems::NotJson,
-        (status = 422, description = "Invalid scenario", body = Problem, content_type = "application/problem+json")))]
+        (status = 422, description = "Invalid scenario, or one whose worst case exceeds --max-simulation-seconds", body = Problem, content_type = "application/problem+json")))]
 pub async fn simulate(
     State(state): State<AppState>,
     Query(q): Query<SimulateQuery>,
@@ -83,6 +83,7 @@ pub async fn simulate(
     super::refs::resolve(&state.db, &mut body).await?;
     let doc: ScenarioDoc = document_from_value(body)?;
     let setup = doc.validate()?;
+    crate::app::SimulationBudget(state.config.max_simulation_seconds).check("", "the simulation", &setup.scenario)?;
     let sampling = q.trajectory.unwrap_or(false).then(|| Sampling::capped(interval));
     let (id, created_at) = (uuid::Uuid::new_v4().to_string(), crate::db::now());
     let spec = crate::spec::json::to_string(&doc);

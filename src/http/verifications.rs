@@ -156,6 +156,17 @@ pub async fn create(
         }
     }
     let models = fingertip_models(&spec.setup, &fingertips)?;
+    // Each pose off the lattice, and each pose of a fingertip model, is a simulation of its own.
+    let budget = crate::app::SimulationBudget(state.config.max_simulation_seconds);
+    let own = |o: &crate::spec::BenchOutcome| !models.contains_key(&o.fingertip);
+    if outcomes.iter().any(|o| own(o) && lattice_point(&region.lattice, &o.pose).is_none()) {
+        budget.check("/outcomes", "a pose off the region's lattice", &spec.setup.scenario)?;
+    }
+    for (label, scenario) in &models {
+        if outcomes.iter().any(|o| &o.fingertip == label) {
+            budget.check("/fingertips", &format!("a pose of fingertip model {label:?}"), scenario)?;
+        }
+    }
     let (checked, agreement) = state
         .jobs
         .compute_cancellable(move |cancel| {

@@ -8,6 +8,7 @@
 mod bench;
 mod calibration;
 mod complete;
+pub mod cost;
 mod design;
 pub mod geometry;
 pub mod json;
