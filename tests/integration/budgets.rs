@@ -288,3 +288,142 @@ async fn a_server_under_a_memory_ceiling_survives_every_amplifier() {
     assert_eq!(live.status().as_u16(), 200);
     drop(server);
 }
+
+/// A 256-gon turned at 1000 rad/s by eight frictional 1 mm fingers closing at 0.1 mm/s, on 64 feet,
+/// at a 1 µs step: about 1.1 ms a step up to the 200,000-step cap. It computed about 108 s after its
+/// request had answered 408.
+pub(crate) fn heavy_polygon_scenario() -> Value {
+    let vertices: Vec<[f64; 2]> = (0..256)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 256.0;
+            [0.01 * a.cos(), 0.01 * a.sin()]
+        })
+        .collect();
+    let feet: Vec<[f64; 3]> = (0..64)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 64.0 + 0.01;
+            [0.008 * a.cos(), 0.008 * a.sin(), 1.0 + (k % 3) as f64]
+        })
+        .collect();
+    json!({
+        "object": {"shape": "polygon", "vertices": vertices},
+        "fingers": {"radius": 0.001, "friction": 0.3},
+        "motion": {"kind": "chuck", "fingers": 8, "l0": 0.03, "l_dot": -0.0001, "theta_dot": 1000.0},
+        "support": {"mu": 0.3, "mass": 0.0195, "gravity": 9.81, "pressure": {"kind": "points", "points": feet}},
+        "initial_pose": {"x": 0.0015, "y": 0.0005, "theta": 0.0},
+        "dt": 0.000001
+    })
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_simulation_whose_worst_case_exceeds_the_budget_is_refused_with_its_estimate() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let (status, body) = server.post_json("/api/simulations", &heavy_polygon_scenario()).await;
+    assert_eq!(status, 422, "{body}");
+    let message = message_at(&body, "");
+    for part in ["could take up to", "200000 steps", "8 fingers against 256 vertices, 64 feet, fingertip friction"] {
+        assert!(message.contains(part), "{part:?} in {message}");
+    }
+    assert!(message.contains("at most 30 s is allowed (--max-simulation-seconds)"), "{message}");
+    let listed = server.get_json("/api/simulations").await;
+    assert_eq!(listed["total"], 0, "nothing ran, nothing is stored: {listed}");
+    server.stop().await;
+
+    // A replay and a verification's poses off the lattice are simulations of their own, under the
+    // same budget: Table I (a)'s hand (about 5 s at worst) over a budget of one second.
+    let mut c = config(&db.url());
+    c.max_simulation_seconds = 1.0;
+    let server = Server::start_with(c).await;
+    let mut region = example("table1-a.json");
+    region["grid"] = json!({"x": [-0.002, 0.002], "y": [-0.002, 0.002], "step": 0.001});
+    region.as_object_mut().unwrap().remove("ra");
+    let (id, _) = server.completed("regions", &region).await;
+    let r = server.get(&format!("/api/regions/{id}/replay?x=0.001&y=0.001")).await;
+    assert_eq!(r.status().as_u16(), 422);
+    let body: Value = r.json().await.unwrap();
+    assert!(message_at(&body, "").starts_with("the replay could take up to"), "{body}");
+    let off = json!({"region_id": id, "outcomes": [{"x": 0.0005, "y": 0.0005, "success": true}]});
+    let (status, body) = server.post_json("/api/verifications", &off).await;
+    assert_eq!(status, 422, "{body}");
+    assert!(message_at(&body, "/outcomes").contains("a pose off the region's lattice could take"), "{body}");
+    // Poses on the lattice run no simulation: the same upload on lattice points is stored.
+    let on = json!({"region_id": id, "outcomes": [{"x": 0.001, "y": 0.001, "success": true}]});
+    let (status, body) = server.post_json("/api/verifications", &on).await;
+    assert_eq!(status, 201, "{body}");
+    server.stop().await;
+}
+
+/// The scenarios a document implies: itself (with a pose when it has none), each extreme of a
+/// searched space's parameters, and a design family's every hand on every part.
+fn scenarios_of(doc: &Value) -> Vec<Value> {
+    const KEPT: [&str; 8] = ["object", "support", "fingers", "motion", "goal_pose", "tolerance", "dt", "initial_pose"];
+    let mut base = json!({});
+    for key in KEPT {
+        if let Some(v) = doc.get(key) {
+            base[key] = v.clone();
+        }
+    }
+    if base.get("initial_pose").is_none() {
+        base["initial_pose"] = json!({"x": 0.001, "y": 0.001, "theta": 0.0});
+    }
+    let mut out = vec![base];
+    if let Some(space) = doc["space"].as_object() {
+        for (key, range) in space {
+            out = out
+                .into_iter()
+                .flat_map(|s| {
+                    ["min", "max"].map(|end| {
+                        let mut s = s.clone();
+                        s["motion"][key] = range[end].clone();
+                        s
+                    })
+                })
+                .collect();
+        }
+    }
+    if let (Some(parts), Some(hands)) = (doc["parts"].as_array(), doc.get("hands")) {
+        let mut family = Vec::new();
+        for s in &out {
+            for part in parts {
+                for fingers in hands["fingers"].as_array().unwrap() {
+                    for radius in hands["finger_radius"].as_array().unwrap() {
+                        for friction in hands["friction"].as_array().unwrap() {
+                            let mut s = s.clone();
+                            s["object"] = part["object"].clone();
+                            s["fingers"] = json!({"radius": radius, "friction": friction});
+                            s["motion"]["kind"] = json!("chuck");
+                            s["motion"]["fingers"] = fingers.clone();
+                            family.push(s);
+                        }
+                    }
+                }
+            }
+        }
+        out = family;
+    }
+    out
+}
+
+#[test]
+fn every_example_and_figure_fits_the_default_simulation_budget() {
+    let budget = grasplab::config::ServeConfig::local("sqlite::memory:").max_simulation_seconds;
+    let dir = format!("{}/examples", env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    files.extend(std::fs::read_dir(format!("{dir}/search-benchmark")).unwrap().map(|e| e.unwrap().path()));
+    let mut checked = 0;
+    for path in files.iter().filter(|p| p.extension().is_some_and(|e| e == "json")) {
+        let doc: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        for scenario in scenarios_of(&doc) {
+            let setup = grasplab::spec::parse_scenario(scenario.to_string().as_bytes())
+                .unwrap_or_else(|e| panic!("{}: {e}: {scenario}", path.display()));
+            let cost = grasplab::spec::cost::SimulationCost::of(&setup.scenario);
+            assert!(cost.seconds() <= budget, "{}: {cost}", path.display());
+            checked += 1;
+        }
+    }
+    // The examples, the benchmark's searches at the corners of their spaces, and the design
+    // family's 54 hands on its three parts at the corners of theirs (the slowest: five frictional
+    // fingers on the hexagonal nut, about 29 s at worst).
+    assert!(checked >= 500, "{checked} scenarios");
+}

@@ -154,6 +154,8 @@ async fn a_timed_out_or_abandoned_request_stops_its_computation() {
     let mut c = config(&db.url());
     c.units.threads = 1;
     c.request_timeout_seconds = 0.2;
+    // The heavy trajectory's worst case is refused up front by default; the stop is what is tested.
+    c.max_simulation_seconds = 86_400.0;
     let server = Server::start_with(c).await;
     // Three heavy trajectories at once on one compute thread: all three requests time out; the
     // running computation stops recording and the two queued ones never start.
@@ -174,6 +176,7 @@ async fn a_timed_out_or_abandoned_request_stops_its_computation() {
     let mut c = config(&db.url());
     c.units.threads = 1;
     c.auth = grasplab::config::AuthMode::Off;
+    c.max_simulation_seconds = 86_400.0;
     let server = Server::start_with(c).await;
     let body = heavy_scenario().to_string();
     let request = format!(
@@ -587,7 +590,16 @@ async fn sigterm_during_heavy_trajectory_requests_exits_within_the_grace_period(
     let db = super::server::Database::new();
     let server = super::server::ChildServer::start_with(
         &db,
-        &["--auth", "off", "--shutdown-grace-seconds", "1", "--request-timeout-seconds", "120"],
+        &[
+            "--auth",
+            "off",
+            "--shutdown-grace-seconds",
+            "1",
+            "--request-timeout-seconds",
+            "120",
+            "--max-simulation-seconds",
+            "86400",
+        ],
     );
     let client = reqwest::Client::new();
     let mut tasks = Vec::new();
