@@ -251,3 +251,117 @@ async fn support_scales_are_bounded_so_that_every_force_is_a_number() {
     }
     server.stop().await;
 }
+
+/// How long a test's jobs may take (the debug build, on a shared machine).
+const JOB_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(180);
+
+/// A calibration of the normal fingertips over `n` × `n` bench trials about the goal (each trial a
+/// simulation per profile step: a second or so of work).
+fn calibration(n: usize) -> Value {
+    let mut spec = example("calibrate-normal-tips.json");
+    let at = |k: usize| -0.004 + 0.008 * k as f64 / (n - 1) as f64;
+    let bench: Vec<Value> = (0..n * n)
+        .map(|k| {
+            let (x, y) = (at(k % n), at(k / n));
+            json!({"x": x, "y": y, "success": x * x + y * y < 9e-6})
+        })
+        .collect();
+    spec["bench"] = json!(bench);
+    spec["fit"]["finger_friction"]["steps"] = json!(11);
+    spec
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_region_queued_behind_ten_calibrations_runs_beside_them_and_a_simulation_is_answered() {
+    let db = Database::new();
+    // Everything is queued first, with no worker, so that the order is the queue's alone.
+    let mut c = config(&db.url());
+    c.units.workers = 0;
+    let server = Server::start_with(c).await;
+    let mut calibrations = Vec::new();
+    for _ in 0..10 {
+        let r = server.post("/api/calibrations", &calibration(5)).await;
+        assert_eq!(r.status().as_u16(), 202);
+        calibrations.push(r.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string());
+    }
+    let region = server.submit("regions", &small_region()).await;
+    server.stop().await;
+
+    let server = Server::start(&db).await;
+    // An interactive request keeps its capacity while the job units run.
+    let mut fig4 = example("fig4-disc.json");
+    fig4["dt"] = json!(0.001);
+    let (status, body) = server.post_json("/api/simulations", &fig4).await;
+    assert_eq!(status, 200, "{body}");
+    assert_eq!(body["outcome"], "grasped", "{body}");
+    let region = server.wait_done(&format!("/api/regions/{region}"), JOB_TIMEOUT).await;
+    assert_eq!(region["status"], "completed", "{region}");
+    let mut finished = Vec::new();
+    for id in &calibrations {
+        let job = server.wait_done(&format!("/api/calibrations/{id}"), JOB_TIMEOUT).await;
+        assert_eq!(job["status"], "completed", "{job}");
+        finished.push(job["finished_at"].as_str().unwrap().to_string());
+    }
+    // Planned oldest first, the region started after nine of the ten calibrations had finished;
+    // now a worker plans it beside the first ones (a kind with no job running goes first).
+    let started = region["started_at"].as_str().unwrap();
+    let before = finished.iter().filter(|f| f.as_str() <= started).count();
+    assert!(before < 5, "{before} calibrations finished before the region started at {started}: {finished:?}");
+    server.stop().await;
+}
+
+/// A search answered at the bench whose first trial is feasible: it runs (waiting for the bench),
+/// and its optimum's R_g is computed for the requests that ask.
+async fn running_search_with_an_optimum(server: &Server) -> String {
+    let mut spec = super::server::small_exhaustive_search();
+    spec["oracle"] = json!("bench");
+    // A finer lattice, so that the R_g takes the first request long enough for the others to join.
+    spec["grid_step"] = json!(0.00025);
+    let id = server.submit("searches", &spec).await;
+    let proposal = loop {
+        let r = server.get(&format!("/api/searches/{id}/proposal")).await;
+        if r.status().is_success() {
+            break r.json::<Value>().await.unwrap();
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    };
+    let outcomes: Vec<Value> =
+        proposal["points"].as_array().unwrap().iter().map(|p| json!({"x": p[0], "y": p[1], "success": true})).collect();
+    let (status, trial) = server
+        .post_json(&format!("/api/searches/{id}/bench-trials"), &json!({"trial_index": 1, "outcomes": outcomes}))
+        .await;
+    assert_eq!(status, 201, "{trial}");
+    assert_eq!(trial["feasible"], true, "{trial}");
+    id
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn eight_concurrent_first_reads_of_a_running_searchs_optimum_compute_it_once() {
+    let db = Database::new();
+    let server = Server::start(&db).await;
+    let id = running_search_with_an_optimum(&server).await;
+    let job = server.get_json(&format!("/api/searches/{id}")).await;
+    assert!(["queued", "running"].contains(&job["status"].as_str().unwrap()), "the search still runs: {job}");
+    let computed = || async {
+        let text = server.get("/metrics").await.text().await.unwrap();
+        let line = text.lines().find(|l| l.starts_with("grasplab_optimum_computations_total ")).map(str::to_string);
+        line.and_then(|l| l.rsplit(' ').next()?.parse::<u64>().ok()).expect("the counter is exposed")
+    };
+    assert_eq!(computed().await, 0);
+    let mut reads = tokio::task::JoinSet::new();
+    for _ in 0..8 {
+        let (client, url) = (server.client.clone(), server.url(&format!("/api/searches/{id}/optimum")));
+        reads.spawn(async move {
+            let r = client.get(url).send().await.unwrap();
+            (r.status().as_u16(), r.json::<Value>().await.unwrap())
+        });
+    }
+    let optima = reads.join_all().await;
+    for (status, o) in &optima {
+        assert_eq!(*status, 200, "{o}");
+        assert_eq!(o["region"]["permissible"], optima[0].1["region"]["permissible"], "{o}");
+    }
+    // Eight requests ran the R_g three times; they now wait for the first one's computation.
+    assert_eq!(computed().await, 1);
+    server.stop().await;
+}
