@@ -233,8 +233,9 @@ pub(crate) const SERVER_ADDRESS_SPACE: u64 = 4 << 30;
 async fn a_server_under_a_memory_ceiling_survives_every_amplifier() {
     let db = Database::new();
     let client = db.client().await;
+    // A short request time cuts the slow simulations, replays and verifications off quickly.
     let (server, base) =
-        limited_server(&db, SERVER_ADDRESS_SPACE, &["--workers", "2", "--request-timeout-seconds", "10"]);
+        limited_server(&db, SERVER_ADDRESS_SPACE, &["--workers", "2", "--request-timeout-seconds", "3"]);
     let url = |path: &str| format!("{base}{path}");
     let post = |path: &str, body: Value| {
         let (client, url) = (client.clone(), url(path));
@@ -264,6 +265,44 @@ async fn a_server_under_a_memory_ceiling_survives_every_amplifier() {
         let (status, body) = post(path, doc).await;
         assert_eq!(status, 422, "{path}: {body}");
     }
+    // Simulations refused by their estimate, or cut off at the request time, three at once.
+    let (status, body) = post("/api/simulations", heavy_polygon_scenario()).await;
+    assert_eq!(status, 422, "{body}");
+    let mut slow = tokio::task::JoinSet::new();
+    for _ in 0..3 {
+        slow.spawn(post("/api/simulations", super::outlived::slow_scenario()));
+    }
+    for (status, body) in slow.join_all().await {
+        assert_eq!(status, 408, "{body}");
+    }
+    // A region of costly poses, replayed at a slow pose and checked by 22,500 poses off its lattice.
+    let (status, body) = post("/api/regions", super::outlived::costly_verification_region()).await;
+    assert_eq!(status, 202, "{body}");
+    let costly = body["id"].as_str().unwrap().to_string();
+    let job =
+        super::server::wait_done(&client, &url(&format!("/api/regions/{costly}")), Duration::from_secs(240)).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    let outcomes = super::outlived::off_lattice_poses(150);
+    let (status, body) = post("/api/verifications", json!({"region_id": costly, "outcomes": outcomes})).await;
+    assert_eq!(status, 408, "{body}");
+    let mut replays = tokio::task::JoinSet::new();
+    for _ in 0..3 {
+        let (c, u) = (client.clone(), url(&format!("/api/regions/{costly}/replay?x=0.0015&y=0.0005")));
+        replays.spawn(async move { c.get(u).send().await.map(|r| r.status().as_u16()) });
+    }
+    for status in replays.join_all().await {
+        assert!(matches!(status.expect("the server answers"), 200 | 408));
+    }
+    // Regions under every model a model set allows, listed below.
+    let mut models = region_with_samples(21);
+    models["grid"] = json!({"x": [-0.002, 0.002], "y": [-0.002, 0.002], "step": 0.001});
+    for _ in 0..3 {
+        let (status, body) = post("/api/regions", models.clone()).await;
+        assert_eq!(status, 202, "{body}");
+        let path = format!("/api/regions/{}", body["id"].as_str().unwrap());
+        let job = super::server::wait_done(&client, &url(&path), Duration::from_secs(240)).await;
+        assert_eq!(job["status"], "completed", "{job}");
+    }
     // A legitimate search with a stored optimum, read anonymously many times at once.
     let (status, body) = post("/api/searches", super::server::small_exhaustive_search()).await;
     assert_eq!(status, 202, "{body}");
@@ -286,6 +325,8 @@ async fn a_server_under_a_memory_ceiling_survives_every_amplifier() {
     }
     let live = anonymous.get(url("/livez")).send().await.expect("the server is alive");
     assert_eq!(live.status().as_u16(), 200);
+    let (status, body) = post("/api/simulations", example("fig4-disc.json")).await;
+    assert_eq!((status, body["outcome"].as_str()), (200, Some("grasped")), "{body}");
     drop(server);
 }
 

@@ -53,7 +53,7 @@ async fn a_timed_out_simulation_stops_at_its_next_step_and_frees_its_permit() {
 /// A region whose poses are each a costly simulation: sixteen fingers spinning at 1000 rad/s about
 /// a disc, on a 5 × 5 lattice (quick to compute as a region), checked by `n` × `n` bench poses
 /// between its lattice points, each simulated on its own.
-fn costly_verification_region() -> Value {
+pub(crate) fn costly_verification_region() -> Value {
     json!({
         "object": {"shape": "disc", "radius": 0.01}, "fingers": {"radius": 0.001},
         "motion": {"kind": "chuck", "fingers": 16, "l0": 0.03, "l_dot": -0.001875, "theta_dot": 1000.0},
@@ -61,7 +61,7 @@ fn costly_verification_region() -> Value {
     })
 }
 
-fn off_lattice_poses(n: usize) -> Vec<Value> {
+pub(crate) fn off_lattice_poses(n: usize) -> Vec<Value> {
     let step = 0.004 / n as f64;
     (0..n * n)
         .map(|i| {
