@@ -365,3 +365,47 @@ async fn eight_concurrent_first_reads_of_a_running_searchs_optimum_compute_it_on
     assert_eq!(computed().await, 1);
     server.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn anonymous_replays_of_a_slow_pose_leave_a_permit_to_a_token_holders_simulation() {
+    let db = Database::new();
+    let mut c = config(&db.url());
+    c.request_computations = 2;
+    c.request_timeout_seconds = 4.0;
+    let server = Server::start_with(c).await;
+    // The slow hand's region on a lattice where every finger overlaps the disc at t = 0 (computed
+    // at once); replayed from a pose near the goal, each replay runs to the step cap.
+    let mut region = slow_scenario();
+    region.as_object_mut().unwrap().remove("initial_pose");
+    region["grid"] = json!({"x": [0.021, 0.025], "y": [-0.002, 0.002], "step": 0.001});
+    let (id, job) = server.completed("regions", &region).await;
+    assert_eq!(job["status"], "completed", "{job}");
+    let anonymous = reqwest::Client::new();
+    let mut replays = tokio::task::JoinSet::new();
+    for _ in 0..3 {
+        let (c, u) = (anonymous.clone(), server.url(&format!("/api/regions/{id}/replay?x=0.0015&y=0.0005")));
+        replays.spawn(async move { c.get(u).send().await.unwrap().status().as_u16() });
+    }
+    tokio::time::sleep(std::time::Duration::from_millis(300)).await;
+    // Anonymous requests together hold at most one of the two permits: the token's request takes
+    // the other at once. When the replays held both, it started only as they timed out, too late
+    // to finish its second or so of work within its own time.
+    let hexagon: Vec<[f64; 2]> = (0..6)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 6.0;
+            [0.01 * a.cos(), 0.01 * a.sin()]
+        })
+        .collect();
+    let spun = json!({
+        "object": {"shape": "polygon", "vertices": hexagon}, "fingers": {"radius": 0.001},
+        "motion": {"kind": "chuck", "fingers": 3, "l0": 0.03, "l_dot": -0.0005, "theta_dot": 300.0},
+        "initial_pose": {"x": 0.0015, "y": 0.0005, "theta": 0.0}, "dt": 0.00001
+    });
+    let (status, body) = server.post_json("/api/simulations", &spun).await;
+    assert_eq!(status, 200, "{body}");
+    assert_eq!(body["outcome"], "jammed", "{body}");
+    for status in replays.join_all().await {
+        assert_eq!(status, 408);
+    }
+    server.stop().await;
+}
