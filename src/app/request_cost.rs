@@ -1,6 +1,6 @@
 //! The longest a request's own simulation may be estimated to take. A request answers within
 //! `--request-timeout-seconds` and stops its computation when it times out; a simulation whose worst
-//! case is far beyond that (a 256-gon turned by eight frictional fingers on 64 feet: about 250 s)
+//! case is far beyond that (a 256-gon turned by eight frictional fingers on 64 feet: about 247 s)
 //! is refused before it starts, with its estimate, instead of holding a compute permit until the
 //! request times out.
 

@@ -366,6 +366,7 @@ async fn a_simulation_whose_worst_case_exceeds_the_budget_is_refused_with_its_es
     for part in ["could take up to", "200000 steps", "8 fingers against 256 vertices, 64 feet, fingertip friction"] {
         assert!(message.contains(part), "{part:?} in {message}");
     }
+    assert!(message.contains("up to 247 s (200000 steps at up to 1.232 ms each"), "{message}");
     assert!(message.contains("at most 30 s is allowed (--max-simulation-seconds)"), "{message}");
     let listed = server.get_json("/api/simulations").await;
     assert_eq!(listed["total"], 0, "nothing ran, nothing is stored: {listed}");

@@ -9,12 +9,13 @@
 //! uniform pressure) that every velocity evaluation sums, and the mode enumeration of frictional
 //! fingertips.
 //!
-//! The coefficients are seconds of the optimised simulator (the release build, and the test profile,
-//! which optimises the simulator as much), measured per accepted step on a 2-core machine over
-//! polygons of 6 to 256 vertices, 3 to 16 fingers, frictionless and frictional fingertips, uniform
-//! pressure and 8 to 64 feet: each is rounded up so that the estimate bounds every measured step
-//! (within 0.33 to 0.96 of it). A step retaken at an event costs more than a plain one, which is what
-//! the margin covers.
+//! The coefficients are seconds of the optimised simulator, measured per accepted step (rejected
+//! and retaken steps included) with `grasplab simulate` of the test profile, which builds the
+//! simulator at opt-level 3 as the release build does, on a 2-core machine shared with other builds,
+//! over polygons of 6 to 256 vertices, 3 to 16 fingers, frictionless and frictional fingertips,
+//! uniform pressure and 8 to 64 feet. Each is rounded up so that the estimate bounds every measured
+//! step: each was 0.37 to 0.97 of its estimate. A run that outlasts its estimate on a slower machine
+//! is still stopped at its request's deadline.
 
 use grasplab_sim::friction::Support;
 use grasplab_sim::grasp::{Params, Scenario};
@@ -92,7 +93,7 @@ impl SimulationCost {
 }
 
 impl fmt::Display for SimulationCost {
-    /// `up to 249 s (200000 steps at up to 1.247 ms each: 8 fingers against 256 vertices, 64 feet,
+    /// `up to 247 s (200000 steps at up to 1.232 ms each: 8 fingers against 256 vertices, 64 feet,
     /// fingertip friction)`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let object = match self.vertices {
