@@ -1,9 +1,9 @@
-//! The schema's migrations, embedded in the binary: one list per backend, in the form sqlx's
-//! `migrate!` would give (version and description from the file name, the file's SQL and its
-//! checksum), so databases migrated by earlier builds are recognised as they are. They are written
-//! out here rather than found by the `migrate!` macro because the macro makes a second, host copy of
-//! sqlx and both database drivers, SQLite's C library included, part of every build; a test checks
-//! that every file of `migrations/` is listed.
+//! The schema's migrations, embedded in the binary: one list of files for both backends, in the
+//! form sqlx's `migrate!` would give (version and description from the file name, the file's SQL and
+//! its checksum), so databases migrated by earlier builds are recognised as they are. They are
+//! written out here rather than found by the `migrate!` macro because the macro makes a second, host
+//! copy of sqlx and both database drivers, SQLite's C library included, part of every build; a test
+//! checks that every file of `migrations/` is listed, and that the two directories hold the same files.
 
 use sqlx::SqlSafeStr;
 use sqlx::migrate::{Migration, MigrationType, Migrator};
@@ -11,25 +11,19 @@ use sqlx::migrate::{Migration, MigrationType, Migrator};
 /// `(file name, SQL)` of a migration, in version order.
 type Files = [(&'static str, &'static str)];
 
+/// Both schemas' migrations from one list of file names: `migrations/sqlite` and `migrations/postgres`
+/// hold the same files, each in its own dialect.
 macro_rules! migrations {
-    ($dir:literal: $($file:literal),+ $(,)?) => {
-        &[$(($file, include_str!(concat!("../../migrations/", $dir, "/", $file)))),+]
+    ($($file:literal),+ $(,)?) => {
+        /// The SQLite schema's migrations.
+        pub(super) const SQLITE: &Files = &[$(($file, include_str!(concat!("../../migrations/sqlite/", $file)))),+];
+        /// The PostgreSQL schema's migrations.
+        pub(super) const POSTGRES: &Files =
+            &[$(($file, include_str!(concat!("../../migrations/postgres/", $file)))),+];
     };
 }
 
-/// The SQLite schema's migrations.
-pub(super) const SQLITE: &Files = migrations!("sqlite":
-    "0001_init.sql",
-    "0002_api_tokens.sql",
-    "0003_job_units.sql",
-    "0004_grid_roles.sql",
-    "0005_unit_crashes.sql",
-    "0006_job_summaries.sql",
-    "0007_speculative_counts.sql",
-);
-
-/// The PostgreSQL schema's migrations.
-pub(super) const POSTGRES: &Files = migrations!("postgres":
+migrations!(
     "0001_init.sql",
     "0002_api_tokens.sql",
     "0003_job_units.sql",
