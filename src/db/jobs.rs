@@ -1,6 +1,10 @@
 //! The job queue: region and search jobs, their status, progress and results. Workers do not hold
 //! whole jobs: they claim the job's units ([`super::units`]), and lock the job's row only while they
 //! plan a unit or store a result.
+//!
+//! These functions store and read; they decide nothing. Which status a job takes, and when, is
+//! the lifecycle's (`crate::jobs::lifecycle`): the `set_…` writes below take the status to write
+//! from it, on a row it has locked ([`lock`]), and bind it as a parameter.
 
 use super::{Arg, Backend, Db, DbError, List, Page, Tx, notify_work, now};
 use sqlx::Row;
@@ -241,13 +245,14 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<Inserted, DbError> {
     let t = now();
     let inserted = sqlx::query(
         "INSERT INTO jobs (id, kind, name, status, spec, oracle, created_at, updated_at, progress_total, idempotency_key) \
-         VALUES ($1, $2, $3, 'queued', $4, $5, $6, $6, $7, $8) ON CONFLICT (idempotency_key) DO NOTHING RETURNING id",
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $7, $8, $9) ON CONFLICT (idempotency_key) DO NOTHING RETURNING id",
     )
     .bind(j.id)
-    .bind(j.kind.as_str())
+    .bind(j.kind)
     .bind(j.name)
+    .bind(JobStatus::Queued)
     .bind(j.spec)
-    .bind(j.oracle.as_str())
+    .bind(j.oracle)
     .bind(&t)
     .bind(j.total)
     .bind(j.idempotency_key)
@@ -309,46 +314,11 @@ pub async fn list(
     Ok((jobs, total))
 }
 
-/// What deleting a job did.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Deleted {
-    /// It and everything it made (units, trials, grids) are gone.
-    Yes,
-    /// No such job.
-    Missing,
-    /// It is queued or running: it must be cancelled first.
-    Active,
-    /// Verifications compare with it (a region): they must be deleted first. Their ids.
-    Verified(Vec<String>),
-}
-
-/// Deletes a finished job of `kind` with its units, trials and grids (the schema's cascades), unless
-/// it is still queued or running or a verification compares with it. The job's row is locked first,
-/// as a verification's insert locks it ([`super::verifications::insert`]): a verification uploaded
-/// meanwhile either is stored first (and the delete refuses) or finds the job gone; it is never
-/// deleted with it, and never refused by the database's foreign key.
-pub async fn delete(db: &Db, kind: JobKind, id: &str) -> Result<Deleted, DbError> {
-    let mut tx = db.begin().await?;
-    let Some(job) = lock(&mut tx, db.backend(), id).await?.filter(|j| j.kind == kind) else {
-        tx.rollback().await?;
-        return Ok(Deleted::Missing);
-    };
-    if job.status.is_active() {
-        tx.rollback().await?;
-        return Ok(Deleted::Active);
-    }
-    let ids: Vec<String> =
-        sqlx::query_scalar("SELECT id FROM verifications WHERE region_id = $1 ORDER BY created_at, id")
-            .bind(id)
-            .fetch_all(&mut *tx)
-            .await?;
-    if !ids.is_empty() {
-        tx.rollback().await?;
-        return Ok(Deleted::Verified(ids));
-    }
-    sqlx::query("DELETE FROM jobs WHERE id = $1").bind(id).execute(&mut *tx).await?;
-    tx.commit().await?;
-    Ok(Deleted::Yes)
+/// Deletes a job with its units, trials and grids (the schema's cascades), inside the transaction
+/// that holds its row lock (`crate::jobs::lifecycle::delete` decides whether it may go).
+pub async fn remove(tx: &mut Tx, id: &str) -> Result<(), DbError> {
+    sqlx::query("DELETE FROM jobs WHERE id = $1").bind(id).execute(&mut **tx).await?;
+    Ok(())
 }
 
 /// What a worker needs of a job it has locked.
@@ -407,22 +377,27 @@ const PLANNABLE_LIMIT: i64 = 32;
 pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
         "SELECT {COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
-             AND status IN ('queued', 'running') \
-             AND (kind IN ('search', 'design') OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
+             AND status IN ($2, $3) \
+             AND (kind IN ($4, $5) OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
          ORDER BY created_at, id LIMIT $1"
     )))
     .bind(PLANNABLE_LIMIT)
+    .bind(JobStatus::Queued)
+    .bind(JobStatus::Running)
+    .bind(JobKind::Search)
+    .bind(JobKind::Design)
     .fetch_all(db.pool())
     .await
 }
 
-/// Marks a locked queued job running (its first start, or a resumption, counted in `attempts`).
-pub async fn start(tx: &mut Tx, id: &str) -> Result<(), DbError> {
+/// Writes a locked job's start: `status`, one more attempt, and its first start time if it has none.
+pub async fn set_started(tx: &mut Tx, id: &str, status: JobStatus) -> Result<(), DbError> {
     let t = now();
     sqlx::query(
-        "UPDATE jobs SET status = 'running', attempts = attempts + 1, started_at = COALESCE(started_at, $1), \
-         updated_at = $1 WHERE id = $2 AND status = 'queued'",
+        "UPDATE jobs SET status = $1, attempts = attempts + 1, started_at = COALESCE(started_at, $2), \
+         updated_at = $2 WHERE id = $3",
     )
+    .bind(status)
     .bind(&t)
     .bind(id)
     .execute(&mut **tx)
@@ -454,10 +429,61 @@ pub async fn set_progress(
     Ok(())
 }
 
-/// Completes a locked job with its result.
-pub async fn complete(tx: &mut Tx, id: &str, result: &str, summary: Option<&str>) -> Result<(), DbError> {
-    end(tx, id, "completed", Some(result), None).await?;
-    sqlx::query("UPDATE jobs SET summary = $1 WHERE id = $2").bind(summary).bind(id).execute(&mut **tx).await?;
+/// Adds a range's points and simulations to a locked job's progress.
+pub async fn add_progress(tx: &mut Tx, id: &str, done: i64, simulations: i64) -> Result<(), DbError> {
+    sqlx::query(
+        "UPDATE jobs SET progress_done = progress_done + $1, simulations = simulations + $2, updated_at = $3 WHERE id = $4",
+    )
+    .bind(done)
+    .bind(simulations)
+    .bind(now())
+    .bind(id)
+    .execute(&mut **tx)
+    .await?;
+    Ok(())
+}
+
+/// What an ended job keeps: its result and the result's summary for lists, or its error.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Ending<'a> {
+    /// The result document (JSON).
+    pub result: Option<&'a str>,
+    /// The result's summary (JSON).
+    pub summary: Option<&'a str>,
+    /// Why it failed.
+    pub error: Option<&'a str>,
+}
+
+/// Writes a locked job's end: `status`, what it keeps, and its finish time; its lease is cleared.
+pub async fn set_ended(tx: &mut Tx, id: &str, status: JobStatus, ending: Ending<'_>) -> Result<(), DbError> {
+    let t = now();
+    sqlx::query(
+        "UPDATE jobs SET status = $1, result = $2, summary = $3, error = $4, finished_at = $5, updated_at = $5, \
+         lease_owner = NULL, lease_expires = NULL WHERE id = $6",
+    )
+    .bind(status)
+    .bind(ending.result)
+    .bind(ending.summary)
+    .bind(ending.error)
+    .bind(&t)
+    .bind(id)
+    .execute(&mut **tx)
+    .await?;
+    Ok(())
+}
+
+/// Writes a locked job's cancellation: `status`, the request, no bench proposal, and its finish time.
+pub async fn set_cancelled(tx: &mut Tx, id: &str, status: JobStatus) -> Result<(), DbError> {
+    let t = now();
+    sqlx::query(
+        "UPDATE jobs SET status = $1, cancel_requested = 1, awaiting = NULL, finished_at = $2, updated_at = $2, \
+         lease_owner = NULL, lease_expires = NULL WHERE id = $3",
+    )
+    .bind(status)
+    .bind(&t)
+    .bind(id)
+    .execute(&mut **tx)
+    .await?;
     Ok(())
 }
 
@@ -465,7 +491,8 @@ pub async fn complete(tx: &mut Tx, id: &str, result: &str, summary: Option<&str>
 /// job at a time, made by `summarise` from the kind and the stored result. Returns how many.
 pub async fn backfill_summaries(db: &Db, summarise: impl Fn(JobKind, &str) -> Option<String>) -> Result<u64, DbError> {
     let missing: Vec<String> =
-        sqlx::query_scalar("SELECT id FROM jobs WHERE status = 'completed' AND summary IS NULL AND result IS NOT NULL")
+        sqlx::query_scalar("SELECT id FROM jobs WHERE status = $1 AND summary IS NULL AND result IS NOT NULL")
+            .bind(JobStatus::Completed)
             .fetch_all(db.pool())
             .await?;
     let mut written = 0;
@@ -480,30 +507,10 @@ pub async fn backfill_summaries(db: &Db, summarise: impl Fn(JobKind, &str) -> Op
     Ok(written)
 }
 
-/// Fails a locked job.
-pub async fn fail(tx: &mut Tx, id: &str, error: &str) -> Result<(), DbError> {
-    end(tx, id, "failed", None, Some(error)).await
-}
-
-async fn end(tx: &mut Tx, id: &str, status: &str, result: Option<&str>, error: Option<&str>) -> Result<(), DbError> {
-    let t = now();
-    sqlx::query(
-        "UPDATE jobs SET status = $1, result = $2, error = $3, finished_at = $4, updated_at = $4, \
-         lease_owner = NULL, lease_expires = NULL WHERE id = $5",
-    )
-    .bind(status)
-    .bind(result)
-    .bind(error)
-    .bind(&t)
-    .bind(id)
-    .execute(&mut **tx)
-    .await?;
-    Ok(())
-}
-
-/// Makes a locked search wait for bench outcomes on `proposal` (JSON).
-pub async fn await_bench(tx: &mut Tx, id: &str, proposal: &str) -> Result<(), DbError> {
-    sqlx::query("UPDATE jobs SET status = 'running', awaiting = $1, updated_at = $2 WHERE id = $3")
+/// Writes a locked job's bench proposal (JSON; none once its outcomes are in) and `status`.
+pub async fn set_awaiting(tx: &mut Tx, id: &str, status: JobStatus, proposal: Option<&str>) -> Result<(), DbError> {
+    sqlx::query("UPDATE jobs SET status = $1, awaiting = $2, updated_at = $3 WHERE id = $4")
+        .bind(status)
         .bind(proposal)
         .bind(now())
         .bind(id)
@@ -512,25 +519,15 @@ pub async fn await_bench(tx: &mut Tx, id: &str, proposal: &str) -> Result<(), Db
     Ok(())
 }
 
-/// Sets a search's oracle and, if it was waiting for bench outcomes, queues it again.
-pub async fn set_oracle(db: &Db, id: &str, oracle: Oracle) -> Result<(), DbError> {
-    let t = now();
+/// Writes a locked search's oracle.
+pub async fn set_oracle(tx: &mut Tx, id: &str, oracle: Oracle) -> Result<(), DbError> {
     sqlx::query("UPDATE jobs SET oracle = $1, updated_at = $2 WHERE id = $3")
-        .bind(oracle.as_str())
-        .bind(&t)
+        .bind(oracle)
+        .bind(now())
         .bind(id)
-        .execute(db.pool())
+        .execute(&mut **tx)
         .await?;
-    sqlx::query(
-        "UPDATE jobs SET awaiting = NULL, status = 'queued', updated_at = $1 \
-         WHERE id = $2 AND awaiting IS NOT NULL AND $3 = 'simulation'",
-    )
-    .bind(&t)
-    .bind(id)
-    .bind(oracle.as_str())
-    .execute(db.pool())
-    .await?;
-    wake(db).await
+    Ok(())
 }
 
 /// Wakes the idle workers of every process (a job became claimable).
@@ -539,17 +536,28 @@ async fn wake(db: &Db) -> Result<(), DbError> {
     notify_work(&mut conn, db.backend()).await
 }
 
-/// Clears a locked search's bench proposal once its outcomes are stored, and queues it again
-/// (inside the transaction that holds the job's lock and stores the trial).
-pub async fn resume_after_bench(tx: &mut Tx, id: &str) -> Result<(), DbError> {
-    sqlx::query(
-        "UPDATE jobs SET awaiting = NULL, status = 'queued', updated_at = $1 WHERE id = $2 AND awaiting IS NOT NULL",
+/// Counts another attempt of every job left running without a bench proposal out (at the start of
+/// the one process of an embedded database, whose previous run was killed). Returns how many.
+pub async fn count_orphan_attempts(db: &Db) -> Result<u64, DbError> {
+    let r = sqlx::query(
+        "UPDATE jobs SET attempts = attempts + 1, lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
+         WHERE status = $2 AND awaiting IS NULL",
     )
     .bind(now())
-    .bind(id)
-    .execute(&mut **tx)
+    .bind(JobStatus::Running)
+    .execute(db.pool())
     .await?;
-    Ok(())
+    Ok(r.rows_affected())
+}
+
+/// A job's status, if it is one of `kind`.
+pub async fn status(db: &Db, kind: JobKind, id: &str) -> Result<Option<JobStatus>, DbError> {
+    let status: Option<String> = sqlx::query_scalar("SELECT status FROM jobs WHERE id = $1 AND kind = $2")
+        .bind(id)
+        .bind(kind)
+        .fetch_optional(db.pool())
+        .await?;
+    status.map(|s| stored_name("status", s)).transpose()
 }
 
 /// Jobs by kind and state, for metrics: their status, except that a search waiting for bench
@@ -558,10 +566,11 @@ pub async fn resume_after_bench(tx: &mut Tx, id: &str) -> Result<(), DbError> {
 pub async fn counts(db: &Db) -> Result<Vec<(String, String, i64)>, DbError> {
     sqlx::query_as(
         "SELECT kind, state, COUNT(*) AS n FROM \
-             (SELECT kind, CASE WHEN status = 'running' AND awaiting IS NOT NULL THEN 'waiting' ELSE status END AS state \
+             (SELECT kind, CASE WHEN status = $1 AND awaiting IS NOT NULL THEN 'waiting' ELSE status END AS state \
               FROM jobs) AS j \
          GROUP BY kind, state",
     )
+    .bind(JobStatus::Running)
     .fetch_all(db.pool())
     .await
 }

@@ -156,7 +156,9 @@ pub struct Page {
 /// Gives an enum stored as its name in a text column its names: `as_str`, `parse` (none for a name
 /// it does not have, never a default) and `TryFrom<String>`, whose error names the stored value, so
 /// that a row holding a name this build did not write is a decode error, and rows can derive
-/// `sqlx::FromRow` with `#[sqlx(try_from = "String")]`.
+/// `sqlx::FromRow` with `#[sqlx(try_from = "String")]`. The enum also binds as a query parameter
+/// and decodes from a column (its name, as text, on both backends), so that SQL compares with
+/// `status = $1` bound to `JobStatus::Running`, never with a name written into the statement.
 macro_rules! stored_names {
     ($ty:ident { $($variant:ident => $name:literal),+ $(,)? }) => {
         impl $ty {
@@ -187,6 +189,30 @@ macro_rules! stored_names {
         impl std::fmt::Display for $ty {
             fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
                 f.write_str(self.as_str())
+            }
+        }
+
+        impl sqlx::Type<sqlx::Any> for $ty {
+            fn type_info() -> sqlx::any::AnyTypeInfo {
+                <str as sqlx::Type<sqlx::Any>>::type_info()
+            }
+        }
+
+        impl<'q> sqlx::Encode<'q, sqlx::Any> for $ty {
+            fn encode_by_ref(
+                &self,
+                buf: &mut <sqlx::Any as sqlx::Database>::ArgumentBuffer,
+            ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
+                <&str as sqlx::Encode<'q, sqlx::Any>>::encode(self.as_str(), buf)
+            }
+        }
+
+        impl<'r> sqlx::Decode<'r, sqlx::Any> for $ty {
+            fn decode(
+                value: <sqlx::Any as sqlx::Database>::ValueRef<'r>,
+            ) -> Result<Self, sqlx::error::BoxDynError> {
+                let s = <&str as sqlx::Decode<'r, sqlx::Any>>::decode(value)?;
+                Self::parse(s).ok_or_else(|| format!("unknown value {s:?}").into())
             }
         }
     };

@@ -61,22 +61,15 @@ fn bind_trial<'q>(
         .bind(&t.failed_points)
         .bind(t.simulations)
         .bind(t.seconds)
-        .bind(t.oracle.as_str())
+        .bind(t.oracle)
         .bind(now())
 }
 
-/// Stores a bench trial of job `job_id` under the index of its proposal and queues the job again,
-/// if it is waiting for bench outcomes and that trial is not stored yet; in one transaction under
-/// the job's row lock, the lock planning takes, so that no plan sees the trial without the job
-/// resumed or the job resumed without the trial. Returns whether it was stored.
-pub async fn record_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
-    let mut tx = db.begin().await?;
-    let waiting = super::jobs::lock(&mut tx, db.backend(), job_id).await?.is_some_and(|j| j.awaiting);
-    if !waiting {
-        tx.rollback().await?;
-        return Ok(false);
-    }
-    super::units::uncount_speculative(&mut tx, job_id, t.strategy).await?;
+/// Stores a bench trial of job `job_id` under the index of its proposal, unless that trial is stored
+/// already (inside the transaction that holds the job's lock: `crate::jobs::lifecycle::record_bench`
+/// resumes the job with it, and rolls back when nothing was stored). Returns whether it was stored.
+pub async fn insert_bench(tx: &mut Tx, job_id: &str, t: &TrialRow) -> Result<bool, DbError> {
+    super::units::uncount_speculative(tx, job_id, t.strategy).await?;
     let query = sqlx::query(
         "INSERT INTO trials (job_id, trial_index, strategy, params, feasible, time, failed_points, simulations, \
              seconds, oracle, created_at) \
@@ -85,15 +78,8 @@ pub async fn record_bench(db: &Db, job_id: &str, t: &TrialRow) -> Result<bool, D
     )
     .bind(job_id)
     .bind(t.trial_index);
-    let r = bind_trial(query, t).execute(&mut *tx).await?;
-    if r.rows_affected() == 0 {
-        tx.rollback().await?;
-        return Ok(false);
-    }
-    super::jobs::resume_after_bench(&mut tx, job_id).await?;
-    super::notify_work(&mut tx, db.backend()).await?;
-    tx.commit().await?;
-    Ok(true)
+    let r = bind_trial(query, t).execute(&mut **tx).await?;
+    Ok(r.rows_affected() > 0)
 }
 
 /// Stores a trial as the job's next one (numbered after the last stored, whatever `t.trial_index`

@@ -1,6 +1,6 @@
 //! Bench verifications.
 
-use super::{Arg, Db, DbError, List, Page};
+use super::{Arg, Db, DbError, List, Page, Tx};
 
 /// A stored verification.
 #[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
@@ -22,7 +22,7 @@ pub struct VerificationRow {
 const COLUMNS: &str = "id, region_id, name, outcomes, agreement, created_at";
 
 /// Stores a verification, under the lock of its region's job row: a delete of the region takes the
-/// same lock ([`super::jobs::delete`]), so one of the two goes first and the other sees it (the
+/// same lock (`crate::jobs::lifecycle::delete`), so one of the two goes first and the other sees it (the
 /// delete refuses, or this stores nothing). Returns whether it was stored (`false`: the region job
 /// is gone).
 pub async fn insert(db: &Db, v: &VerificationRow) -> Result<bool, DbError> {
@@ -44,6 +44,15 @@ pub async fn insert(db: &Db, v: &VerificationRow) -> Result<bool, DbError> {
     .await?;
     tx.commit().await?;
     Ok(true)
+}
+
+/// The ids of the verifications that compare with region job `region_id`, oldest first (inside
+/// the transaction that holds the job's lock).
+pub async fn of_region(tx: &mut Tx, region_id: &str) -> Result<Vec<String>, DbError> {
+    sqlx::query_scalar("SELECT id FROM verifications WHERE region_id = $1 ORDER BY created_at, id")
+        .bind(region_id)
+        .fetch_all(&mut **tx)
+        .await
 }
 
 /// Deletes a verification; returns whether it existed. Calibrations fitted to it keep their copy of

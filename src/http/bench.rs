@@ -8,7 +8,7 @@ use super::extract::{Id, JsonBody, from_value};
 use super::jobs::{JobAccepted, JobStatus, load};
 use super::response::{Created, Json};
 use super::searches::{ProposalDoc, trial_doc};
-use crate::db::jobs::{self as jobs_db, Job, JobKind, Oracle};
+use crate::db::jobs::{Job, JobKind, Oracle};
 use crate::db::trials;
 use crate::jobs::model::Proposal;
 use crate::spec::{SearchSpec, TrialDoc};
@@ -131,7 +131,7 @@ pub async fn bench_trial(
         seconds: 0.0,
         oracle: Oracle::Bench,
     };
-    if !trials::record_bench(&state.db, &id, &row).await? {
+    if !crate::jobs::lifecycle::record_bench(&state.db, &id, &row).await? {
         return Err(ApiError::Conflict(format!("trial {} is already stored", doc.trial_index)));
     }
     state.jobs.notify();
@@ -163,7 +163,7 @@ pub async fn set_oracle(
 ) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     let doc: OracleDoc = from_value(body)?;
     let job = load(&state, JobKind::Search, &id).await?;
-    jobs_db::set_oracle(&state.db, &id, doc.oracle).await?;
+    crate::jobs::lifecycle::set_oracle(&state.db, &id, doc.oracle).await?;
     if doc.oracle == Oracle::Bench && job.status == JobStatus::Running {
         // The running worker stops after its current batch; the next claim stops at a proposal.
         crate::db::units::request_interrupt(&state.db, &id).await?;

@@ -233,7 +233,7 @@ pub(super) async fn cancel(
     id: &str,
 ) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     load(state, kind, id).await?;
-    let status = crate::db::units::request_cancel(&state.db, kind, id).await?.unwrap_or(JobStatus::Cancelled);
+    let status = crate::jobs::lifecycle::cancel(&state.db, kind, id).await?.unwrap_or(JobStatus::Cancelled);
     state.jobs.cancel_local(id);
     Ok((StatusCode::ACCEPTED, Json(JobAccepted { id: id.to_string(), status })))
 }
@@ -241,16 +241,15 @@ pub(super) async fn cancel(
 /// Deletes a finished job with everything it made; what stays and what refuses is in
 /// docs/formats/jobs.md.
 pub(super) async fn delete(state: &AppState, kind: JobKind, id: &str) -> Result<StatusCode, ApiError> {
-    match jobs_db::delete(&state.db, kind, id).await? {
-        jobs_db::Deleted::Yes => Ok(StatusCode::NO_CONTENT),
-        jobs_db::Deleted::Missing => {
-            Err(load(state, kind, id).await.err().unwrap_or_else(|| ApiError::NotFound(id.into())))
-        }
-        jobs_db::Deleted::Active => Err(ApiError::Conflict(format!(
+    use crate::jobs::lifecycle::{self, Deleted};
+    match lifecycle::delete(&state.db, kind, id).await? {
+        Deleted::Yes => Ok(StatusCode::NO_CONTENT),
+        Deleted::Missing => Err(load(state, kind, id).await.err().unwrap_or_else(|| ApiError::NotFound(id.into()))),
+        Deleted::Active => Err(ApiError::Conflict(format!(
             "the job is still queued or running: cancel it first (POST /api/{}/{id}/cancel)",
             kind.collection()
         ))),
-        jobs_db::Deleted::Verified(ids) => Err(ApiError::Conflict(format!(
+        Deleted::Verified(ids) => Err(ApiError::Conflict(format!(
             "{} verification(s) compare with this region ({}): delete them first",
             ids.len(),
             ids.iter().take(5).cloned().collect::<Vec<_>>().join(", ")

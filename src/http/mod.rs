@@ -219,7 +219,7 @@ impl Application {
         use anyhow::Context;
         let db = config.database.connect(config.db_connections).await?;
         if db.backend() == crate::db::Backend::Sqlite {
-            let n = crate::db::units::requeue_orphans(&db).await?;
+            let n = crate::jobs::lifecycle::requeue_orphans(&db).await?;
             if n > 0 {
                 tracing::info!(jobs = n, "queued again the jobs a previous run left running");
             }

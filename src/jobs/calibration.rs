@@ -3,9 +3,10 @@
 //! mid-fit loses its lease; another claims the unit and fits again from the stored trials, so a
 //! calibration survives SIGKILL as regions and searches do.
 
+use super::lifecycle::Held;
 use super::{Failure, Output, Plan, UnitRun};
 use crate::db::Db;
-use crate::db::jobs::{self as jobs_db, Job};
+use crate::db::jobs::{Job, JobStatus, Locked};
 use crate::db::units::UnitKind;
 use crate::spec::{CalibrationJobSpec, CalibrationResultDoc};
 use grasplab_search::Control;
@@ -21,7 +22,7 @@ const PROGRESS_INTERVAL: Duration = Duration::from_millis(500);
 pub(super) async fn plan(jobs: &super::Jobs, db: &Db, job: &Job) -> anyhow::Result<Plan> {
     // Parsed into the process's cache, which the unit then reads instead of parsing again.
     if let Err(e) = jobs.spec::<CalibrationJobSpec>(job).await {
-        crate::db::units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+        super::lifecycle::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
         return Ok(Plan::Nothing);
     }
     let unit = super::model::UnitPayload::Whole.unit(UnitKind::Calibration, 0);
@@ -51,9 +52,13 @@ pub(super) async fn run(run: UnitRun<'_>) -> Result<(Output, u64), Failure> {
             _ = tick.tick() => {
                 let d = done.load(Ordering::Relaxed) as i64;
                 let simulations = d * trials as i64;
-                let mut tx = db.begin().await?;
-                jobs_db::set_progress(&mut tx, &unit.job_id, d.min(total - 1), total, simulations, None).await?;
-                tx.commit().await?;
+                // Only while the job runs: a claim that lost its lease or a cancelled job's unit
+                // writes nothing over what the job's end wrote.
+                let running = |j: &Locked| j.status == JobStatus::Running;
+                if let Some(mut held) = Held::lock_if(db, &unit.job_id, running).await? {
+                    held.set_progress(d.min(total - 1), total, simulations, None).await?;
+                    held.commit(false).await?;
+                }
             }
         }
     };

@@ -19,10 +19,11 @@
 //! simulations beyond it count in the design's result, as on the command line. The job's own
 //! simulation count (its progress and budget) includes the repeat.
 
+use super::lifecycle::{self, Held};
 use super::model::UnitPayload;
 use super::planners::{self, Decision, Planners, Progress};
 use super::{Failure, Jobs, Output, Plan, UnitRun};
-use crate::db::jobs::{self as jobs_db, Job, JobKind};
+use crate::db::jobs::{Job, JobKind, Locked};
 use crate::db::units::{self, UnitKind};
 use crate::db::{Db, grids};
 use crate::spec::{DesignResultDoc, DesignSpec};
@@ -227,29 +228,28 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
         None => match jobs.spec::<DesignSpec>(job).await {
             Ok(spec) => jobs.compute(move || Planner::new(spec)).await?,
             Err(e) => {
-                units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+                lifecycle::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
                 planners.forget(&job.id);
                 return Ok(Plan::Nothing);
             }
         },
     };
-    let mut tx = db.begin().await?;
-    if !jobs_db::lock(&mut tx, db.backend(), &job.id).await?.is_some_and(|j| j.plannable()) {
-        tx.rollback().await?;
+    let Some(mut held) = Held::lock_if(db, &job.id, Locked::plannable).await? else {
         planners.forget(&job.id);
         return Ok(Plan::Nothing);
-    }
+    };
+    let tx = held.tx();
     // A figure's unit stores a grid, not an answer: it is never told to the design.
     let answered: Vec<_> =
-        units::answered(&mut tx, &job.id).await?.into_iter().filter(|a| a.0 != UnitKind::PartOptimum).collect();
-    let open = units::open_payloads(&mut tx, &job.id).await?;
+        units::answered(tx, &job.id).await?.into_iter().filter(|a| a.0 != UnitKind::PartOptimum).collect();
+    let open = units::open_payloads(tx, &job.id).await?;
     let pending: BTreeSet<Asked> = open.iter().filter_map(|(kind, _, p)| asked(*kind, p)).collect();
     let figures = Figures {
-        stored: grids::strategies(&mut tx, &job.id).await?.into_iter().map(|p| p as usize).collect(),
+        stored: grids::strategies(tx, &job.id).await?.into_iter().map(|p| p as usize).collect(),
         open: open.iter().filter(|u| u.0 == UnitKind::PartOptimum).filter_map(|(_, _, p)| figure_part(p)).collect(),
     };
     // Units are never removed while their job lives, so their count numbers the next one.
-    let seq = units::count(&mut tx, &job.id).await?;
+    let seq = units::count(tx, &job.id).await?;
     let id = job.id.clone();
     let computed = jobs
         .compute(move || {
@@ -267,16 +267,16 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
     let (mut planner, decision, progress) = match computed {
         Ok(c) => c,
         Err(e) => {
-            tx.rollback().await?;
-            units::fail_unplannable(db, &job.id, &format!("{e:#}")).await?;
+            held.rollback().await?;
+            lifecycle::fail_unplannable(db, &job.id, &format!("{e:#}")).await?;
             planners.forget(&job.id);
             return Ok(Plan::Nothing);
         }
     };
     let changed = planner.reported.as_ref() != Some(&progress);
     let written = changed.then_some(&progress);
-    let (plan, ended) = planners::write(&mut tx, db, &job.id, written, decision, owner, lease_ms).await?;
-    tx.commit().await?;
+    let (plan, ended) = planners::write(&mut held, written, decision, owner, lease_ms).await?;
+    held.commit(false).await?;
     if changed {
         planner.reported = Some(progress);
     }

@@ -16,6 +16,7 @@
 
 mod calibration;
 mod design;
+pub mod lifecycle;
 pub mod model;
 mod planners;
 mod pool;
@@ -30,8 +31,9 @@ pub(crate) use region::{grid_row, region_from_grid};
 pub(crate) use search::outcome_of;
 
 use crate::db::grids::GridRow;
-use crate::db::units::{self, Stored, Unit};
+use crate::db::units::{self, Unit};
 use crate::db::{Db, jobs as jobs_db};
+use lifecycle::{Held, Transition};
 use prometheus_client::encoding::EncodeLabelSet;
 use prometheus_client::metrics::counter::Counter;
 use prometheus_client::metrics::family::Family;
@@ -173,39 +175,19 @@ enum Output {
     Result { result: String, total: i64, simulations: i64 },
 }
 
-impl Output {
-    async fn store(&self, db: &Db, unit: &Unit) -> Result<Stored, crate::db::DbError> {
-        match self {
-            Output::Points { result, points, simulations } => {
-                units::store_points(db, unit, result, *points, *simulations).await
-            }
-            Output::Region { grid, result, summary, total, simulations } => {
-                units::store_region(db, unit, grid, result, summary, *total, *simulations).await
-            }
-            Output::Trial { answer, simulations } => units::store_trial(db, unit, answer, *simulations).await,
-            Output::Robustness(g) => units::store_grid(db, unit, g).await,
-            Output::Answer { result, simulations } => units::store_answer(db, unit, result, *simulations).await,
-            Output::Optimum(g) => units::store_optimum(db, unit, g).await,
-            Output::Result { result, total, simulations } => {
-                units::store_result(db, unit, result, *total, *simulations).await
-            }
-        }
-    }
-}
-
 /// Starts a queued job with its first `units`, unless another planner got there first (the job row
 /// is locked, and a job that already has units or no longer runs is left alone).
 async fn queue_units(db: &Db, job: &crate::db::jobs::Job, new: &[units::NewUnit]) -> anyhow::Result<Plan> {
-    let mut tx = db.begin().await?;
-    let plannable = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.is_some_and(|j| j.plannable());
-    if !plannable || units::count(&mut tx, &job.id).await? > 0 {
-        tx.rollback().await?;
+    let Some(mut held) = Held::lock_if(db, &job.id, jobs_db::Locked::plannable).await? else {
+        return Ok(Plan::Nothing);
+    };
+    if units::count(held.tx(), &job.id).await? > 0 {
+        held.rollback().await?;
         return Ok(Plan::Nothing);
     }
-    jobs_db::start(&mut tx, &job.id).await?;
-    units::insert_queued(&mut tx, &job.id, new).await?;
-    crate::db::notify_work(&mut tx, db.backend()).await?;
-    tx.commit().await?;
+    held.apply(Transition::Start).await?;
+    units::insert_queued(held.tx(), &job.id, new).await?;
+    held.commit(true).await?;
     Ok(Plan::Queued)
 }
 

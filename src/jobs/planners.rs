@@ -3,8 +3,9 @@
 //! strategy's time, and for polygons a simulation each), so the recently used are kept.
 
 use super::Plan;
+use super::lifecycle::{Held, Transition};
+use crate::db::DbError;
 use crate::db::units::{self, NewUnit};
-use crate::db::{Db, DbError, Tx, jobs as jobs_db};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -31,39 +32,39 @@ pub(super) enum Decision {
     Unit(NewUnit),
 }
 
-/// Writes what a plan decided, inside the transaction that holds the job's lock: the job is
-/// running, its progress is `progress` when that changed, and then the decision's transition
-/// (a unit claimed for `owner`, the job completed with the questions still out cancelled, or a
-/// proposal awaited). Returns the plan and whether the job ended.
+/// Writes what a plan decided, inside the transaction that holds the job's lock: the job starts
+/// (if it is queued), its progress is `progress` when that changed, and then the decision's
+/// transition (a unit claimed for `owner`, the job completed, or a proposal awaited). Returns the
+/// plan and whether the job ended.
 pub(super) async fn write(
-    tx: &mut Tx,
-    db: &Db,
-    job_id: &str,
+    held: &mut Held,
     progress: Option<&Progress>,
     decision: Decision,
     owner: &str,
     lease_ms: i64,
 ) -> Result<(Plan, bool), DbError> {
-    jobs_db::start(tx, job_id).await?;
+    held.apply(Transition::Start).await?;
     if let Some((done, total, simulations, best)) = progress {
-        jobs_db::set_progress(tx, job_id, *done, *total, *simulations, best.as_deref()).await?;
+        held.set_progress(*done, *total, *simulations, best.as_deref()).await?;
     }
     Ok(match decision {
         Decision::Wait => (Plan::Nothing, false),
         Decision::Done(result, summary) => {
-            jobs_db::complete(tx, job_id, &result, Some(&summary)).await?;
-            // Questions still out (speculative ones) are not needed any more.
-            units::cancel_open(tx, job_id).await?;
-            (Plan::Nothing, true)
+            let ended = held.apply(Transition::Complete { result: &result, summary: Some(&summary) }).await?;
+            (Plan::Nothing, ended)
         }
         Decision::Propose(proposal) => {
-            jobs_db::await_bench(tx, job_id, &proposal).await?;
+            held.apply(Transition::AwaitBench { proposal: &proposal }).await?;
             (Plan::Nothing, false)
         }
-        Decision::Unit(unit) => match units::insert_claimed(tx, db.backend(), job_id, &unit, owner, lease_ms).await? {
-            Some(claimed) => (Plan::Unit(claimed), false),
-            None => (Plan::Nothing, false),
-        },
+        Decision::Unit(unit) => {
+            let backend = held.backend();
+            let id = held.job_id().to_string();
+            match units::insert_claimed(held.tx(), backend, &id, &unit, owner, lease_ms).await? {
+                Some(claimed) => (Plan::Unit(claimed), false),
+                None => (Plan::Nothing, false),
+            }
+        }
     })
 }
 

@@ -32,7 +32,7 @@ pub(super) async fn plan(jobs: &super::Jobs, db: &Db, job: &Job) -> anyhow::Resu
     let spec = match jobs.spec::<RegionSpec>(job).await {
         Ok(s) => s,
         Err(e) => {
-            units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+            super::lifecycle::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
             return Ok(Plan::Nothing);
         }
     };

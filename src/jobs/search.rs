@@ -15,11 +15,12 @@
 //! exactly the command line. With a bench oracle the question becomes a proposal (once no simulated
 //! question is out) and the job waits for its outcomes.
 
+use super::lifecycle::{self, Held};
 use super::model::{Proposal, UnitPayload};
 use super::planners::{self, Decision, Progress};
 use super::region::grid_row;
 use super::{Failure, Jobs, Output, Plan, UnitRun};
-use crate::db::jobs::{self as jobs_db, Job};
+use crate::db::jobs::{Job, Locked};
 use crate::db::trials::TrialRow;
 use crate::db::units::{self, NewUnit, UnitKind};
 use crate::db::{Db, grids, trials};
@@ -267,7 +268,7 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
         None => match parse_search_spec(job.spec.as_bytes()) {
             Ok(spec) => jobs.compute(move || Planner::new(&spec)).await?,
             Err(e) => {
-                units::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
+                lifecycle::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
                 planners.forget(&job.id);
                 return Ok(Plan::Nothing);
             }
@@ -287,18 +288,17 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
         )),
         None => None,
     };
-    let mut tx = db.begin().await?;
-    let Some(locked) = jobs_db::lock(&mut tx, db.backend(), &job.id).await?.filter(|j| j.plannable()) else {
-        tx.rollback().await?;
+    let Some(mut held) = Held::lock_if(db, &job.id, Locked::plannable).await? else {
         planners.forget(&job.id);
         return Ok(Plan::Nothing);
     };
-    let new = trials::after(&mut tx, &job.id, planner.applied).await?;
-    let measures = grids::measures(&mut tx, &job.id).await?;
+    let tx = held.tx();
+    let new = trials::after(tx, &job.id, planner.applied).await?;
+    let measures = grids::measures(tx, &job.id).await?;
     let mut pending = Pending::default();
     let mut certifying = false;
-    let mut optimum = OptimumState { measured: grids::strategies(&mut tx, &job.id).await?, open: false };
-    for (kind, seq) in units::open(&mut tx, &job.id).await? {
+    let mut optimum = OptimumState { measured: grids::strategies(tx, &job.id).await?, open: false };
+    for (kind, seq) in units::open(tx, &job.id).await? {
         match kind {
             UnitKind::Trial => pending.trials.insert(seq as usize),
             UnitKind::Robustness => pending.robustness.insert(seq as usize),
@@ -318,8 +318,8 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
         None if certifying => Certification::Running,
         None => Certification::Missing,
     };
-    let answered = units::trial_answers(&mut tx, &job.id).await?;
-    let bench = locked.oracle == crate::db::jobs::Oracle::Bench;
+    let answered = units::trial_answers(tx, &job.id).await?;
+    let bench = held.job().oracle == crate::db::jobs::Oracle::Bench;
     let (mut planner, adopted, decision, progress) = jobs
         .compute(move || {
             let mut p = planner;
@@ -331,12 +331,12 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
         .await?;
     for t in &adopted {
         // The planner is dropped on an error: the next plan rebuilds it from the database.
-        anyhow::ensure!(trials::insert_next(&mut tx, &job.id, t).await?, "strategy {} was stored twice", t.strategy);
+        anyhow::ensure!(trials::insert_next(held.tx(), &job.id, t).await?, "strategy {} was stored twice", t.strategy);
     }
     let changed = planner.reported.as_ref() != Some(&progress);
     let written = changed.then_some(&progress);
-    let (plan, ended) = planners::write(&mut tx, db, &job.id, written, decision, owner, lease_ms).await?;
-    tx.commit().await?;
+    let (plan, ended) = planners::write(&mut held, written, decision, owner, lease_ms).await?;
+    held.commit(false).await?;
     if changed {
         planner.reported = Some(progress);
     }

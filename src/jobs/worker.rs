@@ -3,9 +3,10 @@
 //! returns the units of dead workers to the queue; on PostgreSQL a `LISTEN` connection wakes idle
 //! workers.
 
+use super::lifecycle::{self, Stored};
 use super::{Failure, JobConfig, Jobs, Plan, UnitLabels, UnitRun, calibration, design, region, search};
 use crate::db::jobs::{self as jobs_db, JobKind};
-use crate::db::units::{self, Stored, Unit, UnitKind};
+use crate::db::units::{self, Unit, UnitKind};
 use crate::db::{Backend, Db};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -209,7 +210,7 @@ impl Jobs {
                 self.inner.simulations.inc_by(ran);
                 let labels = UnitLabels { kind: unit.kind.as_str().to_string() };
                 self.inner.unit_seconds.get_or_create(&labels).observe(computing.elapsed().as_secs_f64());
-                match with_retries(|| output.store(db, &unit)).await {
+                match with_retries(|| lifecycle::store(db, &unit, &output)).await {
                     Ok(Stored::Yes) => {}
                     Ok(Stored::LostLease) => {
                         tracing::warn!(job = %job, "the unit's lease was lost; another worker redoes it")
@@ -232,7 +233,7 @@ impl Jobs {
             }
             Err(Failure::Job(error)) => {
                 tracing::warn!(job = %job, %error, "job failed");
-                if let Err(e) = units::fail(db, &unit, &error).await {
+                if let Err(e) = lifecycle::fail_unit(db, &unit, &error).await {
                     tracing::error!(job = %job, error = %e, "recording the failure failed");
                 }
             }
@@ -256,7 +257,7 @@ impl Jobs {
                 _ = tokio::time::sleep(every) => {}
                 _ = shutdown.changed() => return,
             }
-            match units::reap(&db).await {
+            match lifecycle::reap(&db).await {
                 Ok(0) => {}
                 Ok(n) => {
                     tracing::info!(units = n, "returned units whose lease expired to the queue");

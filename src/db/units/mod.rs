@@ -10,8 +10,13 @@
 //!   died) to the queue, where another worker claims them again.
 //! - **Fencing**: every result is stored by one transaction that locks the job row, checks that the
 //!   job still runs, marks the unit `done` only `WHERE id = .. AND attempt = .. AND status =
-//!   'running'` and, only if that changed a row, writes the trial or grid (whose own unique
+//!   running` and, only if that changed a row, writes the trial or grid (whose own unique
 //!   constraints are the second guard). A worker that lost its lease stores nothing.
+//!
+//! A unit's status changes only in the single statements below, each guarded in its `WHERE` by the
+//! status it leaves, so that the guard and the write are one atomic step; which of them runs, and
+//! when, is decided in `crate::jobs` (`lifecycle.rs`, `worker.rs`). Statuses are bound as
+//! [`UnitStatus`] parameters, never written into the SQL.
 //!
 //! Statements that touch both tables lock the job row first and the unit rows second; the reaper
 //! and the hand-back touch them in separate statements, so that no two transactions wait on each
@@ -21,8 +26,29 @@ mod store;
 
 pub use store::*;
 
-use super::jobs::{JobKind, JobStatus};
+use super::jobs::JobStatus;
 use super::{Backend, Db, DbError, Tx, notify_work, now};
+
+/// Where a unit is in its life: queued, claimed by a worker (running), done with its result stored,
+/// or cancelled (its job ended, or a search dropped it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UnitStatus {
+    /// Waiting for a worker.
+    Queued,
+    /// Claimed under a lease.
+    Running,
+    /// Its result is stored.
+    Done,
+    /// Never run again.
+    Cancelled,
+}
+
+super::stored_names!(UnitStatus {
+    Queued => "queued",
+    Running => "running",
+    Done => "done",
+    Cancelled => "cancelled",
+});
 
 /// What a unit computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -119,18 +145,20 @@ pub async fn claim(db: &Db, owner: &str, lease_ms: i64) -> Result<Option<Unit>, 
     };
     let clock = clock_ms(db.backend());
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
-        "UPDATE job_units SET status = 'running', lease_owner = $1, lease_expires = {clock} + $2, \
+        "UPDATE job_units SET status = $4, lease_owner = $1, lease_expires = {clock} + $2, \
              attempt = attempt + 1, interrupt = 0, updated_at = $3 \
-         WHERE id = (SELECT q.id FROM job_units q WHERE q.status = 'queued' \
-             ORDER BY (SELECT COUNT(*) FROM job_units r WHERE r.job_id = q.job_id AND r.status = 'running'), \
-                 (SELECT COUNT(*) FROM job_units r WHERE r.kind = q.kind AND r.status = 'running'), \
+         WHERE id = (SELECT q.id FROM job_units q WHERE q.status = $5 \
+             ORDER BY (SELECT COUNT(*) FROM job_units r WHERE r.job_id = q.job_id AND r.status = $4), \
+                 (SELECT COUNT(*) FROM job_units r WHERE r.kind = q.kind AND r.status = $4), \
                  q.created_at, q.job_id, q.seq LIMIT 1 {lock}) \
-             AND status = 'queued' \
+             AND status = $5 \
          RETURNING {COLUMNS}"
     )))
     .bind(owner)
     .bind(lease_ms)
     .bind(now())
+    .bind(UnitStatus::Running)
+    .bind(UnitStatus::Queued)
     .fetch_optional(db.pool())
     .await
 }
@@ -141,13 +169,14 @@ pub async fn insert_queued(tx: &mut Tx, job_id: &str, units: &[NewUnit]) -> Resu
     for u in units {
         sqlx::query(
             "INSERT INTO job_units (id, job_id, kind, seq, payload, status, created_at, updated_at) \
-             VALUES ($1, $2, $3, $4, $5, 'queued', $6, $6) ON CONFLICT (job_id, kind, seq) DO NOTHING",
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $7) ON CONFLICT (job_id, kind, seq) DO NOTHING",
         )
         .bind(uuid::Uuid::new_v4().to_string())
         .bind(job_id)
-        .bind(u.kind.as_str())
+        .bind(u.kind)
         .bind(u.seq)
         .bind(&u.payload)
+        .bind(UnitStatus::Queued)
         .bind(&t)
         .execute(&mut **tx)
         .await?;
@@ -176,21 +205,25 @@ pub async fn insert_claimed(
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
         "INSERT INTO job_units (id, job_id, kind, seq, payload, status, attempt, lease_owner, lease_expires, \
              created_at, updated_at) \
-         VALUES ($1, $2, $3, $4, $5, 'running', 1, $6, {clock} + $7, $8, $8) \
-         ON CONFLICT (job_id, kind, seq) DO UPDATE SET status = 'running', attempt = job_units.attempt + 1, \
+         VALUES ($1, $2, $3, $4, $5, $9, 1, $6, {clock} + $7, $8, $8) \
+         ON CONFLICT (job_id, kind, seq) DO UPDATE SET status = $9, attempt = job_units.attempt + 1, \
              payload = excluded.payload, lease_owner = excluded.lease_owner, \
              lease_expires = excluded.lease_expires, interrupt = 0, updated_at = excluded.updated_at \
-             WHERE job_units.status = 'cancelled' OR (job_units.status = 'done' AND job_units.kind = 'trial') \
+             WHERE job_units.status = $10 OR (job_units.status = $11 AND job_units.kind = $12) \
          RETURNING {COLUMNS}"
     )))
     .bind(uuid::Uuid::new_v4().to_string())
     .bind(job_id)
-    .bind(unit.kind.as_str())
+    .bind(unit.kind)
     .bind(unit.seq)
     .bind(&unit.payload)
     .bind(owner)
     .bind(lease_ms)
     .bind(&t)
+    .bind(UnitStatus::Running)
+    .bind(UnitStatus::Cancelled)
+    .bind(UnitStatus::Done)
+    .bind(UnitKind::Trial)
     .fetch_optional(&mut **tx)
     .await
 }
@@ -208,28 +241,29 @@ pub struct Signals {
 /// taken over, or the unit was cancelled).
 pub async fn heartbeat(db: &Db, unit: &Unit, lease_ms: i64) -> Result<Option<Signals>, DbError> {
     let interrupt: Option<i64> = sqlx::query_scalar(sqlx::AssertSqlSafe(format!(
-        "UPDATE job_units SET lease_expires = {} + $1 WHERE id = $2 AND attempt = $3 AND status = 'running' \
+        "UPDATE job_units SET lease_expires = {} + $1 WHERE id = $2 AND attempt = $3 AND status = $4 \
          RETURNING interrupt",
         clock_ms(db.backend())
     )))
     .bind(lease_ms)
     .bind(&unit.id)
     .bind(unit.attempt)
+    .bind(UnitStatus::Running)
     .fetch_optional(db.pool())
     .await?;
     let Some(interrupt) = interrupt else { return Ok(None) };
-    let job: Option<(String, i64)> = sqlx::query_as("SELECT status, cancel_requested FROM jobs WHERE id = $1")
+    let job: Option<(JobStatus, i64)> = sqlx::query_as("SELECT status, cancel_requested FROM jobs WHERE id = $1")
         .bind(&unit.job_id)
         .fetch_optional(db.pool())
         .await?;
-    let cancel = job.is_none_or(|(status, cancel_requested)| status != "running" || cancel_requested != 0);
+    let cancel = job.is_none_or(|(status, cancel_requested)| status != JobStatus::Running || cancel_requested != 0);
     Ok(Some(Signals { interrupt: interrupt != 0, cancel }))
 }
 
 /// Gives a claimed unit back to the queue (its worker is stopping); it counts as another attempt
 /// of its job. Returns whether the claim still held it.
 pub async fn give_back(db: &Db, unit: &Unit) -> Result<bool, DbError> {
-    let released = release(db, unit, "queued").await?;
+    let released = release(db, unit, UnitStatus::Queued).await?;
     if released {
         count_attempt(db, &unit.job_id).await?;
     }
@@ -239,19 +273,20 @@ pub async fn give_back(db: &Db, unit: &Unit) -> Result<bool, DbError> {
 /// Drops a claimed unit that stopped for a cancellation or an interruption: it is not run again
 /// (a search asks its question anew). Returns whether the claim still held it.
 pub async fn abandon(db: &Db, unit: &Unit) -> Result<bool, DbError> {
-    release(db, unit, "cancelled").await
+    release(db, unit, UnitStatus::Cancelled).await
 }
 
 /// Ends a claim, leaving the unit `status`, and wakes the workers; whether the claim still held it.
-async fn release(db: &Db, unit: &Unit, status: &str) -> Result<bool, DbError> {
+async fn release(db: &Db, unit: &Unit, status: UnitStatus) -> Result<bool, DbError> {
     let r = sqlx::query(
         "UPDATE job_units SET status = $1, lease_owner = NULL, lease_expires = NULL, updated_at = $2 \
-         WHERE id = $3 AND attempt = $4 AND status = 'running'",
+         WHERE id = $3 AND attempt = $4 AND status = $5",
     )
     .bind(status)
     .bind(now())
     .bind(&unit.id)
     .bind(unit.attempt)
+    .bind(UnitStatus::Running)
     .execute(db.pool())
     .await?;
     if r.rows_affected() == 0 {
@@ -263,8 +298,9 @@ async fn release(db: &Db, unit: &Unit, status: &str) -> Result<bool, DbError> {
 }
 
 async fn count_attempt(db: &Db, job_id: &str) -> Result<(), DbError> {
-    sqlx::query("UPDATE jobs SET attempts = attempts + 1 WHERE id = $1 AND status = 'running'")
+    sqlx::query("UPDATE jobs SET attempts = attempts + 1 WHERE id = $1 AND status = $2")
         .bind(job_id)
+        .bind(JobStatus::Running)
         .execute(db.pool())
         .await?;
     Ok(())
@@ -276,43 +312,29 @@ async fn count_attempt(db: &Db, job_id: &str) -> Result<(), DbError> {
 /// restarting or killing a server mid-unit never fail a healthy job.
 pub const MAX_UNIT_CRASHES: i64 = 5;
 
-/// Fails the job of every queued unit taken back from [`MAX_UNIT_CRASHES`] dead workers, naming the
-/// unit; its other units are cancelled. Returns how many jobs.
-pub async fn fail_poisoned(db: &Db) -> Result<u64, DbError> {
-    let poisoned: Vec<(String, String, i64, i64)> = sqlx::query_as(
-        "SELECT job_id, kind, seq, crashes FROM job_units WHERE status = 'queued' AND crashes >= $1 ORDER BY job_id",
+/// The queued units taken back from [`MAX_UNIT_CRASHES`] dead workers: `(job, kind, seq, crashes)`.
+pub async fn poisoned(db: &Db) -> Result<Vec<(String, UnitKind, i64, i64)>, DbError> {
+    sqlx::query_as(
+        "SELECT job_id, kind, seq, crashes FROM job_units WHERE status = $1 AND crashes >= $2 ORDER BY job_id",
     )
+    .bind(UnitStatus::Queued)
     .bind(MAX_UNIT_CRASHES)
     .fetch_all(db.pool())
-    .await?;
-    let mut failed = 0;
-    for (job_id, kind, seq, crashes) in poisoned {
-        let mut tx = db.begin().await?;
-        if super::jobs::lock(&mut tx, db.backend(), &job_id).await?.is_some_and(|j| j.status.is_active()) {
-            let error = format!(
-                "its {kind} unit {seq} was running each of the {crashes} times a worker process died (killed, or out \
-                 of memory); it is not run again"
-            );
-            super::jobs::fail(&mut tx, &job_id, &error).await?;
-            cancel_open(&mut tx, &job_id).await?;
-            failed += 1;
-            tracing::warn!(job = %job_id, unit = %kind, seq, crashes, "a unit outlived its workers: its job failed");
-        }
-        tx.commit().await?;
-    }
-    Ok(failed)
+    .await
 }
 
-/// The reaper: returns every unit whose lease expired to the queue (each counts as another attempt
-/// of its job, and a crash of the unit) and wakes the workers. Returns how many.
+/// Returns every unit whose lease expired to the queue (each counts as another attempt of its job,
+/// and a crash of the unit). Returns how many.
 pub async fn reap(db: &Db) -> Result<u64, DbError> {
     let mut jobs: Vec<String> = sqlx::query_scalar(sqlx::AssertSqlSafe(format!(
-        "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, crashes = crashes + 1, \
+        "UPDATE job_units SET status = $2, lease_owner = NULL, lease_expires = NULL, crashes = crashes + 1, \
              updated_at = $1 \
-         WHERE status = 'running' AND lease_expires < {} RETURNING job_id",
+         WHERE status = $3 AND lease_expires < {} RETURNING job_id",
         clock_ms(db.backend())
     )))
     .bind(now())
+    .bind(UnitStatus::Queued)
+    .bind(UnitStatus::Running)
     .fetch_all(db.pool())
     .await?;
     let reaped = jobs.len();
@@ -321,11 +343,6 @@ pub async fn reap(db: &Db) -> Result<u64, DbError> {
     for job in &jobs {
         count_attempt(db, job).await?;
     }
-    if reaped > 0 {
-        fail_poisoned(db).await?;
-        let mut conn = db.pool().acquire().await?;
-        notify_work(&mut conn, db.backend()).await?;
-    }
     Ok(reaped as u64)
 }
 
@@ -333,11 +350,13 @@ pub async fn reap(db: &Db) -> Result<u64, DbError> {
 /// of an embedded database, whatever a killed run left running is orphaned. Returns how many.
 pub async fn requeue_all(db: &Db) -> Result<u64, DbError> {
     let r = sqlx::query(
-        "UPDATE job_units SET status = 'queued', lease_owner = NULL, lease_expires = NULL, crashes = crashes + 1, \
+        "UPDATE job_units SET status = $2, lease_owner = NULL, lease_expires = NULL, crashes = crashes + 1, \
              updated_at = $1 \
-         WHERE status = 'running'",
+         WHERE status = $3",
     )
     .bind(now())
+    .bind(UnitStatus::Queued)
+    .bind(UnitStatus::Running)
     .execute(db.pool())
     .await?;
     Ok(r.rows_affected())
@@ -345,39 +364,35 @@ pub async fn requeue_all(db: &Db) -> Result<u64, DbError> {
 
 /// The open (queued or running) units of a job: `(kind, seq)`.
 pub async fn open(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64)>, DbError> {
-    let rows: Vec<(String, i64)> =
-        sqlx::query_as("SELECT kind, seq FROM job_units WHERE job_id = $1 AND status IN ('queued', 'running')")
-            .bind(job_id)
-            .fetch_all(&mut **tx)
-            .await?;
-    rows.into_iter().map(|(kind, seq)| Ok((super::jobs::stored_name("kind", kind)?, seq))).collect()
+    sqlx::query_as("SELECT kind, seq FROM job_units WHERE job_id = $1 AND status IN ($2, $3)")
+        .bind(job_id)
+        .bind(UnitStatus::Queued)
+        .bind(UnitStatus::Running)
+        .fetch_all(&mut **tx)
+        .await
 }
 
 /// The open (queued or running) units of a job with what they compute: `(kind, seq, payload)`.
 pub async fn open_payloads(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64, String)>, DbError> {
-    let rows: Vec<(String, i64, String)> = sqlx::query_as(
-        "SELECT kind, seq, payload FROM job_units WHERE job_id = $1 AND status IN ('queued', 'running') ORDER BY seq",
-    )
-    .bind(job_id)
-    .fetch_all(&mut **tx)
-    .await?;
-    rows.into_iter().map(|(kind, seq, payload)| Ok((super::jobs::stored_name("kind", kind)?, seq, payload))).collect()
+    sqlx::query_as("SELECT kind, seq, payload FROM job_units WHERE job_id = $1 AND status IN ($2, $3) ORDER BY seq")
+        .bind(job_id)
+        .bind(UnitStatus::Queued)
+        .bind(UnitStatus::Running)
+        .fetch_all(&mut **tx)
+        .await
 }
 
 /// The done units of a job with their answers, in the order they were asked: `(kind, seq, payload,
 /// answer)` (inside the transaction that holds the job's lock).
 pub async fn answered(tx: &mut Tx, job_id: &str) -> Result<Vec<(UnitKind, i64, String, String)>, DbError> {
-    let rows: Vec<(String, i64, String, Option<String>)> = sqlx::query_as(
-        "SELECT kind, seq, payload, result FROM job_units WHERE job_id = $1 AND status = 'done' ORDER BY seq",
+    let rows: Vec<(UnitKind, i64, String, Option<String>)> = sqlx::query_as(
+        "SELECT kind, seq, payload, result FROM job_units WHERE job_id = $1 AND status = $2 ORDER BY seq",
     )
     .bind(job_id)
+    .bind(UnitStatus::Done)
     .fetch_all(&mut **tx)
     .await?;
-    rows.into_iter()
-        .map(|(kind, seq, payload, result)| {
-            Ok((super::jobs::stored_name("kind", kind)?, seq, payload, result.unwrap_or_default()))
-        })
-        .collect()
+    Ok(rows.into_iter().map(|(kind, seq, payload, result)| (kind, seq, payload, result.unwrap_or_default())).collect())
 }
 
 /// How many units a job has, in any state.
@@ -388,13 +403,14 @@ pub async fn count(tx: &mut Tx, job_id: &str) -> Result<i64, DbError> {
 /// Cancels a job's open units (the job ended, or was cancelled): queued ones are never claimed,
 /// running ones stop at their next heartbeat and store nothing.
 pub async fn cancel_open(tx: &mut Tx, job_id: &str) -> Result<(), DbError> {
-    sqlx::query(
-        "UPDATE job_units SET status = 'cancelled', updated_at = $1 WHERE job_id = $2 AND status IN ('queued', 'running')",
-    )
-    .bind(now())
-    .bind(job_id)
-    .execute(&mut **tx)
-    .await?;
+    sqlx::query("UPDATE job_units SET status = $3, updated_at = $1 WHERE job_id = $2 AND status IN ($4, $5)")
+        .bind(now())
+        .bind(job_id)
+        .bind(UnitStatus::Cancelled)
+        .bind(UnitStatus::Queued)
+        .bind(UnitStatus::Running)
+        .execute(&mut **tx)
+        .await?;
     Ok(())
 }
 
@@ -402,15 +418,18 @@ pub async fn cancel_open(tx: &mut Tx, job_id: &str) -> Result<(), DbError> {
 /// once, running ones at their next heartbeat.
 pub async fn interrupt_trials(db: &Db, job_id: &str) -> Result<(), DbError> {
     let mut tx = db.begin().await?;
-    sqlx::query(
-        "UPDATE job_units SET status = 'cancelled', updated_at = $1 WHERE job_id = $2 AND kind = 'trial' AND status = 'queued'",
-    )
-    .bind(now())
-    .bind(job_id)
-    .execute(&mut *tx)
-    .await?;
-    sqlx::query("UPDATE job_units SET interrupt = 1 WHERE job_id = $1 AND kind = 'trial' AND status = 'running'")
+    sqlx::query("UPDATE job_units SET status = $3, updated_at = $1 WHERE job_id = $2 AND kind = $4 AND status = $5")
+        .bind(now())
         .bind(job_id)
+        .bind(UnitStatus::Cancelled)
+        .bind(UnitKind::Trial)
+        .bind(UnitStatus::Queued)
+        .execute(&mut *tx)
+        .await?;
+    sqlx::query("UPDATE job_units SET interrupt = 1 WHERE job_id = $1 AND kind = $2 AND status = $3")
+        .bind(job_id)
+        .bind(UnitKind::Trial)
+        .bind(UnitStatus::Running)
         .execute(&mut *tx)
         .await?;
     notify_work(&mut tx, db.backend()).await?;
@@ -420,60 +439,18 @@ pub async fn interrupt_trials(db: &Db, job_id: &str) -> Result<(), DbError> {
 /// The results of a job's done units of a kind, by number.
 pub async fn results(db: &Db, job_id: &str, kind: UnitKind) -> Result<Vec<(i64, String)>, DbError> {
     let rows: Vec<(i64, Option<String>)> = sqlx::query_as(
-        "SELECT seq, result FROM job_units WHERE job_id = $1 AND kind = $2 AND status = 'done' ORDER BY seq",
+        "SELECT seq, result FROM job_units WHERE job_id = $1 AND kind = $2 AND status = $3 ORDER BY seq",
     )
     .bind(job_id)
-    .bind(kind.as_str())
+    .bind(kind)
+    .bind(UnitStatus::Done)
     .fetch_all(db.pool())
     .await?;
     Ok(rows.into_iter().map(|(seq, result)| (seq, result.unwrap_or_default())).collect())
-}
-
-/// Cancels a job: a queued, running or bench-waiting one at once. Its queued units are never
-/// claimed, and its running units stop within one batch (at their next heartbeat, or at once in
-/// this process through [`crate::jobs::Jobs::cancel_local`]) and store nothing. Returns the status
-/// after the request, or `None` for no such job.
-pub async fn request_cancel(db: &Db, kind: JobKind, id: &str) -> Result<Option<JobStatus>, DbError> {
-    let t = now();
-    let mut tx = db.begin().await?;
-    if super::jobs::lock(&mut tx, db.backend(), id).await?.is_some_and(|j| j.kind == kind && j.status.is_active()) {
-        sqlx::query(
-            "UPDATE jobs SET status = 'cancelled', cancel_requested = 1, awaiting = NULL, finished_at = $1, \
-             updated_at = $1, lease_owner = NULL, lease_expires = NULL WHERE id = $2",
-        )
-        .bind(&t)
-        .bind(id)
-        .execute(&mut *tx)
-        .await?;
-        cancel_open(&mut tx, id).await?;
-    }
-    tx.commit().await?;
-    let status: Option<String> = sqlx::query_scalar("SELECT status FROM jobs WHERE id = $1 AND kind = $2")
-        .bind(id)
-        .bind(kind.as_str())
-        .fetch_optional(db.pool())
-        .await?;
-    status.map(|s| super::jobs::stored_name("status", s)).transpose()
 }
 
 /// Asks the workers running a search's trials to stop after their current batch and drop them (it
 /// switched to bench trials: the next question becomes a proposal); the trials stored stay.
 pub async fn request_interrupt(db: &Db, id: &str) -> Result<(), DbError> {
     interrupt_trials(db, id).await
-}
-
-/// With an embedded database no other process can be running its jobs: at start-up every unit left
-/// running by a killed server is queued again at once (rather than after its lease expires), and
-/// every job it left running counts another attempt. Returns how many jobs.
-pub async fn requeue_orphans(db: &Db) -> Result<u64, DbError> {
-    requeue_all(db).await?;
-    fail_poisoned(db).await?;
-    let r = sqlx::query(
-        "UPDATE jobs SET attempts = attempts + 1, lease_owner = NULL, lease_expires = NULL, updated_at = $1 \
-         WHERE status = 'running' AND awaiting IS NULL",
-    )
-    .bind(now())
-    .execute(db.pool())
-    .await?;
-    Ok(r.rows_affected())
 }
