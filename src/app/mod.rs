@@ -3,9 +3,11 @@
 //!
 //! [`submit`] queues a job of any kind: each kind's document is validated once, its cost checked
 //! against the job budget ([`Budget`]), and the document stored as it was validated, so that the
-//! workers that parse it again read the same text.
+//! workers that parse it again read the same text. [`jobs`] holds the commands on a stored job:
+//! cancel, delete, record a bench trial, switch a search's oracle.
 
 mod error;
+pub mod jobs;
 pub mod limits;
 pub mod submit;
 

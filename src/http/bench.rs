@@ -5,7 +5,7 @@
 use super::AppState;
 use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, from_value};
-use super::jobs::{JobAccepted, JobStatus, load};
+use super::jobs::{JobAccepted, load};
 use super::response::{Created, Json};
 use super::searches::{ProposalDoc, trial_doc};
 use crate::db::jobs::{Job, JobKind, Oracle};
@@ -131,10 +131,7 @@ pub async fn bench_trial(
         seconds: 0.0,
         oracle: Oracle::Bench,
     };
-    if !crate::jobs::lifecycle::record_bench(&state.db, &id, &row).await? {
-        return Err(ApiError::Conflict(format!("trial {} is already stored", doc.trial_index)));
-    }
-    state.jobs.notify();
+    crate::app::jobs::record_bench_trial(&state.db, &state.jobs, &id, &row).await?;
     Ok(Created {
         status: StatusCode::CREATED,
         location: format!("/api/searches/{id}/trials"),
@@ -163,12 +160,7 @@ pub async fn set_oracle(
 ) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     let doc: OracleDoc = from_value(body)?;
     let job = load(&state, JobKind::Search, &id).await?;
-    crate::jobs::lifecycle::set_oracle(&state.db, &id, doc.oracle).await?;
-    if doc.oracle == Oracle::Bench && job.status == JobStatus::Running {
-        // The running worker stops after its current batch; the next claim stops at a proposal.
-        crate::db::units::request_interrupt(&state.db, &id).await?;
-    }
-    state.jobs.notify();
+    crate::app::jobs::set_oracle(&state.db, &state.jobs, &job, doc.oracle).await?;
     let status = load(&state, JobKind::Search, &id).await?.status;
     Ok((StatusCode::ACCEPTED, Json(JobAccepted { id, status })))
 }

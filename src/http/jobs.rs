@@ -233,26 +233,16 @@ pub(super) async fn cancel(
     id: &str,
 ) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     load(state, kind, id).await?;
-    let status = crate::jobs::lifecycle::cancel(&state.db, kind, id).await?.unwrap_or(JobStatus::Cancelled);
-    state.jobs.cancel_local(id);
+    let status = crate::app::jobs::cancel(&state.db, &state.jobs, kind, id).await?;
     Ok((StatusCode::ACCEPTED, Json(JobAccepted { id: id.to_string(), status })))
 }
 
 /// Deletes a finished job with everything it made; what stays and what refuses is in
 /// docs/formats/jobs.md.
 pub(super) async fn delete(state: &AppState, kind: JobKind, id: &str) -> Result<StatusCode, ApiError> {
-    use crate::jobs::lifecycle::{self, Deleted};
-    match lifecycle::delete(&state.db, kind, id).await? {
-        Deleted::Yes => Ok(StatusCode::NO_CONTENT),
-        Deleted::Missing => Err(load(state, kind, id).await.err().unwrap_or_else(|| ApiError::NotFound(id.into()))),
-        Deleted::Active => Err(ApiError::Conflict(format!(
-            "the job is still queued or running: cancel it first (POST /api/{}/{id}/cancel)",
-            kind.collection()
-        ))),
-        Deleted::Verified(ids) => Err(ApiError::Conflict(format!(
-            "{} verification(s) compare with this region ({}): delete them first",
-            ids.len(),
-            ids.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
-        ))),
+    if crate::app::jobs::delete(&state.db, kind, id).await? {
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(load(state, kind, id).await.err().unwrap_or_else(|| ApiError::NotFound(id.into())))
     }
 }
