@@ -139,16 +139,19 @@ pub struct Job {
     pub progress_total: i64,
     /// Grasp simulations run.
     pub simulations: i64,
-    /// The best strategy so far (JSON).
-    pub best: Option<String>,
-    /// The result document (JSON), once completed.
-    pub result: Option<String>,
+    /// The best strategy so far.
+    pub best: Option<serde_json::Value>,
+    /// The result document, once completed (in a list, its summary).
+    pub result: Option<serde_json::Value>,
     /// Why it failed.
     pub error: Option<String>,
     /// A search's speculative trials: done trial units whose answer never became a trial.
     pub speculative_trials: i64,
     /// Their grasp simulations.
     pub speculative_simulations: i64,
+    /// How long the stored texts of its spec and result are (bytes): what writing a document made
+    /// of the job costs (a large one is written off the async runtime).
+    pub stored_bytes: usize,
 }
 
 const COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, updated_at, started_at, finished_at, \
@@ -161,14 +164,41 @@ const LIST_COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, up
     attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, best, \
     COALESCE(summary, result) AS result, error, speculative_trials, speculative_simulations";
 
+/// The columns the workers read of a job they may plan: its result and best are never decoded
+/// there, so that one corrupt document fails its own job's reads, never every worker's look for
+/// work (a planner fails the one job whose spec it cannot read).
+const PLAN_COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, updated_at, started_at, finished_at, \
+    attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, NULL AS best, NULL AS result, \
+    error, speculative_trials, speculative_simulations";
+
+/// The JSON document stored in `column` of job `id`: text that is not JSON is a decode error naming
+/// the job and the column, so that a corrupt row read for a caller is an error, never a `null` in
+/// the document made of it.
+fn document(id: &str, column: &str, text: Option<&str>) -> Result<Option<serde_json::Value>, sqlx::Error> {
+    text.map(|text| {
+        serde_json::from_str(text).map_err(|e| sqlx::Error::ColumnDecode {
+            index: column.to_string(),
+            source: format!("job {id}: the stored {column} is not JSON: {e}").into(),
+        })
+    })
+    .transpose()
+}
+
 impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
     fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        let id: String = r.try_get("id")?;
+        let spec: String = r.try_get("spec")?;
+        let result: Option<String> = r.try_get("result")?;
+        let best: Option<String> = r.try_get("best")?;
         Ok(Job {
-            id: r.try_get("id")?,
+            result: document(&id, "result", result.as_deref())?,
+            best: document(&id, "best", best.as_deref())?,
+            stored_bytes: spec.len() + result.as_ref().map_or(0, String::len),
             kind: decode(r, "kind")?,
             name: r.try_get("name")?,
             status: decode(r, "status")?,
-            spec: r.try_get("spec")?,
+            id,
+            spec,
             oracle: decode(r, "oracle")?,
             created_at: r.try_get("created_at")?,
             updated_at: r.try_get("updated_at")?,
@@ -180,8 +210,6 @@ impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
             progress_done: r.try_get("progress_done")?,
             progress_total: r.try_get("progress_total")?,
             simulations: r.try_get("simulations")?,
-            best: r.try_get("best")?,
-            result: r.try_get("result")?,
             error: r.try_get("error")?,
             speculative_trials: r.try_get("speculative_trials")?,
             speculative_simulations: r.try_get("speculative_simulations")?,
@@ -190,20 +218,17 @@ impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
 }
 
 impl Job {
-    /// Fails, naming the job and the column, when a stored document is not JSON: a corrupt row read
-    /// for a caller ([`get`], [`list`]) is an error, never a `null` in the document made of it. (The
-    /// workers' reads stay lenient: a planner fails the one job whose spec it cannot read.)
-    fn check_documents(&self) -> Result<(), sqlx::Error> {
-        let columns = [("spec", Some(&self.spec)), ("result", self.result.as_ref()), ("best", self.best.as_ref())];
-        for (column, text) in columns {
-            if let Some(text) = text
-                && let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(text)
-            {
-                return Err(sqlx::Error::ColumnDecode {
-                    index: column.to_string(),
-                    source: format!("job {}: the stored {column} is not JSON: {e}", self.id).into(),
-                });
-            }
+    /// Fails, naming the job, when its stored spec is not JSON: a corrupt row read for a caller
+    /// ([`get`], [`list`]) is an error, as its result and best are when they do not decode. The spec
+    /// stays the validated text (the workers parse that text once per process, and an idempotent
+    /// request is compared with it), so it is checked here rather than decoded with the row; the
+    /// workers' reads of it stay lenient: a planner fails the one job whose spec it cannot read.
+    fn check_spec(&self) -> Result<(), sqlx::Error> {
+        if let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(&self.spec) {
+            return Err(sqlx::Error::ColumnDecode {
+                index: "spec".to_string(),
+                source: format!("job {}: the stored spec is not JSON: {e}", self.id).into(),
+            });
         }
         Ok(())
     }
@@ -285,7 +310,7 @@ pub async fn get(db: &Db, kind: JobKind, id: &str) -> Result<Option<Job>, DbErro
             .fetch_optional(db.pool())
             .await?;
     if let Some(j) = &job {
-        j.check_documents()?;
+        j.check_spec()?;
     }
     Ok(job)
 }
@@ -309,7 +334,7 @@ pub async fn list(
     let args = [Arg::Text(kind.as_str()), Arg::Text(status.unwrap_or("%")), Arg::Text(&name)];
     let (jobs, total): (Vec<Job>, i64) = list.page(db, &args, page).await?;
     for j in &jobs {
-        j.check_documents()?;
+        j.check_spec()?;
     }
     Ok((jobs, total))
 }
@@ -376,7 +401,7 @@ const PLANNABLE_LIMIT: i64 = 32;
 /// run (they hand out one unit per question), and regions and calibrations not cut into units yet.
 pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
-        "SELECT {COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
+        "SELECT {PLAN_COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
              AND status IN ($2, $3) \
              AND (kind IN ($4, $5) OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
          ORDER BY created_at, id LIMIT $1"

@@ -68,7 +68,7 @@ pub struct CalibrationJob {
 }
 
 fn job_doc(j: Job, full: bool) -> CalibrationJob {
-    let result = super::jobs::parse_json(&j.result);
+    let result = j.result.clone();
     let result = if full {
         result
     } else {
@@ -193,7 +193,7 @@ pub async fn list(
         problems::NoSuchJob))]
 pub async fn get(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = super::jobs::load(&state, JobKind::Calibration, &id).await?;
-    Encoded::off_runtime(super::jobs::stored_bytes(&job), move || job_doc(job, true)).await
+    Encoded::off_runtime(job.stored_bytes, move || job_doc(job, true)).await
 }
 
 /// Deletes a finished calibration job (hands it applied stay).
@@ -217,11 +217,11 @@ pub async fn cancel_calibration(
 
 async fn completed(state: &AppState, id: &str) -> Result<(Job, CalibrationResultDoc), ApiError> {
     let job = super::jobs::load(state, JobKind::Calibration, id).await?;
-    let text = job
+    let stored = job
         .result
-        .as_deref()
+        .clone()
         .ok_or_else(|| ApiError::Conflict(format!("calibration job {id} has no result yet (status {})", job.status)))?;
-    let result = serde_json::from_str(text)?;
+    let result = serde_json::from_value(stored)?;
     Ok((job, result))
 }
 

@@ -6,8 +6,7 @@ use super::AppState;
 use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, from_value};
 use super::jobs::{
-    JobAccepted, JobFields, JobFilter, PlotQuery, budget, cancel, delete, enqueue, idempotency_key, load, parse_json,
-    take_name,
+    JobAccepted, JobFields, JobFilter, PlotQuery, budget, cancel, delete, enqueue, idempotency_key, load, take_name,
 };
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Encoded, Image, Json};
@@ -37,11 +36,7 @@ pub struct DesignJobDoc {
 }
 
 fn design_doc(j: Job) -> DesignJobDoc {
-    DesignJobDoc {
-        job: JobFields::of(&j),
-        result: parse_json(&j.result),
-        spec: serde_json::from_str(&j.spec).unwrap_or_default(),
-    }
+    DesignJobDoc { job: JobFields::of(&j), result: j.result, spec: serde_json::from_str(&j.spec).unwrap_or_default() }
 }
 
 /// A design as a list shows it: its summary, without the spec.
@@ -89,7 +84,7 @@ pub async fn list_designs(
         problems::NoSuchJob))]
 pub async fn get_design(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Design, &id).await?;
-    Encoded::off_runtime(super::jobs::stored_bytes(&job), move || design_doc(job)).await
+    Encoded::off_runtime(job.stored_bytes, move || design_doc(job)).await
 }
 
 /// Deletes a finished design job with its units.
@@ -121,7 +116,7 @@ pub async fn design_plot(
     Query(q): Query<PlotQuery>,
 ) -> Result<Image, ApiError> {
     let job = load(&state, JobKind::Design, &id).await?;
-    let Some(result) = parse_json(&job.result) else {
+    let Some(result) = job.result else {
         return Err(ApiError::Conflict(format!("design job {id} has no result yet (it is {})", job.status)));
     };
     q.draw(&state, move |format| crate::plot::design_figure_of(&result, format)).await
@@ -142,7 +137,9 @@ pub async fn part_strategy_plot(
     let axum::extract::Path((raw, part)) = path.map_err(|e| ApiError::BadRequest(e.body_text()))?;
     let id = super::extract::resource_id(&raw)?;
     let job = load(&state, JobKind::Design, &id).await?;
-    let result = parse_json(&job.result)
+    let result = job
+        .result
+        .clone()
         .ok_or_else(|| ApiError::Conflict(format!("design job {id} has no result yet (it is {})", job.status)))?;
     let spec = state.jobs.spec::<crate::spec::DesignSpec>(&job).await?;
     let no_part = || ApiError::NotFound(format!("design job {id} has no part {}", super::error::echo(&part)));

@@ -148,22 +148,8 @@ pub(super) async fn list<T>(
     Ok(Json(super::page::Page::new(rows.into_iter().map(doc).collect(), total, page)))
 }
 
-/// The stored text a job's document is made from.
-pub(super) fn stored_bytes(job: &Job) -> usize {
-    job.spec.len() + job.result.as_ref().map_or(0, String::len)
-}
-
-pub(super) fn parse_json(text: &Option<String>) -> Option<serde_json::Value> {
-    text.as_deref().and_then(|t| serde_json::from_str(t).ok())
-}
-
 fn progress(j: &Job) -> ProgressDoc {
-    ProgressDoc {
-        done: j.progress_done,
-        total: j.progress_total,
-        simulations: j.simulations,
-        best: parse_json(&j.best),
-    }
+    ProgressDoc { done: j.progress_done, total: j.progress_total, simulations: j.simulations, best: j.best.clone() }
 }
 
 /// Takes the job-level fields (`name`, and `oracle` for searches) out of a body.

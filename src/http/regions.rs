@@ -5,8 +5,7 @@ use super::AppState;
 use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, document_from_value};
 use super::jobs::{
-    JobAccepted, JobFields, JobFilter, PlotQuery, budget, cancel, delete, enqueue, idempotency_key, load, parse_json,
-    take_name,
+    JobAccepted, JobFields, JobFilter, PlotQuery, budget, cancel, delete, enqueue, idempotency_key, load, take_name,
 };
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
@@ -43,11 +42,7 @@ pub struct RegionJobDoc {
 }
 
 fn region_doc(j: Job) -> RegionJobDoc {
-    RegionJobDoc {
-        job: JobFields::of(&j),
-        result: parse_json(&j.result),
-        spec: serde_json::from_str(&j.spec).unwrap_or_default(),
-    }
+    RegionJobDoc { job: JobFields::of(&j), result: j.result, spec: serde_json::from_str(&j.spec).unwrap_or_default() }
 }
 
 /// A region job as a list shows it (docs/formats/jobs.md): what every job says, its spec, and its
@@ -114,7 +109,7 @@ pub async fn list_regions(
         problems::NoSuchJob))]
 pub async fn get_region(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Region, &id).await?;
-    Encoded::off_runtime(super::jobs::stored_bytes(&job), move || region_doc(job)).await
+    Encoded::off_runtime(job.stored_bytes, move || region_doc(job)).await
 }
 
 /// Deletes a finished region job with its grid and units; its verifications must be deleted first.

@@ -5,8 +5,8 @@ use super::AppState;
 use super::error::{ApiError, Problem, problems};
 use super::extract::{Id, JsonBody, Query, document_from_value};
 use super::jobs::{
-    JobAccepted, JobFields, JobFilter, PlotQuery, budget, cancel, delete, enqueue, idempotency_key, load, parse_json,
-    take_name, take_string,
+    JobAccepted, JobFields, JobFilter, PlotQuery, budget, cancel, delete, enqueue, idempotency_key, load, take_name,
+    take_string,
 };
 use super::page::{Page, PageQuery, Paged};
 use super::response::{Created, Csv, Encoded, Image, Json};
@@ -102,7 +102,7 @@ fn search_doc(j: Job) -> SearchJobDoc {
         oracle: j.oracle,
         awaiting_bench: Proposal::stored(j.awaiting.as_deref()).map(ProposalDoc::from),
         speculative: None,
-        result: parse_json(&j.result),
+        result: j.result,
         spec: serde_json::from_str(&j.spec).unwrap_or_default(),
     }
 }
@@ -159,7 +159,7 @@ pub async fn list_searches(
 pub async fn get_search(State(state): State<AppState>, Id(id): Id) -> Result<Encoded, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
     let (trials, simulations) = (job.speculative_trials, job.speculative_simulations);
-    Encoded::off_runtime(super::jobs::stored_bytes(&job), move || {
+    Encoded::off_runtime(job.stored_bytes, move || {
         let mut doc = search_doc(job);
         doc.speculative = Some(SpeculativeDoc { trials, simulations });
         doc
