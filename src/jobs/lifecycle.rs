@@ -1,26 +1,28 @@
-//! The job lifecycle, written once: every change of a job's status is a [`Transition`], applied by
-//! [`Held`] to a job whose row lock it holds, over storage (`crate::db`) that writes what it is
+//! The job lifecycle, written once: every change of a job's status is a `Transition`, applied by
+//! `Held` to a job whose row lock it holds, over storage (`crate::db`) that writes what it is
 //! told and decides nothing.
 //!
 //! ```text
-//!             start                complete
-//!   queued ───────────▶ running ───────────▶ completed
-//!     ▲                  │   │ fail
-//!     │ resume after     │   └────────────▶ failed        (from queued too: an unplannable spec,
-//!     │ bench            │ await bench                      a unit that outlived its workers)
-//!     └──────── running, awaiting ──┐
-//!                                   │ cancel (from queued and running, awaiting or not)
-//!                                   └──────▶ cancelled
+//! transition           from                          to
+//! start                queued                        running (one more attempt)
+//! await bench          running, not awaiting         running, awaiting a proposal's outcomes
+//! resume after bench   running, awaiting             queued
+//! complete             running, not awaiting         completed
+//! fail                 queued or running             failed
+//! cancel               queued or running             cancelled
 //! ```
+//!
+//! (`Transition::next`; a transition from anywhere else writes nothing.) Every end cancels the
+//! job's open units.
 //!
 //! **One locking rule.** A transition runs inside the transaction that holds the job's row lock
 //! ([`crate::db::jobs::lock`]), the lock planning takes: planning a search's or a design's next
 //! question, storing a unit's result, failing, cancelling, a bench trial and its resumption, and a
-//! search's oracle switch all take it, so that none of them sees another half done. [`Held`] is
+//! search's oracle switch all take it, so that none of them sees another half done. `Held` is
 //! that lock: a transition cannot be written without one.
 //!
 //! **Units.** A unit goes queued → running (claimed, `db::units::claim`, or created claimed under
-//! the job's lock, `insert_claimed`) → done (its result stored, [`store`]), back to queued (given
+//! the job's lock, `insert_claimed`) → done (its result stored, `store`), back to queued (given
 //! back by a stopping worker, or reaped after its lease expired) or cancelled (abandoned, or its
 //! job ended: every end transition cancels the job's open units). Each is one statement in
 //! `db::units` guarded by the status it leaves, so that the guard and the write are one atomic
