@@ -148,22 +148,8 @@ pub(super) async fn list<T>(
     Ok(Json(super::page::Page::new(rows.into_iter().map(doc).collect(), total, page)))
 }
 
-/// The stored text a job's document is made from.
-pub(super) fn stored_bytes(job: &Job) -> usize {
-    job.spec.len() + job.result.as_ref().map_or(0, String::len)
-}
-
-pub(super) fn parse_json(text: &Option<String>) -> Option<serde_json::Value> {
-    text.as_deref().and_then(|t| serde_json::from_str(t).ok())
-}
-
 fn progress(j: &Job) -> ProgressDoc {
-    ProgressDoc {
-        done: j.progress_done,
-        total: j.progress_total,
-        simulations: j.simulations,
-        best: parse_json(&j.best),
-    }
+    ProgressDoc { done: j.progress_done, total: j.progress_total, simulations: j.simulations, best: j.best.clone() }
 }
 
 /// Takes the job-level fields (`name`, and `oracle` for searches) out of a body.
@@ -233,27 +219,16 @@ pub(super) async fn cancel(
     id: &str,
 ) -> Result<(StatusCode, Json<JobAccepted>), ApiError> {
     load(state, kind, id).await?;
-    let status = crate::db::units::request_cancel(&state.db, kind, id).await?.unwrap_or(JobStatus::Cancelled);
-    state.jobs.cancel_local(id);
+    let status = crate::app::jobs::cancel(&state.db, &state.jobs, kind, id).await?;
     Ok((StatusCode::ACCEPTED, Json(JobAccepted { id: id.to_string(), status })))
 }
 
 /// Deletes a finished job with everything it made; what stays and what refuses is in
 /// docs/formats/jobs.md.
 pub(super) async fn delete(state: &AppState, kind: JobKind, id: &str) -> Result<StatusCode, ApiError> {
-    match jobs_db::delete(&state.db, kind, id).await? {
-        jobs_db::Deleted::Yes => Ok(StatusCode::NO_CONTENT),
-        jobs_db::Deleted::Missing => {
-            Err(load(state, kind, id).await.err().unwrap_or_else(|| ApiError::NotFound(id.into())))
-        }
-        jobs_db::Deleted::Active => Err(ApiError::Conflict(format!(
-            "the job is still queued or running: cancel it first (POST /api/{}/{id}/cancel)",
-            kind.collection()
-        ))),
-        jobs_db::Deleted::Verified(ids) => Err(ApiError::Conflict(format!(
-            "{} verification(s) compare with this region ({}): delete them first",
-            ids.len(),
-            ids.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
-        ))),
+    if crate::app::jobs::delete(&state.db, kind, id).await? {
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(load(state, kind, id).await.err().unwrap_or_else(|| ApiError::NotFound(id.into())))
     }
 }

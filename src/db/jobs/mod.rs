@@ -1,9 +1,17 @@
 //! The job queue: region and search jobs, their status, progress and results. Workers do not hold
 //! whole jobs: they claim the job's units ([`super::units`]), and lock the job's row only while they
 //! plan a unit or store a result.
+//!
+//! These functions store and read; they decide nothing. Which status a job takes, and when, is
+//! the lifecycle's (`crate::jobs::lifecycle`): the `set_…` writes (`writes.rs`) take the status to write
+//! from it, on a row it has locked ([`lock`]), and bind it as a parameter.
 
 use super::{Arg, Backend, Db, DbError, List, Page, Tx, notify_work, now};
 use sqlx::Row;
+
+mod writes;
+
+pub use writes::*;
 
 /// A job's kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -135,16 +143,19 @@ pub struct Job {
     pub progress_total: i64,
     /// Grasp simulations run.
     pub simulations: i64,
-    /// The best strategy so far (JSON).
-    pub best: Option<String>,
-    /// The result document (JSON), once completed.
-    pub result: Option<String>,
+    /// The best strategy so far.
+    pub best: Option<serde_json::Value>,
+    /// The result document, once completed (in a list, its summary).
+    pub result: Option<serde_json::Value>,
     /// Why it failed.
     pub error: Option<String>,
     /// A search's speculative trials: done trial units whose answer never became a trial.
     pub speculative_trials: i64,
     /// Their grasp simulations.
     pub speculative_simulations: i64,
+    /// How long the stored texts of its spec and result are (bytes): what writing a document made
+    /// of the job costs (a large one is written off the async runtime).
+    pub stored_bytes: usize,
 }
 
 const COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, updated_at, started_at, finished_at, \
@@ -157,14 +168,41 @@ const LIST_COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, up
     attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, best, \
     COALESCE(summary, result) AS result, error, speculative_trials, speculative_simulations";
 
+/// The columns the workers read of a job they may plan: its result and best are never decoded
+/// there, so that one corrupt document fails its own job's reads, never every worker's look for
+/// work (a planner fails the one job whose spec it cannot read).
+const PLAN_COLUMNS: &str = "id, kind, name, status, spec, oracle, created_at, updated_at, started_at, finished_at, \
+    attempts, cancel_requested, awaiting, progress_done, progress_total, simulations, NULL AS best, NULL AS result, \
+    error, speculative_trials, speculative_simulations";
+
+/// The JSON document stored in `column` of job `id`: text that is not JSON is a decode error naming
+/// the job and the column, so that a corrupt row read for a caller is an error, never a `null` in
+/// the document made of it.
+fn document(id: &str, column: &str, text: Option<&str>) -> Result<Option<serde_json::Value>, sqlx::Error> {
+    text.map(|text| {
+        serde_json::from_str(text).map_err(|e| sqlx::Error::ColumnDecode {
+            index: column.to_string(),
+            source: format!("job {id}: the stored {column} is not JSON: {e}").into(),
+        })
+    })
+    .transpose()
+}
+
 impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
     fn from_row(r: &sqlx::any::AnyRow) -> Result<Self, sqlx::Error> {
+        let id: String = r.try_get("id")?;
+        let spec: String = r.try_get("spec")?;
+        let result: Option<String> = r.try_get("result")?;
+        let best: Option<String> = r.try_get("best")?;
         Ok(Job {
-            id: r.try_get("id")?,
+            result: document(&id, "result", result.as_deref())?,
+            best: document(&id, "best", best.as_deref())?,
+            stored_bytes: spec.len() + result.as_ref().map_or(0, String::len),
             kind: decode(r, "kind")?,
             name: r.try_get("name")?,
             status: decode(r, "status")?,
-            spec: r.try_get("spec")?,
+            id,
+            spec,
             oracle: decode(r, "oracle")?,
             created_at: r.try_get("created_at")?,
             updated_at: r.try_get("updated_at")?,
@@ -176,8 +214,6 @@ impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
             progress_done: r.try_get("progress_done")?,
             progress_total: r.try_get("progress_total")?,
             simulations: r.try_get("simulations")?,
-            best: r.try_get("best")?,
-            result: r.try_get("result")?,
             error: r.try_get("error")?,
             speculative_trials: r.try_get("speculative_trials")?,
             speculative_simulations: r.try_get("speculative_simulations")?,
@@ -186,20 +222,17 @@ impl sqlx::FromRow<'_, sqlx::any::AnyRow> for Job {
 }
 
 impl Job {
-    /// Fails, naming the job and the column, when a stored document is not JSON: a corrupt row read
-    /// for a caller ([`get`], [`list`]) is an error, never a `null` in the document made of it. (The
-    /// workers' reads stay lenient: a planner fails the one job whose spec it cannot read.)
-    fn check_documents(&self) -> Result<(), sqlx::Error> {
-        let columns = [("spec", Some(&self.spec)), ("result", self.result.as_ref()), ("best", self.best.as_ref())];
-        for (column, text) in columns {
-            if let Some(text) = text
-                && let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(text)
-            {
-                return Err(sqlx::Error::ColumnDecode {
-                    index: column.to_string(),
-                    source: format!("job {}: the stored {column} is not JSON: {e}", self.id).into(),
-                });
-            }
+    /// Fails, naming the job, when its stored spec is not JSON: a corrupt row read for a caller
+    /// ([`get`], [`list`]) is an error, as its result and best are when they do not decode. The spec
+    /// stays the validated text (the workers parse that text once per process, and an idempotent
+    /// request is compared with it), so it is checked here rather than decoded with the row; the
+    /// workers' reads of it stay lenient: a planner fails the one job whose spec it cannot read.
+    fn check_spec(&self) -> Result<(), sqlx::Error> {
+        if let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(&self.spec) {
+            return Err(sqlx::Error::ColumnDecode {
+                index: "spec".to_string(),
+                source: format!("job {}: the stored spec is not JSON: {e}", self.id).into(),
+            });
         }
         Ok(())
     }
@@ -241,13 +274,14 @@ pub async fn insert(db: &Db, j: &NewJob<'_>) -> Result<Inserted, DbError> {
     let t = now();
     let inserted = sqlx::query(
         "INSERT INTO jobs (id, kind, name, status, spec, oracle, created_at, updated_at, progress_total, idempotency_key) \
-         VALUES ($1, $2, $3, 'queued', $4, $5, $6, $6, $7, $8) ON CONFLICT (idempotency_key) DO NOTHING RETURNING id",
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $7, $8, $9) ON CONFLICT (idempotency_key) DO NOTHING RETURNING id",
     )
     .bind(j.id)
-    .bind(j.kind.as_str())
+    .bind(j.kind)
     .bind(j.name)
+    .bind(JobStatus::Queued)
     .bind(j.spec)
-    .bind(j.oracle.as_str())
+    .bind(j.oracle)
     .bind(&t)
     .bind(j.total)
     .bind(j.idempotency_key)
@@ -280,7 +314,7 @@ pub async fn get(db: &Db, kind: JobKind, id: &str) -> Result<Option<Job>, DbErro
             .fetch_optional(db.pool())
             .await?;
     if let Some(j) = &job {
-        j.check_documents()?;
+        j.check_spec()?;
     }
     Ok(job)
 }
@@ -304,51 +338,16 @@ pub async fn list(
     let args = [Arg::Text(kind.as_str()), Arg::Text(status.unwrap_or("%")), Arg::Text(&name)];
     let (jobs, total): (Vec<Job>, i64) = list.page(db, &args, page).await?;
     for j in &jobs {
-        j.check_documents()?;
+        j.check_spec()?;
     }
     Ok((jobs, total))
 }
 
-/// What deleting a job did.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Deleted {
-    /// It and everything it made (units, trials, grids) are gone.
-    Yes,
-    /// No such job.
-    Missing,
-    /// It is queued or running: it must be cancelled first.
-    Active,
-    /// Verifications compare with it (a region): they must be deleted first. Their ids.
-    Verified(Vec<String>),
-}
-
-/// Deletes a finished job of `kind` with its units, trials and grids (the schema's cascades), unless
-/// it is still queued or running or a verification compares with it. The job's row is locked first,
-/// as a verification's insert locks it ([`super::verifications::insert`]): a verification uploaded
-/// meanwhile either is stored first (and the delete refuses) or finds the job gone; it is never
-/// deleted with it, and never refused by the database's foreign key.
-pub async fn delete(db: &Db, kind: JobKind, id: &str) -> Result<Deleted, DbError> {
-    let mut tx = db.begin().await?;
-    let Some(job) = lock(&mut tx, db.backend(), id).await?.filter(|j| j.kind == kind) else {
-        tx.rollback().await?;
-        return Ok(Deleted::Missing);
-    };
-    if job.status.is_active() {
-        tx.rollback().await?;
-        return Ok(Deleted::Active);
-    }
-    let ids: Vec<String> =
-        sqlx::query_scalar("SELECT id FROM verifications WHERE region_id = $1 ORDER BY created_at, id")
-            .bind(id)
-            .fetch_all(&mut *tx)
-            .await?;
-    if !ids.is_empty() {
-        tx.rollback().await?;
-        return Ok(Deleted::Verified(ids));
-    }
-    sqlx::query("DELETE FROM jobs WHERE id = $1").bind(id).execute(&mut *tx).await?;
-    tx.commit().await?;
-    Ok(Deleted::Yes)
+/// Deletes a job with its units, trials and grids (the schema's cascades), inside the transaction
+/// that holds its row lock (`crate::jobs::lifecycle::delete` decides whether it may go).
+pub async fn remove(tx: &mut Tx, id: &str) -> Result<(), DbError> {
+    sqlx::query("DELETE FROM jobs WHERE id = $1").bind(id).execute(&mut **tx).await?;
+    Ok(())
 }
 
 /// What a worker needs of a job it has locked.
@@ -409,67 +408,27 @@ const PLANNABLE_LIMIT: i64 = 32;
 /// already queued).
 pub async fn plannable(db: &Db) -> Result<Vec<Job>, DbError> {
     sqlx::query_as(sqlx::AssertSqlSafe(format!(
-        "SELECT {COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
-             AND status IN ('queued', 'running') \
-             AND (kind IN ('search', 'design') OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
-         ORDER BY (SELECT COUNT(*) FROM jobs r WHERE r.kind = jobs.kind AND r.status = 'running'), \
+        "SELECT {PLAN_COLUMNS} FROM jobs WHERE cancel_requested = 0 AND awaiting IS NULL \
+             AND status IN ($2, $3) \
+             AND (kind IN ($4, $5) OR NOT EXISTS (SELECT 1 FROM job_units u WHERE u.job_id = jobs.id)) \
+         ORDER BY (SELECT COUNT(*) FROM jobs r WHERE r.kind = jobs.kind AND r.status = $3), \
              created_at, id LIMIT $1"
     )))
     .bind(PLANNABLE_LIMIT)
+    .bind(JobStatus::Queued)
+    .bind(JobStatus::Running)
+    .bind(JobKind::Search)
+    .bind(JobKind::Design)
     .fetch_all(db.pool())
     .await
-}
-
-/// Marks a locked queued job running (its first start, or a resumption, counted in `attempts`).
-pub async fn start(tx: &mut Tx, id: &str) -> Result<(), DbError> {
-    let t = now();
-    sqlx::query(
-        "UPDATE jobs SET status = 'running', attempts = attempts + 1, started_at = COALESCE(started_at, $1), \
-         updated_at = $1 WHERE id = $2 AND status = 'queued'",
-    )
-    .bind(&t)
-    .bind(id)
-    .execute(&mut **tx)
-    .await?;
-    Ok(())
-}
-
-/// Writes a locked job's progress.
-pub async fn set_progress(
-    tx: &mut Tx,
-    id: &str,
-    done: i64,
-    total: i64,
-    simulations: i64,
-    best: Option<&str>,
-) -> Result<(), DbError> {
-    sqlx::query(
-        "UPDATE jobs SET progress_done = $1, progress_total = $2, simulations = $3, best = COALESCE($4, best), \
-         updated_at = $5 WHERE id = $6",
-    )
-    .bind(done)
-    .bind(total)
-    .bind(simulations)
-    .bind(best)
-    .bind(now())
-    .bind(id)
-    .execute(&mut **tx)
-    .await?;
-    Ok(())
-}
-
-/// Completes a locked job with its result.
-pub async fn complete(tx: &mut Tx, id: &str, result: &str, summary: Option<&str>) -> Result<(), DbError> {
-    end(tx, id, "completed", Some(result), None).await?;
-    sqlx::query("UPDATE jobs SET summary = $1 WHERE id = $2").bind(summary).bind(id).execute(&mut **tx).await?;
-    Ok(())
 }
 
 /// Writes the summary of every completed job stored without one (before summaries were kept), one
 /// job at a time, made by `summarise` from the kind and the stored result. Returns how many.
 pub async fn backfill_summaries(db: &Db, summarise: impl Fn(JobKind, &str) -> Option<String>) -> Result<u64, DbError> {
     let missing: Vec<String> =
-        sqlx::query_scalar("SELECT id FROM jobs WHERE status = 'completed' AND summary IS NULL AND result IS NOT NULL")
+        sqlx::query_scalar("SELECT id FROM jobs WHERE status = $1 AND summary IS NULL AND result IS NOT NULL")
+            .bind(JobStatus::Completed)
             .fetch_all(db.pool())
             .await?;
     let mut written = 0;
@@ -484,76 +443,20 @@ pub async fn backfill_summaries(db: &Db, summarise: impl Fn(JobKind, &str) -> Op
     Ok(written)
 }
 
-/// Fails a locked job.
-pub async fn fail(tx: &mut Tx, id: &str, error: &str) -> Result<(), DbError> {
-    end(tx, id, "failed", None, Some(error)).await
-}
-
-async fn end(tx: &mut Tx, id: &str, status: &str, result: Option<&str>, error: Option<&str>) -> Result<(), DbError> {
-    let t = now();
-    sqlx::query(
-        "UPDATE jobs SET status = $1, result = $2, error = $3, finished_at = $4, updated_at = $4, \
-         lease_owner = NULL, lease_expires = NULL WHERE id = $5",
-    )
-    .bind(status)
-    .bind(result)
-    .bind(error)
-    .bind(&t)
-    .bind(id)
-    .execute(&mut **tx)
-    .await?;
-    Ok(())
-}
-
-/// Makes a locked search wait for bench outcomes on `proposal` (JSON).
-pub async fn await_bench(tx: &mut Tx, id: &str, proposal: &str) -> Result<(), DbError> {
-    sqlx::query("UPDATE jobs SET status = 'running', awaiting = $1, updated_at = $2 WHERE id = $3")
-        .bind(proposal)
-        .bind(now())
-        .bind(id)
-        .execute(&mut **tx)
-        .await?;
-    Ok(())
-}
-
-/// Sets a search's oracle and, if it was waiting for bench outcomes, queues it again.
-pub async fn set_oracle(db: &Db, id: &str, oracle: Oracle) -> Result<(), DbError> {
-    let t = now();
-    sqlx::query("UPDATE jobs SET oracle = $1, updated_at = $2 WHERE id = $3")
-        .bind(oracle.as_str())
-        .bind(&t)
-        .bind(id)
-        .execute(db.pool())
-        .await?;
-    sqlx::query(
-        "UPDATE jobs SET awaiting = NULL, status = 'queued', updated_at = $1 \
-         WHERE id = $2 AND awaiting IS NOT NULL AND $3 = 'simulation'",
-    )
-    .bind(&t)
-    .bind(id)
-    .bind(oracle.as_str())
-    .execute(db.pool())
-    .await?;
-    wake(db).await
-}
-
 /// Wakes the idle workers of every process (a job became claimable).
 async fn wake(db: &Db) -> Result<(), DbError> {
     let mut conn = db.pool().acquire().await?;
     notify_work(&mut conn, db.backend()).await
 }
 
-/// Clears a locked search's bench proposal once its outcomes are stored, and queues it again
-/// (inside the transaction that holds the job's lock and stores the trial).
-pub async fn resume_after_bench(tx: &mut Tx, id: &str) -> Result<(), DbError> {
-    sqlx::query(
-        "UPDATE jobs SET awaiting = NULL, status = 'queued', updated_at = $1 WHERE id = $2 AND awaiting IS NOT NULL",
-    )
-    .bind(now())
-    .bind(id)
-    .execute(&mut **tx)
-    .await?;
-    Ok(())
+/// A job's status, if it is one of `kind`.
+pub async fn status(db: &Db, kind: JobKind, id: &str) -> Result<Option<JobStatus>, DbError> {
+    let status: Option<String> = sqlx::query_scalar("SELECT status FROM jobs WHERE id = $1 AND kind = $2")
+        .bind(id)
+        .bind(kind)
+        .fetch_optional(db.pool())
+        .await?;
+    status.map(|s| stored_name("status", s)).transpose()
 }
 
 /// Jobs by kind and state, for metrics: their status, except that a search waiting for bench
@@ -562,10 +465,11 @@ pub async fn resume_after_bench(tx: &mut Tx, id: &str) -> Result<(), DbError> {
 pub async fn counts(db: &Db) -> Result<Vec<(String, String, i64)>, DbError> {
     sqlx::query_as(
         "SELECT kind, state, COUNT(*) AS n FROM \
-             (SELECT kind, CASE WHEN status = 'running' AND awaiting IS NOT NULL THEN 'waiting' ELSE status END AS state \
+             (SELECT kind, CASE WHEN status = $1 AND awaiting IS NOT NULL THEN 'waiting' ELSE status END AS state \
               FROM jobs) AS j \
          GROUP BY kind, state",
     )
+    .bind(JobStatus::Running)
     .fetch_all(db.pool())
     .await
 }
