@@ -86,7 +86,7 @@ async fn calibration(
         return Err(ApiError::field(pointer, "no calibration job with this id"));
     };
     let result = match (&job.status, &job.result) {
-        (JobStatus::Completed, Some(text)) => serde_json::from_str(text)?,
+        (JobStatus::Completed, Some(result)) => serde_json::from_value(result.clone())?,
         (status, _) => {
             return Err(ApiError::field(
                 pointer,
