@@ -1,8 +1,8 @@
 //! References to stored specifications inside documents: `object_id`, `hand_id` (fingers and motion),
 //! `ra_id` and `space_id` stand for the stored document, which is inserted in their place before the
-//! document is validated. A design may also name completed calibration jobs: a part's
-//! `calibration_id` stands for the calibrated part, an entry `{"calibration_id"}` of
-//! `/hands/friction` for the fitted fingertip friction.
+//! document is validated. A document (or a design's part) may also name a completed calibration job:
+//! `calibration_id` stands for the part a centre-of-pressure calibration fitted, and an entry
+//! `{"calibration_id"}` of a design's `/hands/friction` for a fitted fingertip friction.
 
 use super::error::ApiError;
 use crate::db::jobs::{self as jobs_db, JobKind, JobStatus};
@@ -33,31 +33,10 @@ pub async fn resolve_parts(db: &Db, doc: &mut serde_json::Value) -> Result<(), A
     Ok(())
 }
 
-/// Replaces a design's references to completed calibration jobs by what they fitted: each part's
-/// `calibration_id` by its `object` and `support` (the feet loaded at the fitted centre of pressure),
-/// each `{"calibration_id": id}` entry of `/hands/friction` by the fitted mu_c. The stored design then
-/// holds the values it was computed with, whatever later happens to the calibration.
+/// Replaces each `{"calibration_id": id}` entry of a design's `/hands/friction` by the fitted mu_c
+/// of that completed fingertip calibration. The stored design then holds the values it was computed
+/// with, whatever later happens to the calibration.
 pub async fn resolve_calibrations(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiError> {
-    if let Some(parts) = doc.get_mut("parts").and_then(serde_json::Value::as_array_mut) {
-        for (k, part) in parts.iter_mut().enumerate() {
-            let Some(map) = part.as_object_mut() else { continue };
-            let Some(reference) = map.remove("calibration_id") else { continue };
-            let pointer = format!("/parts/{k}/calibration_id");
-            let (spec, result) = calibration(db, &reference, &pointer).await?;
-            let (object, support) = spec.calibrated_part(&result).map_err(|m| ApiError::field(&pointer, m))?;
-            for (field, value) in
-                [("object", serde_json::to_value(object)?), ("support", serde_json::to_value(support)?)]
-            {
-                if map.contains_key(field) {
-                    return Err(ApiError::field(
-                        format!("/parts/{k}/{field}"),
-                        format!("is given both here and by {pointer}"),
-                    ));
-                }
-                map.insert(field.to_string(), value);
-            }
-        }
-    }
     let frictions = doc.pointer_mut("/hands/friction").and_then(serde_json::Value::as_array_mut);
     for (i, entry) in frictions.into_iter().flatten().enumerate() {
         let Some(reference) = entry.as_object_mut().and_then(|m| m.remove("calibration_id")) else { continue };
@@ -99,9 +78,22 @@ async fn calibration(
     Ok((serde_json::from_str(&job.spec)?, result))
 }
 
-/// [`resolve`] on the document at `at` inside the request's body (for the errors' pointers).
+/// [`resolve`] on the document at `at` inside the request's body (for the errors' pointers). A
+/// `calibration_id` there names a completed centre-of-pressure calibration and stands for its `object`
+/// and `support`: the part as it was calibrated, its feet loaded at the fitted centre of pressure.
 async fn resolve_at(db: &Db, doc: &mut serde_json::Value, at: &str) -> Result<(), ApiError> {
     let Some(map) = doc.as_object_mut() else { return Ok(()) };
+    if let Some(reference) = map.remove("calibration_id") {
+        let pointer = format!("{at}/calibration_id");
+        let (spec, result) = calibration(db, &reference, &pointer).await?;
+        let (object, support) = spec.calibrated_part(&result).map_err(|m| ApiError::field(&pointer, m))?;
+        for (field, value) in [("object", serde_json::to_value(object)?), ("support", serde_json::to_value(support)?)] {
+            if map.contains_key(field) {
+                return Err(ApiError::field(format!("{at}/{field}"), format!("is given both here and by {pointer}")));
+            }
+            map.insert(field.to_string(), value);
+        }
+    }
     for (field, kind, fields) in REFERENCES {
         let Some(reference) = map.remove(field) else { continue };
         let pointer = format!("{at}/{field}");

@@ -161,6 +161,19 @@ async fn a_design_builds_on_calibrations_a_part_on_its_calibrated_feet_and_a_cal
     assert_eq!(job["result"], command_line_design(spec), "the calibrated values are the ones computed with");
     assert_eq!(job["result"]["candidates"].as_array().unwrap().len(), 2);
 
+    // A region (any document with an object) takes the calibrated part the same way.
+    let mut region = centre_job["spec"]["groups"][0].clone();
+    for field in ["object", "support", "bench", "fit"] {
+        region.as_object_mut().unwrap().remove(field);
+    }
+    region["calibration_id"] = json!(centre);
+    region["grid"] = json!({"x": [-0.012, 0.012], "y": [-0.012, 0.012], "step": 0.003});
+    let (_, job) = server.completed("regions", &region).await;
+    assert_eq!(job["spec"]["support"], washer["support"], "{}", job["spec"]);
+    let (code, cli, err) = super::process::reference(&["region", "-"], &job["spec"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(job["result"]["rows"], cli["rows"], "the region of the calibrated part is the command line's");
+
     // Each kind of calibration says something about one thing only, and only once it is fitted.
     let cases = [
         (calibrated_family(&json!(friction), &json!(friction)), "/parts/0/calibration_id", "belongs to the hand"),

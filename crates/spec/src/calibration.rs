@@ -435,7 +435,8 @@ impl CalibrationJobSpec {
 /// What a completed calibration lends to a design: its part (a fitted centre of pressure) or its
 /// fingertips (a fitted friction). The lead group's setup is the one the fit describes.
 impl CalibrationJobDoc {
-    /// The part the trials were made with, as a design part takes it: the first group's object on its
+    /// The part the trials were made with, as a document or a design's part takes it (their
+    /// `calibration_id`): the first group's object on its
     /// support, the support's three feet loaded so that their centre of pressure is the fitted one.
     /// `Err` is the message for the reference's pointer: a fitted fingertip friction describes the
     /// fingertips, not the part.
@@ -448,8 +449,9 @@ impl CalibrationJobDoc {
             (Some(x), _) => (0, x),
             (None, Some(y)) => (1, y),
             (None, None) => {
-                return Err("names a calibration of the fingertip friction, which belongs to the hand: \
-                            give it as an entry {\"calibration_id\": ..} of /hands/friction"
+                return Err("names a calibration of the fingertip friction, which belongs to the hand: store it \
+                            as a hand (POST /api/calibrations/{id}/apply), or in a design give it as an entry \
+                            {\"calibration_id\": ..} of /hands/friction"
                     .into());
             }
         };
