@@ -448,6 +448,11 @@ pub struct PolygonSupport {
 }
 
 impl PolygonSupport {
+    /// The vertices relative to the centroid (the centre of friction), object frame, counter-clockwise.
+    pub fn vertices(&self) -> &[Vec2] {
+        &self.vertices
+    }
+
     /// The uniform support of `polygon`.
     pub fn new(polygon: &Polygon) -> Self {
         let c = polygon.centroid();

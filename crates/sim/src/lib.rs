@@ -33,6 +33,7 @@
 
 pub mod contact;
 mod elliptic;
+pub mod exact;
 pub mod friction;
 pub mod frictional;
 pub mod geometry;

@@ -4,7 +4,9 @@
 
 use approx::assert_relative_eq;
 use grasplab_sim::friction::Support;
-use grasplab_sim::frictional::{Blocked, ContactMode, FingerContact, FrictionalSolution, FrictionalSolver};
+use grasplab_sim::frictional::{
+    Blocked, ContactMode, FingerContact, FrictionalSolution, FrictionalSolver, WedgeCertificate,
+};
 use grasplab_sim::geometry::{Pose, Twist, Vec2, cross, perp};
 use grasplab_sim::grasp::{FingerFriction, Object, Outcome, Scenario, simulate};
 use grasplab_sim::motion::{Chuck, Motion};
@@ -129,7 +131,11 @@ fn two_fingers_squeezing_a_disc_wedge_it_within_the_self_locking_angle_and_squee
     // angle it is squeezed out, both contacts sliding.
     for mu in [0.2, 0.5] {
         let locking = f64::atan(mu);
-        assert_eq!(disc_squeeze(locking - 0.05, mu).unwrap_err(), Blocked::Wedged, "mu {mu}");
+        // No mode is consistent, but on a uniform disc the certificate does not prove it (a sticking
+        // contact's cone holds the disc turning about the contact point, where the sign test of the
+        // certificate fails near that point): the solve is unproved, not wedged. On feet it is proved
+        // (`tests/wedge.rs`).
+        assert_eq!(disc_squeeze(locking - 0.05, mu).unwrap_err(), Blocked::Unproved, "mu {mu}");
         let out = disc_squeeze(locking + 0.05, mu).unwrap();
         assert!(out.twist.y < 0.0, "squeezed downwards: {:?}", out.twist);
         assert!(
@@ -141,7 +147,7 @@ fn two_fingers_squeezing_a_disc_wedge_it_within_the_self_locking_angle_and_squee
 }
 
 #[test]
-fn a_true_wedge_is_proved_by_the_confirming_enumeration_and_a_squeeze_is_not_a_wedge() {
+fn a_true_wedge_survives_the_confirming_enumeration_and_a_squeeze_is_not_a_wedge() {
     // Normals 0.05 rad inside the self-locking angle of mu_c = 0.5: every mode fails by a margin, so
     // the confirming enumeration with its looser tolerances finds none either.
     let r = 0.01;
@@ -152,8 +158,9 @@ fn a_true_wedge_is_proved_by_the_confirming_enumeration_and_a_squeeze_is_not_a_w
     let a = contact(0, -na * r, na, Vec2::new(1e-3, 0.0), Vec2::zeros(), mu);
     let b = contact(1, -nb * r, nb, Vec2::new(-1e-3, 0.0), Vec2::zeros(), mu);
     let mut solver = FrictionalSolver::new();
-    assert_eq!(solver.solve(&[a, b], &Support::uniform(&disc), 0.0).unwrap_err(), Blocked::Wedged);
-    assert_eq!((solver.confirmations, solver.unconfirmed), (1, 0));
+    // Unproved on a uniform disc (see above): never reported as a wedge.
+    assert_eq!(solver.solve(&[a, b], &Support::uniform(&disc), 0.0).unwrap_err(), Blocked::Unproved);
+    assert_eq!((solver.confirmations, solver.unconfirmed, solver.certified, solver.unproved), (1, 0, 0, 1));
     // Antipodal fingers closing: no motion even without friction, so no wedge is claimed or checked.
     let c = contact(0, Vec2::new(-r, 0.0), Vec2::x(), Vec2::new(1e-3, 0.0), Vec2::zeros(), mu);
     let d = contact(1, Vec2::new(r, 0.0), -Vec2::x(), Vec2::new(-1e-3, 0.0), Vec2::zeros(), mu);
@@ -349,13 +356,15 @@ fn a_frictional_grasp_is_rate_independent() {
 fn fingertip_friction_turns_the_disc_and_wedges_it_between_two_fingers_on_fig4() {
     // Frictionless fingertips never turn a uniform disc (section III-C); friction at the rim does.
     // At mu_c = 0.3 the chuck pinches the disc between two fingers whose normals lie within
-    // atan(0.3) = 16.7° of the segment joining the contacts, before the planned grasp: a jam.
+    // atan(0.3) = 16.7° of the segment joining the contacts, before the planned grasp: a jam. No mode
+    // is consistent there, but the wedge certificate does not prove it on a uniform disc: the jam is
+    // not reported as a wedge, and says so.
     let grasp = simulate(&fig4(0.1, -1.875e-3, FRAC_PI_4));
     assert_eq!(grasp.outcome, Outcome::Grasped);
     assert!(grasp.final_pose.theta.abs() > 0.1, "{:?}", grasp.final_pose);
     let jam = simulate(&fig4(0.3, -1.875e-3, FRAC_PI_4));
     assert_eq!(jam.outcome, Outcome::Jammed);
-    assert!(jam.wedged);
+    assert!(!jam.wedged && jam.unproved_wedge);
     assert!(jam.time < 8.0 && jam.final_pose.translation().norm() > 1e-3);
 }
 
@@ -479,6 +488,8 @@ proptest! {
         }
         let solved = FrictionalSolver::new().solve(&contacts, &support, theta);
         prop_assert!(solved.is_ok(), "{solved:?} for a planted solution q = {q:?}, contacts {contacts:?}");
+        // Nor does a certificate claim that it has none.
+        prop_assert!(WedgeCertificate::prove(&contacts, &support, theta).is_none(), "certified: q = {q:?}, {contacts:?}");
     }
 }
 
@@ -516,5 +527,6 @@ proptest! {
         c.tangent_speed = c.tangent.dot(&q) - sigma * slip * q.norm();
         let solved = FrictionalSolver::new().solve(&[c], &support, theta);
         prop_assert!(solved.is_ok(), "{solved:?} for a planted pivot q = {q:?} on foot {foot}, contact {c:?}");
+        prop_assert!(WedgeCertificate::prove(&[c], &support, theta).is_none(), "certified: q = {q:?}, {c:?}");
     }
 }

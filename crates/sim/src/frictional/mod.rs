@@ -42,9 +42,11 @@
 //!    before it is made: the frictionless problem at the same state must admit a motion (else the
 //!    object is squeezed, [`Blocked::Squeezed`]), and a second, cold enumeration of every mode with
 //!    every consistency tolerance `CONFIRM_SLACK` (100) times looser and a four times finer root
-//!    search must find nothing either. Only then is the object **wedged** ([`Blocked::Wedged`]); a
-//!    mode the confirmation finds (a state on the boundary between modes, where the strict checks fail
-//!    by rounding) is the solution.
+//!    search must find nothing either (a mode the confirmation finds, at a state on the boundary
+//!    between modes where the strict checks fail by rounding, is the solution). Then a
+//!    [`WedgeCertificate`] is built: a proof, checked in exact arithmetic, that no mode has a
+//!    solution (see `certificate`). Only with it is the object **wedged** ([`Blocked::Wedged`]);
+//!    without it the solve fails as [`Blocked::Unproved`], which is never reported as a wedge.
 //!
 //! Frictionless contacts (every `mu_c = 0`) skip all of this: their problem is the convex programme of
 //! [`crate::pushing`] on any support, solved exactly there (pivots about a point support's feet
@@ -61,7 +63,10 @@ use crate::pushing::{
 };
 use nalgebra::{Matrix3, Vector3};
 
+mod certificate;
 mod problem;
+
+pub use certificate::{Cover, MAX_LEAVES, MAX_MODES, ModeProof, RELAXATION, WedgeCertificate};
 
 /// A candidate's forces satisfy `∇D = W λ` when the residual is below this fraction of `|∇D|`.
 pub const EQUILIBRIUM_TOLERANCE: f64 = 1e-8;
@@ -194,9 +199,15 @@ pub enum Blocked {
     #[error("the contacts admit no object motion: the object is squeezed")]
     Squeezed,
     /// Frictionless contacts would let the object move, but no consistent frictional mode exists: the
-    /// friction cones lock it (wedging).
+    /// friction cones lock it (wedging), as a [`WedgeCertificate`] proves.
     #[error("the friction cones lock the object: it is wedged")]
     Wedged,
+    /// Frictionless contacts would let the object move and neither enumeration found a consistent
+    /// mode, but no certificate proves that none exists (or, with
+    /// [`FrictionalSolver::defer_proofs`], none was attempted yet: see
+    /// [`FrictionalSolver::prove_last`]). Not a wedge.
+    #[error("no consistent contact mode was found, and none was proved not to exist")]
+    Unproved,
 }
 
 /// The last solution's modes by contact id, its pivot foot and its scaled twist.
@@ -220,6 +231,16 @@ pub struct FrictionalSolver {
     /// Confirmations that found a consistent mode after all (the state sat on a boundary between
     /// modes): solved, not wedged.
     pub unconfirmed: u64,
+    /// Wedges proved by a [`WedgeCertificate`].
+    pub certified: u64,
+    /// Suspected wedges (no mode found by either enumeration) that no certificate proved.
+    pub unproved: u64,
+    /// Whether a suspected wedge is left unproved ([`Blocked::Unproved`]) for
+    /// [`FrictionalSolver::prove_last`] instead of proved at once (default: false). A stepper that
+    /// retries a failed step at ever shorter lengths proves only the state it finally stops at.
+    pub defer_proofs: bool,
+    /// The contacts and angle of the last suspected wedge whose proof was deferred.
+    suspect: Option<(Vec<FingerContact>, f64)>,
 }
 
 /// Storage reused between calls (no allocation per solve).
@@ -367,7 +388,11 @@ impl FrictionalSolver {
                 Problem { slack: CONFIRM_SLACK, root_samples: CONFIRM_ROOT_REFINEMENT * ROOT_SAMPLES, ..problem };
             self.enumerate_all(&confirming, None);
             if self.buffers.found.is_empty() {
-                return Err(Blocked::Wedged);
+                if self.defer_proofs {
+                    self.suspect = Some((contacts.to_vec(), theta));
+                    return Err(Blocked::Unproved);
+                }
+                return Err(self.prove(contacts, support, theta));
             }
             self.unconfirmed += 1;
         }
@@ -383,6 +408,26 @@ impl FrictionalSolver {
         self.remember(contacts, &best);
         problem.write_solution(&best, ambiguous, out);
         Ok(())
+    }
+
+    /// Proves the last suspected wedge whose proof was deferred ([`FrictionalSolver::defer_proofs`]),
+    /// on the `support` it was solved on: whether a [`WedgeCertificate`] proves it (`false` when there
+    /// was none to prove).
+    pub fn prove_last(&mut self, support: &Support) -> bool {
+        let Some((contacts, theta)) = self.suspect.take() else { return false };
+        self.prove(&contacts, support, theta) == Blocked::Wedged
+    }
+
+    /// The verdict on a suspected wedge: [`Blocked::Wedged`] with a certificate, else
+    /// [`Blocked::Unproved`].
+    fn prove(&mut self, contacts: &[FingerContact], support: &Support, theta: f64) -> Blocked {
+        if WedgeCertificate::prove(contacts, support, theta).is_some() {
+            self.certified += 1;
+            Blocked::Wedged
+        } else {
+            self.unproved += 1;
+            Blocked::Unproved
+        }
     }
 
     /// Frictionless contacts on any support: the convex programme of [`crate::pushing`], solved

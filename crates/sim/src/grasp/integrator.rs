@@ -13,10 +13,11 @@ impl<'a> Integrator<'a> {
             s,
             params,
             model: ContactModel::new(s, reach),
-            solvers: Solvers::default(),
+            solvers: Solvers::deferring_proofs(),
             scratch: Scratch::default(),
             last_block: None,
             wedged: false,
+            unproved_wedge: false,
             pivot: None,
             singular_crossings: 0,
             mode: 0,
@@ -127,8 +128,8 @@ impl<'a> Integrator<'a> {
                 None => match self.velocity(&y, t) {
                     Ok(q) => q,
                     Err(Squeezed) => {
-                        // The failed solve was at this very state: its verdict is the proof.
-                        self.wedged = self.last_block == Some(Blocked::Wedged);
+                        // The failed solve was at this very state: its verdict is the run's.
+                        self.wedged = self.blocked_verdict();
                         break End::Blocked;
                     }
                 },
@@ -218,8 +219,8 @@ impl<'a> Integrator<'a> {
             let Some((y5, f7)) = step else {
                 // The hand cannot advance even by a vanishing step: the contacts block it. The last
                 // failed solve was a stage of that vanishing step, at this state to rounding: its
-                // verdict (a wedge only when the frictional solver proved one) is the run's.
-                self.wedged = self.last_block == Some(Blocked::Wedged);
+                // verdict (a wedge only when a certificate proves one) is the run's.
+                self.wedged = self.blocked_verdict();
                 break End::Blocked;
             };
             if let Some((k, before)) = pivot_start {
@@ -263,6 +264,22 @@ impl<'a> Integrator<'a> {
             ambiguous: self.solvers.frictional.ambiguous,
             singular_crossings: self.singular_crossings,
             wedged: outcome == Outcome::Jammed && self.wedged,
+            unproved_wedge: outcome == Outcome::Jammed && self.unproved_wedge,
+        }
+    }
+
+    /// Whether the run, blocked, is wedged: the last failed solve proved it, or it suspected a wedge
+    /// (no consistent mode) whose deferred proof now succeeds. A suspicion without proof is recorded
+    /// as `unproved_wedge`.
+    fn blocked_verdict(&mut self) -> bool {
+        match self.last_block {
+            Some(Blocked::Wedged) => true,
+            Some(Blocked::Unproved) => {
+                let proved = self.solvers.frictional.prove_last(&self.s.object.support);
+                self.unproved_wedge = !proved;
+                proved
+            }
+            _ => false,
         }
     }
 

@@ -194,6 +194,8 @@ struct Integrator<'a> {
     last_block: Option<Blocked>,
     /// Whether the run ended blocked at a state whose wedge was proved (see [`SimResult::wedged`]).
     wedged: bool,
+    /// Whether the run ended blocked at a suspected wedge that no certificate proved.
+    unproved_wedge: bool,
     /// The foot of a point support that stood still in the last pushing solution, if any.
     pivot: Option<usize>,
     /// Accepted steps across which a pushing contact's line passed through the foot that stood still

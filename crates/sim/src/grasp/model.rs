@@ -18,6 +18,16 @@ pub(super) struct Solvers {
     pub(super) frictional: FrictionalSolver,
 }
 
+impl Solvers {
+    /// Solvers for a run, whose frictional solver leaves a suspected wedge's proof to the run's end
+    /// (a failed step is retried at ever shorter lengths; only the state it stops at is proved).
+    pub(super) fn deferring_proofs() -> Self {
+        let mut solvers = Solvers::default();
+        solvers.frictional.defer_proofs = true;
+        solvers
+    }
+}
+
 /// Buffers a velocity evaluation fills: the last call's contacts, the centres and velocities of the
 /// fingers whose contacts they are, and the problem built from them (no allocation per call).
 pub(super) struct Scratch {

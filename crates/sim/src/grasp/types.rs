@@ -272,9 +272,13 @@ pub struct SimResult {
     /// Whether the hand was blocked by friction locking the object (wedging) rather than by a squeeze:
     /// only when it was proved at the state where the run stopped (to rounding: the last failed solve
     /// of a vanishing step):
-    /// the frictionless problem there moves the object, and no frictional mode is consistent even to
-    /// the confirming enumeration of [`crate::frictional`].
+    /// the frictionless problem there moves the object, no frictional mode is consistent even to
+    /// the confirming enumeration of [`crate::frictional`], and a [`crate::frictional::WedgeCertificate`]
+    /// proves that none exists.
     pub wedged: bool,
+    /// Whether the run stopped where neither enumeration found a consistent frictional mode but no
+    /// certificate proved that none exists: a jam that is not reported as a wedge (`wedged` is false).
+    pub unproved_wedge: bool,
     /// Accepted steps across which a pushing finger's line of force passed through a foot of a point
     /// support that stood still at the step's start: the instants where pivoting about that foot
     /// would take an unbounded rate, crossed by step control (0 under uniform pressure).

@@ -298,6 +298,7 @@ impl<'a> DiscRun<'a> {
             wedged: false,
             // Uniform support has no feet to pivot on, so no singular instant to cross.
             singular_crossings: 0,
+            unproved_wedge: false,
         }
     }
 
