@@ -131,11 +131,14 @@ fn two_fingers_squeezing_a_disc_wedge_it_within_the_self_locking_angle_and_squee
     // angle it is squeezed out, both contacts sliding.
     for mu in [0.2, 0.5] {
         let locking = f64::atan(mu);
-        // No mode is consistent, but on a uniform disc the certificate does not prove it (a sticking
-        // contact's cone holds the disc turning about the contact point, where the sign test of the
-        // certificate fails near that point): the solve is unproved, not wedged. On feet it is proved
-        // (`tests/wedge.rs`).
-        assert_eq!(disc_squeeze(locking - 0.05, mu).unwrap_err(), Blocked::Unproved, "mu {mu}");
+        // Proved by a certificate. Closer to the self-locking angle, and at larger mu_c, the
+        // certificate's sufficient conditions can fail where the margin of every mode shrinks: at
+        // mu_c = 0.5, 0.05 rad inside it the wedge is not proved, and the solve says so.
+        let inside = if mu < 0.3 { 0.05 } else { 0.2 };
+        assert_eq!(disc_squeeze(locking - inside, mu).unwrap_err(), Blocked::Wedged, "mu {mu}");
+        if mu > 0.3 {
+            assert_eq!(disc_squeeze(locking - 0.05, mu).unwrap_err(), Blocked::Unproved, "mu {mu}");
+        }
         let out = disc_squeeze(locking + 0.05, mu).unwrap();
         assert!(out.twist.y < 0.0, "squeezed downwards: {:?}", out.twist);
         assert!(
@@ -147,20 +150,20 @@ fn two_fingers_squeezing_a_disc_wedge_it_within_the_self_locking_angle_and_squee
 }
 
 #[test]
-fn a_true_wedge_survives_the_confirming_enumeration_and_a_squeeze_is_not_a_wedge() {
-    // Normals 0.05 rad inside the self-locking angle of mu_c = 0.5: every mode fails by a margin, so
-    // the confirming enumeration with its looser tolerances finds none either.
+fn a_true_wedge_survives_the_confirming_enumeration_and_is_certified_and_a_squeeze_is_not_a_wedge() {
+    // Normals 0.05 rad inside the self-locking angle of mu_c = 0.3: every mode fails by a margin, so
+    // the confirming enumeration with its looser tolerances finds none either, and a certificate
+    // proves it.
     let r = 0.01;
     let disc = Shape::disc(r).unwrap();
-    let (mu, beta) = (0.5, f64::atan(0.5) - 0.05);
+    let (mu, beta) = (0.3, f64::atan(0.3) - 0.05);
     let na = Vec2::new(beta.cos(), -beta.sin());
     let nb = Vec2::new(-beta.cos(), -beta.sin());
     let a = contact(0, -na * r, na, Vec2::new(1e-3, 0.0), Vec2::zeros(), mu);
     let b = contact(1, -nb * r, nb, Vec2::new(-1e-3, 0.0), Vec2::zeros(), mu);
     let mut solver = FrictionalSolver::new();
-    // Unproved on a uniform disc (see above): never reported as a wedge.
-    assert_eq!(solver.solve(&[a, b], &Support::uniform(&disc), 0.0).unwrap_err(), Blocked::Unproved);
-    assert_eq!((solver.confirmations, solver.unconfirmed, solver.certified, solver.unproved), (1, 0, 0, 1));
+    assert_eq!(solver.solve(&[a, b], &Support::uniform(&disc), 0.0).unwrap_err(), Blocked::Wedged);
+    assert_eq!((solver.confirmations, solver.unconfirmed, solver.certified, solver.unproved), (1, 0, 1, 0));
     // Antipodal fingers closing: no motion even without friction, so no wedge is claimed or checked.
     let c = contact(0, Vec2::new(-r, 0.0), Vec2::x(), Vec2::new(1e-3, 0.0), Vec2::zeros(), mu);
     let d = contact(1, Vec2::new(r, 0.0), -Vec2::x(), Vec2::new(-1e-3, 0.0), Vec2::zeros(), mu);
@@ -356,15 +359,14 @@ fn a_frictional_grasp_is_rate_independent() {
 fn fingertip_friction_turns_the_disc_and_wedges_it_between_two_fingers_on_fig4() {
     // Frictionless fingertips never turn a uniform disc (section III-C); friction at the rim does.
     // At mu_c = 0.3 the chuck pinches the disc between two fingers whose normals lie within
-    // atan(0.3) = 16.7° of the segment joining the contacts, before the planned grasp: a jam. No mode
-    // is consistent there, but the wedge certificate does not prove it on a uniform disc: the jam is
-    // not reported as a wedge, and says so.
+    // atan(0.3) = 16.7° of the segment joining the contacts, before the planned grasp: a jam, proved
+    // a wedge by a certificate.
     let grasp = simulate(&fig4(0.1, -1.875e-3, FRAC_PI_4));
     assert_eq!(grasp.outcome, Outcome::Grasped);
     assert!(grasp.final_pose.theta.abs() > 0.1, "{:?}", grasp.final_pose);
     let jam = simulate(&fig4(0.3, -1.875e-3, FRAC_PI_4));
     assert_eq!(jam.outcome, Outcome::Jammed);
-    assert!(!jam.wedged && jam.unproved_wedge);
+    assert!(jam.wedged && !jam.unproved_wedge);
     assert!(jam.time < 8.0 && jam.final_pose.translation().norm() > 1e-3);
 }
 

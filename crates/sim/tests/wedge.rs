@@ -56,7 +56,7 @@ fn a_two_finger_wedge_of_a_disc_on_feet_is_proved_by_a_certificate_the_checker_a
 fn first_dual(cover: &mut Cover) -> Option<&mut Cover> {
     match cover {
         Cover::Dual(..) => Some(cover),
-        Cover::Empty => None,
+        Cover::Empty | Cover::Turn(..) => None,
         Cover::Split(_, a, b) => first_dual(a).or_else(move || first_dual(b)),
     }
 }
@@ -97,5 +97,28 @@ fn beyond_the_self_locking_angle_no_certificate_is_built() {
         let contacts = pinch(mu.atan() + 0.05, mu);
         assert!(WedgeCertificate::prove(&contacts, &support, 0.3).is_none());
         assert!(FrictionalSolver::new().solve(&contacts, &support, 0.3).is_ok());
+    }
+}
+
+/// Whether a cover uses the rotation about a contact point anywhere.
+fn turns(cover: &Cover) -> bool {
+    match cover {
+        Cover::Turn(..) => true,
+        Cover::Split(_, a, b) => turns(a) || turns(b),
+        _ => false,
+    }
+}
+
+#[test]
+fn a_two_finger_wedge_of_a_uniform_disc_is_proved_with_rotations_about_its_contacts() {
+    // Under uniform pressure a sticking contact admits the disc turning about the contact point,
+    // where no constant dual twist's velocity field opposes the motion's near that point: those
+    // pieces are proved by the floor's moment about the contact (`Cover::Turn`).
+    let disc = Support::uniform(&Shape::disc(0.01).unwrap());
+    for (mu, inside) in [(0.2f64, 0.05), (0.3, 0.05), (0.5, 0.2)] {
+        let contacts = pinch(mu.atan() - inside, mu);
+        let certificate = WedgeCertificate::prove(&contacts, &disc, 0.0).expect("a certificate");
+        assert!(certificate.check(&contacts, &disc, 0.0));
+        assert!(certificate.proofs.iter().any(|p| turns(&p.cover)), "mu {mu}");
     }
 }

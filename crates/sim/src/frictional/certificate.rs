@@ -38,15 +38,30 @@
 //!
 //!    In a pivot mode `y` turns about the still foot (`v_k(y) = 0` exactly), so that the foot's
 //!    force, whatever it is, does no work against `y`; the bound on that force's norm is not used.
-//! 3. **Splitting.** One `y` rarely serves a whole cone: the builder splits `Q` by planes through
+//!    The dual may also depend on the direction, `y = y0 − a d` with `a >= 0` ([`Cover::Dual`]): the
+//!    term `−a d` adds `−a |v_P(d)|² <= 0` to the integrand, so `y · ∇D(q) <= −a D(q) < 0`, and its
+//!    generator conditions stay linear in `d`. With `y0 = 0` this is the power argument of a wedge:
+//!    no contact force can do positive work on any admissible motion, while the floor dissipates.
+//! 3. **Turning about a contact, under uniform pressure** ([`Cover::Turn`]). A contact that carries
+//!    force lets the object turn about the contact point `c`, where the sign test above fails for
+//!    every `y` (the motion's velocity field vanishes near `c`). Its own forces do no work on the
+//!    rotation `y = ±(a_n × a_t)` about `c`, and `y · ∇D(q)` is then the floor's moment about `c`,
+//!    whose sign is bounded from below by an integral estimate (see `Data::turn_holds`): the pieces
+//!    that turn fast enough about `c` are proved by it.
+//! 4. **Splitting.** One `y` rarely serves a whole cone: the builder splits `Q` by planes through
 //!    the origin ([`Cover::Split`]; the two halves cover `Q` whatever the plane) until each piece has
 //!    its own `y` or is empty, and splits a cone that is not pointed by the coordinate planes.
 //!
 //! What is exact: every sign the proof uses, computed from the problem's `f64` data without
-//! rounding. What is not proved: nothing is assumed of `∇D` beyond its integral form, so nothing
-//! is bounded either; a proof can only be missing (too many modes, [`MAX_MODES`], or a cone that
-//! [`MAX_LEAVES`] pieces do not cover), never wrong. The floating-point search for rays and duals
-//! only proposes; the exact checks decide.
+//! rounding, on the problem relaxed by [`RELAXATION`] (so that rounding of the data cannot be what
+//! makes it infeasible). What is bounded, not computed: the floor's moment in [`Cover::Turn`], by
+//! an inequality with `π` and `25π/3` replaced by `f64` bounds on the safe side. Nothing is assumed
+//! of `∇D` beyond its integral form, and it is never evaluated. Not used: the bound on a still
+//! foot's force, and the solver's equilibrium tolerance (a wedge is proved for the exact balance).
+//! A proof can be missing (more than [`MAX_MODES`] modes, or a cone that [`MAX_LEAVES`] pieces do
+//! not cover: near a mode whose margin of infeasibility is small, the sufficient conditions above
+//! fail), never wrong. The floating-point search for rays and duals only proposes; the exact checks
+//! decide.
 
 use super::{ContactMode, FingerContact};
 use crate::exact::{Exact, Exact3, approx3, combine, cross, dot, exact3};
@@ -64,9 +79,9 @@ pub const MAX_MODES: usize = 4096;
 /// above rounding, far below the solver's own tolerances ([`crate::pushing::PRIMAL_TOLERANCE`]).
 pub const RELAXATION: f64 = 1e-12;
 /// The most pieces one mode's cone is split into before its proof is given up.
-pub const MAX_LEAVES: usize = 64;
+pub const MAX_LEAVES: usize = 256;
 /// The deepest chain of splits of one mode's cone.
-const MAX_DEPTH: usize = 12;
+const MAX_DEPTH: usize = 20;
 /// A candidate extreme ray is dropped by the floating-point filter only when a constraint's value
 /// there is below `−FILTER_SLACK |n| |n_a| |n_b|`: rounding errors are some 1e-15 of that, so an
 /// exact extreme ray is never dropped (the exact check decides what passes).
@@ -85,6 +100,11 @@ pub enum Cover {
     /// The dual twist `y = y0 − a d` at each direction `d` of the cone (`y0`, then `a >= 0`): its
     /// Farkas inequalities hold at every extreme ray.
     Dual(Twist, f64),
+    /// The dual twist `y = ±(a_n × a_t)` of contact `i` (the sign by the flag: `true` for `−`), a
+    /// rotation about the contact's point `c` (`y · g = 0` for its every force), under uniform
+    /// pressure: it proves the pieces whose directions turn the other way about `c` fast enough
+    /// that the floor's moment about `c` has their sign (see [`Data::turn_holds`]).
+    Turn(usize, bool),
     /// The cone split by the plane `p · d = 0`: the first cover is of the half `p · d >= 0`.
     Split(Twist, Box<Cover>, Box<Cover>),
 }
@@ -92,7 +112,7 @@ pub enum Cover {
 impl Cover {
     fn leaves(&self) -> usize {
         match self {
-            Cover::Empty | Cover::Dual(..) => 1,
+            Cover::Empty | Cover::Dual(..) | Cover::Turn(..) => 1,
             Cover::Split(_, a, b) => a.leaves() + b.leaves(),
         }
     }
@@ -365,6 +385,13 @@ impl Data {
                 return Some(Cover::Dual(y, a));
             }
         }
+        for i in (0..modes.len()).filter(|&i| modes[i] != ContactMode::Separating) {
+            for negate in [false, true] {
+                if self.turn_holds(modes, &rays, i, negate) {
+                    return Some(Cover::Turn(i, negate));
+                }
+            }
+        }
         if rays.len() < 2 {
             return None;
         }
@@ -411,6 +438,12 @@ impl Data {
                     && self.check(modes, pivot, [&normals[..], std::slice::from_ref(&negated)].concat(), b)
             }
             Cover::Empty => pointed(&normals) && extreme_rays(&normals).is_empty(),
+            Cover::Turn(i, negate) => {
+                *i < modes.len()
+                    && modes[*i] != ContactMode::Separating
+                    && pointed(&normals)
+                    && self.turn_holds(modes, &extreme_rays(&normals), *i, *negate)
+            }
             Cover::Dual(y, a) => pointed(&normals) && self.dual_holds(modes, pivot, &extreme_rays(&normals), y, *a),
         }
     }
@@ -439,6 +472,52 @@ impl Data {
         rays.iter().all(|d| {
             let y = combine(&y0, &Exact::from_f64(1.0), d, &a.neg());
             generators.iter().all(|g| dot(&y, g).signum() >= 0) && self.opposes(pivot, &y0, d, a.is_zero())
+        })
+    }
+
+    /// The conditions of [`Cover::Turn`] at the extreme rays `rays` (exact). With `y = y_w ρ_c` the
+    /// rotation about `c`, `y · ∇D(q) = y_w M_c(q)`, the floor's moment about `c`, and at a twist
+    /// turning at `omega` whose point `c` moves at `v_c`, with `ρ = |v_c| / |omega|`:
+    /// - the integrand `(P − c) × v̂_P` of `M_c / omega`'s sign is negative only within `ρ` of `c`
+    ///   (at most `π ρ³` in all), and at least `|P − c| / 3` beyond `2ρ`;
+    /// - so `|M_c| > 0` with `omega`'s sign when `I_c / 3 > (16π/9 + π) ρ³`, where
+    ///   `I_c = ∫ |P − c| dA >= A |c|` (Jensen, the centroid at the origin): `A |c| > (25π/3) ρ³`.
+    ///
+    /// `ρ` over a piece is at most its largest value at a ray (a mediant), so the conditions are:
+    /// every force generator `g` has `y · g >= 0`, and at every ray `y_w omega < 0` and
+    /// `A² |c|² omega⁶ > (25π/3)² |v_c|⁶`, compared after multiplying through by `y_w⁶`.
+    fn turn_holds(&self, modes: &[ContactMode], rays: &[Exact3], i: usize, negate: bool) -> bool {
+        let area = match &self.region {
+            Region::Feet(_) => return false,
+            // The f64 nearest π is below it.
+            Region::Disc(r) => Exact::from_f64(std::f64::consts::PI).mul(&r.mul(r)),
+            Region::Polygon(v) => {
+                let twice = (0..v.len()).fold(Exact::zero(), |acc, k| {
+                    let (a, b) = (&v[k], &v[(k + 1) % v.len()]);
+                    acc.add(&a[0].mul(&b[1]).sub(&a[1].mul(&b[0])))
+                });
+                twice.mul(&Exact::from_f64(0.5))
+            }
+        };
+        if area.signum() <= 0 {
+            return false;
+        }
+        let c = &self.contacts[i];
+        let y = cross(&c.an, &c.at);
+        let y = if negate { neg3(&y) } else { y };
+        if y[2].is_zero() || self.generators(modes).iter().any(|g| dot(&y, g).signum() < 0) {
+            return false;
+        }
+        // 25π/3 < 26.18.
+        let k2 = Exact::from_f64(26.18).mul(&Exact::from_f64(26.18));
+        let square = |a: &Exact| a.mul(a);
+        let cube = |a: &Exact| a.mul(a).mul(a);
+        let c2 = square(&y[0]).add(&square(&y[1]));
+        let lhs_factor = square(&area).mul(&c2).mul(&square(&square(&y[2])));
+        rays.iter().all(|d| {
+            let w = [y[2].mul(&d[0]).sub(&d[2].mul(&y[0])), y[2].mul(&d[1]).sub(&d[2].mul(&y[1]))];
+            let w2 = square(&w[0]).add(&square(&w[1]));
+            y[2].mul(&d[2]).signum() < 0 && lhs_factor.mul(&cube(&square(&d[2]))).sub(&k2.mul(&cube(&w2))).signum() > 0
         })
     }
 
