@@ -12,7 +12,9 @@
 //! - [`contact`]: finger–object contacts, edge and vertex, with the normals of eq. (2);
 //! - [`pushing`]: the pushing operation problem, eqs. (1) and (9) with complementarity;
 //! - [`frictional`]: the same problem with Coulomb friction at the fingertips, by mode enumeration
-//!   (frictionless fingertips on any support are handed to [`pushing`]);
+//!   (frictionless fingertips on any support are handed to [`pushing`]), and the certificates that
+//!   prove a wedge;
+//! - [`exact`]: exact arithmetic on `f64` values (dyadic rationals), in which certificates are checked;
 //! - [`motion`]: the chuck and straight-line finger motions;
 //! - [`grasp`]: the event-driven, error-controlled grasp simulation and its outcomes.
 //!

@@ -1,16 +1,15 @@
 //! Contact events: the next contact of a free phase (conservative advancement on the analytic finger
-//! paths), and a contact's onset inside an integration step (gaps sampled on the step's dense
-//! output, the crossing located by the Illinois method).
+//! paths); a contact's onset inside an integration step (gaps sampled on the step's dense output,
+//! the crossing located by the Illinois method); and, as its own mechanism, the onset of a finger
+//! already in contact on another polygon edge (the root of its distance to the edges it did not
+//! touch).
 
 use super::*;
 use crate::illinois::Bracket;
 
 impl Integrator<'_> {
     /// The earliest time within the step at which a finger outside the contact set reaches the object,
-    /// as `(tau, finger)` with `tau` measured from the step's start.
-    /// For a finger in the contact set, only the polygon edges it did not touch at the step's start
-    /// count: a finger sliding into a notch, or one on an edge that the turning object brings another
-    /// edge onto, meets a second edge.
+    /// as `(tau, finger)` with `tau` measured from the step's start (the root of its gap).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn onset_within(
         &self,
@@ -22,39 +21,79 @@ impl Integrator<'_> {
         h: f64,
         skip: u32,
     ) -> Option<(f64, usize)> {
+        let shape = &self.s.object.shape;
+        let r_f = self.s.finger_radius;
+        let out_of_contact = (0..self.fingers()).filter(|j| self.mode & (1 << j) == 0);
+        self.first_crossing(out_of_contact, skip, (y0, f0, y1, f1), t, h, |j, (tt, pose, phase)| {
+            finger_gap(shape, pose, self.s.motion.finger_at_phase(j, *tt, *phase).0, r_f)
+        })
+    }
+
+    /// The earliest time within the step at which a finger in the contact set reaches a polygon edge
+    /// it did not touch at the step's start, as `(tau, finger)`: a finger sliding along one edge into a
+    /// notch's corner meets the next edge, or the turning object swings an adjacent edge onto it. Its
+    /// own contact keeps its gap at zero, so the event is the root of the finger's signed distance to
+    /// the *other* edges (`gap_to_other_edges`), bracketed on the step's samples and located by the
+    /// Illinois method like an onset from free flight; the stepper then corrects it on the integrated
+    /// state ([`Integrator::edge_gap`]). A disc has one feature: never for a disc.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn edge_onset_within(
+        &self,
+        y0: &State,
+        f0: &Twist,
+        y1: &State,
+        f1: &Twist,
+        t: f64,
+        h: f64,
+        skip: u32,
+    ) -> Option<(f64, usize)> {
+        if !self.polygon() {
+            return None;
+        }
+        let in_contact = (0..self.fingers()).filter(|j| self.mode & (1 << j) != 0);
+        let touched: [EdgeSet; MAX_FINGERS] = std::array::from_fn(|j| {
+            if j < self.fingers() && self.mode & (1 << j) != 0 { self.touched_at(j, y0, t) } else { EdgeSet::default() }
+        });
+        let shape = &self.s.object.shape;
+        let r_f = self.s.finger_radius;
+        self.first_crossing(in_contact, skip, (y0, f0, y1, f1), t, h, |j, (tt, pose, phase)| {
+            gap_to_other_edges(shape, pose, self.s.motion.finger_at_phase(j, *tt, *phase).0, r_f, &touched[j])
+        })
+    }
+
+    /// The polygon edges finger `j` touches at `(t, y)`.
+    pub(super) fn touched_at(&self, j: usize, y: &State, t: f64) -> EdgeSet {
+        touched_edges(&self.s.object.shape, &self.pose_of(y), self.finger(j, t).0, self.s.finger_radius, self.reach)
+    }
+
+    /// Finger `j`'s signed distance at `(t, y)` to the polygon edges in none of `touched`.
+    pub(super) fn edge_gap(&self, j: usize, y: &State, t: f64, touched: &EdgeSet) -> f64 {
+        gap_to_other_edges(&self.s.object.shape, &self.pose_of(y), self.finger(j, t).0, self.s.finger_radius, touched)
+    }
+
+    /// The earliest crossing below `−reach` of `gap(j, instant)` within the step, over `fingers` (less
+    /// those in `skip`), as `(tau, finger)`: a finger that cannot cover its gap within the step needs no
+    /// look; one that can is sampled at `ONSET_SAMPLES` points of the step's cubic Hermite dense output
+    /// (the last the step's end, taken from the step itself), so that a brief graze past a corner is
+    /// seen, and the first sign change is located by the Illinois method. Ties go to the lower finger.
+    fn first_crossing(
+        &self,
+        fingers: impl Iterator<Item = usize>,
+        skip: u32,
+        (y0, f0, y1, f1): (&State, &Twist, &State, &Twist),
+        t: f64,
+        h: f64,
+        gap: impl Fn(usize, &Instant) -> f64,
+    ) -> Option<(f64, usize)> {
         let penetration = self.reach;
         let mut earliest: Option<(f64, usize)> = None;
         let reach_speed =
             self.s.motion.speed_bound() + f0.xy().norm().max(f1.xy().norm()) + f0.z.abs().max(f1.z.abs()) * self.length;
-        let disc = matches!(self.s.object.shape, Shape::Disc { .. });
-        // The sample instants along the step, shared by every finger: time, pose and hand phase. The last
-        // is the step's end, taken from the step itself rather than the interpolant.
+        // The sample instants along the step, shared by every finger: time, pose and hand phase.
         let mut samples: Option<[Instant; ONSET_SAMPLES]> = None;
         let at = |tau: f64, y: &State| (t + tau, self.pose_of(y), self.model.phase_at(t + tau));
-        for j in 0..self.fingers() {
-            let in_mode = self.mode & (1 << j) != 0;
-            if skip & (1 << j) != 0 || (in_mode && disc) {
-                // A finger on a disc only ever touches it at its closest point.
-                continue;
-            }
-            let shape = &self.s.object.shape;
-            let r_f = self.s.finger_radius;
-            let touched = if in_mode {
-                touched_edges(shape, &self.pose_of(y0), self.finger(j, t).0, r_f, self.reach)
-            } else {
-                EdgeSet::default()
-            };
-            let gap = |(tt, pose, phase): &Instant| {
-                let p = self.s.motion.finger_at_phase(j, *tt, *phase).0;
-                if in_mode {
-                    gap_to_other_edges(shape, pose, p, r_f, &touched)
-                } else {
-                    finger_gap(shape, pose, p, r_f)
-                }
-            };
-            let g0 = gap(&at(0.0, y0));
-            // A finger that cannot cover its gap within the step needs no look; one that can is checked
-            // at ONSET_SAMPLES points along the step, so that a brief graze past a corner is seen.
+        for j in fingers.filter(|j| skip & (1 << j) == 0) {
+            let g0 = gap(j, &at(0.0, y0));
             if g0 > reach_speed * h {
                 continue;
             }
@@ -65,13 +104,13 @@ impl Integrator<'_> {
                     if k == ONSET_SAMPLES { at(h, y1) } else { at(h * s, &hermite(y0, f0, y1, f1, h, s)) }
                 })
             });
-            let Some(k) = samples.iter().position(|s| gap(s) < -penetration) else {
+            let Some(k) = samples.iter().position(|s| gap(j, s) < -penetration) else {
                 continue;
             };
-            let (hi, g_hi) = (h * (k + 1) as f64 / ONSET_SAMPLES as f64, gap(&samples[k]));
-            let gap_at = |tau: f64| gap(&at(tau, &hermite(y0, f0, y1, f1, h, tau / h)));
+            let (hi, g_hi) = (h * (k + 1) as f64 / ONSET_SAMPLES as f64, gap(j, &samples[k]));
+            let gap_at = |tau: f64| gap(j, &at(tau, &hermite(y0, f0, y1, f1, h, tau / h)));
             let tau = illinois(gap_at, 0.0, g0, hi, g_hi, self.tol, h * 1e-12);
-            if earliest.is_none_or(|(e, _)| tau < e) {
+            if earliest.is_none_or(|(e, f)| tau.total_cmp(&e).then(j.cmp(&f)).is_lt()) {
                 earliest = Some((tau, j));
             }
         }

@@ -160,7 +160,15 @@ impl<'a> Integrator<'a> {
                         }
                         // Retaking a step up to one finger's onset can reveal another finger's earlier
                         // one: check again, leaving out the fingers already located.
-                        if let Some((tau, j)) = self.onset_within(&y, &f1, &y5, &f7, t, h_try, located) {
+                        let free = self.onset_within(&y, &f1, &y5, &f7, t, h_try, located);
+                        let edge = self.edge_onset_within(&y, &f1, &y5, &f7, t, h_try, located);
+                        let onset = match (free, edge) {
+                            (Some(a), Some(b)) => {
+                                Some(if b.0.total_cmp(&a.0).then(b.1.cmp(&a.1)).is_lt() { b } else { a })
+                            }
+                            (a, b) => a.or(b),
+                        };
+                        if let Some((tau, j)) = onset {
                             h_try = tau;
                             event = Some(j);
                             located |= 1 << j;
@@ -169,10 +177,17 @@ impl<'a> Integrator<'a> {
                         }
                         // The onset was located on the step's interpolant: correct it on the integrated
                         // state by secant steps until the finger's gap closes to the local tolerance.
-                        if let Some(j) = event.filter(|j| self.mode & (1 << j) == 0) {
-                            let g_end = self.gap(j, &y5, t + h_try);
+                        // A finger in contact meeting another edge is corrected the same way on its
+                        // distance to the edges it did not touch at the step's start.
+                        if let Some(j) = event {
+                            let in_contact = self.mode & (1 << j) != 0;
+                            let touched = if in_contact { self.touched_at(j, &y, t) } else { EdgeSet::default() };
+                            let gap = |s: &Self, y: &State, t: f64| {
+                                if in_contact { s.edge_gap(j, y, t, &touched) } else { s.gap(j, y, t) }
+                            };
+                            let g_end = gap(&self, &y5, t + h_try);
                             if g_end.abs() > self.tol && refinements < MAX_ONSET_REFINEMENTS {
-                                let g_start = self.gap(j, &y, t);
+                                let g_start = gap(&self, &y, t);
                                 let next = h_try * g_start / (g_start - g_end);
                                 if next.is_finite() && next > 0.0 && next < h_try * 1.5 {
                                     h_try = next;

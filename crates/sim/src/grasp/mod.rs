@@ -28,9 +28,12 @@
 //!   contact are sampled at `ONSET_SAMPLES` (8) points of the step (cubic Hermite dense output, the
 //!   last the step's end); a crossing is located by the Illinois method and the step is retaken up
 //!   to it, then corrected by secant steps on the integrated state;
-//! - **a finger in contact meeting another feature**: on a polygon, a finger already in contact is
-//!   sampled the same way against the edges it did not touch at the step's start, so a second edge
-//!   swinging onto it (or a notch) is located as an onset too;
+//! - **a finger in contact meeting another feature**: on a polygon, a finger already in contact can
+//!   reach an edge it did not touch at the step's start (it slides into a notch's corner, or the
+//!   turning object swings an adjacent edge onto it). That event has its own locator
+//!   (`Integrator::edge_onset_within`): the root of the finger's signed distance to those other
+//!   edges, sampled on the same dense output, bracketed and located by the Illinois method, then
+//!   corrected by secant steps on the integrated state like any onset;
 //! - **separation**: the pushing solution lets a force fall to zero continuously; the error control
 //!   shortens steps around the kink and the finger leaves the contact set once its gap opens;
 //! - **blocking**: when the contacts admit no motion the hand stops: squeezed, or wedged where the
