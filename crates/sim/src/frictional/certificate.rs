@@ -103,7 +103,7 @@ pub enum Cover {
     /// The dual twist `y = ±(a_n × a_t)` of contact `i` (the sign by the flag: `true` for `−`), a
     /// rotation about the contact's point `c` (`y · g = 0` for its every force), under uniform
     /// pressure: it proves the pieces whose directions turn the other way about `c` fast enough
-    /// that the floor's moment about `c` has their sign (see [`Data::turn_holds`]).
+    /// that the floor's moment about `c` has their sign (the bound is in `Data::turn_holds`).
     Turn(usize, bool),
     /// The cone split by the plane `p · d = 0`: the first cover is of the half `p · d >= 0`.
     Split(Twist, Box<Cover>, Box<Cover>),
