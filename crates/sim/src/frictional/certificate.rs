@@ -450,12 +450,17 @@ impl Data {
 
     /// The Farkas conditions of the dual twist `y0 − a d` at the extreme rays `rays` (exact):
     /// - `(y0 − a d) · g >= 0` for every force generator `g` (linear in `d`, so at the rays);
-    /// - in a pivot mode `v_k(y0) = 0` (and `v_k(d) = 0` on the mode's cone);
+    /// - in a pivot mode `v_k(y0) = 0` and `a = 0`, so that the still foot's force does no work on `y`;
     /// - `f(P) = v_P(y0) · v_P(d) <= 0` on the support (linear in `d`); the term `−a |v_P(d)|²` of
     ///   `v_P(y) · v_P(d)` is never positive, and with `a > 0` it makes `y · ∇D(q) <= −a D(q) < 0`
     ///   (for `a = 0`, `f` must not vanish on the support).
     fn dual_holds(&self, modes: &[ContactMode], pivot: Option<usize>, rays: &[Exact3], y0: &Twist, a: f64) -> bool {
         if !(a >= 0.0 && a.is_finite() && y0.iter().all(|v| v.is_finite())) {
+            return false;
+        }
+        // In a pivot mode the still foot's force does no work on `y0` (`v_k(y0) = 0`), but it could on
+        // `−a d`: the mode's relaxed rows leave `v_k(d)` small, not zero.
+        if pivot.is_some() && a != 0.0 {
             return false;
         }
         let (y0, a) = (exact3(y0), Exact::from_f64(a));
@@ -701,7 +706,10 @@ fn extreme_rays(normals: &[Exact3]) -> Vec<Exact3> {
             let scale = norms[a] * norms[b];
             for sign in [1.0, -1.0] {
                 let r = c * sign;
-                let passes = approx.iter().zip(&norms).all(|(n, m)| n.dot(&r) >= -FILTER_SLACK * m * scale);
+                // A value the approximation cannot hold (overflow) filters nothing.
+                let finite = scale.is_finite() && r.iter().all(|v| v.is_finite());
+                let passes = !finite
+                    || approx.iter().zip(&norms).all(|(n, m)| !m.is_finite() || n.dot(&r) >= -FILTER_SLACK * m * scale);
                 if !passes {
                     continue;
                 }
