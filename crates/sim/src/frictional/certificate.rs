@@ -407,6 +407,9 @@ impl Data {
             }
         }
         let p = unit[widest.0] - unit[widest.1];
+        if !p.iter().all(|v| v.is_finite()) {
+            return None;
+        }
         self.split(modes, pivot, &normals, p, depth, axis, leaves)
     }
 
@@ -431,6 +434,7 @@ impl Data {
     /// Whether `cover` proves the cone `normals` of a mode free of solutions.
     fn check(&self, modes: &[ContactMode], pivot: Option<usize>, normals: Vec<Exact3>, cover: &Cover) -> bool {
         match cover {
+            Cover::Split(p, _, _) if !p.iter().all(|v| v.is_finite()) => false,
             Cover::Split(p, a, b) => {
                 let pe = exact3(p);
                 let negated = neg3(&pe);
