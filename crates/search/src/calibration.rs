@@ -31,7 +31,7 @@
 use crate::agreement::{Confusion, Verdict};
 use crate::region::{Cancelled, Control};
 use grasplab_sim::geometry::{Pose, Vec2};
-use grasplab_sim::grasp::{FingerFriction, Outcome, Scenario, simulate_at};
+use grasplab_sim::grasp::{FingerFriction, Outcome, Params, Scenario, simulate_at_with};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
@@ -313,7 +313,9 @@ fn predict(
             out.extend(g.observations.iter().map(|_| Verdict::Excluded));
             continue;
         };
-        out.par_extend(g.observations.par_iter().map(|o| match simulate_at(&s, o.pose).outcome {
+        // Only the outcome counts here: a wedge's proof would not change it.
+        let params = Params::outcome_only();
+        out.par_extend(g.observations.par_iter().map(|o| match simulate_at_with(&s, &params, o.pose).outcome {
             Outcome::Interference => Verdict::Excluded,
             outcome => Verdict::of(outcome == Outcome::Grasped),
         }));

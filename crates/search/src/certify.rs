@@ -29,7 +29,7 @@
 use crate::coverage::Coverage;
 use crate::region::{Cancelled, Control, Region};
 use grasplab_sim::geometry::Pose;
-use grasplab_sim::grasp::{Outcome, Scenario, interferes_at, simulate_at};
+use grasplab_sim::grasp::{Outcome, Params as SimParams, Scenario, interferes_at, simulate_at_with};
 use rayon::prelude::*;
 
 /// Cells converged between two checks of the cancellation flag.
@@ -158,7 +158,7 @@ fn converge(scenario: &Scenario, pose: Pose, at_dt: Outcome, params: &Params) ->
     let mut simulations = 0;
     for _ in 0..params.max_halvings.max(1) {
         finer.dt *= 0.5;
-        let outcome = simulate_at(&finer, pose).outcome;
+        let outcome = simulate_at_with(&finer, &SimParams::outcome_only(), pose).outcome;
         simulations += 1;
         if outcome == previous {
             return Converged { outcome, dt: finer.dt, agreed: true, simulations };
@@ -322,7 +322,7 @@ pub fn certify(
                 if interferes_at(scenario, pose) {
                     return (Outcome::Interference, None);
                 }
-                let at_dt = simulate_at(scenario, pose).outcome;
+                let at_dt = simulate_at_with(scenario, &SimParams::outcome_only(), pose).outcome;
                 (at_dt, Some(converge(scenario, pose, at_dt, params)))
             })
             .collect();

@@ -2,7 +2,7 @@
 
 use crate::region::{Cancelled, Control, Region};
 use grasplab_sim::geometry::Pose;
-use grasplab_sim::grasp::{Outcome, Scenario, interferes_at, simulate_at};
+use grasplab_sim::grasp::{Outcome, Params, Scenario, interferes_at, simulate_at_with};
 use rayon::prelude::*;
 
 /// What a coverage check must find.
@@ -57,7 +57,7 @@ pub fn check(
                 if interferes_at(scenario, *pose) {
                     (Outcome::Interference, false)
                 } else {
-                    (simulate_at(scenario, *pose).outcome, true)
+                    (simulate_at_with(scenario, &Params::outcome_only(), *pose).outcome, true)
                 }
             })
             .collect();

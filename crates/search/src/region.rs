@@ -20,7 +20,7 @@
 //! outcomes, so the result is the same for any thread count.
 
 use crate::lattice::Lattice;
-use grasplab_sim::grasp::{Outcome, Scenario, interferes_at, simulate_at};
+use grasplab_sim::grasp::{Outcome, Params, Scenario, interferes_at, simulate_at_with};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -215,8 +215,10 @@ impl Evaluator<'_> {
             if self.control.cancelled() {
                 return Err(Cancelled);
             }
-            let outcomes: Vec<Outcome> =
-                chunk.par_iter().map(|&i| simulate_at(self.scenario, self.lattice.pose(i)).outcome).collect();
+            let outcomes: Vec<Outcome> = chunk
+                .par_iter()
+                .map(|&i| simulate_at_with(self.scenario, &Params::outcome_only(), self.lattice.pose(i)).outcome)
+                .collect();
             for (&i, o) in chunk.iter().zip(outcomes) {
                 known[i] = Some(o);
             }

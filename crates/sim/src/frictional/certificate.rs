@@ -78,7 +78,8 @@ pub const MAX_MODES: usize = 4096;
 /// exact data can miss it by some 1e-16, and a proof of that would be a proof about rounding. Far
 /// above rounding, far below the solver's own tolerances ([`crate::pushing::PRIMAL_TOLERANCE`]).
 pub const RELAXATION: f64 = 1e-12;
-/// The most pieces one mode's cone is split into before its proof is given up.
+/// The most pieces (over every mode's cone) a certificate is built from before its proof is given
+/// up.
 pub const MAX_LEAVES: usize = 256;
 /// The deepest chain of splits of one mode's cone.
 const MAX_DEPTH: usize = 20;
@@ -144,9 +145,11 @@ impl WedgeCertificate {
         let data = Data::new(contacts, support, theta);
         let modes = all_modes(contacts, data.feet_count())?;
         let mut proofs = Vec::with_capacity(modes.len());
+        // One budget of pieces for the whole certificate: a problem with a solution the enumeration
+        // missed (or a proof out of reach) costs at most that much.
+        let mut leaves = 0;
         for (m, pivot) in modes {
             let normals = data.cone(&m, pivot)?;
-            let mut leaves = 0;
             let cover = data.build(&m, pivot, normals, 0, 0, &mut leaves)?;
             proofs.push(ModeProof { modes: m, pivot, cover });
         }

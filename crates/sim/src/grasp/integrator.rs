@@ -290,7 +290,7 @@ impl<'a> Integrator<'a> {
         match self.last_block {
             Some(Blocked::Wedged) => true,
             Some(Blocked::Unproved) => {
-                let proved = self.solvers.frictional.prove_last(&self.s.object.support);
+                let proved = self.params.prove_wedges && self.solvers.frictional.prove_last(&self.s.object.support);
                 self.unproved_wedge = !proved;
                 proved
             }

@@ -132,6 +132,11 @@ pub fn simulate_at(scenario: &Scenario, initial_pose: Pose) -> SimResult {
     run(scenario, &Params::default(), initial_pose, &mut NoObserver)
 }
 
+/// [`simulate_at`] with `params`.
+pub fn simulate_at_with(scenario: &Scenario, params: &Params, initial_pose: Pose) -> SimResult {
+    run(scenario, params, initial_pose, &mut NoObserver)
+}
+
 /// Runs one grasp simulation, reporting its progress to `observer`.
 pub fn simulate_observed(scenario: &Scenario, params: &Params, observer: &mut impl Observer) -> SimResult {
     run(scenario, params, scenario.initial_pose, observer)

@@ -239,11 +239,15 @@ pub struct Params {
     /// disc path, which returns the general integrator's result to rounding at a fraction of its cost.
     /// `false` always runs the general integrator (to compare the two).
     pub specialised: bool,
+    /// Whether a run that stops at a suspected wedge proves it with a certificate (default: true).
+    /// `false` leaves it unproved (`wedged` false, `unproved_wedge` true): for callers that read
+    /// only the outcome, which a proof never changes, and which run many simulations.
+    pub prove_wedges: bool,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { max_steps: 200_000, specialised: true }
+        Params { max_steps: 200_000, specialised: true, prove_wedges: true }
     }
 }
 
@@ -251,6 +255,11 @@ impl Params {
     /// The default limits on the general integrator alone (no specialised path).
     pub fn general() -> Self {
         Params { specialised: false, ..Params::default() }
+    }
+
+    /// The defaults for a caller that reads only the outcome: no wedge is proved.
+    pub fn outcome_only() -> Self {
+        Params { prove_wedges: false, ..Params::default() }
     }
 }
 
