@@ -13,10 +13,11 @@ impl<'a> Integrator<'a> {
             s,
             params,
             model: ContactModel::new(s, reach),
-            solvers: Solvers::default(),
+            solvers: Solvers::deferring_proofs(),
             scratch: Scratch::default(),
             last_block: None,
             wedged: false,
+            unproved_wedge: false,
             pivot: None,
             singular_crossings: 0,
             mode: 0,
@@ -127,8 +128,8 @@ impl<'a> Integrator<'a> {
                 None => match self.velocity(&y, t) {
                     Ok(q) => q,
                     Err(Squeezed) => {
-                        // The failed solve was at this very state: its verdict is the proof.
-                        self.wedged = self.last_block == Some(Blocked::Wedged);
+                        // The failed solve was at this very state: its verdict is the run's.
+                        self.wedged = self.blocked_verdict();
                         break End::Blocked;
                     }
                 },
@@ -159,7 +160,15 @@ impl<'a> Integrator<'a> {
                         }
                         // Retaking a step up to one finger's onset can reveal another finger's earlier
                         // one: check again, leaving out the fingers already located.
-                        if let Some((tau, j)) = self.onset_within(&y, &f1, &y5, &f7, t, h_try, located) {
+                        let free = self.onset_within(&y, &f1, &y5, &f7, t, h_try, located);
+                        let edge = self.edge_onset_within(&y, &f1, &y5, &f7, t, h_try, located);
+                        let onset = match (free, edge) {
+                            (Some(a), Some(b)) => {
+                                Some(if b.0.total_cmp(&a.0).then(b.1.cmp(&a.1)).is_lt() { b } else { a })
+                            }
+                            (a, b) => a.or(b),
+                        };
+                        if let Some((tau, j)) = onset {
                             h_try = tau;
                             event = Some(j);
                             located |= 1 << j;
@@ -168,10 +177,17 @@ impl<'a> Integrator<'a> {
                         }
                         // The onset was located on the step's interpolant: correct it on the integrated
                         // state by secant steps until the finger's gap closes to the local tolerance.
-                        if let Some(j) = event.filter(|j| self.mode & (1 << j) == 0) {
-                            let g_end = self.gap(j, &y5, t + h_try);
+                        // A finger in contact meeting another edge is corrected the same way on its
+                        // distance to the edges it did not touch at the step's start.
+                        if let Some(j) = event {
+                            let in_contact = self.mode & (1 << j) != 0;
+                            let touched = if in_contact { self.touched_at(j, &y, t) } else { EdgeSet::default() };
+                            let gap = |s: &Self, y: &State, t: f64| {
+                                if in_contact { s.edge_gap(j, y, t, &touched) } else { s.gap(j, y, t) }
+                            };
+                            let g_end = gap(&self, &y5, t + h_try);
                             if g_end.abs() > self.tol && refinements < MAX_ONSET_REFINEMENTS {
-                                let g_start = self.gap(j, &y, t);
+                                let g_start = gap(&self, &y, t);
                                 let next = h_try * g_start / (g_start - g_end);
                                 if next.is_finite() && next > 0.0 && next < h_try * 1.5 {
                                     h_try = next;
@@ -218,8 +234,8 @@ impl<'a> Integrator<'a> {
             let Some((y5, f7)) = step else {
                 // The hand cannot advance even by a vanishing step: the contacts block it. The last
                 // failed solve was a stage of that vanishing step, at this state to rounding: its
-                // verdict (a wedge only when the frictional solver proved one) is the run's.
-                self.wedged = self.last_block == Some(Blocked::Wedged);
+                // verdict (a wedge only when a certificate proves one) is the run's.
+                self.wedged = self.blocked_verdict();
                 break End::Blocked;
             };
             if let Some((k, before)) = pivot_start {
@@ -263,6 +279,22 @@ impl<'a> Integrator<'a> {
             ambiguous: self.solvers.frictional.ambiguous,
             singular_crossings: self.singular_crossings,
             wedged: outcome == Outcome::Jammed && self.wedged,
+            unproved_wedge: outcome == Outcome::Jammed && self.unproved_wedge,
+        }
+    }
+
+    /// Whether the run, blocked, is wedged: the last failed solve proved it, or it suspected a wedge
+    /// (no consistent mode) whose deferred proof now succeeds. A suspicion without proof is recorded
+    /// as `unproved_wedge`.
+    fn blocked_verdict(&mut self) -> bool {
+        match self.last_block {
+            Some(Blocked::Wedged) => true,
+            Some(Blocked::Unproved) => {
+                let proved = self.params.prove_wedges && self.solvers.frictional.prove_last(&self.s.object.support);
+                self.unproved_wedge = !proved;
+                proved
+            }
+            _ => false,
         }
     }
 

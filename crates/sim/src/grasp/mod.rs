@@ -28,9 +28,12 @@
 //!   contact are sampled at `ONSET_SAMPLES` (8) points of the step (cubic Hermite dense output, the
 //!   last the step's end); a crossing is located by the Illinois method and the step is retaken up
 //!   to it, then corrected by secant steps on the integrated state;
-//! - **a finger in contact meeting another feature**: on a polygon, a finger already in contact is
-//!   sampled the same way against the edges it did not touch at the step's start, so a second edge
-//!   swinging onto it (or a notch) is located as an onset too;
+//! - **a finger in contact meeting another feature**: on a polygon, a finger already in contact can
+//!   reach an edge it did not touch at the step's start (it slides into a notch's corner, or the
+//!   turning object swings an adjacent edge onto it). That event has its own locator
+//!   (`Integrator::edge_onset_within`): the root of the finger's signed distance to those other
+//!   edges, sampled on the same dense output, bracketed and located by the Illinois method, then
+//!   corrected by secant steps on the integrated state like any onset;
 //! - **separation**: the pushing solution lets a force fall to zero continuously; the error control
 //!   shortens steps around the kink and the finger leaves the contact set once its gap opens;
 //! - **blocking**: when the contacts admit no motion the hand stops: squeezed, or wedged where the
@@ -129,6 +132,11 @@ pub fn simulate_at(scenario: &Scenario, initial_pose: Pose) -> SimResult {
     run(scenario, &Params::default(), initial_pose, &mut NoObserver)
 }
 
+/// [`simulate_at`] with `params`.
+pub fn simulate_at_with(scenario: &Scenario, params: &Params, initial_pose: Pose) -> SimResult {
+    run(scenario, params, initial_pose, &mut NoObserver)
+}
+
 /// Runs one grasp simulation, reporting its progress to `observer`.
 pub fn simulate_observed(scenario: &Scenario, params: &Params, observer: &mut impl Observer) -> SimResult {
     run(scenario, params, scenario.initial_pose, observer)
@@ -194,6 +202,8 @@ struct Integrator<'a> {
     last_block: Option<Blocked>,
     /// Whether the run ended blocked at a state whose wedge was proved (see [`SimResult::wedged`]).
     wedged: bool,
+    /// Whether the run ended blocked at a suspected wedge that no certificate proved.
+    unproved_wedge: bool,
     /// The foot of a point support that stood still in the last pushing solution, if any.
     pivot: Option<usize>,
     /// Accepted steps across which a pushing contact's line passed through the foot that stood still

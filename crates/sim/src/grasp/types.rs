@@ -239,11 +239,15 @@ pub struct Params {
     /// disc path, which returns the general integrator's result to rounding at a fraction of its cost.
     /// `false` always runs the general integrator (to compare the two).
     pub specialised: bool,
+    /// Whether a run that stops at a suspected wedge proves it with a certificate (default: true).
+    /// `false` leaves it unproved (`wedged` false, `unproved_wedge` true): for callers that read
+    /// only the outcome, which a proof never changes, and which run many simulations.
+    pub prove_wedges: bool,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Params { max_steps: 200_000, specialised: true }
+        Params { max_steps: 200_000, specialised: true, prove_wedges: true }
     }
 }
 
@@ -251,6 +255,11 @@ impl Params {
     /// The default limits on the general integrator alone (no specialised path).
     pub fn general() -> Self {
         Params { specialised: false, ..Params::default() }
+    }
+
+    /// The defaults for a caller that reads only the outcome: no wedge is proved.
+    pub fn outcome_only() -> Self {
+        Params { prove_wedges: false, ..Params::default() }
     }
 }
 
@@ -272,9 +281,13 @@ pub struct SimResult {
     /// Whether the hand was blocked by friction locking the object (wedging) rather than by a squeeze:
     /// only when it was proved at the state where the run stopped (to rounding: the last failed solve
     /// of a vanishing step):
-    /// the frictionless problem there moves the object, and no frictional mode is consistent even to
-    /// the confirming enumeration of [`crate::frictional`].
+    /// the frictionless problem there moves the object, no frictional mode is consistent even to
+    /// the confirming enumeration of [`crate::frictional`], and a [`crate::frictional::WedgeCertificate`]
+    /// proves that none exists.
     pub wedged: bool,
+    /// Whether the run stopped where neither enumeration found a consistent frictional mode but no
+    /// certificate proved that none exists: a jam that is not reported as a wedge (`wedged` is false).
+    pub unproved_wedge: bool,
     /// Accepted steps across which a pushing finger's line of force passed through a foot of a point
     /// support that stood still at the step's start: the instants where pivoting about that foot
     /// would take an unbounded rate, crossed by step control (0 under uniform pressure).
