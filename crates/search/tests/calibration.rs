@@ -7,7 +7,7 @@ use grasplab_search::calibration::{
 };
 use grasplab_search::no_control;
 use grasplab_sim::geometry::Pose;
-use grasplab_sim::grasp::{Object, Outcome, Scenario, simulate_at};
+use grasplab_sim::grasp::{Object, Outcome, Params, Scenario, simulate_at_with};
 use grasplab_sim::motion::{Chuck, Motion};
 use grasplab_sim::shape::Shape;
 use rand::{RngExt, SeedableRng};
@@ -31,7 +31,7 @@ fn trials(scenario: &Scenario, mu: f64, poses: &[Pose], flip: f64, seed: u64) ->
     poses
         .iter()
         .filter_map(|&pose| {
-            let outcome = simulate_at(&truth, pose).outcome;
+            let outcome = simulate_at_with(&truth, &Params::outcome_only(), pose).outcome;
             (outcome != Outcome::Interference).then(|| {
                 let success = outcome == Outcome::Grasped;
                 Observation { pose, success: success != (rng.random::<f64>() < flip) }
@@ -144,7 +144,7 @@ fn the_centre_of_pressure_of_a_part_on_three_feet_is_recovered_from_its_bench_tr
     let observations: Vec<Observation> = bench_poses(0.016, 0.002)
         .into_iter()
         .filter_map(|pose| {
-            let outcome = simulate_at(&truth, pose).outcome;
+            let outcome = simulate_at_with(&truth, &Params::outcome_only(), pose).outcome;
             (outcome != Outcome::Interference).then_some(Observation { pose, success: outcome == Outcome::Grasped })
         })
         .collect();
