@@ -319,9 +319,10 @@ impl Observer for StopOn<'_> {
     }
 }
 
-/// Simulates `scenario` from `pose`, ending early (as a timeout) once `cancel` is set.
+/// The outcome of simulating `scenario` from `pose`, ending early (as a timeout) once `cancel` is
+/// set. Its caller reads only the outcome, which a wedge's proof never changes, so none is made.
 pub fn simulate_until(scenario: &grasplab_sim::grasp::Scenario, pose: Pose, cancel: &AtomicBool) -> SimResult {
-    simulate_observed(&scenario.with_initial_pose(pose), &Params::default(), &mut StopOn(cancel))
+    simulate_observed(&scenario.with_initial_pose(pose), &Params::outcome_only(), &mut StopOn(cancel))
 }
 
 /// Runs the simulation of a validated scenario, with its trajectory when `sampling` is given; once
