@@ -24,8 +24,30 @@ pub fn perp(a: Vec2) -> Vec2 {
 /// The rotation matrix of angle `theta`.
 #[inline]
 pub fn rotation(theta: f64) -> Matrix2<f64> {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = sin_cos(theta);
     Matrix2::new(c, -s, s, c)
+}
+
+/// `theta.sin_cos()`, the last angle's kept per thread. Rotations come in runs of one angle: every
+/// finger of one pose, every floor evaluation of one velocity solve; a polygon's Fig. 7 grasp asks
+/// for about 1,450 sines and cosines, most of them of the angle asked just before, and each costs
+/// about a hundred instructions against a few for the comparison. The same angle gives the same bits
+/// either way.
+#[inline]
+fn sin_cos(theta: f64) -> (f64, f64) {
+    use std::cell::Cell;
+    thread_local! {
+        static LAST: Cell<(u64, f64, f64)> = const { Cell::new((0, 0.0, 1.0)) };
+    }
+    LAST.with(|last| {
+        let (bits, s, c) = last.get();
+        if bits == theta.to_bits() {
+            return (s, c);
+        }
+        let (s, c) = theta.sin_cos();
+        last.set((theta.to_bits(), s, c));
+        (s, c)
+    })
 }
 
 /// The pose of a body frame in a parent frame: `x`, `y` in metres and `theta` in radians.
