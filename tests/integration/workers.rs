@@ -105,13 +105,16 @@ async fn three_workers_share_one_search_and_a_sigkilled_one_loses_and_duplicates
     let mut workers: Vec<Worker> = (0..3).map(|_| Worker::start(&db, 2)).collect();
 
     // Kill one worker while it holds a trial, once the search is well under way. It is frozen first:
-    // a unit it finishes between the look and the kill would otherwise be counted as lost.
+    // a unit it finishes between the look and the kill would otherwise be counted as lost. A frozen
+    // process sends nothing more, but a commit it sent just before may still be on its way to the
+    // server: the look waits for that to land.
     let victim = workers.remove(1);
     let held = loop {
         let trials = scalar(&store, "SELECT COUNT(*) FROM trials WHERE job_id = $1", &id).await;
         assert!(trials < n, "the search ended before a worker could be killed");
         if trials >= 10 && !held_by(&store, victim.pid()).await.is_empty() {
             victim.freeze();
+            tokio::time::sleep(Duration::from_millis(50)).await;
             let held = held_by(&store, victim.pid()).await;
             if !held.is_empty() {
                 break held;
