@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The load benchmark (not a test): GET latency at 64 connections while both workers compute.
 #
-#   scripts/load.sh [DURATION_SECONDS]      (default 20; needs `oha`: `cargo install oha`)
+#   scripts/load.sh [DURATION_SECONDS]      (default 20; needs `oha`: `cargo install oha@1.10.0 --locked`)
 #
 # Starts a release server on a fresh database on loopback, queues two exhaustive searches of the
 # Fig. 16 problem and the example family's design (the searches end within seconds; the design keeps
@@ -14,7 +14,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 . scripts/lib.sh
 duration=${1:-20}
-command -v oha >/dev/null || { echo "oha is missing: cargo install oha" >&2; exit 1; }
+command -v oha >/dev/null || { echo "oha is missing: cargo install oha@1.10.0 --locked" >&2; exit 1; }
 cargo build --release --locked --bin grasplab >&2
 bin=${CARGO_TARGET_DIR:-target}/release/grasplab
 tmp=$(mktemp -d)
