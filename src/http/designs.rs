@@ -63,9 +63,7 @@ pub async fn create_design(
 ) -> Result<Created<JobAccepted>, ApiError> {
     let key = idempotency_key(&headers, JobKind::Design)?;
     let name = take_name(&mut body)?;
-    super::refs::resolve(&state.db, &mut body).await?;
-    super::refs::resolve_parts(&state.db, &mut body).await?;
-    super::refs::resolve_calibrations(&state.db, &mut body).await?;
+    super::refs::resolve_design(&state.db, &mut body).await?;
     let doc: DesignSpecDoc = from_value(body)?;
     enqueue(&state, Submission::design(&doc, budget(&state))?, name, key).await
 }

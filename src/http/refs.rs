@@ -23,9 +23,17 @@ pub async fn resolve(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiErro
     resolve_at(db, doc, "").await
 }
 
+/// [`resolve`] for a DesignSpec: its shared space, each of its parts and the calibrated frictions of
+/// its hands.
+pub async fn resolve_design(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiError> {
+    resolve(db, doc).await?;
+    resolve_parts(db, doc).await?;
+    resolve_calibrations(db, doc).await
+}
+
 /// [`resolve`] for each of a design's parts (`/parts/N`), which may name a stored object, error
-/// region or space each.
-pub async fn resolve_parts(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiError> {
+/// region or space each, or a calibration.
+async fn resolve_parts(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiError> {
     let Some(parts) = doc.get_mut("parts").and_then(serde_json::Value::as_array_mut) else { return Ok(()) };
     for (k, part) in parts.iter_mut().enumerate() {
         resolve_at(db, part, &format!("/parts/{k}")).await?;
@@ -36,7 +44,7 @@ pub async fn resolve_parts(db: &Db, doc: &mut serde_json::Value) -> Result<(), A
 /// Replaces each `{"calibration_id": id}` entry of a design's `/hands/friction` by the fitted mu_c
 /// of that completed fingertip calibration. The stored design then holds the values it was computed
 /// with, whatever later happens to the calibration.
-pub async fn resolve_calibrations(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiError> {
+async fn resolve_calibrations(db: &Db, doc: &mut serde_json::Value) -> Result<(), ApiError> {
     let frictions = doc.pointer_mut("/hands/friction").and_then(serde_json::Value::as_array_mut);
     for (i, entry) in frictions.into_iter().flatten().enumerate() {
         let Some(reference) = entry.as_object_mut().and_then(|m| m.remove("calibration_id")) else { continue };
@@ -45,7 +53,7 @@ pub async fn resolve_calibrations(db: &Db, doc: &mut serde_json::Value) -> Resul
             return Err(ApiError::field(format!("/hands/friction/{i}"), "holds a calibration_id and nothing else"));
         }
         let (_, result) = calibration(db, &reference, &pointer).await?;
-        let mu = CalibrationJobDoc::fitted_friction(&result).map_err(|m| ApiError::field(&pointer, m))?;
+        let mu = result.fitted_friction().map_err(|m| ApiError::field(&pointer, m))?;
         *entry = serde_json::json!(mu);
     }
     Ok(())
@@ -57,10 +65,7 @@ async fn calibration(
     reference: &serde_json::Value,
     pointer: &str,
 ) -> Result<(CalibrationJobDoc, CalibrationResultDoc), ApiError> {
-    let Some(id) = reference.as_str().and_then(|s| uuid::Uuid::parse_str(s).ok()) else {
-        return Err(ApiError::field(pointer, "must be the id (a UUID) of a calibration job"));
-    };
-    let id = id.hyphenated().to_string();
+    let id = reference_id(reference, pointer, "a calibration job")?;
     let Some(job) = jobs_db::get(db, JobKind::Calibration, &id).await? else {
         return Err(ApiError::field(pointer, "no calibration job with this id"));
     };
@@ -87,30 +92,45 @@ async fn resolve_at(db: &Db, doc: &mut serde_json::Value, at: &str) -> Result<()
         let pointer = format!("{at}/calibration_id");
         let (spec, result) = calibration(db, &reference, &pointer).await?;
         let (object, support) = spec.calibrated_part(&result).map_err(|m| ApiError::field(&pointer, m))?;
-        for (field, value) in [("object", serde_json::to_value(object)?), ("support", serde_json::to_value(support)?)] {
-            if map.contains_key(field) {
-                return Err(ApiError::field(format!("{at}/{field}"), format!("is given both here and by {pointer}")));
-            }
-            map.insert(field.to_string(), value);
-        }
+        insert_once(map, at, &pointer, "object", serde_json::to_value(object)?)?;
+        insert_once(map, at, &pointer, "support", serde_json::to_value(support)?)?;
     }
     for (field, kind, fields) in REFERENCES {
         let Some(reference) = map.remove(field) else { continue };
         let pointer = format!("{at}/{field}");
-        let Some(id) = reference.as_str().and_then(|s| uuid::Uuid::parse_str(s).ok()) else {
-            return Err(ApiError::field(pointer, "must be the id (a UUID) of a stored specification"));
-        };
-        let Some(stored) = specs::get(db, kind, &id.hyphenated().to_string()).await? else {
+        let id = reference_id(&reference, &pointer, "a stored specification")?;
+        let Some(stored) = specs::get(db, kind, &id).await? else {
             return Err(ApiError::field(pointer, format!("no stored {} with this id", kind.replace('_', " "))));
         };
         let value: serde_json::Value = serde_json::from_str(&stored.spec)?;
         for f in fields {
-            if map.contains_key(*f) {
-                return Err(ApiError::field(format!("{at}/{f}"), format!("is given both here and by {pointer}")));
-            }
             let part = if fields.len() == 1 { value.clone() } else { value.get(*f).cloned().unwrap_or_default() };
-            map.insert((*f).to_string(), part);
+            insert_once(map, at, &pointer, f, part)?;
         }
     }
+    Ok(())
+}
+
+/// The id (a UUID, hyphenated) that `reference`, at `pointer`, gives of `what`.
+fn reference_id(reference: &serde_json::Value, pointer: &str, what: &str) -> Result<String, ApiError> {
+    match reference.as_str().and_then(|s| uuid::Uuid::parse_str(s).ok()) {
+        Some(id) => Ok(id.hyphenated().to_string()),
+        None => Err(ApiError::field(pointer, format!("must be the id (a UUID) of {what}"))),
+    }
+}
+
+/// Puts the referenced `value` in `field` of the document at `at`: a field given both inline and by
+/// the reference at `pointer` is an error at the field.
+fn insert_once(
+    map: &mut serde_json::Map<String, serde_json::Value>,
+    at: &str,
+    pointer: &str,
+    field: &str,
+    value: serde_json::Value,
+) -> Result<(), ApiError> {
+    if map.contains_key(field) {
+        return Err(ApiError::field(format!("{at}/{field}"), format!("is given both here and by {pointer}")));
+    }
+    map.insert(field.to_string(), value);
     Ok(())
 }

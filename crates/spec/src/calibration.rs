@@ -338,6 +338,16 @@ pub struct CalibrationResultDoc {
 }
 
 impl CalibrationResultDoc {
+    /// The fitted fingertip friction mu_c, or the message for a reference to it when the calibration
+    /// fitted a centre of pressure (which describes the part, not the fingertips).
+    pub fn fitted_friction(&self) -> Result<f64, String> {
+        self.parameters.finger_friction.ok_or_else(|| {
+            "names a calibration of a centre of pressure, which belongs to the part: give it as a part's \
+             calibration_id"
+                .into()
+        })
+    }
+
     /// The document of a calibration of `parameter` over `trials` trials.
     pub fn new(c: &Calibration, parameter: Parameter, trials: usize) -> Self {
         CalibrationResultDoc {
@@ -472,15 +482,5 @@ impl CalibrationJobDoc {
             point[2] = load;
         }
         Ok((group.object.clone(), support))
-    }
-
-    /// The fitted fingertip friction mu_c, or the message for the reference's pointer when the
-    /// calibration fitted a centre of pressure (which describes the part, not the fingertips).
-    pub fn fitted_friction(result: &CalibrationResultDoc) -> Result<f64, String> {
-        result.parameters.finger_friction.ok_or_else(|| {
-            "names a calibration of a centre of pressure, which belongs to the part: give it as a part's \
-             calibration_id"
-                .into()
-        })
     }
 }
