@@ -373,7 +373,9 @@ async fn a_simulation_whose_worst_case_exceeds_the_budget_is_refused_with_its_es
     server.stop().await;
 
     // A replay and a verification's poses off the lattice are simulations of their own, under the
-    // same budget: Table I (a)'s hand (about 5 s at worst) over a budget of one second.
+    // same budget: Table I (a)'s hand (about 5 s at worst) over a budget of one second. A database
+    // of its own: nothing of the first server's start-up or shutdown can touch this server's jobs.
+    let db = Database::new();
     let mut c = config(&db.url());
     c.max_simulation_seconds = 1.0;
     let server = Server::start_with(c).await;

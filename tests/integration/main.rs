@@ -32,10 +32,12 @@ macro_rules! on_both_backends {
 }
 
 mod api;
+mod bench_api;
 mod budgets;
 mod calibration;
 mod certify;
 mod cli;
+mod connections;
 mod crash;
 mod dashboard_types;
 mod design;
