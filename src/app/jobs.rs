@@ -1,12 +1,12 @@
-//! Commands on a stored job: cancel it, delete it, record a bench trial of a search, and switch a
-//! search's oracle. Each is one call of the job lifecycle (`crate::jobs::lifecycle`, which holds the
-//! job's row lock) and what this process does beside it (stop its own units, wake its workers).
+//! Commands on a stored job: cancel it, delete it, and switch a search's oracle (a bench trial is
+//! recorded by [`super::bench`]). Each is one call of the job lifecycle (`crate::jobs::lifecycle`,
+//! which holds the job's row lock) and what this process does beside it (stop its own units, wake
+//! its workers).
 //! The callers have found the job already, so a job missing here was deleted meanwhile.
 
 use super::AppError;
 use crate::db::Db;
 use crate::db::jobs::{Job, JobKind, JobStatus, Oracle};
-use crate::db::trials::TrialRow;
 use crate::jobs::Jobs;
 use crate::jobs::lifecycle::{self, Deleted};
 
@@ -35,16 +35,6 @@ pub async fn delete(db: &Db, kind: JobKind, id: &str) -> Result<bool, AppError> 
             ids.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
         ))),
     }
-}
-
-/// Records a bench trial of a search waiting for bench outcomes and wakes the workers, which plan
-/// its next question. A trial stored already (or a search that waits for none) is a conflict.
-pub async fn record_bench_trial(db: &Db, jobs: &Jobs, id: &str, trial: &TrialRow) -> Result<(), AppError> {
-    if !lifecycle::record_bench(db, id, trial).await? {
-        return Err(AppError::Conflict(format!("trial {} is already stored", trial.trial_index)));
-    }
-    jobs.notify();
-    Ok(())
 }
 
 /// Switches search `job` between simulated and bench trials; it continues from its stored trials.

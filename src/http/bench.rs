@@ -8,12 +8,12 @@ use super::extract::{Id, JsonBody, from_value};
 use super::jobs::{JobAccepted, load};
 use super::response::{Created, Json};
 use super::searches::{ProposalDoc, trial_doc};
-use crate::db::jobs::{Job, JobKind, Oracle};
-use crate::db::trials;
-use crate::jobs::model::Proposal;
-use crate::spec::{SearchSpec, TrialDoc};
+use crate::app::bench::{self, BenchGrasp};
+use crate::db::jobs::{JobKind, Oracle};
+use crate::spec::TrialDoc;
 use axum::extract::State;
 use axum::http::StatusCode;
+use grasplab_sim::geometry::Pose;
 use serde::Deserialize;
 use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
@@ -25,13 +25,7 @@ use utoipa_axum::routes;
         (status = 404, description = "No such job, or it waits for no bench outcomes", body = Problem, content_type = "application/problem+json")))]
 pub async fn proposal(State(state): State<AppState>, Id(id): Id) -> Result<Json<ProposalDoc>, ApiError> {
     let job = load(&state, JobKind::Search, &id).await?;
-    Ok(Json(awaited(&job)?.into()))
-}
-
-/// The proposal a bench search waits for (404 when it waits for none).
-fn awaited(job: &Job) -> Result<Proposal, ApiError> {
-    Proposal::stored(job.awaiting.as_deref())
-        .ok_or_else(|| ApiError::NotFound(format!("search job {} waits for no bench outcomes", job.id)))
+    Ok(Json(bench::awaited(&job)?.into()))
 }
 
 /// Physical outcomes for the proposed trial.
@@ -72,66 +66,12 @@ pub async fn bench_trial(
 ) -> Result<Created<TrialDoc>, ApiError> {
     let doc: BenchTrialDoc = from_value(body)?;
     let job = load(&state, JobKind::Search, &id).await?;
-    let p = awaited(&job)?;
-    if p.trial_index != doc.trial_index {
-        return Err(ApiError::Conflict(format!("the proposal is for trial {}", p.trial_index)));
-    }
-    let spec = state.jobs.spec::<SearchSpec>(&job).await?;
-    let indices = &p.point_indices;
-    let tol = 1e-9;
-    for (k, o) in doc.outcomes.iter().enumerate() {
-        if !(o.x.is_finite() && o.y.is_finite() && o.theta.is_none_or(f64::is_finite)) {
-            return Err(ApiError::field(format!("/outcomes/{k}"), "coordinates must be finite numbers"));
-        }
-    }
-    // A pose listed twice (a success, then a failure) would let one outcome hide the other.
-    let poses = doc.outcomes.iter().map(|o| grasplab_sim::geometry::Pose::new(o.x, o.y, o.theta.unwrap_or(0.0)));
-    let repeats: Vec<_> = crate::spec::repeated_poses(poses)
-        .into_iter()
-        .map(|(k, j)| crate::spec::repeated_pose_error("/outcomes", k, j))
+    let grasps: Vec<BenchGrasp> = doc
+        .outcomes
+        .iter()
+        .map(|o| BenchGrasp { pose: Pose::new(o.x, o.y, o.theta.unwrap_or(0.0)), success: o.success })
         .collect();
-    if !repeats.is_empty() {
-        return Err(ApiError::Invalid(repeats));
-    }
-    let outcome_at = |pose: grasplab_sim::geometry::Pose| {
-        doc.outcomes.iter().find(|o| {
-            (o.x - pose.x).abs() <= tol
-                && (o.y - pose.y).abs() <= tol
-                && (o.theta.unwrap_or(0.0) - pose.theta).abs() <= tol
-        })
-    };
-    let mut failed = Vec::new();
-    let mut missing = None;
-    for &i in indices {
-        let pose = spec.problem.ra_points[i].1;
-        match outcome_at(pose) {
-            Some(o) if !o.success => failed.push(i),
-            Some(_) => {}
-            None => {
-                missing.get_or_insert(pose);
-            }
-        }
-    }
-    if failed.is_empty() {
-        if let Some(pose) = missing {
-            return Err(ApiError::field(
-                "/outcomes",
-                format!("every proposed point must be tried unless one fails; ({}, {}) is missing", pose.x, pose.y),
-            ));
-        }
-    }
-    let row = trials::TrialRow {
-        trial_index: doc.trial_index,
-        strategy: p.strategy as i64,
-        params: crate::spec::json::to_string(&p.params),
-        feasible: failed.is_empty(),
-        time: p.time,
-        failed_points: crate::spec::json::to_string(&failed),
-        simulations: doc.outcomes.len() as i64,
-        seconds: 0.0,
-        oracle: Oracle::Bench,
-    };
-    crate::app::jobs::record_bench_trial(&state.db, &state.jobs, &id, &row).await?;
+    let (row, spec) = bench::answer_proposal(&state.db, &state.jobs, &job, doc.trial_index, &grasps).await?;
     Ok(Created {
         status: StatusCode::CREATED,
         location: format!("/api/searches/{id}/trials"),
