@@ -31,7 +31,7 @@
 use super::Output;
 use crate::db::jobs::{self as jobs_db, Ending, JobKind, JobStatus, Locked, Oracle};
 use crate::db::trials::{self, TrialRow};
-use crate::db::units::{self, NewUnit, Unit, UnitKind};
+use crate::db::units::{self, NewUnit, Unit, UnitKind, UnitStatus};
 use crate::db::{Backend, Db, DbError, Tx, grids, notify_work, verifications};
 
 /// A change of a job's status.
@@ -164,6 +164,15 @@ impl Held {
         jobs_db::set_progress(&mut self.tx, &self.id, done, total, simulations, best).await
     }
 
+    /// Counts another attempt of the job, if it is running (a unit of it was given back or taken back
+    /// from a worker; a job that ended meanwhile keeps its count).
+    pub(crate) async fn count_attempt(&mut self) -> Result<(), DbError> {
+        if self.job.status == JobStatus::Running {
+            jobs_db::count_attempt(&mut self.tx, &self.id).await?;
+        }
+        Ok(())
+    }
+
     /// Commits, waking the idle workers of every process first if `wake` (work may be waiting).
     pub(crate) async fn commit(mut self, wake: bool) -> Result<(), DbError> {
         if wake {
@@ -290,16 +299,39 @@ async fn fail_poisoned(db: &Db) -> Result<u64, DbError> {
     Ok(failed)
 }
 
-/// The reaper's pass: returns every unit whose lease expired to the queue, fails the jobs of units
-/// that outlived too many workers, and wakes the workers. Returns how many units.
+/// The reaper's pass: returns every unit whose lease expired to the queue, each one more attempt of
+/// its job (one per job and pass, counted under the job's lock), fails the jobs of units that
+/// outlived too many workers, and wakes the workers. Returns how many units.
 pub(super) async fn reap(db: &Db) -> Result<u64, DbError> {
-    let reaped = units::reap(db).await?;
+    let mut jobs = units::reap(db).await?;
+    let reaped = jobs.len() as u64;
+    jobs.dedup();
+    for job in &jobs {
+        if let Some(mut held) = Held::lock(db, job).await? {
+            held.count_attempt().await?;
+            held.commit(false).await?;
+        }
+    }
     if reaped > 0 {
         fail_poisoned(db).await?;
         let mut conn = db.pool().acquire().await?;
         notify_work(&mut conn, db.backend()).await?;
     }
     Ok(reaped)
+}
+
+/// Gives a claimed unit back to the queue (its worker is stopping, or the unit could not run for a
+/// reason that passes): one more attempt of its job, counted under the job's lock with the release.
+/// Returns whether the claim still held the unit.
+pub(super) async fn give_back(db: &Db, unit: &Unit) -> Result<bool, DbError> {
+    let Some(mut held) = Held::lock(db, &unit.job_id).await? else { return Ok(false) };
+    if !units::release(held.tx(), unit, UnitStatus::Queued).await? {
+        held.rollback().await?;
+        return Ok(false);
+    }
+    held.count_attempt().await?;
+    held.commit(true).await?;
+    Ok(true)
 }
 
 /// With an embedded database no other process can be running its jobs: at start-up every unit left

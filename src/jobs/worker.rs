@@ -224,7 +224,7 @@ impl Jobs {
             Err(Failure::Stopped) => {
                 let done = match reason {
                     Some(Stop::LostLease) => Ok(false),
-                    Some(Stop::Shutdown) => units::give_back(db, &unit).await,
+                    Some(Stop::Shutdown) => lifecycle::give_back(db, &unit).await,
                     Some(Stop::Cancel) | Some(Stop::Interrupt) | None => units::abandon(db, &unit).await,
                 };
                 if let Err(e) = done {
@@ -239,7 +239,7 @@ impl Jobs {
             }
             Err(Failure::Transient(e)) => {
                 tracing::warn!(job = %job, error = format!("{e:#}"), "a unit could not run; it goes back to the queue");
-                if let Err(e) = units::give_back(db, &unit).await {
+                if let Err(e) = lifecycle::give_back(db, &unit).await {
                     tracing::warn!(job = %job, error = %e, "giving the unit back failed; its lease will expire");
                 }
             }

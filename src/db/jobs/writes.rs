@@ -125,6 +125,12 @@ pub async fn set_oracle(tx: &mut Tx, id: &str, oracle: Oracle) -> Result<(), DbE
 
 /// Counts another attempt of every job left running without a bench proposal out (at the start of
 /// the one process of an embedded database, whose previous run was killed). Returns how many.
+/// Counts another attempt of job `id` (a unit of it was given back or taken back from a worker).
+pub async fn count_attempt(tx: &mut Tx, id: &str) -> Result<(), DbError> {
+    sqlx::query("UPDATE jobs SET attempts = attempts + 1 WHERE id = $1").bind(id).execute(&mut **tx).await?;
+    Ok(())
+}
+
 pub async fn count_orphan_attempts(db: &Db) -> Result<u64, DbError> {
     let r = sqlx::query(
         "UPDATE jobs SET attempts = attempts + 1, lease_owner = NULL, lease_expires = NULL, updated_at = $1 \

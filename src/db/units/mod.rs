@@ -273,24 +273,21 @@ pub async fn heartbeat(db: &Db, unit: &Unit, lease_ms: i64) -> Result<Option<Sig
     Ok(Some(Signals { interrupt: interrupt != 0, cancel }))
 }
 
-/// Gives a claimed unit back to the queue (its worker is stopping); it counts as another attempt
-/// of its job. Returns whether the claim still held it.
-pub async fn give_back(db: &Db, unit: &Unit) -> Result<bool, DbError> {
-    let released = release(db, unit, UnitStatus::Queued).await?;
-    if released {
-        count_attempt(db, &unit.job_id).await?;
-    }
-    Ok(released)
-}
-
 /// Drops a claimed unit that stopped for a cancellation or an interruption: it is not run again
 /// (a search asks its question anew). Returns whether the claim still held it.
 pub async fn abandon(db: &Db, unit: &Unit) -> Result<bool, DbError> {
-    release(db, unit, UnitStatus::Cancelled).await
+    let mut tx = db.begin().await?;
+    let released = release(&mut tx, unit, UnitStatus::Cancelled).await?;
+    if released {
+        notify_work(&mut tx, db.backend()).await?;
+    }
+    tx.commit().await?;
+    Ok(released)
 }
 
-/// Ends a claim, leaving the unit `status`, and wakes the workers; whether the claim still held it.
-async fn release(db: &Db, unit: &Unit, status: UnitStatus) -> Result<bool, DbError> {
+/// Ends a claim in `tx`, leaving the unit `status`; whether the claim still held it. What the
+/// release means for the unit's job (another attempt, for a unit given back) is the lifecycle's.
+pub async fn release(tx: &mut Tx, unit: &Unit, status: UnitStatus) -> Result<bool, DbError> {
     let r = sqlx::query(
         "UPDATE job_units SET status = $1, lease_owner = NULL, lease_expires = NULL, updated_at = $2 \
          WHERE id = $3 AND attempt = $4 AND status = $5",
@@ -300,23 +297,9 @@ async fn release(db: &Db, unit: &Unit, status: UnitStatus) -> Result<bool, DbErr
     .bind(&unit.id)
     .bind(unit.attempt)
     .bind(UnitStatus::Running)
-    .execute(db.pool())
+    .execute(&mut **tx)
     .await?;
-    if r.rows_affected() == 0 {
-        return Ok(false);
-    }
-    let mut conn = db.pool().acquire().await?;
-    notify_work(&mut conn, db.backend()).await?;
-    Ok(true)
-}
-
-async fn count_attempt(db: &Db, job_id: &str) -> Result<(), DbError> {
-    sqlx::query("UPDATE jobs SET attempts = attempts + 1 WHERE id = $1 AND status = $2")
-        .bind(job_id)
-        .bind(JobStatus::Running)
-        .execute(db.pool())
-        .await?;
-    Ok(())
+    Ok(r.rows_affected() > 0)
 }
 
 /// How many times a unit may be taken back from a worker that died running it before its job is
@@ -336,9 +319,9 @@ pub async fn poisoned(db: &Db) -> Result<Vec<(String, UnitKind, i64, i64)>, DbEr
     .await
 }
 
-/// Returns every unit whose lease expired to the queue (each counts as another attempt of its job,
-/// and a crash of the unit). Returns how many.
-pub async fn reap(db: &Db) -> Result<u64, DbError> {
+/// Returns every unit whose lease expired to the queue, counting a crash of each; returns the job of
+/// each unit, sorted (what that means for the jobs is the lifecycle's).
+pub async fn reap(db: &Db) -> Result<Vec<String>, DbError> {
     let mut jobs: Vec<String> = sqlx::query_scalar(sqlx::AssertSqlSafe(format!(
         "UPDATE job_units SET status = $2, lease_owner = NULL, lease_expires = NULL, crashes = crashes + 1, \
              updated_at = $1 \
@@ -350,13 +333,8 @@ pub async fn reap(db: &Db) -> Result<u64, DbError> {
     .bind(UnitStatus::Running)
     .fetch_all(db.pool())
     .await?;
-    let reaped = jobs.len();
     jobs.sort();
-    jobs.dedup();
-    for job in &jobs {
-        count_attempt(db, job).await?;
-    }
-    Ok(reaped as u64)
+    Ok(jobs)
 }
 
 /// Returns every running unit to the queue, each counting a crash: at the start of the one process
