@@ -15,7 +15,7 @@ use crate::db::jobs::{Job, JobKind};
 use crate::spec::{DesignResultDoc, DesignSpecDoc};
 use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
@@ -148,16 +148,24 @@ pub async fn part_strategy_plot(
     if part >= spec.parts.len() {
         return Err(no_part());
     }
-    let best = &result["best"];
-    let hand = spec
-        .hands
-        .iter()
-        .position(|h| serde_json::to_value(h).ok().as_ref() == Some(&best["hand"]))
+    let corrupt = |e: serde_json::Error| ApiError::Internal(anyhow::anyhow!("design job {id}: its stored result: {e}"));
+    let stored: StoredDesign = serde_json::from_value(result).map_err(corrupt)?;
+    let best = stored
+        .best
         .ok_or_else(|| ApiError::Conflict(format!("design job {id} found no hand that serves every part")))?;
+    let hand =
+        spec.hands.iter().position(|h| serde_json::to_value(h).ok().as_ref() == Some(&best.hand)).ok_or_else(|| {
+            ApiError::Internal(anyhow::anyhow!("design job {id}: its best hand is not one of its hands"))
+        })?;
     let pair = spec.specs[hand][part].clone();
-    let params = &best["parts"][part]["optimum"]["params"];
+    let params = &best
+        .parts
+        .get(part)
+        .ok_or_else(|| ApiError::Internal(anyhow::anyhow!("design job {id}: its best hand has no part {part}")))?
+        .optimum
+        .params;
     let strategy = (0..pair.problem.space.len())
-        .find(|&i| pair.problem.space.params(i).iter().all(|(p, v)| params[p.name()].as_f64() == Some(*v)))
+        .find(|&i| pair.problem.space.params(i).iter().all(|(p, v)| params.get(p.name()) == Some(v)))
         .ok_or_else(|| ApiError::Internal(anyhow::anyhow!("design {id}: part {part}'s optimum is not in its space")))?;
     let grid = crate::db::grids::get(&state.db, &id, part as i64).await?;
     let region = grid.and_then(|g| crate::jobs::region_from_grid(&g)).ok_or_else(|| {
@@ -177,6 +185,29 @@ pub async fn part_strategy_plot(
         crate::plot::region_figure(&figure, format)
     })
     .await
+}
+
+/// What the strategy plot reads of a stored design result: the best hand (as its spec wrote it) and
+/// each part's optimal parameters, by name.
+#[derive(Deserialize)]
+struct StoredDesign {
+    best: Option<StoredBest>,
+}
+
+#[derive(Deserialize)]
+struct StoredBest {
+    hand: serde_json::Value,
+    parts: Vec<StoredPart>,
+}
+
+#[derive(Deserialize)]
+struct StoredPart {
+    optimum: StoredOptimum,
+}
+
+#[derive(Deserialize)]
+struct StoredOptimum {
+    params: std::collections::BTreeMap<String, f64>,
 }
 
 /// The design routes.
