@@ -48,6 +48,18 @@ async fn a_design_job_gives_the_command_lines_result_progress_list_and_figure(db
     assert_eq!(r.headers()["content-type"], "image/svg+xml");
     let svg = r.text().await.unwrap();
     assert!(svg.contains("Candidate hands against the weighted cycle time"), "the figure is the design's");
+    // Each part's figure is the best hand's optimal strategy for it, titled with the part's name.
+    let parts = doc["parts"].as_array().unwrap();
+    for (k, part) in parts.iter().enumerate() {
+        let r = server.get(&format!("/api/designs/{id}/parts/{k}/strategy-plot")).await;
+        assert_eq!(r.status().as_u16(), 200, "part {k}");
+        let svg = r.text().await.unwrap();
+        let name = part["name"].as_str().unwrap();
+        assert!(svg.contains(&format!("{name}: the best hand")), "part {k}: {name}");
+        assert!(svg.contains("optimal robust strategy, with R_a and its R_g"), "part {k}");
+    }
+    let r = server.get(&format!("/api/designs/{id}/parts/{}/strategy-plot", parts.len())).await;
+    assert_eq!(r.status().as_u16(), 404, "no such part");
 }
 
 async fn two_workers_sharing_a_design_find_the_command_lines_best_hand_total_and_optima(db: Database) {
