@@ -24,7 +24,7 @@ use crate::db::jobs::{Job, Locked};
 use crate::db::trials::TrialRow;
 use crate::db::units::{self, NewUnit, UnitKind};
 use crate::db::{Db, grids, trials};
-use crate::spec::{SearchCertificateDoc, SearchResultDoc, SearchSpec, certify_strategy, parse_search_spec};
+use crate::spec::{SearchCertificateDoc, SearchResultDoc, SearchSpec, certify_strategy};
 use grasplab_search::search::{
     Ask, Oracle, Pending, Search, TrialOutcome, build_strategy, replay_trial, robustness_lattice, simulate_trial,
 };
@@ -265,7 +265,7 @@ pub(super) async fn plan(jobs: &Jobs, db: &Db, job: &Job, owner: &str, lease_ms:
     let mut kept = slot.lock().await;
     let planner = match kept.take() {
         Some(p) => p,
-        None => match parse_search_spec(job.spec.as_bytes()) {
+        None => match jobs.spec::<SearchSpec>(job).await {
             Ok(spec) => jobs.compute(move || Planner::new(&spec)).await?,
             Err(e) => {
                 lifecycle::fail_unplannable(db, &job.id, &format!("the stored spec is invalid: {e}")).await?;
