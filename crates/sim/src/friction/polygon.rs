@@ -115,7 +115,7 @@ impl PolygonSupport {
             // N = sb ra − sa rb, written without cancellation when sa and sb share a sign.
             let numerator =
                 if sa * sb > 0.0 { h2 * (sb - sa) * (sb + sa) / (sb * ra + sa * rb) } else { sb * ra - sa * rb };
-            let d_asinh = (numerator / h2).asinh(); // asinh(sb/|h|) − asinh(sa/|h|)
+            let d_asinh = asinh(numerator / h2); // asinh(sb/|h|) − asinh(sa/|h|)
             let d_s_over_rho = numerator / (ra * rb); // sb/rb − sa/ra
             let d_rho = (sb - sa) * (sb + sa) / (ra + rb); // rb − ra
             let d_inv_rho = -d_rho / (ra * rb); // 1/rb − 1/ra
@@ -155,6 +155,24 @@ impl PolygonSupport {
     }
 }
 
+/// `asinh(x)` within a few ulps, by a square root where the standard library's takes `hypot`:
+/// `ln(|x| + sqrt(x² + 1))` for `|x| > 1/2`, where the logarithm's argument is at least 1.6 and
+/// nothing cancels, and `ln_1p(|x| + x² / (1 + sqrt(1 + x²)))` below, the same quantity written
+/// so that its small argument keeps every digit; `ln|x| + ln 2` where `x²` would overflow. The fan
+/// integrals take one for each edge at every evaluation of the floor's friction.
+fn asinh(x: f64) -> f64 {
+    let ax = x.abs();
+    let y = if ax > 1e150 {
+        ax.ln() + std::f64::consts::LN_2
+    } else if ax > 0.5 {
+        (ax + (ax * ax + 1.0).sqrt()).ln()
+    } else {
+        let x2 = ax * ax;
+        (ax + x2 / (1.0 + (1.0 + x2).sqrt())).ln_1p()
+    };
+    y.copysign(x)
+}
+
 /// Multiplies the homogeneous polynomial `poly` (coefficient k of x^(d−k) y^k) by `a x + b y`.
 fn multiply_linear(poly: &[f64], a: f64, b: f64) -> Vec<f64> {
     let mut out = vec![0.0; poly.len() + 1];
@@ -163,4 +181,25 @@ fn multiply_linear(poly: &[f64], a: f64, b: f64) -> Vec<f64> {
         out[k + 1] += b * p;
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::asinh;
+
+    #[test]
+    fn asinh_agrees_with_the_standard_librarys_within_four_ulps_from_tiny_to_huge_arguments() {
+        let mut worst = 0.0f64;
+        for k in -3000..=3000 {
+            let x = 10f64.powf(k as f64 / 100.0) * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let (ours, std) = (asinh(x), x.asinh());
+            let ulps = (ours - std).abs() / (std.abs() * f64::EPSILON).max(f64::MIN_POSITIVE);
+            worst = worst.max(ulps);
+        }
+        assert!(worst <= 4.0, "{worst} ulps");
+        assert_eq!(asinh(0.0), 0.0);
+        assert!(asinh(-0.0).is_sign_negative());
+        assert!(asinh(f64::NAN).is_nan());
+        assert_eq!(asinh(f64::INFINITY), f64::INFINITY);
+    }
 }
