@@ -212,13 +212,19 @@ impl Support {
                 hessian: d.hessian,
             });
         }
-        let mut t = Matrix3::identity();
-        t.fixed_view_mut::<2, 2>(0, 0).copy_from(&r);
-        Some(Dissipation {
-            value: d.value,
-            gradient: Twist::new(g.x, g.y, d.gradient.z),
-            hessian: t * d.hessian * t.transpose(),
-        })
+        // H_world = T H Tᵀ with T = diag(R, 1), by blocks: R H_vv Rᵀ, R H_vw, H_wv Rᵀ and H_ww. The
+        // full 3 × 3 products would also multiply by T's zeros and ones, adding only exact zeros.
+        let h = &d.hessian;
+        let vv = r * h.fixed_view::<2, 2>(0, 0) * r.transpose();
+        let vw = r * h.fixed_view::<2, 1>(0, 2);
+        let wv = h.fixed_view::<1, 2>(2, 0) * r.transpose();
+        #[rustfmt::skip]
+        let hessian = Matrix3::new(
+            vv[(0, 0)], vv[(0, 1)], vw.x,
+            vv[(1, 0)], vv[(1, 1)], vw.y,
+            wv[(0, 0)], wv[(0, 1)], h[(2, 2)],
+        );
+        Some(Dissipation { value: d.value, gradient: Twist::new(g.x, g.y, d.gradient.z), hessian })
     }
 
     /// The footprint radius about the centre of friction (m): the length that scales rotations.
