@@ -81,7 +81,7 @@ use crate::friction::Support;
 use crate::frictional::{Blocked, ContactMode, FingerContact, FrictionalSolution, FrictionalSolver};
 use crate::geometry::{Pose, Twist, Vec2, perp, rotation};
 use crate::motion::{MAX_FINGERS, Motion};
-use crate::pushing::{Constraint, MAX_CONTACTS, ROTATION_FREE_TOLERANCE, Solution, Solver, Squeezed};
+use crate::pushing::{Constraint, MAX_CONTACTS, ROTATION_FREE_TOLERANCE, Solver, Squeezed};
 use crate::shape::Shape;
 use model::{ContactModel, Scratch, Solvers, small_sin_cos};
 use nalgebra::{Matrix3, Vector3};

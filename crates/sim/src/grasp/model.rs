@@ -37,6 +37,9 @@ pub(super) struct Scratch {
     frictional_contacts: Vec<FingerContact>,
     /// The last frictional solution (a solution is a few hundred bytes: it is written in place).
     pub(super) frictional: FrictionalSolution,
+    /// The last frictionless solution's forces, by contact of [`Scratch::contacts`] (in place too:
+    /// only an observer reads them).
+    pub(super) forces: [f64; MAX_CONTACTS],
 }
 
 /// What one velocity evaluation found besides the twist.
@@ -48,9 +51,6 @@ pub(super) struct Velocity {
     pub(super) pivot: Option<usize>,
     /// Fingers whose force is positive (bit j for finger j).
     pub(super) pushing: u32,
-    /// The frictionless solution (its forces by contact of [`Scratch::contacts`]); frictional ones are
-    /// in [`Scratch::frictional`].
-    pub(super) solution: Option<Solution>,
 }
 
 pub(super) struct ContactModel<'a> {
@@ -77,6 +77,7 @@ impl Default for Scratch {
             // Allocated on first use: frictionless runs never touch it.
             frictional_contacts: Vec::new(),
             frictional: FrictionalSolution::AT_REST,
+            forces: [0.0; MAX_CONTACTS],
         }
     }
 }
@@ -196,7 +197,7 @@ impl<'a> ContactModel<'a> {
         solvers: &mut Solvers,
         scratch: &mut Scratch,
     ) -> Result<Velocity, Blocked> {
-        let Scratch { contacts, velocities, constraints, frictional_contacts, frictional } = scratch;
+        let Scratch { contacts, velocities, constraints, frictional_contacts, frictional, forces } = scratch;
         self.contacts_at(y, t, mode, contacts, velocities);
         let pushing_of = |forces: &[f64]| {
             contacts.iter().zip(forces).fold(0, |m, (c, &f)| if f > 0.0 { m | (1 << c.finger) } else { m })
@@ -208,7 +209,6 @@ impl<'a> ContactModel<'a> {
                 twist: frictional.twist,
                 pivot: frictional.pivot,
                 pushing: pushing_of(&frictional.normal_forces),
-                solution: None,
             });
         }
         constraints.clear();
@@ -220,12 +220,8 @@ impl<'a> ContactModel<'a> {
         }
         let solution =
             solvers.pushing.solve(constraints, &self.s.object.support, y.z).map_err(|Squeezed| Blocked::Squeezed)?;
-        Ok(Velocity {
-            twist: solution.twist,
-            pivot: solution.pivot,
-            pushing: pushing_of(&solution.forces),
-            solution: Some(solution),
-        })
+        *forces = solution.forces;
+        Ok(Velocity { twist: solution.twist, pivot: solution.pivot, pushing: pushing_of(&solution.forces) })
     }
 
     /// The frictional problem's contacts built from `contacts` (see [`ContactModel::contacts_at`]) at

@@ -38,7 +38,7 @@ impl Integrator<'_> {
                         mode: s.map_or(ContactMode::Separating, |s| s.modes[i]),
                     }
                 } else {
-                    let force = solved.and_then(|v| v.solution).map_or(0.0, |s| s.forces[i]);
+                    let force = solved.map_or(0.0, |_| scratch.forces[i]);
                     let mode = if force > 0.0 { ContactMode::SlidingPositive } else { ContactMode::Separating };
                     ContactForce { contact: *c, force, tangent_force: 0.0, mode }
                 }
