@@ -277,9 +277,11 @@ impl<'a> DiscRun<'a> {
             y = y5;
             self.steps += 1;
             let event_mask = event.map_or(0, |j| 1 << j);
-            let within = self.mode | self.mode_at(&y, t) | event_mask;
+            let touching = self.mode_at(&y, t);
+            let within = self.mode | touching | event_mask;
             let projected = self.project(&mut y, t, within, event)?;
-            let mode = self.mode_at(&y, t) | event_mask;
+            // A projection that did not move the centre leaves the fingers touching as they were.
+            let mode = if projected { self.mode_at(&y, t) } else { touching } | event_mask;
             k1 = if projected || mode != self.mode { None } else { Some(f7) };
             self.mode = mode;
         };
