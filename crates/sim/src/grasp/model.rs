@@ -264,20 +264,22 @@ impl<'a> ContactModel<'a> {
     }
 }
 
+/// The coefficients of [`small_sin_cos`]: 1/((2k)(2k+1)) and 1/((2k−1)(2k)) for k = 1..=8, the nested
+/// (Horner) forms of the sine and cosine series.
+pub(super) const SMALL_SIN: [f64; 8] =
+    [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0, 1.0 / 156.0, 1.0 / 210.0, 1.0 / 272.0];
+pub(super) const SMALL_COS: [f64; 8] =
+    [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0, 1.0 / 182.0, 1.0 / 240.0];
+
 /// `(sin d, cos d)` for `|d| <= SMALL_PHASE` by their Taylor series to order 17 and 16 (truncation
 /// below 1e-19).
 pub(super) fn small_sin_cos(d: f64) -> (f64, f64) {
-    // 1/((2k)(2k+1)) and 1/((2k−1)(2k)) for k = 1..=8: the nested (Horner) forms of the two series.
-    const SIN: [f64; 8] =
-        [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0, 1.0 / 110.0, 1.0 / 156.0, 1.0 / 210.0, 1.0 / 272.0];
-    const COS: [f64; 8] =
-        [1.0 / 2.0, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0, 1.0 / 132.0, 1.0 / 182.0, 1.0 / 240.0];
     let d2 = d * d;
     let mut s = 1.0;
     let mut c = 1.0;
     for k in (0..8).rev() {
-        s = 1.0 - d2 * SIN[k] * s;
-        c = 1.0 - d2 * COS[k] * c;
+        s = 1.0 - d2 * SMALL_SIN[k] * s;
+        c = 1.0 - d2 * SMALL_COS[k] * c;
     }
     (d * s, c)
 }

@@ -32,13 +32,16 @@
 use super::*;
 use nalgebra::Vector2;
 
+mod phase;
 mod solve;
+
+use phase::Phase;
 
 /// The disc's centre (the integrated state; its orientation never changes).
 type Centre = Vector2<f64>;
 
 /// An instant of a step for onset checks: its time, the disc's centre and the hand's phase.
-type CentreInstant = (f64, Centre, (f64, f64));
+type CentreInstant = (f64, Centre, Phase);
 
 /// Whether a scenario takes the disc path: a disc under uniform pressure with frictionless fingertips.
 pub(super) fn applies(s: &Scenario) -> bool {
@@ -128,38 +131,6 @@ impl<'a> DiscRun<'a> {
         }
     }
 
-    /// See the general integrator's `phase_at`.
-    fn phase_at(&self, t: f64) -> (f64, f64) {
-        if self.still {
-            // A hand that does not turn has the phase (0, 1) at every instant, to the last bit.
-            return (0.0, 1.0);
-        }
-        let (last_bits, ls, lc) = self.last_phase.get();
-        if last_bits == t.to_bits() {
-            return (ls, lc);
-        }
-        let (bits, s, c) = self.phase.get();
-        let delta = self.motion.angular_rate() * (t - f64::from_bits(bits));
-        let p = if bits == t.to_bits() {
-            (s, c)
-        } else if delta.abs() <= SMALL_PHASE {
-            let (sd, cd) = small_sin_cos(delta);
-            (s * cd + c * sd, c * cd - s * sd)
-        } else {
-            let p = self.motion.phase(t);
-            self.phase.set((t.to_bits(), p.0, p.1));
-            p
-        };
-        self.last_phase.set((t.to_bits(), p.0, p.1));
-        p
-    }
-
-    fn anchor_phase(&self, t: f64) {
-        let p = self.motion.phase(t);
-        self.phase.set((t.to_bits(), p.0, p.1));
-        self.last_phase.set((t.to_bits(), p.0, p.1));
-    }
-
     #[inline]
     fn finger(&self, j: usize, t: f64) -> (Vec2, Vec2) {
         self.motion.finger_at_phase(j, t, self.phase_at(t))
@@ -222,7 +193,7 @@ impl<'a> DiscRun<'a> {
             self.anchor_phase(t);
             let f1 = match k1 {
                 Some(k) => k,
-                None => match self.velocity(&y, t)? {
+                None => match self.velocity(&y, t, self.phase_at(t))? {
                     Ok(q) => q,
                     Err(Squeezed) => break End::Blocked,
                 },
@@ -360,21 +331,29 @@ impl<'a> DiscRun<'a> {
         const E5: f64 = -17253.0 / 339200.0;
         const E6: f64 = 22.0 / 525.0;
         const E7: f64 = -1.0 / 40.0;
+        // The stages' instants, and their phases together when none moves the anchor (else each is
+        // taken at its evaluation, as the general integrator does).
+        let ts = [t + C2 * h, t + C3 * h, t + C4 * h, t + C5 * h, t + h];
+        let phases = self.phases(&ts);
         macro_rules! eval {
-            ($y:expr, $t:expr) => {
-                match self.velocity(&$y, $t)? {
+            ($y:expr, $i:expr) => {{
+                let phase = match &phases {
+                    Some(p) => p[$i],
+                    None => self.phase_at(ts[$i]),
+                };
+                match self.velocity(&$y, ts[$i], phase)? {
                     Ok(q) => q,
                     Err(e) => return Ok(Err(e)),
                 }
-            };
+            }};
         }
-        let k2 = eval!(y + k1 * (h * A21), t + C2 * h);
-        let k3 = eval!(y + (k1 * A31 + k2 * A32) * h, t + C3 * h);
-        let k4 = eval!(y + (k1 * A41 + k2 * A42 + k3 * A43) * h, t + C4 * h);
-        let k5 = eval!(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h, t + C5 * h);
-        let k6 = eval!(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h, t + h);
+        let k2 = eval!(y + k1 * (h * A21), 0);
+        let k3 = eval!(y + (k1 * A31 + k2 * A32) * h, 1);
+        let k4 = eval!(y + (k1 * A41 + k2 * A42 + k3 * A43) * h, 2);
+        let k5 = eval!(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h, 3);
+        let k6 = eval!(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h, 4);
         let y5 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
-        let k7 = eval!(y5, t + h);
+        let k7 = eval!(y5, 4);
         let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
         let err = e.x.abs().max(e.y.abs()).max(0.0 * self.length) / self.tol;
         Ok(Ok((y5, err, k7)))
@@ -420,10 +399,20 @@ impl<'a> DiscRun<'a> {
                 continue;
             }
             let samples = samples.get_or_insert_with(|| {
+                // The samples' offsets, and their phases together when none moves the anchor.
+                let taus: [f64; ONSET_SAMPLES] = std::array::from_fn(|i| {
+                    let k = i + 1;
+                    if k == ONSET_SAMPLES { h } else { h * (k as f64 / ONSET_SAMPLES as f64) }
+                });
+                let phases = self.phases(&taus.map(|tau| t + tau));
                 std::array::from_fn(|i| {
                     let k = i + 1;
                     let s = k as f64 / ONSET_SAMPLES as f64;
-                    if k == ONSET_SAMPLES { at(h, y1) } else { at(h * s, &hermite(y0, f0, y1, f1, h, s)) }
+                    let y = if k == ONSET_SAMPLES { *y1 } else { hermite(y0, f0, y1, f1, h, s) };
+                    match &phases {
+                        Some(p) => (t + taus[i], y, p[i]),
+                        None => at(taus[i], &y),
+                    }
                 })
             });
             let Some(k) = samples.iter().position(|s| gap(s) < -penetration) else {
@@ -466,7 +455,7 @@ impl<'a> DiscRun<'a> {
 
     /// The general integrator's `project` for rotation-free rows.
     fn project(&mut self, y: &mut Centre, t: f64, mode: u32, event: Option<usize>) -> Result<bool, NotRotationFree> {
-        self.collect(y, t, mode)?;
+        self.collect(y, t, self.phase_at(t), mode)?;
         let mut rows: [(Vector3<f64>, f64); 3] = [(Vector3::zeros(), 0.0); 3];
         let mut k = 0;
         let mut worst: f64 = 0.0;

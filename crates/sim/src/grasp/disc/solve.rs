@@ -6,12 +6,11 @@ use crate::pushing::{DUAL_TOLERANCE, INDEPENDENCE_TOLERANCE, PRIMAL_TOLERANCE};
 use nalgebra::Matrix2;
 
 impl DiscRun<'_> {
-    /// The contacts of the fingers in `mode` (as `contacts_at` and `finger_contacts` make them),
+    /// The contacts of the fingers in `mode` at `t`, of phase `phase` (as `contacts_at` and `finger_contacts` make them),
     /// checking that each normal is rotation-free to the solver.
-    pub(super) fn collect(&mut self, c: &Centre, t: f64, mode: u32) -> Result<(), NotRotationFree> {
+    pub(super) fn collect(&mut self, c: &Centre, t: f64, phase: Phase, mode: u32) -> Result<(), NotRotationFree> {
         self.count = 0;
         let centre = *c;
-        let phase = self.phase_at(t);
         for j in 0..self.fingers {
             if mode & (1 << j) == 0 {
                 continue;
@@ -32,11 +31,16 @@ impl DiscRun<'_> {
         Ok(())
     }
 
-    /// The disc's velocity with the current contact set: the pushing solver's answer for rotation-free
+    /// The disc's velocity at `t`, of phase `phase`, with the current contact set: the pushing solver's answer for rotation-free
     /// constraints (see `Solver::solve`: its closed form for one or two contacts, its Euclidean
     /// minimum-norm point otherwise), with the same warm start.
-    pub(super) fn velocity(&mut self, c: &Centre, t: f64) -> Result<Result<Centre, Squeezed>, NotRotationFree> {
-        self.collect(c, t, self.mode)?;
+    pub(super) fn velocity(
+        &mut self,
+        c: &Centre,
+        t: f64,
+        phase: Phase,
+    ) -> Result<Result<Centre, Squeezed>, NotRotationFree> {
+        self.collect(c, t, phase, self.mode)?;
         self.evaluations += 1;
         let cs = &self.contacts[..self.count];
         // Whether some finger pushes (a NaN speed counts, as in the solver), and the largest |b|.

@@ -1,0 +1,88 @@
+//! The hand's phase on the disc path: the general integrator's `phase_at`, and the phases of several
+//! instants of one step at once.
+//!
+//! The phase at `t` is a function of the anchor and `t` alone (the last phase is only a copy of one of
+//! its values), as long as `t` is close enough to the anchor for the small-angle rotation: only an
+//! instant farther away moves the anchor. So the instants of a step may be computed in any order, and
+//! together, when none of them is that far; the series of each is then evaluated by the same
+//! operations, side by side, which lets the processor overlap them (each alone is a chain of 16
+//! dependent multiplications and subtractions).
+
+use super::super::model::{SMALL_COS, SMALL_SIN};
+use super::*;
+
+/// The hand's phase `(sin, cos)` of its rotation at an instant.
+pub(super) type Phase = (f64, f64);
+
+impl DiscRun<'_> {
+    /// See the general integrator's `phase_at`.
+    pub(super) fn phase_at(&self, t: f64) -> Phase {
+        if self.still {
+            // A hand that does not turn has the phase (0, 1) at every instant, to the last bit.
+            return (0.0, 1.0);
+        }
+        let (last_bits, ls, lc) = self.last_phase.get();
+        if last_bits == t.to_bits() {
+            return (ls, lc);
+        }
+        let (bits, s, c) = self.phase.get();
+        let delta = self.motion.angular_rate() * (t - f64::from_bits(bits));
+        let p = if bits == t.to_bits() {
+            (s, c)
+        } else if delta.abs() <= SMALL_PHASE {
+            let (sd, cd) = small_sin_cos(delta);
+            (s * cd + c * sd, c * cd - s * sd)
+        } else {
+            let p = self.motion.phase(t);
+            self.phase.set((t.to_bits(), p.0, p.1));
+            p
+        };
+        self.last_phase.set((t.to_bits(), p.0, p.1));
+        p
+    }
+
+    pub(super) fn anchor_phase(&self, t: f64) {
+        let p = self.motion.phase(t);
+        self.phase.set((t.to_bits(), p.0, p.1));
+        self.last_phase.set((t.to_bits(), p.0, p.1));
+    }
+
+    /// The phases [`Self::phase_at`] gives at the instants `ts`, or `None` (having changed nothing)
+    /// when one of them would move the anchor, for the caller to take them one by one in order. The
+    /// last instant's phase becomes the last phase, as if the calls had been made.
+    pub(super) fn phases<const N: usize>(&self, ts: &[f64; N]) -> Option<[Phase; N]> {
+        if self.still {
+            return Some([(0.0, 1.0); N]);
+        }
+        let (bits, s, c) = self.phase.get();
+        let anchor = f64::from_bits(bits);
+        let rate = self.motion.angular_rate();
+        let delta = ts.map(|t| rate * (t - anchor));
+        // `phase_at` moves the anchor for any instant but the anchor's own that is not within the
+        // small angle (a NaN angle included).
+        if ts.iter().zip(&delta).any(|(t, d)| t.to_bits() != bits && !(d.abs() <= SMALL_PHASE)) {
+            return None;
+        }
+        // `small_sin_cos` of every angle, the series side by side.
+        let d2 = delta.map(|d| d * d);
+        let (mut sn, mut cs) = ([1.0; N], [1.0; N]);
+        for k in (0..8).rev() {
+            for i in 0..N {
+                sn[i] = 1.0 - d2[i] * SMALL_SIN[k] * sn[i];
+                cs[i] = 1.0 - d2[i] * SMALL_COS[k] * cs[i];
+            }
+        }
+        let out = std::array::from_fn(|i| {
+            if ts[i].to_bits() == bits {
+                (s, c)
+            } else {
+                let (sd, cd) = (delta[i] * sn[i], cs[i]);
+                (s * cd + c * sd, c * cd - s * sd)
+            }
+        });
+        if let (Some(t), Some(p)) = (ts.last(), out.last()) {
+            self.last_phase.set((t.to_bits(), p.0, p.1));
+        }
+        Some(out)
+    }
+}
