@@ -89,6 +89,10 @@ struct DiscRun<'a> {
     speed_bound: f64,
     /// Whether the hand does not turn (a chuck at theta_dot = 0, or a linear hand).
     still: bool,
+    /// The gaps `travel_cap` computed at the step's start, of the fingers outside the contact set, and
+    /// the bits of that start's time and centre, and that contact set.
+    start_gaps: [f64; MAX_FINGERS],
+    start_gaps_at: (u64, u64, u64, u32),
     contacts: [DiscContact; MAX_FINGERS],
     count: usize,
     mode: u32,
@@ -119,6 +123,9 @@ impl<'a> DiscRun<'a> {
             length: radius + (Vec2::zeros() - Vec2::zeros()).norm(),
             speed_bound: s.motion.speed_bound(),
             still: s.motion.angular_rate() == 0.0,
+            start_gaps: [0.0; MAX_FINGERS],
+            // NaN bits no time has: nothing kept yet.
+            start_gaps_at: (f64::NAN.to_bits(), 0, 0, 0),
             contacts: [DiscContact::default(); MAX_FINGERS],
             count: 0,
             mode: 0,
@@ -147,8 +154,16 @@ impl<'a> DiscRun<'a> {
         self.gap_between(c, p)
     }
 
+    /// The gap of finger `j` at `t`, of phase `phase`, to the disc centred at `c`.
+    #[inline]
+    fn gap_at_phase(&self, j: usize, c: &Centre, t: f64, phase: Phase) -> f64 {
+        self.gap_between(c, self.motion.finger_at_phase(j, t, phase).0)
+    }
+
     fn mode_at(&self, c: &Centre, t: f64) -> u32 {
-        (0..self.fingers).fold(0, |m, j| if self.gap(j, c, t) <= self.reach { m | (1 << j) } else { m })
+        // One look-up of the phase for every finger (`gap` would make one per finger).
+        let phase = self.phase_at(t);
+        (0..self.fingers).fold(0, |m, j| if self.gap_at_phase(j, c, t, phase) <= self.reach { m | (1 << j) } else { m })
     }
 
     fn run_from(mut self, initial_pose: Pose) -> Result<SimResult, NotRotationFree> {
@@ -359,14 +374,31 @@ impl<'a> DiscRun<'a> {
         Ok(Ok((y5, err, k7)))
     }
 
-    /// The general integrator's `travel_cap`.
-    fn travel_cap(&self, y: &Centre, t: f64, q: &Centre) -> f64 {
+    /// The general integrator's `travel_cap`. It keeps the gaps it computes, at the step's start on
+    /// the anchor's phase, for the step's onset checks.
+    fn travel_cap(&mut self, y: &Centre, t: f64, q: &Centre) -> f64 {
         let relative_speed = self.speed_bound + q.norm() + 0.0 * self.length;
         let allowance = ONSET_SAMPLES as f64 * TRAVEL_FRACTION * self.finger_radius.min(self.length);
-        (0..self.fingers)
-            .filter(|j| self.mode & (1 << j) == 0)
-            .map(|j| (self.gap(j, y, t).max(0.0) + allowance) / relative_speed)
-            .fold(f64::INFINITY, f64::min)
+        let phase = self.phase_at(t);
+        let mut cap = f64::INFINITY;
+        for j in 0..self.fingers {
+            if self.mode & (1 << j) == 0 {
+                let gap = self.gap_at_phase(j, y, t, phase);
+                self.start_gaps[j] = gap;
+                cap = cap.min((gap.max(0.0) + allowance) / relative_speed);
+            }
+        }
+        self.start_gaps_at = (t.to_bits(), y.x.to_bits(), y.y.to_bits(), self.mode);
+        cap
+    }
+
+    /// Finger `j`'s gap (outside the contact set) to the disc centred at `y` at the step's start `t`,
+    /// as the onset checks take it (at the phase `phase_at(t)`): the one `travel_cap` kept, while the
+    /// anchor is still at `t` (where `phase_at(t)` is the anchor's own phase).
+    fn start_gap(&self, j: usize, y: &Centre, t: f64) -> f64 {
+        let t_bits = t.to_bits();
+        let kept = self.start_gaps_at == (t_bits, y.x.to_bits(), y.y.to_bits(), self.mode);
+        if kept && (self.still || self.phase.get().0 == t_bits) { self.start_gaps[j] } else { self.gap(j, y, t) }
     }
 
     /// The general path's `onset_within` for a convex object: fingers outside the contact set only.
@@ -394,7 +426,8 @@ impl<'a> DiscRun<'a> {
                 let p = self.motion.finger_at_phase(j, *tt, *phase).0;
                 self.gap_between(c, p)
             };
-            let g0 = gap(&at(0.0, y0));
+            // `t + 0.0` is `t` (t >= 0 is never -0).
+            let g0 = self.start_gap(j, y0, t);
             if g0 > reach_speed * h {
                 continue;
             }

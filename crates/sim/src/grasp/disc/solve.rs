@@ -9,12 +9,13 @@ impl DiscRun<'_> {
     /// The contacts of the fingers in `mode` at `t`, of phase `phase` (as `contacts_at` and `finger_contacts` make them),
     /// checking that each normal is rotation-free to the solver.
     pub(super) fn collect(&mut self, c: &Centre, t: f64, phase: Phase, mode: u32) -> Result<(), NotRotationFree> {
-        self.count = 0;
         let centre = *c;
-        for j in 0..self.fingers {
-            if mode & (1 << j) == 0 {
-                continue;
-            }
+        let mut count = 0;
+        // The fingers of `mode` in increasing order (every bit of a mode is a finger of the hand).
+        let mut rest = mode;
+        while rest != 0 {
+            let j = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
             let (p, v) = self.motion.finger_at_phase(j, t, phase);
             let d = centre - p;
             let dist = d.norm();
@@ -25,9 +26,10 @@ impl DiscRun<'_> {
             if crate::geometry::cross(arm, normal).abs() > ROTATION_FREE_TOLERANCE * self.length {
                 return Err(NotRotationFree);
             }
-            self.contacts[self.count] = DiscContact { finger: j, normal, gap, b: normal.dot(&v) };
-            self.count += 1;
+            self.contacts[count] = DiscContact { finger: j, normal, gap, b: normal.dot(&v) };
+            count += 1;
         }
+        self.count = count;
         Ok(())
     }
 
