@@ -470,8 +470,9 @@ impl<'a> DiscRun<'a> {
         for _ in 0..MAX_FREE_ITERATIONS {
             let (speed, accel) = (self.motion.speed_bound_after(t), self.motion.acceleration_bound_after(t));
             let mut step = f64::INFINITY;
+            let phase = self.phase_at(t);
             for j in 0..self.fingers {
-                let (p, v) = self.finger(j, t);
+                let (p, v) = self.motion.finger_at_phase(j, t, phase);
                 let (gap, safe) = free_flight(shape, &pose, p, v, speed, accel, self.finger_radius);
                 if gap <= self.reach {
                     return FreeFlight::Touch(t, j);
