@@ -8,9 +8,12 @@ use nalgebra::Matrix2;
 impl DiscRun<'_> {
     /// The contacts of the fingers in `mode` at `t`, of phase `phase` (as `contacts_at` and `finger_contacts` make them),
     /// checking that each normal is rotation-free to the solver.
-    pub(super) fn collect(&mut self, c: &Centre, t: f64, phase: Phase, mode: u32) -> Result<(), NotRotationFree> {
+    /// Returns whether some finger pushes (a NaN speed counts, as in the solver), for the velocity.
+    #[inline]
+    pub(super) fn collect(&mut self, c: &Centre, t: f64, phase: Phase, mode: u32) -> Result<bool, NotRotationFree> {
         let centre = *c;
         let mut count = 0;
+        let mut pushes = false;
         // The fingers of `mode` in increasing order (every bit of a mode is a finger of the hand).
         let mut rest = mode;
         while rest != 0 {
@@ -26,11 +29,13 @@ impl DiscRun<'_> {
             if crate::geometry::cross(arm, normal).abs() > ROTATION_FREE_TOLERANCE * self.length {
                 return Err(NotRotationFree);
             }
-            self.contacts[count] = DiscContact { finger: j, normal, gap, b: normal.dot(&v) };
+            let b = normal.dot(&v);
+            self.contacts[count] = DiscContact { finger: j, normal, gap, b };
             count += 1;
+            pushes |= b > 0.0 || b.is_nan();
         }
         self.count = count;
-        Ok(())
+        Ok(pushes)
     }
 
     /// The disc's velocity at `t`, of phase `phase`, with the current contact set: the pushing solver's answer for rotation-free
@@ -42,20 +47,14 @@ impl DiscRun<'_> {
         t: f64,
         phase: Phase,
     ) -> Result<Result<Centre, Squeezed>, NotRotationFree> {
-        self.collect(c, t, phase, self.mode)?;
+        let pushes = self.collect(c, t, phase, self.mode)?;
         self.evaluations += 1;
         let cs = &self.contacts[..self.count];
-        // Whether some finger pushes (a NaN speed counts, as in the solver), and the largest |b|.
-        let (mut pushes, mut b_scale) = (false, 0.0f64);
-        for k in cs {
-            pushes |= k.b > 0.0 || k.b.is_nan();
-            b_scale = b_scale.max(k.b.abs());
-        }
         if !pushes {
             self.pushing_fingers = 0;
             return Ok(Ok(Centre::zeros()));
         }
-        let solved = if cs.len() <= 2 { self.planar_small(b_scale) } else { self.min_norm_point() };
+        let solved = if cs.len() <= 2 { self.planar_small() } else { self.min_norm_point() };
         let Some((v, mask, multipliers)) = solved else { return Ok(Err(Squeezed)) };
         self.warm_mask = mask;
         // A force is its multiplier over |v| >= 0: positive exactly when the multiplier is.
@@ -72,7 +71,7 @@ impl DiscRun<'_> {
     /// `Solver::planar_small`: the candidate active sets of one or two constraints, the warm one first,
     /// then `{0}`, `{1}`, `{0, 1}`. Returns the velocity, the active set and the multipliers by contact
     /// position.
-    fn planar_small(&self, b_scale: f64) -> Option<(Centre, u32, Multipliers)> {
+    fn planar_small(&self) -> Option<(Centre, u32, Multipliers)> {
         let cs = &self.contacts[..self.count];
         if let [c] = cs {
             // One contact: its single active set is the only candidate, whatever the warm start.
@@ -84,6 +83,8 @@ impl DiscRun<'_> {
             return Some((c.normal * lambda, 1, [(0, lambda), (1, 0.0)]));
         }
         let two = cs.len() == 2;
+        // The largest |b|, which a single contact does without.
+        let b_scale = cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
         let tol = PRIMAL_TOLERANCE * b_scale;
         let single = |i: usize| -> Option<(Centre, [f64; 2])> {
             let n = cs[i].normal;
