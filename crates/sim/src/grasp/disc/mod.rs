@@ -432,21 +432,24 @@ impl<'a> DiscRun<'a> {
                 continue;
             }
             let samples = samples.get_or_insert_with(|| {
-                // The samples' offsets, and their phases together when none moves the anchor.
-                let taus: [f64; ONSET_SAMPLES] = std::array::from_fn(|i| {
-                    let k = i + 1;
-                    if k == ONSET_SAMPLES { h } else { h * (k as f64 / ONSET_SAMPLES as f64) }
-                });
+                // The samples' offsets, and their phases together when none moves the anchor. (Plain
+                // loops: the compiler keeps the closure of `array::from_fn` out of line.)
+                let mut taus = [h; ONSET_SAMPLES];
+                for (i, tau) in taus[..ONSET_SAMPLES - 1].iter_mut().enumerate() {
+                    *tau = h * ((i + 1) as f64 / ONSET_SAMPLES as f64);
+                }
                 let phases = self.phases(&taus.map(|tau| t + tau));
-                std::array::from_fn(|i| {
+                let mut samples = [(0.0, *y1, (0.0, 1.0)); ONSET_SAMPLES];
+                for (i, sample) in samples.iter_mut().enumerate() {
                     let k = i + 1;
                     let s = k as f64 / ONSET_SAMPLES as f64;
                     let y = if k == ONSET_SAMPLES { *y1 } else { hermite(y0, f0, y1, f1, h, s) };
-                    match &phases {
+                    *sample = match &phases {
                         Some(p) => (t + taus[i], y, p[i]),
                         None => at(taus[i], &y),
-                    }
-                })
+                    };
+                }
+                samples
             });
             let Some(k) = samples.iter().position(|s| gap(s) < -penetration) else {
                 continue;

@@ -72,14 +72,14 @@ impl DiscRun<'_> {
                 cs[i] = 1.0 - d2[i] * SMALL_COS[k] * cs[i];
             }
         }
-        let out = std::array::from_fn(|i| {
-            if ts[i].to_bits() == bits {
-                (s, c)
-            } else {
+        // (A plain loop: the compiler keeps the closure of `array::from_fn` out of line.)
+        let mut out = [(s, c); N];
+        for (i, p) in out.iter_mut().enumerate() {
+            if ts[i].to_bits() != bits {
                 let (sd, cd) = (delta[i] * sn[i], cs[i]);
-                (s * cd + c * sd, c * cd - s * sd)
+                *p = (s * cd + c * sd, c * cd - s * sd);
             }
-        });
+        }
         if let (Some(t), Some(p)) = (ts.last(), out.last()) {
             self.last_phase.set((t.to_bits(), p.0, p.1));
         }
