@@ -9,7 +9,7 @@ impl DiscRun<'_> {
     /// The contacts of the fingers in `mode` at `t`, of phase `phase` (as `contacts_at` and `finger_contacts` make them),
     /// checking that each normal is rotation-free to the solver.
     /// Returns whether some finger pushes (a NaN speed counts, as in the solver), for the velocity.
-    #[inline]
+    #[inline(always)]
     pub(super) fn collect(&mut self, c: &Centre, t: f64, phase: Phase, mode: u32) -> Result<bool, NotRotationFree> {
         let centre = *c;
         let mut count = 0;
