@@ -41,6 +41,7 @@ impl DiscRun<'_> {
     /// The disc's velocity at `t`, of phase `phase`, with the current contact set: the pushing solver's answer for rotation-free
     /// constraints (see `Solver::solve`: its closed form for one or two contacts, its Euclidean
     /// minimum-norm point otherwise), with the same warm start.
+    #[inline(always)]
     pub(super) fn velocity(
         &mut self,
         c: &Centre,
