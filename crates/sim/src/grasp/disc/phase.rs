@@ -60,7 +60,7 @@ impl DiscRun<'_> {
         let delta = ts.map(|t| rate * (t - anchor));
         // `phase_at` moves the anchor for any instant but the anchor's own that is not within the
         // small angle (a NaN angle included).
-        if ts.iter().zip(&delta).any(|(t, d)| t.to_bits() != bits && !(d.abs() <= SMALL_PHASE)) {
+        if ts.iter().zip(&delta).any(|(t, d)| t.to_bits() != bits && (d.is_nan() || d.abs() > SMALL_PHASE)) {
             return None;
         }
         // `small_sin_cos` of every angle, the series side by side.
