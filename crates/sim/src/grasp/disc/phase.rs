@@ -51,6 +51,7 @@ impl DiscRun<'_> {
     /// when one of them would move the anchor, for the caller to take them one by one in order. The
     /// last instant's phase becomes the last phase, as if the calls had been made.
     pub(super) fn phases<const N: usize>(&self, ts: &[f64; N]) -> Option<[Phase; N]> {
+        const { assert!(N <= SERIES_LANES) };
         if self.still {
             return Some([(0.0, 1.0); N]);
         }
@@ -64,19 +65,14 @@ impl DiscRun<'_> {
             return None;
         }
         // `small_sin_cos` of every angle, the series side by side.
-        let d2 = delta.map(|d| d * d);
-        let (mut sn, mut cs) = ([1.0; N], [1.0; N]);
-        for k in (0..8).rev() {
-            for i in 0..N {
-                sn[i] = 1.0 - d2[i] * SMALL_SIN[k] * sn[i];
-                cs[i] = 1.0 - d2[i] * SMALL_COS[k] * cs[i];
-            }
-        }
+        let mut angles = [0.0; SERIES_LANES];
+        angles[..N].copy_from_slice(&delta);
+        let series = small_sin_cos_lanes(&angles);
         // (A plain loop: the compiler keeps the closure of `array::from_fn` out of line.)
         let mut out = [(s, c); N];
         for (i, p) in out.iter_mut().enumerate() {
             if ts[i].to_bits() != bits {
-                let (sd, cd) = (delta[i] * sn[i], cs[i]);
+                let (sd, cd) = series[i];
                 *p = (s * cd + c * sd, c * cd - s * sd);
             }
         }
@@ -85,4 +81,28 @@ impl DiscRun<'_> {
         }
         Some(out)
     }
+}
+
+/// The most angles [`small_sin_cos_lanes`] takes at once: a step's onset samples.
+const SERIES_LANES: usize = ONSET_SAMPLES;
+
+/// The model's `small_sin_cos` of each angle, by the same operations on the same coefficients, the
+/// series side by side. Out of line, on a fixed number of lanes, so that the compiler pairs the series
+/// in vector registers wherever it is called (inlined into a Dormand–Prince step, it computed five
+/// one by one at twice the instructions each).
+#[inline(never)]
+fn small_sin_cos_lanes(d: &[f64; SERIES_LANES]) -> [Phase; SERIES_LANES] {
+    let d2 = d.map(|d| d * d);
+    let (mut sn, mut cs) = ([1.0; SERIES_LANES], [1.0; SERIES_LANES]);
+    for k in (0..8).rev() {
+        for i in 0..SERIES_LANES {
+            sn[i] = 1.0 - d2[i] * SMALL_SIN[k] * sn[i];
+            cs[i] = 1.0 - d2[i] * SMALL_COS[k] * cs[i];
+        }
+    }
+    let mut out = [(0.0, 1.0); SERIES_LANES];
+    for (i, p) in out.iter_mut().enumerate() {
+        *p = (d[i] * sn[i], cs[i]);
+    }
+    out
 }

@@ -5,6 +5,18 @@ use super::*;
 use crate::pushing::{DUAL_TOLERANCE, INDEPENDENCE_TOLERANCE, PRIMAL_TOLERANCE};
 use nalgebra::Matrix2;
 
+/// `Solver::planar_small` on one contact: its single active set is the only candidate, whatever the
+/// warm start. (Apart, so that the commonest evaluation stays inline when the rest does not.)
+#[inline(always)]
+fn single_contact(c: &DiscContact) -> Option<(Centre, u32, Multipliers)> {
+    let g = c.normal.norm_squared();
+    if c.b <= 0.0 || g == 0.0 {
+        return None;
+    }
+    let lambda = c.b / g;
+    Some((c.normal * lambda, 1, [(0, lambda), (1, 0.0)]))
+}
+
 impl DiscRun<'_> {
     /// The contacts of the fingers in `mode` at `t`, of phase `phase` (as `contacts_at` and `finger_contacts` make them),
     /// checking that each normal is rotation-free to the solver.
@@ -55,7 +67,11 @@ impl DiscRun<'_> {
             self.pushing_fingers = 0;
             return Ok(Ok(Centre::zeros()));
         }
-        let solved = if cs.len() <= 2 { self.planar_small() } else { self.min_norm_point() };
+        let solved = match cs {
+            [c] => single_contact(c),
+            [_, _] => self.planar_small(),
+            _ => self.min_norm_point(),
+        };
         let Some((v, mask, multipliers)) = solved else { return Ok(Err(Squeezed)) };
         self.warm_mask = mask;
         // A force is its multiplier over |v| >= 0: positive exactly when the multiplier is.
@@ -75,13 +91,7 @@ impl DiscRun<'_> {
     fn planar_small(&self) -> Option<(Centre, u32, Multipliers)> {
         let cs = &self.contacts[..self.count];
         if let [c] = cs {
-            // One contact: its single active set is the only candidate, whatever the warm start.
-            let g = c.normal.norm_squared();
-            if c.b <= 0.0 || g == 0.0 {
-                return None;
-            }
-            let lambda = c.b / g;
-            return Some((c.normal * lambda, 1, [(0, lambda), (1, 0.0)]));
+            return single_contact(c);
         }
         let two = cs.len() == 2;
         // The largest |b|, which a single contact does without.
