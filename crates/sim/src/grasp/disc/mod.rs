@@ -26,8 +26,10 @@
 //! form for the two-contact phases, where the centre is the intersection of two circles about the
 //! fingers, or integration in the hand's turning frame) would land within that tolerance of it but
 //! not within the 1e-12 m this path promises. So the saving is in the cost of each step: a single
-//! contact's velocity in closed form, one hand phase per instant shared by every finger, no phase
-//! at all for a hand that does not turn, and no candidate active set solved twice.
+//! contact's velocity in closed form, one hand phase per instant shared by every finger, the phases of
+//! a step's stages (and of its onset samples) computed together, no phase at all for a hand that does
+//! not turn, no candidate active set solved twice, and the step-start gaps of the travel cap reused by
+//! the onset checks.
 
 use super::*;
 use nalgebra::Vector2;
