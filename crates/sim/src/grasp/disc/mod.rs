@@ -26,19 +26,24 @@
 //! form for the two-contact phases, where the centre is the intersection of two circles about the
 //! fingers, or integration in the hand's turning frame) would land within that tolerance of it but
 //! not within the 1e-12 m this path promises. So the saving is in the cost of each step: a single
-//! contact's velocity in closed form, one hand phase per instant shared by every finger, no phase
-//! at all for a hand that does not turn, and no candidate active set solved twice.
+//! contact's velocity in closed form, one hand phase per instant shared by every finger, the phases of
+//! a step's stages (and of its onset samples) computed together, no phase at all for a hand that does
+//! not turn, no candidate active set solved twice, and the step-start gaps of the travel cap reused by
+//! the onset checks.
 
 use super::*;
 use nalgebra::Vector2;
 
+mod phase;
 mod solve;
+
+use phase::Phase;
 
 /// The disc's centre (the integrated state; its orientation never changes).
 type Centre = Vector2<f64>;
 
 /// An instant of a step for onset checks: its time, the disc's centre and the hand's phase.
-type CentreInstant = (f64, Centre, (f64, f64));
+type CentreInstant = (f64, Centre, Phase);
 
 /// Whether a scenario takes the disc path: a disc under uniform pressure with frictionless fingertips.
 pub(super) fn applies(s: &Scenario) -> bool {
@@ -86,6 +91,10 @@ struct DiscRun<'a> {
     speed_bound: f64,
     /// Whether the hand does not turn (a chuck at theta_dot = 0, or a linear hand).
     still: bool,
+    /// The gaps `travel_cap` computed at the step's start, of the fingers outside the contact set, and
+    /// the bits of that start's time and centre, and that contact set.
+    start_gaps: [f64; MAX_FINGERS],
+    start_gaps_at: (u64, u64, u64, u32),
     contacts: [DiscContact; MAX_FINGERS],
     count: usize,
     mode: u32,
@@ -116,6 +125,9 @@ impl<'a> DiscRun<'a> {
             length: radius + (Vec2::zeros() - Vec2::zeros()).norm(),
             speed_bound: s.motion.speed_bound(),
             still: s.motion.angular_rate() == 0.0,
+            start_gaps: [0.0; MAX_FINGERS],
+            // NaN bits no time has: nothing kept yet.
+            start_gaps_at: (f64::NAN.to_bits(), 0, 0, 0),
             contacts: [DiscContact::default(); MAX_FINGERS],
             count: 0,
             mode: 0,
@@ -126,38 +138,6 @@ impl<'a> DiscRun<'a> {
             phase: std::cell::Cell::new((0.0f64.to_bits(), 0.0, 1.0)),
             last_phase: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
         }
-    }
-
-    /// See the general integrator's `phase_at`.
-    fn phase_at(&self, t: f64) -> (f64, f64) {
-        if self.still {
-            // A hand that does not turn has the phase (0, 1) at every instant, to the last bit.
-            return (0.0, 1.0);
-        }
-        let (last_bits, ls, lc) = self.last_phase.get();
-        if last_bits == t.to_bits() {
-            return (ls, lc);
-        }
-        let (bits, s, c) = self.phase.get();
-        let delta = self.motion.angular_rate() * (t - f64::from_bits(bits));
-        let p = if bits == t.to_bits() {
-            (s, c)
-        } else if delta.abs() <= SMALL_PHASE {
-            let (sd, cd) = small_sin_cos(delta);
-            (s * cd + c * sd, c * cd - s * sd)
-        } else {
-            let p = self.motion.phase(t);
-            self.phase.set((t.to_bits(), p.0, p.1));
-            p
-        };
-        self.last_phase.set((t.to_bits(), p.0, p.1));
-        p
-    }
-
-    fn anchor_phase(&self, t: f64) {
-        let p = self.motion.phase(t);
-        self.phase.set((t.to_bits(), p.0, p.1));
-        self.last_phase.set((t.to_bits(), p.0, p.1));
     }
 
     #[inline]
@@ -176,8 +156,16 @@ impl<'a> DiscRun<'a> {
         self.gap_between(c, p)
     }
 
+    /// The gap of finger `j` at `t`, of phase `phase`, to the disc centred at `c`.
+    #[inline]
+    fn gap_at_phase(&self, j: usize, c: &Centre, t: f64, phase: Phase) -> f64 {
+        self.gap_between(c, self.motion.finger_at_phase(j, t, phase).0)
+    }
+
     fn mode_at(&self, c: &Centre, t: f64) -> u32 {
-        (0..self.fingers).fold(0, |m, j| if self.gap(j, c, t) <= self.reach { m | (1 << j) } else { m })
+        // One look-up of the phase for every finger (`gap` would make one per finger).
+        let phase = self.phase_at(t);
+        (0..self.fingers).fold(0, |m, j| if self.gap_at_phase(j, c, t, phase) <= self.reach { m | (1 << j) } else { m })
     }
 
     fn run_from(mut self, initial_pose: Pose) -> Result<SimResult, NotRotationFree> {
@@ -222,7 +210,7 @@ impl<'a> DiscRun<'a> {
             self.anchor_phase(t);
             let f1 = match k1 {
                 Some(k) => k,
-                None => match self.velocity(&y, t)? {
+                None => match self.velocity(&y, t, self.phase_at(t))? {
                     Ok(q) => q,
                     Err(Squeezed) => break End::Blocked,
                 },
@@ -277,9 +265,11 @@ impl<'a> DiscRun<'a> {
             y = y5;
             self.steps += 1;
             let event_mask = event.map_or(0, |j| 1 << j);
-            let within = self.mode | self.mode_at(&y, t) | event_mask;
+            let touching = self.mode_at(&y, t);
+            let within = self.mode | touching | event_mask;
             let projected = self.project(&mut y, t, within, event)?;
-            let mode = self.mode_at(&y, t) | event_mask;
+            // A projection that did not move the centre leaves the fingers touching as they were.
+            let mode = if projected { self.mode_at(&y, t) } else { touching } | event_mask;
             k1 = if projected || mode != self.mode { None } else { Some(f7) };
             self.mode = mode;
         };
@@ -358,34 +348,59 @@ impl<'a> DiscRun<'a> {
         const E5: f64 = -17253.0 / 339200.0;
         const E6: f64 = 22.0 / 525.0;
         const E7: f64 = -1.0 / 40.0;
+        // The stages' instants, and their phases together when none moves the anchor (else each is
+        // taken at its evaluation, as the general integrator does).
+        let ts = [t + C2 * h, t + C3 * h, t + C4 * h, t + C5 * h, t + h];
+        let phases = self.phases(&ts);
         macro_rules! eval {
-            ($y:expr, $t:expr) => {
-                match self.velocity(&$y, $t)? {
+            ($y:expr, $i:expr) => {{
+                let phase = match &phases {
+                    Some(p) => p[$i],
+                    None => self.phase_at(ts[$i]),
+                };
+                match self.velocity(&$y, ts[$i], phase)? {
                     Ok(q) => q,
                     Err(e) => return Ok(Err(e)),
                 }
-            };
+            }};
         }
-        let k2 = eval!(y + k1 * (h * A21), t + C2 * h);
-        let k3 = eval!(y + (k1 * A31 + k2 * A32) * h, t + C3 * h);
-        let k4 = eval!(y + (k1 * A41 + k2 * A42 + k3 * A43) * h, t + C4 * h);
-        let k5 = eval!(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h, t + C5 * h);
-        let k6 = eval!(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h, t + h);
+        let k2 = eval!(y + k1 * (h * A21), 0);
+        let k3 = eval!(y + (k1 * A31 + k2 * A32) * h, 1);
+        let k4 = eval!(y + (k1 * A41 + k2 * A42 + k3 * A43) * h, 2);
+        let k5 = eval!(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h, 3);
+        let k6 = eval!(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h, 4);
         let y5 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
-        let k7 = eval!(y5, t + h);
+        let k7 = eval!(y5, 4);
         let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
         let err = e.x.abs().max(e.y.abs()).max(0.0 * self.length) / self.tol;
         Ok(Ok((y5, err, k7)))
     }
 
-    /// The general integrator's `travel_cap`.
-    fn travel_cap(&self, y: &Centre, t: f64, q: &Centre) -> f64 {
+    /// The general integrator's `travel_cap`. It keeps the gaps it computes, at the step's start on
+    /// the anchor's phase, for the step's onset checks.
+    fn travel_cap(&mut self, y: &Centre, t: f64, q: &Centre) -> f64 {
         let relative_speed = self.speed_bound + q.norm() + 0.0 * self.length;
         let allowance = ONSET_SAMPLES as f64 * TRAVEL_FRACTION * self.finger_radius.min(self.length);
-        (0..self.fingers)
-            .filter(|j| self.mode & (1 << j) == 0)
-            .map(|j| (self.gap(j, y, t).max(0.0) + allowance) / relative_speed)
-            .fold(f64::INFINITY, f64::min)
+        let phase = self.phase_at(t);
+        let mut cap = f64::INFINITY;
+        for j in 0..self.fingers {
+            if self.mode & (1 << j) == 0 {
+                let gap = self.gap_at_phase(j, y, t, phase);
+                self.start_gaps[j] = gap;
+                cap = cap.min((gap.max(0.0) + allowance) / relative_speed);
+            }
+        }
+        self.start_gaps_at = (t.to_bits(), y.x.to_bits(), y.y.to_bits(), self.mode);
+        cap
+    }
+
+    /// Finger `j`'s gap (outside the contact set) to the disc centred at `y` at the step's start `t`,
+    /// as the onset checks take it (at the phase `phase_at(t)`): the one `travel_cap` kept, while the
+    /// anchor is still at `t` (where `phase_at(t)` is the anchor's own phase).
+    fn start_gap(&self, j: usize, y: &Centre, t: f64) -> f64 {
+        let t_bits = t.to_bits();
+        let kept = self.start_gaps_at == (t_bits, y.x.to_bits(), y.y.to_bits(), self.mode);
+        if kept && (self.still || self.phase.get().0 == t_bits) { self.start_gaps[j] } else { self.gap(j, y, t) }
     }
 
     /// The general path's `onset_within` for a convex object: fingers outside the contact set only.
@@ -413,16 +428,30 @@ impl<'a> DiscRun<'a> {
                 let p = self.motion.finger_at_phase(j, *tt, *phase).0;
                 self.gap_between(c, p)
             };
-            let g0 = gap(&at(0.0, y0));
+            // `t + 0.0` is `t` (t >= 0 is never -0).
+            let g0 = self.start_gap(j, y0, t);
             if g0 > reach_speed * h {
                 continue;
             }
             let samples = samples.get_or_insert_with(|| {
-                std::array::from_fn(|i| {
+                // The samples' offsets, and their phases together when none moves the anchor. (Plain
+                // loops: the compiler keeps the closure of `array::from_fn` out of line.)
+                let mut taus = [h; ONSET_SAMPLES];
+                for (i, tau) in taus[..ONSET_SAMPLES - 1].iter_mut().enumerate() {
+                    *tau = h * ((i + 1) as f64 / ONSET_SAMPLES as f64);
+                }
+                let phases = self.phases(&taus.map(|tau| t + tau));
+                let mut samples = [(0.0, *y1, (0.0, 1.0)); ONSET_SAMPLES];
+                for (i, sample) in samples.iter_mut().enumerate() {
                     let k = i + 1;
                     let s = k as f64 / ONSET_SAMPLES as f64;
-                    if k == ONSET_SAMPLES { at(h, y1) } else { at(h * s, &hermite(y0, f0, y1, f1, h, s)) }
-                })
+                    let y = if k == ONSET_SAMPLES { *y1 } else { hermite(y0, f0, y1, f1, h, s) };
+                    *sample = match &phases {
+                        Some(p) => (t + taus[i], y, p[i]),
+                        None => at(taus[i], &y),
+                    };
+                }
+                samples
             });
             let Some(k) = samples.iter().position(|s| gap(s) < -penetration) else {
                 continue;
@@ -446,8 +475,9 @@ impl<'a> DiscRun<'a> {
         for _ in 0..MAX_FREE_ITERATIONS {
             let (speed, accel) = (self.motion.speed_bound_after(t), self.motion.acceleration_bound_after(t));
             let mut step = f64::INFINITY;
+            let phase = self.phase_at(t);
             for j in 0..self.fingers {
-                let (p, v) = self.finger(j, t);
+                let (p, v) = self.motion.finger_at_phase(j, t, phase);
                 let (gap, safe) = free_flight(shape, &pose, p, v, speed, accel, self.finger_radius);
                 if gap <= self.reach {
                     return FreeFlight::Touch(t, j);
@@ -464,7 +494,7 @@ impl<'a> DiscRun<'a> {
 
     /// The general integrator's `project` for rotation-free rows.
     fn project(&mut self, y: &mut Centre, t: f64, mode: u32, event: Option<usize>) -> Result<bool, NotRotationFree> {
-        self.collect(y, t, mode)?;
+        self.collect(y, t, self.phase_at(t), mode)?;
         let mut rows: [(Vector3<f64>, f64); 3] = [(Vector3::zeros(), 0.0); 3];
         let mut k = 0;
         let mut worst: f64 = 0.0;
