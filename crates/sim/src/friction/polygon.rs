@@ -197,9 +197,9 @@ mod tests {
             worst = worst.max(ulps);
         }
         assert!(worst <= 4.0, "{worst} ulps");
-        assert_eq!(asinh(0.0), 0.0);
+        assert_eq!(asinh(0.0).to_bits(), 0.0f64.to_bits());
         assert!(asinh(-0.0).is_sign_negative());
         assert!(asinh(f64::NAN).is_nan());
-        assert_eq!(asinh(f64::INFINITY), f64::INFINITY);
+        assert!(asinh(f64::INFINITY).is_infinite() && asinh(f64::INFINITY) > 0.0);
     }
 }
