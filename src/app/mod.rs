@@ -4,7 +4,7 @@
 //! [`submit`] queues a job of any kind: each kind's document is validated once, its cost checked
 //! against the job budget ([`Budget`]), and the document stored as it was validated, so that the
 //! workers that parse it again read the same text. [`jobs`] holds the commands on a stored job:
-//! cancel, delete, switch a search's oracle; [`bench`] records a bench's answer to a search's proposal.
+//! cancel, delete, switch a search's oracle; [`mod@bench`] records a bench's answer to a search's proposal.
 
 pub mod bench;
 mod error;
