@@ -83,7 +83,7 @@ use crate::geometry::{Pose, Twist, Vec2, perp, rotation};
 use crate::motion::{MAX_FINGERS, Motion};
 use crate::pushing::{Constraint, MAX_CONTACTS, ROTATION_FREE_TOLERANCE, Solver, Squeezed};
 use crate::shape::Shape;
-use model::{ContactModel, Scratch, Solvers, small_sin_cos};
+use model::{ContactModel, PhaseMemo, Scratch, Solvers};
 use nalgebra::{Matrix3, Vector3};
 
 /// Local error allowed per step, per second of nominal time step (m/s): `dt = 1e-3 s` allows 1e-9 m.

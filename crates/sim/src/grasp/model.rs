@@ -62,10 +62,70 @@ pub(super) struct ContactModel<'a> {
     /// Whether the frictional solver is needed (friction at some fingertip; frictionless fingertips on
     /// any support are the convex programme of [`crate::pushing`]).
     pub(super) frictional: bool,
-    /// The phase anchor `(t bits, sin, cos)`: the last instant whose phase was computed in full.
-    phase: std::cell::Cell<(u64, f64, f64)>,
-    /// The phase at the last instant asked for (many queries share an instant).
-    last_phase: std::cell::Cell<(u64, f64, f64)>,
+    /// The hand's phase, memoised.
+    phase: PhaseMemo,
+}
+
+/// The hand's phase memo: the anchor, the last instant whose phase was computed in full, and the
+/// phase at the last instant asked for (many queries share an instant), each `(t bits, sin, cos)`.
+/// The disc path keeps one too, so that both paths compute every phase by the same operations.
+#[derive(Debug)]
+pub(super) struct PhaseMemo {
+    anchor: std::cell::Cell<(u64, f64, f64)>,
+    last: std::cell::Cell<(u64, f64, f64)>,
+}
+
+impl Default for PhaseMemo {
+    fn default() -> Self {
+        PhaseMemo {
+            anchor: std::cell::Cell::new((0.0f64.to_bits(), 0.0, 1.0)),
+            last: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
+        }
+    }
+}
+
+impl PhaseMemo {
+    /// The hand's phase at `t`: rotated from the anchor by the small angle between them, so that the
+    /// many instants of one step cost one sine and cosine in all; an instant farther away is computed
+    /// in full and becomes the anchor.
+    #[inline]
+    pub(super) fn at(&self, motion: &Motion, t: f64) -> (f64, f64) {
+        let (last_bits, ls, lc) = self.last.get();
+        if last_bits == t.to_bits() {
+            return (ls, lc);
+        }
+        let (bits, s, c) = self.anchor.get();
+        let delta = motion.angular_rate() * (t - f64::from_bits(bits));
+        let p = if bits == t.to_bits() {
+            (s, c)
+        } else if delta.abs() <= SMALL_PHASE {
+            let (sd, cd) = small_sin_cos(delta);
+            (s * cd + c * sd, c * cd - s * sd)
+        } else {
+            let p = motion.phase(t);
+            self.anchor.set((t.to_bits(), p.0, p.1));
+            p
+        };
+        self.last.set((t.to_bits(), p.0, p.1));
+        p
+    }
+
+    /// Computes the phase at `t` in full and makes it the anchor (once per step).
+    pub(super) fn anchor_at(&self, motion: &Motion, t: f64) {
+        let p = motion.phase(t);
+        self.anchor.set((t.to_bits(), p.0, p.1));
+        self.last.set((t.to_bits(), p.0, p.1));
+    }
+
+    /// The anchor, `(t bits, sin, cos)`.
+    pub(super) fn anchor(&self) -> (u64, f64, f64) {
+        self.anchor.get()
+    }
+
+    /// Records `p` as the phase at the last instant asked for, `t`.
+    pub(super) fn set_last(&self, t: f64, p: (f64, f64)) {
+        self.last.set((t.to_bits(), p.0, p.1));
+    }
 }
 
 impl Default for Scratch {
@@ -89,8 +149,7 @@ impl<'a> ContactModel<'a> {
             centroid: s.object.support.centre_of_friction(),
             reach,
             frictional: !s.finger_friction.is_frictionless(),
-            phase: std::cell::Cell::new((0.0f64.to_bits(), 0.0, 1.0)),
-            last_phase: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
+            phase: PhaseMemo::default(),
         }
     }
 
@@ -103,34 +162,14 @@ impl<'a> ContactModel<'a> {
         self.s.motion.finger_at_phase(j, t, self.phase_at(t))
     }
 
-    /// The hand's phase at `t`: rotated from the anchor (the last instant computed in full) by the small
-    /// angle between them, so that the many instants of one step cost one sine and cosine in all.
+    /// The hand's phase at `t` (see [`PhaseMemo::at`]).
     pub(super) fn phase_at(&self, t: f64) -> (f64, f64) {
-        let (last_bits, ls, lc) = self.last_phase.get();
-        if last_bits == t.to_bits() {
-            return (ls, lc);
-        }
-        let (bits, s, c) = self.phase.get();
-        let delta = self.s.motion.angular_rate() * (t - f64::from_bits(bits));
-        let p = if bits == t.to_bits() {
-            (s, c)
-        } else if delta.abs() <= SMALL_PHASE {
-            let (sd, cd) = small_sin_cos(delta);
-            (s * cd + c * sd, c * cd - s * sd)
-        } else {
-            let p = self.s.motion.phase(t);
-            self.phase.set((t.to_bits(), p.0, p.1));
-            p
-        };
-        self.last_phase.set((t.to_bits(), p.0, p.1));
-        p
+        self.phase.at(&self.s.motion, t)
     }
 
     /// Computes the phase at `t` in full and makes it the anchor (once per step).
     pub(super) fn anchor_phase(&self, t: f64) {
-        let p = self.s.motion.phase(t);
-        self.phase.set((t.to_bits(), p.0, p.1));
-        self.last_phase.set((t.to_bits(), p.0, p.1));
+        self.phase.anchor_at(&self.s.motion, t);
     }
 
     pub(super) fn pose_of(&self, y: &State) -> Pose {

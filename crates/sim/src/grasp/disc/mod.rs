@@ -103,9 +103,8 @@ struct DiscRun<'a> {
     warm_mask: u32,
     evaluations: u64,
     steps: u64,
-    /// The phase anchor and last phase, as in the general integrator.
-    phase: std::cell::Cell<(u64, f64, f64)>,
-    last_phase: std::cell::Cell<(u64, f64, f64)>,
+    /// The hand's phase, memoised as in the general integrator.
+    phase: PhaseMemo,
 }
 
 impl<'a> DiscRun<'a> {
@@ -135,8 +134,7 @@ impl<'a> DiscRun<'a> {
             warm_mask: 0,
             evaluations: 0,
             steps: 0,
-            phase: std::cell::Cell::new((0.0f64.to_bits(), 0.0, 1.0)),
-            last_phase: std::cell::Cell::new((f64::NAN.to_bits(), 0.0, 1.0)),
+            phase: PhaseMemo::default(),
         }
     }
 
@@ -400,7 +398,7 @@ impl<'a> DiscRun<'a> {
     fn start_gap(&self, j: usize, y: &Centre, t: f64) -> f64 {
         let t_bits = t.to_bits();
         let kept = self.start_gaps_at == (t_bits, y.x.to_bits(), y.y.to_bits(), self.mode);
-        if kept && (self.still || self.phase.get().0 == t_bits) { self.start_gaps[j] } else { self.gap(j, y, t) }
+        if kept && (self.still || self.phase.anchor().0 == t_bits) { self.start_gaps[j] } else { self.gap(j, y, t) }
     }
 
     /// The general path's `onset_within` for a convex object: fingers outside the contact set only.

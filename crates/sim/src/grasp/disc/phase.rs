@@ -15,36 +15,17 @@ use super::*;
 pub(super) type Phase = (f64, f64);
 
 impl DiscRun<'_> {
-    /// See the general integrator's `phase_at`.
+    /// The hand's phase at `t`, as the general integrator's.
     pub(super) fn phase_at(&self, t: f64) -> Phase {
         if self.still {
             // A hand that does not turn has the phase (0, 1) at every instant, to the last bit.
             return (0.0, 1.0);
         }
-        let (last_bits, ls, lc) = self.last_phase.get();
-        if last_bits == t.to_bits() {
-            return (ls, lc);
-        }
-        let (bits, s, c) = self.phase.get();
-        let delta = self.motion.angular_rate() * (t - f64::from_bits(bits));
-        let p = if bits == t.to_bits() {
-            (s, c)
-        } else if delta.abs() <= SMALL_PHASE {
-            let (sd, cd) = small_sin_cos(delta);
-            (s * cd + c * sd, c * cd - s * sd)
-        } else {
-            let p = self.motion.phase(t);
-            self.phase.set((t.to_bits(), p.0, p.1));
-            p
-        };
-        self.last_phase.set((t.to_bits(), p.0, p.1));
-        p
+        self.phase.at(self.motion, t)
     }
 
     pub(super) fn anchor_phase(&self, t: f64) {
-        let p = self.motion.phase(t);
-        self.phase.set((t.to_bits(), p.0, p.1));
-        self.last_phase.set((t.to_bits(), p.0, p.1));
+        self.phase.anchor_at(self.motion, t);
     }
 
     /// The phases [`Self::phase_at`] gives at the instants `ts`, or `None` (having changed nothing)
@@ -55,7 +36,7 @@ impl DiscRun<'_> {
         if self.still {
             return Some([(0.0, 1.0); N]);
         }
-        let (bits, s, c) = self.phase.get();
+        let (bits, s, c) = self.phase.anchor();
         let anchor = f64::from_bits(bits);
         let rate = self.motion.angular_rate();
         let delta = ts.map(|t| rate * (t - anchor));
@@ -77,7 +58,7 @@ impl DiscRun<'_> {
             }
         }
         if let (Some(t), Some(p)) = (ts.last(), out.last()) {
-            self.last_phase.set((t.to_bits(), p.0, p.1));
+            self.phase.set_last(*t, *p);
         }
         Some(out)
     }
