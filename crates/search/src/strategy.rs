@@ -82,7 +82,9 @@ impl Dimension {
         if !(min.is_finite() && max.is_finite() && step.is_finite() && step > 0.0 && min <= max) {
             return None;
         }
-        let count = ((max - min) / step + 1e-9).floor() as usize + 1;
+        // A tiny step makes the quotient huge or infinite: the cast saturates, and so does the count,
+        // for the caller's limit to refuse.
+        let count = (((max - min) / step + 1e-9).floor() as usize).saturating_add(1);
         Some(Dimension { param, min, step, count })
     }
 
@@ -252,4 +254,16 @@ pub fn reach_radius(scenario: &Scenario) -> f64 {
             .fold(0.0, f64::max),
     };
     far + scenario.finger_radius + scenario.object.shape().radius() + scenario.goal.translation().norm()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_subnormal_step_counts_as_many_values_as_there_can_be_rather_than_overflowing() {
+        let d = Dimension::new(Param::LDot, -0.003, 0.0, 1.26e-309).unwrap();
+        assert_eq!(d.count, usize::MAX);
+        assert_eq!(Dimension::new(Param::LDot, -0.003, 0.0, 0.001).unwrap().count, 4);
+    }
 }
