@@ -2,7 +2,7 @@
 # End-to-end tests of the dashboard in headless Chromium (tests/e2e): installs what they need when it is
 # missing (Debian's chromium, the npm packages of tests/e2e and web-ui), then runs them against a
 # grasplab binary: $1, else $GRASPLAB_BIN, else target/debug/grasplab (built with `cargo build --locked`
-# if absent). Screenshots land in target/e2e-screenshots/.
+# if absent). Screenshots land in target/e2e-screenshots/. With CI_INSTALL_ONLY=1 it installs and stops.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,11 +13,14 @@ if [ ! -x /usr/bin/chromium ]; then
   apt-get install -y -qq chromium >/dev/null
 fi
 
-if [ ! -d web-ui/node_modules ]; then
-  (cd web-ui && npm ci --no-audit --no-fund)
-fi
 if [ ! -d tests/e2e/node_modules ]; then
   (cd tests/e2e && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund)
+fi
+# web-ui's packages are left to the build script (build.rs), which installs them when it builds the
+# dashboard: an installation of its own here could run at the same time in the same directory.
+[ -z "${CI_INSTALL_ONLY:-}" ] || exit 0
+if [ ! -d web-ui/node_modules ]; then
+  (cd web-ui && npm ci --no-audit --no-fund)
 fi
 
 target_dir="${CARGO_TARGET_DIR:-target}"

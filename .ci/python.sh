@@ -4,6 +4,7 @@
 # python/Cargo.toml), then runs python/tests, whose client tests start their own `grasplab serve`.
 #
 #   .ci/python.sh [PATH_TO_GRASPLAB]     (default target/debug/grasplab)
+#   CI_INSTALL_ONLY=1 .ci/python.sh      (install the venv's tools and stop)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/debug/grasplab}
@@ -14,6 +15,7 @@ if ! "$venv/bin/maturin" --version 2>/dev/null | grep -q "$maturin"; then
     "$venv/bin/pip" install --quiet --disable-pip-version-check "maturin==$maturin"
 fi
 "$venv/bin/pip" install --quiet --disable-pip-version-check "numpy>=1.21" "httpx>=0.24,<1" "pytest>=7"
+[ -z "${CI_INSTALL_ONLY:-}" ] || exit 0
 started=$SECONDS
 (cd python && VIRTUAL_ENV="$PWD/../$venv" "../$venv/bin/maturin" develop --locked --quiet)
 echo "python: maturin develop took $((SECONDS - started)) s" >&2

@@ -3,6 +3,7 @@
 # 1000 generated cases, 0 server errors and 0 responses outside the schema allowed.
 #
 #   .ci/schemathesis.sh [PATH_TO_GRASPLAB]     (default target/debug/grasplab)
+#   CI_INSTALL_ONLY=1 .ci/schemathesis.sh      (install the tool and stop)
 #
 # Installs schemathesis into .ci/venv on first use. The server runs on a fresh database with small
 # job budgets (so that generated jobs are mostly refused, and those accepted finish quickly) and no
@@ -17,6 +18,7 @@ if ! "$venv/bin/schemathesis" --version 2>/dev/null | grep -q "$version"; then
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$version"
 fi
+[ -z "${CI_INSTALL_ONLY:-}" ] || exit 0
 tmp=$(mktemp -d)
 server_pid=
 cleanup() { [ -n "$server_pid" ] && kill "$server_pid" 2>/dev/null; wait 2>/dev/null || true; rm -rf "$tmp"; }
