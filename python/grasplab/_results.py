@@ -104,6 +104,16 @@ class SimulationResult(_Result):
         """Accepted integration steps."""
         return self._doc["steps"]
 
+    @property
+    def wedged(self) -> bool:
+        """Whether the fingers' friction cones locked the object, as a certificate proves."""
+        return self._doc["wedged"]
+
+    @property
+    def unproved_wedge(self) -> bool:
+        """A jam with no consistent contact mode that no certificate proved a wedge."""
+        return self._doc["unproved_wedge"]
+
 
 @dataclass(frozen=True, eq=False)
 class RegionResult(_Result):

@@ -51,7 +51,24 @@ def test_the_fig4_simulation_prints_what_the_command_line_prints(grasplab_bin, e
     assert r.outcome == outcome and r.success == (outcome == "grasped")
     if r.success:
         assert abs(r.final_pose.x) < 1e-4 and abs(r.final_pose.y) < 1e-4
+    # The plain tips' jam is a wedge its certificate proves.
+    assert (r.wedged, r.unproved_wedge) == (outcome == "jammed", False)
     assert grasplab.simulate(json.loads(path.read_text())).json == r.json, "a dict reads as its text"
+
+
+def test_a_jam_whose_wedge_no_certificate_proves_is_not_called_a_wedge():
+    # One coefficient per finger, the first frictionless (docs/formats/scenario.md): no contact mode
+    # fits where the fingers stop, and no certificate shows that none does.
+    r = grasplab.simulate(
+        {
+            "object": DISC,
+            "fingers": {"radius": 0.005, "friction": [0.0, 0.2, 0.4]},
+            "motion": CHUCK,
+            "initial_pose": {"x": 0.009, "y": 0.01},
+        }
+    )
+    assert r.outcome == "jammed" and not r.success
+    assert (r.wedged, r.unproved_wedge) == (False, True)
 
 
 def test_a_trajectory_comes_as_arrays_that_hold_what_its_document_lists(grasplab_bin, examples):

@@ -331,6 +331,8 @@ export interface SimulationResult {
   evaluations: number;
   /** The fingers' friction cones locked the object before the planned grasp. */
   wedged?: boolean;
+  /** A jam with no consistent contact mode that no certificate proved a wedge. */
+  unproved_wedge?: boolean;
   /** Frictional contact problems with several consistent solutions (the least-power one taken). */
   ambiguous_solves?: number;
   /** Steps across which a push line passed through a foot that stood still (feet only). */

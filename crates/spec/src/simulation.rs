@@ -56,8 +56,12 @@ pub struct SimulationResultDoc {
     pub steps: u64,
     /// Pushing problems solved.
     pub evaluations: u64,
-    /// Whether the fingers' friction cones locked the object (wedging) before the planned grasp.
+    /// Whether the fingers' friction cones locked the object (wedging) before the planned grasp, as
+    /// a certificate proves.
     pub wedged: bool,
+    /// A jam where no contact mode was consistent but no certificate proved that none is: the
+    /// fingers stopped as in a wedge, which is not claimed (never true with `wedged`).
+    pub unproved_wedge: bool,
     /// Frictional pushing problems with several consistent solutions (the least-power one was taken).
     pub ambiguous_solves: u64,
     /// Steps across which a pushing finger's line of force passed through a foot that stood still
@@ -88,6 +92,7 @@ impl SimulationResultDoc {
             steps: r.steps,
             evaluations: r.evaluations,
             wedged: r.wedged,
+            unproved_wedge: r.unproved_wedge,
             ambiguous_solves: r.ambiguous,
             singular_crossings: r.singular_crossings,
             centre_of_friction: pair(setup.scenario.object.support().centre_of_friction()),

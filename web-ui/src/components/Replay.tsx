@@ -238,8 +238,12 @@ export function Replay({
           <dl class="facts replay-facts">
             <div>
               <dt>Wedged</dt>
-              <dd class={`wedged ${sim.wedged ? 'yes' : 'no'}`}>
-                {sim.wedged ? 'yes: the friction cones locked the object' : 'no'}
+              <dd class={`wedged ${sim.wedged ? 'yes' : sim.unproved_wedge ? 'unproved' : 'no'}`}>
+                {sim.wedged
+                  ? 'yes: the friction cones locked the object'
+                  : sim.unproved_wedge
+                    ? 'not proved: no contact mode fits where the fingers stopped, but no certificate shows that none does'
+                    : 'no'}
               </dd>
             </div>
             <div>
