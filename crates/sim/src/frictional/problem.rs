@@ -105,7 +105,7 @@ impl Problem<'_> {
         }
         if !r.sliding_friction {
             let Some(q0) = self.particular(r, warm.unwrap_or_else(Twist::zeros)) else { return };
-            out.extend(newton_on_affine(|q| self.evaluate(q, modes.pivot), &r.e[..r.k], q0).map(|q| (q, None)));
+            out.extend(newton_on_affine(|q| self.evaluate(q, modes.pivot), &r.e[..r.k], q0).map(|m| (m.q, None)));
             return;
         }
         // One sliding contact, ∇D(q) ∥ w: the minimiser of D on w · q = 1, scaled onto a_n · q = b_n.
@@ -120,7 +120,7 @@ impl Problem<'_> {
     /// `argmin D(q) s.t. w · q = 1`; for a uniform disc from the cache of moment-to-force ratios, which
     /// also gives `∇D` there (rotated from the cached one: the disc's `∇D` turns with the twist).
     fn along_wrench(&self, w: Twist, cache: &mut Vec<(f64, Twist, Twist)>) -> Option<(Twist, Option<Twist>)> {
-        let solve = |w: Twist| newton_on_affine(|q| self.evaluate(q, None), &[w], w / w.norm_squared());
+        let solve = |w: Twist| newton_on_affine(|q| self.evaluate(q, None), &[w], w / w.norm_squared()).map(|m| m.q);
         let Support::Disc(_) = self.support else { return solve(w).map(|q| (q, None)) };
         // D is invariant under rotations about the disc's centre: solve for the force along +x.
         let force = w.xy().norm();

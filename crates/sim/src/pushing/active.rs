@@ -135,40 +135,41 @@ pub(super) fn solve_reduced(p: &Scaled<'_>, mask: u32, start: Twist) -> Option<C
         // Power balance D(q*) = Σ f_i b_i > 0 needs a pushing finger among the active ones.
         return None;
     }
-    let q = if k == 3 {
+    // The minimiser with `D` and `∇D` there: Newton's last evaluation, which is at that very point.
+    let Minimiser { q, value, gradient: g } = if k == 3 {
         let a =
             Matrix3::from_rows(&[p.rows[idx[0]].transpose(), p.rows[idx[1]].transpose(), p.rows[idx[2]].transpose()]);
         let g = a * a.transpose();
         if g.determinant() <= INDEPENDENCE_TOLERANCE * g[(0, 0)] * g[(1, 1)] * g[(2, 2)] {
             return None;
         }
-        a.try_inverse()? * Twist::new(p.b[idx[0]], p.b[idx[1]], p.b[idx[2]])
+        let q = a.try_inverse()? * Twist::new(p.b[idx[0]], p.b[idx[1]], p.b[idx[2]]);
+        let (value, gradient, _) = p.evaluate(q)?;
+        Minimiser { q, value, gradient }
     } else {
         // Project the start onto the affine set, then Newton in its null space.
         let residual = gather(idx, |i| p.b[i] - p.rows[i].dot(&start));
         let corr = gram_solve(&p.rows, idx, &residual)?;
         let q0 = idx.iter().zip(&corr).fold(start, |acc, (&i, &c)| acc + p.rows[i] * c);
-        let mut q = newton(p, idx, q0)?;
+        let mut m = newton(p, idx, q0)?;
         if !p.support.is_smooth() {
             // Next to a foot's kink D's curvature jumps by orders of magnitude over a short distance,
             // and a damped Newton method creeps there: it resumes from where it stopped while that
             // still moves it, up to FEET_NEWTON_RESTARTS times.
             for _ in 0..FEET_NEWTON_RESTARTS {
-                let (_, g, _) = p.evaluate(q)?;
-                let reduced = reduced_gradient(&p.rows, idx, g);
-                if reduced <= FEET_EQUILIBRIUM_TOLERANCE * g.norm() {
+                let reduced = reduced_gradient(&p.rows, idx, m.gradient);
+                if reduced <= FEET_EQUILIBRIUM_TOLERANCE * m.gradient.norm() {
                     break;
                 }
-                let next = newton(p, idx, q)?;
-                if next == q {
+                let next = newton(p, idx, m.q)?;
+                if next.q == m.q {
                     break;
                 }
-                q = next;
+                m = next;
             }
         }
-        q
+        m
     };
-    let (value, g, _) = p.evaluate(q)?;
     // Multipliers: Aᵀ f = ∇D in the least-squares sense (exact at a stationary point).
     let rhs = gather(idx, |i| p.rows[i].dot(&g));
     let f = gram_solve(&p.rows, idx, &rhs)?;
@@ -360,7 +361,7 @@ fn reduced_gradient(rows: &[Twist], idx: &[usize], g: Twist) -> f64 {
 }
 
 /// Damped Newton on `D(q0 + Z y)` where the columns of Z span the null space of the rows `idx`.
-fn newton(p: &Scaled<'_>, idx: &[usize], q0: Twist) -> Option<Twist> {
+fn newton(p: &Scaled<'_>, idx: &[usize], q0: Twist) -> Option<Minimiser> {
     let rows = gather_rows(&p.rows, idx);
     newton_on_affine(|q| p.evaluate(q), &rows[..idx.len()], q0)
 }
@@ -376,9 +377,17 @@ fn gather_rows(rows: &[Twist], idx: &[usize]) -> [Twist; 3] {
 /// A dissipation evaluation `(D, ∇D, ∇²D)` in scaled coordinates, `None` at `q = 0`.
 pub(crate) type Evaluation = Option<(f64, Twist, Matrix3<f64>)>;
 
+/// Where [`newton_on_affine`] stopped, with the evaluation it last made there, so that a caller who
+/// needs `D` or `∇D` at the minimiser (for its multipliers) does not evaluate the floor again.
+pub(crate) struct Minimiser {
+    pub q: Twist,
+    pub value: f64,
+    pub gradient: Twist,
+}
+
 /// Damped Newton on `D(q0 + Z y)`, where the columns of Z span the null space of `rows` (one or two)
 /// and `q0` lies on the affine set: the minimiser of a convex `D` on it.
-pub(crate) fn newton_on_affine(evaluate: impl Fn(Twist) -> Evaluation, rows: &[Twist], q0: Twist) -> Option<Twist> {
+pub(crate) fn newton_on_affine(evaluate: impl Fn(Twist) -> Evaluation, rows: &[Twist], q0: Twist) -> Option<Minimiser> {
     let z: [Twist; 2] = match rows.len() {
         1 => {
             let a = rows[0].normalize();
@@ -395,7 +404,7 @@ pub(crate) fn newton_on_affine(evaluate: impl Fn(Twist) -> Evaluation, rows: &[T
     for _ in 0..MAX_NEWTON_ITERATIONS {
         let gz = Vector2::new(z[0].dot(&g), z[1].dot(&g));
         if gz.norm() <= STATIONARITY_TOLERANCE * g.norm().max(1e-300) {
-            return Some(q);
+            return Some(Minimiser { q, value, gradient: g });
         }
         let hz = |i: usize, j: usize| z[i].dot(&(h * z[j]));
         let step_y = if dims == 1 {
@@ -414,7 +423,7 @@ pub(crate) fn newton_on_affine(evaluate: impl Fn(Twist) -> Evaluation, rows: &[T
             // The predicted decrease is below the rounding of D itself, so no line search can verify
             // it; this close to the minimiser the full Newton step converges quadratically.
             let trial = q + step;
-            let Some((v, gt, ht)) = evaluate(trial) else { return Some(q) };
+            let Some((v, gt, ht)) = evaluate(trial) else { return Some(Minimiser { q, value, gradient: g }) };
             q = trial;
             value = v;
             g = gt;
@@ -441,8 +450,8 @@ pub(crate) fn newton_on_affine(evaluate: impl Fn(Twist) -> Evaluation, rows: &[T
                 h = hn;
             }
             // No decrease is possible at this precision: q is as stationary as rounding allows.
-            None => return Some(q),
+            None => return Some(Minimiser { q, value, gradient: g }),
         }
     }
-    Some(q)
+    Some(Minimiser { q, value, gradient: g })
 }
