@@ -212,7 +212,7 @@ impl Server {
     }
 
     /// Creates a job in `collection` (`regions`, `searches`, ...) from `spec`, checks the answer (202, the
-    /// job's location, queued or running) and returns the job's id.
+    /// job's location, a status the job can have then) and returns the job's id.
     pub(crate) async fn submit(&self, collection: &str, spec: &Value) -> String {
         let r = self.post(&format!("/api/{collection}"), spec).await;
         let status = r.status().as_u16();
@@ -221,7 +221,9 @@ impl Server {
         assert_eq!(status, 202, "{body}");
         let id = body["id"].as_str().expect("a job id").to_string();
         assert_eq!(location, Some(format!("/api/{collection}/{id}")));
-        assert!(["queued", "running"].contains(&body["status"].as_str().unwrap_or("")), "{body}");
+        // The answer reads the stored job again (a retry with the same idempotency key gets the job's
+        // status now), so a small job a worker takes at once may have completed by then.
+        assert!(["queued", "running", "completed"].contains(&body["status"].as_str().unwrap_or("")), "{body}");
         id
     }
 
