@@ -120,7 +120,18 @@ pub fn touched_edges(shape: &Shape, pose: &Pose, finger_world: Vec2, finger_radi
     let mut set = EdgeSet::default();
     if let Shape::Polygon(polygon) = shape {
         let p = pose.inverse_transform_point(finger_world);
-        let dists: Vec<f64> = polygon.edges().iter().map(|e| segment_distance(p, e)).collect();
+        let edges = polygon.edges();
+        let mut kept = [0.0; KEPT_EDGE_DISTANCES];
+        let mut more = Vec::new();
+        let dists: &mut [f64] = if edges.len() <= KEPT_EDGE_DISTANCES {
+            &mut kept[..edges.len()]
+        } else {
+            more.resize(edges.len(), 0.0);
+            &mut more
+        };
+        for (d, e) in dists.iter_mut().zip(edges) {
+            *d = segment_distance(p, e);
+        }
         let min = dists.iter().copied().fold(f64::INFINITY, f64::min);
         for (i, d) in dists.iter().enumerate() {
             if d - finger_radius <= (min - finger_radius).max(0.0) + slack {
@@ -223,6 +234,10 @@ pub fn free_flight(
     }
 }
 
+/// Polygons with at most this many edges keep each edge's distance to a finger between two passes
+/// over the edges on the stack; larger ones compute it again or allocate.
+const KEPT_EDGE_DISTANCES: usize = 16;
+
 fn polygon_contacts(
     polygon: &Polygon,
     pose: &Pose,
@@ -234,25 +249,38 @@ fn polygon_contacts(
 ) {
     let r = crate::geometry::rotation(pose.theta);
     let p = r.transpose() * (finger_world - pose.translation());
-    let first = out.len();
-    let mut inside: Option<bool> = None;
-    let min_dist = match reach {
-        Reach::Closest(_) => polygon
-            .edges()
-            .iter()
-            .map(|e| (p - (e.start + e.tangent * (p - e.start).dot(&e.tangent).clamp(0.0, e.length))).norm())
-            .fold(f64::INFINITY, f64::min),
-        Reach::Within(_) => 0.0,
-    };
-    for edge in polygon.edges() {
+    let edges = polygon.edges();
+    let closest_on = |edge: &crate::shape::Edge| {
         let t = (p - edge.start).dot(&edge.tangent).clamp(0.0, edge.length);
         let closest = edge.start + edge.tangent * t;
         let d = closest - p;
-        let dist = d.norm();
+        (closest, d, d.norm())
+    };
+    let mut kept = [0.0; KEPT_EDGE_DISTANCES];
+    let reuse = edges.len() <= KEPT_EDGE_DISTANCES && matches!(reach, Reach::Closest(_));
+    let min_dist = match reach {
+        Reach::Closest(_) => {
+            let mut min = f64::INFINITY;
+            for (i, edge) in edges.iter().enumerate() {
+                let dist = closest_on(edge).2;
+                min = min.min(dist);
+                if reuse {
+                    kept[i] = dist;
+                }
+            }
+            min
+        }
+        Reach::Within(_) => 0.0,
+    };
+    let first = out.len();
+    let mut inside: Option<bool> = None;
+    for (i, edge) in edges.iter().enumerate() {
+        let dist = if reuse { kept[i] } else { closest_on(edge).2 };
         // Cheap rejection before the point-in-polygon test, which only matters for overlaps.
         if !reach.admits(dist - finger_radius, min_dist - finger_radius) {
             continue;
         }
+        let (closest, d, dist) = closest_on(edge);
         let is_inside = *inside.get_or_insert_with(|| polygon.contains(p));
         let (gap, normal_body) = if is_inside {
             (-dist - finger_radius, if dist > 0.0 { -d / dist } else { edge.normal })

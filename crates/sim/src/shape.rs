@@ -159,17 +159,22 @@ impl Polygon {
 
     /// Whether `point` (object frame) lies strictly inside the polygon (crossing-number test).
     pub fn contains(&self, point: Vec2) -> bool {
-        let n = self.vertices.len();
+        // Outside the circumscribed disc (with a margin far above the rounding of either test) no
+        // edge can be crossed an odd number of times.
+        if (point - self.centroid).norm_squared() > self.radius * self.radius * (1.0 + 1e-6) {
+            return false;
+        }
         let mut inside = false;
-        for i in 0..n {
-            let a = self.vertices[i];
-            let b = self.vertices[(i + 1) % n];
+        // Each edge (a, b) once, starting with the closing one: the parity does not depend on the order.
+        let mut a = self.vertices[self.vertices.len() - 1];
+        for &b in &self.vertices {
             if (a.y > point.y) != (b.y > point.y) {
                 let x = a.x + (point.y - a.y) / (b.y - a.y) * (b.x - a.x);
                 if point.x < x {
                     inside = !inside;
                 }
             }
+            a = b;
         }
         inside
     }
