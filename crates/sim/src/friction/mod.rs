@@ -139,7 +139,8 @@ impl Support {
         self.evaluate_inner(q, skip, true)
     }
 
-    /// `D` and `∇D` leaving out foot `skip`; the Hessian is left zero where it costs extra (discs).
+    /// `D` and `∇D` leaving out foot `skip`; the Hessian is left zero where it costs extra (discs,
+    /// polygons).
     pub fn gradient_without(&self, q: Twist, skip: Option<usize>) -> Option<Dissipation> {
         self.evaluate_inner(q, skip, false)
     }
@@ -151,6 +152,7 @@ impl Support {
         Some(match self {
             Support::Disc(d) if !hessian => d.evaluate_gradient(q),
             Support::Disc(d) => d.evaluate(q),
+            Support::Polygon(p) if !hessian => p.evaluate_gradient(q),
             Support::Polygon(p) => p.evaluate(q),
             Support::Points(p) => p.evaluate(q, skip),
         })

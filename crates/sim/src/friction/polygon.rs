@@ -70,6 +70,16 @@ impl PolygonSupport {
     }
 
     pub(super) fn evaluate(&self, q: Twist) -> Dissipation {
+        self.evaluate_with::<true>(q)
+    }
+
+    /// `D` and `∇D` by the same operations as [`PolygonSupport::evaluate`], with the Hessian left
+    /// zero in the instantaneous centre's regime (where forming it is a third of the work).
+    pub(super) fn evaluate_gradient(&self, q: Twist) -> Dissipation {
+        self.evaluate_with::<false>(q)
+    }
+
+    fn evaluate_with<const HESSIAN: bool>(&self, q: Twist) -> Dissipation {
         let v = Vec2::new(q.x, q.y);
         let speed = v.norm();
         let omega = q.z;
@@ -78,11 +88,18 @@ impl PolygonSupport {
             return series_dissipation(v, omega, c, dc);
         }
         let c = perp(v) / omega;
-        let (i0, i1, i2) = self.fan_integrals(c);
+        let (i0, i1, i2) = self.fan_integrals::<HESSIAN>(c);
         let sign = omega.signum();
         let inv_area = 1.0 / self.area;
         let grad_v = perp(i1) * (sign * inv_area);
         let grad_w = sign * (i0 + i1.dot(&c)) * inv_area;
+        if !HESSIAN {
+            return Dissipation {
+                value: omega.abs() * i0 * inv_area,
+                gradient: Twist::new(grad_v.x, grad_v.y, grad_w),
+                hessian: nalgebra::Matrix3::zeros(),
+            };
+        }
         // H = (1 / (|omega| A)) M I2 Mᵀ with M = [I; (J c)ᵀ] (3 × 2): see the module docs.
         let jc = perp(c);
         let m = Matrix3x2::new(1.0, 0.0, 0.0, 1.0, jc.x, jc.y);
@@ -95,8 +112,8 @@ impl PolygonSupport {
     /// h = (V_k − c)·n, coordinate s along e, rho = sqrt(h² + s²)) the contributions are
     /// `I0: (h/6)[s rho + h² asinh(s/|h|)]`, `I1: (h/2)[h asinh(s/|h|) n + rho e]` and
     /// `I2: h[(s/rho) n nᵀ − (h/rho)(n eᵀ + e nᵀ) + (asinh(s/|h|) − s/rho) e eᵀ]`, each evaluated
-    /// between the edge's end points in a form free of cancellation.
-    fn fan_integrals(&self, c: Vec2) -> (f64, Vec2, Matrix2<f64>) {
+    /// between the edge's end points in a form free of cancellation. `I2` is left zero unless `WITH_I2`.
+    fn fan_integrals<const WITH_I2: bool>(&self, c: Vec2) -> (f64, Vec2, Matrix2<f64>) {
         let tiny = EDGE_LINE_TOLERANCE * self.radius;
         let mut i0 = 0.0;
         let mut i1 = Vec2::zeros();
@@ -122,7 +139,9 @@ impl PolygonSupport {
             let d_s_rho = (sb - sa) * rb + sa * d_rho; // sb rb − sa ra
             i0 += h / 6.0 * (d_s_rho + h2 * d_asinh);
             i1 += (n * (h * d_asinh) + e * d_rho) * (0.5 * h);
-            i2 += (edge.nn * d_s_over_rho - edge.ne_sym * (h * d_inv_rho) + edge.ee * (d_asinh - d_s_over_rho)) * h;
+            if WITH_I2 {
+                i2 += (edge.nn * d_s_over_rho - edge.ne_sym * (h * d_inv_rho) + edge.ee * (d_asinh - d_s_over_rho)) * h;
+            }
         }
         (i0, i1, i2)
     }

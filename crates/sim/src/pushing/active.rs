@@ -144,7 +144,7 @@ pub(super) fn solve_reduced(p: &Scaled<'_>, mask: u32, start: Twist) -> Option<C
             return None;
         }
         let q = a.try_inverse()? * Twist::new(p.b[idx[0]], p.b[idx[1]], p.b[idx[2]]);
-        let (value, gradient, _) = p.evaluate(q)?;
+        let (value, gradient) = p.value_gradient(q)?;
         Minimiser { q, value, gradient }
     } else {
         // Project the start onto the affine set, then Newton in its null space.

@@ -191,8 +191,23 @@ impl Scaled<'_> {
         let d = self.support.evaluate_world(self.theta, self.unscale(q))?;
         let l = self.length;
         let g = Twist::new(d.gradient.x, d.gradient.y, d.gradient.z / l);
-        let w = Matrix3::from_diagonal(&Twist::new(1.0, 1.0, 1.0 / l));
-        Some((d.value, g, w * d.hessian * w))
+        // W H W with W = diag(1, 1, 1/L), entry by entry: (W_ii H_ij) W_jj, as the full products
+        // compute it less their exact zeros.
+        let w = [1.0, 1.0, 1.0 / l];
+        let h = Matrix3::from_fn(|i, j| w[i] * d.hessian[(i, j)] * w[j]);
+        Some((d.value, g, h))
+    }
+
+    /// `(D, ∇D)` in scaled coordinates, the same numbers as [`Scaled::evaluate`] without the Hessian;
+    /// `None` at `q = 0`.
+    fn value_gradient(&self, q: Twist) -> Option<(f64, Twist)> {
+        if let Support::Disc(_) = self.support {
+            // A disc's gradient-only path takes D by Euler's relation, not by the same operations.
+            return self.evaluate(q).map(|(value, g, _)| (value, g));
+        }
+        self.evaluations.set(self.evaluations.get() + 1);
+        let (value, g) = self.support.value_gradient_world_without(self.theta, self.unscale(q), None)?;
+        Some((value, Twist::new(g.x, g.y, g.z / self.length)))
     }
 
     fn violation(&self, q: Twist, j: usize) -> f64 {
