@@ -266,8 +266,8 @@ impl Solver {
             scaled.rows[i] = Twist::new(c.a.x, c.a.y, z);
             scaled.b[i] = c.b;
         }
-        let (euclid_q, euclid_mask, lambda) = min_norm_point(&scaled, self.warm_mask).ok_or(Squeezed)?;
         if rotation_free {
+            let (euclid_q, euclid_mask, lambda) = min_norm_point(&scaled, self.warm_mask).ok_or(Squeezed)?;
             // min |v| has the same minimiser as min |v|²/2; its multipliers scale by 1/|v|.
             let speed = euclid_q.norm();
             for (force, l) in solution.forces.iter_mut().zip(&lambda).take(m) {
@@ -281,7 +281,16 @@ impl Solver {
             self.warm_twist = Some(euclid_q);
             return Ok(solution);
         }
-        let start = self.warm_twist.unwrap_or(euclid_q);
+        // The Euclidean minimum-norm point (the start without a warm one, and the second active set
+        // tried) is formed only when it is needed: a warm start's active set usually holds again.
+        // When it is infeasible the constraints admit no motion.
+        let warm_mask = self.warm_mask;
+        let euclid = std::cell::OnceCell::new();
+        let euclid_of = || *euclid.get_or_init(|| min_norm_point(&scaled, warm_mask).map(|(q, mask, _)| (q, mask)));
+        let start = match self.warm_twist {
+            Some(q) => q,
+            None => euclid_of().ok_or(Squeezed)?.0,
+        };
         let mut best: Option<(f64, Candidate)> = None;
         // A candidate is either the minimiser of D on an active set (smooth at the optimum) or, on a
         // point support, a pivot about one foot (the optimum at that foot's kink).
@@ -306,10 +315,15 @@ impl Solver {
         if let Some(k) = warm_pivot {
             found = try_candidate(Kind::Pivot(k), self);
         }
-        for mask in [self.warm_mask, euclid_mask] {
-            if mask != 0 && mask < (1 << m) && found.is_none() {
-                found = try_candidate(Kind::Smooth(mask), self);
-            }
+        if warm_mask != 0 && warm_mask < (1 << m) && found.is_none() {
+            found = try_candidate(Kind::Smooth(warm_mask), self);
+        }
+        let euclid_mask = match found {
+            Some(_) => 0,
+            None => euclid_of().ok_or(Squeezed)?.1,
+        };
+        if euclid_mask != 0 && euclid_mask < (1 << m) && found.is_none() {
+            found = try_candidate(Kind::Smooth(euclid_mask), self);
         }
         if found.is_none() {
             'sizes: for size in 1..=3u32 {
