@@ -90,6 +90,10 @@ impl PhaseMemo {
     /// in full and becomes the anchor.
     #[inline]
     pub(super) fn at(&self, motion: &Motion, t: f64) -> (f64, f64) {
+        if let Motion::Linear(_) = motion {
+            // A linear hand does not turn: its phase is the identity at every instant.
+            return (0.0, 1.0);
+        }
         let (last_bits, ls, lc) = self.last.get();
         if last_bits == t.to_bits() {
             return (ls, lc);
