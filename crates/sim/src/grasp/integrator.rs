@@ -432,12 +432,17 @@ impl<'a> Integrator<'a> {
         let contacts = &self.scratch.contacts;
         let pushing_fingers = self.pushing_fingers;
         let cof = Vec2::new(y.x, y.y);
-        let mut rows: Vec<(Vector3<f64>, f64)> = Vec::new();
+        let mut kept = [(Vector3::zeros(), 0.0); 3];
+        let mut k = 0;
         let mut worst: f64 = 0.0;
         // At most three rows are kept: on a polygon, where a finger at a corner brings two contacts
         // and more than three can be active, the deepest overlaps are taken first, so that none is
         // left in the object.
-        let mut order: Vec<usize> = (0..contacts.len()).collect();
+        let mut order = [0usize; MAX_CONTACTS];
+        let order = &mut order[..contacts.len()];
+        for (i, o) in order.iter_mut().enumerate() {
+            *o = i;
+        }
         if self.polygon() {
             order.sort_by(|&a, &b| contacts[a].gap.total_cmp(&contacts[b].gap));
         }
@@ -448,16 +453,17 @@ impl<'a> Integrator<'a> {
                 // A normal through the centre of friction cannot turn the object (see `pushing`).
                 let arm = if w[2].abs() <= ROTATION_FREE_TOLERANCE * self.length { 0.0 } else { w[2] };
                 let row = Vector3::new(w[0], w[1], arm / self.length);
-                if rows.len() < 3 && rows.iter().all(|(r, _)| r.normalize().dot(&row.normalize()).abs() < 1.0 - 1e-9) {
-                    rows.push((row, -c.gap));
+                if k < 3 && kept[..k].iter().all(|(r, _)| r.normalize().dot(&row.normalize()).abs() < 1.0 - 1e-9) {
+                    kept[k] = (row, -c.gap);
+                    k += 1;
                     worst = worst.max(c.gap.abs());
                 }
             }
         }
+        let rows = &kept[..k];
         if rows.is_empty() || worst <= self.tol {
             return false;
         }
-        let k = rows.len();
         let mut g = Matrix3::identity();
         for a in 0..k {
             for b in 0..k {
