@@ -117,7 +117,20 @@ impl EdgeSet {
 /// The polygon edges whose gap to the finger is within `slack` of its smallest gap (empty for a disc):
 /// the features a finger in contact currently touches.
 pub fn touched_edges(shape: &Shape, pose: &Pose, finger_world: Vec2, finger_radius: f64, slack: f64) -> EdgeSet {
+    touched_edges_and_other_gap(shape, pose, finger_world, finger_radius, slack).0
+}
+
+/// [`touched_edges`] with the [`gap_to_other_edges`] of the edges it found, from one measurement of
+/// each edge: the same numbers as the two calls.
+pub fn touched_edges_and_other_gap(
+    shape: &Shape,
+    pose: &Pose,
+    finger_world: Vec2,
+    finger_radius: f64,
+    slack: f64,
+) -> (EdgeSet, f64) {
     let mut set = EdgeSet::default();
+    let mut other = f64::INFINITY;
     if let Shape::Polygon(polygon) = shape {
         let p = pose.inverse_transform_point(finger_world);
         let edges = polygon.edges();
@@ -136,10 +149,12 @@ pub fn touched_edges(shape: &Shape, pose: &Pose, finger_world: Vec2, finger_radi
         for (i, d) in dists.iter().enumerate() {
             if d - finger_radius <= (min - finger_radius).max(0.0) + slack {
                 set.insert(i);
+            } else {
+                other = other.min(d - finger_radius);
             }
         }
     }
-    set
+    (set, other)
 }
 
 /// The smallest gap between a finger outside the object and the polygon edges not in `touched`

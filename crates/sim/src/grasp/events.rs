@@ -24,7 +24,7 @@ impl Integrator<'_> {
         let shape = &self.s.object.shape;
         let r_f = self.s.finger_radius;
         let out_of_contact = (0..self.fingers()).filter(|j| self.mode & (1 << j) == 0);
-        self.first_crossing(out_of_contact, skip, (y0, f0, y1, f1), t, h, |j, (tt, pose, phase)| {
+        self.first_crossing(out_of_contact, skip, (y0, f0, y1, f1), t, h, None, |j, (tt, pose, phase)| {
             finger_gap(shape, pose, self.s.motion.finger_at_phase(j, *tt, *phase).0, r_f)
         })
     }
@@ -51,12 +51,16 @@ impl Integrator<'_> {
             return None;
         }
         let in_contact = (0..self.fingers()).filter(|j| self.mode & (1 << j) != 0);
-        let touched: [EdgeSet; MAX_FINGERS] = std::array::from_fn(|j| {
-            if j < self.fingers() && self.mode & (1 << j) != 0 { self.touched_at(j, y0, t) } else { EdgeSet::default() }
-        });
         let shape = &self.s.object.shape;
         let r_f = self.s.finger_radius;
-        self.first_crossing(in_contact, skip, (y0, f0, y1, f1), t, h, |j, (tt, pose, phase)| {
+        // Each finger's touched edges and its gap to the others at the step's start, together.
+        let mut touched = [EdgeSet::default(); MAX_FINGERS];
+        let mut start_gaps = [f64::INFINITY; MAX_FINGERS];
+        let pose0 = self.pose_of(y0);
+        for j in in_contact.clone() {
+            (touched[j], start_gaps[j]) = touched_edges_and_other_gap(shape, &pose0, self.finger(j, t).0, r_f, self.reach);
+        }
+        self.first_crossing(in_contact, skip, (y0, f0, y1, f1), t, h, Some(&start_gaps), |j, (tt, pose, phase)| {
             gap_to_other_edges(shape, pose, self.s.motion.finger_at_phase(j, *tt, *phase).0, r_f, &touched[j])
         })
     }
@@ -72,7 +76,8 @@ impl Integrator<'_> {
     }
 
     /// The earliest crossing below `−reach` of `gap(j, instant)` within the step, over `fingers` (less
-    /// those in `skip`), as `(tau, finger)`: a finger that cannot cover its gap within the step needs no
+    /// those in `skip`), as `(tau, finger)`, with each finger's gap at the step's start taken from
+    /// `start_gaps` when given (as `gap` gives it there): a finger that cannot cover its gap within the step needs no
     /// look; one that can is sampled at `ONSET_SAMPLES` points of the step's cubic Hermite dense output
     /// (the last the step's end, taken from the step itself), so that a brief graze past a corner is
     /// seen, and the first sign change is located by the Illinois method. Ties go to the lower finger.
@@ -83,6 +88,7 @@ impl Integrator<'_> {
         (y0, f0, y1, f1): (&State, &Twist, &State, &Twist),
         t: f64,
         h: f64,
+        start_gaps: Option<&[f64; MAX_FINGERS]>,
         gap: impl Fn(usize, &Instant) -> f64,
     ) -> Option<(f64, usize)> {
         let penetration = self.reach;
@@ -93,7 +99,7 @@ impl Integrator<'_> {
         let mut samples: Option<[Instant; ONSET_SAMPLES]> = None;
         let at = |tau: f64, y: &State| (t + tau, self.pose_of(y), self.model.phase_at(t + tau));
         for j in fingers.filter(|j| skip & (1 << j) == 0) {
-            let g0 = gap(j, &at(0.0, y0));
+            let g0 = start_gaps.map_or_else(|| gap(j, &at(0.0, y0)), |gaps| gaps[j]);
             if g0 > reach_speed * h {
                 continue;
             }

@@ -76,6 +76,7 @@ pub use types::*;
 
 use crate::contact::{
     Contact, EdgeSet, Reach, finger_contacts, finger_gap, free_flight, gap_to_other_edges, touched_edges,
+    touched_edges_and_other_gap,
 };
 use crate::friction::Support;
 use crate::frictional::{Blocked, ContactMode, FingerContact, FrictionalSolution, FrictionalSolver};
