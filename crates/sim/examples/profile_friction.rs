@@ -1,5 +1,5 @@
 //! Runs one benchmark scenario N times (for instruction counts under callgrind).
-//! `cargo run --release -p grasplab-sim --example profile_friction -- <fig4|fig7> <mu> <n>`
+//! `cargo run --release -p grasplab-sim --example profile_friction -- <fig4|fig7|fig11|table1a> <mu> <n>`
 use grasplab_sim::geometry::Pose;
 use grasplab_sim::grasp::{FingerFriction, Object, Scenario, simulate};
 use grasplab_sim::motion::{Chuck, Motion};
@@ -38,6 +38,33 @@ fn main() {
         #[allow(clippy::print_stdout)]
         {
             println!("{counts:?} digest={digest:?}");
+        }
+        return;
+    }
+    if args[1] == "fig11" {
+        // A coarse sample of the Fig. 11 lattice (every 5th x and y, every 5th angle), as the region
+        // runs it: the outcome only.
+        let mut s = fig7();
+        if mu > 0.0 {
+            s.finger_friction = FingerFriction::uniform(mu);
+        }
+        let params = grasplab_sim::grasp::Params::outcome_only();
+        let mut counts = std::collections::BTreeMap::new();
+        for _ in 0..n {
+            counts.clear();
+            for i in 0..11 {
+                for j in 0..6 {
+                    for k in 0..11 {
+                        let pose = Pose::new(-0.025 + 0.005 * i as f64, -0.012 + 0.005 * j as f64, (-25.0 + 5.0 * k as f64).to_radians());
+                        let r = grasplab_sim::grasp::simulate_at_with(std::hint::black_box(&s), &params, pose);
+                        *counts.entry(format!("{:?}", r.outcome)).or_insert(0) += 1;
+                    }
+                }
+            }
+        }
+        #[allow(clippy::print_stdout)]
+        {
+            println!("{counts:?}");
         }
         return;
     }

@@ -153,15 +153,18 @@ impl PolygonSupport {
         let (cs, sn) = (v_hat.x, v_hat.y);
         // u = x cs + y sn, w = −x sn + y cs; ∫ u^i w^j dA from the monomial moments.
         let mom = |i: usize, j: usize| -> f64 {
-            let mut poly = vec![1.0]; // coefficients of x^(d−k) y^k
+            // Coefficients of x^(d−k) y^k, degree d = i + j <= 4.
+            let mut poly = [0.0; 5];
+            poly[0] = 1.0;
+            let mut len = 1;
             for _ in 0..i {
-                poly = multiply_linear(&poly, cs, sn);
+                len = multiply_linear(&mut poly, len, cs, sn);
             }
             for _ in 0..j {
-                poly = multiply_linear(&poly, -sn, cs);
+                len = multiply_linear(&mut poly, len, -sn, cs);
             }
             let order = i + j;
-            poly.iter().enumerate().map(|(k, coef)| coef * self.moments[order - 2][order - k]).sum()
+            poly[..len].iter().enumerate().map(|(k, coef)| coef * self.moments[order - 2][order - k]).sum()
         };
         let inv_area = 1.0 / self.area;
         let (u2, uw) = (mom(2, 0), mom(1, 1));
@@ -192,14 +195,16 @@ fn asinh(x: f64) -> f64 {
     y.copysign(x)
 }
 
-/// Multiplies the homogeneous polynomial `poly` (coefficient k of x^(d−k) y^k) by `a x + b y`.
-fn multiply_linear(poly: &[f64], a: f64, b: f64) -> Vec<f64> {
-    let mut out = vec![0.0; poly.len() + 1];
-    for (k, p) in poly.iter().enumerate() {
+/// Multiplies the homogeneous polynomial held in `poly[..len]` (coefficient k of x^(d−k) y^k) by
+/// `a x + b y` in place; returns the new length.
+fn multiply_linear(poly: &mut [f64; 5], len: usize, a: f64, b: f64) -> usize {
+    let mut out = [0.0; 5];
+    for (k, p) in poly[..len].iter().enumerate() {
         out[k] += a * p;
         out[k + 1] += b * p;
     }
-    out
+    *poly = out;
+    len + 1
 }
 
 #[cfg(test)]
