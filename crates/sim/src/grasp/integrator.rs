@@ -141,6 +141,9 @@ impl<'a> Integrator<'a> {
             let mut located = 0u32;
             let mut refinements = 0;
             let mut rejected = false;
+            // On a polygon the accepted step's end is projected and its contact set found inside the
+            // loop; the step's close needs the same at the same instant and keeps them.
+            let mut settled: Option<Settled> = None;
             let step = loop {
                 if h_try < min_step {
                     break None;
@@ -210,8 +213,18 @@ impl<'a> Integrator<'a> {
                             // shorter steps approach the instant it blocks. Nor may it push a finger
                             // that was clear into the object (closing a finger's gaps at a notch's
                             // corner is ill-conditioned: a drift of 1e-8 m moved the pose by 6e-6 m):
-                            // every finger is checked, in the contact set or not.
-                            let overlap = (0..self.fingers()).any(|j| self.gap(j, &projected, t + h_try) < -self.reach);
+                            // every finger is checked, in the contact set or not. The same gaps give
+                            // the contact set of the projected pose (as `mode_at` finds it).
+                            let mut overlap = false;
+                            let mut mode_after = 0;
+                            for j in 0..self.fingers() {
+                                let gap = self.gap(j, &projected, t + h_try);
+                                overlap |= gap < -self.reach;
+                                if gap <= self.reach {
+                                    mode_after |= 1 << j;
+                                }
+                            }
+                            settled = Some(Settled { t: t + h_try, projected, moved, mode: mode_after });
                             if overlap
                                 || moved && self.displacement(&y5, &projected) > self.slide() * MAX_PROJECTION_FRACTION
                             {
@@ -254,9 +267,19 @@ impl<'a> Integrator<'a> {
             // Every finger now within reach (or just located) is in contact: close their gaps, then
             // settle the contact set on the projected pose.
             let event_mask = event.map_or(0, |j| 1 << j);
-            let within = self.mode | self.mode_at(&y, t) | event_mask;
-            let projected = self.project(&mut y, t, within, event);
-            let mode = self.mode_at(&y, t) | event_mask;
+            let (projected, mode) = match settled {
+                // The loop projected this very state at this very instant (a step's end that was
+                // not moved onto the end of the motion).
+                Some(done) if done.t.to_bits() == t.to_bits() => {
+                    y = done.projected;
+                    (done.moved, done.mode | event_mask)
+                }
+                _ => {
+                    let within = self.mode | self.mode_at(&y, t) | event_mask;
+                    let projected = self.project(&mut y, t, within, event);
+                    (projected, self.mode_at(&y, t) | event_mask)
+                }
+            };
             k1 = if projected || mode != self.mode { None } else { Some(f7) };
             let previous_mode = self.mode;
             self.mode = mode;
@@ -536,4 +559,14 @@ pub(super) fn dp5(
     let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
     let err = e.x.abs().max(e.y.abs()).max(e.z.abs() * length) / tol;
     Ok((y5, err, k7))
+}
+
+/// A polygon step's end as the step loop settled it: the instant, the pose projected onto the
+/// contacts, whether the projection moved it, and the fingers within reach there.
+#[derive(Clone, Copy)]
+struct Settled {
+    t: f64,
+    projected: State,
+    moved: bool,
+    mode: u32,
 }
