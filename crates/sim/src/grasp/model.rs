@@ -90,10 +90,6 @@ impl PhaseMemo {
     /// in full and becomes the anchor.
     #[inline]
     pub(super) fn at(&self, motion: &Motion, t: f64) -> (f64, f64) {
-        if let Motion::Linear(_) = motion {
-            // A linear hand does not turn: its phase is the identity at every instant.
-            return (0.0, 1.0);
-        }
         let (last_bits, ls, lc) = self.last.get();
         if last_bits == t.to_bits() {
             return (ls, lc);
@@ -168,6 +164,11 @@ impl<'a> ContactModel<'a> {
 
     /// The hand's phase at `t` (see [`PhaseMemo::at`]).
     pub(super) fn phase_at(&self, t: f64) -> (f64, f64) {
+        if let Motion::Linear(_) = self.s.motion {
+            // A linear hand does not turn: its phase is the identity at every instant, as the memo's
+            // rotation by a zero angle would give it.
+            return (0.0, 1.0);
+        }
         self.phase.at(&self.s.motion, t)
     }
 
