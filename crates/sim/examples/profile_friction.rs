@@ -55,7 +55,11 @@ fn main() {
             for i in 0..11 {
                 for j in 0..6 {
                     for k in 0..11 {
-                        let pose = Pose::new(-0.025 + 0.005 * i as f64, -0.012 + 0.005 * j as f64, (-25.0 + 5.0 * k as f64).to_radians());
+                        let pose = Pose::new(
+                            -0.025 + 0.005 * i as f64,
+                            -0.012 + 0.005 * j as f64,
+                            (-25.0 + 5.0 * k as f64).to_radians(),
+                        );
                         let r = grasplab_sim::grasp::simulate_at_with(std::hint::black_box(&s), &params, pose);
                         *counts.entry(format!("{:?}", r.outcome)).or_insert(0) += 1;
                     }

@@ -58,7 +58,8 @@ impl Integrator<'_> {
         let mut start_gaps = [f64::INFINITY; MAX_FINGERS];
         let pose0 = self.pose_of(y0);
         for j in in_contact.clone() {
-            (touched[j], start_gaps[j]) = touched_edges_and_other_gap(shape, &pose0, self.finger(j, t).0, r_f, self.reach);
+            (touched[j], start_gaps[j]) =
+                touched_edges_and_other_gap(shape, &pose0, self.finger(j, t).0, r_f, self.reach);
         }
         self.first_crossing(in_contact, skip, (y0, f0, y1, f1), t, h, Some(&start_gaps), |j, (tt, pose, phase)| {
             gap_to_other_edges(shape, pose, self.s.motion.finger_at_phase(j, *tt, *phase).0, r_f, &touched[j])
