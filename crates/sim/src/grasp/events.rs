@@ -82,6 +82,7 @@ impl Integrator<'_> {
     /// look; one that can is sampled at `ONSET_SAMPLES` points of the step's cubic Hermite dense output
     /// (the last the step's end, taken from the step itself), so that a brief graze past a corner is
     /// seen, and the first sign change is located by the Illinois method. Ties go to the lower finger.
+    #[allow(clippy::too_many_arguments)]
     fn first_crossing(
         &self,
         fingers: impl Iterator<Item = usize>,
