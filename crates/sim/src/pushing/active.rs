@@ -202,16 +202,45 @@ pub(super) fn solve_reduced(p: &Scaled<'_>, mask: u32, start: Twist) -> Option<C
 /// The start moves the foot by the fraction `(|p| − w) / |p|` of the twist's size along it.
 pub(super) fn off_kink(p: &Scaled<'_>, k: usize) -> Option<(u32, Twist)> {
     let c = solve_pivot(p, k)?;
-    let weight = p.support.feet()[k].1;
     if c.mask.count_ones() != 1 || c.kkt_violation <= 0.0 {
         return None;
     }
     let i = c.mask.trailing_zeros() as usize;
+    kink_start(p, k, i, c.q, c.forces[i]).map(|from| (c.mask, from))
+}
+
+/// [`off_kink`] on constraint `i`'s plane alone, whatever the other constraints say of the pivot: the
+/// twist turning about foot `k` that holds constraint `i`, with the force `f_i` that balances the
+/// moment about the foot. Damped Newton on that plane can stop at foot `k`'s kink when the smooth
+/// optimum lies just off it and the pivot itself violates another constraint (so that [`off_kink`]
+/// has no pivot to start from): this start is on the optimum's side of the kink.
+pub(super) fn off_kink_on(p: &Scaled<'_>, k: usize, i: usize) -> Option<Twist> {
+    let (foot, _) = p.support.feet()[k];
+    let d = crate::geometry::rotation(p.theta) * foot / p.length;
+    let c = Twist::new(d.y, -d.x, 1.0);
+    let alpha = p.rows[i].dot(&c);
+    if alpha == 0.0 || p.b[i] <= 0.0 {
+        return None;
+    }
+    let q = c * (p.b[i] / alpha);
+    let dis = p.support.gradient_world_without(p.theta, p.unscale(q), Some(k))?;
+    let g = Twist::new(dis.gradient.x, dis.gradient.y, dis.gradient.z / p.length);
+    let f = g.dot(&c) / alpha;
+    if f < 0.0 {
+        return None;
+    }
+    kink_start(p, k, i, q, f)
+}
+
+/// The start next to foot `k`'s kink from the pivot `q` about it that holds constraint `i` with force
+/// `f_i` (see [`off_kink`]), or `None` when the foot's weight can hold the pivot.
+fn kink_start(p: &Scaled<'_>, k: usize, i: usize, q: Twist, f_i: f64) -> Option<Twist> {
+    let weight = p.support.feet()[k].1;
     let g = {
-        let dis = p.support.gradient_world_without(p.theta, p.unscale(c.q), Some(k))?;
+        let dis = p.support.gradient_world_without(p.theta, p.unscale(q), Some(k))?;
         Twist::new(dis.gradient.x, dis.gradient.y, dis.gradient.z / p.length)
     };
-    let force = (p.rows[i] * c.forces[i] - g).xy();
+    let force = (p.rows[i] * f_i - g).xy();
     if force.norm() <= weight {
         return None;
     }
@@ -223,9 +252,9 @@ pub(super) fn off_kink(p: &Scaled<'_>, k: usize) -> Option<(u32, Twist)> {
     ]);
     let dir = force.normalize();
     let e = m.try_inverse()? * Twist::new(0.0, dir.x, dir.y);
-    let size = c.q.norm() * (force.norm() - weight) / force.norm();
+    let size = q.norm() * (force.norm() - weight) / force.norm();
     // B e = the unit direction: the foot's velocity becomes `size` along it.
-    Some((c.mask, c.q + e * size))
+    Some(q + e * size)
 }
 
 /// The candidate that foot `k` of a point support stands still: the object turns about the foot,

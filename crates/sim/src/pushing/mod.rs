@@ -356,6 +356,20 @@ impl Solver {
                 }
             }
         }
+        if found.is_none() {
+            // Newton on one constraint's plane can stall at a foot's kink whose pivot another
+            // constraint rules out, so that no pivot gave it a start off the kink: start it there.
+            'kinks: for k in 0..feet {
+                for i in 0..m {
+                    if let Some(from) = off_kink_on(&scaled, k, i) {
+                        if let Some(c) = try_candidate(Kind::SmoothFrom(1 << i, from), self) {
+                            found = Some(c);
+                            break 'kinks;
+                        }
+                    }
+                }
+            }
+        }
         self.dissipation_evaluations += scaled.evaluations.get();
         // Rounding can leave every candidate a hair outside the tolerances: take the closest one.
         let candidate = found.or_else(|| best.map(|(_, c)| c)).ok_or(Squeezed)?;
