@@ -147,10 +147,14 @@ proptest! {
         let cs: Vec<Constraint> = pushes.iter().map(|&(a, vx, vy)| disc_contact(a, Vec2::new(vx, vy), cof)).collect();
         let ours = Solver::new().solve(&cs, &support, theta);
         let world = world_feet(&support, theta);
-        let reference = clarabel_feet(&cs, &world);
+        // clarabel's tolerances are absolute: at pushing speeds of 1e-7 m/s its optimum broke a
+        // constraint by 5e-7 of its speed and so undercut the exact one. D and the optimum are
+        // positively homogeneous in the speeds, so it solves the problem at unit speed, scaled back.
+        let push = cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
+        let unit: Vec<Constraint> = cs.iter().map(|c| Constraint { a: c.a, b: c.b / push.max(f64::MIN_POSITIVE) }).collect();
+        let reference = clarabel_feet(&unit, &world).map(|(q, d)| (q * push, d * push));
         // Two nearly opposite pushes leave a sliver of feasible twists far from the origin: past
         // ILL_POSED times the pushing speed, neither solver's verdict on feasibility is sharp.
-        let push = cs.iter().map(|c| c.b.abs()).fold(0.0, f64::max);
         let fast = |q: Twist| q.xy().norm() + q.z.abs() * support.radius() > ILL_POSED * push;
         prop_assume!(!ours.as_ref().is_ok_and(|s| fast(s.twist)) && !reference.is_some_and(|(q, _)| fast(q)));
         match (ours, reference) {
