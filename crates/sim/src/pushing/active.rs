@@ -206,7 +206,8 @@ pub(super) fn off_kink(p: &Scaled<'_>, k: usize) -> Option<(u32, Twist)> {
         return None;
     }
     let i = c.mask.trailing_zeros() as usize;
-    kink_start(p, k, i, c.q, c.forces[i]).map(|from| (c.mask, from))
+    let g = gradient_without_foot(p, c.q, k)?;
+    kink_start(p, k, i, c.q, c.forces[i], g).map(|from| (c.mask, from))
 }
 
 /// [`off_kink`] on constraint `i`'s plane alone, whatever the other constraints say of the pivot: the
@@ -215,36 +216,43 @@ pub(super) fn off_kink(p: &Scaled<'_>, k: usize) -> Option<(u32, Twist)> {
 /// optimum lies just off it and the pivot itself violates another constraint (so that [`off_kink`]
 /// has no pivot to start from): this start is on the optimum's side of the kink.
 pub(super) fn off_kink_on(p: &Scaled<'_>, k: usize, i: usize) -> Option<Twist> {
-    let (foot, _) = p.support.feet()[k];
-    let d = crate::geometry::rotation(p.theta) * foot / p.length;
-    let c = Twist::new(d.y, -d.x, 1.0);
+    let (_, c) = pivot_axis(p, k);
     let alpha = p.rows[i].dot(&c);
     if alpha == 0.0 || p.b[i] <= 0.0 {
         return None;
     }
     let q = c * (p.b[i] / alpha);
-    let dis = p.support.gradient_world_without(p.theta, p.unscale(q), Some(k))?;
-    let g = Twist::new(dis.gradient.x, dis.gradient.y, dis.gradient.z / p.length);
+    let g = gradient_without_foot(p, q, k)?;
     let f = g.dot(&c) / alpha;
     if f < 0.0 {
         return None;
     }
-    kink_start(p, k, i, q, f)
+    kink_start(p, k, i, q, f, g)
+}
+
+/// Foot `k` relative to the centre of friction (world frame, divided by the footprint radius) and the
+/// scaled twist `c = [d_y, −d_x, 1]` of a unit turn about it.
+fn pivot_axis(p: &Scaled<'_>, k: usize) -> (crate::geometry::Vec2, Twist) {
+    let d = crate::geometry::rotation(p.theta) * p.support.feet()[k].0 / p.length;
+    (d, Twist::new(d.y, -d.x, 1.0))
+}
+
+/// `∇D` at the scaled twist `q` of every foot but `k` (in scaled coordinates).
+fn gradient_without_foot(p: &Scaled<'_>, q: Twist, k: usize) -> Option<Twist> {
+    let dis = p.support.gradient_world_without(p.theta, p.unscale(q), Some(k))?;
+    Some(Twist::new(dis.gradient.x, dis.gradient.y, dis.gradient.z / p.length))
 }
 
 /// The start next to foot `k`'s kink from the pivot `q` about it that holds constraint `i` with force
-/// `f_i` (see [`off_kink`]), or `None` when the foot's weight can hold the pivot.
-fn kink_start(p: &Scaled<'_>, k: usize, i: usize, q: Twist, f_i: f64) -> Option<Twist> {
+/// `f_i`, where the other feet's gradient is `g` (see [`off_kink`]), or `None` when the foot's weight
+/// can hold the pivot.
+fn kink_start(p: &Scaled<'_>, k: usize, i: usize, q: Twist, f_i: f64, g: Twist) -> Option<Twist> {
     let weight = p.support.feet()[k].1;
-    let g = {
-        let dis = p.support.gradient_world_without(p.theta, p.unscale(q), Some(k))?;
-        Twist::new(dis.gradient.x, dis.gradient.y, dis.gradient.z / p.length)
-    };
     let force = (p.rows[i] * f_i - g).xy();
     if force.norm() <= weight {
         return None;
     }
-    let d = crate::geometry::rotation(p.theta) * p.support.feet()[k].0 / p.length;
+    let (d, _) = pivot_axis(p, k);
     let m = Matrix3::from_rows(&[
         p.rows[i].transpose(),
         Twist::new(1.0, 0.0, -d.y).transpose(),
@@ -265,9 +273,8 @@ fn kink_start(p: &Scaled<'_>, k: usize, i: usize, q: Twist, f_i: f64) -> Option<
 /// the plane `⊥ c`). The best such `f` is found exactly over the held constraints' supports of one to
 /// three (Carathéodory in that plane), so a degenerate corner is not missed.
 pub(super) fn solve_pivot(p: &Scaled<'_>, k: usize) -> Option<Candidate> {
-    let (foot, weight) = p.support.feet()[k];
-    let d = crate::geometry::rotation(p.theta) * foot / p.length;
-    let c = Twist::new(d.y, -d.x, 1.0);
+    let weight = p.support.feet()[k].1;
+    let (_, c) = pivot_axis(p, k);
     let tol = PRIMAL_TOLERANCE * p.b_scale;
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     let mut alpha = [0.0; MAX_CONTACTS];

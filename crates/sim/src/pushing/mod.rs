@@ -318,11 +318,8 @@ impl Solver {
         if warm_mask != 0 && warm_mask < (1 << m) && found.is_none() {
             found = try_candidate(Kind::Smooth(warm_mask), self);
         }
-        let euclid_mask = match found {
-            Some(_) => 0,
-            None => euclid_of().ok_or(Squeezed)?.1,
-        };
-        if euclid_mask != 0 && euclid_mask < (1 << m) && found.is_none() {
+        let euclid_mask = if found.is_some() { 0 } else { euclid_of().ok_or(Squeezed)?.1 };
+        if euclid_mask != 0 && euclid_mask < (1 << m) {
             found = try_candidate(Kind::Smooth(euclid_mask), self);
         }
         if found.is_none() {
