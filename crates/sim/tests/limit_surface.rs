@@ -27,6 +27,22 @@ fn l_shape() -> (Polygon, Support) {
     (p, s)
 }
 
+/// How far two evaluations of a polygon's closed form may differ at `kappa` (module docs of
+/// `friction`): relative in D, and relative to `|∇D|` in the force and in the moment.
+struct ClosedFormSpread {
+    value: f64,
+    force: f64,
+    moment: f64,
+}
+
+fn closed_form_spread(kappa: f64) -> ClosedFormSpread {
+    ClosedFormSpread {
+        value: 2e-17 / kappa.powi(2) + 2e-15 / kappa + 5e-15,
+        force: 2.5e-17 / kappa.powi(2) + 3e-15 / kappa + 5e-15,
+        moment: 4e-19 / kappa.powi(3) + 1.5e-15 / kappa + 5e-15,
+    }
+}
+
 /// The twist (at the centroid) of a unit-rate rotation about `centre` (relative to the centroid).
 fn rotation_about(centre: Vec2, omega: f64) -> Twist {
     // v = −omega J c, so that the velocity vanishes at c (eq. (6)).
@@ -192,7 +208,8 @@ fn the_disc_closed_form_agrees_with_a_fine_regular_polygon() {
 #[test]
 fn the_near_translation_series_and_the_closed_form_agree_at_their_switch() {
     // Below kappa = |omega| r / |v| = 1e-3 the series is used; on both sides of the switch the two
-    // regimes must describe the same smooth function (truncation ~ kappa^5, rounding ~ 1e-16/kappa).
+    // regimes must describe the same smooth function (truncation ~ kappa^5, the closed form's
+    // rounding ~ 1e-17 / kappa² in D).
     let (_, l) = l_shape();
     for support in [rectangle(0.06, 0.02), disc(0.01), l] {
         let r = support.radius();
@@ -231,6 +248,56 @@ fn the_gradient_and_hessian_match_finite_differences() {
     }
 }
 
+#[test]
+fn the_polygon_closed_form_rounds_within_its_stated_bound_as_the_centre_of_rotation_recedes() {
+    // A twist and the same twist scaled, and seen from a turned frame, are the same function: how far
+    // their evaluations part is the closed form's rounding. Its stated bound grows as 1 / kappa²; just
+    // above the switch the worst case comes within 2.5 of it in D and the force and within 4 in the
+    // moment, so the bound is neither broken nor loose.
+    let (_, l) = l_shape();
+    let supports = [rectangle(0.06, 0.02), l];
+    for kappa in [1.0001e-3, 1.7e-3, 3e-3, 1e-2, 2e-2, 3e-2, 0.1, 0.5] {
+        let bound = closed_form_spread(kappa);
+        let mut worst = ClosedFormSpread { value: 0.0, force: 0.0, moment: 0.0 };
+        for support in &supports {
+            let r = support.radius();
+            for direction in 0..3600 {
+                let a = (direction as f64 * 0.1).to_radians();
+                for sense in [1.0, -1.0] {
+                    let v = Vec2::new(a.cos(), a.sin()) * 6e-3;
+                    let q = Twist::new(v.x, v.y, sense * kappa * v.norm() / r);
+                    let d = support.evaluate(q).unwrap();
+                    let scale = |g: Twist| g / d.gradient.norm();
+                    for (i, s) in [0.0137, 3.71].into_iter().enumerate() {
+                        let ds = support.evaluate(q * s).unwrap();
+                        let yaw = [-2.5, 1.2][i];
+                        let v_world = rotation(yaw) * v;
+                        let dw = support.evaluate_world(yaw, Twist::new(v_world.x, v_world.y, q.z)).unwrap();
+                        let g_world = rotation(yaw) * d.gradient.xy();
+                        let turned = Twist::new(g_world.x, g_world.y, d.gradient.z);
+                        for (value, gradient) in
+                            [(ds.value / s, ds.gradient - d.gradient), (dw.value, dw.gradient - turned)]
+                        {
+                            let gradient = scale(gradient);
+                            worst.value = worst.value.max((value - d.value).abs() / d.value);
+                            worst.force = worst.force.max(gradient.xy().norm());
+                            worst.moment = worst.moment.max(gradient.z.abs());
+                        }
+                    }
+                }
+            }
+        }
+        assert!(worst.value <= bound.value, "D at kappa {kappa}: {} > {}", worst.value, bound.value);
+        assert!(worst.force <= bound.force, "force at kappa {kappa}: {} > {}", worst.force, bound.force);
+        assert!(worst.moment <= bound.moment, "moment at kappa {kappa}: {} > {}", worst.moment, bound.moment);
+        if kappa < 2e-3 {
+            assert!(worst.value > bound.value / 2.5, "D at kappa {kappa}: {} << {}", worst.value, bound.value);
+            assert!(worst.force > bound.force / 2.5, "force at kappa {kappa}: {} << {}", worst.force, bound.force);
+            assert!(worst.moment > bound.moment / 4.0, "moment at kappa {kappa}: {} << {}", worst.moment, bound.moment);
+        }
+    }
+}
+
 proptest! {
     #[test]
     fn dissipation_is_positively_homogeneous_and_yaw_invariant(
@@ -242,13 +309,22 @@ proptest! {
             let q = Twist::new(vx, vy, w);
             let d = support.evaluate(q).unwrap();
             let ds = support.evaluate(q * scale).unwrap();
+            let kappa = w.abs() * support.radius() / vx.hypot(vy);
+            // A polygon's closed form parts from itself by its stated rounding, which grows as the
+            // centre of rotation recedes (module docs of `friction`); elsewhere by a few ulps.
+            let closed_form = matches!(support, Support::Polygon(_)) && kappa >= KAPPA_SERIES;
+            let spread = if closed_form {
+                closed_form_spread(kappa)
+            } else {
+                ClosedFormSpread { value: 0.0, force: 0.0, moment: 0.0 }
+            };
             // D(s q) = s D(q); ∇D(s q) = ∇D(q); ∇²D(q) q = 0.
-            prop_assert!((ds.value - scale * d.value).abs() <= 1e-12 * scale * d.value);
-            prop_assert!((ds.gradient - d.gradient).norm() <= 1e-10 * d.gradient.norm());
+            prop_assert!((ds.value - scale * d.value).abs() <= 1e-12f64.max(spread.value) * scale * d.value);
+            let homogeneity = 1e-10f64.max(spread.force + spread.moment);
+            prop_assert!((ds.gradient - d.gradient).norm() <= homogeneity * d.gradient.norm());
             // The polygon Hessian is closed-form outside the near-translation series (where it is only
             // steered to O(kappa)); the disc's is by differences of its exact gradient.
-            let kappa = w.abs() * support.radius() / vx.hypot(vy);
-            if matches!(support, Support::Polygon(_)) && kappa >= KAPPA_SERIES {
+            if closed_form {
                 prop_assert!((d.hessian * q).norm() <= 1e-9 * d.hessian.norm() * q.norm());
             }
             // Euler: q · ∇D(q) = D(q) (power of the friction wrench).
@@ -256,11 +332,11 @@ proptest! {
             // Yaw invariance: rotating the body rotates the world twist and wrench with it.
             let v_world = rotation(yaw) * Vec2::new(vx, vy);
             let dw = support.evaluate_world(yaw, Twist::new(v_world.x, v_world.y, w)).unwrap();
-            prop_assert!((dw.value - d.value).abs() <= 1e-12 * d.value, "{} vs {}", dw.value, d.value);
+            prop_assert!((dw.value - d.value).abs() <= 1e-12f64.max(spread.value) * d.value, "{} vs {}", dw.value, d.value);
             let g_world = rotation(yaw) * d.gradient.xy();
-            prop_assert!((dw.gradient.xy() - g_world).norm() <= 1e-12 * d.gradient.norm());
-            // The closed form rounds to ~1e-16 / kappa relative (module docs of `friction`): 2e-12 was seen.
-            prop_assert!((dw.gradient.z - d.gradient.z).abs() <= 1e-11 * d.gradient.norm());
+            prop_assert!((dw.gradient.xy() - g_world).norm() <= 1e-12f64.max(spread.force) * d.gradient.norm());
+            // The moment cancels once more than the force (`I0 + I1 · c`), hence its wider tolerance.
+            prop_assert!((dw.gradient.z - d.gradient.z).abs() <= 1e-11f64.max(spread.moment) * d.gradient.norm());
         }
     }
 }

@@ -9,17 +9,30 @@
 //! friction wrench of eqs. (5) and (8) is exactly `−∇D(q)`: the pushing problem is the convex
 //! programme "minimise D subject to the contact constraints" (see [`crate::pushing`]).
 //!
-//! Two regimes keep every formula free of cancellation:
+//! Two regimes keep the cancellation in every formula bounded:
 //! - rotation about an instantaneous centre `c = J v / omega` (`kappa = |omega| r / |v| >= KAPPA_SERIES`):
 //!   polygon integrals as sums over edges of closed-form fan-triangle integrals; disc integrals through
 //!   complete elliptic integrals (by the arithmetic-geometric mean);
 //! - near-translation (`kappa < KAPPA_SERIES`, including `omega = 0`): the Taylor series of
 //!   `||v + omega J xi||` in `s = omega / |v|` through fourth order, whose terms are area moments.
-//!   At the switch a polygon's two regimes agree to about 1e-13 relative (the truncation error
-//!   ~ kappa^5 and the closed form's rounding ~ 1e-16 / kappa). The disc's closed form cancels more:
-//!   its gradient is within about 2e-14 + 5e-16 / kappa² of 50-digit values, so up to about 1e-10
-//!   relative just above the switch (`tests/limit_surface.rs`); a higher-order series or a later
-//!   switch for discs would balance the two errors near 1e-11.
+//!   The series' truncation error is ~ kappa^5.
+//!
+//! The polygon's closed form rounds worse as the centre recedes (`|c| = r / kappa`): the fan terms of
+//! the edges facing `c` and facing away grow faster than `|c|` and cancel down to a result of order
+//! `|c|`, and the moment cancels once more (`I0 + I1 · c`). The rounding left over was measured to
+//! grow as 1 / kappa² below kappa = 0.01 (1 / kappa³ for the moment), and as the 1 / kappa of a
+//! single cancellation above it. From the switch to kappa = 1, two evaluations of the same function
+//! (a twist and the same twist scaled, or seen from a turned frame) differ by up to about
+//! `2e-17 / kappa² + 2e-15 / kappa` relative in D, `2.5e-17 / kappa² + 3e-15 / kappa` of `|∇D|` in
+//! the force `∇_v D`, and `4e-19 / kappa³ + 1.5e-15 / kappa` of `|∇D|` in the moment `∂D/∂omega`,
+//! each plus 5e-15; just above the switch that is 1.4e-11, 2.1e-11 and 2.2e-10. These are the worst
+//! seen over 36,000 directions of `v` (4,000,000 for D at the switch), both senses of `omega` and
+//! several scales and frames, for the 0.06 × 0.02 m rectangle and a 0.02 m L; `tests/limit_surface.rs`
+//! holds the closed form to them. A later switch would trade this rounding for the series' truncation.
+//!
+//! The disc's closed form cancels differently: its gradient is within about 2e-14 + 5e-16 / kappa²
+//! of 50-digit values, up to about 1e-10 relative just above the switch; a higher-order series or a
+//! later switch for discs would balance its two errors near 1e-11.
 
 use crate::elliptic;
 use crate::geometry::{Twist, Vec2, cross, perp, rotation};
