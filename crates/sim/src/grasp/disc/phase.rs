@@ -41,14 +41,15 @@ impl DiscRun<'_> {
         let rate = self.motion.angular_rate();
         let delta = ts.map(|t| rate * (t - anchor));
         // `phase_at` moves the anchor for any instant but the anchor's own that is not within the
-        // small angle (a NaN angle included).
-        if ts.iter().zip(&delta).any(|(t, d)| t.to_bits() != bits && (d.is_nan() || d.abs() > SMALL_PHASE)) {
+        // small angle (a NaN angle included, which no comparison holds for). Every instant is tested
+        // (the instants of a step almost never fail, so stopping at the first would save nothing).
+        let far =
+            ts.iter().zip(&delta).fold(false, |far, (t, d)| far | (t.to_bits() != bits && !(d.abs() <= SMALL_PHASE)));
+        if far {
             return None;
         }
         // `small_sin_cos` of every angle, the series side by side.
-        let mut angles = [0.0; SERIES_LANES];
-        angles[..N].copy_from_slice(&delta);
-        let series = small_sin_cos_lanes(&angles);
+        let series = small_sin_cos_lanes(&delta);
         // (A plain loop: the compiler keeps the closure of `array::from_fn` out of line.)
         let mut out = [(s, c); N];
         for (i, p) in out.iter_mut().enumerate() {
@@ -68,20 +69,21 @@ impl DiscRun<'_> {
 const SERIES_LANES: usize = ONSET_SAMPLES;
 
 /// The model's `small_sin_cos` of each angle, by the same operations on the same coefficients, the
-/// series side by side. Out of line, on a fixed number of lanes, so that the compiler pairs the series
-/// in vector registers wherever it is called (inlined into a Dormand–Prince step, it computed five
-/// one by one at twice the instructions each).
+/// series side by side. Out of line, one copy per lane count (a step's five stages, its eight onset
+/// samples), so that the compiler pairs the series in vector registers wherever it is called
+/// (inlined into a Dormand–Prince step, it computed five one by one at twice the instructions each)
+/// and computes no lane nobody reads.
 #[inline(never)]
-fn small_sin_cos_lanes(d: &[f64; SERIES_LANES]) -> [Phase; SERIES_LANES] {
+fn small_sin_cos_lanes<const N: usize>(d: &[f64; N]) -> [Phase; N] {
     let d2 = d.map(|d| d * d);
-    let (mut sn, mut cs) = ([1.0; SERIES_LANES], [1.0; SERIES_LANES]);
+    let (mut sn, mut cs) = ([1.0; N], [1.0; N]);
     for k in (0..8).rev() {
-        for i in 0..SERIES_LANES {
+        for i in 0..N {
             sn[i] = 1.0 - d2[i] * SMALL_SIN[k] * sn[i];
             cs[i] = 1.0 - d2[i] * SMALL_COS[k] * cs[i];
         }
     }
-    let mut out = [(0.0, 1.0); SERIES_LANES];
+    let mut out = [(0.0, 1.0); N];
     for (i, p) in out.iter_mut().enumerate() {
         *p = (d[i] * sn[i], cs[i]);
     }

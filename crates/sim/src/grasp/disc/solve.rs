@@ -67,8 +67,14 @@ impl DiscRun<'_> {
             self.pushing_fingers = 0;
             return Ok(Ok(Centre::zeros()));
         }
+        if let [c] = cs {
+            // The commonest evaluation, without the multiplier list: one force, on that finger.
+            let Some((v, mask, [(_, lambda), _])) = single_contact(c) else { return Ok(Err(Squeezed)) };
+            self.warm_mask = mask;
+            self.pushing_fingers = if lambda > 0.0 { 1 << c.finger } else { 0 };
+            return Ok(Ok(v));
+        }
         let solved = match cs {
-            [c] => single_contact(c),
             [_, _] => self.planar_small(),
             _ => self.min_norm_point(),
         };
