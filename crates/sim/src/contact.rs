@@ -186,6 +186,21 @@ fn segment_distance(p: Vec2, e: &crate::shape::Edge) -> f64 {
     (p - (e.start + e.tangent * t)).norm()
 }
 
+/// The time within which a gap `g` opening at `rate` (m/s) under the curvature bound `a` (m/s², see
+/// [`free_flight`]) cannot close: the smallest positive root of `g + rate s − (a/2) s²`.
+#[inline]
+pub(crate) fn free_flight_step(g: f64, rate: f64, a: f64) -> f64 {
+    if g <= 0.0 {
+        0.0
+    } else if a > 0.0 {
+        (rate + (rate * rate + 2.0 * a * g).sqrt()) / a
+    } else if rate < 0.0 {
+        -g / rate
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Second-order conservative advancement for a finger passing a static object: the finger's current
 /// gap and a time `s` within which it cannot reach the object, for a finger centre at `finger_world`
 /// moving at `velocity` whose speed stays below `speed_bound` and acceleration below `accel_bound`.
@@ -210,17 +225,7 @@ pub fn free_flight(
         Shape::Polygon(_) => finger_radius,
     };
     let a = speed_bound * speed_bound / dist_min + accel_bound;
-    let safe = |g: f64, rate: f64| {
-        if g <= 0.0 {
-            0.0
-        } else if a > 0.0 {
-            (rate + (rate * rate + 2.0 * a * g).sqrt()) / a
-        } else if rate < 0.0 {
-            -g / rate
-        } else {
-            f64::INFINITY
-        }
-    };
+    let safe = |g: f64, rate: f64| free_flight_step(g, rate, a);
     match shape {
         Shape::Disc { radius } => {
             let d = finger_world - pose.translation();

@@ -90,24 +90,36 @@ impl PhaseMemo {
     /// in full and becomes the anchor.
     #[inline]
     pub(super) fn at(&self, motion: &Motion, t: f64) -> (f64, f64) {
-        let (last_bits, ls, lc) = self.last.get();
-        if last_bits == t.to_bits() {
-            return (ls, lc);
-        }
-        let (bits, s, c) = self.anchor.get();
-        let delta = motion.angular_rate() * (t - f64::from_bits(bits));
-        let p = if bits == t.to_bits() {
-            (s, c)
-        } else if delta.abs() <= SMALL_PHASE {
-            let (sd, cd) = small_sin_cos(delta);
-            (s * cd + c * sd, c * cd - s * sd)
-        } else {
-            let p = motion.phase(t);
-            self.anchor.set((t.to_bits(), p.0, p.1));
-            p
+        let p = match self.near(motion, t) {
+            Some(p) => p,
+            None => {
+                let p = motion.phase(t);
+                self.anchor.set((t.to_bits(), p.0, p.1));
+                p
+            }
         };
         self.last.set((t.to_bits(), p.0, p.1));
         p
+    }
+
+    /// The phase [`Self::at`] gives at `t`, or `None` where it would move the anchor (an instant
+    /// farther from it than the small angle), leaving the memo as it was.
+    #[inline]
+    pub(super) fn near(&self, motion: &Motion, t: f64) -> Option<(f64, f64)> {
+        let (last_bits, ls, lc) = self.last.get();
+        if last_bits == t.to_bits() {
+            return Some((ls, lc));
+        }
+        let (bits, s, c) = self.anchor.get();
+        let delta = motion.angular_rate() * (t - f64::from_bits(bits));
+        if bits == t.to_bits() {
+            Some((s, c))
+        } else if delta.abs() <= SMALL_PHASE {
+            let (sd, cd) = small_sin_cos(delta);
+            Some((s * cd + c * sd, c * cd - s * sd))
+        } else {
+            None
+        }
     }
 
     /// Computes the phase at `t` in full and makes it the anchor (once per step).

@@ -28,10 +28,12 @@
 //! not within the 1e-12 m this path promises. So the saving is in the cost of each step: a single
 //! contact's velocity in closed form, one hand phase per instant shared by every finger, the phases of
 //! a step's stages (and of its onset samples) computed together, no phase at all for a hand that does
-//! not turn, no candidate active set solved twice, and the step-start gaps of the travel cap reused by
-//! the onset checks.
+//! not turn, no candidate active set solved twice, the step-start gaps of the travel cap reused by
+//! the onset checks, and no onset samples for a finger whose gaps at the step's two ends, with the
+//! step's bounds on speed and curvature, leave no room for a sample to penetrate.
 
 use super::*;
+use crate::contact::free_flight_step;
 use nalgebra::Vector2;
 
 mod phase;
@@ -415,7 +417,8 @@ impl<'a> DiscRun<'a> {
     ) -> Option<(f64, usize)> {
         let penetration = self.reach;
         let mut earliest: Option<(f64, usize)> = None;
-        let reach_speed = self.speed_bound + f0.norm().max(f1.norm()) + 0.0 * self.length;
+        let (f0_norm, f1_norm) = (f0.norm(), f1.norm());
+        let reach_speed = self.speed_bound + f0_norm.max(f1_norm) + 0.0 * self.length;
         let mut samples: Option<[CentreInstant; ONSET_SAMPLES]> = None;
         let at = |tau: f64, y: &Centre| (t + tau, *y, self.phase_at(t + tau));
         for j in 0..self.fingers {
@@ -430,6 +433,37 @@ impl<'a> DiscRun<'a> {
             let g0 = self.start_gap(j, y0, t);
             if g0 > reach_speed * h {
                 continue;
+            }
+            // No sample can be deeper than `penetration` when the gaps at the step's two ends leave no
+            // room for it (then the samples below would find none, so they are not formed). The gap
+            // `g = |w| − R` of `w = y − p` (the Hermite centre less the finger, both smooth on the
+            // step: the hand's paths have no kink before its end) has `|g'| <= |w'|` and
+            // `g'' <= |w''| + |w'|² / |w|`. The Hermite basis bounds `|y'|` by 1.5 |Δy| / h + |f0| +
+            // |f1| and `|y''|` by 6 |Δy| / h² + 4 (|f0| + |f1|) / h on [0, 1]; the motion bounds the
+            // finger's. So `g` stays above the chord of its two ends less `G h² / 8`, and above their
+            // Lipschitz cones, whichever is higher. The last sample's gap is `g1`, at the phase the
+            // step has already taken (unless it would move the anchor, which the samples must do
+            // first); the margin is far above the gaps' rounding (about 1e-17 m near the origin).
+            if let Some(phase) = self.phase_near(t + h) {
+                let g1 = gap(&(t + h, *y1, phase));
+                let (dy, f_sum) = ((y1 - y0).norm(), f0_norm + f1_norm);
+                let speed = self.speed_bound + 1.5 * dy / h + f_sum;
+                let cone_floor = 0.5 * (g0 + g1 - speed * h);
+                let contact = self.radius + self.finger_radius;
+                let closest = contact + cone_floor;
+                let chord_floor = if closest > 0.0 {
+                    let curvature = self.motion.acceleration_bound_after(t)
+                        + 6.0 * dy / (h * h)
+                        + 4.0 * f_sum / h
+                        + speed * speed / closest;
+                    g0.min(g1) - curvature * h * h / 8.0
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let margin = 1e-9 * (g0.abs() + g1.abs() + speed * h);
+                if cone_floor.max(chord_floor) > -penetration + margin {
+                    continue;
+                }
             }
             let samples = samples.get_or_insert_with(|| {
                 // The samples' offsets, and their phases together when none moves the anchor. (Plain
@@ -467,20 +501,23 @@ impl<'a> DiscRun<'a> {
     /// The general path's `next_contact_static`: conservative advancement of the fingers to the disc
     /// at rest.
     fn next_contact_static(&self, y: &Centre, t0: f64) -> FreeFlight {
-        let pose = Pose::new(y.x, y.y, 0.0);
-        let shape = &self.s.object.shape;
         let mut t = t0;
         for _ in 0..MAX_FREE_ITERATIONS {
             let (speed, accel) = (self.motion.speed_bound_after(t), self.motion.acceleration_bound_after(t));
+            // `free_flight` on the disc, with the fingers' common curvature bound formed once.
+            let dist_min = self.radius + self.finger_radius;
+            let a = speed * speed / dist_min + accel;
             let mut step = f64::INFINITY;
             let phase = self.phase_at(t);
             for j in 0..self.fingers {
                 let (p, v) = self.motion.finger_at_phase(j, t, phase);
-                let (gap, safe) = free_flight(shape, &pose, p, v, speed, accel, self.finger_radius);
+                let d = p - y;
+                let dist = d.norm();
+                let gap = dist - self.radius - self.finger_radius;
                 if gap <= self.reach {
                     return FreeFlight::Touch(t, j);
                 }
-                step = step.min(safe);
+                step = step.min(free_flight_step(gap, d.dot(&v) / dist, a));
             }
             if t >= self.t_end {
                 return FreeFlight::Clear;

@@ -24,6 +24,14 @@ impl DiscRun<'_> {
         self.phase.at(self.motion, t)
     }
 
+    /// The phase [`Self::phase_at`] gives at `t`, or `None` where it would move the anchor.
+    pub(super) fn phase_near(&self, t: f64) -> Option<Phase> {
+        if self.still {
+            return Some((0.0, 1.0));
+        }
+        self.phase.near(self.motion, t)
+    }
+
     pub(super) fn anchor_phase(&self, t: f64) {
         self.phase.anchor_at(self.motion, t);
     }
@@ -41,10 +49,12 @@ impl DiscRun<'_> {
         let rate = self.motion.angular_rate();
         let delta = ts.map(|t| rate * (t - anchor));
         // `phase_at` moves the anchor for any instant but the anchor's own that is not within the
-        // small angle (a NaN angle included, which no comparison holds for). Every instant is tested
-        // (the instants of a step almost never fail, so stopping at the first would save nothing).
-        let far =
-            ts.iter().zip(&delta).fold(false, |far, (t, d)| far | (t.to_bits() != bits && !(d.abs() <= SMALL_PHASE)));
+        // small angle (a NaN angle included: it is not within). Every instant is tested (the instants
+        // of a step almost never fail, so stopping at the first would save nothing).
+        let far = ts.iter().zip(&delta).fold(false, |far, (t, d)| {
+            let within = d.abs() <= SMALL_PHASE;
+            far | (t.to_bits() != bits && !within)
+        });
         if far {
             return None;
         }
