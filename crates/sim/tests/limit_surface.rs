@@ -75,9 +75,8 @@ fn the_disc_gradient_matches_fifty_digit_values_of_its_elliptic_integral_form() 
     // ∇D of a unit disc at q = (0.6, 0.8, kappa), from K(m) and E(m) evaluated to 50 digits (mpmath)
     // in the closed form of `friction::disc_integrals`: what the double-precision AGM should reproduce
     // to rounding: within 2e-14 of |∇D| near the rim (kappa = 1, where E = K − m (K − E)/m cancels
-    // by ln(4 / sqrt(1 − m))), and towards the series switch (kappa = 1e-3) the closed form's
-    // cancellation grows like 5e-16 / kappa² (a sweep of 948 kappas found 3e-14 at 0.11 and 1.2e-10
-    // just above 1e-3).
+    // by ln(4 / sqrt(1 − m))), and towards the series switch the closed form's cancellation grows
+    // like 5e-16 / kappa² (a sweep of 948 kappas found 3e-14 at 0.11 and 1.2e-10 just above 1e-3).
     let reference = [
         (0.1, [0.5992490595574275, 0.79899874607657, 0.025020892172477348]),
         (0.5, [0.580612506756151, 0.7741500090082013, 0.12780919828415108]),
@@ -207,9 +206,9 @@ fn the_disc_closed_form_agrees_with_a_fine_regular_polygon() {
 
 #[test]
 fn the_near_translation_series_and_the_closed_form_agree_at_their_switch() {
-    // Below kappa = |omega| r / |v| = 1e-3 the series is used; on both sides of the switch the two
-    // regimes must describe the same smooth function (truncation ~ kappa^5, the closed form's
-    // rounding ~ 1e-17 / kappa² in D).
+    // Below kappa = |omega| r / |v| = KAPPA_SERIES the series is used; on both sides of the switch the
+    // two regimes must describe the same smooth function (truncation ~ kappa^5, the closed form's
+    // rounding ~ 1e-17 / kappa² in D: both near 1e-12 there, module docs of `friction`).
     let (_, l) = l_shape();
     for support in [rectangle(0.06, 0.02), disc(0.01), l] {
         let r = support.radius();
@@ -218,8 +217,9 @@ fn the_near_translation_series_and_the_closed_form_agree_at_their_switch() {
             let omega = KAPPA_SERIES * v.norm() / r;
             let below = support.evaluate(Twist::new(v.x, v.y, omega * (1.0 - 1e-9))).unwrap();
             let above = support.evaluate(Twist::new(v.x, v.y, omega * (1.0 + 1e-9))).unwrap();
-            assert_relative_eq!(below.value, above.value, max_relative = 1e-11);
-            assert!((below.gradient - above.gradient).norm() < 1e-11, "{:?} vs {:?}", below.gradient, above.gradient);
+            // The L parts by 8e-13 in D and 1.7e-12 in the gradient, the rectangle and the disc by 2e-13.
+            assert_relative_eq!(below.value, above.value, max_relative = 5e-12);
+            assert!((below.gradient - above.gradient).norm() < 5e-12, "{:?} vs {:?}", below.gradient, above.gradient);
         }
     }
 }
@@ -256,7 +256,7 @@ fn the_polygon_closed_form_rounds_within_its_stated_bound_as_the_centre_of_rotat
     // moment, so the bound is neither broken nor loose.
     let (_, l) = l_shape();
     let supports = [rectangle(0.06, 0.02), l];
-    for kappa in [1.0001e-3, 1.7e-3, 3e-3, 1e-2, 2e-2, 3e-2, 0.1, 0.5] {
+    for kappa in [KAPPA_SERIES * 1.0001, 7e-3, 1e-2, 2e-2, 3e-2, 0.1, 0.5] {
         let bound = closed_form_spread(kappa);
         let mut worst = ClosedFormSpread { value: 0.0, force: 0.0, moment: 0.0 };
         for support in &supports {
@@ -290,7 +290,7 @@ fn the_polygon_closed_form_rounds_within_its_stated_bound_as_the_centre_of_rotat
         assert!(worst.value <= bound.value, "D at kappa {kappa}: {} > {}", worst.value, bound.value);
         assert!(worst.force <= bound.force, "force at kappa {kappa}: {} > {}", worst.force, bound.force);
         assert!(worst.moment <= bound.moment, "moment at kappa {kappa}: {} > {}", worst.moment, bound.moment);
-        if kappa < 2e-3 {
+        if kappa < 1.001 * KAPPA_SERIES {
             assert!(worst.value > bound.value / 2.5, "D at kappa {kappa}: {} << {}", worst.value, bound.value);
             assert!(worst.force > bound.force / 2.5, "force at kappa {kappa}: {} << {}", worst.force, bound.force);
             assert!(worst.moment > bound.moment / 4.0, "moment at kappa {kappa}: {} << {}", worst.moment, bound.moment);

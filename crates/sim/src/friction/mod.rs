@@ -15,24 +15,33 @@
 //!   complete elliptic integrals (by the arithmetic-geometric mean);
 //! - near-translation (`kappa < KAPPA_SERIES`, including `omega = 0`): the Taylor series of
 //!   `||v + omega J xi||` in `s = omega / |v|` through fourth order, whose terms are area moments.
-//!   The series' truncation error is ~ kappa^5.
 //!
-//! The polygon's closed form rounds worse as the centre recedes (`|c| = r / kappa`): the fan terms of
-//! the edges facing `c` and facing away grow faster than `|c|` and cancel down to a result of order
-//! `|c|`, and the moment cancels once more (`I0 + I1 · c`). The rounding left over was measured to
-//! grow as 1 / kappa² below kappa = 0.01 (1 / kappa³ for the moment), and as the 1 / kappa of a
-//! single cancellation above it. From the switch to kappa = 1, two evaluations of the same function
-//! (a twist and the same twist scaled, or seen from a turned frame) differ by up to about
-//! `2e-17 / kappa² + 2e-15 / kappa` relative in D, `2.5e-17 / kappa² + 3e-15 / kappa` of `|∇D|` in
-//! the force `∇_v D`, and `4e-19 / kappa³ + 1.5e-15 / kappa` of `|∇D|` in the moment `∂D/∂omega`,
-//! each plus 5e-15; just above the switch that is 1.4e-11, 2.1e-11 and 2.2e-10. These are the worst
-//! seen over 36,000 directions of `v` (4,000,000 for D at the switch), both senses of `omega` and
-//! several scales and frames, for the 0.06 × 0.02 m rectangle and a 0.02 m L; `tests/limit_surface.rs`
-//! holds the closed form to them. A later switch would trade this rounding for the series' truncation.
+//! Where the two regimes meet is a trade between two errors, both measured against 25-digit
+//! quadrature of eqs. (5) and (8) (mpmath, 16 directions of `v` for the 0.06 × 0.02 m rectangle, a
+//! 0.1 × 0.01 m one and a 0.02 m L):
+//! - The series' truncation grows as kappa^5 and with the footprint's asymmetry. At kappa = 5e-3 it is
+//!   below 1e-14 relative in D and 1.3e-13 of `|∇D|` in the moment for the L (the rectangles under a
+//!   tenth of that); at 1e-2 it is 3e-13 and 2.2e-12.
+//! - The polygon's closed form rounds worse as the centre recedes (`|c| = r / kappa`): the fan terms of
+//!   the edges facing `c` and facing away grow faster than `|c|` and cancel down to a result of order
+//!   `|c|`, and the moment cancels once more (`I0 + I1 · c`). The rounding left over grows as
+//!   1 / kappa² below kappa = 0.01 (1 / kappa³ for the moment), and as the 1 / kappa of a single
+//!   cancellation above it. From kappa = 1e-3 to 1, two evaluations of the same function (a twist
+//!   and the same twist scaled, or seen from a turned frame) differ by up to about
+//!   `2e-17 / kappa² + 2e-15 / kappa` relative in D, `2.5e-17 / kappa² + 3e-15 / kappa` of `|∇D|` in
+//!   the force `∇_v D`, and `4e-19 / kappa³ + 1.5e-15 / kappa` of `|∇D|` in the moment `∂D/∂omega`,
+//!   each plus 5e-15: the worst seen over 36,000 directions of `v` (4,000,000 for D at kappa = 1e-3),
+//!   both senses of `omega` and several scales and frames, for the rectangle and the L.
+//!   `tests/limit_surface.rs` holds the closed form to them.
 //!
-//! The disc's closed form cancels differently: its gradient is within about 2e-14 + 5e-16 / kappa²
-//! of 50-digit values, up to about 1e-10 relative just above the switch; a higher-order series or a
-//! later switch for discs would balance its two errors near 1e-11.
+//! [`KAPPA_SERIES`] = 5e-3 keeps both below about 4e-12 of `|∇D|`: just above it the closed form's
+//! spread is 6.5e-13 in D, 9.5e-13 in the force and 2.3e-12 in the moment for the rectangle, and its
+//! moment is off the quadrature by up to 4.2e-12 for the elongated one. At the earlier switch, 1e-3,
+//! the closed form's moment was off by up to 2.2e-10, which left the pushing solver's Newton runs short
+//! of their 1e-12 stationarity; moving the switch changed no outcome of the simulator's 12,256-run
+//! digest. The disc's closed form cancels differently: its gradient is within about
+//! 2e-14 + 5e-16 / kappa² of 50-digit values (2e-11 at the switch), and its series and closed form
+//! agree to 3e-14 at kappa = 3e-3 to 5e-3.
 
 use crate::elliptic;
 use crate::geometry::{Twist, Vec2, cross, perp, rotation};
@@ -42,8 +51,9 @@ use nalgebra::{Matrix2, Matrix3, Matrix3x2};
 mod polygon;
 pub use polygon::PolygonSupport;
 
-/// Below this ratio `|omega| r / |v|` (r the footprint radius) the near-translation series is used.
-pub const KAPPA_SERIES: f64 = 1e-3;
+/// Below this ratio `|omega| r / |v|` (r the footprint radius) the near-translation series is used:
+/// where its truncation and the closed form's rounding are both a few 1e-12 (module docs).
+pub const KAPPA_SERIES: f64 = 5e-3;
 
 /// An edge whose line passes within this fraction of the footprint radius of the centre of rotation
 /// contributes nothing (its integrals carry a factor of that distance, times at most a logarithm).
