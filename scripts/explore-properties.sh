@@ -23,4 +23,4 @@ for run in $(seq "$runs"); do
         exit 1
     fi
 done
-echo "every property held over $runs random seeds" >&2
+echo "every property held on $runs fresh seed(s)" >&2
