@@ -34,9 +34,12 @@
 //!   both senses of `omega` and several scales and frames, for the rectangle and the L.
 //!   `tests/limit_surface.rs` holds the closed form to them.
 //!
-//! [`KAPPA_SERIES`] = 5e-3 keeps both below about 4e-12 of `|∇D|`: just above it the closed form's
-//! spread is 6.5e-13 in D, 9.5e-13 in the force and 2.3e-12 in the moment for the rectangle, and its
-//! moment is off the quadrature by up to 4.2e-12 for the elongated one. At the earlier switch, 1e-3,
+//! [`KAPPA_SERIES`] = 5e-3 keeps both below about 4e-12 of `|∇D|` for these footprints: just above it
+//! the closed form's spread is 6.5e-13 in D, 9.5e-13 in the force and 2.3e-12 in the moment for the
+//! rectangle, and its moment is off the quadrature by up to 4.2e-12 for the elongated one. A more
+//! asymmetric outline truncates worse: the bracket drawn in `examples/parts/bracket.svg` (51 vertices)
+//! parts across the switch by 4.3e-12 in D and 1.3e-11 in the gradient, its closed form's spread being
+//! 7.3e-13 and 2.1e-12 there (720 directions, both senses). At the earlier switch, 1e-3,
 //! the closed form's moment was off by up to 2.2e-10, which left the pushing solver's Newton runs short
 //! of their 1e-12 stationarity; moving the switch changed no outcome of the simulator's 12,256-run
 //! digest. The disc's closed form cancels differently: its gradient is within about
