@@ -189,7 +189,7 @@ fn segment_distance(p: Vec2, e: &crate::shape::Edge) -> f64 {
 /// The time within which a gap `g` opening at `rate` (m/s) under the curvature bound `a` (m/s², see
 /// [`free_flight`]) cannot close: the smallest positive root of `g + rate s − (a/2) s²`.
 #[inline]
-pub(crate) fn free_flight_step(g: f64, rate: f64, a: f64) -> f64 {
+fn free_flight_step(g: f64, rate: f64, a: f64) -> f64 {
     if g <= 0.0 {
         0.0
     } else if a > 0.0 {
@@ -199,6 +199,34 @@ pub(crate) fn free_flight_step(g: f64, rate: f64, a: f64) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// The bound `A = speed² / dist_min + accel` on the curvature of every gap of a finger to `shape`
+/// (see [`free_flight`]); the same for every finger of a hand at one instant.
+#[inline]
+pub(crate) fn free_flight_curvature(shape: &Shape, speed_bound: f64, accel_bound: f64, finger_radius: f64) -> f64 {
+    let dist_min = match shape {
+        Shape::Disc { radius } => radius + finger_radius,
+        Shape::Polygon(_) => finger_radius,
+    };
+    speed_bound * speed_bound / dist_min + accel_bound
+}
+
+/// [`free_flight`] of a finger to a disc of `radius` centred at `centre`, under the curvature bound
+/// `a` of [`free_flight_curvature`].
+#[inline]
+pub(crate) fn free_flight_disc(
+    centre: Vec2,
+    radius: f64,
+    finger_world: Vec2,
+    velocity: Vec2,
+    finger_radius: f64,
+    a: f64,
+) -> (f64, f64) {
+    let d = finger_world - centre;
+    let dist = d.norm();
+    let g = dist - radius - finger_radius;
+    (g, free_flight_step(g, d.dot(&velocity) / dist, a))
 }
 
 /// Second-order conservative advancement for a finger passing a static object: the finger's current
@@ -220,18 +248,10 @@ pub fn free_flight(
     accel_bound: f64,
     finger_radius: f64,
 ) -> (f64, f64) {
-    let dist_min = match shape {
-        Shape::Disc { radius } => radius + finger_radius,
-        Shape::Polygon(_) => finger_radius,
-    };
-    let a = speed_bound * speed_bound / dist_min + accel_bound;
-    let safe = |g: f64, rate: f64| free_flight_step(g, rate, a);
+    let a = free_flight_curvature(shape, speed_bound, accel_bound, finger_radius);
     match shape {
         Shape::Disc { radius } => {
-            let d = finger_world - pose.translation();
-            let dist = d.norm();
-            let g = dist - radius - finger_radius;
-            (g, safe(g, d.dot(&velocity) / dist))
+            free_flight_disc(pose.translation(), *radius, finger_world, velocity, finger_radius, a)
         }
         Shape::Polygon(polygon) => {
             let p = pose.inverse_transform_point(finger_world);
@@ -244,7 +264,7 @@ pub fn free_flight(
                 let dist = d.norm();
                 let g = dist - finger_radius;
                 gap = gap.min(g);
-                step = step.min(safe(g, d.dot(&v) / dist));
+                step = step.min(free_flight_step(g, d.dot(&v) / dist, a));
             }
             if polygon.contains(p) {
                 return (-gap - 2.0 * finger_radius, 0.0);

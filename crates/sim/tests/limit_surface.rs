@@ -29,6 +29,7 @@ fn l_shape() -> (Polygon, Support) {
 
 /// How far two evaluations of a polygon's closed form may differ at `kappa` (module docs of
 /// `friction`): relative in D, and relative to `|∇D|` in the force and in the moment.
+#[derive(Default)]
 struct ClosedFormSpread {
     value: f64,
     force: f64,
@@ -258,7 +259,7 @@ fn the_polygon_closed_form_rounds_within_its_stated_bound_as_the_centre_of_rotat
     let supports = [rectangle(0.06, 0.02), l];
     for kappa in [KAPPA_SERIES * 1.0001, 7e-3, 1e-2, 2e-2, 3e-2, 0.1, 0.5] {
         let bound = closed_form_spread(kappa);
-        let mut worst = ClosedFormSpread { value: 0.0, force: 0.0, moment: 0.0 };
+        let mut worst = ClosedFormSpread::default();
         for support in &supports {
             let r = support.radius();
             for direction in 0..3600 {
@@ -316,7 +317,7 @@ proptest! {
             let spread = if closed_form {
                 closed_form_spread(kappa)
             } else {
-                ClosedFormSpread { value: 0.0, force: 0.0, moment: 0.0 }
+                ClosedFormSpread::default()
             };
             // D(s q) = s D(q); ∇D(s q) = ∇D(q); ∇²D(q) q = 0.
             prop_assert!((ds.value - scale * d.value).abs() <= 1e-12f64.max(spread.value) * scale * d.value);

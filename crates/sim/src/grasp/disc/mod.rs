@@ -33,7 +33,7 @@
 //! step's bounds on speed and curvature, leave no room for a sample to penetrate.
 
 use super::*;
-use crate::contact::free_flight_step;
+use crate::contact::{free_flight_curvature, free_flight_disc};
 use nalgebra::Vector2;
 
 mod phase;
@@ -505,19 +505,16 @@ impl<'a> DiscRun<'a> {
         for _ in 0..MAX_FREE_ITERATIONS {
             let (speed, accel) = (self.motion.speed_bound_after(t), self.motion.acceleration_bound_after(t));
             // `free_flight` on the disc, with the fingers' common curvature bound formed once.
-            let dist_min = self.radius + self.finger_radius;
-            let a = speed * speed / dist_min + accel;
+            let a = free_flight_curvature(&self.s.object.shape, speed, accel, self.finger_radius);
             let mut step = f64::INFINITY;
             let phase = self.phase_at(t);
             for j in 0..self.fingers {
                 let (p, v) = self.motion.finger_at_phase(j, t, phase);
-                let d = p - y;
-                let dist = d.norm();
-                let gap = dist - self.radius - self.finger_radius;
+                let (gap, safe) = free_flight_disc(*y, self.radius, p, v, self.finger_radius, a);
                 if gap <= self.reach {
                     return FreeFlight::Touch(t, j);
                 }
-                step = step.min(free_flight_step(gap, d.dot(&v) / dist, a));
+                step = step.min(safe);
             }
             if t >= self.t_end {
                 return FreeFlight::Clear;

@@ -40,7 +40,6 @@ impl DiscRun<'_> {
     /// when one of them would move the anchor, for the caller to take them one by one in order. The
     /// last instant's phase becomes the last phase, as if the calls had been made.
     pub(super) fn phases<const N: usize>(&self, ts: &[f64; N]) -> Option<[Phase; N]> {
-        const { assert!(N <= SERIES_LANES) };
         if self.still {
             return Some([(0.0, 1.0); N]);
         }
@@ -74,9 +73,6 @@ impl DiscRun<'_> {
         Some(out)
     }
 }
-
-/// The most angles [`small_sin_cos_lanes`] takes at once: a step's onset samples.
-const SERIES_LANES: usize = ONSET_SAMPLES;
 
 /// The model's `small_sin_cos` of each angle, by the same operations on the same coefficients, the
 /// series side by side. Out of line, one copy per lane count (a step's five stages, its eight onset
