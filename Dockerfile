@@ -27,6 +27,10 @@ COPY . .
 RUN cargo chef prepare --recipe-path recipe.json
 
 FROM chef AS builder
+# Compiler flags for the dependencies and the binary alike, empty by default (an image for any x86-64).
+# `--build-arg RUSTFLAGS="-C target-cpu=x86-64-v3"` builds for AVX2 processors: the same results to the
+# bit, and simulations 5 % to 18 % faster (docs/benchmarks.md, "Building for the machine's instruction set").
+ARG RUSTFLAGS=""
 COPY --from=planner /src/recipe.json recipe.json
 RUN cargo chef cook --release --locked --recipe-path recipe.json --bin grasplab
 COPY . .
