@@ -29,7 +29,8 @@
 //! contact's velocity in closed form, one hand phase per instant shared by every finger, the phases of
 //! a step's stages (and of its onset samples) computed together, no phase at all for a hand that does
 //! not turn, no candidate active set solved twice, the step-start gaps of the travel cap reused by
-//! the onset checks, and no onset samples for a finger whose gaps at the step's two ends, with the
+//! the onset checks, the contacts of a step's last evaluation reused by the census and the projection
+//! at its end, and no onset samples for a finger whose gaps at the step's two ends, with the
 //! step's bounds on speed and curvature, leave no room for a sample to penetrate.
 
 use super::*;
@@ -107,6 +108,9 @@ struct DiscRun<'a> {
     steps: u64,
     /// The hand's phase, memoised as in the general integrator.
     phase: PhaseMemo,
+    /// The phase at the end of the last Dormand–Prince step tried, where its last evaluation collected
+    /// the contacts.
+    end_phase: Phase,
 }
 
 impl<'a> DiscRun<'a> {
@@ -137,6 +141,7 @@ impl<'a> DiscRun<'a> {
             evaluations: 0,
             steps: 0,
             phase: PhaseMemo::default(),
+            end_phase: (0.0, 1.0),
         }
     }
 
@@ -163,9 +168,23 @@ impl<'a> DiscRun<'a> {
     }
 
     fn mode_at(&self, c: &Centre, t: f64) -> u32 {
+        self.mode_keeping(c, t, 0)
+    }
+
+    /// [`Self::mode_at`], taking the gaps of the fingers of `kept` from the contacts, which the caller
+    /// knows were collected at `c`, `t` and its phase for a contact set holding `kept`.
+    fn mode_keeping(&self, c: &Centre, t: f64, kept: u32) -> u32 {
         // One look-up of the phase for every finger (`gap` would make one per finger).
         let phase = self.phase_at(t);
-        (0..self.fingers).fold(0, |m, j| if self.gap_at_phase(j, c, t, phase) <= self.reach { m | (1 << j) } else { m })
+        (0..self.fingers).fold(0, |m, j| {
+            let gap = if kept & (1 << j) != 0 {
+                // The contacts are in increasing finger order: this one follows those of lower fingers.
+                self.contacts[(kept & ((1 << j) - 1)).count_ones() as usize].gap
+            } else {
+                self.gap_at_phase(j, c, t, phase)
+            };
+            if gap <= self.reach { m | (1 << j) } else { m }
+        })
     }
 
     fn run_from(mut self, initial_pose: Pose) -> Result<SimResult, NotRotationFree> {
@@ -261,13 +280,21 @@ impl<'a> DiscRun<'a> {
             let Some((y5, f7)) = step else {
                 break End::Blocked;
             };
-            t = if (self.t_end - (t + h_try)).abs() <= min_step { self.t_end } else { t + h_try };
+            let step_end = t + h_try;
+            t = if (self.t_end - step_end).abs() <= min_step { self.t_end } else { step_end };
             y = y5;
             self.steps += 1;
+            // The step's last evaluation collected the contact set's contacts at its end, where the
+            // census and the projection below look, unless the end was moved to the motion's or its
+            // phase is now another (the anchor moved since): then they are collected again.
+            let phase = self.phase_at(t);
+            let same_phase =
+                (phase.0.to_bits(), phase.1.to_bits()) == (self.end_phase.0.to_bits(), self.end_phase.1.to_bits());
+            let kept = if t.to_bits() == step_end.to_bits() && same_phase { self.mode } else { 0 };
             let event_mask = event.map_or(0, |j| 1 << j);
-            let touching = self.mode_at(&y, t);
+            let touching = self.mode_keeping(&y, t, kept);
             let within = self.mode | touching | event_mask;
-            let projected = self.project(&mut y, t, within, event)?;
+            let projected = self.project(&mut y, t, within, event, kept == within)?;
             // A projection that did not move the centre leaves the fingers touching as they were.
             let mode = if projected { self.mode_at(&y, t) } else { touching } | event_mask;
             k1 = if projected || mode != self.mode { None } else { Some(f7) };
@@ -370,7 +397,16 @@ impl<'a> DiscRun<'a> {
         let k5 = eval!(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h, 3);
         let k6 = eval!(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h, 4);
         let y5 = y + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
-        let k7 = eval!(y5, 4);
+        // The last evaluation, at the step's end: its phase is kept with the contacts it collects.
+        let end_phase = match &phases {
+            Some(p) => p[4],
+            None => self.phase_at(ts[4]),
+        };
+        self.end_phase = end_phase;
+        let k7 = match self.velocity(&y5, ts[4], end_phase)? {
+            Ok(q) => q,
+            Err(e) => return Ok(Err(e)),
+        };
         let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
         let err = e.x.abs().max(e.y.abs()).max(0.0 * self.length) / self.tol;
         Ok(Ok((y5, err, k7)))
@@ -524,9 +560,19 @@ impl<'a> DiscRun<'a> {
         FreeFlight::Paused(t)
     }
 
-    /// The general integrator's `project` for rotation-free rows.
-    fn project(&mut self, y: &mut Centre, t: f64, mode: u32, event: Option<usize>) -> Result<bool, NotRotationFree> {
-        self.collect(y, t, self.phase_at(t), mode)?;
+    /// The general integrator's `project` for rotation-free rows; `collected` says the contacts are
+    /// already those of `mode` at `y` and `t`.
+    fn project(
+        &mut self,
+        y: &mut Centre,
+        t: f64,
+        mode: u32,
+        event: Option<usize>,
+        collected: bool,
+    ) -> Result<bool, NotRotationFree> {
+        if !collected {
+            self.collect(y, t, self.phase_at(t), mode)?;
+        }
         let mut rows: [(Vector3<f64>, f64); 3] = [(Vector3::zeros(), 0.0); 3];
         let mut k = 0;
         let mut worst: f64 = 0.0;
