@@ -9,6 +9,7 @@
 pub mod benchmark;
 pub mod calibrate;
 pub mod design;
+mod isa;
 pub mod part;
 pub mod region;
 pub mod search;
@@ -78,6 +79,12 @@ pub enum Failure {
 
 /// Parses the arguments, runs the command and returns the exit status.
 pub fn main() -> ExitCode {
+    // Before anything else runs: a build for newer processors would otherwise stop here with an
+    // illegal instruction at the first one it used.
+    if let Some(line) = isa::unsupported_processor() {
+        report(&line);
+        return ExitCode::from(1);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
