@@ -168,14 +168,13 @@ impl<'a> DiscRun<'a> {
     }
 
     fn mode_at(&self, c: &Centre, t: f64) -> u32 {
-        self.mode_keeping(c, t, 0)
+        // One look-up of the phase for every finger (`gap` would make one per finger).
+        self.mode_keeping(c, t, self.phase_at(t), 0)
     }
 
-    /// [`Self::mode_at`], taking the gaps of the fingers of `kept` from the contacts, which the caller
-    /// knows were collected at `c`, `t` and its phase for a contact set holding `kept`.
-    fn mode_keeping(&self, c: &Centre, t: f64, kept: u32) -> u32 {
-        // One look-up of the phase for every finger (`gap` would make one per finger).
-        let phase = self.phase_at(t);
+    /// [`Self::mode_at`] at `t` of phase `phase`, taking the gaps of the fingers of `kept` from the
+    /// contacts, which the caller knows were collected there for a contact set holding `kept`.
+    fn mode_keeping(&self, c: &Centre, t: f64, phase: Phase, kept: u32) -> u32 {
         (0..self.fingers).fold(0, |m, j| {
             let gap = if kept & (1 << j) != 0 {
                 // The contacts are in increasing finger order: this one follows those of lower fingers.
@@ -292,7 +291,7 @@ impl<'a> DiscRun<'a> {
                 (phase.0.to_bits(), phase.1.to_bits()) == (self.end_phase.0.to_bits(), self.end_phase.1.to_bits());
             let kept = if t.to_bits() == step_end.to_bits() && same_phase { self.mode } else { 0 };
             let event_mask = event.map_or(0, |j| 1 << j);
-            let touching = self.mode_keeping(&y, t, kept);
+            let touching = self.mode_keeping(&y, t, phase, kept);
             let within = self.mode | touching | event_mask;
             let projected = self.project(&mut y, t, within, event, kept == within)?;
             // A projection that did not move the centre leaves the fingers touching as they were.
